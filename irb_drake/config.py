@@ -1,0 +1,152 @@
+"""Typed YAML configuration: Drake's ``yaml_load_typed`` plus clear error lines.
+
+Every configuration file of the project (robot data, tasks) is a dataclass
+schema read by :func:`load_typed`. Schema modules must not use
+``from __future__ import annotations``: Drake's loader reads the field types. Anything wrong with a file raises
+:class:`ConfigError` whose message is one line naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, malformed or out of range (one line)."""
+
+
+def load_typed(schema: type, filename: str | Path):
+    """Loads ``filename`` into the dataclass ``schema``.
+
+    Every field must be present and known; types are Drake's yaml rules. On
+    failure the message names the file and the first offending field.
+    """
+    path = Path(filename)
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}")
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of fields at the top level")
+    problem = _find_problem(raw, schema, "")
+    if problem:
+        raise ConfigError(f"{path}: {problem}")
+    try:
+        return yaml_load_typed(schema=schema, filename=str(path),
+                               allow_schema_with_no_yaml=False)
+    except (RuntimeError, ValueError, TypeError, AssertionError) as e:
+        raise ConfigError(f"{path}: {' '.join(str(e).split())}")
+
+
+def _find_problem(raw, schema, where: str) -> str | None:
+    """The first mismatch between ``raw`` YAML data and ``schema``, or None.
+
+    Only a diagnosis for the error message (Drake's own loader does the
+    loading); it names the field path, e.g. ``links[1].mass_g``.
+    """
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if origin is typing.Union:  # Optional[X]
+        if raw is None:
+            return None
+        return _find_problem(raw, next(a for a in args if a is not type(None)), where)
+    if dataclasses.is_dataclass(schema):
+        if not isinstance(raw, dict):
+            return f"{where or 'top level'}: expected a mapping, got {raw!r}"
+        hints = typing.get_type_hints(schema)
+        for key in raw:
+            if key not in hints:
+                return f"{_join(where, key)}: unknown field"
+        for name, hint in hints.items():
+            if name not in raw:
+                return f"{_join(where, name)}: missing field"
+            problem = _find_problem(raw[name], hint, _join(where, name))
+            if problem:
+                return problem
+        return None
+    if origin in (list, typing.List):
+        if not isinstance(raw, list):
+            return f"{where}: expected a list, got {raw!r}"
+        for i, item in enumerate(raw):
+            problem = _find_problem(item, args[0], f"{where}[{i}]")
+            if problem:
+                return problem
+        return None
+    if schema is float:
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            return f"{where}: expected a number, got {raw!r}"
+        return None
+    if schema is int:
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            return f"{where}: expected an integer, got {raw!r}"
+        return None
+    if schema is str:
+        if not isinstance(raw, str):
+            return f"{where}: expected a string, got {raw!r}"
+        return None
+    if schema is bool:
+        if not isinstance(raw, bool):
+            return f"{where}: expected true or false, got {raw!r}"
+        return None
+    return None
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+class Checker:
+    """Collects range checks on a loaded configuration; raises on the first."""
+
+    def __init__(self, filename: str | Path):
+        self.filename = str(filename)
+
+    def fail(self, field: str, message: str) -> typing.NoReturn:
+        raise ConfigError(f"{self.filename}: {field}: {message}")
+
+    def finite(self, field: str, value) -> None:
+        """Every number in ``value`` (a number or nested list) is finite."""
+        for x in _flatten(value):
+            if not math.isfinite(x):
+                self.fail(field, f"must be finite, got {x}")
+
+    def positive(self, field: str, value: float) -> None:
+        self.finite(field, value)
+        if not value > 0:
+            self.fail(field, f"must be > 0, got {value}")
+
+    def non_negative(self, field: str, value: float) -> None:
+        self.finite(field, value)
+        if not value >= 0:
+            self.fail(field, f"must be >= 0, got {value}")
+
+    def length(self, field: str, value: list, n: int) -> None:
+        if len(value) != n:
+            self.fail(field, f"must have {n} entries, got {len(value)}")
+
+    def ordered(self, field_lo: str, lo: float, field_hi: str, hi: float) -> None:
+        self.finite(field_lo, lo)
+        self.finite(field_hi, hi)
+        if not lo <= hi:
+            self.fail(field_lo, f"{lo} exceeds {field_hi} = {hi}")
+
+    def within(self, field: str, value: float, lo: float, hi: float) -> None:
+        self.finite(field, value)
+        if not lo <= value <= hi:
+            self.fail(field, f"must be in [{lo}, {hi}], got {value}")
+
+
+def _flatten(value):
+    if isinstance(value, (list, tuple)):
+        for v in value:
+            yield from _flatten(v)
+    else:
+        yield float(value)

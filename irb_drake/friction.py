@@ -1,0 +1,79 @@
+"""Joint friction, SPEC 2.4: Coulomb + viscous + Stribeck, three variants.
+
+    tau_f = (Fc + (Fs - Fc) exp(-(q_dot/ws)^2)) sign(q_dot) + Fv q_dot      (3.57)
+
+* ``exact``: with sign(); what execution applies and every reported energy uses.
+* ``smooth``: sign(q_dot) -> tanh(q_dot / eps); differentiable, for optimisation.
+* ``penalised``: ``smooth`` plus the low-velocity penalty of thesis 5.1.2,
+  Tp (1 - (q_dot/vp)^2)^2 tanh(q_dot/eps) for |q_dot| < vp, so that slow joint
+  motion costs energy in the optimiser (the penalty's shape is this project's
+  choice, documented in the robot data file).
+
+Velocities [rad/s] are arrays over the joints that have friction data (1-3);
+the functions accept float arrays and, except ``exact``, AutoDiffXd arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from irb_drake.robot_data import Friction
+
+VARIANTS = ("exact", "smooth", "penalised")
+
+
+def friction_torque(fr: Friction, v, variant: str = "exact"):
+    """tau_f(q_dot) [N m] of ``variant`` (see the module docstring)."""
+    _check_variant(variant)
+    v = np.asarray(v)
+    stribeck = fr.Fc + (fr.Fs - fr.Fc) * np.exp(-(v / fr.ws) ** 2)
+    if variant == "exact":
+        return stribeck * np.sign(v) + fr.Fv * v
+    sign = _smooth_sign(fr, v)
+    tau = stribeck * sign + fr.Fv * v
+    if variant == "penalised":
+        tau = tau + _penalty_shape(fr, v) * fr.penalty_torque * sign
+    return tau
+
+
+def friction_derivative(fr: Friction, v, variant: str = "smooth"):
+    """d tau_f / d q_dot [N m s/rad], per joint, of ``variant``.
+
+    For ``exact`` this is the derivative away from q_dot = 0 (the jump of
+    sign() at 0 has none).
+    """
+    _check_variant(variant)
+    v = np.asarray(v)
+    gauss = np.exp(-(v / fr.ws) ** 2)
+    stribeck = fr.Fc + (fr.Fs - fr.Fc) * gauss
+    d_stribeck = (fr.Fs - fr.Fc) * gauss * (-2.0 * v / fr.ws ** 2)
+    if variant == "exact":
+        return d_stribeck * np.sign(v) + fr.Fv
+    sign = _smooth_sign(fr, v)
+    d_sign = (1.0 - sign ** 2) / fr.smoothing
+    d_tau = d_stribeck * sign + stribeck * d_sign + fr.Fv
+    if variant == "penalised":
+        shape = _penalty_shape(fr, v)
+        u = v / fr.penalty_speed
+        d_shape = np.where(np.abs(u) < 1.0,
+                           -4.0 * u * (1.0 - u ** 2) / fr.penalty_speed, 0.0)
+        d_tau = d_tau + fr.penalty_torque * (d_shape * sign + shape * d_sign)
+    return d_tau
+
+
+def _smooth_sign(fr: Friction, v):
+    """tanh(v / eps). Drake's AutoDiffXd tanh warns of an overflow in its
+    derivative far from 0, where the derivative correctly comes out 0."""
+    with np.errstate(over="ignore"):
+        return np.tanh(v / fr.smoothing)
+
+
+def _penalty_shape(fr: Friction, v):
+    """(1 - (v/vp)^2)^2 inside |v| < vp, 0 outside (C1 at |v| = vp)."""
+    u = v / fr.penalty_speed
+    return np.where(np.abs(u) < 1.0, (1.0 - u ** 2) ** 2, 0.0)
+
+
+def _check_variant(variant: str) -> None:
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown friction variant {variant!r}; use one of {VARIANTS}")

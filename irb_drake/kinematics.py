@@ -1,0 +1,164 @@
+"""Closed-form kinematics of the IRB 1600 (SPEC 2.1, thesis chapter 3).
+
+Every function is written with numpy operations only, so it works for float
+arrays and for arrays of ``AutoDiffXd`` (the planner differentiates the path
+IK with respect to the placement). Lengths in m, angles in rad.
+
+Arm-plane geometry used throughout (q1 = 0, looking along -y): the shoulder
+(joint 2) is at radius a1 and height d1; the lower arm of length a2 makes the
+angle q2 with the vertical (forward positive); the forearm, from the elbow to
+the wrist centre (d4) or the flange (d4 + d6, simplified robot), points at the
+elevation -(q2 + q3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from irb_drake.robot_data import RobotModel
+
+ELBOW_UP = "elbow_up"
+ELBOW_DOWN = "elbow_down"
+BRANCHES = (ELBOW_UP, ELBOW_DOWN)
+
+
+class UnreachableError(ValueError):
+    """A target the arm cannot reach; the message names it and the miss."""
+
+
+def dh_transform(theta, d, a, alpha) -> np.ndarray:
+    """A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha) (3.1), 4x4."""
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    return np.array([
+        [ct, -st * ca, st * sa, a * ct],
+        [st, ct * ca, -ct * sa, a * st],
+        [0.0 * ct, sa + 0.0 * ct, ca + 0.0 * ct, d + 0.0 * ct],
+        [0.0 * ct, 0.0 * ct, 0.0 * ct, 1.0 + 0.0 * ct],
+    ])
+
+
+def dh_frames(model: RobotModel, q) -> list:
+    """Poses X_0i of DH frames 0..6 in the base frame, as 4x4 arrays.
+
+    ``q`` has 6 entries, or 3 for the planning robot (joints 4-6 held at 0).
+    """
+    q = list(q) + [0.0] * (len(model.dh_d) - len(q))
+    frames = [np.eye(4)]
+    for i, qi in enumerate(q):
+        A = dh_transform(qi + model.dh_theta_offset[i], model.dh_d[i],
+                         model.dh_a[i], model.dh_alpha[i])
+        frames.append(frames[-1] @ A)
+    return frames
+
+
+def flange_pose(model: RobotModel, q) -> np.ndarray:
+    """X_06, the flange pose (4x4) by the DH product (3.1)-(3.2)."""
+    return dh_frames(model, q)[-1]
+
+
+def forearm_length(model: RobotModel) -> float:
+    """d = d4 + d6 [m]: elbow to flange of the simplified robot (3.3)."""
+    return float(model.dh_d[3] + model.dh_d[5])
+
+
+def tcp_position(model: RobotModel, q):
+    """TCP (flange) position of the simplified robot, closed form (3.8)-(3.10).
+
+    Args:
+        q: joints 1-3 [rad]; joints 4-6 are held at 0.
+    Returns:
+        (x, y, z) in the base frame [m].
+    """
+    a1, d1, a2 = model.dh_a[0], model.dh_d[0], model.dh_a[1]
+    d = forearm_length(model)
+    radial = a1 + a2 * np.sin(q[1]) + d * np.cos(q[1] + q[2])
+    z = d1 + a2 * np.cos(q[1]) - d * np.sin(q[1] + q[2])
+    return np.array([radial * np.cos(q[0]), radial * np.sin(q[0]), z])
+
+
+def _arm_plane_ik(model: RobotModel, p, d: float, branch: str):
+    """Joints 1-3 that put the end of a forearm of length ``d`` at ``p``.
+
+    The path IK (4.5)-(4.11) and the wrist-centre IK (3.12)-(3.21). The angle
+    at the shoulder, asin(d sin(theta_m) / l) in (4.8), is taken as
+    atan2(d sin(theta_m), a2 - d cos(theta_m)), which is the same where the
+    asin is valid and stays right when that angle exceeds 90 deg.
+    """
+    if branch not in BRANCHES:
+        raise ValueError(f"unknown IK branch {branch!r}; use one of {BRANCHES}")
+    a1, d1, a2 = model.dh_a[0], model.dh_d[0], model.dh_a[1]
+    x, y, z = p[0], p[1], p[2]
+    rho = np.sqrt(x * x + y * y)
+    theta_f = np.arctan2(d1 - z, rho - a1)
+    l_sq = (rho - a1) ** 2 + (d1 - z) ** 2
+    cos_m = (a2 * a2 + d * d - l_sq) / (2.0 * a2 * d)
+    c = _value(cos_m)
+    if not abs(c) <= 1.0:
+        l = float(np.sqrt(_value(l_sq)))
+        miss = l - (a2 + d) if c < -1.0 else abs(d - a2) - l
+        raise UnreachableError(
+            f"point ({_value(x):.4f}, {_value(y):.4f}, {_value(z):.4f}) m is out of "
+            f"reach by {miss * 1e3:.1f} mm (shoulder distance {l * 1e3:.1f} mm, "
+            f"reachable {abs(d - a2) * 1e3:.1f}..{(a2 + d) * 1e3:.1f} mm)")
+    theta_m = np.arccos(cos_m)
+    shoulder = np.arctan2(d * np.sin(theta_m), a2 - d * np.cos(theta_m))
+    q1 = np.arctan2(y, x)
+    if branch == ELBOW_UP:
+        theta_b = shoulder - theta_f
+        return np.array([q1, np.pi / 2 - theta_b, np.pi / 2 - theta_m])
+    theta_b = -shoulder - theta_f
+    return np.array([q1, np.pi / 2 - theta_b, theta_m - 1.5 * np.pi])
+
+
+def tcp_ik(model: RobotModel, p, branch: str = ELBOW_UP):
+    """Joints 1-3 of the simplified robot with its TCP at ``p`` (4.5)-(4.11).
+
+    Raises:
+        UnreachableError: naming the point and by how far it misses.
+    """
+    return _arm_plane_ik(model, p, forearm_length(model), branch)
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmIkSolution:
+    """A 6-joint IK solution; ``singular`` flags q5 = 0 (3.22)-(3.28)."""
+    q: np.ndarray
+    singular: bool
+
+
+def arm_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
+           wrist_flip: bool = False, singular_tol: float = 1e-9) -> ArmIkSolution:
+    """All six joints with the flange at the pose ``X_flange`` (4x4).
+
+    The wrist centre p - d6 z6 gives joints 1-3 (3.12)-(3.21); the wrist
+    rotation R_36 = R_03^T R_06 gives joints 4-6 (3.22)-(3.28). With this DH
+    table the third column of R_36 is (-s5 c4, -s5 s4, c5) and its third row
+    (-s5 c6, s5 s6, c5). At s5 = 0 only q4 + q6 is defined: the solution then
+    takes q4 = 0 and says ``singular``. ``wrist_flip`` selects s5 < 0.
+    """
+    R06 = X_flange[:3, :3]
+    p_wrist = X_flange[:3, 3] - model.dh_d[5] * R06[:, 2]
+    q123 = _arm_plane_ik(model, p_wrist, float(model.dh_d[3]), branch)
+    R03 = dh_frames(model, q123)[3][:3, :3]
+    R36 = R03.T @ R06
+    s5 = np.hypot(R36[0, 2], R36[1, 2]) * (-1.0 if wrist_flip else 1.0)
+    singular = abs(s5) < singular_tol
+    q5 = np.arctan2(s5, R36[2, 2])
+    if singular:
+        q4 = 0.0
+        # R_36 = Rz(q4) Rx(90) Rz(q5 + pi) Rx(90) Rz(q6): solve for Rz(q6).
+        R35 = dh_frames(model, [*q123, q4, q5])
+        Rz6 = (R35[3][:3, :3].T @ R35[5][:3, :3]).T @ R36
+        q6 = np.arctan2(Rz6[1, 0], Rz6[0, 0])
+    else:
+        q4 = np.arctan2(-R36[1, 2] / s5, -R36[0, 2] / s5)
+        q6 = np.arctan2(R36[2, 1] / s5, -R36[2, 0] / s5)
+    return ArmIkSolution(q=np.array([*q123, q4, q5, q6]), singular=bool(singular))
+
+
+def _value(x) -> float:
+    """The float value of a float or an AutoDiffXd scalar."""
+    return float(x.value()) if hasattr(x, "value") else float(x)

@@ -1,0 +1,326 @@
+"""The robot data file (models/irb1600_6_12.yaml): schema, loading, SI model.
+
+The file keeps the source's numbers in the source's units (SPEC 2.1-2.4);
+:func:`load_robot` validates them and converts to SI exactly once, into a
+:class:`RobotModel` that every other module reads.
+"""
+
+import dataclasses
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from irb_drake.config import Checker, ConfigError, load_typed
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+DEFAULT_ROBOT_FILE = MODELS_DIR / "irb1600_6_12.yaml"
+
+_INERTIA_UNITS_TO_KG_M2 = {"kg_mm2": 1e-6, "g_mm2": 1e-9, "kg_m2": 1.0}
+
+# ---------------------------------------------------------------- file schema
+
+
+@dataclasses.dataclass
+class JointData:
+    name: str = ""
+    theta_offset_deg: float = 0.0
+    d_mm: float = 0.0
+    a_mm: float = 0.0
+    alpha_deg: float = 0.0
+    lower_deg: float = 0.0
+    upper_deg: float = 0.0
+    max_speed_deg_s: float = 0.0
+    torque_max_Nm: Optional[float] = None
+    torque_min_Nm: Optional[float] = None
+
+
+@dataclasses.dataclass
+class PlanningLimitsData:
+    speed_cap_rad_s: float = 0.0
+    accel_bound_rad_s2: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class LinkData:
+    name: str = ""
+    mass_g: float = 0.0
+    com_mm: list[float] = dataclasses.field(default_factory=list)
+    inertia_unit: str = ""
+    inertia: list[list[float]] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class WristPlaceholderData(LinkData):
+    effort_Nm: float = 0.0
+
+
+@dataclasses.dataclass
+class JointFrictionData:
+    Fs_Nm: float = 0.0
+    Fc_Nm: float = 0.0
+    Fv_Nm_s_rad: float = 0.0
+    ws_rad_s: float = 0.0
+
+
+@dataclasses.dataclass
+class LowVelocityPenaltyData:
+    speed_rad_s: float = 0.0
+    torque_Nm: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class FrictionData:
+    joints: list[JointFrictionData] = dataclasses.field(default_factory=list)
+    smoothing_rad_s: float = 0.0
+    low_velocity_penalty: LowVelocityPenaltyData = dataclasses.field(
+        default_factory=LowVelocityPenaltyData)
+
+
+@dataclasses.dataclass
+class PayloadData:
+    mass_kg: float = 0.0
+    com_mm: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class PlinthData:
+    height_mm: float = 0.0
+    width_mm: float = 0.0
+    front_clearance_mm: float = 0.0
+
+
+@dataclasses.dataclass
+class VisualData:
+    link_radius_mm: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class RobotData:
+    name: str = ""
+    gravity_m_s2: float = 0.0
+    joints: list[JointData] = dataclasses.field(default_factory=list)
+    planning_limits: PlanningLimitsData = dataclasses.field(
+        default_factory=PlanningLimitsData)
+    links: list[LinkData] = dataclasses.field(default_factory=list)
+    wrist_placeholders: list[WristPlaceholderData] = dataclasses.field(
+        default_factory=list)
+    friction: FrictionData = dataclasses.field(default_factory=FrictionData)
+    payload: PayloadData = dataclasses.field(default_factory=PayloadData)
+    plinth: PlinthData = dataclasses.field(default_factory=PlinthData)
+    visual: VisualData = dataclasses.field(default_factory=VisualData)
+
+
+# ------------------------------------------------------------------ SI model
+
+
+@dataclasses.dataclass(frozen=True)
+class Inertial:
+    """One body in the SPEC 2.3 reading, SI.
+
+    ``com`` [m] is the vector from joint i (origin of DH frame i-1) to the
+    c.o.m., in the axes of DH frame i; ``inertia`` [kg m^2] is about the c.o.m.
+    in the axes of DH frame i.
+    """
+    name: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class Friction:
+    """SPEC 2.4 per-joint friction parameters, SI (arrays over joints 1-3)."""
+    Fs: np.ndarray          # static (breakaway) torque [N m]
+    Fc: np.ndarray          # Coulomb torque [N m]
+    Fv: np.ndarray          # viscous coefficient [N m s/rad]
+    ws: np.ndarray          # Stribeck velocity [rad/s]
+    smoothing: float        # tanh smoothing velocity [rad/s]
+    penalty_speed: float    # low-velocity penalty below this speed [rad/s]
+    penalty_torque: np.ndarray  # its peak torque at q_dot -> 0 [N m]
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotModel:
+    """The robot in SI units: what every module of irb_drake reads.
+
+    Arrays over joints have 6 entries (all axes) unless named for the
+    three positioning joints (``torque_max``, ``torque_min``,
+    ``accel_bound``, friction).
+    """
+    name: str
+    gravity: float                  # [m/s^2]
+    joint_names: tuple
+    dh_d: np.ndarray                # [m]
+    dh_a: np.ndarray                # [m]
+    dh_alpha: np.ndarray            # [rad]
+    dh_theta_offset: np.ndarray     # [rad]
+    q_lower: np.ndarray             # [rad]
+    q_upper: np.ndarray             # [rad]
+    v_max: np.ndarray               # datasheet speed [rad/s]
+    torque_max: np.ndarray          # joints 1-3 [N m]
+    torque_min: np.ndarray          # joints 1-3 [N m]
+    speed_cap: float                # planner's |q_dot| cap [rad/s]
+    accel_bound: np.ndarray         # planner's |q_ddot| bounds, joints 1-3 [rad/s^2]
+    links: tuple                    # Inertial of links 1-3
+    wrist_links: tuple              # Inertial placeholders of links 4-6
+    wrist_effort: np.ndarray        # URDF effort of joints 4-6 [N m]
+    friction: Friction
+    payload_mass: float             # [kg]
+    payload_com: np.ndarray         # from the flange, flange axes [m]
+    plinth_height: float            # [m]
+    plinth_width: float             # [m]
+    plinth_front_clearance: float   # [m]
+    link_radius: np.ndarray         # visual only [m]
+
+    @property
+    def num_positioning_joints(self) -> int:
+        return len(self.links)
+
+
+# -------------------------------------------------------------------- loading
+
+
+def load_robot(filename: "str | Path" = DEFAULT_ROBOT_FILE) -> RobotModel:
+    """Reads, validates and converts a robot data file to a :class:`RobotModel`.
+
+    Raises:
+        ConfigError: one line naming the file and field, for any missing,
+            mistyped or physically invalid entry.
+    """
+    data = load_typed(RobotData, filename)
+    check = Checker(filename)
+    _validate(data, check)
+    return _to_si(data, check)
+
+
+def _validate(data: RobotData, check: Checker) -> None:
+    check.positive("gravity_m_s2", data.gravity_m_s2)
+    check.length("joints", data.joints, 6)
+    n = len(data.links)
+    check.length("links", data.links, 3)
+    for i, j in enumerate(data.joints):
+        f = f"joints[{i}]"
+        for name in ("theta_offset_deg", "d_mm", "a_mm", "alpha_deg"):
+            check.finite(f"{f}.{name}", getattr(j, name))
+        check.ordered(f"{f}.lower_deg", j.lower_deg, f"{f}.upper_deg", j.upper_deg)
+        check.positive(f"{f}.max_speed_deg_s", j.max_speed_deg_s)
+        has_torque = j.torque_max_Nm is not None and j.torque_min_Nm is not None
+        if i < n and not has_torque:
+            check.fail(f"{f}.torque_max_Nm", "positioning joints need torque bounds")
+        if has_torque:
+            check.ordered(f"{f}.torque_min_Nm", j.torque_min_Nm,
+                          f"{f}.torque_max_Nm", j.torque_max_Nm)
+            if not j.torque_min_Nm < 0 < j.torque_max_Nm:
+                check.fail(f"{f}.torque_max_Nm", "bounds must bracket 0")
+    p = data.planning_limits
+    check.positive("planning_limits.speed_cap_rad_s", p.speed_cap_rad_s)
+    check.length("planning_limits.accel_bound_rad_s2", p.accel_bound_rad_s2, n)
+    for i, a in enumerate(p.accel_bound_rad_s2):
+        check.positive(f"planning_limits.accel_bound_rad_s2[{i}]", a)
+    check.length("wrist_placeholders", data.wrist_placeholders, 6 - n)
+    for group, items in (("links", data.links),
+                         ("wrist_placeholders", data.wrist_placeholders)):
+        for i, link in enumerate(items):
+            _validate_link(link, f"{group}[{i}]", check)
+    for i, w in enumerate(data.wrist_placeholders):
+        check.positive(f"wrist_placeholders[{i}].effort_Nm", w.effort_Nm)
+    fr = data.friction
+    check.length("friction.joints", fr.joints, n)
+    for i, jf in enumerate(fr.joints):
+        f = f"friction.joints[{i}]"
+        check.non_negative(f"{f}.Fc_Nm", jf.Fc_Nm)
+        check.non_negative(f"{f}.Fs_Nm", jf.Fs_Nm)
+        check.non_negative(f"{f}.Fv_Nm_s_rad", jf.Fv_Nm_s_rad)
+        check.positive(f"{f}.ws_rad_s", jf.ws_rad_s)
+    check.positive("friction.smoothing_rad_s", fr.smoothing_rad_s)
+    lv = fr.low_velocity_penalty
+    check.positive("friction.low_velocity_penalty.speed_rad_s", lv.speed_rad_s)
+    check.length("friction.low_velocity_penalty.torque_Nm", lv.torque_Nm, n)
+    for i, t in enumerate(lv.torque_Nm):
+        check.non_negative(f"friction.low_velocity_penalty.torque_Nm[{i}]", t)
+    check.non_negative("payload.mass_kg", data.payload.mass_kg)
+    check.length("payload.com_mm", data.payload.com_mm, 3)
+    check.finite("payload.com_mm", data.payload.com_mm)
+    check.positive("plinth.height_mm", data.plinth.height_mm)
+    check.positive("plinth.width_mm", data.plinth.width_mm)
+    check.non_negative("plinth.front_clearance_mm", data.plinth.front_clearance_mm)
+    check.length("visual.link_radius_mm", data.visual.link_radius_mm, 6)
+    for i, r in enumerate(data.visual.link_radius_mm):
+        check.positive(f"visual.link_radius_mm[{i}]", r)
+
+
+def _validate_link(link: LinkData, f: str, check: Checker) -> None:
+    check.positive(f"{f}.mass_g", link.mass_g)
+    check.length(f"{f}.com_mm", link.com_mm, 3)
+    check.finite(f"{f}.com_mm", link.com_mm)
+    if link.inertia_unit not in _INERTIA_UNITS_TO_KG_M2:
+        check.fail(f"{f}.inertia_unit",
+                   f"must be one of {sorted(_INERTIA_UNITS_TO_KG_M2)}, "
+                   f"got {link.inertia_unit!r}")
+    check.length(f"{f}.inertia", link.inertia, 3)
+    for r, row in enumerate(link.inertia):
+        check.length(f"{f}.inertia[{r}]", row, 3)
+    check.finite(f"{f}.inertia", link.inertia)
+    inertia = np.array(link.inertia)
+    if not np.allclose(inertia, inertia.T, rtol=1e-12, atol=0.0):
+        check.fail(f"{f}.inertia", "must be symmetric")
+    # Physical validity (as Drake's RotationalInertia::CouldBePhysicallyValid):
+    # principal moments positive and satisfying the triangle inequality.
+    moments = np.linalg.eigvalsh(inertia)
+    tol = 1e-12 * moments.max(initial=0.0)
+    if moments.min() <= 0 or moments[0] + moments[1] < moments[2] - tol:
+        check.fail(f"{f}.inertia",
+                   f"not physically valid (principal moments {moments.tolist()})")
+
+
+def _inertial(link: LinkData) -> Inertial:
+    return Inertial(
+        name=link.name,
+        mass=link.mass_g * 1e-3,
+        com=np.array(link.com_mm) * 1e-3,
+        inertia=np.array(link.inertia) * _INERTIA_UNITS_TO_KG_M2[link.inertia_unit])
+
+
+def _to_si(data: RobotData, check: Checker) -> RobotModel:
+    joints = data.joints
+    n = len(data.links)
+    fr = data.friction
+    deg = np.deg2rad
+
+    def col(name, scale=1.0):
+        return np.array([getattr(j, name) for j in joints]) * scale
+
+    return RobotModel(
+        name=data.name,
+        gravity=data.gravity_m_s2,
+        joint_names=tuple(j.name for j in joints),
+        dh_d=col("d_mm", 1e-3),
+        dh_a=col("a_mm", 1e-3),
+        dh_alpha=deg(col("alpha_deg")),
+        dh_theta_offset=deg(col("theta_offset_deg")),
+        q_lower=deg(col("lower_deg")),
+        q_upper=deg(col("upper_deg")),
+        v_max=deg(col("max_speed_deg_s")),
+        torque_max=np.array([j.torque_max_Nm for j in joints[:n]]),
+        torque_min=np.array([j.torque_min_Nm for j in joints[:n]]),
+        speed_cap=data.planning_limits.speed_cap_rad_s,
+        accel_bound=np.array(data.planning_limits.accel_bound_rad_s2),
+        links=tuple(_inertial(link) for link in data.links),
+        wrist_links=tuple(_inertial(link) for link in data.wrist_placeholders),
+        wrist_effort=np.array([w.effort_Nm for w in data.wrist_placeholders]),
+        friction=Friction(
+            Fs=np.array([f.Fs_Nm for f in fr.joints]),
+            Fc=np.array([f.Fc_Nm for f in fr.joints]),
+            Fv=np.array([f.Fv_Nm_s_rad for f in fr.joints]),
+            ws=np.array([f.ws_rad_s for f in fr.joints]),
+            smoothing=fr.smoothing_rad_s,
+            penalty_speed=fr.low_velocity_penalty.speed_rad_s,
+            penalty_torque=np.array(fr.low_velocity_penalty.torque_Nm)),
+        payload_mass=data.payload.mass_kg,
+        payload_com=np.array(data.payload.com_mm) * 1e-3,
+        plinth_height=data.plinth.height_mm * 1e-3,
+        plinth_width=data.plinth.width_mm * 1e-3,
+        plinth_front_clearance=data.plinth.front_clearance_mm * 1e-3,
+        link_radius=np.array(data.visual.link_radius_mm) * 1e-3,
+    )

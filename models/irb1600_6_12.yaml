@@ -1,0 +1,129 @@
+# ABB IRB 1600-6/1.2 -- robot data (../shared/SPEC.md sections 2.1-2.4).
+#
+# Every number is kept in the unit the source gives it in; the unit is part of
+# each field's name. irb_drake/robot_data.py converts to SI once, on loading.
+# Regenerate the URDFs after any change: python scripts/make_urdf.py
+
+name: irb1600_6_12
+gravity_m_s2: 9.81
+
+# SPEC 2.1, classic DH (3.1): A_i = Rot_z(theta_i) Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i),
+# theta_i = q_i + theta_offset_deg.  SPEC 2.2: joint range, datasheet speed and the
+# torque bounds (5.1)-(5.2).  The wrist axes 4-6 have no torque data ("--" in SPEC
+# 2.2); their torque fields are null and their URDF effort comes from wrist_placeholders.
+joints:
+  - {name: joint_1, theta_offset_deg: 0.0, d_mm: 486.5, a_mm: 150.0, alpha_deg: -90.0,
+     lower_deg: -180.0, upper_deg: 180.0, max_speed_deg_s: 150.0,
+     torque_max_Nm: 533.2552, torque_min_Nm: -526.0914}
+  - {name: joint_2, theta_offset_deg: -90.0, d_mm: 0.0, a_mm: 475.0, alpha_deg: 0.0,
+     lower_deg: -63.0, upper_deg: 136.0, max_speed_deg_s: 160.0,
+     torque_max_Nm: 1128.6251, torque_min_Nm: -1112.8514}
+  - {name: joint_3, theta_offset_deg: 0.0, d_mm: 0.0, a_mm: 0.0, alpha_deg: -90.0,
+     lower_deg: -235.0, upper_deg: 55.0, max_speed_deg_s: 170.0,
+     torque_max_Nm: 287.2087, torque_min_Nm: -297.8804}
+  - {name: joint_4, theta_offset_deg: 0.0, d_mm: 600.0, a_mm: 0.0, alpha_deg: 90.0,
+     lower_deg: -200.0, upper_deg: 200.0, max_speed_deg_s: 320.0,
+     torque_max_Nm: null, torque_min_Nm: null}
+  - {name: joint_5, theta_offset_deg: 180.0, d_mm: 0.0, a_mm: 0.0, alpha_deg: 90.0,
+     lower_deg: -115.0, upper_deg: 115.0, max_speed_deg_s: 400.0,
+     torque_max_Nm: null, torque_min_Nm: null}
+  - {name: joint_6, theta_offset_deg: 0.0, d_mm: 65.0, a_mm: 0.0, alpha_deg: 0.0,
+     lower_deg: -400.0, upper_deg: 400.0, max_speed_deg_s: 480.0,
+     torque_max_Nm: null, torque_min_Nm: null}
+
+# SPEC 2.2: the planner's own, stricter limits for the three positioning joints.
+planning_limits:
+  speed_cap_rad_s: 1.0                      # friction was identified only up to here
+  accel_bound_rad_s2: [0.25, 0.10, 0.25]    # smoothing bounds (5.7)-(5.9)
+
+# SPEC 2.3, Table 3.4 and (3.54)-(3.56): links 1-3 with the wrist locked at q4..q6 = 0
+# (the wrist's mass is contained in link 3).
+# READING ADOPTED (SPEC 2.3; the source does not state it):
+#   com_mm       vector FROM JOINT i (the origin of DH frame i-1) to the c.o.m.,
+#                expressed in the axes of DH frame i;
+#   inertia      about the c.o.m., in the axes of DH frame i, in the unit of
+#                inertia_unit: I1 and I3 in kg mm^2, I2 in g mm^2.
+links:
+  - name: link_1
+    mass_g: 104393.43
+    com_mm: [51.98, -343.26, -11.92]
+    inertia_unit: kg_mm2
+    inertia:
+      - [1077815.9, 1939.4, 24207.0]
+      - [1939.4, 1010823.7, -13131.7]
+      - [24207.0, -13131.7, 225407.6]
+  - name: link_2
+    mass_g: 20452.12
+    com_mm: [201.93, -0.15, -182.8]
+    inertia_unit: g_mm2
+    inertia:
+      - [688775700.03, -2153419.93, -83961.29]
+      - [-2153419.93, 52950112.68, -48598599.09]
+      - [-83961.29, -48598599.09, 703024768.84]
+  - name: link_3
+    mass_g: 50588.7
+    com_mm: [-11.12, 15.28, 96.81]
+    inertia_unit: kg_mm2
+    inertia:
+      - [249444.6, 0.0, 0.0]
+      - [0.0, 305986.7, -0.1]
+      - [0.0, -0.1, 88391.5]
+
+# PLACEHOLDERS, not data: links 4-6 of the 6-joint arm are not in the source.
+# Small solid bodies (100 g, 1e-5 kg m^2 = 10 kg mm^2 about each axis) centred on
+# each DH frame's origin, read the same way as the links above, so that the
+# 6-joint model is physically valid and its dynamics stay close to the planning
+# model's.  The effort is the URDF actuator limit only.
+wrist_placeholders:
+  - name: link_4
+    mass_g: 100.0
+    com_mm: [0.0, 0.0, 0.0]
+    inertia_unit: kg_mm2
+    inertia: [[10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]]
+    effort_Nm: 50.0
+  - name: link_5
+    mass_g: 100.0
+    com_mm: [0.0, 0.0, 0.0]
+    inertia_unit: kg_mm2
+    inertia: [[10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]]
+    effort_Nm: 50.0
+  - name: link_6
+    mass_g: 100.0
+    com_mm: [0.0, 0.0, 0.0]
+    inertia_unit: kg_mm2
+    inertia: [[10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]]
+    effort_Nm: 50.0
+
+# SPEC 2.4, per-joint static friction for joints 1-3:
+#   tau_f = (Fc + (Fs - Fc) exp(-(q_dot/ws)^2)) sign(q_dot) + Fv q_dot
+# ASSUMPTIONS: values of a published identification of an ABB IRB 2400, of the same
+# class; replace them with an identification of your own robot.
+friction:
+  joints:
+    - {Fs_Nm: 36.3, Fc_Nm: 24.2, Fv_Nm_s_rad: 11.85, ws_rad_s: 0.0085}
+    - {Fs_Nm: 39.2, Fc_Nm: 31.2, Fv_Nm_s_rad: 8.32, ws_rad_s: 0.0031}
+    - {Fs_Nm: 25.3, Fc_Nm: 16.9, Fv_Nm_s_rad: 9.36, ws_rad_s: 0.0094}
+  # sign(q_dot) -> tanh(q_dot / smoothing_rad_s) wherever a derivative is needed.
+  smoothing_rad_s: 0.001
+  # Low-velocity penalty (thesis 5.1.2), optimisation only: an extra friction torque
+  # penalty_Nm * (1 - (q_dot/penalty_speed)^2)^2 * sign(q_dot) for |q_dot| < penalty_speed,
+  # which makes slow joint motion expensive.  CHOICE of this project: the thesis
+  # shows its "updated" model only as a plot; the shape and size here are ours.
+  low_velocity_penalty:
+    speed_rad_s: 0.1
+    torque_Nm: [24.2, 31.2, 16.9]
+
+# Payload at the TCP (flange), SPEC 2.3: configuration, default none.
+payload:
+  mass_kg: 0.0
+  com_mm: [0.0, 0.0, 0.0]       # from the flange, in the flange frame
+
+# The cell: the robot stands on a plinth (SPEC 3.4), drawn in the URDF as a visual.
+plinth:
+  height_mm: 500.0
+  width_mm: 600.0                # square footprint, centred on joint 1
+  front_clearance_mm: 300.0      # below z = 0 the TCP must be at x >= this (4.32)-(4.33)
+
+# Visual geometry only (cylinders drawn along each link); no effect on dynamics.
+visual:
+  link_radius_mm: [110.0, 70.0, 60.0, 45.0, 40.0, 35.0]

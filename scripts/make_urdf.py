@@ -1,0 +1,32 @@
+"""Regenerates the URDFs in models/ from the robot data file.
+
+    python scripts/make_urdf.py [--robot models/irb1600_6_12.yaml]
+"""
+
+import argparse
+import sys
+
+from irb_drake.config import ConfigError
+from irb_drake.robot_data import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.urdf import VARIANTS, make_urdf, urdf_path
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default=str(DEFAULT_ROBOT_FILE),
+                        help="robot data file (YAML)")
+    args = parser.parse_args()
+    try:
+        model = load_robot(args.robot)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for variant in VARIANTS:
+        path = urdf_path(variant)
+        path.write_text(make_urdf(model, variant))
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
