@@ -1,0 +1,266 @@
+"""What a plan reports: result.yaml, trajectory.csv and plots, written atomically.
+
+Units at this edge: angles of the placement in degrees, lengths in m,
+energies in J, times in s; the trajectory table is SI (rad, rad/s, N m, W).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import platform
+import shutil
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+from irb_drake.constraints import UNITS, constraint_bounds  # noqa: E402
+from irb_drake.energy import power  # noqa: E402
+from irb_drake.kinematics import dh_frames  # noqa: E402
+from irb_drake.planner import LocalResult, Plan, check_grid_points  # noqa: E402
+
+PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
+
+
+def versions() -> dict:
+    def version(package):
+        try:
+            return importlib.metadata.version(package)
+        except importlib.metadata.PackageNotFoundError:
+            return "unknown"
+    return {"irb_drake": version("irb_drake"), "drake": version("drake"),
+            "numpy": version("numpy"), "python": platform.python_version()}
+
+
+def _local(r: LocalResult) -> dict:
+    return {"index": r.index + 1, "solver": r.solver, "status": r.status,
+            "success": bool(r.success), "iterations": r.iterations,
+            "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
+            "cost_J": _f(r.cost)}
+
+
+def _f(x) -> float:
+    return float(x)
+
+
+def result_dict(plan: Plan) -> dict:
+    """The content of result.yaml (plain types)."""
+    task, p = plan.task, plan.placement
+    s = task.solver
+    return {
+        "task": task.name,
+        "task_file": task.source,
+        "power_model": {"name": task.power.name, "efficiency": _f(task.power.efficiency)},
+        "placement": {"alpha_deg": _f(np.degrees(p.alpha)), "gamma_deg": _f(np.degrees(p.gamma)),
+                      "x_c_m": _f(p.x_c), "y_c_m": _f(p.y_c), "z_c_m": _f(p.z_c)},
+        "free_placement": list(task.free_names),
+        "coefficients": [_f(a) for a in plan.coefficients],
+        "lap_time_s": _f(plan.lap_time),
+        "energy_J": _f(plan.energy),
+        "energy_per_joint_J": [_f(e) for e in plan.energy_per_joint],
+        "energy_penalised_J": _f(plan.energy_penalised),
+        "energy_constant_speed_J": _f(plan.energy_constant_speed),
+        "feasible": bool(plan.feasible),
+        "max_violation": {n: {"value": _f(c.max_violation), "unit": UNITS[n]}
+                          for n, c in plan.checks.items()},
+        "worst_margin": {n: {"value": _f(c.worst_margin), "unit": UNITS[n]}
+                         for n, c in plan.checks.items()},
+        "grids": {"search": s.grid_points, "refinement": s.refine_grid_points,
+                  "check": check_grid_points(task), "report": s.report_grid_points},
+        "solver": {
+            "name": s.name, "seed": s.seed,
+            "best_start": plan.best_start + 1 if plan.best_start >= 0 else None,
+            "starts": [_local(r) for r in plan.starts],
+            "refinement": [_local(r) for r in plan.refinements],
+        },
+        "versions": versions(),
+    }
+
+
+def trajectory_table(plan: Plan) -> tuple[list[str], np.ndarray]:
+    """Header and rows of trajectory.csv (dense grid, SI)."""
+    tr = plan.trajectory
+    n = tr.q.shape[1]
+    header = ["t_s", "theta_rad"]
+    columns = [tr.t[:, None], tr.theta[:, None]]
+    for name, unit, values in (("q", "rad", tr.q), ("q_dot", "rad_s", tr.q_dot),
+                               ("q_ddot", "rad_s2", tr.q_ddot), ("q_dddot", "rad_s3", tr.q_dddot),
+                               ("tau", "Nm", tr.tau), ("power", "W", tr.p_joint)):
+        header += [f"{name}{j + 1}_{unit}" for j in range(n)]
+        columns.append(values)
+    return header, np.hstack(columns)
+
+
+def write_results(plan: Plan, out_dir: Path) -> None:
+    """result.yaml, trajectory.csv and the plots into ``out_dir``, atomically:
+    everything is written into a temporary sibling that then replaces it, so a
+    failure leaves earlier results intact."""
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    try:
+        (tmp / "result.yaml").write_text(yaml.safe_dump(result_dict(plan), sort_keys=False))
+        header, rows = trajectory_table(plan)
+        np.savetxt(tmp / "trajectory.csv", rows, delimiter=",", header=",".join(header),
+                   comments="", fmt="%.9g")
+        write_plots(plan, tmp)
+        replace_directory(tmp, out_dir)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def replace_directory(new: Path, target: Path) -> None:
+    """Moves ``new`` to ``target``, replacing what was there."""
+    old = None
+    if target.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
+        old.rmdir()
+        target.rename(old)
+    new.rename(target)
+    if old is not None:
+        with contextlib.suppress(OSError):
+            shutil.rmtree(old)
+
+
+# -------------------------------------------------------------------- plots
+
+
+def write_plots(plan: Plan, out_dir: Path) -> None:
+    _plot_path(plan, out_dir / PLOTS[0])
+    _plot_joints(plan, out_dir / PLOTS[1])
+    _plot_torque(plan, out_dir / PLOTS[2])
+    _plot_power(plan, out_dir / PLOTS[3])
+
+
+def _plot_path(plan: Plan, filename: Path) -> None:
+    model, tr = plan.task.robot, plan.trajectory
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    loop = np.vstack([tr.tcp, tr.tcp[:1]])
+    ax.plot(*loop.T, color="tab:red", lw=2, label="TCP path")
+    arm = np.array([X[:3, 3] for X in dh_frames(model, tr.q[0])])
+    ax.plot(*arm.T, "-o", color="tab:orange", lw=4, label="arm at theta = 0")
+    h, w = model.plinth_height, model.plinth_width / 2
+    for z in (0.0, -h):   # plinth outline
+        square = np.array([[-w, -w, z], [w, -w, z], [w, w, z], [-w, w, z], [-w, -w, z]])
+        ax.plot(*square.T, color="grey")
+    for x, y in ((-w, -w), (w, -w), (w, w), (-w, w)):
+        ax.plot([x, x], [y, y], [0, -h], color="grey")
+    ax.plot([0, 0], [0, 0], [0, model.dh_d[0]], color="black", lw=2, label="joint 1 axis")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_box_aspect((1, 1, 1))
+    lim = 1.1
+    ax.set_xlim(-0.3, lim)
+    ax.set_ylim(-0.7, 0.7)
+    ax.set_zlim(-h, lim + 0.2)
+    ax.legend(loc="upper left")
+    ax.set_title(f"{plan.task.name}: path, robot base and plinth")
+    fig.savefig(filename, dpi=110)
+    plt.close(fig)
+
+
+def _limit_lines(ax, lower, upper, color):
+    for bound in (lower, upper):
+        if np.isfinite(bound):
+            ax.axhline(bound, color=color, ls="--", lw=0.8)
+
+
+def _plot_joints(plan: Plan, filename: Path) -> None:
+    task, tr = plan.task, plan.trajectory
+    bounds = constraint_bounds(task, 1)
+    n = tr.q.shape[1]
+    rows = (("q [rad]", tr.q, "joint_range"), ("q_dot [rad/s]", tr.q_dot, "joint_speed"),
+            ("q_ddot [rad/s^2]", tr.q_ddot, "joint_acceleration"),
+            ("jerk [rad/s^3]", tr.q_dddot, "joint_jerk"))
+    fig, axes = plt.subplots(len(rows), n, figsize=(12, 10), sharex=True)
+    for r, (label, values, name) in enumerate(rows):
+        for j in range(n):
+            ax = axes[r, j]
+            ax.plot(tr.t, values[:, j], color=f"C{j}")
+            if name in bounds and name != "joint_range":
+                _limit_lines(ax, bounds[name].lower[j], bounds[name].upper[j], "red")
+            if r == 0:
+                ax.set_title(f"joint {j + 1}")
+            if j == 0:
+                ax.set_ylabel(label)
+            if r == len(rows) - 1:
+                ax.set_xlabel("t [s]")
+    fig.suptitle(f"{task.name}: joint motion (dashed: limits)")
+    fig.tight_layout()
+    fig.savefig(filename, dpi=100)
+    plt.close(fig)
+
+
+def _plot_torque(plan: Plan, filename: Path) -> None:
+    model, tr = plan.task.robot, plan.trajectory
+    n = tr.tau.shape[1]
+    fig, axes = plt.subplots(1, n, figsize=(12, 3.5), sharex=True)
+    for j in range(n):
+        axes[j].plot(tr.t, tr.tau[:, j], color=f"C{j}")
+        _limit_lines(axes[j], model.torque_min[j], model.torque_max[j], "red")
+        axes[j].set_title(f"joint {j + 1} torque [N m]")
+        axes[j].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(filename, dpi=100)
+    plt.close(fig)
+
+
+def _plot_power(plan: Plan, filename: Path) -> None:
+    tr = plan.trajectory
+    P, _ = power(tr.p_joint, plan.task.power)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for j in range(tr.p_joint.shape[1]):
+        ax1.plot(tr.t, tr.p_joint[:, j], label=f"tau{j + 1} q_dot{j + 1}")
+    ax1.plot(tr.t, P, color="black", lw=2, label=f"P ({plan.task.power.name})")
+    ax1.set_ylabel("power [W]")
+    ax1.legend(fontsize=8)
+    ax2.plot(tr.t, np.concatenate([[0.0], np.cumsum(P * tr.dt())[:-1]]), color="black")
+    ax2.set_ylabel("cumulative energy [J]")
+    ax2.set_xlabel("t [s]")
+    fig.suptitle(f"{plan.task.name}: power and energy, E = {plan.energy:.2f} J per lap")
+    fig.tight_layout()
+    fig.savefig(filename, dpi=100)
+    plt.close(fig)
+
+
+# ------------------------------------------------------------------ console
+
+
+def progress_line(result: LocalResult, total: int) -> str:
+    """One line per finished start."""
+    energy = f"{result.cost:9.3f} J" if np.isfinite(result.cost) else "      n/a  "
+    return (f"start {result.index + 1:>3}/{total}  energy {energy}  "
+            f"status {result.status}  {result.wall_time:6.2f} s")
+
+
+def summary(plan: Plan) -> str:
+    """The final table of a plan (placement, profile, energies, checks)."""
+    p = plan.placement
+    worst = max(plan.checks.items(), key=lambda kv: kv[1].max_violation)
+    lines = [
+        f"task               {plan.task.name}  ({plan.task.power.name})",
+        f"placement          alpha {np.degrees(p.alpha):7.3f} deg  gamma "
+        f"{np.degrees(p.gamma):7.3f} deg  centre ({p.x_c:.4f}, {p.y_c:.4f}, {p.z_c:.4f}) m",
+        "coefficients       " + ", ".join(f"{a:.5f}" for a in plan.coefficients),
+        f"lap time           {plan.lap_time:.4f} s",
+        f"energy (true)      {plan.energy:.3f} J per lap   per joint "
+        + ", ".join(f"{e:.3f}" for e in plan.energy_per_joint) + " J",
+        f"energy (penalised) {plan.energy_penalised:.3f} J",
+        f"constant speed     {plan.energy_constant_speed:.3f} J at the same placement "
+        f"({100 * (1 - plan.energy / plan.energy_constant_speed):.2f} % saved)",
+        f"dense-grid check   {'feasible' if plan.feasible else 'INFEASIBLE'}; largest "
+        f"violation {worst[1].max_violation:.2e} {UNITS[worst[0]]} ({worst[0]})",
+    ]
+    if plan.starts:
+        ok = sum(r.success for r in plan.starts)
+        lines.append(f"starts             {ok}/{len(plan.starts)} succeeded, best start "
+                     f"{plan.best_start + 1}")
+    return "\n".join(lines)

@@ -1,0 +1,274 @@
+"""A planning task as a YAML file: schema, validation, conversion to SI.
+
+The shipped tasks (irb_drake/tasks/*.yaml) are the reference cases of SPEC
+3.6; ``load_task`` takes a shipped name or a file path. Every field of the
+schema must be present, so that a task file says everything it means.
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.config import Checker, ConfigError, load_typed
+from irb_drake.energy import POWER_MODELS, PowerModel
+from irb_drake.kinematics import BRANCHES
+from irb_drake.paths import PLACEMENT_NAMES
+from irb_drake.robot_data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
+
+TASKS_DIR = Path(__file__).resolve().parent / "tasks"
+DEFAULT_TASK = "circle_r15"
+SOLVERS = ("ipopt", "snopt")
+PATH_KINDS = ("circle",)
+
+# Placement variables in the file: name in the file, SI name, file unit -> SI.
+_PLACEMENT_FIELDS = (("alpha_deg", "alpha", math.pi / 180), ("gamma_deg", "gamma", math.pi / 180),
+                     ("x_c_m", "x_c", 1.0), ("y_c_m", "y_c", 1.0), ("z_c_m", "z_c", 1.0))
+
+
+class TaskError(ConfigError):
+    """A task file is wrong; one line naming the file and the field."""
+
+
+# ---------------------------------------------------------------- file schema
+
+
+@dataclasses.dataclass
+class PathData:
+    kind: str = "circle"
+    radius_m: float = 0.0
+
+
+@dataclasses.dataclass
+class LapTimeData:
+    min_s: float = 0.0
+    max_s: float = 0.0
+
+
+@dataclasses.dataclass
+class PowerData:
+    model: str = "abs_per_joint"
+    regenerative_efficiency: float = 0.0
+    smoothing_W: float = 0.0
+
+
+@dataclasses.dataclass
+class PlacementVariableData:
+    free: bool = False
+    value: float = 0.0
+    lower: float = 0.0
+    upper: float = 0.0
+    start_lower: float = 0.0
+    start_upper: float = 0.0
+
+
+@dataclasses.dataclass
+class PlacementData:
+    alpha_deg: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
+    gamma_deg: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
+    x_c_m: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
+    y_c_m: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
+    z_c_m: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
+
+
+@dataclasses.dataclass
+class LimitsData:
+    min_path_speed_rad_s: float = 0.0
+    jerk_bound_rad_s3: list[float] = dataclasses.field(default_factory=list)
+    reach_min_m: float = 0.0
+    reach_max_m: float = 0.0
+    elbow: str = "elbow_up"
+
+
+@dataclasses.dataclass
+class SolverData:
+    name: str = "ipopt"
+    starts: int = 0
+    seed: int = 0
+    grid_points: int = 0
+    refine_grid_points: int = 0
+    check_factor: int = 0
+    report_grid_points: int = 0
+    max_iterations: int = 0
+    tolerance: float = 0.0
+    lbfgs_history: int = 0
+    back_off_rounds: int = 0
+
+
+@dataclasses.dataclass
+class TaskData:
+    name: str = ""
+    description: str = ""
+    robot_file: str = ""
+    path: PathData = dataclasses.field(default_factory=PathData)
+    lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
+    profile_order: int = 0
+    power: PowerData = dataclasses.field(default_factory=PowerData)
+    placement: PlacementData = dataclasses.field(default_factory=PlacementData)
+    limits: LimitsData = dataclasses.field(default_factory=LimitsData)
+    solver: SolverData = dataclasses.field(default_factory=SolverData)
+
+
+# ------------------------------------------------------------------ SI task
+
+
+@dataclasses.dataclass(frozen=True)
+class PlacementVariable:
+    """One placement variable in SI: fixed at ``value`` or free in [lower, upper]."""
+    name: str
+    file_field: str
+    free: bool
+    value: float
+    lower: float
+    upper: float
+    start_lower: float
+    start_upper: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """A validated task in SI units."""
+    name: str
+    description: str
+    source: str
+    robot: RobotModel
+    radius: float
+    t_min: float
+    t_max: float
+    order: int
+    power: PowerModel
+    power_smoothing: float
+    placement: tuple           # PlacementVariable, in PLACEMENT_NAMES order
+    min_path_speed: float
+    jerk_bound: np.ndarray | None
+    reach_min: float
+    reach_max: float
+    elbow: str
+    solver: SolverData
+
+    @property
+    def free_names(self) -> tuple:
+        return tuple(v.name for v in self.placement if v.free)
+
+
+def task_file(name_or_file: str) -> Path:
+    """The shipped task called ``name_or_file``, or that path."""
+    shipped = TASKS_DIR / f"{name_or_file}.yaml"
+    return shipped if shipped.is_file() else Path(name_or_file)
+
+
+def shipped_tasks() -> list[str]:
+    return sorted(p.stem for p in TASKS_DIR.glob("*.yaml"))
+
+
+def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
+    """Reads and validates a task (a shipped name or a YAML path).
+
+    Raises:
+        TaskError: one line naming the file and the field.
+    """
+    path = task_file(name_or_file)
+    if not path.is_file():
+        raise TaskError(f"{name_or_file}: no such task file, and not a shipped task "
+                        f"({', '.join(shipped_tasks())})")
+    try:
+        data = load_typed(TaskData, path)
+    except ConfigError as e:
+        raise TaskError(str(e)) from None
+    check = _TaskChecker(path)
+    _validate(data, check)
+    robot_file = Path(data.robot_file) if data.robot_file else DEFAULT_ROBOT_FILE
+    if data.robot_file and not robot_file.is_absolute():
+        robot_file = path.parent / robot_file
+    try:
+        robot = load_robot(robot_file)
+    except ConfigError as e:
+        raise TaskError(f"{path}: robot_file: {e}") from None
+    return _to_si(data, path, robot, check)
+
+
+class _TaskChecker(Checker):
+    def fail(self, field, message):
+        raise TaskError(f"{self.filename}: {field}: {message}")
+
+
+def _validate(data: TaskData, check: Checker) -> None:
+    if data.path.kind not in PATH_KINDS:
+        check.fail("path.kind", f"must be one of {PATH_KINDS}, got {data.path.kind!r}")
+    check.positive("path.radius_m", data.path.radius_m)
+    lap = data.lap_time_s
+    check.positive("lap_time_s.min_s", lap.min_s)
+    check.ordered("lap_time_s.min_s", lap.min_s, "lap_time_s.max_s", lap.max_s)
+    limits = data.limits
+    check.positive("limits.min_path_speed_rad_s", limits.min_path_speed_rad_s)
+    slowest = 2 * math.pi / limits.min_path_speed_rad_s
+    if lap.min_s >= slowest:
+        check.fail("lap_time_s", f"window [{lap.min_s}, {lap.max_s}] s is empty: with "
+                   f"theta_dot >= {limits.min_path_speed_rad_s} rad/s a lap takes "
+                   f"less than {slowest:.2f} s")
+    if data.profile_order < 1:
+        check.fail("profile_order", f"must be >= 1, got {data.profile_order}")
+    if data.power.model not in POWER_MODELS:
+        check.fail("power.model", f"must be one of {POWER_MODELS}, got {data.power.model!r}")
+    check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
+    check.positive("power.smoothing_W", data.power.smoothing_W)
+    for file_field, _, _ in _PLACEMENT_FIELDS:
+        v = getattr(data.placement, file_field)
+        f = f"placement.{file_field}"
+        for name in ("value", "lower", "upper", "start_lower", "start_upper"):
+            check.finite(f"{f}.{name}", getattr(v, name))
+        check.ordered(f"{f}.lower", v.lower, f"{f}.upper", v.upper)
+        if v.free:
+            check.ordered(f"{f}.start_lower", v.start_lower, f"{f}.start_upper", v.start_upper)
+            check.within(f"{f}.start_lower", v.start_lower, v.lower, v.upper)
+            check.within(f"{f}.start_upper", v.start_upper, v.lower, v.upper)
+        else:
+            check.within(f"{f}.value", v.value, v.lower, v.upper)
+    check.finite("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3)
+    if limits.jerk_bound_rad_s3:
+        check.length("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3, 3)
+        for i, j in enumerate(limits.jerk_bound_rad_s3):
+            check.positive(f"limits.jerk_bound_rad_s3[{i}]", j)
+    check.non_negative("limits.reach_min_m", limits.reach_min_m)
+    check.ordered("limits.reach_min_m", limits.reach_min_m, "limits.reach_max_m",
+                  limits.reach_max_m)
+    if limits.elbow not in BRANCHES:
+        check.fail("limits.elbow", f"must be one of {BRANCHES}, got {limits.elbow!r}")
+    s = data.solver
+    if s.name not in SOLVERS:
+        check.fail("solver.name", f"must be one of {SOLVERS}, got {s.name!r}")
+    for name, low in (("starts", 1), ("grid_points", 8), ("refine_grid_points", 8),
+                      ("check_factor", 1), ("report_grid_points", 8),
+                      ("max_iterations", 1), ("lbfgs_history", 1), ("back_off_rounds", 0)):
+        if getattr(s, name) < low:
+            check.fail(f"solver.{name}", f"must be >= {low}, got {getattr(s, name)}")
+    check.positive("solver.tolerance", s.tolerance)
+
+
+def _to_si(data: TaskData, path: Path, robot: RobotModel, check: Checker) -> Task:
+    placement = []
+    for (file_field, name, scale), expected in zip(_PLACEMENT_FIELDS, PLACEMENT_NAMES):
+        assert name == expected
+        v = getattr(data.placement, file_field)
+        placement.append(PlacementVariable(
+            name=name, file_field=f"placement.{file_field}", free=v.free,
+            value=v.value * scale, lower=v.lower * scale, upper=v.upper * scale,
+            start_lower=v.start_lower * scale, start_upper=v.start_upper * scale))
+    jerk = data.limits.jerk_bound_rad_s3
+    return Task(
+        name=data.name, description=data.description, source=str(path), robot=robot,
+        radius=data.path.radius_m, t_min=data.lap_time_s.min_s, t_max=data.lap_time_s.max_s,
+        order=data.profile_order,
+        power=PowerModel(data.power.model, data.power.regenerative_efficiency),
+        power_smoothing=data.power.smoothing_W, placement=tuple(placement),
+        min_path_speed=data.limits.min_path_speed_rad_s,
+        jerk_bound=np.array(jerk) if jerk else None,
+        reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
+        elbow=data.limits.elbow, solver=data.solver)
+
+
+def with_overrides(task: Task, **solver_fields) -> Task:
+    """The task with some solver fields replaced (command-line options)."""
+    changes = {k: v for k, v in solver_fields.items() if v is not None}
+    return dataclasses.replace(task, solver=dataclasses.replace(task.solver, **changes))
