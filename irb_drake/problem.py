@@ -112,10 +112,14 @@ class Problem:
         if key == self._stage_key:
             return self._stage
         k = len(p_free)
-        seeds = [AutoDiffXd(float(x), np.eye(k)[i]) for i, x in enumerate(p_free)]
-        z_ad = np.concatenate([np.zeros(self.n_a), np.zeros(k)]).astype(object)
-        z_ad[self.n_a:] = seeds
-        placement = self.placement(z_ad) if k else self.placement(np.zeros(self.n_a))
+        placement = self.placement(np.concatenate([np.zeros(self.n_a), p_free]))
+        if k:
+            # Every placement value becomes AutoDiffXd (fixed ones with zero
+            # derivatives), so that all path arithmetic is in one scalar type.
+            seeds = {v.name: np.eye(k)[i] for i, v in enumerate(self.free)}
+            placement = Placement(**{
+                name: AutoDiffXd(float(value), seeds.get(name, np.zeros(k)))
+                for name, value in dataclasses.asdict(placement).items()})
         tcp = self.path.tcp(self.theta, placement)
         jp = joint_path(self.task.robot, tcp, self.task.elbow)
         coefficients = self.dynamics.path_coefficients(jp.q, jp.dq, jp.ddq)

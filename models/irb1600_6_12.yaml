@@ -106,12 +106,15 @@ friction:
   # sign(q_dot) -> tanh(q_dot / smoothing_rad_s) wherever a derivative is needed.
   smoothing_rad_s: 0.001
   # Low-velocity penalty (thesis 5.1.2), optimisation only: an extra friction torque
-  # penalty_Nm * (1 - (q_dot/penalty_speed)^2)^2 * sign(q_dot) for |q_dot| < penalty_speed,
+  # torque_Nm * (1 - (q_dot/speed_rad_s)^2)^2 * sign(q_dot) for |q_dot| < speed_rad_s,
   # which makes slow joint motion expensive.  CHOICE of this project: the thesis
   # shows its "updated" model only as a plot; the shape and size here are ours.
+  # Size: 30 % of Fc. Measured on circle_r15 (4 starts): the penalised optimum then
+  # costs 52.21 J true energy against 52.19 J for the unpenalised one; with the
+  # full Fc the penalty dominated and the plan cost 52.41 J.
   low_velocity_penalty:
     speed_rad_s: 0.1
-    torque_Nm: [24.2, 31.2, 16.9]
+    torque_Nm: [7.26, 9.36, 5.07]
 
 # Payload at the TCP (flange), SPEC 2.3: configuration, default none.
 payload:

@@ -25,3 +25,15 @@ def arm_robot(model):
 @pytest.fixture(scope="session")
 def dynamics(planning_robot):
     return Dynamics(planning_robot)
+
+
+@pytest.fixture(scope="session")
+def task():
+    from irb_drake.task import load_task
+    return load_task("circle_r15")
+
+
+# A placement and constant-speed lap that satisfy every circle_r15 constraint
+# (checked in test_problem.py); the constraint tests violate it on purpose.
+REFERENCE_PLACEMENT = dict(alpha=0.65, x_c=0.65, z_c=0.42)
+REFERENCE_LAP_TIME = 9.5

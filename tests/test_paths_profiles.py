@@ -1,0 +1,85 @@
+"""Paths and profiles: exact derivatives against finite differences; lap time."""
+
+import numpy as np
+import pytest
+
+from irb_drake.kinematics import tcp_position
+from irb_drake.paths import Circle, Placement, joint_path
+from irb_drake.profiles import ProfileBasis, lap_time, periodic_grid, sample
+
+PLACEMENTS = [Placement(alpha=0.4, x_c=0.8, z_c=0.3),
+              Placement(alpha=1.1, gamma=0.3, x_c=0.7, y_c=-0.1, z_c=0.1)]
+
+
+@pytest.mark.parametrize("placement", PLACEMENTS)
+def test_joint_path_derivatives_equal_finite_differences(model, placement):
+    circle = Circle(0.15)
+    theta = np.linspace(0.0, 2 * np.pi, 13)
+    h = 1e-5
+
+    def path(t):
+        return joint_path(model, circle.tcp(t, placement))
+
+    centre, ahead, behind = path(theta), path(theta + h), path(theta - h)
+    for lower, higher in (("q", "dq"), ("dq", "ddq"), ("ddq", "dddq")):
+        fd = (getattr(ahead, lower) - getattr(behind, lower)) / (2 * h)
+        assert getattr(centre, higher) == pytest.approx(fd, abs=1e-7)
+
+
+@pytest.mark.parametrize("placement", PLACEMENTS)
+def test_circle_geometry(model, placement):
+    circle = Circle(0.15)
+    theta = periodic_grid(24)
+    tcp = circle.tcp(theta, placement)
+    centre = np.array([placement.x_c, placement.y_c, placement.z_c])
+    assert np.linalg.norm(tcp.p - centre, axis=1) == pytest.approx(np.full(24, 0.15))
+    # (4.1)-(4.4) written out for gamma = 0.
+    if placement.gamma == 0:
+        a = placement.alpha
+        expected = np.stack([placement.x_c + 0.15 * np.cos(theta) * np.cos(a),
+                             placement.y_c + 0.15 * np.sin(theta),
+                             placement.z_c + 0.15 * np.cos(theta) * np.sin(a)], axis=1)
+        assert tcp.p == pytest.approx(expected)
+    # The joint path puts the TCP on the path; the projection recovers theta.
+    jp = joint_path(model, tcp)
+    for q, p, t in zip(jp.q, tcp.p, theta):
+        assert tcp_position(model, q) == pytest.approx(p, abs=1e-12)
+        assert circle.project(p, placement) == pytest.approx(t, abs=1e-12)
+
+
+def test_profile_derivatives_equal_finite_differences():
+    rng = np.random.default_rng(0)
+    a = np.concatenate([[1.4], rng.uniform(-0.1, 0.1, 4)])
+    theta = np.linspace(0, 2 * np.pi, 17)
+    h = 1e-5
+
+    def at(t):
+        return sample(ProfileBasis.on(t, len(a)), a)
+
+    s, ahead, behind = at(theta), at(theta + h), at(theta - h)
+    assert s.dh == pytest.approx((ahead.h - behind.h) / (2 * h), abs=1e-8)
+    assert s.ddh == pytest.approx((ahead.dh - behind.dh) / (2 * h), abs=1e-8)
+    # theta_ddot = d theta_dot / dt = h' h; theta_dddot = d theta_ddot / dt.
+    assert s.theta_ddot == pytest.approx(s.dh * s.h)
+    fd = (ahead.theta_ddot - behind.theta_ddot) / (2 * h) * s.h
+    assert s.theta_dddot == pytest.approx(fd, abs=1e-8)
+
+
+def test_lap_time_against_independent_quadrature():
+    # Closed form: integral_0^{2pi} d theta / (A + B cos theta) = 2 pi / sqrt(A^2 - B^2).
+    A, B = 0.6, 0.2
+    assert lap_time(np.array([2 * A, B, 0.0, 0.0, 0.0])) == pytest.approx(
+        2 * np.pi / np.sqrt(A * A - B * B), rel=1e-12)
+    # A general profile against Gauss-Legendre quadrature on [0, 2 pi].
+    a = np.array([1.3, -0.1, 0.15, 0.05, -0.02])
+    x, w = np.polynomial.legendre.leggauss(400)
+    theta = np.pi * (x + 1)
+    h = a[0] / 2 + sum(a[i] * np.cos(i * theta) for i in range(1, 5))
+    assert lap_time(a) == pytest.approx(np.pi * np.sum(w / h), rel=1e-12)
+    # ... and not the crude 2 pi / (a0 / 2).
+    assert abs(lap_time(a) - 4 * np.pi / a[0]) > 1e-3
+
+
+def test_lap_time_rejects_stopping_profile():
+    with pytest.raises(ValueError, match="stops or reverses"):
+        lap_time(np.array([0.2, 0.3]))

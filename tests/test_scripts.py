@@ -1,0 +1,131 @@
+"""The command-line entry points: outputs, exit codes, bad input."""
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from irb_drake.task import TASKS_DIR
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run(script, *args, cwd=None):
+    return subprocess.run([sys.executable, str(ROOT / "scripts" / script), *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def _task_file(tmp_path, mutate, name="task.yaml"):
+    raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
+    mutate(raw)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def _small(raw):
+    raw["solver"].update(starts=2, grid_points=20, refine_grid_points=30,
+                         report_grid_points=601)
+
+
+@pytest.fixture(scope="module")
+def optimised(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("opt")
+    task = _task_file(tmp, _small)
+    out = tmp / "results" / "small"
+    done = run("optimize.py", "--task", task, "--out", out, "--jobs", 2)
+    return done, out, task
+
+
+def test_optimize_writes_consistent_results(optimised):
+    done, out, _ = optimised
+    assert done.returncode == 0, done.stderr
+    assert "start   1/2" in done.stdout and "start   2/2" in done.stdout
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["result.yaml", "trajectory.csv", "path_3d.png", "joints.png", "torque.png", "power.png"])
+    result = yaml.safe_load((out / "result.yaml").read_text())
+    assert result["feasible"] is True
+    assert result["power_model"]["name"] == "abs_per_joint"
+    assert len(result["solver"]["starts"]) == 2
+    # The energy of result.yaml (report grid) against the table (check grid):
+    # integral of sum |tau_j q_dot_j| dt from trajectory.csv, t periodic.
+    with open(out / "trajectory.csv") as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["t_s"]) for r in rows] + [result["lap_time_s"]])
+    P = np.array([sum(abs(float(r[f"power{j}_W"])) for j in (1, 2, 3)) for r in rows])
+    P = np.append(P, P[0])
+    energy = np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t))
+    assert energy == pytest.approx(result["energy_J"], rel=2e-3)
+    assert sum(result["energy_per_joint_J"]) == pytest.approx(result["energy_J"], rel=1e-9)
+
+
+def _evaluate_args(result):
+    p = result["placement"]
+    return ["--alpha-deg", p["alpha_deg"], "--x-c", p["x_c_m"], "--z-c", p["z_c_m"],
+            "--coefficients", ",".join(repr(a) for a in result["coefficients"])]
+
+
+def test_evaluate_exit_codes(optimised):
+    _, out, task = optimised
+    result = yaml.safe_load((out / "result.yaml").read_text())
+    ok = run("evaluate.py", "--task", task, *_evaluate_args(result))
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    energy = float(ok.stdout.split("energy (true)")[1].split()[0])
+    assert energy == pytest.approx(result["energy_J"], rel=1e-3)
+    # Twice as fast: the lap time window is missed.
+    fast = dict(result, coefficients=[2 * a for a in result["coefficients"]])
+    slow = run("evaluate.py", "--task", task, *_evaluate_args(fast))
+    assert slow.returncode == 1 and "lap_time" in slow.stdout and "VIOLATED" in slow.stdout
+    far = dict(result, placement=dict(result["placement"], x_c_m=2.0))
+    unreachable = run("evaluate.py", "--task", task, *_evaluate_args(far))
+    assert unreachable.returncode == 2
+    assert "out of reach" in unreachable.stderr and "Traceback" not in unreachable.stderr
+
+
+def _set(path, value):
+    def mutate(raw):
+        node = raw
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+    return mutate
+
+
+BAD_TASKS = {
+    "unknown key": (_set(["solver", "speedup"], 2), "solver.speedup"),
+    "wrong type": (_set(["lap_time_s", "max_s"], "ten"), "lap_time_s.max_s"),
+    "radius not positive": (_set(["path", "radius_m"], 0.0), "path.radius_m"),
+    "t_min above t_max": (_set(["lap_time_s", "min_s"], 11.0), "lap_time_s.min_s"),
+    "fixed placement out of reach": (
+        lambda raw: raw["placement"]["x_c_m"].update(free=False, value=1.45), "placement.x_c_m"),
+    "NaN": (_set(["placement", "alpha_deg", "upper"], float("nan")),
+            "placement.alpha_deg.upper"),
+    "empty window": (lambda raw: raw.update(lap_time_s={"min_s": 70.0, "max_s": 80.0}),
+                     "lap_time_s"),
+    "unknown solver": (_set(["solver", "name"], "fmincon"), "solver.name"),
+    "start box outside bounds": (_set(["placement", "z_c_m", "start_upper"], 2.0),
+                                 "placement.z_c_m.start_upper"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_TASKS) + ["missing file"])
+def test_bad_task_exits_2_naming_the_field_and_leaves_results(tmp_path, case):
+    results = tmp_path / "results" / "circle"
+    results.mkdir(parents=True)
+    (results / "result.yaml").write_text("earlier: result\n")
+    if case == "missing file":
+        task, field = tmp_path / "absent.yaml", "absent.yaml"
+    else:
+        mutate, field = BAD_TASKS[case]
+        task = _task_file(tmp_path, mutate)
+    done = run("optimize.py", "--task", task, "--out", results, "--starts", 1)
+    assert done.returncode == 2, done.stdout + done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and field in lines[0]
+    assert [p.name for p in (tmp_path / "results").iterdir()] == ["circle"]
+    assert [p.name for p in results.iterdir()] == ["result.yaml"]
+    assert (results / "result.yaml").read_text() == "earlier: result\n"
