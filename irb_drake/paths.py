@@ -86,14 +86,15 @@ class Circle:
         """P(theta) and its first three derivatives [m]."""
         R = self.rotation(placement)
         centre = np.array([placement.x_c, placement.y_c, placement.z_c])
+        c, s = np.cos(theta), np.sin(theta)
+        # d^k/dtheta^k of r (cos, sin) in the plane axes R[:, 0], R[:, 1].
+        ex, ey = self.radius * R[:, 0], self.radius * R[:, 1]
 
-        def local(k):  # d^k/dtheta^k of [cos, sin, 0]
-            shift = theta + k * np.pi / 2
-            return np.stack([np.cos(shift), np.sin(shift), np.zeros_like(theta)], axis=1)
+        def along(u, w):
+            return np.outer(u, ex) + np.outer(w, ey)
 
-        p = centre[None, :] + self.radius * local(0) @ R.T
-        dp, ddp, dddp = (self.radius * local(k) @ R.T for k in (1, 2, 3))
-        return TcpPath(p=p, dp=dp, ddp=ddp, dddp=dddp)
+        return TcpPath(p=centre[None, :] + along(c, s), dp=along(-s, c),
+                       ddp=along(-c, -s), dddp=along(s, -c))
 
     def project(self, point: np.ndarray, placement: Placement) -> float:
         """The theta in [0, 2 pi) of the path point closest to ``point`` [m]."""

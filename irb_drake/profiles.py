@@ -58,6 +58,14 @@ class ProfileSample:
         return self.ddh * self.h ** 2 + self.dh ** 2 * self.h
 
 
+def profile_at(a: np.ndarray, theta: float) -> tuple[float, float, float]:
+    """h, h', h'' at one theta (the controller's per-sample evaluation)."""
+    i = np.arange(len(a))
+    c, s = np.cos(i * theta), np.sin(i * theta)
+    h = 0.5 * a[0] + a[1:] @ c[1:]
+    return float(h), float(-(i * a) @ s), float(-(i ** 2 * a) @ c)
+
+
 def sample(basis: ProfileBasis, a: np.ndarray) -> ProfileSample:
     """The profile of coefficients ``a`` on the basis's grid."""
     a = np.asarray(a, float)

@@ -83,3 +83,12 @@ def test_lap_time_against_independent_quadrature():
 def test_lap_time_rejects_stopping_profile():
     with pytest.raises(ValueError, match="stops or reverses"):
         lap_time(np.array([0.2, 0.3]))
+
+
+def test_profile_at_equals_grid_sample():
+    a = np.array([1.3, -0.1, 0.15, 0.05, -0.02])
+    from irb_drake.profiles import profile_at
+    theta = np.array([0.0, 0.7, 2.9, 5.5])
+    s = sample(ProfileBasis.on(theta, len(a)), a)
+    for k, t in enumerate(theta):
+        assert profile_at(a, t) == pytest.approx((s.h[k], s.dh[k], s.ddh[k]), rel=1e-12)

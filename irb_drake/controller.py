@@ -1,0 +1,152 @@
+"""The path-parameterised inverse-dynamics controller (SPEC 4.1, (3.61)-(3.66), (5.10)).
+
+Two Drake systems:
+
+* :class:`ProfileReference` -- the path-parameterised timing of a velocity
+  profile: from the measured TCP it estimates theta (the path's own
+  projection, so any path works) and predicts theta over the controller's
+  input-output delay by the Taylor series of theta_dot = h(theta), using the
+  exact theta_ddot = h' h and theta_dddot = h'' h^2 + h'^2 h (4.17)-(4.18);
+  the neglected fourth-order term is below 1e-8 rad over 12 ms.
+* :class:`PathController` -- every sample it computes, for the time its
+  torque will act (now + delay),
+
+      tau = M(q) [a - Kp y - Kd w] + C(q, q_dot) q_dot + G(q) + tau_f(q_dot)
+
+  with q_ref = phi(theta), y = q - q_ref, w = q_dot - phi'(theta) theta_dot,
+  a = phi'' theta_dot^2 + phi' theta_ddot, for the reference (theta,
+  theta_dot, theta_ddot) at its input, and holds it for ``delay_samples``
+  samples in its discrete state (a FIFO) before it reaches the output.
+
+CHOICE (the SPEC writes y with the measured q): the measured state is first
+predicted over the same delay, q + q_dot d + a d^2 / 2 and q_dot + a d, so that
+y and w compare state and reference at the same instant. With the measured q
+the feedback would see a permanent lag of q_dot d and drive the arm faster
+than the profile, by about Kp d / Kd (12 % with the default gains).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from irb_drake.dynamics import Dynamics
+from irb_drake.execution_config import ExecutionData
+from irb_drake.kinematics import tcp_position
+from irb_drake.paths import Placement, joint_path
+from irb_drake.profiles import profile_at
+
+REFERENCE_SIZE = 3  # theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]
+
+
+class PathPoint:
+    """phi, phi', phi'' of a path at one theta (any path with ``tcp``)."""
+
+    def __init__(self, dynamics: Dynamics, path, placement: Placement, branch: str):
+        self._model = dynamics.robot.model
+        self.path = path
+        self.placement = placement
+        self.branch = branch
+
+    def at(self, theta: float):
+        jp = joint_path(self._model, self.path.tcp(np.array([theta]), self.placement),
+                        self.branch)
+        return jp.q[0], jp.dq[0], jp.ddq[0]
+
+
+class ProfileReference(LeafSystem):
+    """Reference (theta, theta_dot, theta_ddot) at now + ``lead`` [s] for the
+    Fourier profile ``a`` along ``path``, from the measured plant state."""
+
+    def __init__(self, model, path, placement: Placement, a: np.ndarray, lead: float):
+        super().__init__()
+        self._model = model
+        self._path = path
+        self._placement = placement
+        self._a = np.asarray(a, float)
+        self._lead = lead
+        n = model.num_positioning_joints
+        self._n = n
+        self.DeclareVectorInputPort("state", 2 * n)
+        self.DeclareVectorOutputPort("reference", REFERENCE_SIZE, self._calc_reference)
+
+    def profile_at(self, theta: float):
+        """h, h', h'' at theta."""
+        return profile_at(self._a, theta)
+
+    def estimate(self, q: np.ndarray) -> float:
+        """theta of the path point closest to the TCP at joints q."""
+        return self._path.project(tcp_position(self._model, q), self._placement)
+
+    def predict(self, theta: float) -> np.ndarray:
+        """(theta, theta_dot, theta_ddot) ``lead`` seconds after ``theta``."""
+        d = self._lead
+        h, h1, h2 = self.profile_at(theta)
+        ahead = theta + h * d + 0.5 * h1 * h * d ** 2 + (h2 * h ** 2 + h1 ** 2 * h) * d ** 3 / 6
+        h, h1, _ = self.profile_at(ahead)
+        return np.array([ahead, h, h1 * h])
+
+    def _calc_reference(self, context, output: BasicVector) -> None:
+        q = self.get_input_port(0).Eval(context)[:self._n]
+        output.SetFromVector(self.predict(self.estimate(q)))
+
+
+class PathController(LeafSystem):
+    """The SPEC 4.1 inverse-dynamics controller with its output delay.
+
+    Ports: input ``state`` (q, q_dot of the plant), input ``reference``
+    (theta, theta_dot, theta_ddot at the time the torque acts); output
+    ``torque`` [N m], the command computed ``delay_samples`` samples ago.
+    """
+
+    def __init__(self, dynamics: Dynamics, point: PathPoint, settings: ExecutionData):
+        """``dynamics`` is the controller's model; its friction is used in
+        the smooth variant (execution_config.execution_friction)."""
+        super().__init__()
+        c = settings.controller
+        self._dynamics = dynamics
+        self._point = point
+        self._kp, self._kd = settings.kp, settings.kd
+        self._delay = settings.delay
+        self._friction_on_reference = c.friction_velocity == "reference"
+        self._slots = c.delay_samples + 1   # [computed now, ..., applied now]
+        n = dynamics.n
+        self._n = n
+        self.period = c.period_s
+        self.DeclareVectorInputPort("state", 2 * n)
+        self.DeclareVectorInputPort("reference", REFERENCE_SIZE)
+        self._fifo = self.DeclareDiscreteState(self._slots * n)
+        self.DeclarePeriodicDiscreteUpdateEvent(c.period_s, 0.0, self._update)
+        self.DeclareVectorOutputPort("torque", n, self._calc_torque,
+                                     prerequisites_of_calc={self.xd_ticket()})
+
+    def command(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """tau [N m] for measured state x and the reference at now + delay."""
+        n, d = self._n, self._delay
+        theta, theta_dot, theta_ddot = reference
+        q_ref, dq, ddq = self._point.at(theta)
+        v_ref = dq * theta_dot
+        a_ref = ddq * theta_dot ** 2 + dq * theta_ddot
+        q = x[:n] + x[n:] * d + 0.5 * a_ref * d ** 2     # predicted over the delay
+        v = x[n:] + a_ref * d
+        y = q - q_ref
+        w = v - v_ref
+        vdot = a_ref - self._kp * y - self._kd * w
+        v_friction = v_ref if self._friction_on_reference else v
+        return (self._dynamics.inverse_dynamics(q, v, vdot, friction=None)
+                + self._dynamics.friction_torque(v_friction, "smooth"))
+
+    def fill(self, context, torque: np.ndarray) -> None:
+        """Sets every FIFO slot to ``torque`` (the start of a motion)."""
+        context.SetDiscreteState(self._fifo, np.tile(torque, self._slots))
+
+    def _update(self, context, discrete_state) -> None:
+        x = self.get_input_port(0).Eval(context)
+        reference = self.get_input_port(1).Eval(context)
+        fifo = context.get_discrete_state(self._fifo).get_value()
+        shifted = np.concatenate([self.command(x, reference), fifo[:-self._n]])
+        discrete_state.set_value(self._fifo, shifted)
+
+    def _calc_torque(self, context, output: BasicVector) -> None:
+        fifo = context.get_discrete_state(self._fifo).get_value()
+        output.SetFromVector(fifo[-self._n:])

@@ -1,0 +1,147 @@
+"""Execution settings (irb_drake/settings/execution.yaml): schema and loading.
+
+Controller gains, period and delay; the plant's model error; the ABB
+baseline; the simulation; the RAPID export; the report's yearly figures.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.config import Checker, ConfigError, load_typed
+from irb_drake.robot_data import Friction
+
+DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "settings" / "execution.yaml"
+FRICTION_VELOCITIES = ("measured", "reference")
+
+
+@dataclasses.dataclass
+class ControllerData:
+    period_s: float = 0.0
+    delay_samples: int = 0
+    kp_1_s2: list[float] = dataclasses.field(default_factory=list)
+    kd_1_s: list[float] = dataclasses.field(default_factory=list)
+    friction_velocity: str = "measured"
+
+
+@dataclasses.dataclass
+class PlantData:
+    mass_scale: float = 1.0
+    friction_scale: float = 1.0
+
+
+@dataclasses.dataclass
+class BaselineData:
+    lap_time_s: float = 0.0
+    ramps: bool = False
+    ramp_time_s: float = 0.0
+
+
+@dataclasses.dataclass
+class SimulationData:
+    stiction_velocity_rad_s: float = 0.0
+    accuracy: float = 0.0
+    max_step_s: float = 0.0
+    log_period_s: float = 0.0
+
+
+@dataclasses.dataclass
+class RapidData:
+    speed: str = ""
+    zone: str = ""
+    tool: str = ""
+    segment_time_s: float = 0.0
+
+
+@dataclasses.dataclass
+class EconomicsData:
+    reference_kwh_per_day: float = 0.0
+    price_nok_per_kwh: float = 0.0
+    reference_co2_t_per_year: float = 0.0
+
+
+@dataclasses.dataclass
+class ExecutionData:
+    controller: ControllerData = dataclasses.field(default_factory=ControllerData)
+    plant: PlantData = dataclasses.field(default_factory=PlantData)
+    baseline: BaselineData = dataclasses.field(default_factory=BaselineData)
+    simulation: SimulationData = dataclasses.field(default_factory=SimulationData)
+    rapid: RapidData = dataclasses.field(default_factory=RapidData)
+    economics: EconomicsData = dataclasses.field(default_factory=EconomicsData)
+
+    @property
+    def kp(self) -> np.ndarray:
+        return np.array(self.controller.kp_1_s2)
+
+    @property
+    def kd(self) -> np.ndarray:
+        return np.array(self.controller.kd_1_s)
+
+    @property
+    def delay(self) -> float:
+        """The input-output delay [s]."""
+        return self.controller.delay_samples * self.controller.period_s
+
+
+def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> ExecutionData:
+    """Reads and validates an execution settings file.
+
+    Raises:
+        ConfigError: one line naming the file and field.
+    """
+    data = load_typed(ExecutionData, filename)
+    check = Checker(filename)
+    c = data.controller
+    check.positive("controller.period_s", c.period_s)
+    if c.delay_samples < 0:
+        check.fail("controller.delay_samples", f"must be >= 0, got {c.delay_samples}")
+    for name in ("kp_1_s2", "kd_1_s"):
+        values = getattr(c, name)
+        check.length(f"controller.{name}", values, 3)
+        for i, v in enumerate(values):
+            check.non_negative(f"controller.{name}[{i}]", v)
+    if c.friction_velocity not in FRICTION_VELOCITIES:
+        check.fail("controller.friction_velocity",
+                   f"must be one of {FRICTION_VELOCITIES}, got {c.friction_velocity!r}")
+    check.positive("plant.mass_scale", data.plant.mass_scale)
+    check.non_negative("plant.friction_scale", data.plant.friction_scale)
+    check.positive("baseline.lap_time_s", data.baseline.lap_time_s)
+    check.positive("baseline.ramp_time_s", data.baseline.ramp_time_s)
+    s = data.simulation
+    check.positive("simulation.stiction_velocity_rad_s", s.stiction_velocity_rad_s)
+    check.positive("simulation.accuracy", s.accuracy)
+    check.positive("simulation.max_step_s", s.max_step_s)
+    check.positive("simulation.log_period_s", s.log_period_s)
+    r = data.rapid
+    for name in ("speed", "zone", "tool"):
+        if not getattr(r, name).isidentifier():
+            check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
+    check.positive("rapid.segment_time_s", r.segment_time_s)
+    e = data.economics
+    check.positive("economics.reference_kwh_per_day", e.reference_kwh_per_day)
+    check.positive("economics.price_nok_per_kwh", e.price_nok_per_kwh)
+    check.positive("economics.reference_co2_t_per_year", e.reference_co2_t_per_year)
+    return data
+
+
+def execution_friction(friction: Friction, data: ExecutionData, scale: float = 1.0
+                       ) -> Friction:
+    """The friction of execution: the robot's, regularised at the stiction
+    velocity (see settings/execution.yaml), Fs, Fc, Fv times ``scale``."""
+    return dataclasses.replace(
+        friction, Fs=friction.Fs * scale, Fc=friction.Fc * scale, Fv=friction.Fv * scale,
+        smoothing=data.simulation.stiction_velocity_rad_s)
+
+
+def with_plant_error(data: ExecutionData, mass_scale: float | None = None,
+                     friction_scale: float | None = None) -> ExecutionData:
+    """The settings with the plant's model-error factors replaced."""
+    plant = dataclasses.replace(
+        data.plant,
+        **{k: v for k, v in (("mass_scale", mass_scale), ("friction_scale", friction_scale))
+           if v is not None})
+    return dataclasses.replace(data, plant=plant)
+
+
+__all__ = ["ConfigError", "ExecutionData", "load_execution", "with_plant_error"]

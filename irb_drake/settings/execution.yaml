@@ -1,0 +1,46 @@
+# Execution settings (SPEC 4): controller, plant model error, ABB baseline,
+# simulation, RAPID export and the yearly-cost figures of the report.
+controller:
+  period_s: 0.004032          # IRC5 controller sample time (SPEC 4.1)
+  delay_samples: 3            # input-output delay, 3 samples = 0.012096 s
+  # Gains of the error dynamics y'' + Kd y' + Kp y = 0: omega_n = 40 rad/s,
+  # critically damped. Measured on circle_r15: Kp 400 / Kd 40 keeps 0.14 mm RMS
+  # nominally but 6 mm with the +10 % mass / +20 % friction plant; 2500 / 100
+  # makes the sampled loop chatter in the friction's low-velocity band.
+  kp_1_s2: [1600.0, 1600.0, 1600.0]   # position gain per joint [1/s^2]
+  kd_1_s: [80.0, 80.0, 80.0]          # velocity gain per joint [1/s]
+  # Velocity at which the controller evaluates its friction model tau_f:
+  # "measured" (the SPEC's tau_f(q_dot), predicted over the delay) or
+  # "reference" (phi' theta_dot, a feed-forward).
+  friction_velocity: measured
+plant:
+  # The simulated robot may differ from the controller's model (model error).
+  mass_scale: 1.0
+  friction_scale: 1.0
+baseline:
+  lap_time_s: 10.0            # two MoveC with \T:=5 each (SPEC 4.2)
+  ramps: false                # smooth start from / stop to rest around the laps
+  ramp_time_s: 1.0
+simulation:
+  # The simulated friction is the SPEC 2.4 model with sign(q_dot) regularised
+  # as tanh(q_dot / stiction_velocity) -- a continuous-time integrator cannot
+  # integrate the jump of sign() (it stalls in stick-slip chatter). 0.01 rad/s
+  # is the smallest round value at which the friction curve of every joint is
+  # monotonic (no negative damping from the Stribeck dip); at 0.005 rad/s
+  # joints 1 and 3 still have slopes of -418 and -327 N m s/rad.
+  # The controller's model uses the same friction (plant = model when nominal).
+  stiction_velocity_rad_s: 0.01
+  accuracy: 1.0e-4            # error-controlled integrator (Drake's RK3)
+  max_step_s: 0.004032
+  log_period_s: 0.004032
+rapid:
+  speed: v100
+  zone: z10
+  tool: tool0
+  segment_time_s: 5.0         # \T:= of each MoveC (half a circle)
+economics:
+  # SPEC 4.3: a robot using 300 kWh a day at 0.305 NOK/kWh costs 33 397.50 NOK a
+  # year and emits about 77 t CO2 (US EPA calculator): the horizontal baseline.
+  reference_kwh_per_day: 300.0
+  price_nok_per_kwh: 0.305
+  reference_co2_t_per_year: 77.0

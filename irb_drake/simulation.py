@@ -1,0 +1,271 @@
+"""Execution in a Drake Diagram: what a motion really costs (SPEC 4).
+
+The diagram: the robot's continuous MultibodyPlant; a friction system that
+applies the exact friction (possibly scaled: model error) through the
+plant's applied-generalized-force port; the controller (controller.py) with
+its reference -- the optimised profile or the ABB baseline (baseline.py);
+an energy meter integrating |tau_i q_dot_i| of the commanded torque and the
+plant's velocity per joint; loggers. The controller's torque also enters the
+applied-generalized-force port, not the actuation port, because the plant
+clips actuation to the URDF effort limits without a word; a torque beyond the
+SPEC 2.2 bounds is reported instead (:class:`Execution`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+from pydrake.multibody.tree import BodyIndex, SpatialInertia
+from pydrake.systems.analysis import Simulator
+from pydrake.symbolic import MakeVectorVariable
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.primitives import Adder, LogVectorOutput, Multiplexer, SymbolicVectorSystem
+
+from irb_drake.baseline import BaselineSource, TimeLaw
+from irb_drake.controller import PathController, PathPoint, ProfileReference
+from irb_drake.dynamics import Dynamics
+from irb_drake.execution_config import ExecutionData, execution_friction
+from irb_drake.friction import friction_torque
+from irb_drake.kinematics import tcp_position
+from irb_drake.paths import Circle, Placement
+from irb_drake.plant import make_robot
+from irb_drake.robot_data import Friction
+from irb_drake.task import Task
+
+
+def friction_system(friction: Friction, n: int) -> SymbolicVectorSystem:
+    """Input the plant state (q, q_dot); output the generalized force
+    -tau_f(q_dot) [N m] of the SPEC 2.4 friction, its sign regularised at the
+    stiction velocity (execution_config.execution_friction). Built from
+    friction.py's own expression, evaluated in C++ at every integrator step."""
+    x = MakeVectorVariable(2 * n, "x")
+    nf = len(friction.Fc)
+    force = np.concatenate([-friction_torque(friction, x[n:n + nf], "smooth"),
+                            np.zeros(n - nf)])
+    # One constant dummy state: Drake 1.51's SymbolicVectorSystem without state
+    # fails an assertion in DoCalcTimeDerivatives inside a continuous diagram.
+    dummy = MakeVectorVariable(1, "unused")
+    return SymbolicVectorSystem(state=dummy, input=x, dynamics=[0.0 * dummy[0]],
+                                output=force)
+
+
+def energy_meter(n: int) -> SymbolicVectorSystem:
+    """Input (tau, q, q_dot): the commanded torque and the plant state;
+    state and output E_i = integral |tau_i q_dot_i| dt per joint [J] (SPEC
+    4.1, as the thesis logged trqRefFlt and velRaw)."""
+    u = MakeVectorVariable(3 * n, "u")
+    E = MakeVectorVariable(n, "E")
+    tau, v = u[:n], u[2 * n:]
+    return SymbolicVectorSystem(state=E, input=u, dynamics=np.abs(tau * v), output=E)
+
+
+# The optimised motion runs until its laps are done (theta estimated from the
+# measured TCP), but at most this many times its planned duration.
+LAP_TIME_LIMIT = 1.5
+LAP_END_TOLERANCE = 1e-6   # [rad]: the monitor stops within a step past the lap end
+
+
+@dataclasses.dataclass(frozen=True)
+class Motion:
+    """What to execute: the optimised profile (``coefficients``) or a
+    baseline time law (``law``), along the task's path at ``placement``."""
+    name: str
+    placement: Placement
+    planned_energy: float
+    planned_lap_time: float
+    coefficients: np.ndarray | None = None
+    law: TimeLaw | None = None
+
+
+@dataclasses.dataclass
+class Execution:
+    """Logs and measures of one executed motion (SI; energies in J)."""
+    name: str
+    t: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    torque: np.ndarray
+    energy: np.ndarray             # meter per joint, cumulative
+    theta: np.ndarray              # estimate from the measured TCP, unwrapped
+    tcp_error: np.ndarray          # distance of the TCP from the path [m]
+    joint_error: np.ndarray        # q - phi(theta estimate) [rad]
+    lap_ends: np.ndarray           # times [s] at which laps 1..K end
+    energy_per_lap: np.ndarray     # [J]
+    energy_per_lap_per_joint: np.ndarray  # (K, n) [J]
+    planned_energy: float
+    torque_excess: np.ndarray      # per joint, largest excess over the bounds (0: none) [N m]
+    wall_time: float
+    simulated_time: float
+
+    @property
+    def rms_tcp_error(self) -> float:
+        return float(np.sqrt(np.mean(self.tcp_error ** 2)))
+
+    @property
+    def max_tcp_error(self) -> float:
+        return float(np.max(self.tcp_error))
+
+    @property
+    def max_joint_error(self) -> float:
+        return float(np.max(np.abs(self.joint_error)))
+
+    @property
+    def peak_torque(self) -> np.ndarray:
+        return np.max(np.abs(self.torque), axis=0)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.simulated_time / self.wall_time
+
+    @property
+    def torque_bound_exceeded(self) -> bool:
+        return bool(np.any(self.torque_excess > 0))
+
+
+def _scale_masses(robot, context, scale: float) -> None:
+    """Multiplies every body's mass (and so its inertia) by ``scale``."""
+    plant = robot.plant
+    for i in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(i))
+        M = body.CalcSpatialInertiaInBodyFrame(context)
+        if M.get_mass() > 0:
+            body.SetSpatialInertiaInBodyFrame(context, SpatialInertia(
+                M.get_mass() * scale, M.get_com(), M.get_unit_inertia()))
+
+
+def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
+            log_period: float | None = None) -> Execution:
+    """Simulates ``laps`` laps of ``motion`` and measures it."""
+    model = task.robot
+    path = Circle(task.radius)
+    nominal = dataclasses.replace(model, friction=execution_friction(model.friction, settings))
+    controller_dynamics = Dynamics(make_robot(nominal))  # the controller's model
+    robot = make_robot(model)                            # the simulated robot
+    plant = robot.plant
+    n = plant.num_positions()
+    builder = DiagramBuilder()
+    builder.AddSystem(plant)
+    point = PathPoint(controller_dynamics, path, motion.placement, task.elbow)
+    controller = builder.AddSystem(PathController(controller_dynamics, point, settings))
+    if motion.coefficients is not None:
+        reference = builder.AddSystem(ProfileReference(model, path, motion.placement,
+                                                       motion.coefficients, settings.delay))
+        builder.Connect(plant.get_state_output_port(), reference.get_input_port(0))
+        duration = laps * motion.planned_lap_time * LAP_TIME_LIMIT
+    else:
+        reference = builder.AddSystem(BaselineSource(motion.law, settings.delay))
+        duration = motion.law.duration
+    friction = builder.AddSystem(friction_system(
+        execution_friction(model.friction, settings, settings.plant.friction_scale), n))
+    adder = builder.AddSystem(Adder(2, n))
+    meter_inputs = builder.AddSystem(Multiplexer([n, 2 * n]))
+    meter = builder.AddSystem(energy_meter(n))
+    state = plant.get_state_output_port()
+    torque = controller.get_output_port(0)
+    builder.Connect(state, controller.get_input_port(0))
+    builder.Connect(reference.get_output_port(0), controller.get_input_port(1))
+    builder.Connect(state, friction.get_input_port(0))
+    builder.Connect(torque, adder.get_input_port(0))
+    builder.Connect(friction.get_output_port(0), adder.get_input_port(1))
+    builder.Connect(adder.get_output_port(0), plant.get_applied_generalized_force_input_port())
+    builder.Connect(torque, meter_inputs.get_input_port(0))
+    builder.Connect(state, meter_inputs.get_input_port(1))
+    builder.Connect(meter_inputs.get_output_port(0), meter.get_input_port(0))
+    period = log_period or settings.simulation.log_period_s
+    logs = {name: LogVectorOutput(port, builder, period) for name, port in (
+        ("state", state), ("torque", torque), ("energy", meter.get_output_port(0)))}
+    diagram = builder.Build()
+
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant_context = plant.GetMyMutableContextFromRoot(root)
+    _scale_masses(robot, plant_context, settings.plant.mass_scale)
+    x0 = _initial_state(motion, point, reference)
+    plant.SetPositionsAndVelocities(plant_context, x0)
+    start_reference = (reference.predict(reference.estimate(x0[:n]))
+                       if motion.coefficients is not None else motion.law(settings.delay))
+    controller.fill(controller.GetMyMutableContextFromRoot(root),
+                    controller.command(x0, start_reference))
+    integrator = simulator.get_mutable_integrator()
+    integrator.set_target_accuracy(settings.simulation.accuracy)
+    integrator.set_maximum_step_size(settings.simulation.max_step_s)
+    if motion.coefficients is not None:
+        simulator.set_monitor(_LapCounter(plant, reference.estimate, laps))
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    return _measure(task, motion, laps, point, logs, root, wall, root.get_time())
+
+
+class _LapCounter:
+    """Simulator monitor: ends the simulation once theta, estimated from the
+    measured TCP and unwrapped, has covered ``laps`` laps."""
+
+    def __init__(self, plant, estimate, laps: int):
+        self._plant = plant
+        self._estimate = estimate
+        self._target = 2 * np.pi * laps
+        self._last = None
+        self._covered = 0.0
+
+    def __call__(self, root) -> EventStatus:
+        q = self._plant.GetPositions(self._plant.GetMyContextFromRoot(root))
+        theta = self._estimate(q)
+        if self._last is not None:
+            step = theta - self._last
+            self._covered += step - 2 * np.pi * np.round(step / (2 * np.pi))
+        self._last = theta
+        if self._covered >= self._target:
+            return EventStatus.ReachedTermination(None, "laps completed")
+        return EventStatus.Succeeded()
+
+
+def _initial_state(motion: Motion, point: PathPoint, reference) -> np.ndarray:
+    """On the path at theta = 0 (or the law's start), at the motion's speed."""
+    if motion.coefficients is not None:
+        h = reference.profile_at(0.0)[0]
+        q, dq, _ = point.at(0.0)
+        return np.concatenate([q, dq * h])
+    theta, theta_dot, _ = motion.law(0.0)
+    q, dq, _ = point.at(theta)
+    return np.concatenate([q, dq * theta_dot])
+
+
+def _measure(task: Task, motion: Motion, laps: int,
+             point: PathPoint, logs: dict, root, wall: float, duration: float) -> Execution:
+    state = logs["state"].FindLog(root)
+    # The logs, and the state where the simulation stopped (the end of the last lap).
+    final = {name: logger.GetInputPort("data").Eval(logger.GetMyContextFromRoot(root))
+             for name, logger in logs.items()}
+    t = np.append(state.sample_times(), root.get_time())
+    x = np.vstack([state.data().T, final["state"]])
+    torque = np.vstack([logs["torque"].FindLog(root).data().T, final["torque"]])
+    energy = np.vstack([logs["energy"].FindLog(root).data().T, final["energy"]])
+    n = x.shape[1] // 2
+    q, v = x[:, :n], x[:, n:]
+    model, path = task.robot, point.path
+    tcp = np.array([tcp_position(model, qk) for qk in q])
+    theta = np.unwrap([path.project(p, motion.placement) for p in tcp])
+    theta -= 2 * np.pi * np.round(theta[0] / (2 * np.pi))
+    on_path = path.tcp(np.mod(theta, 2 * np.pi), motion.placement).p
+    tcp_error = np.linalg.norm(tcp - on_path, axis=1)
+    joint_error = q - np.array([point.at(th)[0] for th in np.mod(theta, 2 * np.pi)])
+    if motion.law is None:
+        ends = np.array([np.interp(2 * np.pi * k, theta, t) for k in range(1, laps + 1)
+                         if theta[-1] >= 2 * np.pi * k - LAP_END_TOLERANCE])
+        starts = np.concatenate([[0.0], ends[:-1]])
+    else:
+        starts = motion.law.lap_start + motion.law.lap_time * np.arange(laps)
+        ends = starts + motion.law.lap_time
+    per_joint = np.array([[np.interp(te, t, energy[:, j]) - np.interp(ts, t, energy[:, j])
+                           for j in range(n)] for ts, te in zip(starts, ends)])
+    excess = np.maximum(np.max(torque - model.torque_max, axis=0),
+                        np.max(model.torque_min - torque, axis=0))
+    return Execution(
+        name=motion.name, t=t, q=q, q_dot=v, torque=torque, energy=energy, theta=theta,
+        tcp_error=tcp_error, joint_error=joint_error, lap_ends=ends,
+        energy_per_lap=per_joint.sum(axis=1) if len(per_joint) else np.zeros(0),
+        energy_per_lap_per_joint=per_joint, planned_energy=motion.planned_energy,
+        torque_excess=np.maximum(excess, 0.0), wall_time=wall, simulated_time=duration)
