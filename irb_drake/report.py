@@ -23,7 +23,10 @@ import yaml  # noqa: E402
 from irb_drake.constraints import UNITS, constraint_bounds  # noqa: E402
 from irb_drake.energy import power  # noqa: E402
 from irb_drake.kinematics import dh_frames  # noqa: E402
+from irb_drake.paths import Circle, Placement, joint_path  # noqa: E402
 from irb_drake.planner import LocalResult, Plan, check_grid_points  # noqa: E402
+from irb_drake.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
+from irb_drake.task import Task  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
 
@@ -264,3 +267,24 @@ def summary(plan: Plan) -> str:
         lines.append(f"starts             {ok}/{len(plan.starts)} succeeded, best start "
                      f"{plan.best_start + 1}")
     return "\n".join(lines)
+
+
+def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
+                ) -> tuple[list[str], np.ndarray]:
+    """The optimised lap per controller sample: t, theta, q, q_dot (SI).
+
+    theta(t) inverts t(theta) = integral d theta / h, tabulated on a fine grid
+    (the task's report grid) and interpolated at t_k = k * period.
+    """
+    theta_fine = periodic_grid(task.solver.report_grid_points)
+    h_fine = sample(ProfileBasis.on(theta_fine, len(a)), a).h
+    t_fine = lap_times(h_fine)
+    lap = float(np.sum(2 * np.pi / len(h_fine) / h_fine))
+    t = np.arange(0.0, lap, period)
+    theta = np.interp(t, np.append(t_fine, lap), np.append(theta_fine, 2 * np.pi))
+    path = joint_path(task.robot, Circle(task.radius).tcp(theta, placement), task.elbow)
+    h = sample(ProfileBasis.on(theta, len(a)), a).h
+    n = path.q.shape[1]
+    header = (["t_s", "theta_rad"] + [f"q{j + 1}_rad" for j in range(n)]
+              + [f"q_dot{j + 1}_rad_s" for j in range(n)])
+    return header, np.hstack([t[:, None], theta[:, None], path.q, path.dq * h[:, None]])

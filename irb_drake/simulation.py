@@ -42,8 +42,11 @@ def friction_system(friction: Friction, n: int) -> SymbolicVectorSystem:
     friction.py's own expression, evaluated in C++ at every integrator step."""
     x = MakeVectorVariable(2 * n, "x")
     nf = len(friction.Fc)
-    force = np.concatenate([-friction_torque(friction, x[n:n + nf], "smooth"),
-                            np.zeros(n - nf)])
+    # numpy raises spurious floating-point flags when its ufuncs build symbolic
+    # expressions (object arrays); no number is computed here.
+    with np.errstate(all="ignore"):
+        force = np.concatenate([-friction_torque(friction, x[n:n + nf], "smooth"),
+                                np.zeros(n - nf)])
     # One constant dummy state: Drake 1.51's SymbolicVectorSystem without state
     # fails an assertion in DoCalcTimeDerivatives inside a continuous diagram.
     dummy = MakeVectorVariable(1, "unused")
@@ -58,7 +61,8 @@ def energy_meter(n: int) -> SymbolicVectorSystem:
     u = MakeVectorVariable(3 * n, "u")
     E = MakeVectorVariable(n, "E")
     tau, v = u[:n], u[2 * n:]
-    return SymbolicVectorSystem(state=E, input=u, dynamics=np.abs(tau * v), output=E)
+    power = [abs(t * w) for t, w in zip(tau, v)]
+    return SymbolicVectorSystem(state=E, input=u, dynamics=power, output=E)
 
 
 # The optimised motion runs until its laps are done (theta estimated from the

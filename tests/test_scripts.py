@@ -1,6 +1,7 @@
 """The command-line entry points: outputs, exit codes, bad input."""
 
 import csv
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -129,3 +130,79 @@ def test_bad_task_exits_2_naming_the_field_and_leaves_results(tmp_path, case):
     assert [p.name for p in (tmp_path / "results").iterdir()] == ["circle"]
     assert [p.name for p in results.iterdir()] == ["result.yaml"]
     assert (results / "result.yaml").read_text() == "earlier: result\n"
+
+
+@pytest.fixture(scope="module")
+def simulated(optimised):
+    _, out, task = optimised
+    done = run("simulate.py", "--task", task, "--result", out)
+    return done, out, task
+
+
+def test_simulate_writes_execution(simulated):
+    done, out, _ = simulated
+    assert done.returncode == 0, done.stderr
+    files = sorted(p.name for p in (out / "execution").iterdir())
+    assert files == ["execution.png", "execution.yaml", "log_abb_horizontal.csv",
+                     "log_abb_same_plane.csv", "log_optimised.csv"]
+    report = yaml.safe_load((out / "execution" / "execution.yaml").read_text())
+    assert list(report["motions"]) == ["optimised", "abb_same_plane", "abb_horizontal"]
+    for motion in report["motions"].values():
+        assert motion["rms_tcp_error_mm"] <= 1.0
+        assert motion["laps_completed"] == 1
+        assert motion["executed_energy_per_lap_J"][0] == pytest.approx(
+            motion["planned_energy_J"], rel=0.05)
+        assert sum(motion["executed_energy_per_joint_J"][0]) == pytest.approx(
+            motion["executed_energy_per_lap_J"][0], rel=1e-9)
+        assert motion["torque_bound_exceeded"] is False
+
+
+def test_compare_table(simulated):
+    _, out, task = simulated
+    done = run("compare.py", "--task", task, "--result", out)
+    assert done.returncode == 0, done.stderr
+    table = yaml.safe_load((out / "comparison.yaml").read_text())
+    rows = table["motions"]
+    # SPEC 4.3 by hand: 300 kWh a day at 0.305 NOK/kWh is 33 397.50 NOK a year.
+    assert rows["abb_horizontal"]["executed"]["yearly_cost_NOK"] == pytest.approx(33397.5)
+    assert rows["abb_horizontal"]["planned"]["co2_t_per_year"] == pytest.approx(77.0)
+    for kind in ("planned", "executed"):
+        e_opt = rows["optimised"][kind]["energy_J"]
+        for base in ("abb_same_plane", "abb_horizontal"):
+            saving = table["savings_percent"][f"vs_{base}"][kind]
+            assert saving == pytest.approx(100 * (1 - e_opt / rows[base][kind]["energy_J"]))
+        assert rows["optimised"][kind]["yearly_cost_NOK"] == pytest.approx(
+            33397.5 * e_opt / rows["abb_horizontal"][kind]["energy_J"])
+    assert (out / "comparison.png").is_file()
+    assert "savings vs_abb_horizontal" in done.stdout
+
+
+def test_export_rapid_writes_module_and_joint_table(optimised):
+    from irb_drake.execution import load_plan_record
+    from irb_drake.kinematics import tcp_ik
+    from irb_drake.task import load_task
+    _, out, task_file = optimised
+    done = run("export_rapid.py", "--task", task_file, "--result", out)
+    assert done.returncode == 0, done.stderr
+    text = (out / "baseline.mod").read_text()
+    assert len(re.findall(r"^\s+MoveC ", text, re.M)) == 4 and text.startswith("MODULE ")
+    with open(out / "optimised_joint_table.csv") as f:
+        rows = list(csv.DictReader(f))
+    t = np.array([float(r["t_s"]) for r in rows])
+    assert np.diff(t) == pytest.approx(np.full(len(t) - 1, 0.004032))
+    task, plan = load_task(str(task_file)), load_plan_record(out)
+    assert t[-1] <= plan.lap_time < t[-1] + 0.004032 + 1e-9
+    # Each row lies on the path: q is the IK of the circle point at its theta.
+    from irb_drake.paths import Circle
+    for r in rows[::200]:
+        theta = float(r["theta_rad"])
+        p = Circle(task.radius).tcp(np.array([theta]), plan.placement).p[0]
+        q = np.array([float(r[f"q{j}_rad"]) for j in (1, 2, 3)])
+        assert q == pytest.approx(tcp_ik(task.robot, p), abs=1e-7)
+
+
+def test_simulate_without_result_exits_2(tmp_path):
+    done = run("simulate.py", "--result", tmp_path / "nothing")
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "result.yaml" in lines[0] and "file not found" in lines[0]

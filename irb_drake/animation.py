@@ -1,0 +1,62 @@
+"""A self-contained Meshcat HTML recording of executed motions.
+
+The logged joint trajectories are replayed, one motion after the other, into
+a visualisation diagram (the planning model with its arm and plinth visuals,
+a SceneGraph and a MeshcatVisualizer) while Meshcat records; each motion's
+path is drawn as a line. ``Meshcat.StaticHtml`` then gives one HTML file
+with the recording and the viewer's scripts inlined.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import MeshcatVisualizer, Rgba, StartMeshcat
+from pydrake.systems.framework import DiagramBuilder
+
+from irb_drake.paths import Circle
+from irb_drake.plant import add_robot_with_scene_graph
+from irb_drake.profiles import periodic_grid
+from irb_drake.simulation import Execution
+from irb_drake.task import Task
+
+FRAME_RATE = 30.0   # recorded frames per second of motion
+_COLOURS = (Rgba(0.85, 0.1, 0.1, 1), Rgba(0.1, 0.4, 0.9, 1), Rgba(0.1, 0.6, 0.2, 1))
+_meshcat = None
+
+
+def _shared_meshcat():
+    """One Meshcat server per process (it listens on a local port)."""
+    global _meshcat
+    if _meshcat is None:
+        _meshcat = StartMeshcat()
+    return _meshcat
+
+
+def animation_html(task: Task, executions: list[Execution], placements: dict) -> str:
+    """The HTML recording of ``executions`` (played one after the other)."""
+    meshcat = _shared_meshcat()
+    meshcat.Delete()
+    builder = DiagramBuilder()
+    robot, scene_graph = add_robot_with_scene_graph(builder, task.robot)
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = robot.plant.GetMyMutableContextFromRoot(context)
+    circle = Circle(task.radius)
+    loop = periodic_grid(200)
+    for k, e in enumerate(executions):
+        points = circle.tcp(np.append(loop, loop[0]), placements[e.name]).p
+        meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])
+    recording = visualizer.StartRecording(set_transforms_while_recording=False)
+    offset = 0.0
+    for e in executions:
+        for t in np.arange(0.0, e.t[-1], 1.0 / FRAME_RATE):
+            q = np.array([np.interp(t, e.t, e.q[:, j]) for j in range(e.q.shape[1])])
+            robot.plant.SetPositions(plant_context, q)
+            context.SetTime(offset + t)
+            visualizer.ForcedPublish(visualizer.GetMyContextFromRoot(context))
+        offset += e.t[-1]
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
+    del recording
+    return meshcat.StaticHtml()

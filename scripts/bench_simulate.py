@@ -1,0 +1,50 @@
+"""Benchmarks execution: wall time and real-time factor of one lap of each
+motion of a task (nominal plant), and the same with the model-error plant.
+
+    python scripts/bench_simulate.py [--task NAME|FILE] [--result DIR] [--repeats N]
+
+Needs DIR/result.yaml (scripts/optimize.py; default results/<task>).
+"""
+
+import argparse
+import statistics
+import sys
+from pathlib import Path
+
+from irb_drake.config import ConfigError
+from irb_drake.execution import load_plan_record, motions
+from irb_drake.execution_config import load_execution, with_plant_error
+from irb_drake.simulation import execute
+from irb_drake.task import DEFAULT_TASK, load_task
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default=DEFAULT_TASK)
+    parser.add_argument("--result", type=Path)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    task = load_task(args.task)
+    try:
+        record = load_plan_record(args.result or Path("results") / task.name)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    nominal = load_execution()
+    for label, settings in (("nominal", nominal),
+                            ("mass +10 %, friction +20 %", with_plant_error(nominal, 1.1, 1.2))):
+        print(f"{label}:")
+        for motion in motions(task, settings, record, 1):
+            runs = [execute(task, settings, motion, 1) for _ in range(args.repeats)]
+            e = runs[0]
+            wall = statistics.median(r.wall_time for r in runs)
+            per_lap = e.energy_per_lap[0] if len(e.energy_per_lap) else float("nan")
+            print(f"  {motion.name:16s} simulated {e.simulated_time:6.2f} s in {wall:5.2f} s: "
+                  f"real-time factor {e.simulated_time / wall:5.1f}; RMS TCP error "
+                  f"{e.rms_tcp_error * 1e3:.3f} mm, energy {per_lap:.3f} J vs planned "
+                  f"{e.planned_energy:.3f} J ({100 * (per_lap / e.planned_energy - 1):+.2f} %)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""The report the thesis ends with, for one task: optimised vs ABB same plane vs
+ABB horizontal, planned and executed energy per lap, savings, yearly cost and CO2.
+
+    python scripts/compare.py [--task NAME|FILE] [--result DIR] [--execution FILE]
+
+Plans the task first if DIR/result.yaml does not exist (default DIR
+results/<task>), executes the three motions, prints the table and writes
+DIR/comparison.yaml and DIR/comparison.png. Exit 0 done; 1 planning failed;
+2 bad input.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import yaml
+
+from irb_drake.comparison_plot import plot_comparison
+from irb_drake.config import ConfigError
+from irb_drake.execution import comparison, comparison_table, load_plan_record, motions
+from irb_drake.execution_config import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.planner import PlanningError, plan
+from irb_drake.report import progress_line, write_results
+from irb_drake.simulation import execute
+from irb_drake.task import DEFAULT_TASK, load_task
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default=DEFAULT_TASK)
+    parser.add_argument("--result", type=Path)
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE))
+    args = parser.parse_args()
+    try:
+        task = load_task(args.task)
+        settings = load_execution(args.execution)
+        result_dir = args.result or Path("results") / task.name
+        if not (result_dir / "result.yaml").is_file():
+            print(f"no plan in {result_dir}: planning {task.name} first")
+            planned = plan(task, progress=lambda r, n: print(progress_line(r, n), flush=True))
+            if not planned.feasible:
+                print("error: the plan is not feasible on the dense grid", file=sys.stderr)
+                return 1
+            write_results(planned, result_dir)
+        record = load_plan_record(result_dir)
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except PlanningError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    executions = [execute(task, settings, m, 1) for m in motions(task, settings, record, 1)]
+    table = comparison(settings, executions)
+    table["task"] = task.name
+    print(comparison_table(table))
+    (result_dir / "comparison.yaml").write_text(yaml.safe_dump(table, sort_keys=False))
+    plot_comparison(table, result_dir / "comparison.png")
+    print(f"wrote {result_dir / 'comparison.yaml'} and comparison.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

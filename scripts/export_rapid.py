@@ -1,0 +1,57 @@
+"""Writes the ABB baseline as a RAPID module and the optimised trajectory as
+a joint table (theta, q, q_dot per controller sample).
+
+    python scripts/export_rapid.py [--task NAME|FILE] [--result DIR] [--out DIR]
+
+Reads DIR/result.yaml (default results/<task>); writes OUT/baseline.mod and
+OUT/optimised_joint_table.csv (default OUT = the result directory).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.baseline import baseline_placements
+from irb_drake.config import ConfigError
+from irb_drake.execution import load_plan_record
+from irb_drake.execution_config import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.kinematics import UnreachableError
+from irb_drake.paths import Circle
+from irb_drake.rapid import rapid_module
+from irb_drake.report import joint_table
+from irb_drake.task import DEFAULT_TASK, load_task
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default=DEFAULT_TASK)
+    parser.add_argument("--result", type=Path)
+    parser.add_argument("--out", type=Path)
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE))
+    args = parser.parse_args()
+    try:
+        task = load_task(args.task)
+        settings = load_execution(args.execution)
+        result_dir = args.result or Path("results") / task.name
+        plan = load_plan_record(result_dir)
+        r = settings.rapid
+        module = rapid_module(task.robot, Circle(task.radius), baseline_placements(plan.placement),
+                              r.speed, r.zone, r.tool, r.segment_time_s)
+    except (ConfigError, UnreachableError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = args.out or result_dir
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "baseline.mod").write_text(module)
+    header, rows = joint_table(task, plan.placement, plan.coefficients,
+                               settings.controller.period_s)
+    np.savetxt(out / "optimised_joint_table.csv", rows, delimiter=",", header=",".join(header),
+               comments="", fmt="%.9g")
+    print(f"wrote {out / 'baseline.mod'} and {out / 'optimised_joint_table.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,216 @@
+"""Execution: controller, delay, baseline, energy meter, torque reporting,
+RAPID export, animation."""
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
+from irb_drake.baseline import BaselineSource, TimeLaw, baseline_placements
+from irb_drake.controller import PathController, PathPoint, ProfileReference
+from irb_drake.dynamics import Dynamics
+from irb_drake.energy import PowerModel
+from irb_drake.execution import execution_dict
+from irb_drake.execution_config import load_execution
+from irb_drake.kinematics import flange_pose
+from irb_drake.paths import Circle, Placement
+from irb_drake.planner import sample_plan
+from irb_drake.plant import make_robot
+from irb_drake.rapid import rapid_module, tool_rotation
+from irb_drake.simulation import Motion, _scale_masses, execute
+
+
+@pytest.fixture(scope="module")
+def settings():
+    return load_execution()
+
+
+def _profile_motion(task, dynamics, a, name="optimised"):
+    placement = Placement(**REFERENCE_PLACEMENT)
+    planned = sample_plan(task, placement, a, 2001, dynamics)
+    return Motion(name, placement, planned.energy(PowerModel()), planned.lap_time,
+                  coefficients=np.asarray(a, float))
+
+
+A_PROFILE = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
+
+
+@pytest.fixture(scope="module")
+def tracked(task, dynamics, settings):
+    motion = _profile_motion(task, dynamics, A_PROFILE)
+    return motion, execute(task, settings, motion, laps=1, log_period=0.001)
+
+
+def test_controller_tracks_a_plan_on_the_nominal_model(tracked):
+    motion, e = tracked
+    assert e.rms_tcp_error <= 1e-3
+    assert len(e.energy_per_lap) == 1
+    assert e.energy_per_lap[0] == pytest.approx(motion.planned_energy, rel=0.05)
+    # Path-parameterised: the executed lap takes the planned time.
+    assert e.lap_ends[0] == pytest.approx(motion.planned_lap_time, rel=0.01)
+    assert not e.torque_bound_exceeded
+
+
+def test_energy_meter_equals_trapezoid_over_logs(tracked):
+    _, e = tracked
+    P = np.abs(e.torque * e.q_dot).sum(axis=1)
+    trapezoid = np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(e.t))
+    assert e.energy[-1].sum() == pytest.approx(trapezoid, rel=2e-3)
+    assert e.energy[-1].sum() > 10.0
+
+
+def test_theta_estimate_is_exact_on_the_path(task):
+    placement = Placement(**REFERENCE_PLACEMENT)
+    reference = ProfileReference(task.robot, Circle(task.radius), placement, A_PROFILE, lead=0.0)
+    point = PathPoint(Dynamics(make_robot(task.robot)), Circle(task.radius), placement,
+                      task.elbow)
+    for theta in np.linspace(0.0, 2 * np.pi, 37, endpoint=False):
+        q, _, _ = point.at(theta)
+        assert reference.estimate(q) == pytest.approx(theta, abs=1e-10)
+        assert reference.predict(theta)[0] == pytest.approx(theta, abs=1e-15)
+
+
+def test_prediction_equals_integrated_profile(task):
+    """theta after the delay equals a fine integration of theta_dot = h(theta)."""
+    placement = Placement(**REFERENCE_PLACEMENT)
+    lead = 0.012096
+    reference = ProfileReference(task.robot, Circle(task.radius), placement, A_PROFILE, lead)
+    for theta0 in (0.0, 1.0, 2.5, 4.0):
+        theta, steps = theta0, 10000
+        for _ in range(steps):   # explicit Euler with a tiny step, independent of the Taylor form
+            theta += reference.profile_at(theta)[0] * lead / steps
+        assert reference.predict(theta0)[0] == pytest.approx(theta, abs=1e-6)
+
+
+def test_output_delay_is_exactly_three_samples(task, settings):
+    dynamics = Dynamics(make_robot(task.robot))
+    placement = Placement(**REFERENCE_PLACEMENT)
+    point = PathPoint(dynamics, Circle(task.radius), placement, task.elbow)
+    controller = PathController(dynamics, point, settings)
+    context = controller.CreateDefaultContext()
+    q, dq, _ = point.at(0.0)
+    x = np.concatenate([q, dq * 0.6])
+    controller.get_input_port(0).FixValue(context, x)
+    controller.get_input_port(1).FixValue(context, [0.0, 0.6, 0.0])
+    simulator = Simulator(controller, context)
+    Ts = controller.period
+    outputs = []
+    for k in range(12):
+        if k == 4:   # the reference steps between samples 3 and 4
+            controller.get_input_port(1).FixValue(context, [0.3, 0.6, 0.0])
+        simulator.AdvanceTo(k * Ts + 1e-9)
+        outputs.append(controller.get_output_port(0).Eval(context).copy())
+    # The FIFO starts empty: the first torque (computed at sample 0) appears at
+    # sample 3, the step (seen at sample 4) at sample 7, and nothing else changes.
+    changed = [k for k in range(1, 12) if np.abs(outputs[k] - outputs[k - 1]).max() > 1e-9]
+    assert settings.controller.delay_samples == 3
+    assert changed == [0 + 3, 4 + 3]
+    assert np.abs(outputs[2]).max() == 0.0
+
+
+def test_baseline_lap_time_and_constant_speed(task):
+    law = TimeLaw(lap_time=10.0, laps=2)
+    t = np.linspace(0.0, 20.0, 401)
+    theta = np.array([law(tk) for tk in t])
+    assert theta[-1, 0] - theta[0, 0] == pytest.approx(4 * np.pi, abs=1e-6)
+    assert np.abs(theta[:, 1] - 2 * np.pi / 10).max() < 1e-6
+    # TCP path speed |dP/dtheta| theta_dot = 2 pi r / T.
+    circle = Circle(task.radius)
+    tcp = circle.tcp(theta[:, 0], Placement(**REFERENCE_PLACEMENT))
+    speed = np.linalg.norm(tcp.dp, axis=1) * theta[:, 1]
+    assert np.abs(speed - 2 * np.pi * task.radius / 10).max() < 1e-6
+    # With ramps: rest at both ends, constant speed between, theta_dot continuous.
+    ramped = TimeLaw(lap_time=10.0, laps=1, ramps=True, ramp_time=1.0)
+    assert ramped(0.0)[1] == 0.0 and ramped(ramped.duration)[1] == pytest.approx(0.0, abs=1e-12)
+    for tk in (1.0, 5.0, 10.0, 11.0):
+        assert ramped(tk)[1] == pytest.approx(2 * np.pi / 10, abs=1e-6)
+    lap = ramped(ramped.lap_start + 10.0)[0] - ramped(ramped.lap_start)[0]
+    assert lap == pytest.approx(2 * np.pi, abs=1e-6)
+    eps = 1e-7
+    for tk in (1.0, 11.0):   # speed continuous at the ramp joints
+        assert ramped(tk - eps)[1] == pytest.approx(ramped(tk + eps)[1], abs=1e-6)
+
+
+def test_baseline_source_leads_by_the_delay():
+    law = TimeLaw(lap_time=10.0, laps=1)
+    source = BaselineSource(law, lead=0.012)
+    context = source.CreateDefaultContext()
+    context.SetTime(2.0)
+    assert source.get_output_port(0).Eval(context) == pytest.approx(law(2.012))
+
+
+def test_baselines_placements():
+    p = Placement(alpha=0.6, gamma=0.1, x_c=0.7, y_c=0.05, z_c=0.3)
+    same, horizontal = baseline_placements(p).values()
+    assert same == p
+    assert (horizontal.alpha, horizontal.gamma) == (0.0, 0.0)
+    assert (horizontal.x_c, horizontal.y_c, horizontal.z_c) == (0.7, 0.05, 0.3)
+
+
+def test_torque_beyond_bounds_is_reported_not_clipped(task, dynamics, settings):
+    weak = dataclasses.replace(task, robot=dataclasses.replace(
+        task.robot, torque_max=np.full(3, 20.0), torque_min=np.full(3, -20.0)))
+    motion = dataclasses.replace(_profile_motion(task, dynamics, A_PROFILE),
+                                 planned_lap_time=1.0)
+    e = execute(weak, settings, motion, laps=1)
+    assert e.torque_bound_exceeded
+    assert e.peak_torque[1] > 20.0           # the commanded torque went past the bound ...
+    assert e.torque_excess[1] == pytest.approx(e.peak_torque[1] - 20.0, rel=1e-9)
+    assert e.rms_tcp_error < 1e-3            # ... and reached the plant (tracking held)
+    report = execution_dict(settings, [e])["motions"]["optimised"]
+    assert report["torque_bound_exceeded"] is True
+    assert report["torque_excess_Nm"][1] > 0
+
+
+def test_mass_scale_changes_the_plant(task):
+    robot = make_robot(task.robot)
+    context = robot.plant.CreateDefaultContext()
+    before = robot.plant.CalcTotalMass(context)
+    _scale_masses(robot, context, 1.1)
+    assert robot.plant.CalcTotalMass(context) == pytest.approx(1.1 * before)
+
+
+def _parse_robtargets(text):
+    pattern = re.compile(r"CONST robtarget (\w+):=\[\[([^\]]*)\],\[([^\]]*)\],\[([^\]]*)\]")
+    return {m.group(1): (np.array([float(v) for v in m.group(2).split(",")]) * 1e-3,
+                         np.array([float(v) for v in m.group(3).split(",")]))
+            for m in pattern.finditer(text)}
+
+
+def test_rapid_module_targets_and_moves(task, settings):
+    from irb_drake.kinematics import ELBOW_UP, arm_ik
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RotationMatrix
+    circle = Circle(task.radius)
+    placements = baseline_placements(Placement(**REFERENCE_PLACEMENT))
+    r = settings.rapid
+    text = rapid_module(task.robot, circle, placements, r.speed, r.zone, r.tool, r.segment_time_s)
+    targets = _parse_robtargets(text)
+    for name, placement in placements.items():
+        moves = re.findall(rf"MoveC ({name}_\d+), ({name}_\d+), v100 \\T:=5, z10, tool0;", text)
+        assert moves == [(f"{name}_90", f"{name}_180"), (f"{name}_270", f"{name}_0")]
+        for angle in (0, 90, 180, 270):
+            p, quat = targets[f"{name}_{angle}"]
+            on_path = circle.tcp(np.array([np.radians(angle)]), placement).p[0]
+            assert p == pytest.approx(on_path, abs=1e-6)
+            R = RotationMatrix(Quaternion(quat / np.linalg.norm(quat))).matrix()
+            assert R == pytest.approx(tool_rotation(circle, placement), abs=1e-7)
+            X = np.eye(4)
+            X[:3, :3], X[:3, 3] = R, p
+            fk = flange_pose(task.robot, arm_ik(task.robot, X, ELBOW_UP).q)
+            assert fk[:3, 3] == pytest.approx(p, abs=1e-6)
+            assert fk[:3, :3] == pytest.approx(R, abs=1e-7)
+
+
+def test_animation_html_is_self_contained_with_recording(task, dynamics, settings):
+    from irb_drake.animation import animation_html
+    motion = dataclasses.replace(_profile_motion(task, dynamics, A_PROFILE),
+                                 planned_lap_time=0.5)
+    e = execute(task, settings, motion, laps=1)
+    html = animation_html(task, [e], {e.name: motion.placement})
+    assert "set_animation" in html
+    assert not re.search(r"<(script|link|img)[^>]*(src|href)=[\"']?(https?:)?//", html)
+    assert len(html) > 100_000   # the viewer's scripts are inlined
