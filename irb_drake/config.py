@@ -1,9 +1,10 @@
 """Typed YAML configuration: Drake's ``yaml_load_typed`` plus clear error lines.
 
-Every configuration file of the project (robot data, tasks) is a dataclass
-schema read by :func:`load_typed`. Schema modules must not use
-``from __future__ import annotations``: Drake's loader reads the field types. Anything wrong with a file raises
-:class:`ConfigError` whose message is one line naming the file and the field.
+Every configuration file of the project (robot data, tasks, execution
+settings) is a dataclass schema read by :func:`load_typed`. Schema modules
+must not use ``from __future__ import annotations``: Drake's loader reads the
+field types. Anything wrong with a file raises :class:`ConfigError` whose
+message is one line naming the file and the field.
 """
 
 from __future__ import annotations

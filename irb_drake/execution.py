@@ -25,7 +25,7 @@ from irb_drake.planner import sample_plan
 from irb_drake.plant import make_robot
 from irb_drake.profiles import constant_speed
 from irb_drake.report import replace_directory, versions
-from irb_drake.simulation import Execution, Motion, execute
+from irb_drake.simulation import Execution, Motion
 from irb_drake.task import Task
 
 OPTIMISED = "optimised"

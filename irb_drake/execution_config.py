@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.config import Checker, ConfigError, load_typed
+from irb_drake.config import Checker, load_typed
 from irb_drake.robot_data import Friction
 
 DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "settings" / "execution.yaml"
@@ -142,6 +142,3 @@ def with_plant_error(data: ExecutionData, mass_scale: float | None = None,
         **{k: v for k, v in (("mass_scale", mass_scale), ("friction_scale", friction_scale))
            if v is not None})
     return dataclasses.replace(data, plant=plant)
-
-
-__all__ = ["ConfigError", "ExecutionData", "load_execution", "with_plant_error"]

@@ -116,7 +116,7 @@ def joint_path(model: RobotModel, tcp: TcpPath, branch: str = ELBOW_UP) -> Joint
     Raises:
         UnreachableError: a path point is out of reach (names the point).
     """
-    a1, d1, a2 = model.dh_a[0], model.dh_d[0], model.dh_a[1]
+    a2 = model.dh_a[1]
     d = model.dh_d[3] + model.dh_d[5]
     q = np.array([tcp_ik(model, p, branch) for p in tcp.p])
     (x, y, z), (x1, y1, z1), (x2, y2, z2), (x3, y3, z3) = (

@@ -27,7 +27,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.solvers import (
     CommonSolverOption, IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions)
 
-from irb_drake.constraints import Check, check_trajectory
+from irb_drake.constraints import check_trajectory
 from irb_drake.dynamics import Dynamics
 from irb_drake.energy import Trajectory, sample_trajectory
 from irb_drake.kinematics import UnreachableError
@@ -374,7 +374,3 @@ def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:
     trajectory = sample_plan(task, placement, a, check_grid_points(task), dynamics)
     return finish_plan(task, placement, a, check_trajectory(task, trajectory), [], -1, [],
                        trajectory, dynamics)
-
-
-__all__ = ["Check", "LocalResult", "Plan", "PlanningError", "plan", "evaluate_plan",
-           "solve_local", "start_points", "build_program", "make_problem"]

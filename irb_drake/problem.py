@@ -30,6 +30,7 @@ from irb_drake.paths import Circle, Placement, joint_path
 from irb_drake.profiles import ProfileBasis, periodic_grid
 from irb_drake.task import Task
 
+
 @dataclasses.dataclass
 class PlacementStage:
     """Placement-dependent arrays on the grid: value and d/d(free placement).
@@ -237,6 +238,7 @@ class Problem:
         constraints = {name: constraints[name] for name in self.bounds}
         return Evaluation(cost=energy, cost_gradient=np.concatenate([grad_a, grad_p]),
                           constraints=constraints)
+
 
 def _value_and_gradient(x, k: int):
     """Float values and (shape + (k,)) gradients of a float/AutoDiffXd array."""

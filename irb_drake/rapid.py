@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 from pydrake.math import RotationMatrix
 
-from irb_drake.kinematics import ELBOW_UP, arm_ik, flange_pose
+from irb_drake.kinematics import ELBOW_UP, arm_ik
 from irb_drake.paths import Circle, Placement
 from irb_drake.robot_data import RobotModel
 
@@ -100,8 +100,3 @@ def rapid_module(model: RobotModel, circle: Circle, placements: dict, speed: str
                   "    ENDPROC"]
     lines += procs + ["ENDMODULE", ""]
     return "\n".join(lines)
-
-
-def flange_pose_of(model: RobotModel, target: RobTarget) -> np.ndarray:
-    """FK of the target's 6-joint solution (for checks)."""
-    return flange_pose(model, target.joints)

@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from irb_drake.config import Checker, ConfigError, load_typed
+from irb_drake.config import Checker, load_typed
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 DEFAULT_ROBOT_FILE = MODELS_DIR / "irb1600_6_12.yaml"

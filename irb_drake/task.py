@@ -14,7 +14,6 @@ import numpy as np
 from irb_drake.config import Checker, ConfigError, load_typed
 from irb_drake.energy import POWER_MODELS, PowerModel
 from irb_drake.kinematics import BRANCHES
-from irb_drake.paths import PLACEMENT_NAMES
 from irb_drake.robot_data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
 
 TASKS_DIR = Path(__file__).resolve().parent / "tasks"
@@ -22,7 +21,8 @@ DEFAULT_TASK = "circle_r15"
 SOLVERS = ("ipopt", "snopt")
 PATH_KINDS = ("circle",)
 
-# Placement variables in the file: name in the file, SI name, file unit -> SI.
+# Placement variables in the file, in paths.PLACEMENT_NAMES order: name in the file,
+# SI name, file unit -> SI.
 _PLACEMENT_FIELDS = (("alpha_deg", "alpha", math.pi / 180), ("gamma_deg", "gamma", math.pi / 180),
                      ("x_c_m", "x_c", 1.0), ("y_c_m", "y_c", 1.0), ("z_c_m", "z_c", 1.0))
 
@@ -139,7 +139,7 @@ class Task:
     order: int
     power: PowerModel
     power_smoothing: float
-    placement: tuple           # PlacementVariable, in PLACEMENT_NAMES order
+    placement: tuple           # PlacementVariable, in paths.PLACEMENT_NAMES order
     min_path_speed: float
     jerk_bound: np.ndarray | None
     reach_min: float
@@ -248,8 +248,7 @@ def _validate(data: TaskData, check: Checker) -> None:
 
 def _to_si(data: TaskData, path: Path, robot: RobotModel, check: Checker) -> Task:
     placement = []
-    for (file_field, name, scale), expected in zip(_PLACEMENT_FIELDS, PLACEMENT_NAMES):
-        assert name == expected
+    for file_field, name, scale in _PLACEMENT_FIELDS:
         v = getattr(data.placement, file_field)
         placement.append(PlacementVariable(
             name=name, file_field=f"placement.{file_field}", free=v.free,

@@ -44,7 +44,8 @@ def test_constant_speed_energy_equals_independent_trapezoid(model, dynamics):
     M = 2000
     t = np.linspace(0.0, T, M + 1)
     path = joint_path(model, circle.tcp(omega * t, placement))
-    P = np.array([np.abs(dynamics.inverse_dynamics(q, dq * omega, ddq * omega ** 2) * dq * omega).sum()
+    P = np.array([np.abs(dynamics.inverse_dynamics(q, dq * omega, ddq * omega ** 2)
+                         * dq * omega).sum()
                   for q, dq, ddq in zip(path.q, path.dq, path.ddq)])
     trapezoid = np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(t))
     assert package == pytest.approx(trapezoid, rel=2e-4)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
+from conftest import REFERENCE_PLACEMENT
 from irb_drake.baseline import BaselineSource, TimeLaw, baseline_placements
 from irb_drake.controller import PathController, PathPoint, ProfileReference
 from irb_drake.dynamics import Dynamics

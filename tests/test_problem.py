@@ -30,7 +30,8 @@ def _fd_gradient(f, z, h=1e-6):
 def test_cost_and_constraint_gradients_equal_finite_differences(problem):
     rng = np.random.default_rng(2)
     for z in start_points(problem, seed=5, count=3):
-        z = z + np.concatenate([rng.uniform(-0.05, 0.05, problem.n_a), np.zeros(len(z) - problem.n_a)])
+        z = z + np.concatenate([rng.uniform(-0.05, 0.05, problem.n_a),
+                                np.zeros(len(z) - problem.n_a)])
         e = problem.evaluate(z)
         fd = _fd_gradient(lambda x: problem.evaluate(x).cost, z)
         assert e.cost_gradient == pytest.approx(fd, rel=1e-5, abs=1e-5)
