@@ -47,7 +47,7 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     for k, e in enumerate(executions):
         points = circle.tcp(np.append(loop, loop[0]), placements[e.name]).p
         meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])
-    recording = visualizer.StartRecording(set_transforms_while_recording=False)
+    visualizer.StartRecording(set_transforms_while_recording=False)
     offset = 0.0
     for e in executions:
         for t in np.arange(0.0, e.t[-1], 1.0 / FRAME_RATE):
@@ -58,5 +58,4 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
         offset += e.t[-1]
     visualizer.StopRecording()
     visualizer.PublishRecording()
-    del recording
     return meshcat.StaticHtml()

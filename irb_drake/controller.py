@@ -22,7 +22,7 @@ CHOICE (the SPEC writes y with the measured q): the measured state is first
 predicted over the same delay, q + q_dot d + a d^2 / 2 and q_dot + a d, so that
 y and w compare state and reference at the same instant. With the measured q
 the feedback would see a permanent lag of q_dot d and drive the arm faster
-than the profile, by about Kp d / Kd (12 % with the default gains).
+than the profile, by about Kp d / Kd (24 % with the default gains).
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ from irb_drake.execution_config import ExecutionData
 from irb_drake.kinematics import tcp_position
 from irb_drake.paths import Placement, joint_path
 from irb_drake.profiles import profile_at
+from irb_drake.robot_data import RobotModel
 
 REFERENCE_SIZE = 3  # theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]
 
@@ -42,8 +43,8 @@ REFERENCE_SIZE = 3  # theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]
 class PathPoint:
     """phi, phi', phi'' of a path at one theta (any path with ``tcp``)."""
 
-    def __init__(self, dynamics: Dynamics, path, placement: Placement, branch: str):
-        self._model = dynamics.robot.model
+    def __init__(self, model: RobotModel, path, placement: Placement, branch: str):
+        self._model = model
         self.path = path
         self.placement = placement
         self.branch = branch
@@ -58,7 +59,8 @@ class ProfileReference(LeafSystem):
     """Reference (theta, theta_dot, theta_ddot) at now + ``lead`` [s] for the
     Fourier profile ``a`` along ``path``, from the measured plant state."""
 
-    def __init__(self, model, path, placement: Placement, a: np.ndarray, lead: float):
+    def __init__(self, model: RobotModel, path, placement: Placement, a: np.ndarray,
+                 lead: float):
         super().__init__()
         self._model = model
         self._path = path

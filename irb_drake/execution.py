@@ -20,6 +20,7 @@ from irb_drake.config import ConfigError
 from irb_drake.dynamics import Dynamics
 from irb_drake.energy import PowerModel
 from irb_drake.execution_config import ExecutionData
+from irb_drake.execution_plots import plot_executions
 from irb_drake.paths import Placement
 from irb_drake.planner import sample_plan
 from irb_drake.plant import make_robot
@@ -125,7 +126,6 @@ def write_execution(settings: ExecutionData, executions: list[Execution], out_di
                     html: str | None = None) -> None:
     """execution.yaml, logs and plot into ``out_dir`` (kept atomic: written in
     a temporary directory that then replaces ``out_dir/execution``)."""
-    from irb_drake.execution_plots import plot_executions
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / "execution"

@@ -151,7 +151,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     n = plant.num_positions()
     builder = DiagramBuilder()
     builder.AddSystem(plant)
-    point = PathPoint(controller_dynamics, path, motion.placement, task.elbow)
+    point = PathPoint(model, path, motion.placement, task.elbow)
     controller = builder.AddSystem(PathController(controller_dynamics, point, settings))
     if motion.coefficients is not None:
         reference = builder.AddSystem(ProfileReference(model, path, motion.placement,

@@ -65,8 +65,7 @@ def test_energy_meter_equals_trapezoid_over_logs(tracked):
 def test_theta_estimate_is_exact_on_the_path(task):
     placement = Placement(**REFERENCE_PLACEMENT)
     reference = ProfileReference(task.robot, Circle(task.radius), placement, A_PROFILE, lead=0.0)
-    point = PathPoint(Dynamics(make_robot(task.robot)), Circle(task.radius), placement,
-                      task.elbow)
+    point = PathPoint(task.robot, Circle(task.radius), placement, task.elbow)
     for theta in np.linspace(0.0, 2 * np.pi, 37, endpoint=False):
         q, _, _ = point.at(theta)
         assert reference.estimate(q) == pytest.approx(theta, abs=1e-10)
@@ -88,7 +87,7 @@ def test_prediction_equals_integrated_profile(task):
 def test_output_delay_is_exactly_three_samples(task, settings):
     dynamics = Dynamics(make_robot(task.robot))
     placement = Placement(**REFERENCE_PLACEMENT)
-    point = PathPoint(dynamics, Circle(task.radius), placement, task.elbow)
+    point = PathPoint(task.robot, Circle(task.radius), placement, task.elbow)
     controller = PathController(dynamics, point, settings)
     context = controller.CreateDefaultContext()
     q, dq, _ = point.at(0.0)
