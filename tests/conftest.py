@@ -37,3 +37,23 @@ def task():
 # (checked in test_problem.py); the constraint tests violate it on purpose.
 REFERENCE_PLACEMENT = dict(alpha=0.65, x_c=0.65, z_c=0.42)
 REFERENCE_LAP_TIME = 9.5
+
+
+def set_field(path, value):
+    """A mutation of raw YAML data: the field at ``path`` (keys/indices) := value."""
+    def mutate(raw):
+        node = raw
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+    return mutate
+
+
+def delete_field(path):
+    """A mutation of raw YAML data: the field at ``path`` removed."""
+    def mutate(raw):
+        node = raw
+        for key in path[:-1]:
+            node = node[key]
+        del node[path[-1]]
+    return mutate

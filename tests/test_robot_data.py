@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import yaml
 
+from conftest import delete_field, set_field
 from irb_drake.config import ConfigError
 from irb_drake.kinematics import dh_frames
 from irb_drake.robot_data import DEFAULT_ROBOT_FILE, load_robot
@@ -66,39 +67,23 @@ def _mutated(tmp_path, mutate):
     return path
 
 
-def _set(path, value):
-    def mutate(raw):
-        node = raw
-        for key in path[:-1]:
-            node = node[key]
-        node[path[-1]] = value
-    return mutate
-
-
-def _delete(path):
-    def mutate(raw):
-        node = raw
-        for key in path[:-1]:
-            node = node[key]
-        del node[path[-1]]
-    return mutate
 
 
 MALFORMED = {
-    "missing field": (_delete(["gravity_m_s2"]), "gravity_m_s2"),
-    "missing nested field": (_delete(["links", 1, "mass_g"]), "links[1].mass_g"),
-    "mistyped field": (_set(["links", 0, "mass_g"], "heavy"), "links[0].mass_g"),
-    "negative mass": (_set(["links", 2, "mass_g"], -5.0), "links[2].mass_g"),
-    "invalid inertia": (_set(["links", 0, "inertia"],
+    "missing field": (delete_field(["gravity_m_s2"]), "gravity_m_s2"),
+    "missing nested field": (delete_field(["links", 1, "mass_g"]), "links[1].mass_g"),
+    "mistyped field": (set_field(["links", 0, "mass_g"], "heavy"), "links[0].mass_g"),
+    "negative mass": (set_field(["links", 2, "mass_g"], -5.0), "links[2].mass_g"),
+    "invalid inertia": (set_field(["links", 0, "inertia"],
                              [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 5.0]]), "links[0].inertia"),
-    "asymmetric inertia": (_set(["links", 2, "inertia"],
+    "asymmetric inertia": (set_field(["links", 2, "inertia"],
                                 [[1.0, 0.1, 0], [0, 1.0, 0], [0, 0, 1.0]]), "links[2].inertia"),
-    "lower above upper": (_set(["joints", 1, "lower_deg"], 200.0), "joints[1].lower_deg"),
-    "unknown field": (_set(["friction", "viscous"], 1.0), "friction.viscous"),
-    "not a number": (_set(["joints", 0, "d_mm"], float("nan")), "joints[0].d_mm"),
-    "bad inertia unit": (_set(["links", 1, "inertia_unit"], "lb_in2"), "links[1].inertia_unit"),
+    "lower above upper": (set_field(["joints", 1, "lower_deg"], 200.0), "joints[1].lower_deg"),
+    "unknown field": (set_field(["friction", "viscous"], 1.0), "friction.viscous"),
+    "not a number": (set_field(["joints", 0, "d_mm"], float("nan")), "joints[0].d_mm"),
+    "bad inertia unit": (set_field(["links", 1, "inertia_unit"], "lb_in2"), "links[1].inertia_unit"),
     "too few joints": (lambda raw: raw["joints"].pop(), "joints"),
-    "zero Stribeck velocity": (_set(["friction", "joints", 0, "ws_rad_s"], 0.0),
+    "zero Stribeck velocity": (set_field(["friction", "joints", 0, "ws_rad_s"], 0.0),
                                "friction.joints[0].ws_rad_s"),
 }
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from conftest import set_field
 from irb_drake.task import TASKS_DIR
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -87,28 +88,19 @@ def test_evaluate_exit_codes(optimised):
     assert "out of reach" in unreachable.stderr and "Traceback" not in unreachable.stderr
 
 
-def _set(path, value):
-    def mutate(raw):
-        node = raw
-        for key in path[:-1]:
-            node = node[key]
-        node[path[-1]] = value
-    return mutate
-
-
 BAD_TASKS = {
-    "unknown key": (_set(["solver", "speedup"], 2), "solver.speedup"),
-    "wrong type": (_set(["lap_time_s", "max_s"], "ten"), "lap_time_s.max_s"),
-    "radius not positive": (_set(["path", "radius_m"], 0.0), "path.radius_m"),
-    "t_min above t_max": (_set(["lap_time_s", "min_s"], 11.0), "lap_time_s.min_s"),
+    "unknown key": (set_field(["solver", "speedup"], 2), "solver.speedup"),
+    "wrong type": (set_field(["lap_time_s", "max_s"], "ten"), "lap_time_s.max_s"),
+    "radius not positive": (set_field(["path", "radius_m"], 0.0), "path.radius_m"),
+    "t_min above t_max": (set_field(["lap_time_s", "min_s"], 11.0), "lap_time_s.min_s"),
     "fixed placement out of reach": (
         lambda raw: raw["placement"]["x_c_m"].update(free=False, value=1.45), "placement.x_c_m"),
-    "NaN": (_set(["placement", "alpha_deg", "upper"], float("nan")),
+    "NaN": (set_field(["placement", "alpha_deg", "upper"], float("nan")),
             "placement.alpha_deg.upper"),
     "empty window": (lambda raw: raw.update(lap_time_s={"min_s": 70.0, "max_s": 80.0}),
                      "lap_time_s"),
-    "unknown solver": (_set(["solver", "name"], "fmincon"), "solver.name"),
-    "start box outside bounds": (_set(["placement", "z_c_m", "start_upper"], 2.0),
+    "unknown solver": (set_field(["solver", "name"], "fmincon"), "solver.name"),
+    "start box outside bounds": (set_field(["placement", "z_c_m", "start_upper"], 2.0),
                                  "placement.z_c_m.start_upper"),
 }
 
