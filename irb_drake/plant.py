@@ -14,7 +14,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.robot_data import RobotModel
-from irb_drake.urdf import BASE_LINK, TCP_FRAME, urdf_path
+from irb_drake.urdf import BASE_LINK, TCP_FRAME, make_urdf, urdf_path
 
 PAYLOAD_BODY = "payload"
 
@@ -35,7 +35,13 @@ class Robot:
 
 def _populate(plant: MultibodyPlant, model: RobotModel, variant: str,
               payload_kg: float | None) -> Robot:
-    (instance,) = Parser(plant).AddModels(str(urdf_path(variant)))
+    # The committed URDF when it is this model's (the default data file);
+    # otherwise the URDF generated from the model's own data.
+    text, path = make_urdf(model, variant), urdf_path(variant)
+    if path.is_file() and path.read_text() == text:
+        (instance,) = Parser(plant).AddModels(str(path))
+    else:
+        (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_LINK, instance),
                      RigidTransform())
     tcp = plant.GetFrameByName(TCP_FRAME, instance)

@@ -213,3 +213,17 @@ def test_animation_html_is_self_contained_with_recording(task, dynamics, setting
     assert "set_animation" in html
     assert not re.search(r"<(script|link|img)[^>]*(src|href)=[\"']?(https?:)?//", html)
     assert len(html) > 100_000   # the viewer's scripts are inlined
+
+
+def test_baseline_with_ramps_starts_and_ends_at_rest(task, settings):
+    law = TimeLaw(lap_time=4.0, laps=1, ramps=True, ramp_time=0.5)
+    placement = Placement(**REFERENCE_PLACEMENT)
+    e = execute(task, settings, Motion("abb_same_plane", placement, 1.0, 4.0, law=law), laps=1)
+    assert np.abs(e.q_dot[0]).max() == 0.0
+    assert np.abs(e.q_dot[-1]).max() < 0.02 * np.abs(e.q_dot).max()   # near rest
+    assert e.simulated_time == pytest.approx(law.duration)
+    # The lap is the constant-speed part, after the ramp up.
+    assert e.lap_ends == pytest.approx([law.lap_start + 4.0])
+    assert e.rms_tcp_error < 1e-3
+    total = e.energy[-1].sum()
+    assert 0 < e.energy_per_lap[0] < total

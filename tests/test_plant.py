@@ -1,5 +1,7 @@
 """Plant construction: payload, discrete variant, SceneGraph variant."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
@@ -33,3 +35,13 @@ def test_scene_graph_variant_has_visuals_and_same_dynamics(model, dynamics):
     same = add_robot_with_scene_graph(DiagramBuilder(), model, "planning3")[0]
     q = np.array([0.3, -0.2, 0.4])
     assert Dynamics(same).mass_matrix(q) == pytest.approx(dynamics.mass_matrix(q), rel=1e-12)
+
+
+def test_plant_follows_a_changed_data_file(model, planning_robot):
+    heavier = dataclasses.replace(model, links=tuple(
+        dataclasses.replace(link, mass=2 * link.mass) for link in model.links))
+    robot = make_robot(heavier)
+    context = robot.plant.CreateDefaultContext()
+    default_context = planning_robot.plant.CreateDefaultContext()
+    assert robot.plant.CalcTotalMass(context) == pytest.approx(
+        2 * planning_robot.plant.CalcTotalMass(default_context))
