@@ -36,6 +36,9 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     """The HTML recording of ``executions`` (played one after the other)."""
     meshcat = _shared_meshcat()
     meshcat.Delete()
+    # Meshcat's grid lies at z = 0, the robot's mounting surface, and would
+    # cut through the plinth.
+    meshcat.SetProperty("/Grid", "visible", False)
     builder = DiagramBuilder()
     robot, scene_graph = add_robot_with_scene_graph(builder, task.robot)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
