@@ -85,12 +85,13 @@ class Dynamics:
         return -plant.CalcGravityGeneralizedForces(context)
 
     def friction_torque(self, v, variant: str | None = "exact") -> np.ndarray:
-        """tau_f(q_dot) [N m] over all n joints (joints without data: 0)."""
+        """tau_f(q_dot) [N m] over all n joints (joints without data: 0);
+        ``v`` is (n,) or (N, n)."""
         v = np.asarray(v)
-        tau = np.zeros(self.n, dtype=v.dtype)
+        tau = np.zeros(v.shape, dtype=v.dtype)
         if variant is not None:
             nf = self._n_friction
-            tau[:nf] = friction_torque(self.friction, v[:nf], variant)
+            tau[..., :nf] = friction_torque(self.friction, v[..., :nf], variant)
         return tau
 
     def inverse_dynamics(self, q, v, vdot, friction: str | None = "exact"

@@ -115,8 +115,7 @@ def sample_trajectory(dynamics: Dynamics, path: JointPath, a: np.ndarray,
     q_ddot = path.ddq * h ** 2 + path.dq * s.theta_ddot[:, None]
     q_dddot = (path.dddq * h ** 3 + 3 * path.ddq * h * s.theta_ddot[:, None]
                + path.dq * s.theta_dddot[:, None])
-    tau = coefficients.torque(s.h, s.theta_ddot) + np.array(
-        [dynamics.friction_torque(v, friction) for v in q_dot])
+    tau = coefficients.torque(s.h, s.theta_ddot) + dynamics.friction_torque(q_dot, friction)
     t = lap_times(s.h)
     step = 2 * np.pi / n_points
     return Trajectory(theta=theta, t=t, h=s.h, q=path.q, q_dot=q_dot, q_ddot=q_ddot,

@@ -9,7 +9,6 @@ of the three motions on shared axes. Also the comparison of SPEC 4.3.
 from __future__ import annotations
 
 import dataclasses
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,7 @@ from irb_drake.paths import Placement
 from irb_drake.planner import sample_plan
 from irb_drake.plant import make_robot
 from irb_drake.profiles import constant_speed
-from irb_drake.report import replace_directory, versions
+from irb_drake.report import atomic_directory, versions, write_table
 from irb_drake.simulation import Execution, Motion
 from irb_drake.task import Task
 
@@ -124,22 +123,15 @@ def log_table(e: Execution) -> tuple[list[str], np.ndarray]:
 
 def write_execution(settings: ExecutionData, executions: list[Execution], out_dir: Path,
                     html: str | None = None) -> None:
-    """execution.yaml, logs and plot into ``out_dir`` (kept atomic: written in
-    a temporary directory that then replaces ``out_dir/execution``)."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    target = out_dir / "execution"
-    tmp = Path(tempfile.mkdtemp(prefix=".execution.", dir=out_dir))
-    (tmp / "execution.yaml").write_text(
-        yaml.safe_dump(execution_dict(settings, executions), sort_keys=False))
-    for e in executions:
-        header, rows = log_table(e)
-        np.savetxt(tmp / f"log_{e.name}.csv", rows, delimiter=",", header=",".join(header),
-                   comments="", fmt="%.9g")
-    plot_executions(executions, tmp / "execution.png")
-    if html is not None:
-        (tmp / "animation.html").write_text(html)
-    replace_directory(tmp, target)
+    """execution.yaml, logs and plot into ``out_dir``/execution, atomically."""
+    with atomic_directory(Path(out_dir) / "execution") as tmp:
+        (tmp / "execution.yaml").write_text(
+            yaml.safe_dump(execution_dict(settings, executions), sort_keys=False))
+        for e in executions:
+            write_table(tmp / f"log_{e.name}.csv", *log_table(e))
+        plot_executions(executions, tmp / "execution.png")
+        if html is not None:
+            (tmp / "animation.html").write_text(html)
 
 
 # --------------------------------------------------------------- comparison

@@ -38,6 +38,7 @@ from irb_drake.profiles import constant_speed, periodic_grid
 from irb_drake.task import Task, TaskError
 
 FEASIBILITY_TOLERANCE = 1e-6   # dense-grid check: every violation <= this, own units
+BACK_OFF_FACTOR = 1.5          # a violated bound is tightened by this x the violation
 _MAX_START_TRIES = 200
 
 
@@ -246,10 +247,11 @@ def _worker_solve(args) -> LocalResult:
                            cost=float("nan"), z0=z0, z=z0)
 
 
-def search(task: Task, jobs: int = 1,
+def search(task: Task, dynamics: Dynamics, jobs: int = 1,
            progress: Callable[[LocalResult, int], None] | None = None) -> list[LocalResult]:
-    """All starts' local solves, in start order (parallel over ``jobs``)."""
-    problem = make_problem(task)
+    """All starts' local solves, in start order (parallel over ``jobs``; each
+    worker process builds its own plant)."""
+    problem = make_problem(task, dynamics=dynamics)
     starts = start_points(problem, task.solver.seed, task.solver.starts)
     total = len(starts)
     results = []
@@ -272,29 +274,29 @@ def search(task: Task, jobs: int = 1,
 
 
 def refine(task: Task, z0: np.ndarray, dynamics: Dynamics
-           ) -> tuple[list[LocalResult], np.ndarray, dict, Trajectory]:
+           ) -> tuple[list[LocalResult], np.ndarray, dict | None, Trajectory | None]:
     """Refinement from the best start on the refinement grid, checked on the
-    dense grid, with back-off of violated constraints; returns the rounds, the
-    final z, the dense checks and the dense trajectory."""
+    dense grid, with back-off of violated constraints. Returns the rounds, the
+    final z, and its dense checks and trajectory (None if a round failed)."""
     s = task.solver
     fine = make_problem(task, s.refine_grid_points, dynamics)
     rounds, margins, z = [], {}, z0
+    checks = trajectory = None
     for round_index in range(s.back_off_rounds + 1):
         result = solve_local(fine, z, index=round_index, margins=margins)
         rounds.append(result)
         if not result.success:
-            break
+            return rounds, z, None, None
         z = result.z
         trajectory = dense_trajectory(task, fine, z, dynamics)
         checks = check_trajectory(task, trajectory)
         violated = {n: c.max_violation for n, c in checks.items()
                     if c.max_violation > FEASIBILITY_TOLERANCE}
         if not violated:
-            return rounds, z, checks, trajectory
+            break
         for n, violation in violated.items():
-            margins[n] = margins.get(n, 0.0) + 1.5 * violation
-    trajectory = dense_trajectory(task, fine, z, dynamics)
-    return rounds, z, check_trajectory(task, trajectory), trajectory
+            margins[n] = margins.get(n, 0.0) + BACK_OFF_FACTOR * violation
+    return rounds, z, checks, trajectory
 
 
 def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
@@ -312,10 +314,9 @@ def check_grid_points(task: Task) -> int:
 
 def dense_trajectory(task: Task, problem: Problem, z: np.ndarray,
                      dynamics: Dynamics) -> Trajectory:
-    """The check grid: ``check_factor`` times the refinement grid."""
-    a, _ = problem.split(z)
-    n = check_grid_points(task)
-    return sample_plan(task, problem.placement(z), a, n, dynamics)
+    """The lap of decision vector z on the check grid."""
+    return sample_plan(task, problem.placement(z), problem.split(z)[0],
+                       check_grid_points(task), dynamics)
 
 
 def plan(task: Task, jobs: int = 1,
@@ -326,21 +327,20 @@ def plan(task: Task, jobs: int = 1,
         TaskError: bad input found while setting up (e.g. unreachable placement).
         PlanningError: every start failed (the message lists their statuses).
     """
-    starts = search(task, jobs, progress)
+    dynamics = Dynamics(make_robot(task.robot))
+    starts = search(task, dynamics, jobs, progress)
     good = [r for r in starts if r.success]
     if not good:
         reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in starts)
         raise PlanningError(f"every start failed: {reasons}")
     best = min(good, key=lambda r: r.cost)
-    dynamics = Dynamics(make_robot(task.robot))
     rounds, z, checks, trajectory = refine(task, best.z, dynamics)
-    if not rounds[-1].success:
-        # The refinement failed: keep the best start's plan, checked the same way.
-        coarse = make_problem(task, dynamics=dynamics)
-        z = best.z
-        trajectory = dense_trajectory(task, coarse, z, dynamics)
-        checks = check_trajectory(task, trajectory)
     problem = make_problem(task, dynamics=dynamics)
+    if checks is None:
+        # The refinement failed: keep the best start's plan, checked the same way.
+        z = best.z
+        trajectory = dense_trajectory(task, problem, z, dynamics)
+        checks = check_trajectory(task, trajectory)
     return finish_plan(task, problem.placement(z), problem.split(z)[0], checks, starts,
                        best.index, rounds, trajectory, dynamics)
 

@@ -171,9 +171,6 @@ class Problem:
         # theta_ddot = h' h and theta_dddot = h'' h^2 + h'^2 h (4.17)-(4.18).
         tdd = h1 * h
         Dtdd = H1 * h[:, None] + H0 * h1[:, None]
-        tddd = h2 * h ** 2 + h1 ** 2 * h
-        Dtddd = (H2 * (h ** 2)[:, None] + H0 * (2 * h * h2 + h1 ** 2)[:, None]
-                 + H1 * (2 * h1 * h)[:, None])
         H = h[:, None]
         # Joint speed, acceleration, jerk (4.13)-(4.15): value (N,3), grads on a, p.
         v = s.dq * H
@@ -181,11 +178,17 @@ class Problem:
         acc = s.ddq * H ** 2 + s.dq * tdd[:, None]
         Dacc = (s.ddq[..., None] * row(2 * H0 * H) + s.dq[..., None] * row(Dtdd),
                 s.Dddq * col(h ** 2) + s.Ddq * col(tdd))
-        jerk = s.dddq * H ** 3 + 3 * s.ddq * (h * tdd)[:, None] + s.dq * tddd[:, None]
-        Djerk = (s.dddq[..., None] * row(3 * H0 * H ** 2)
-                 + 3 * s.ddq[..., None] * row(H0 * tdd[:, None] + Dtdd * H)
-                 + s.dq[..., None] * row(Dtddd),
-                 s.Ddddq * col(h ** 3) + 3 * s.Dddq * col(h * tdd) + s.Ddq * col(tddd))
+        constraints = {}
+        if "joint_jerk" in self.bounds:
+            tddd = h2 * h ** 2 + h1 ** 2 * h
+            Dtddd = (H2 * (h ** 2)[:, None] + H0 * (2 * h * h2 + h1 ** 2)[:, None]
+                     + H1 * (2 * h1 * h)[:, None])
+            jerk = s.dddq * H ** 3 + 3 * s.ddq * (h * tdd)[:, None] + s.dq * tddd[:, None]
+            Djerk = (s.dddq[..., None] * row(3 * H0 * H ** 2)
+                     + 3 * s.ddq[..., None] * row(H0 * tdd[:, None] + Dtdd * H)
+                     + s.dq[..., None] * row(Dtddd),
+                     s.Ddddq * col(h ** 3) + 3 * s.Dddq * col(h * tdd) + s.Ddq * col(tddd))
+            constraints["joint_jerk"] = (jerk, Djerk)
 
         def torque(variant):
             """tau = m theta_ddot + c theta_dot^2 + g + tau_f(q_dot) and grads."""
@@ -223,18 +226,18 @@ class Problem:
 
         plinth, use_x = plinth_clearance(self.task, s.tcp)
         Dplinth = np.where(use_x[:, None], s.Dtcp[:, 0, :], s.Dtcp[:, 2, :])
-        constraints = {
+        constraints = {name: flat(*values) for name, values in constraints.items()}
+        constraints.update({
             "joint_range": flat(s.q, (np.zeros(s.q.shape + (self.n_a,)), s.Dq)),
             "joint_speed": flat(v, Dv),
             "joint_acceleration": flat(acc, Dacc),
-            "joint_jerk": flat(jerk, Djerk),
             "joint_torque": flat(tau, Dtau),
             "lap_time": (np.array([T]), np.concatenate([DT, np.zeros(k)])[None, :]),
             "path_speed": (h, np.concatenate([H0, np.zeros((len(h), k))], axis=1)),
             "reach": (s.reach, np.concatenate([zeros_a, s.Dreach], axis=1)),
             "plinth": (plinth, np.concatenate([zeros_a, Dplinth], axis=1)),
             "floor": (s.tcp[:, 2], np.concatenate([zeros_a, s.Dtcp[:, 2, :]], axis=1)),
-        }
+        })
         constraints = {name: constraints[name] for name in self.bounds}
         return Evaluation(cost=energy, cost_gradient=np.concatenate([grad_a, grad_p]),
                           constraints=constraints)

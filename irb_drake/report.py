@@ -45,11 +45,7 @@ def _local(r: LocalResult) -> dict:
     return {"index": r.index + 1, "solver": r.solver, "status": r.status,
             "success": bool(r.success), "iterations": r.iterations,
             "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
-            "cost_J": _f(r.cost)}
-
-
-def _f(x) -> float:
-    return float(x)
+            "cost_J": float(r.cost)}
 
 
 def result_dict(plan: Plan) -> dict:
@@ -59,20 +55,20 @@ def result_dict(plan: Plan) -> dict:
     return {
         "task": task.name,
         "task_file": task.source,
-        "power_model": {"name": task.power.name, "efficiency": _f(task.power.efficiency)},
-        "placement": {"alpha_deg": _f(np.degrees(p.alpha)), "gamma_deg": _f(np.degrees(p.gamma)),
-                      "x_c_m": _f(p.x_c), "y_c_m": _f(p.y_c), "z_c_m": _f(p.z_c)},
+        "power_model": {"name": task.power.name, "efficiency": float(task.power.efficiency)},
+        "placement": {"alpha_deg": float(np.degrees(p.alpha)), "gamma_deg": float(np.degrees(p.gamma)),
+                      "x_c_m": float(p.x_c), "y_c_m": float(p.y_c), "z_c_m": float(p.z_c)},
         "free_placement": list(task.free_names),
-        "coefficients": [_f(a) for a in plan.coefficients],
-        "lap_time_s": _f(plan.lap_time),
-        "energy_J": _f(plan.energy),
-        "energy_per_joint_J": [_f(e) for e in plan.energy_per_joint],
-        "energy_penalised_J": _f(plan.energy_penalised),
-        "energy_constant_speed_J": _f(plan.energy_constant_speed),
+        "coefficients": [float(a) for a in plan.coefficients],
+        "lap_time_s": float(plan.lap_time),
+        "energy_J": float(plan.energy),
+        "energy_per_joint_J": [float(e) for e in plan.energy_per_joint],
+        "energy_penalised_J": float(plan.energy_penalised),
+        "energy_constant_speed_J": float(plan.energy_constant_speed),
         "feasible": bool(plan.feasible),
-        "max_violation": {n: {"value": _f(c.max_violation), "unit": UNITS[n]}
+        "max_violation": {n: {"value": float(c.max_violation), "unit": UNITS[n]}
                           for n, c in plan.checks.items()},
-        "worst_margin": {n: {"value": _f(c.worst_margin), "unit": UNITS[n]}
+        "worst_margin": {n: {"value": float(c.worst_margin), "unit": UNITS[n]}
                          for n, c in plan.checks.items()},
         "grids": {"search": s.grid_points, "refinement": s.refine_grid_points,
                   "check": check_grid_points(task), "report": s.report_grid_points},
@@ -101,19 +97,29 @@ def trajectory_table(plan: Plan) -> tuple[list[str], np.ndarray]:
 
 
 def write_results(plan: Plan, out_dir: Path) -> None:
-    """result.yaml, trajectory.csv and the plots into ``out_dir``, atomically:
-    everything is written into a temporary sibling that then replaces it, so a
-    failure leaves earlier results intact."""
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
+    """result.yaml, trajectory.csv and the plots into ``out_dir``, atomically."""
+    with atomic_directory(out_dir) as tmp:
         (tmp / "result.yaml").write_text(yaml.safe_dump(result_dict(plan), sort_keys=False))
-        header, rows = trajectory_table(plan)
-        np.savetxt(tmp / "trajectory.csv", rows, delimiter=",", header=",".join(header),
-                   comments="", fmt="%.9g")
+        write_table(tmp / "trajectory.csv", *trajectory_table(plan))
         write_plots(plan, tmp)
-        replace_directory(tmp, out_dir)
+
+
+def write_table(filename: Path, header: list[str], rows: np.ndarray) -> None:
+    """A CSV table: one header line of column names, then the rows."""
+    np.savetxt(filename, rows, delimiter=",", header=",".join(header), comments="",
+               fmt="%.9g")
+
+
+@contextlib.contextmanager
+def atomic_directory(target: Path):
+    """Yields a temporary sibling of ``target`` to write into; on success it
+    replaces ``target``, on failure it is removed and ``target`` stays as it was."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    try:
+        yield tmp
+        replace_directory(tmp, target)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

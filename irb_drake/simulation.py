@@ -29,7 +29,7 @@ from irb_drake.dynamics import Dynamics
 from irb_drake.execution_config import ExecutionData, execution_friction
 from irb_drake.friction import friction_torque
 from irb_drake.kinematics import tcp_position
-from irb_drake.paths import Circle, Placement
+from irb_drake.paths import Circle, Placement, joint_path
 from irb_drake.plant import make_robot
 from irb_drake.robot_data import Friction
 from irb_drake.task import Task
@@ -250,12 +250,12 @@ def _measure(task: Task, motion: Motion, laps: int,
     n = x.shape[1] // 2
     q, v = x[:, :n], x[:, n:]
     model, path = task.robot, point.path
-    tcp = np.array([tcp_position(model, qk) for qk in q])
+    tcp = tcp_position(model, q.T).T
     theta = np.unwrap([path.project(p, motion.placement) for p in tcp])
     theta -= 2 * np.pi * np.round(theta[0] / (2 * np.pi))
-    on_path = path.tcp(np.mod(theta, 2 * np.pi), motion.placement).p
-    tcp_error = np.linalg.norm(tcp - on_path, axis=1)
-    joint_error = q - np.array([point.at(th)[0] for th in np.mod(theta, 2 * np.pi)])
+    on_path = path.tcp(np.mod(theta, 2 * np.pi), motion.placement)
+    tcp_error = np.linalg.norm(tcp - on_path.p, axis=1)
+    joint_error = q - joint_path(model, on_path, point.branch).q
     if motion.law is None:
         ends = np.array([np.interp(2 * np.pi * k, theta, t) for k in range(1, laps + 1)
                          if theta[-1] >= 2 * np.pi * k - LAP_END_TOLERANCE])

@@ -11,8 +11,6 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from irb_drake.baseline import baseline_placements
 from irb_drake.config import ConfigError
 from irb_drake.execution import load_plan_record
@@ -20,7 +18,7 @@ from irb_drake.execution_config import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.kinematics import UnreachableError
 from irb_drake.paths import Circle
 from irb_drake.rapid import rapid_module
-from irb_drake.report import joint_table
+from irb_drake.report import joint_table, write_table
 from irb_drake.task import DEFAULT_TASK, load_task
 
 
@@ -45,10 +43,8 @@ def main() -> int:
     out = args.out or result_dir
     out.mkdir(parents=True, exist_ok=True)
     (out / "baseline.mod").write_text(module)
-    header, rows = joint_table(task, plan.placement, plan.coefficients,
-                               settings.controller.period_s)
-    np.savetxt(out / "optimised_joint_table.csv", rows, delimiter=",", header=",".join(header),
-               comments="", fmt="%.9g")
+    write_table(out / "optimised_joint_table.csv",
+                *joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s))
     print(f"wrote {out / 'baseline.mod'} and {out / 'optimised_joint_table.csv'}")
     return 0
 

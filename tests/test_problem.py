@@ -40,6 +40,19 @@ def test_cost_and_constraint_gradients_equal_finite_differences(problem):
             assert J == pytest.approx(fd, rel=1e-5, abs=1e-4), name
 
 
+def test_jerk_constraint_gradient_equals_finite_differences(task, dynamics):
+    """With jerk bounds the problem adds the jerk (4.15); its Jacobian too."""
+    problem = make_problem(dataclasses.replace(task, jerk_bound=np.full(3, 1.0)), 24, dynamics)
+    z = problem.join(np.array([1.35, 0.05, -0.1, 0.02, 0.01]), Placement(**REFERENCE_PLACEMENT))
+    value, J = problem.evaluate(z).constraints["joint_jerk"]
+    fd = _fd_gradient(lambda x: problem.evaluate(x).constraints["joint_jerk"][0], z)
+    assert J == pytest.approx(fd, rel=1e-5, abs=1e-5)
+    traj = sample_plan(problem.task, Placement(**REFERENCE_PLACEMENT), problem.split(z)[0], 24,
+                       dynamics)
+    assert value == pytest.approx(traj.q_dddot.reshape(-1), rel=1e-9, abs=1e-12)
+    assert np.abs(value).max() > 0
+
+
 def test_optimiser_values_equal_trajectory_values(task, problem, dynamics):
     placement = Placement(**REFERENCE_PLACEMENT)
     a = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
