@@ -27,6 +27,9 @@ from irb_drake.robot_data import MODELS_DIR, RobotModel
 VARIANTS = ("arm6", "planning3")
 BASE_LINK = "base_link"
 TCP_FRAME = "tcp"
+# Visual proportions only (radii relative to visual.link_radius_mm of the data file).
+BASE_FLANGE_SCALE = 1.3   # the base's mounting flange against link 1's housing
+SEGMENT_SCALE = 0.8       # a link's arm segments against its joint housing
 
 
 def urdf_path(variant: str) -> Path:
@@ -141,7 +144,7 @@ def _base_link(model: RobotModel) -> str:
         '  <material name="concrete"><color rgba="0.7 0.7 0.68 1"/></material>',
         f'  <link name="{BASE_LINK}">',
         _box([0.0, 0.0, -h / 2], [w, w, h], "concrete"),
-        _cylinder(np.zeros(3), np.array([0.0, 0.0, r]), 1.3 * r, "dark_grey"),
+        _cylinder(np.zeros(3), np.array([0.0, 0.0, r]), BASE_FLANGE_SCALE * r, "dark_grey"),
         "  </link>",
     ])
 
@@ -165,7 +168,7 @@ def _link(model: RobotModel, i: int, inertial, ends: list) -> str:
     ]
     for p0, p1 in zip(ends[:-1], ends[1:]):
         if np.linalg.norm(p1 - p0) > 0:
-            lines.append(_cylinder(p0, p1, 0.8 * radius, "abb_orange"))
+            lines.append(_cylinder(p0, p1, SEGMENT_SCALE * radius, "abb_orange"))
     lines.append("  </link>")
     return "\n".join(lines)
 

@@ -227,3 +227,26 @@ def test_baseline_with_ramps_starts_and_ends_at_rest(task, settings):
     assert e.rms_tcp_error < 1e-3
     total = e.energy[-1].sum()
     assert 0 < e.energy_per_lap[0] < total
+
+
+def test_friction_velocity_setting(task, settings):
+    """'reference' evaluates the controller's friction at phi' theta_dot instead
+    of the measured (predicted) velocity; nothing else changes."""
+    dynamics = Dynamics(make_robot(task.robot))
+    placement = Placement(**REFERENCE_PLACEMENT)
+    point = PathPoint(task.robot, Circle(task.radius), placement, task.elbow)
+    reference = np.array([0.4, 0.6, 0.05])
+    q, dq, ddq = point.at(reference[0])
+    x = np.concatenate([q + 1e-3, dq * 0.6 + 0.02])          # off the reference
+    measured = PathController(dynamics, point, settings)
+    by_reference = PathController(dynamics, point, dataclasses.replace(
+        settings, controller=dataclasses.replace(settings.controller,
+                                                 friction_velocity="reference")))
+    d = settings.delay
+    a_ref = ddq * 0.6 ** 2 + dq * 0.05
+    v_measured = x[3:] + a_ref * d
+    expected = (dynamics.friction_torque(dq * 0.6, "smooth")
+                - dynamics.friction_torque(v_measured, "smooth"))
+    difference = by_reference.command(x, reference) - measured.command(x, reference)
+    assert difference == pytest.approx(expected, rel=1e-9, abs=1e-9)
+    assert np.abs(expected).max() > 0.1

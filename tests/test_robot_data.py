@@ -67,21 +67,21 @@ def _mutated(tmp_path, mutate):
     return path
 
 
-
-
 MALFORMED = {
     "missing field": (delete_field(["gravity_m_s2"]), "gravity_m_s2"),
     "missing nested field": (delete_field(["links", 1, "mass_g"]), "links[1].mass_g"),
     "mistyped field": (set_field(["links", 0, "mass_g"], "heavy"), "links[0].mass_g"),
     "negative mass": (set_field(["links", 2, "mass_g"], -5.0), "links[2].mass_g"),
     "invalid inertia": (set_field(["links", 0, "inertia"],
-                             [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 5.0]]), "links[0].inertia"),
+                                  [[1.0, 0, 0], [0, 1.0, 0], [0, 0, 5.0]]), "links[0].inertia"),
     "asymmetric inertia": (set_field(["links", 2, "inertia"],
-                                [[1.0, 0.1, 0], [0, 1.0, 0], [0, 0, 1.0]]), "links[2].inertia"),
+                                     [[1.0, 0.1, 0], [0, 1.0, 0], [0, 0, 1.0]]),
+                           "links[2].inertia"),
     "lower above upper": (set_field(["joints", 1, "lower_deg"], 200.0), "joints[1].lower_deg"),
     "unknown field": (set_field(["friction", "viscous"], 1.0), "friction.viscous"),
     "not a number": (set_field(["joints", 0, "d_mm"], float("nan")), "joints[0].d_mm"),
-    "bad inertia unit": (set_field(["links", 1, "inertia_unit"], "lb_in2"), "links[1].inertia_unit"),
+    "bad inertia unit": (set_field(["links", 1, "inertia_unit"], "lb_in2"),
+                         "links[1].inertia_unit"),
     "too few joints": (lambda raw: raw["joints"].pop(), "joints"),
     "zero Stribeck velocity": (set_field(["friction", "joints", 0, "ws_rad_s"], 0.0),
                                "friction.joints[0].ws_rad_s"),
