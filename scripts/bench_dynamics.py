@@ -13,9 +13,9 @@ import time
 import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
 
-from irb_drake.dynamics import Dynamics
-from irb_drake.plant import make_robot
-from irb_drake.robot_data import load_robot
+from irb_drake.robot.data import load_robot
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.plant import make_robot
 
 
 def _median_seconds(fn, repeats: int) -> float:

@@ -11,8 +11,8 @@ import os
 import statistics
 import time
 
-from irb_drake.planner import make_problem, plan, solve_local, start_points
-from irb_drake.task import DEFAULT_TASK, load_task
+from irb_drake.planning.search import make_problem, plan, solve_local, start_points
+from irb_drake.planning.task import DEFAULT_TASK, load_task
 
 
 def main() -> None:

@@ -11,11 +11,11 @@ import statistics
 import sys
 from pathlib import Path
 
-from irb_drake.config import ConfigError
-from irb_drake.execution import load_plan_record, motions
-from irb_drake.execution_config import load_execution, with_plant_error
-from irb_drake.simulation import execute
-from irb_drake.task import DEFAULT_TASK, load_task
+from irb_drake.execution.diagram import execute
+from irb_drake.execution.motions import load_plan_record, motions
+from irb_drake.execution.settings import load_execution, with_plant_error
+from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.robot.typed_yaml import ConfigError
 
 
 def main() -> int:

@@ -15,14 +15,14 @@ from pathlib import Path
 
 import yaml
 
-from irb_drake.comparison_plot import plot_comparison
-from irb_drake.config import ConfigError
-from irb_drake.execution import comparison, comparison_table, load_plan_record, motions
-from irb_drake.execution_config import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.planner import PlanningError, plan
-from irb_drake.report import progress_line, write_results
-from irb_drake.simulation import execute
-from irb_drake.task import DEFAULT_TASK, load_task
+from irb_drake.execution.diagram import execute
+from irb_drake.execution.motions import comparison, load_plan_record, motions
+from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.output.comparison_report import comparison_table, plot_comparison
+from irb_drake.output.plan_report import progress_line, write_results
+from irb_drake.planning.search import PlanningError, plan
+from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.robot.typed_yaml import ConfigError
 
 
 def main() -> int:

@@ -12,11 +12,11 @@ import argparse
 import math
 import sys
 
-from irb_drake.constraints import UNITS
-from irb_drake.kinematics import UnreachableError
-from irb_drake.paths import Placement
-from irb_drake.planner import FEASIBILITY_TOLERANCE, evaluate_plan
-from irb_drake.task import DEFAULT_TASK, TaskError, load_task
+from irb_drake.planning.constraints import UNITS
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.search import FEASIBILITY_TOLERANCE, evaluate_plan
+from irb_drake.planning.task import DEFAULT_TASK, TaskError, load_task
+from irb_drake.robot.kinematics import UnreachableError
 
 
 def coefficient_list(text: str) -> list[float]:

@@ -11,15 +11,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from irb_drake.baseline import baseline_placements
-from irb_drake.config import ConfigError
-from irb_drake.execution import load_plan_record
-from irb_drake.execution_config import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.kinematics import UnreachableError
-from irb_drake.paths import Circle
-from irb_drake.rapid import rapid_module
-from irb_drake.report import joint_table, write_table
-from irb_drake.task import DEFAULT_TASK, load_task
+from irb_drake.execution.baseline import baseline_placements
+from irb_drake.execution.motions import load_plan_record
+from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.output.files import write_table
+from irb_drake.output.plan_report import joint_table
+from irb_drake.output.rapid import rapid_module
+from irb_drake.planning.paths import Circle
+from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.robot.kinematics import UnreachableError
+from irb_drake.robot.typed_yaml import ConfigError
 
 
 def main() -> int:

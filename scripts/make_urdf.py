@@ -6,9 +6,9 @@
 import argparse
 import sys
 
-from irb_drake.config import ConfigError
-from irb_drake.robot_data import DEFAULT_ROBOT_FILE, load_robot
-from irb_drake.urdf import VARIANTS, make_urdf, urdf_path
+from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.robot.urdf import VARIANTS, make_urdf, urdf_path
 
 
 def main() -> int:

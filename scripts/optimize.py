@@ -13,9 +13,15 @@ import os
 import sys
 from pathlib import Path
 
-from irb_drake.planner import PlanningError, plan
-from irb_drake.report import progress_line, summary, write_results
-from irb_drake.task import DEFAULT_TASK, SOLVERS, TaskError, load_task, with_overrides
+from irb_drake.output.plan_report import progress_line, summary, write_results
+from irb_drake.planning.search import PlanningError, plan
+from irb_drake.planning.task import (
+    DEFAULT_TASK,
+    SOLVERS,
+    TaskError,
+    load_task,
+    with_overrides,
+)
 
 
 def positive_int(text: str) -> int:

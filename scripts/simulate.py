@@ -12,11 +12,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from irb_drake.config import ConfigError
-from irb_drake.execution import load_plan_record, motions, write_execution
-from irb_drake.execution_config import DEFAULT_EXECUTION_FILE, load_execution, with_plant_error
-from irb_drake.simulation import execute
-from irb_drake.task import DEFAULT_TASK, load_task
+from irb_drake.execution.diagram import execute
+from irb_drake.execution.motions import load_plan_record, motions
+from irb_drake.execution.settings import (
+    DEFAULT_EXECUTION_FILE,
+    load_execution,
+    with_plant_error,
+)
+from irb_drake.output.execution_report import write_execution
+from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.robot.typed_yaml import ConfigError
 
 
 def positive(kind):
@@ -62,7 +67,7 @@ def main() -> int:
               f"{e.real_time_factor:6.1f}  {bounds}", flush=True)
     html = None
     if args.html:
-        from irb_drake.animation import animation_html
+        from irb_drake.output.animation import animation_html
         html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
     write_execution(settings, executions, result_dir, html)
     print(f"wrote {result_dir / 'execution'}/")

@@ -2,9 +2,9 @@
 
 import pytest
 
-from irb_drake.dynamics import Dynamics
-from irb_drake.plant import make_robot
-from irb_drake.robot_data import load_robot
+from irb_drake.robot.data import load_robot
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.plant import make_robot
 
 
 @pytest.fixture(scope="session")
@@ -29,7 +29,7 @@ def dynamics(planning_robot):
 
 @pytest.fixture(scope="session")
 def task():
-    from irb_drake.task import load_task
+    from irb_drake.planning.task import load_task
     return load_task("circle_r15")
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-from irb_drake.kinematics import dh_frames
+from irb_drake.robot.kinematics import dh_frames
 
 
 def _random_q(model, rng):

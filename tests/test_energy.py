@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from irb_drake.energy import PowerModel, power, sample_trajectory
-from irb_drake.paths import Circle, Placement, joint_path
-from irb_drake.profiles import constant_speed, periodic_grid
+from irb_drake.planning.energy import PowerModel, power, sample_trajectory
+from irb_drake.planning.paths import Circle, Placement, joint_path
+from irb_drake.planning.profiles import constant_speed, periodic_grid
 
 
 def test_power_models_by_hand():

@@ -6,21 +6,21 @@ import re
 
 import numpy as np
 import pytest
+from conftest import REFERENCE_PLACEMENT
 from pydrake.systems.analysis import Simulator
 
-from conftest import REFERENCE_PLACEMENT
-from irb_drake.baseline import BaselineSource, TimeLaw, baseline_placements
-from irb_drake.controller import PathController, PathPoint, ProfileReference
-from irb_drake.dynamics import Dynamics
-from irb_drake.energy import PowerModel
-from irb_drake.execution import execution_dict
-from irb_drake.execution_config import load_execution
-from irb_drake.kinematics import flange_pose
-from irb_drake.paths import Circle, Placement
-from irb_drake.planner import sample_plan
-from irb_drake.plant import make_robot
-from irb_drake.rapid import rapid_module, tool_rotation
-from irb_drake.simulation import Motion, _scale_masses, execute
+from irb_drake.execution.baseline import BaselineSource, TimeLaw, baseline_placements
+from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
+from irb_drake.execution.diagram import Motion, _scale_masses, execute
+from irb_drake.execution.settings import load_execution
+from irb_drake.output.execution_report import execution_dict
+from irb_drake.output.rapid import rapid_module, tool_rotation
+from irb_drake.planning.energy import PowerModel
+from irb_drake.planning.paths import Circle, Placement
+from irb_drake.planning.search import sample_plan
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.kinematics import flange_pose
+from irb_drake.robot.plant import make_robot
 
 
 @pytest.fixture(scope="module")
@@ -180,9 +180,10 @@ def _parse_robtargets(text):
 
 
 def test_rapid_module_targets_and_moves(task, settings):
-    from irb_drake.kinematics import ELBOW_UP, arm_ik
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
+
+    from irb_drake.robot.kinematics import ELBOW_UP, arm_ik
     circle = Circle(task.radius)
     placements = baseline_placements(Placement(**REFERENCE_PLACEMENT))
     r = settings.rapid
@@ -205,7 +206,7 @@ def test_rapid_module_targets_and_moves(task, settings):
 
 
 def test_animation_html_is_self_contained_with_recording(task, dynamics, settings):
-    from irb_drake.animation import animation_html
+    from irb_drake.output.animation import animation_html
     motion = dataclasses.replace(_profile_motion(task, dynamics, A_PROFILE),
                                  planned_lap_time=0.5)
     e = execute(task, settings, motion, laps=1)

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from irb_drake.friction import friction_derivative, friction_torque
+from irb_drake.robot.friction import friction_derivative, friction_torque
 
 
 def test_exact_by_hand(model):

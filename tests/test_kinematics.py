@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from irb_drake import kinematics as kin
-from irb_drake.plant import tcp_position as drake_tcp_position
+from irb_drake.robot import kinematics as kin
+from irb_drake.robot.plant import tcp_position as drake_tcp_position
 
 ZERO_POSE_FLANGE = np.array([0.815, 0.0, 0.9615])  # SPEC 2.1, by hand
 

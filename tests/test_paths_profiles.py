@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from irb_drake.kinematics import tcp_position
-from irb_drake.paths import Circle, Placement, joint_path
-from irb_drake.profiles import ProfileBasis, lap_time, periodic_grid, sample
+from irb_drake.planning.paths import Circle, Placement, joint_path
+from irb_drake.planning.profiles import ProfileBasis, lap_time, periodic_grid, sample
+from irb_drake.robot.kinematics import tcp_position
 
 PLACEMENTS = [Placement(alpha=0.4, x_c=0.8, z_c=0.3),
               Placement(alpha=1.1, gamma=0.3, x_c=0.7, y_c=-0.1, z_c=0.1)]
@@ -87,7 +87,7 @@ def test_lap_time_rejects_stopping_profile():
 
 def test_profile_at_equals_grid_sample():
     a = np.array([1.3, -0.1, 0.15, 0.05, -0.02])
-    from irb_drake.profiles import profile_at
+    from irb_drake.planning.profiles import profile_at
     theta = np.array([0.0, 0.7, 2.9, 5.5])
     s = sample(ProfileBasis.on(theta, len(a)), a)
     for k, t in enumerate(theta):

@@ -6,9 +6,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from irb_drake.planner import (
-    PlanningError, evaluate_plan, make_problem, plan, start_points)
-from irb_drake.task import with_overrides
+from irb_drake.planning.search import (
+    PlanningError,
+    evaluate_plan,
+    make_problem,
+    plan,
+    start_points,
+)
+from irb_drake.planning.task import with_overrides
 
 
 def _short(task):

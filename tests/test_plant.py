@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from irb_drake.dynamics import Dynamics
-from irb_drake.plant import add_robot_with_scene_graph, make_robot
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.plant import add_robot_with_scene_graph, make_robot
 
 
 def test_payload_at_tcp_changes_gravity_by_hand(model, dynamics):

@@ -5,12 +5,16 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
-from irb_drake.constraints import check_trajectory, constraint_bounds, trajectory_values
-from irb_drake.paths import Placement
-from irb_drake.planner import make_problem, sample_plan, start_points
-from irb_drake.profiles import constant_speed
+
+from irb_drake.planning.constraints import (
+    check_trajectory,
+    constraint_bounds,
+    trajectory_values,
+)
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.profiles import constant_speed
+from irb_drake.planning.search import make_problem, sample_plan, start_points
 
 
 @pytest.fixture(scope="module")

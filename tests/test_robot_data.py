@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 import yaml
-
 from conftest import delete_field, set_field
-from irb_drake.config import ConfigError
-from irb_drake.kinematics import dh_frames
-from irb_drake.robot_data import DEFAULT_ROBOT_FILE, load_robot
+
+from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.robot.kinematics import dh_frames
+from irb_drake.robot.typed_yaml import ConfigError
 
 
 def test_si_conversion_by_hand(model):

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-
 from conftest import set_field
-from irb_drake.task import TASKS_DIR
+
+from irb_drake.planning.task import TASKS_DIR
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -170,9 +170,9 @@ def test_compare_table(simulated):
 
 
 def test_export_rapid_writes_module_and_joint_table(optimised):
-    from irb_drake.execution import load_plan_record
-    from irb_drake.kinematics import tcp_ik
-    from irb_drake.task import load_task
+    from irb_drake.execution.motions import load_plan_record
+    from irb_drake.planning.task import load_task
+    from irb_drake.robot.kinematics import tcp_ik
     _, out, task_file = optimised
     done = run("export_rapid.py", "--task", task_file, "--result", out)
     assert done.returncode == 0, done.stderr
@@ -185,7 +185,7 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
     task, plan = load_task(str(task_file)), load_plan_record(out)
     assert t[-1] <= plan.lap_time < t[-1] + 0.004032 + 1e-9
     # Each row lies on the path: q is the IK of the circle point at its theta.
-    from irb_drake.paths import Circle
+    from irb_drake.planning.paths import Circle
     for r in rows[::200]:
         theta = float(r["theta_rad"])
         p = Circle(task.radius).tcp(np.array([theta]), plan.placement).p[0]

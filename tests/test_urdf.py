@@ -1,10 +1,10 @@
 """The committed URDFs: up to date, actuated, and carrying the right bodies."""
 
 import numpy as np
-from pydrake.multibody.tree import BodyIndex
 import pytest
+from pydrake.multibody.tree import BodyIndex
 
-from irb_drake.urdf import VARIANTS, make_urdf, urdf_path
+from irb_drake.robot.urdf import VARIANTS, make_urdf, urdf_path
 
 
 @pytest.mark.parametrize("variant", VARIANTS)

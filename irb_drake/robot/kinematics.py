@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.robot_data import RobotModel
+from irb_drake.robot.data import RobotModel
 
 ELBOW_UP = "elbow_up"
 ELBOW_DOWN = "elbow_down"

@@ -1,4 +1,4 @@
-"""Bar chart of the SPEC 4.3 comparison: energy per lap, planned and executed."""
+"""The SPEC 4.3 comparison as console text and as a bar chart of energy per lap."""
 
 from __future__ import annotations
 
@@ -26,3 +26,17 @@ def plot_comparison(table: dict, filename: Path) -> None:
     fig.tight_layout()
     fig.savefig(filename, dpi=100)
     plt.close(fig)
+
+
+def comparison_table(table: dict) -> str:
+    """The comparison as console text."""
+    lines = [f"{'motion':16s} {'planned J':>10s} {'executed J':>11s} "
+             f"{'NOK/year':>10s} {'t CO2/year':>11s}   (cost and CO2 from executed)"]
+    for name, row in table["motions"].items():
+        ex = row["executed"]
+        lines.append(f"{name:16s} {row['planned']['energy_J']:10.3f} {ex['energy_J']:11.3f} "
+                     f"{ex['yearly_cost_NOK']:10.0f} {ex['co2_t_per_year']:11.1f}")
+    for name, s in table["savings_percent"].items():
+        lines.append(f"savings {name:22s} planned {s['planned']:6.2f} %   "
+                     f"executed {s['executed']:6.2f} %")
+    return "\n".join(lines)

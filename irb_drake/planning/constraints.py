@@ -12,8 +12,8 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.energy import Trajectory
-from irb_drake.task import Task
+from irb_drake.planning.energy import Trajectory
+from irb_drake.planning.task import Task
 
 # In the order the planner adds them; joint_jerk only with jerk bounds.
 CONSTRAINTS = ("joint_range", "joint_speed", "joint_acceleration", "joint_jerk",

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from irb_drake.kinematics import dh_transform
-from irb_drake.robot_data import MODELS_DIR, RobotModel
+from irb_drake.robot.data import MODELS_DIR, RobotModel
+from irb_drake.robot.kinematics import dh_transform
 
 VARIANTS = ("arm6", "planning3")
 BASE_LINK = "base_link"

@@ -20,15 +20,18 @@ import dataclasses
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
 
-from irb_drake.constraints import (
-    constraint_bounds, plinth_clearance, shoulder_distance)
-from irb_drake.dynamics import Dynamics
-from irb_drake.energy import power
-from irb_drake.friction import friction_derivative, friction_torque
-from irb_drake.kinematics import UnreachableError
-from irb_drake.paths import Circle, Placement, joint_path
-from irb_drake.profiles import ProfileBasis, periodic_grid
-from irb_drake.task import Task
+from irb_drake.planning.constraints import (
+    constraint_bounds,
+    plinth_clearance,
+    shoulder_distance,
+)
+from irb_drake.planning.energy import power
+from irb_drake.planning.paths import Circle, Placement, joint_path
+from irb_drake.planning.profiles import ProfileBasis, periodic_grid
+from irb_drake.planning.task import Task
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.friction import friction_derivative, friction_torque
+from irb_drake.robot.kinematics import UnreachableError
 
 
 @dataclasses.dataclass

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.config import Checker, ConfigError, load_typed
-from irb_drake.energy import POWER_MODELS, PowerModel
-from irb_drake.kinematics import BRANCHES
-from irb_drake.robot_data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
+from irb_drake.planning.energy import POWER_MODELS, PowerModel
+from irb_drake.robot.data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
+from irb_drake.robot.kinematics import BRANCHES
+from irb_drake.robot.typed_yaml import Checker, ConfigError, load_typed
 
 TASKS_DIR = Path(__file__).resolve().parent / "tasks"
 DEFAULT_TASK = "circle_r15"

@@ -13,11 +13,11 @@ import numpy as np
 from pydrake.geometry import MeshcatVisualizer, Rgba, StartMeshcat
 from pydrake.systems.framework import DiagramBuilder
 
-from irb_drake.paths import Circle
-from irb_drake.plant import add_robot_with_scene_graph
-from irb_drake.profiles import periodic_grid
-from irb_drake.simulation import Execution
-from irb_drake.task import Task
+from irb_drake.execution.diagram import Execution
+from irb_drake.planning.paths import Circle
+from irb_drake.planning.profiles import periodic_grid
+from irb_drake.planning.task import Task
+from irb_drake.robot.plant import add_robot_with_scene_graph
 
 FRAME_RATE = 30.0   # recorded frames per second of motion
 _COLOURS = (Rgba(0.85, 0.1, 0.1, 1), Rgba(0.1, 0.4, 0.9, 1), Rgba(0.1, 0.6, 0.2, 1))

@@ -30,12 +30,12 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from irb_drake.dynamics import Dynamics
-from irb_drake.execution_config import ExecutionData
-from irb_drake.kinematics import tcp_position
-from irb_drake.paths import Placement, joint_path
-from irb_drake.profiles import profile_at
-from irb_drake.robot_data import RobotModel
+from irb_drake.execution.settings import ExecutionData
+from irb_drake.planning.paths import Placement, joint_path
+from irb_drake.planning.profiles import profile_at
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.kinematics import tcp_position
 
 REFERENCE_SIZE = 3  # theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]
 

@@ -1,4 +1,4 @@
-"""Execution settings (irb_drake/settings/execution.yaml): schema and loading.
+"""Execution settings (irb_drake/execution/execution.yaml): schema and loading.
 
 Controller gains, period and delay; the plant's model error; the ABB
 baseline; the simulation; the RAPID export; the report's yearly figures.
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.config import Checker, load_typed
-from irb_drake.robot_data import Friction
+from irb_drake.robot.data import Friction
+from irb_drake.robot.typed_yaml import Checker, load_typed
 
-DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "settings" / "execution.yaml"
+DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "execution.yaml"
 FRICTION_VELOCITIES = ("measured", "reference")
 
 
@@ -128,7 +128,7 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
 def execution_friction(friction: Friction, data: ExecutionData, scale: float = 1.0
                        ) -> Friction:
     """The friction of execution: the robot's, regularised at the stiction
-    velocity (see settings/execution.yaml), Fs, Fc, Fv times ``scale``."""
+    velocity (see execution/execution.yaml), Fs, Fc, Fv times ``scale``."""
     return dataclasses.replace(
         friction, Fs=friction.Fs * scale, Fc=friction.Fc * scale, Fv=friction.Fv * scale,
         smoothing=data.simulation.stiction_velocity_rad_s)

@@ -10,11 +10,15 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import (
-    Frame, ModelInstanceIndex, SpatialInertia, UnitInertia)
+    Frame,
+    ModelInstanceIndex,
+    SpatialInertia,
+    UnitInertia,
+)
 from pydrake.systems.framework import DiagramBuilder
 
-from irb_drake.robot_data import RobotModel
-from irb_drake.urdf import BASE_LINK, TCP_FRAME, make_urdf, urdf_path
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.urdf import BASE_LINK, TCP_FRAME, make_urdf, urdf_path
 
 PAYLOAD_BODY = "payload"
 

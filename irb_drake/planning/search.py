@@ -25,17 +25,22 @@ from typing import Callable
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import (
-    CommonSolverOption, IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions)
+    CommonSolverOption,
+    IpoptSolver,
+    MathematicalProgram,
+    SnoptSolver,
+    SolverOptions,
+)
 
-from irb_drake.constraints import check_trajectory
-from irb_drake.dynamics import Dynamics
-from irb_drake.energy import Trajectory, sample_trajectory
-from irb_drake.kinematics import UnreachableError
-from irb_drake.paths import Circle, Placement, joint_path
-from irb_drake.plant import make_robot
-from irb_drake.problem import Problem
-from irb_drake.profiles import constant_speed, periodic_grid
-from irb_drake.task import Task, TaskError
+from irb_drake.planning.constraints import check_trajectory
+from irb_drake.planning.energy import Trajectory, sample_trajectory
+from irb_drake.planning.paths import Circle, Placement, joint_path
+from irb_drake.planning.profiles import constant_speed, periodic_grid
+from irb_drake.planning.program import Problem
+from irb_drake.planning.task import Task, TaskError
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.kinematics import UnreachableError
+from irb_drake.robot.plant import make_robot
 
 FEASIBILITY_TOLERANCE = 1e-6   # dense-grid check: every violation <= this, own units
 BACK_OFF_FACTOR = 1.5          # a violated bound is tightened by this x the violation

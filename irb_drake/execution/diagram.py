@@ -18,21 +18,26 @@ import time
 
 import numpy as np
 from pydrake.multibody.tree import BodyIndex, SpatialInertia
-from pydrake.systems.analysis import Simulator
 from pydrake.symbolic import MakeVectorVariable
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import Adder, LogVectorOutput, Multiplexer, SymbolicVectorSystem
+from pydrake.systems.primitives import (
+    Adder,
+    LogVectorOutput,
+    Multiplexer,
+    SymbolicVectorSystem,
+)
 
-from irb_drake.baseline import BaselineSource, TimeLaw
-from irb_drake.controller import PathController, PathPoint, ProfileReference
-from irb_drake.dynamics import Dynamics
-from irb_drake.execution_config import ExecutionData, execution_friction
-from irb_drake.friction import friction_torque
-from irb_drake.kinematics import tcp_position
-from irb_drake.paths import Circle, Placement, joint_path
-from irb_drake.plant import make_robot
-from irb_drake.robot_data import Friction
-from irb_drake.task import Task
+from irb_drake.execution.baseline import BaselineSource, TimeLaw
+from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
+from irb_drake.execution.settings import ExecutionData, execution_friction
+from irb_drake.planning.paths import Circle, Placement, joint_path
+from irb_drake.planning.task import Task
+from irb_drake.robot.data import Friction
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.kinematics import tcp_position
+from irb_drake.robot.plant import make_robot
 
 
 def friction_system(friction: Friction, n: int) -> SymbolicVectorSystem:

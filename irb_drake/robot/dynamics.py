@@ -19,10 +19,10 @@ import dataclasses
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
-from pydrake.multibody.tree import MultibodyForces_, MultibodyForces
+from pydrake.multibody.tree import MultibodyForces, MultibodyForces_
 
-from irb_drake.friction import friction_torque
-from irb_drake.plant import Robot
+from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.plant import Robot
 
 
 @dataclasses.dataclass(frozen=True)

@@ -11,9 +11,22 @@ from typing import Optional
 
 import numpy as np
 
-from irb_drake.config import Checker, load_typed
+from irb_drake.robot.typed_yaml import Checker, load_typed
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+
+def _models_dir() -> Path:
+    """Where the robot files live.
+
+    A wheel ships the repository's top-level models/ as ``irb_drake/models``
+    (pyproject.toml maps it there); in a source checkout, editable install
+    included, it is the models/ folder at the top, where a user edits it.
+    """
+    package = Path(__file__).resolve().parents[1]
+    installed = package / "models"
+    return installed if installed.is_dir() else package.parent / "models"
+
+
+MODELS_DIR = _models_dir()
 DEFAULT_ROBOT_FILE = MODELS_DIR / "irb1600_6_12.yaml"
 
 _INERTIA_UNITS_TO_KG_M2 = {"kg_mm2": 1e-6, "g_mm2": 1e-9, "kg_m2": 1.0}

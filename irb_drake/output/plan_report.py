@@ -6,11 +6,6 @@ energies in J, times in s; the trajectory table is SI (rad, rad/s, N m, W).
 
 from __future__ import annotations
 
-import contextlib
-import importlib.metadata
-import platform
-import shutil
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -20,25 +15,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from irb_drake.constraints import UNITS, constraint_bounds  # noqa: E402
-from irb_drake.energy import power  # noqa: E402
-from irb_drake.kinematics import dh_frames  # noqa: E402
-from irb_drake.paths import Circle, Placement, joint_path  # noqa: E402
-from irb_drake.planner import LocalResult, Plan, check_grid_points  # noqa: E402
-from irb_drake.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
-from irb_drake.task import Task  # noqa: E402
+from irb_drake.output.files import atomic_directory, versions, write_table  # noqa: E402
+from irb_drake.planning.constraints import UNITS, constraint_bounds  # noqa: E402
+from irb_drake.planning.energy import power  # noqa: E402
+from irb_drake.planning.paths import Circle, Placement, joint_path  # noqa: E402
+from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
+from irb_drake.planning.search import LocalResult, Plan, check_grid_points  # noqa: E402
+from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
-
-
-def versions() -> dict:
-    def version(package):
-        try:
-            return importlib.metadata.version(package)
-        except importlib.metadata.PackageNotFoundError:
-            return "unknown"
-    return {"irb_drake": version("irb_drake"), "drake": version("drake"),
-            "numpy": version("numpy"), "python": platform.python_version()}
 
 
 def _local(r: LocalResult) -> dict:
@@ -103,39 +89,6 @@ def write_results(plan: Plan, out_dir: Path) -> None:
         (tmp / "result.yaml").write_text(yaml.safe_dump(result_dict(plan), sort_keys=False))
         write_table(tmp / "trajectory.csv", *trajectory_table(plan))
         write_plots(plan, tmp)
-
-
-def write_table(filename: Path, header: list[str], rows: np.ndarray) -> None:
-    """A CSV table: one header line of column names, then the rows."""
-    np.savetxt(filename, rows, delimiter=",", header=",".join(header), comments="",
-               fmt="%.9g")
-
-
-@contextlib.contextmanager
-def atomic_directory(target: Path):
-    """Yields a temporary sibling of ``target`` to write into; on success it
-    replaces ``target``, on failure it is removed and ``target`` stays as it was."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
-    try:
-        yield tmp
-        replace_directory(tmp, target)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-
-
-def replace_directory(new: Path, target: Path) -> None:
-    """Moves ``new`` to ``target``, replacing what was there."""
-    old = None
-    if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
-        old.rmdir()
-        target.rename(old)
-    new.rename(target)
-    if old is not None:
-        with contextlib.suppress(OSError):
-            shutil.rmtree(old)
 
 
 # -------------------------------------------------------------------- plots

@@ -22,9 +22,9 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.dynamics import Dynamics
-from irb_drake.paths import JointPath
-from irb_drake.profiles import ProfileBasis, lap_times, periodic_grid, sample
+from irb_drake.planning.paths import JointPath
+from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample
+from irb_drake.robot.dynamics import Dynamics
 
 POWER_MODELS = ("abs_per_joint", "abs_total", "regenerative")
 

@@ -15,8 +15,8 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from irb_drake.controller import REFERENCE_SIZE
-from irb_drake.paths import Placement
+from irb_drake.execution.controller import REFERENCE_SIZE
+from irb_drake.planning.paths import Placement
 
 
 @dataclasses.dataclass(frozen=True)

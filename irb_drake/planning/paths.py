@@ -22,8 +22,8 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.kinematics import ELBOW_UP, tcp_ik
-from irb_drake.robot_data import RobotModel
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.kinematics import ELBOW_UP, tcp_ik
 
 PLACEMENT_NAMES = ("alpha", "gamma", "x_c", "y_c", "z_c")
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb_drake.robot_data import Friction
+from irb_drake.robot.data import Friction
 
 VARIANTS = ("exact", "smooth", "penalised")
 

@@ -16,9 +16,9 @@ import dataclasses
 import numpy as np
 from pydrake.math import RotationMatrix
 
-from irb_drake.kinematics import ELBOW_UP, arm_ik
-from irb_drake.paths import Circle, Placement
-from irb_drake.robot_data import RobotModel
+from irb_drake.planning.paths import Circle, Placement
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.kinematics import ELBOW_UP, arm_ik
 
 TARGET_ANGLES_DEG = (0, 90, 180, 270)
 _EXTAX = "[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]"
