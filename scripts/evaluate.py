@@ -14,7 +14,8 @@ import sys
 
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.search import FEASIBILITY_TOLERANCE, evaluate_plan
+from irb_drake.planning.evaluation import evaluate_plan
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.task import DEFAULT_TASK, TaskError, load_task
 from irb_drake.robot.kinematics import UnreachableError
 

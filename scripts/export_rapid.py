@@ -17,7 +17,6 @@ from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.files import write_table
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import rapid_module
-from irb_drake.planning.paths import Circle
 from irb_drake.planning.task import DEFAULT_TASK, load_task
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
@@ -36,7 +35,7 @@ def main() -> int:
         result_dir = args.result or Path("results") / task.name
         plan = load_plan_record(result_dir)
         r = settings.rapid
-        module = rapid_module(task.robot, Circle(task.radius), baseline_placements(plan.placement),
+        module = rapid_module(task.robot, task.path, baseline_placements(plan.placement),
                               r.speed, r.zone, r.tool, r.segment_time_s)
     except (ConfigError, UnreachableError) as e:
         print(f"error: {e}", file=sys.stderr)

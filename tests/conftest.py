@@ -3,7 +3,7 @@
 import pytest
 
 from irb_drake.robot.data import load_robot
-from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.dynamics import Dynamics, GridDynamics
 from irb_drake.robot.plant import make_robot
 
 
@@ -25,6 +25,12 @@ def arm_robot(model):
 @pytest.fixture(scope="session")
 def dynamics(planning_robot):
     return Dynamics(planning_robot)
+
+
+@pytest.fixture(scope="session")
+def grid_dynamics(model):
+    """The batched plant, 40 arms: grids of any size are evaluated in blocks."""
+    return GridDynamics(model, 40)
 
 
 @pytest.fixture(scope="session")

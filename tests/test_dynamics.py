@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
+from irb_drake.robot.dual import Dual
 from irb_drake.robot.kinematics import dh_frames
 
 
@@ -128,21 +129,34 @@ def test_inverse_dynamics_includes_gravity(model, dynamics):
     assert np.abs(tau_static).max() > 1.0
 
 
-def test_path_coefficients_equal_direct_inverse_dynamics(model, dynamics):
-    rng = np.random.default_rng(8)
-    s = np.linspace(0, 1, 7)
-    c0, c1, c2, c3 = rng.uniform(-0.5, 0.5, (4, 3))
-    q = c0 + np.outer(s, c1) + np.outer(s ** 2, c2) + np.outer(s ** 3, c3)
-    dq = c1 + np.outer(2 * s, c2) + np.outer(3 * s ** 2, c3)
-    ddq = 2 * c2 + np.outer(6 * s, c3)
-    s_dot, s_ddot = rng.uniform(0.2, 2.0, len(s)), rng.uniform(-1, 1, len(s))
-    coefficients = dynamics.path_coefficients(q, dq, ddq)
-    tau_path = coefficients.torque(s_dot, s_ddot)
-    for k in range(len(s)):
-        v = dq[k] * s_dot[k]
-        a = ddq[k] * s_dot[k] ** 2 + dq[k] * s_ddot[k]
-        direct = dynamics.inverse_dynamics(q[k], v, a, friction=None)
-        assert tau_path[k] == pytest.approx(direct, rel=1e-10, abs=1e-9)
+def _random_states(model, rng, count):
+    q = np.array([_random_q(model, rng) for _ in range(count)])
+    return q, rng.uniform(-1, 1, (count, 3)), rng.uniform(-2, 2, (count, 3))
+
+
+def test_batched_inverse_dynamics_equals_point_by_point(model, dynamics, grid_dynamics):
+    """One call on the plant of many arms = the one-arm plant, point by point;
+    95 points on 40 arms also exercises the blocks and the padded last one."""
+    q, v, a = _random_states(model, np.random.default_rng(8), 95)
+    batched = grid_dynamics.inverse_dynamics(q, v, a)
+    for k in range(len(q)):
+        direct = dynamics.inverse_dynamics(q[k], v[k], a[k], friction=None)
+        assert batched[k] == pytest.approx(direct, rel=1e-12, abs=1e-12)
+
+
+def test_batched_autodiff_equals_point_by_point_autodiff(model, dynamics, grid_dynamics):
+    """Dual inputs: value and gradient of the batched AutoDiffXd call equal the
+    one-arm plant's AutoDiffXd call with the same derivatives seeded."""
+    rng = np.random.default_rng(10)
+    N, k = 45, 4
+    q, v, a = _random_states(model, rng, N)
+    seeds = [rng.normal(size=(N, 3, k)) for _ in range(3)]
+    tau = grid_dynamics.inverse_dynamics(*(Dual(x, s) for x, s in zip((q, v, a), seeds)))
+    for i in range(N):
+        inputs = [InitializeAutoDiff(x[i], s[i]).ravel() for x, s in zip((q, v, a), seeds)]
+        direct = dynamics.inverse_dynamics(*inputs, friction=None)
+        assert tau.value[i] == pytest.approx(ExtractValue(direct).ravel(), rel=1e-12, abs=1e-12)
+        assert tau.grad[i] == pytest.approx(ExtractGradient(direct), rel=1e-12, abs=1e-10)
 
 
 def test_autodiff_inverse_dynamics_gradient(model, dynamics):

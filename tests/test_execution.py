@@ -16,8 +16,8 @@ from irb_drake.execution.settings import load_execution
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation
 from irb_drake.planning.energy import PowerModel
-from irb_drake.planning.paths import Circle, Placement
-from irb_drake.planning.search import sample_plan
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.evaluation import sample_plan
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import flange_pose
 from irb_drake.robot.plant import make_robot
@@ -28,9 +28,9 @@ def settings():
     return load_execution()
 
 
-def _profile_motion(task, dynamics, a, name="optimised"):
+def _profile_motion(task, grid_dynamics, a, name="optimised"):
     placement = Placement(**REFERENCE_PLACEMENT)
-    planned = sample_plan(task, placement, a, 2001, dynamics)
+    planned = sample_plan(task, placement, a, 2001, grid_dynamics)
     return Motion(name, placement, planned.energy(PowerModel()), planned.lap_time,
                   coefficients=np.asarray(a, float))
 
@@ -39,8 +39,8 @@ A_PROFILE = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
 
 
 @pytest.fixture(scope="module")
-def tracked(task, dynamics, settings):
-    motion = _profile_motion(task, dynamics, A_PROFILE)
+def tracked(task, grid_dynamics, settings):
+    motion = _profile_motion(task, grid_dynamics, A_PROFILE)
     return motion, execute(task, settings, motion, laps=1, log_period=0.001)
 
 
@@ -64,8 +64,8 @@ def test_energy_meter_equals_trapezoid_over_logs(tracked):
 
 def test_theta_estimate_is_exact_on_the_path(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    reference = ProfileReference(task.robot, Circle(task.radius), placement, A_PROFILE, lead=0.0)
-    point = PathPoint(task.robot, Circle(task.radius), placement, task.elbow)
+    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead=0.0)
+    point = PathPoint(task.robot, task.path, placement, task.elbow)
     for theta in np.linspace(0.0, 2 * np.pi, 37, endpoint=False):
         q, _, _ = point.at(theta)
         assert reference.estimate(q) == pytest.approx(theta, abs=1e-10)
@@ -76,7 +76,7 @@ def test_prediction_equals_integrated_profile(task):
     """theta after the delay equals a fine integration of theta_dot = h(theta)."""
     placement = Placement(**REFERENCE_PLACEMENT)
     lead = 0.012096
-    reference = ProfileReference(task.robot, Circle(task.radius), placement, A_PROFILE, lead)
+    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead)
     for theta0 in (0.0, 1.0, 2.5, 4.0):
         theta, steps = theta0, 10000
         for _ in range(steps):   # explicit Euler with a tiny step, independent of the Taylor form
@@ -87,7 +87,7 @@ def test_prediction_equals_integrated_profile(task):
 def test_output_delay_is_exactly_three_samples(task, settings):
     dynamics = Dynamics(make_robot(task.robot))
     placement = Placement(**REFERENCE_PLACEMENT)
-    point = PathPoint(task.robot, Circle(task.radius), placement, task.elbow)
+    point = PathPoint(task.robot, task.path, placement, task.elbow)
     controller = PathController(dynamics, point, settings)
     context = controller.CreateDefaultContext()
     q, dq, _ = point.at(0.0)
@@ -117,10 +117,10 @@ def test_baseline_lap_time_and_constant_speed(task):
     assert theta[-1, 0] - theta[0, 0] == pytest.approx(4 * np.pi, abs=1e-6)
     assert np.abs(theta[:, 1] - 2 * np.pi / 10).max() < 1e-6
     # TCP path speed |dP/dtheta| theta_dot = 2 pi r / T.
-    circle = Circle(task.radius)
+    circle = task.path
     tcp = circle.tcp(theta[:, 0], Placement(**REFERENCE_PLACEMENT))
     speed = np.linalg.norm(tcp.dp, axis=1) * theta[:, 1]
-    assert np.abs(speed - 2 * np.pi * task.radius / 10).max() < 1e-6
+    assert np.abs(speed - 2 * np.pi * task.path.radius / 10).max() < 1e-6
     # With ramps: rest at both ends, constant speed between, theta_dot continuous.
     ramped = TimeLaw(lap_time=10.0, laps=1, ramps=True, ramp_time=1.0)
     assert ramped(0.0)[1] == 0.0 and ramped(ramped.duration)[1] == pytest.approx(0.0, abs=1e-12)
@@ -149,10 +149,10 @@ def test_baselines_placements():
     assert (horizontal.x_c, horizontal.y_c, horizontal.z_c) == (0.7, 0.05, 0.3)
 
 
-def test_torque_beyond_bounds_is_reported_not_clipped(task, dynamics, settings):
+def test_torque_beyond_bounds_is_reported_not_clipped(task, grid_dynamics, settings):
     weak = dataclasses.replace(task, robot=dataclasses.replace(
         task.robot, torque_max=np.full(3, 20.0), torque_min=np.full(3, -20.0)))
-    motion = dataclasses.replace(_profile_motion(task, dynamics, A_PROFILE),
+    motion = dataclasses.replace(_profile_motion(task, grid_dynamics, A_PROFILE),
                                  planned_lap_time=1.0)
     e = execute(weak, settings, motion, laps=1)
     assert e.torque_bound_exceeded
@@ -184,7 +184,7 @@ def test_rapid_module_targets_and_moves(task, settings):
     from pydrake.math import RotationMatrix
 
     from irb_drake.robot.kinematics import ELBOW_UP, arm_ik
-    circle = Circle(task.radius)
+    circle = task.path
     placements = baseline_placements(Placement(**REFERENCE_PLACEMENT))
     r = settings.rapid
     text = rapid_module(task.robot, circle, placements, r.speed, r.zone, r.tool, r.segment_time_s)
@@ -205,9 +205,9 @@ def test_rapid_module_targets_and_moves(task, settings):
             assert fk[:3, :3] == pytest.approx(R, abs=1e-7)
 
 
-def test_animation_html_is_self_contained_with_recording(task, dynamics, settings):
+def test_animation_html_is_self_contained_with_recording(task, grid_dynamics, settings):
     from irb_drake.output.animation import animation_html
-    motion = dataclasses.replace(_profile_motion(task, dynamics, A_PROFILE),
+    motion = dataclasses.replace(_profile_motion(task, grid_dynamics, A_PROFILE),
                                  planned_lap_time=0.5)
     e = execute(task, settings, motion, laps=1)
     html = animation_html(task, [e], {e.name: motion.placement})
@@ -235,7 +235,7 @@ def test_friction_velocity_setting(task, settings):
     of the measured (predicted) velocity; nothing else changes."""
     dynamics = Dynamics(make_robot(task.robot))
     placement = Placement(**REFERENCE_PLACEMENT)
-    point = PathPoint(task.robot, Circle(task.radius), placement, task.elbow)
+    point = PathPoint(task.robot, task.path, placement, task.elbow)
     reference = np.array([0.4, 0.6, 0.05])
     q, dq, ddq = point.at(reference[0])
     x = np.concatenate([q + 1e-3, dq * 0.6 + 0.02])          # off the reference

@@ -185,10 +185,9 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
     task, plan = load_task(str(task_file)), load_plan_record(out)
     assert t[-1] <= plan.lap_time < t[-1] + 0.004032 + 1e-9
     # Each row lies on the path: q is the IK of the circle point at its theta.
-    from irb_drake.planning.paths import Circle
     for r in rows[::200]:
         theta = float(r["theta_rad"])
-        p = Circle(task.radius).tcp(np.array([theta]), plan.placement).p[0]
+        p = task.path.tcp(np.array([theta]), plan.placement).p[0]
         q = np.array([float(r[f"q{j}_rad"]) for j in (1, 2, 3)])
         assert q == pytest.approx(tcp_ik(task.robot, p), abs=1e-7)
 

@@ -31,7 +31,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from irb_drake.execution.settings import ExecutionData
-from irb_drake.planning.paths import Placement, joint_path
+from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import profile_at
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import Dynamics

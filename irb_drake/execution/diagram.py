@@ -31,7 +31,8 @@ from pydrake.systems.primitives import (
 from irb_drake.execution.baseline import BaselineSource, TimeLaw
 from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
 from irb_drake.execution.settings import ExecutionData, execution_friction
-from irb_drake.planning.paths import Circle, Placement, joint_path
+from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.paths import Placement
 from irb_drake.planning.task import Task
 from irb_drake.robot.data import Friction
 from irb_drake.robot.dynamics import Dynamics
@@ -148,7 +149,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
             log_period: float | None = None) -> Execution:
     """Simulates ``laps`` laps of ``motion`` and measures it."""
     model = task.robot
-    path = Circle(task.radius)
+    path = task.path
     nominal = dataclasses.replace(model, friction=execution_friction(model.friction, settings))
     controller_dynamics = Dynamics(make_robot(nominal))  # the controller's model
     robot = make_robot(model)                            # the simulated robot
@@ -255,7 +256,7 @@ def _measure(task: Task, motion: Motion, laps: int,
     n = x.shape[1] // 2
     q, v = x[:, :n], x[:, n:]
     model, path = task.robot, point.path
-    tcp = tcp_position(model, q.T).T
+    tcp = tcp_position(model, q)
     theta = np.unwrap([path.project(p, motion.placement) for p in tcp])
     theta -= 2 * np.pi * np.round(theta[0] / (2 * np.pi))
     on_path = path.tcp(np.mod(theta, 2 * np.pi), motion.placement)

@@ -20,10 +20,9 @@ from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import constant_speed
-from irb_drake.planning.search import sample_plan
+from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.task import Task
-from irb_drake.robot.dynamics import Dynamics
-from irb_drake.robot.plant import make_robot
+from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.typed_yaml import ConfigError
 
 OPTIMISED = "optimised"
@@ -65,7 +64,7 @@ def load_plan_record(result_dir: Path) -> PlanRecord:
 def motions(task: Task, settings: ExecutionData, plan: PlanRecord, laps: int) -> list[Motion]:
     """The optimised motion and the two baselines, with planned energies per
     lap (true model, abs_per_joint, on the task's report grid)."""
-    dynamics = Dynamics(make_robot(task.robot))
+    dynamics = GridDynamics(task.robot, task.solver.refine_grid_points)
     n = task.solver.report_grid_points
     b = settings.baseline
     law = TimeLaw(b.lap_time_s, laps, b.ramps, b.ramp_time_s)

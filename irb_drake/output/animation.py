@@ -14,7 +14,6 @@ from pydrake.geometry import MeshcatVisualizer, Rgba, StartMeshcat
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.execution.diagram import Execution
-from irb_drake.planning.paths import Circle
 from irb_drake.planning.profiles import periodic_grid
 from irb_drake.planning.task import Task
 from irb_drake.robot.plant import add_robot_with_scene_graph
@@ -45,10 +44,9 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = robot.plant.GetMyMutableContextFromRoot(context)
-    circle = Circle(task.radius)
     loop = periodic_grid(200)
     for k, e in enumerate(executions):
-        points = circle.tcp(np.append(loop, loop[0]), placements[e.name]).p
+        points = task.path.tcp(np.append(loop, loop[0]), placements[e.name]).p
         meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])
     visualizer.StartRecording(set_transforms_while_recording=False)
     offset = 0.0

@@ -16,11 +16,13 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
 from irb_drake.output.files import atomic_directory, versions, write_table  # noqa: E402
-from irb_drake.planning.constraints import UNITS, constraint_bounds  # noqa: E402
+from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
-from irb_drake.planning.paths import Circle, Placement, joint_path  # noqa: E402
+from irb_drake.planning.joint_path import joint_path  # noqa: E402
+from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
-from irb_drake.planning.search import LocalResult, Plan, check_grid_points  # noqa: E402
+from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
+from irb_drake.planning.program import LocalResult  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
@@ -138,7 +140,7 @@ def _limit_lines(ax, lower, upper, color):
 
 def _plot_joints(plan: Plan, filename: Path) -> None:
     task, tr = plan.task, plan.trajectory
-    bounds = constraint_bounds(task, 1)
+    bounds = {c.name: c.bounds(task, 1) for c in active_constraints(task)}
     n = tr.q.shape[1]
     rows = (("q [rad]", tr.q, "joint_range"), ("q_dot [rad/s]", tr.q_dot, "joint_speed"),
             ("q_ddot [rad/s^2]", tr.q_ddot, "joint_acceleration"),
@@ -178,7 +180,7 @@ def _plot_torque(plan: Plan, filename: Path) -> None:
 
 def _plot_power(plan: Plan, filename: Path) -> None:
     tr = plan.trajectory
-    P, _ = power(tr.p_joint, plan.task.power)
+    P = power(tr.p_joint, plan.task.power)
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for j in range(tr.p_joint.shape[1]):
         ax1.plot(tr.t, tr.p_joint[:, j], label=f"tau{j + 1} q_dot{j + 1}")
@@ -226,6 +228,8 @@ def summary(plan: Plan) -> str:
         ok = sum(r.success for r in plan.starts)
         lines.append(f"starts             {ok}/{len(plan.starts)} succeeded, best start "
                      f"{plan.best_start + 1}")
+        lines.append(f"search time        {plan.search_time:.3f} s (screening, local solves, "
+                     f"refinement, dense check, true energy)")
     return "\n".join(lines)
 
 
@@ -242,7 +246,7 @@ def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
     lap = float(np.sum(2 * np.pi / len(h_fine) / h_fine))
     t = np.arange(0.0, lap, period)
     theta = np.interp(t, np.append(t_fine, lap), np.append(theta_fine, 2 * np.pi))
-    path = joint_path(task.robot, Circle(task.radius).tcp(theta, placement), task.elbow)
+    path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
     h = sample(ProfileBasis.on(theta, len(a)), a).h
     n = path.q.shape[1]
     header = (["t_s", "theta_rad"] + [f"q{j + 1}_rad" for j in range(n)]

@@ -37,7 +37,7 @@ class RobTarget:
 
 def tool_rotation(circle: Circle, placement: Placement) -> np.ndarray:
     """Constant tool orientation: z into the plane, x along theta = 0."""
-    R = circle.rotation(placement).astype(float)
+    R = placement.rotation()
     return np.column_stack([R[:, 0], -R[:, 1], -R[:, 2]])
 
 
@@ -58,7 +58,7 @@ def robtargets(model: RobotModel, circle: Circle, placement: Placement, prefix: 
     R = tool_rotation(circle, placement)
     targets = []
     for angle in TARGET_ANGLES_DEG:
-        p = circle.tcp(np.array([np.radians(angle)]), placement).p[0].astype(float)
+        p = circle.tcp(np.array([np.radians(angle)]), placement).p[0]
         X = np.eye(4)
         X[:3, :3], X[:3, 3] = R, p
         solution = arm_ik(model, X, ELBOW_UP)

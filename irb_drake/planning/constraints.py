@@ -1,26 +1,29 @@
-"""The constraints of SPEC 3.4: their bounds, and the exact check of a lap.
+"""The limits of SPEC 3.4 as constraint objects, in one registry.
 
-The optimiser (problem.py) evaluates the same constraints with gradients on
-its grid; :func:`check_trajectory` evaluates them exactly (exact friction) on
-any sampled lap, as the dense-grid check and ``scripts/evaluate.py`` do.
-Each constraint is a vector g with lower <= g <= upper, in its own unit.
+Each :class:`Constraint` says, once, its name, unit, bounds on a grid and
+its values on a sampled lap (a :class:`~irb_drake.planning.energy.Trajectory`):
+a flat vector g with lower <= g <= upper, in its own unit. The values are
+written in numpy arithmetic, so the same method gives
+
+* the exact values on any float lap: the dense check, ``evaluate.py``, the
+  report (:func:`check_trajectory`);
+* values and Jacobian on the optimiser's grid, when the lap holds Duals
+  (planning/program.py binds every active constraint as one vector).
+
+A new limit is one subclass here and one entry in :data:`REGISTRY`.
 """
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 
 import numpy as np
 
 from irb_drake.planning.energy import Trajectory
 from irb_drake.planning.task import Task
-
-# In the order the planner adds them; joint_jerk only with jerk bounds.
-CONSTRAINTS = ("joint_range", "joint_speed", "joint_acceleration", "joint_jerk",
-               "joint_torque", "lap_time", "path_speed", "reach", "plinth", "floor")
-UNITS = {"joint_range": "rad", "joint_speed": "rad/s", "joint_acceleration": "rad/s^2",
-         "joint_jerk": "rad/s^3", "joint_torque": "N m", "lap_time": "s",
-         "path_speed": "rad/s", "reach": "m", "plinth": "m", "floor": "m"}
+from irb_drake.robot import dual
+from irb_drake.robot.kinematics import shoulder_distance
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,72 +43,172 @@ class Check:
     max_violation: float
 
 
-def constraint_bounds(task: Task, num_points: int) -> dict:
-    """Bounds of every constraint on a grid of ``num_points`` (name -> Bounds)."""
-    model = task.robot
-    N = num_points
-    n = model.num_positioning_joints
-
-    def per_joint(lo, hi):
-        return Bounds(np.tile(lo, N), np.tile(hi, N))
-
-    cap = np.minimum(model.v_max[:n], model.speed_cap)
-    bounds = {
-        "joint_range": per_joint(model.q_lower[:n], model.q_upper[:n]),
-        "joint_speed": per_joint(-cap, cap),
-        "joint_acceleration": per_joint(-model.accel_bound, model.accel_bound),
-        "joint_torque": per_joint(model.torque_min, model.torque_max),
-        "lap_time": Bounds(np.array([task.t_min]), np.array([task.t_max])),
-        "path_speed": Bounds(np.full(N, task.min_path_speed), np.full(N, np.inf)),
-        "reach": Bounds(np.full(N, task.reach_min), np.full(N, task.reach_max)),
-        "plinth": Bounds(np.zeros(N), np.full(N, np.inf)),
-        "floor": Bounds(np.full(N, -model.plinth_height), np.full(N, np.inf)),
-    }
-    if task.jerk_bound is not None:
-        bounds["joint_jerk"] = per_joint(-task.jerk_bound, task.jerk_bound)
-    return {name: bounds[name] for name in CONSTRAINTS if name in bounds}
+def _flat(x):
+    return x.reshape(-1) if isinstance(x, dual.Dual) else np.reshape(x, -1)
 
 
-def shoulder_distance(task: Task, p):
-    """Distance [m] from the shoulder (joint 2) to TCP points p (N, 3)."""
-    model = task.robot
-    rho = np.sqrt(p[:, 0] ** 2 + p[:, 1] ** 2)
-    return np.sqrt((rho - model.dh_a[0]) ** 2 + (p[:, 2] - model.dh_d[0]) ** 2)
+def _per_joint(lower, upper, num_points: int) -> Bounds:
+    return Bounds(np.tile(lower, num_points), np.tile(upper, num_points))
 
 
-def plinth_clearance(task: Task, p):
-    """max(x - x_min, z) [m], >= 0 iff below z = 0 the TCP is at x >= x_min
-    (4.32)-(4.33); also returns which branch of the max is taken."""
-    ahead = p[:, 0] - task.robot.plinth_front_clearance
-    height = p[:, 2]
-    use_x = ahead >= height
-    return np.where(use_x, ahead, height), use_x
+class Constraint(abc.ABC):
+    """One limit: name, unit, bounds and values on a lap."""
+
+    name: str
+    unit: str
+    #: one value per grid point (or per joint and point); False: one per lap
+    per_point: bool = True
+
+    def applies(self, task: Task) -> bool:
+        """Whether the task has this limit at all."""
+        return True
+
+    @abc.abstractmethod
+    def bounds(self, task: Task, num_points: int) -> Bounds:
+        """Bounds of :meth:`values` on a grid of ``num_points``."""
+
+    @abc.abstractmethod
+    def values(self, task: Task, lap: Trajectory):
+        """The constrained quantity on ``lap``, flat (float or Dual)."""
 
 
-def trajectory_values(task: Task, traj: Trajectory) -> dict:
-    """Every constraint's values on a sampled lap (name -> flat array)."""
-    values = {
-        "joint_range": traj.q.reshape(-1),
-        "joint_speed": traj.q_dot.reshape(-1),
-        "joint_acceleration": traj.q_ddot.reshape(-1),
-        "joint_jerk": traj.q_dddot.reshape(-1),
-        "joint_torque": traj.tau.reshape(-1),
-        "lap_time": np.array([traj.lap_time]),
-        "path_speed": traj.h,
-        "reach": shoulder_distance(task, traj.tcp),
-        "plinth": plinth_clearance(task, traj.tcp)[0],
-        "floor": traj.tcp[:, 2],
-    }
-    return {name: values[name] for name in constraint_bounds(task, 1)}
+class JointRange(Constraint):
+    name, unit = "joint_range", "rad"
+
+    def bounds(self, task, num_points):
+        n = task.robot.num_positioning_joints
+        return _per_joint(task.robot.q_lower[:n], task.robot.q_upper[:n], num_points)
+
+    def values(self, task, lap):
+        return _flat(lap.q)
 
 
-def check_trajectory(task: Task, traj: Trajectory) -> dict:
-    """name -> :class:`Check` of every constraint on the lap ``traj``."""
-    bounds = constraint_bounds(task, len(traj.theta))
+class JointSpeed(Constraint):
+    """|q_dot| <= min(datasheet speed, the planner's cap) (SPEC 2.2)."""
+    name, unit = "joint_speed", "rad/s"
+
+    def bounds(self, task, num_points):
+        n = task.robot.num_positioning_joints
+        cap = np.minimum(task.robot.v_max[:n], task.robot.speed_cap)
+        return _per_joint(-cap, cap, num_points)
+
+    def values(self, task, lap):
+        return _flat(lap.q_dot)
+
+
+class JointAcceleration(Constraint):
+    """The smoothing bounds on q_ddot (5.7)-(5.9)."""
+    name, unit = "joint_acceleration", "rad/s^2"
+
+    def bounds(self, task, num_points):
+        return _per_joint(-task.robot.accel_bound, task.robot.accel_bound, num_points)
+
+    def values(self, task, lap):
+        return _flat(lap.q_ddot)
+
+
+class JointJerk(Constraint):
+    """Optional jerk bounds (4.15): only when the task gives them."""
+    name, unit = "joint_jerk", "rad/s^3"
+
+    def applies(self, task):
+        return task.jerk_bound is not None
+
+    def bounds(self, task, num_points):
+        return _per_joint(-task.jerk_bound, task.jerk_bound, num_points)
+
+    def values(self, task, lap):
+        return _flat(lap.q_dddot)
+
+
+class JointTorque(Constraint):
+    """The torque bounds of SPEC 2.2 (5.1)-(5.2), the exact form of (5.3)-(5.4)."""
+    name, unit = "joint_torque", "N m"
+
+    def bounds(self, task, num_points):
+        return _per_joint(task.robot.torque_min, task.robot.torque_max, num_points)
+
+    def values(self, task, lap):
+        return _flat(lap.tau)
+
+
+class LapTime(Constraint):
+    name, unit, per_point = "lap_time", "s", False
+
+    def bounds(self, task, num_points):
+        return Bounds(np.array([task.t_min]), np.array([task.t_max]))
+
+    def values(self, task, lap):
+        return _flat(lap.lap_time)
+
+
+class PathSpeed(Constraint):
+    """theta_dot >= the task's minimum: never stop, never reverse."""
+    name, unit = "path_speed", "rad/s"
+
+    def bounds(self, task, num_points):
+        return Bounds(np.full(num_points, task.min_path_speed), np.full(num_points, np.inf))
+
+    def values(self, task, lap):
+        return lap.h
+
+
+class Reach(Constraint):
+    """Shoulder (joint 2) to TCP distance of every path point (4.28)-(4.31)."""
+    name, unit = "reach", "m"
+
+    def bounds(self, task, num_points):
+        return Bounds(np.full(num_points, task.reach_min), np.full(num_points, task.reach_max))
+
+    def values(self, task, lap):
+        return shoulder_distance(task.robot, lap.tcp)
+
+
+class Plinth(Constraint):
+    """max(x - x_min, z) >= 0: below z = 0 the TCP is in front of the plinth
+    (4.32)-(4.33)."""
+    name, unit = "plinth", "m"
+
+    def bounds(self, task, num_points):
+        return Bounds(np.zeros(num_points), np.full(num_points, np.inf))
+
+    def values(self, task, lap):
+        ahead = lap.tcp[:, 0] - task.robot.plinth_front_clearance
+        height = lap.tcp[:, 2]
+        return dual.where(dual.value(ahead) >= dual.value(height), ahead, height)
+
+
+class Floor(Constraint):
+    """The TCP never goes below the floor, z >= -plinth height."""
+    name, unit = "floor", "m"
+
+    def bounds(self, task, num_points):
+        return Bounds(np.full(num_points, -task.robot.plinth_height),
+                      np.full(num_points, np.inf))
+
+    def values(self, task, lap):
+        return lap.tcp[:, 2]
+
+
+#: every limit, in the order the program stacks them
+REGISTRY: tuple[Constraint, ...] = (
+    JointRange(), JointSpeed(), JointAcceleration(), JointJerk(), JointTorque(),
+    LapTime(), PathSpeed(), Reach(), Plinth(), Floor())
+
+UNITS = {c.name: c.unit for c in REGISTRY}
+
+
+def active_constraints(task: Task) -> list[Constraint]:
+    """The registry's constraints that ``task`` has."""
+    return [c for c in REGISTRY if c.applies(task)]
+
+
+def check_trajectory(task: Task, lap: Trajectory) -> dict:
+    """name -> :class:`Check` of every active constraint on the float lap ``lap``."""
     checks = {}
-    for name, g in trajectory_values(task, traj).items():
-        b = bounds[name]
-        margin = np.minimum(g - b.lower, b.upper - g)
-        worst = float(np.min(margin))
-        checks[name] = Check(worst_margin=worst, max_violation=max(0.0, -worst))
+    for c in active_constraints(task):
+        b = c.bounds(task, len(lap.theta))
+        g = dual.value(c.values(task, lap))
+        worst = float(np.min(np.minimum(g - b.lower, b.upper - g)))
+        checks[c.name] = Check(worst_margin=worst, max_violation=max(0.0, -worst))
     return checks

@@ -1,32 +1,50 @@
 """Energy of one lap (4.20) and the sampled motion it is computed on.
 
     E = integral over one lap of P dt,  dt = d theta / h(theta)
-    tau = m(theta) theta_ddot + c(theta) theta_dot^2 + g(theta) + tau_f(q_dot)
+    tau = M(q) q_ddot + C(q, q_dot) q_dot + G(q) + tau_f(q_dot)             (3.57)
 
-Power models (SPEC 3.3), with p_j = tau_j q_dot_j the power of joint j:
+with the joint motion (4.13)-(4.15) of the profile along the joint path.
 
-* ``abs_per_joint`` (default, the thesis's): P = sum_j |p_j|; no energy flows back.
-* ``abs_total``: P = |sum_j p_j|; the drives share a DC bus.
-* ``regenerative``: P = max(S, 0) + eta min(S, 0) with S = sum_j p_j; negative
+Power models (SPEC 3.3), with p_j = tau_j q_dot_j the power of joint j
+(:class:`PowerModel`):
+
+* ``ABS_PER_JOINT`` (default, the thesis's): P = sum_j |p_j|; no energy flows back.
+* ``ABS_TOTAL``: P = |sum_j p_j|; the drives share a DC bus.
+* ``REGENERATIVE``: P = max(S, 0) + eta min(S, 0) with S = sum_j p_j; negative
   power is returned to the bus with efficiency eta. Written as
   P = (1 + eta)/2 S + (1 - eta)/2 |S|.
 
 Reported energies use the exact |.| and the exact friction; the optimiser uses
-|x| ~ sqrt(x^2 + delta^2) (:func:`power` with ``smoothing``), which is within
-delta of |x| and within delta^2 / (2 |x|) of it away from zero.
+|x| ~ sqrt(x^2 + delta^2) (``smoothing`` delta), which is within delta of |x|
+and within delta^2 / (2 |x|) of it away from zero.
+
+Everything here works on floats and on :class:`~irb_drake.robot.dual.Dual`
+arrays alike: the planner's grid evaluation is the same code as the dense
+check and the report, with gradients carried along.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import enum
 
 import numpy as np
 
-from irb_drake.planning.paths import JointPath
-from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample
-from irb_drake.robot.dynamics import Dynamics
+from irb_drake.planning.joint_path import JointPath
+from irb_drake.planning.profiles import ProfileSample, lap_times
+from irb_drake.robot import dual
+from irb_drake.robot.data import Friction
+from irb_drake.robot.dynamics import GridDynamics
+from irb_drake.robot.friction import friction_torque
 
-POWER_MODELS = ("abs_per_joint", "abs_total", "regenerative")
+
+class PowerModelName(enum.Enum):
+    ABS_PER_JOINT = "abs_per_joint"
+    ABS_TOTAL = "abs_total"
+    REGENERATIVE = "regenerative"
+
+
+POWER_MODELS = tuple(m.value for m in PowerModelName)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,84 +58,96 @@ class PowerModel:
             raise ValueError(f"unknown power model {self.name!r}; use one of {POWER_MODELS}")
 
 
-def power(p_joint: np.ndarray, model: PowerModel, smoothing: float = 0.0):
-    """Electrical-side power P (N,) [W] from joint powers p_joint (N, n) [W].
+def _absolute(x, smoothing: float):
+    """|x|, or sqrt(x^2 + smoothing^2) with smoothing > 0 (float or Dual)."""
+    xv = dual.value(x)
+    if smoothing > 0:
+        root = np.sqrt(xv * xv + smoothing * smoothing)
+        return dual.apply(x, root, xv / root)
+    return dual.apply(x, np.abs(xv), np.sign(xv))
 
-    With ``smoothing`` delta > 0, |x| is replaced by sqrt(x^2 + delta^2).
-    Returns (P, dP/dp_joint) with the derivative shaped like ``p_joint``.
-    """
-    def absolute(x):
-        if smoothing > 0:
-            root = np.sqrt(x * x + smoothing * smoothing)
-            return root, x / root
-        return np.abs(x), np.sign(x)
 
-    if model.name == "abs_per_joint":
-        value, slope = absolute(p_joint)
-        return value.sum(axis=1), slope
+def power(p_joint, model: PowerModel, smoothing: float = 0.0):
+    """Electrical-side power P (N,) [W] from joint powers p_joint (N, n) [W]."""
+    name = PowerModelName(model.name)
+    if name is PowerModelName.ABS_PER_JOINT:
+        return _absolute(p_joint, smoothing).sum(axis=1)
     total = p_joint.sum(axis=1)
-    value, slope = absolute(total)
-    if model.name == "abs_total":
-        return value, np.repeat(slope[:, None], p_joint.shape[1], axis=1)
+    if name is PowerModelName.ABS_TOTAL:
+        return _absolute(total, smoothing)
     eta = model.efficiency
-    P = 0.5 * (1 + eta) * total + 0.5 * (1 - eta) * value
-    dP = 0.5 * (1 + eta) + 0.5 * (1 - eta) * slope
-    return P, np.repeat(dP[:, None], p_joint.shape[1], axis=1)
+    return 0.5 * (1 + eta) * total + 0.5 * (1 - eta) * _absolute(total, smoothing)
 
 
 @dataclasses.dataclass(frozen=True)
 class Trajectory:
-    """A lap sampled on a uniform theta grid of N points (SI units).
+    """A lap sampled on a uniform periodic theta grid of N points (SI units).
 
-    Per-point arrays are (N,) or (N, n); ``step`` is the theta spacing [rad].
+    Per-point arrays are (N,) or (N, n), floats or Duals; ``step`` is the
+    theta spacing [rad].
     """
     theta: np.ndarray
-    t: np.ndarray
-    h: np.ndarray
-    q: np.ndarray
-    q_dot: np.ndarray
-    q_ddot: np.ndarray
-    q_dddot: np.ndarray
-    tau: np.ndarray
-    p_joint: np.ndarray
-    tcp: np.ndarray
-    lap_time: float
+    h: object
+    q: object
+    q_dot: object
+    q_ddot: object
+    q_dddot: object
+    tau: object
+    p_joint: object
+    tcp: object
+    lap_time: object
 
     @property
     def step(self) -> float:
         return 2 * np.pi / len(self.theta)
 
-    def dt(self) -> np.ndarray:
+    @property
+    def t(self) -> np.ndarray:
+        """Time at each grid point [s] (float)."""
+        return lap_times(dual.value(self.h))
+
+    def dt(self):
         """dt = d theta / h at each point [s] (rectangle = periodic trapezoid)."""
         return self.step / self.h
 
-    def energy(self, model: PowerModel) -> float:
-        """E (4.20) [J] under ``model``, exact |.|."""
-        P, _ = power(self.p_joint, model)
-        return float(np.sum(P * self.dt()))
+    def energy(self, model: PowerModel, smoothing: float = 0.0):
+        """E (4.20) [J] under ``model``; exact |.| unless ``smoothing`` > 0."""
+        return (power(self.p_joint, model, smoothing) * self.dt()).sum()
 
     def energy_per_joint(self) -> np.ndarray:
-        """integral |tau_j q_dot_j| dt per joint [J]."""
-        return np.abs(self.p_joint).T @ self.dt()
+        """integral |tau_j q_dot_j| dt per joint [J] (float)."""
+        return np.abs(dual.value(self.p_joint)).T @ dual.value(self.dt())
 
 
-def sample_trajectory(dynamics: Dynamics, path: JointPath, a: np.ndarray,
-                      friction: str = "exact") -> Trajectory:
-    """The lap of profile ``a`` along ``path`` (sampled on a periodic grid)."""
-    n_points = len(path.q)
-    theta = periodic_grid(n_points)
-    s = sample(ProfileBasis.on(theta, len(a)), a)
-    if np.any(s.h <= 0):
+def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointPath,
+                        profile: ProfileSample, variants: tuple[str, ...]) -> dict:
+    """The lap of ``profile`` along ``path``, one Trajectory per friction
+    variant (robot/friction.py), sharing one rigid-body dynamics call.
+
+    Raises:
+        ValueError: the profile stops or reverses somewhere (h <= 0).
+    """
+    if np.any(dual.value(profile.h) <= 0):
         raise ValueError("the profile stops or reverses (h <= 0 somewhere)")
-    coefficients = dynamics.path_coefficients(path.q, path.dq, path.ddq)
-    h = s.h[:, None]
+    h = profile.h[:, None]
+    tdd = profile.theta_ddot[:, None]
     q_dot = path.dq * h
-    q_ddot = path.ddq * h ** 2 + path.dq * s.theta_ddot[:, None]
-    q_dddot = (path.dddq * h ** 3 + 3 * path.ddq * h * s.theta_ddot[:, None]
-               + path.dq * s.theta_dddot[:, None])
-    tau = coefficients.torque(s.h, s.theta_ddot) + dynamics.friction_torque(q_dot, friction)
-    t = lap_times(s.h)
-    step = 2 * np.pi / n_points
-    return Trajectory(theta=theta, t=t, h=s.h, q=path.q, q_dot=q_dot, q_ddot=q_ddot,
-                      q_dddot=q_dddot, tau=tau, p_joint=tau * q_dot, tcp=path.tcp.p,
-                      lap_time=float(t[-1] + 0.5 * step * (1 / s.h[-1] + 1 / s.h[0])))
+    q_ddot = path.ddq * h ** 2 + path.dq * tdd
+    q_dddot = (path.dddq * h ** 3 + 3 * path.ddq * h * tdd
+               + path.dq * profile.theta_dddot[:, None])
+    rigid = dynamics.inverse_dynamics(path.q, q_dot, q_ddot)
+    theta = 2 * np.pi * np.arange(len(dual.value(profile.h))) / len(dual.value(profile.h))
+    lap_time = (2 * np.pi / len(theta) / profile.h).sum()
+    out = {}
+    for variant in variants:
+        tau = rigid + friction_torque(friction, q_dot, variant)
+        out[variant] = Trajectory(theta=theta, h=profile.h, q=path.q, q_dot=q_dot,
+                                  q_ddot=q_ddot, q_dddot=q_dddot, tau=tau,
+                                  p_joint=tau * q_dot, tcp=path.tcp.p, lap_time=lap_time)
+    return out
+
+
+def sample_trajectory(dynamics: GridDynamics, friction: Friction, path: JointPath,
+                      profile: ProfileSample, variant: str = "exact") -> Trajectory:
+    """The lap of ``profile`` along ``path`` with one friction variant."""
+    return sample_trajectories(dynamics, friction, path, profile, (variant,))[variant]

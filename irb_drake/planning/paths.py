@@ -1,36 +1,42 @@
-"""Task paths: TCP points P(theta) and the joint path q = phi(theta).
+"""Task paths: the TCP path as an object, and where the task is placed.
 
-A path gives the TCP position and its first three theta-derivatives; the
-joint path and its exact derivatives phi', phi'', phi''' then follow from the
-closed-form IK (4.5)-(4.11) by differentiating the IK relations analytically
-(:func:`joint_path`), so any path works. Everything is numpy arithmetic, so a
-path built from AutoDiffXd placement values carries placement derivatives.
+The path protocol (:class:`Path`) is what every part of irb_drake asks of a
+path. A path kind gives its shape in its own frame -- the point and its first
+three derivatives in the path parameter theta, :meth:`Path.local` -- whether
+it is closed, its length, and the parameter of the shape point nearest to a
+point in its frame (:meth:`Path.project_local`). The placement then puts the
+path frame into the robot's base frame (4.1)-(4.4), (7.1):
 
-First implementation: the oriented circle (4.1)-(4.4) with the second tilt
-gamma of (7.1):
+    P(theta) = P0 + R_x(gamma) R_y(-alpha) s(theta),   P0 = (x_c, y_c, z_c)
 
-    P(theta) = P0 + r R_x(gamma) R_y(-alpha) [cos theta, sin theta, 0]^T
+:meth:`Path.tcp` and :meth:`Path.project` do that for every kind. A new
+kind is one subclass of :class:`Path` plus one line in :data:`PATH_KINDS`;
+:func:`make_path` builds the task's path from ``path.kind``.
 
-(with gamma = 0: x = x_c + r cos(theta) cos(alpha), y = y_c + r sin(theta),
-z = z_c + r cos(theta) sin(alpha)). CHOICE: gamma turns the tilted plane about
-the world x axis through P0, after alpha.
+A :class:`Placement` holds floats, or :class:`~irb_drake.robot.dual.Dual`
+values when the planner differentiates with respect to it.
+
+First kind: the circle (4.1)-(4.4): s(theta) = r (cos theta, sin theta, 0),
+so with gamma = 0, x = x_c + r cos(theta) cos(alpha), y = y_c + r sin(theta),
+z = z_c + r cos(theta) sin(alpha). CHOICE: gamma turns the tilted plane
+about the world x axis through P0, after alpha.
 """
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 
 import numpy as np
 
-from irb_drake.robot.data import RobotModel
-from irb_drake.robot.kinematics import ELBOW_UP, tcp_ik
+from irb_drake.robot import dual
 
 PLACEMENT_NAMES = ("alpha", "gamma", "x_c", "y_c", "z_c")
 
 
 @dataclasses.dataclass(frozen=True)
 class Placement:
-    """Where the task sits: tilts [rad] and centre [m] (float or AutoDiffXd)."""
+    """Where the task sits: tilts [rad] and centre [m] (floats or Duals)."""
     alpha: object = 0.0
     gamma: object = 0.0
     x_c: object = 0.0
@@ -44,124 +50,93 @@ class Placement:
     def from_array(values) -> "Placement":
         return Placement(**dict(zip(PLACEMENT_NAMES, values)))
 
+    def rotation(self):
+        """R_x(gamma) R_y(-alpha): the path-frame axes in the base frame, 3x3."""
+        ca, sa = np.cos(self.alpha), np.sin(self.alpha)
+        cg, sg = np.cos(self.gamma), np.sin(self.gamma)
+        # The product written out, so that it works for floats and Duals alike.
+        return dual.stack([dual.stack([ca, 0.0, -sa]),
+                           dual.stack([-sg * sa, cg, -sg * ca]),
+                           dual.stack([cg * sa, sg, cg * ca])])
+
+    def centre(self):
+        return dual.stack([self.x_c, self.y_c, self.z_c])
+
 
 @dataclasses.dataclass(frozen=True)
-class TcpPath:
-    """TCP position and theta-derivatives at N points, each (N, 3) [m]."""
-    p: np.ndarray
-    dp: np.ndarray
-    ddp: np.ndarray
-    dddp: np.ndarray
+class TcpJet:
+    """TCP position and its theta-derivatives at N points, each (N, 3) [m]."""
+    p: object
+    dp: object
+    ddp: object
+    dddp: object
 
 
-@dataclasses.dataclass(frozen=True)
-class JointPath:
-    """phi and its theta-derivatives at N points, each (N, 3) [rad]."""
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    dddq: np.ndarray
-    tcp: TcpPath
+class Path(abc.ABC):
+    """The path protocol: a TCP path in its own frame, parameterised by theta."""
+
+    #: a closed path: theta runs over [0, 2 pi) and the lap repeats
+    closed: bool = True
+
+    @abc.abstractmethod
+    def local(self, theta: np.ndarray) -> TcpJet:
+        """s(theta) and its first three derivatives in the path frame [m]."""
+
+    @abc.abstractmethod
+    def length(self) -> float:
+        """Length of the path over one lap [m]."""
+
+    @abc.abstractmethod
+    def project_local(self, point: np.ndarray) -> float:
+        """theta in [0, 2 pi) of the shape point nearest to ``point`` (path frame) [rad]."""
+
+    def tcp(self, theta: np.ndarray, placement: Placement) -> TcpJet:
+        """P(theta) and its derivatives in the base frame [m] (4.1)-(4.4)."""
+        s = self.local(np.atleast_1d(np.asarray(theta, float)))
+        R = placement.rotation()
+
+        def turned(x):   # R x for rows x (N, 3): each world axis i is x . R[i]
+            return dual.stack([x @ R[i] for i in range(3)], axis=-1)
+
+        return TcpJet(p=turned(s.p) + placement.centre(), dp=turned(s.dp),
+                      ddp=turned(s.ddp), dddp=turned(s.dddp))
+
+    def project(self, point: np.ndarray, placement: Placement) -> float:
+        """theta of the path point nearest to ``point`` in the base frame [rad]."""
+        R = dual.value(placement.rotation())
+        local = R.T @ (np.asarray(point, float) - dual.value(placement.centre()))
+        return self.project_local(local)
 
 
-class Circle:
-    """The oriented circle of radius ``radius`` [m] (4.1)-(4.4), (7.1)."""
+class Circle(Path):
+    """The circle of radius ``radius`` [m] about the path-frame origin (4.1)."""
 
     def __init__(self, radius: float):
         if not radius > 0:
             raise ValueError(f"circle radius must be > 0, got {radius}")
         self.radius = radius
 
-    def rotation(self, placement: Placement) -> np.ndarray:
-        """R_x(gamma) R_y(-alpha): circle-plane axes in the base frame."""
-        ca, sa = np.cos(placement.alpha), np.sin(placement.alpha)
-        cg, sg = np.cos(placement.gamma), np.sin(placement.gamma)
-        Ry = np.array([[ca, 0.0 * ca, -sa], [0.0 * ca, 1.0 + 0.0 * ca, 0.0 * ca],
-                       [sa, 0.0 * ca, ca]])
-        Rx = np.array([[1.0 + 0.0 * cg, 0.0 * cg, 0.0 * cg], [0.0 * cg, cg, -sg],
-                       [0.0 * cg, sg, cg]])
-        return Rx @ Ry
+    def local(self, theta: np.ndarray) -> TcpJet:
+        c, s, zero = np.cos(theta), np.sin(theta), np.zeros_like(theta)
+        r = self.radius
 
-    def tcp(self, theta: np.ndarray, placement: Placement) -> TcpPath:
-        """P(theta) and its first three derivatives [m]."""
-        R = self.rotation(placement)
-        centre = np.array([placement.x_c, placement.y_c, placement.z_c])
-        c, s = np.cos(theta), np.sin(theta)
-        # d^k/dtheta^k of r (cos, sin) in the plane axes R[:, 0], R[:, 1].
-        ex, ey = self.radius * R[:, 0], self.radius * R[:, 1]
+        def xy(u, w):
+            return r * np.stack([u, w, zero], axis=-1)
 
-        def along(u, w):
-            return np.outer(u, ex) + np.outer(w, ey)
+        return TcpJet(p=xy(c, s), dp=xy(-s, c), ddp=xy(-c, -s), dddp=xy(s, -c))
 
-        return TcpPath(p=centre[None, :] + along(c, s), dp=along(-s, c),
-                       ddp=along(-c, -s), dddp=along(s, -c))
+    def length(self) -> float:
+        return 2 * np.pi * self.radius
 
-    def project(self, point: np.ndarray, placement: Placement) -> float:
-        """The theta in [0, 2 pi) of the path point closest to ``point`` [m]."""
-        R = self.rotation(placement)
-        centre = np.array([placement.x_c, placement.y_c, placement.z_c], dtype=float)
-        local = R.T.astype(float) @ (np.asarray(point, float) - centre)
-        return float(np.mod(np.arctan2(local[1], local[0]), 2 * np.pi))
+    def project_local(self, point: np.ndarray) -> float:
+        # The plane's normal component does not change the nearest angle.
+        return float(np.mod(np.arctan2(point[1], point[0]), 2 * np.pi))
 
 
-def joint_path(model: RobotModel, tcp: TcpPath, branch: str = ELBOW_UP) -> JointPath:
-    """phi, phi', phi'', phi''' of the simplified robot along ``tcp``.
+#: path.kind in a task file -> the class that implements it
+PATH_KINDS = {"circle": Circle}
 
-    Cylindrical coordinates: x + i y = rho exp(i q1), differentiated three
-    times, gives rho^(k) and q1^(k); in the arm plane u = rho - a1 and
-    w = z - d1 satisfy u = a2 sin(b2) + d cos(b3), w = a2 cos(b2) - d sin(b3)
-    with b2 = q2, b3 = q2 + q3 (see kinematics); differentiating these by
-    Faa di Bruno gives a 2x2 linear system per order for (b2^(k), b3^(k)).
 
-    Raises:
-        UnreachableError: a path point is out of reach (names the point).
-    """
-    a2 = model.dh_a[1]
-    d = model.dh_d[3] + model.dh_d[5]
-    q = np.array([tcp_ik(model, p, branch) for p in tcp.p])
-    (x, y, z), (x1, y1, z1), (x2, y2, z2), (x3, y3, z3) = (
-        a.T for a in (tcp.p, tcp.dp, tcp.ddp, tcp.dddp))
-    # rho e^{i q1}: with e^{-i q1} (x^(k) + i y^(k)) = A_k + i B_k,
-    #   A1 = rho',  B1 = rho q1',
-    #   A2 = rho'' - rho q1'^2,  B2 = 2 rho' q1' + rho q1'',
-    #   A3 = rho''' - 3 rho' q1'^2 - 3 rho q1' q1'',
-    #   B3 = 3 rho'' q1' + 3 rho' q1'' + rho q1''' - rho q1'^3.
-    c1, s1 = np.cos(q[:, 0]), np.sin(q[:, 0])
-    rho = np.sqrt(x * x + y * y)
-    A1, B1 = c1 * x1 + s1 * y1, c1 * y1 - s1 * x1
-    A2, B2 = c1 * x2 + s1 * y2, c1 * y2 - s1 * x2
-    A3, B3 = c1 * x3 + s1 * y3, c1 * y3 - s1 * x3
-    rho1, dq1 = A1, B1 / rho
-    rho2 = A2 + rho * dq1 ** 2
-    ddq1 = (B2 - 2 * rho1 * dq1) / rho
-    rho3 = A3 + 3 * rho1 * dq1 ** 2 + 3 * rho * dq1 * ddq1
-    dddq1 = (B3 - 3 * rho2 * dq1 - 3 * rho1 * ddq1 + rho * dq1 ** 3) / rho
-    # Arm plane, b = (b2, b3). u^(k) = a2 (sin b2)^(k) + d (cos b3)^(k),
-    # w^(k) = a2 (cos b2)^(k) - d (sin b3)^(k); the b^(k) terms form
-    # J b^(k) with J = [[a2 cos b2, -d sin b3], [-a2 sin b2, -d cos b3]].
-    b2, b3 = q[:, 1], q[:, 1] + q[:, 2]
-    cb2, sb2, cb3, sb3 = np.cos(b2), np.sin(b2), np.cos(b3), np.sin(b3)
-    det = -a2 * d * (cb2 * cb3 + sb2 * sb3)  # = -a2 d cos(q3): 0 with the arm stretched
-
-    def solve(ru, rw):  # J [db2, db3] = [ru, rw]
-        db2 = (-d * cb3 * ru + d * sb3 * rw) / det
-        db3 = (a2 * sb2 * ru + a2 * cb2 * rw) / det
-        return db2, db3
-
-    u1, w1 = rho1, z1
-    e2, e3 = solve(u1, w1)
-    # Second order: (sin b)'' = cos b b'' - sin b b'^2, (cos b)'' = -sin b b'' - cos b b'^2.
-    u2 = rho2 - (-a2 * sb2 * e2 ** 2 - d * cb3 * e3 ** 2)
-    w2 = z2 - (-a2 * cb2 * e2 ** 2 + d * sb3 * e3 ** 2)
-    f2, f3 = solve(u2, w2)
-    # Third order: (sin b)''' = cos b b''' - 3 sin b b' b'' - cos b b'^3,
-    #              (cos b)''' = -sin b b''' - 3 cos b b' b'' + sin b b'^3.
-    u3 = rho3 - (a2 * (-3 * sb2 * e2 * f2 - cb2 * e2 ** 3)
-                 + d * (-3 * cb3 * e3 * f3 + sb3 * e3 ** 3))
-    w3 = z3 - (a2 * (-3 * cb2 * e2 * f2 + sb2 * e2 ** 3)
-               - d * (-3 * sb3 * e3 * f3 - cb3 * e3 ** 3))
-    g2, g3 = solve(u3, w3)
-    dq = np.stack([dq1, e2, e3 - e2], axis=1)
-    ddq = np.stack([ddq1, f2, f3 - f2], axis=1)
-    dddq = np.stack([dddq1, g2, g3 - g2], axis=1)
-    return JointPath(q=q, dq=dq, ddq=ddq, dddq=dddq, tcp=tcp)
+def make_path(kind: str, radius: float) -> Path:
+    """The path of a task's ``path`` section (see planning/task.py)."""
+    return PATH_KINDS[kind](radius)

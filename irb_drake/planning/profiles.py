@@ -14,6 +14,8 @@ import dataclasses
 
 import numpy as np
 
+from irb_drake.robot import dual
+
 
 def periodic_grid(num_points: int) -> np.ndarray:
     """theta_k = 2 pi k / N, k = 0..N-1 [rad]: one lap, no repeated end."""
@@ -40,10 +42,11 @@ class ProfileBasis:
 
 @dataclasses.dataclass(frozen=True)
 class ProfileSample:
-    """theta_dot, theta_ddot, theta_dddot and h', h'' at N grid points."""
-    h: np.ndarray
-    dh: np.ndarray
-    ddh: np.ndarray
+    """h, h', h'' at N grid points (floats or Duals), and from them
+    theta_dot, theta_ddot, theta_dddot (4.16)-(4.18)."""
+    h: object
+    dh: object
+    ddh: object
 
     @property
     def theta_dot(self) -> np.ndarray:
@@ -67,8 +70,9 @@ def profile_at(a: np.ndarray, theta: float) -> tuple[float, float, float]:
 
 
 def sample(basis: ProfileBasis, a: np.ndarray) -> ProfileSample:
-    """The profile of coefficients ``a`` on the basis's grid."""
-    a = np.asarray(a, float)
+    """The profile of coefficients ``a`` (floats or a Dual) on the basis's grid."""
+    if not isinstance(a, dual.Dual):
+        a = np.asarray(a, float)
     return ProfileSample(h=basis.H0 @ a, dh=basis.H1 @ a, ddh=basis.H2 @ a)
 
 

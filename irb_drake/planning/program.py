@@ -1,262 +1,266 @@
-"""The energy-planning problem on a theta grid: values and exact gradients.
+"""The energy problem on a theta grid as a Drake MathematicalProgram.
 
-Decision vector z = [a_0 .. a_{n-1}, free placement variables] (rad, m).
-Structure for speed (the planner issue): for a placement, the joint path and
-the path-dynamics coefficients m, c, g fix the torque of every profile, so
-they are computed once per placement, by AutoDiffXd through the plant with
-derivatives for the free placement variables only (:meth:`placement_stage`,
-cached). Everything that depends on the profile is then closed-form in
-h, h', h'' (linear in a), differentiated by the chain rule below.
+Decision vector z = [a_0 .. a_{n-1}, free placement variables] (rad/s, rad,
+m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
 
-Quantities are carried as (value, gradient) with the gradient's last axis
-over z. Equations: speed/acceleration/jerk (4.13)-(4.15), torque (3.57) with
-the path dynamics, energy (4.20), lap time, SPEC 3.4 constraints.
+1. the placement from z as Duals, d/dz seeded (planning/paths.py);
+2. the TCP path and the joint path phi, phi', phi'', phi''' on the grid,
+   vectorised over the points, the derivatives carried along (joint_path.py);
+3. the profile h, h', h'' = basis @ a and the joint motion (4.13)-(4.15);
+4. the rigid-body torque of every grid point in one AutoDiffXd
+   ``CalcInverseDynamics`` call on a plant holding one arm per point
+   (robot/dynamics.py's GridDynamics): the Drake plant gives d tau / dz;
+5. friction in two variants: smooth (the torque constraint) and penalised
+   (5.1.2, the cost);
+6. the cost, the energy (4.20) with the penalised friction and a smoothed
+   |.|, and every active constraint of the registry (constraints.py),
+   stacked into one vector with its Jacobian.
+
+The program binds that as one cost and one vector constraint, both served
+from the same cached evaluation; the placement's range is a bounding box.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
+import re
+import tempfile
+import time
 
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.solvers import (
+    CommonSolverOption, IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions)
 
-from irb_drake.planning.constraints import (
-    constraint_bounds,
-    plinth_clearance,
-    shoulder_distance,
-)
-from irb_drake.planning.energy import power
-from irb_drake.planning.paths import Circle, Placement, joint_path
-from irb_drake.planning.profiles import ProfileBasis, periodic_grid
-from irb_drake.planning.task import Task
-from irb_drake.robot.dynamics import Dynamics
-from irb_drake.robot.friction import friction_derivative, friction_torque
+from irb_drake.planning.constraints import Bounds, active_constraints
+from irb_drake.planning.energy import Trajectory, sample_trajectories
+from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.profiles import ProfileBasis, periodic_grid, sample
+from irb_drake.planning.task import SolverName, Task
+from irb_drake.robot import dual
+from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.kinematics import UnreachableError
 
-
-@dataclasses.dataclass
-class PlacementStage:
-    """Placement-dependent arrays on the grid: value and d/d(free placement).
-
-    Each ``x`` is (N, 3) or (N,) and ``Dx`` is that shape + (k,).
-    """
-    q: np.ndarray
-    Dq: np.ndarray
-    dq: np.ndarray
-    Ddq: np.ndarray
-    ddq: np.ndarray
-    Dddq: np.ndarray
-    dddq: np.ndarray
-    Ddddq: np.ndarray
-    m: np.ndarray
-    Dm: np.ndarray
-    c: np.ndarray
-    Dc: np.ndarray
-    g: np.ndarray
-    Dg: np.ndarray
-    tcp: np.ndarray
-    Dtcp: np.ndarray
-    reach: np.ndarray
-    Dreach: np.ndarray
+FEASIBILITY_TOLERANCE = 1e-6   # every violation <= this, in the constraint's own unit
+# The solvers are asked for 10x that, so that a converged solve passes the check.
+SOLVER_FEASIBILITY = FEASIBILITY_TOLERANCE / 10
 
 
 @dataclasses.dataclass
 class Evaluation:
-    """Cost and constraints at one z, each with its gradient/Jacobian over z."""
+    """Cost and stacked constraints at one z, with gradient and Jacobian over z."""
     cost: float
     cost_gradient: np.ndarray
-    constraints: dict      # name -> (values (L,), Jacobian (L, nz))
+    values: np.ndarray           # (L,)
+    jacobian: np.ndarray         # (L, nz)
     reachable: bool = True
 
 
-class Problem:
-    """The planning problem of ``task`` on a grid of ``num_points`` thetas."""
+@dataclasses.dataclass
+class LocalResult:
+    """One local solve."""
+    index: int
+    solver: str
+    status: str
+    success: bool
+    iterations: int | None
+    evaluations: int
+    wall_time: float
+    cost: float                  # the optimiser's cost at the end [J]
+    z0: np.ndarray
+    z: np.ndarray
 
-    def __init__(self, task: Task, dynamics: Dynamics, num_points: int):
+
+class GridProgram:
+    """The planning problem of ``task`` on a periodic grid of ``num_points`` thetas."""
+
+    def __init__(self, task: Task, dynamics: GridDynamics, num_points: int):
         self.task = task
         self.dynamics = dynamics
-        self.path = Circle(task.radius)
+        self.num_points = num_points
         self.theta = periodic_grid(num_points)
-        self.step = 2 * np.pi / num_points
         self.basis = ProfileBasis.on(self.theta, task.order)
         self.free = [v for v in task.placement if v.free]
         self.n_a = task.order
         self.nz = self.n_a + len(self.free)
-        self.bounds = constraint_bounds(task, num_points)
-        self.num_points = num_points
-        self._stage_key = None
-        self._stage = None
-        self._eval_key = None
-        self._eval = None
+        self.constraints = active_constraints(task)
+        self.bounds = {c.name: c.bounds(task, num_points) for c in self.constraints}
+        self._slices = {}
+        start = 0
+        for c in self.constraints:
+            size = len(self.bounds[c.name].lower)
+            self._slices[c.name] = slice(start, start + size)
+            start += size
+        self.num_constraints = start
+        self._cache_key = None
+        self._cache = None
         self.evaluations = 0   # distinct points evaluated (for the benchmark)
 
-    # ------------------------------------------------------------ placement
+    # ------------------------------------------------------------ z vector
 
     def placement(self, z) -> Placement:
-        """The full placement (fixed values filled in) of decision vector z."""
+        """The full placement (fixed values filled in) of z (floats or Dual)."""
         values = {v.name: v.value for v in self.task.placement}
-        for v, x in zip(self.free, z[self.n_a:]):
-            values[v.name] = x
+        for i, v in enumerate(self.free):
+            values[v.name] = z[self.n_a + i]
         return Placement(**values)
 
-    def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def split(self, z):
+        """(coefficients, free placement values) of z."""
         return z[:self.n_a], z[self.n_a:]
 
     def join(self, a: np.ndarray, placement: Placement) -> np.ndarray:
         p = [getattr(placement, v.name) for v in self.free]
         return np.concatenate([np.asarray(a, float), np.asarray(p, float)])
 
-    def placement_stage(self, p_free: np.ndarray) -> PlacementStage:
-        """Joint path and path dynamics for the free placement values (cached).
+    # ---------------------------------------------------------- evaluation
+
+    def laps(self, z, variants: tuple[str, ...] = ("smooth", "penalised")) -> dict:
+        """The lap of z on the grid per friction variant (floats or Duals as z).
 
         Raises:
-            UnreachableError: some grid point is out of reach.
+            UnreachableError: a grid point is out of reach.
         """
-        key = np.asarray(p_free, float).tobytes()
-        if key == self._stage_key:
-            return self._stage
-        k = len(p_free)
-        placement = self.placement(np.concatenate([np.zeros(self.n_a), p_free]))
-        if k:
-            # Every placement value becomes AutoDiffXd (fixed ones with zero
-            # derivatives), so that all path arithmetic is in one scalar type.
-            seeds = {v.name: np.eye(k)[i] for i, v in enumerate(self.free)}
-            placement = Placement(**{
-                name: AutoDiffXd(float(value), seeds.get(name, np.zeros(k)))
-                for name, value in dataclasses.asdict(placement).items()})
-        tcp = self.path.tcp(self.theta, placement)
-        jp = joint_path(self.task.robot, tcp, self.task.elbow)
-        coefficients = self.dynamics.path_coefficients(jp.q, jp.dq, jp.ddq)
-        reach = shoulder_distance(self.task, tcp.p)
-        arrays = dict(q=jp.q, dq=jp.dq, ddq=jp.ddq, dddq=jp.dddq, m=coefficients.m,
-                      c=coefficients.c, g=coefficients.g, tcp=tcp.p, reach=reach)
-        fields = {}
-        for name, x in arrays.items():
-            fields[name], fields["D" + name] = _value_and_gradient(x, k)
-        stage = PlacementStage(**fields)
-        self._stage_key, self._stage = key, stage
-        return stage
+        a, _ = self.split(z)
+        tcp = self.task.path.tcp(self.theta, self.placement(z))
+        path = joint_path(self.task.robot, tcp, self.task.elbow)
+        return sample_trajectories(self.dynamics, self.task.robot.friction, path,
+                                   sample(self.basis, a), variants)
 
-    # -------------------------------------------------------------- profile
+    def stacked(self, lap: Trajectory):
+        """Every active constraint's values on ``lap``, one flat vector."""
+        parts = [c.values(self.task, lap) for c in self.constraints]
+        if not isinstance(lap.h, dual.Dual):
+            return np.concatenate([np.reshape(p, -1) for p in parts])
+        return (np.concatenate([dual.value(p).reshape(-1) for p in parts]),
+                np.concatenate([dual.gradient(p, self.nz).reshape(-1, self.nz)
+                                for p in parts]))
 
     def evaluate(self, z: np.ndarray) -> Evaluation:
-        """Cost and constraint values with gradients at z (cached by z)."""
+        """Cost and constraints with their derivatives at z (cached by z)."""
         z = np.asarray(z, float)
         key = z.tobytes()
-        if key == self._eval_key:
-            return self._eval
+        if key == self._cache_key:
+            return self._cache
         self.evaluations += 1
-        a, p_free = self.split(z)
         try:
-            stage = self.placement_stage(p_free)
-        except UnreachableError:
+            with np.errstate(over="ignore", invalid="ignore"):
+                laps = self.laps(dual.Dual.seed(z))
+        except (UnreachableError, ValueError):
             result = self._unreachable()
         else:
-            result = self._evaluate(a, stage)
-        self._eval_key, self._eval = key, result
+            energy = laps["penalised"].energy(self.task.power, self.task.power_smoothing)
+            values, jacobian = self.stacked(laps["smooth"])
+            result = Evaluation(float(energy.value), energy.grad, values, jacobian)
+        self._cache_key, self._cache = key, result
         return result
 
     def _unreachable(self) -> Evaluation:
-        """NaN everywhere: IPOPT then shortens its step (an evaluation error)."""
-        nan = np.full(self.nz, np.nan)
-        constraints = {name: (np.full(len(b.lower), np.nan),
-                              np.full((len(b.lower), self.nz), np.nan))
-                       for name, b in self.bounds.items()}
-        return Evaluation(np.nan, nan, constraints, reachable=False)
+        """NaN everywhere: IPOPT then shortens its step (an evaluation error);
+        the same for a trial profile that stops (h <= 0)."""
+        L = self.num_constraints
+        return Evaluation(np.nan, np.full(self.nz, np.nan), np.full(L, np.nan),
+                          np.full((L, self.nz), np.nan), reachable=False)
 
-    def _evaluate(self, a: np.ndarray, s: PlacementStage) -> Evaluation:
-        B = self.basis
-        h, h1, h2 = B.H0 @ a, B.H1 @ a, B.H2 @ a          # (N,)
-        H0, H1, H2 = B.H0, B.H1, B.H2                      # d/da, (N, n)
-        fr = self.task.robot.friction
-        col, row = (lambda x: x[:, None, None]), (lambda X: X[:, None, :])
+    def constraint_values(self, evaluation: Evaluation, name: str) -> np.ndarray:
+        """One constraint's part of the stacked values."""
+        return evaluation.values[self._slices[name]]
 
-        # theta_ddot = h' h and theta_dddot = h'' h^2 + h'^2 h (4.17)-(4.18).
-        tdd = h1 * h
-        Dtdd = H1 * h[:, None] + H0 * h1[:, None]
-        H = h[:, None]
-        # Joint speed, acceleration, jerk (4.13)-(4.15): value (N,3), grads on a, p.
-        v = s.dq * H
-        Dv = (s.dq[..., None] * row(H0), s.Ddq * col(h))
-        acc = s.ddq * H ** 2 + s.dq * tdd[:, None]
-        Dacc = (s.ddq[..., None] * row(2 * H0 * H) + s.dq[..., None] * row(Dtdd),
-                s.Dddq * col(h ** 2) + s.Ddq * col(tdd))
-        constraints = {}
-        if "joint_jerk" in self.bounds:
-            tddd = h2 * h ** 2 + h1 ** 2 * h
-            Dtddd = (H2 * (h ** 2)[:, None] + H0 * (2 * h * h2 + h1 ** 2)[:, None]
-                     + H1 * (2 * h1 * h)[:, None])
-            jerk = s.dddq * H ** 3 + 3 * s.ddq * (h * tdd)[:, None] + s.dq * tddd[:, None]
-            Djerk = (s.dddq[..., None] * row(3 * H0 * H ** 2)
-                     + 3 * s.ddq[..., None] * row(H0 * tdd[:, None] + Dtdd * H)
-                     + s.dq[..., None] * row(Dtddd),
-                     s.Ddddq * col(h ** 3) + 3 * s.Dddq * col(h * tdd) + s.Ddq * col(tddd))
-            constraints["joint_jerk"] = (jerk, Djerk)
+    def stacked_bounds(self, margins: dict | None = None) -> Bounds:
+        """The stacked lower and upper bounds, each tightened by ``margins[name]``."""
+        margins = margins or {}
+        parts = [self.bounds[c.name].tightened(margins.get(c.name, 0.0))
+                 for c in self.constraints]
+        return Bounds(np.concatenate([b.lower for b in parts]),
+                      np.concatenate([b.upper for b in parts]))
 
-        def torque(variant):
-            """tau = m theta_ddot + c theta_dot^2 + g + tau_f(q_dot) and grads."""
-            f = friction_torque(fr, v, variant)
-            df = friction_derivative(fr, v, variant)[..., None]
-            tau = s.m * tdd[:, None] + s.c * H ** 2 + s.g + f
-            Dtau = (s.m[..., None] * row(Dtdd) + s.c[..., None] * row(2 * H0 * H)
-                    + df * Dv[0],
-                    s.Dm * col(tdd) + s.Dc * col(h ** 2) + s.Dg + df * Dv[1])
-            return tau, Dtau
+    # ------------------------------------------------------------- program
 
-        tau, Dtau = torque("smooth")
-        # Energy with the penalised friction (5.1.2) and smoothed |.|.
-        tau_e, Dtau_e = torque("penalised")
-        p_joint = tau_e * v
-        P, dP = power(p_joint, self.task.power, self.task.power_smoothing)
-        Dp = tuple(Dt * v[..., None] + tau_e[..., None] * Dvv
-                   for Dt, Dvv in zip(Dtau_e, Dv))
-        DP = tuple(np.einsum("kj,kjz->kz", dP, D) for D in Dp)
-        w = self.step / h
-        energy = float(np.sum(P * w))
-        grad_a = DP[0].T @ w - (P * self.step / h ** 2) @ H0
-        grad_p = DP[1].T @ w
-        # Lap time T = sum d theta / h.
-        T = float(np.sum(w))
-        DT = -(self.step / h ** 2) @ H0
+    def build(self, margins: dict | None = None):
+        """The MathematicalProgram and its decision variables z.
 
-        k = len(self.free)
-        zeros_a = np.zeros((len(h), self.n_a))
+        ``margins`` (constraint name -> amount) tightens bounds (the back-off).
+        """
+        prog = MathematicalProgram()
+        z = prog.NewContinuousVariables(self.nz, "z")
 
-        def flat(value, grads):  # (N, 3) value and (grad_a, grad_p) -> (3N,), (3N, nz)
-            Da, Dp_ = grads
-            J = np.concatenate([Da, Dp_], axis=-1)
-            return value.reshape(-1), J.reshape(-1, self.nz)
+        # Drake calls these with AutoDiffXd whose derivatives are dz/d(decision
+        # variables), or with floats (values only); either way the numbers come
+        # from the cached evaluation at that z.
+        def cost(x):
+            if x.dtype != object:
+                return self.evaluate(x).cost
+            e = self.evaluate(ExtractValue(x).ravel())
+            return InitializeAutoDiff(np.array([e.cost]),
+                                      e.cost_gradient[None, :] @ ExtractGradient(x))[0, 0]
 
-        plinth, use_x = plinth_clearance(self.task, s.tcp)
-        Dplinth = np.where(use_x[:, None], s.Dtcp[:, 0, :], s.Dtcp[:, 2, :])
-        constraints = {name: flat(*values) for name, values in constraints.items()}
-        constraints.update({
-            "joint_range": flat(s.q, (np.zeros(s.q.shape + (self.n_a,)), s.Dq)),
-            "joint_speed": flat(v, Dv),
-            "joint_acceleration": flat(acc, Dacc),
-            "joint_torque": flat(tau, Dtau),
-            "lap_time": (np.array([T]), np.concatenate([DT, np.zeros(k)])[None, :]),
-            "path_speed": (h, np.concatenate([H0, np.zeros((len(h), k))], axis=1)),
-            "reach": (s.reach, np.concatenate([zeros_a, s.Dreach], axis=1)),
-            "plinth": (plinth, np.concatenate([zeros_a, Dplinth], axis=1)),
-            "floor": (s.tcp[:, 2], np.concatenate([zeros_a, s.Dtcp[:, 2, :]], axis=1)),
-        })
-        constraints = {name: constraints[name] for name in self.bounds}
-        return Evaluation(cost=energy, cost_gradient=np.concatenate([grad_a, grad_p]),
-                          constraints=constraints)
+        def constraints(x):
+            if x.dtype != object:
+                return self.evaluate(x).values
+            e = self.evaluate(ExtractValue(x).ravel())
+            return InitializeAutoDiff(e.values, e.jacobian @ ExtractGradient(x)).ravel()
+
+        prog.AddCost(cost, vars=z)
+        b = self.stacked_bounds(margins)
+        prog.AddConstraint(constraints, b.lower, b.upper, z, description="planning limits")
+        for v, zi in zip(self.free, z[self.n_a:]):
+            prog.AddBoundingBoxConstraint(v.lower, v.upper, zi)
+        return prog, z
+
+    def solve(self, z0: np.ndarray, index: int = 0, solver: SolverName | None = None,
+              margins: dict | None = None) -> LocalResult:
+        """One local solve from z0."""
+        solver = solver or self.task.solver_name
+        prog, z = self.build(margins)
+        before = self.evaluations
+        with tempfile.TemporaryDirectory() as tmp:
+            log = os.path.join(tmp, "solver.log")
+            drake_solver, options = _solver_options(solver, self.task, log)
+            start = time.perf_counter()
+            result = drake_solver.Solve(prog, z0, options)
+            wall = time.perf_counter() - start
+            iterations = _iterations(solver, log)
+        z_opt = result.GetSolution(z)
+        evaluation = self.evaluate(z_opt)
+        return LocalResult(
+            index=index, solver=solver.value, status=result.get_solution_result().name,
+            success=bool(result.is_success()) and np.isfinite(evaluation.cost),
+            iterations=iterations, evaluations=self.evaluations - before, wall_time=wall,
+            cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt)
 
 
-def _value_and_gradient(x, k: int):
-    """Float values and (shape + (k,)) gradients of a float/AutoDiffXd array."""
-    x = np.asarray(x)
-    value = np.empty(x.shape)
-    grad = np.zeros(x.shape + (k,))
-    for index, element in np.ndenumerate(x):
-        if isinstance(element, AutoDiffXd):
-            value[index] = element.value()
-            d = element.derivatives()
-            if len(d):
-                grad[index] = d
-        else:
-            value[index] = element
-    return value, grad
+def _solver_options(solver: SolverName, task: Task, log_file: str) -> tuple:
+    options = SolverOptions()
+    s = task.solver
+    if solver is SolverName.IPOPT:
+        drake_solver = IpoptSolver()
+        sid = drake_solver.solver_id()
+        options.SetOption(sid, "max_iter", s.max_iterations)
+        options.SetOption(sid, "tol", s.tolerance)
+        options.SetOption(sid, "constr_viol_tol", SOLVER_FEASIBILITY)
+        options.SetOption(sid, "print_level", 0)
+        options.SetOption(sid, "file_print_level", 3)
+        options.SetOption(sid, "limited_memory_max_history", s.lbfgs_history)
+    else:
+        drake_solver = SnoptSolver()
+        sid = drake_solver.solver_id()
+        options.SetOption(sid, "Major iterations limit", s.max_iterations)
+        options.SetOption(sid, "Major optimality tolerance", s.tolerance)
+        options.SetOption(sid, "Major feasibility tolerance", SOLVER_FEASIBILITY)
+    options.SetOption(CommonSolverOption.kPrintFileName, log_file)
+    return drake_solver, options
+
+
+_ITERATIONS = {SolverName.IPOPT: re.compile(r"Number of Iterations\.*:\s*(\d+)"),
+               SolverName.SNOPT: re.compile(r"No\. of major iterations\s+(\d+)")}
+
+
+def _iterations(solver: SolverName, log_file: str) -> int | None:
+    """The iteration count from the solver's log (neither reports it otherwise)."""
+    if not os.path.exists(log_file):
+        return None
+    with open(log_file) as f:
+        match = _ITERATIONS[solver].search(f.read())
+    return int(match.group(1)) if match else None

@@ -1,14 +1,25 @@
-"""The energy-optimal plan: MathematicalProgram, local solves, global search.
+"""The global search for the energy-optimal plan (SPEC 3.5).
 
-SPEC 3.4-3.5: the program has the decision vector of problem.py, the energy
-(penalised friction, smoothed |.|) as cost and every SPEC 3.4 constraint at
-every grid point. It is solved by IPOPT (default) or SNOPT from seeded random
-starts (SPEC 3.5 rules) in parallel on a coarse grid, then refined from the
-best start on a finer grid (``refine_grid_points``); then the plan is checked
-on a grid ``check_factor`` times denser than that, with exact friction. Where the check finds a
-violation, that constraint's bounds are tightened by it and the refinement
-is repeated (at most ``back_off_rounds`` times). The energy reported is the
-true model (exact friction, exact |.|) on the task's report grid.
+The problem is non-convex, so local solves start from many places; but a
+local solve costs about as much as screening a thousand placements, so the
+search spends them only where they can win:
+
+1. **Screening.** ``screen_samples`` placements, drawn (seeded) from the
+   start box of the free placement variables, are each evaluated at
+   constant path speed with the slowest lap of the window, in float, all
+   at once (one batched joint path, one plant call per block of points):
+   their true energy and their worst violation of every per-point limit.
+2. **Starts.** The ``starts`` best screened placements that are pairwise
+   apart (:data:`SEPARATION`), feasible ones first by energy, then the
+   least infeasible; each starts a local solve (IPOPT or SNOPT) on the
+   search grid, with a0 for that lap time and a_i = 0 (SPEC 3.5), in
+   parallel over ``jobs`` processes.
+3. **Refinement** from the best start on the finer refinement grid; then
+   the check of every limit on a grid ``check_factor`` times denser, with
+   the exact friction. Where the check finds a violation, that limit is
+   tightened by :data:`BACK_OFF_FACTOR` times it and the refinement repeated
+   (at most ``back_off_rounds`` times).
+4. **The true energy** on the task's report grid (evaluation.py).
 """
 
 from __future__ import annotations
@@ -16,284 +27,181 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import multiprocessing
-import os
-import re
-import tempfile
 import time
 from typing import Callable
 
 import numpy as np
-from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-from pydrake.solvers import (
-    CommonSolverOption,
-    IpoptSolver,
-    MathematicalProgram,
-    SnoptSolver,
-    SolverOptions,
-)
 
 from irb_drake.planning.constraints import check_trajectory
-from irb_drake.planning.energy import Trajectory, sample_trajectory
-from irb_drake.planning.paths import Circle, Placement, joint_path
-from irb_drake.planning.profiles import constant_speed, periodic_grid
-from irb_drake.planning.program import Problem
+from irb_drake.planning.energy import power, sample_trajectory
+from irb_drake.planning.evaluation import (
+    GridPlants, Plan, dense_trajectory, finish_plan)
+from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.paths import TcpJet
+from irb_drake.planning.profiles import ProfileSample, constant_speed
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
 from irb_drake.planning.task import Task, TaskError
-from irb_drake.robot.dynamics import Dynamics
-from irb_drake.robot.kinematics import UnreachableError
-from irb_drake.robot.plant import make_robot
+from irb_drake.robot.kinematics import reachable_distances, shoulder_distance
 
-FEASIBILITY_TOLERANCE = 1e-6   # dense-grid check: every violation <= this, own units
-BACK_OFF_FACTOR = 1.5          # a violated bound is tightened by this x the violation
-_MAX_START_TRIES = 200
+BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
+# Two screened placements closer than this fraction of the start box, in
+# every free variable, lie in one basin: only the better one starts a solve.
+SEPARATION = 0.1
 
 
 class PlanningError(RuntimeError):
     """No start produced a feasible plan; the message gives every reason."""
 
 
-@dataclasses.dataclass
-class LocalResult:
-    """One local solve."""
-    index: int
-    solver: str
-    status: str
-    success: bool
-    iterations: int | None
-    evaluations: int
+@dataclasses.dataclass(frozen=True)
+class Screened:
+    """Screening of placements (M free-variable vectors) at constant speed."""
+    placements: np.ndarray      # (M, k)
+    energy: np.ndarray          # (M,) true energy [J]; nan where unreachable
+    violation: np.ndarray       # (M,) worst violation of any per-point limit; inf unreachable
+    lap_time: float             # of the constant-speed lap screened [s]
     wall_time: float
-    cost: float
-    z0: np.ndarray
-    z: np.ndarray
 
 
-@dataclasses.dataclass
-class Plan:
-    """The answer: placement, profile, energies, checks, and how it was found."""
-    task: Task
-    placement: Placement
-    coefficients: np.ndarray
-    lap_time: float
-    energy: float                   # true model, report grid [J]
-    energy_per_joint: np.ndarray    # integral |tau_j q_dot_j| dt [J]
-    energy_penalised: float         # penalised friction, exact |.| [J]
-    energy_constant_speed: float    # h = 2 pi / T_mid at the same placement [J]
-    checks: dict                    # constraint -> Check on the dense grid
-    starts: list                    # LocalResult per start
-    best_start: int
-    refinements: list               # LocalResult per refinement round
-    trajectory: Trajectory          # dense grid, exact friction
-
-    @property
-    def feasible(self) -> bool:
-        return all(c.max_violation <= FEASIBILITY_TOLERANCE for c in self.checks.values())
+# ---------------------------------------------------------------- screening
 
 
-def make_problem(task: Task, num_points: int | None = None,
-                 dynamics: Dynamics | None = None) -> Problem:
-    """The task's Problem on ``num_points`` (default: the task's grid)."""
-    dynamics = dynamics or Dynamics(make_robot(task.robot))
-    return Problem(task, dynamics, num_points or task.solver.grid_points)
-
-
-# ------------------------------------------------------------------ program
-
-
-def _autodiff_function(problem: Problem, pick: Callable) -> Callable:
-    """A MathematicalProgram callable from an Evaluation field.
-
-    Drake calls it with AutoDiffXd (value and dz/d(decision variables)); the
-    Jacobian over z comes from the cached Evaluation and is chained with dz.
-    """
-    def function(z):
-        if z.dtype != object:
-            return pick(problem.evaluate(z))[0]
-        value, jacobian = pick(problem.evaluate(ExtractValue(z).ravel()))
-        return InitializeAutoDiff(value, jacobian @ ExtractGradient(z))
-    return function
-
-
-def build_program(problem: Problem, margins: dict | None = None):
-    """The MathematicalProgram and its decision variables z.
-
-    ``margins`` (constraint -> amount) tightens bounds (the back-off).
-    """
-    margins = margins or {}
-    prog = MathematicalProgram()
-    z = prog.NewContinuousVariables(problem.nz, "z")
-    a = z[:problem.n_a]
-    cost = _autodiff_function(problem, lambda e: (np.array([e.cost]), e.cost_gradient[None, :]))
-    prog.AddCost(lambda x: cost(x).reshape(-1)[0], vars=z)
-    for name, bounds in problem.bounds.items():
-        b = bounds.tightened(margins.get(name, 0.0))
-        if name == "path_speed":   # h = H0 a: linear in the coefficients
-            prog.AddLinearConstraint(problem.basis.H0, b.lower, b.upper, a)
-            continue
-        function = _autodiff_function(problem, lambda e, n=name: e.constraints[n])
-        prog.AddConstraint(function, b.lower, b.upper, z, description=name)
-    for v, zi in zip(problem.free, z[problem.n_a:]):
-        prog.AddBoundingBoxConstraint(v.lower, v.upper, zi)
-    return prog, z
-
-
-def _solver_options(name: str, task: Task, log_file: str) -> tuple:
-    options = SolverOptions()
-    s = task.solver
-    if name == "ipopt":
-        solver = IpoptSolver()
-        options.SetOption(solver.solver_id(), "max_iter", s.max_iterations)
-        options.SetOption(solver.solver_id(), "tol", s.tolerance)
-        options.SetOption(solver.solver_id(), "constr_viol_tol", FEASIBILITY_TOLERANCE / 10)
-        options.SetOption(solver.solver_id(), "print_level", 0)
-        options.SetOption(solver.solver_id(), "file_print_level", 3)
-        options.SetOption(solver.solver_id(), "limited_memory_max_history", s.lbfgs_history)
-    else:
-        solver = SnoptSolver()
-        options.SetOption(solver.solver_id(), "Major iterations limit", s.max_iterations)
-        options.SetOption(solver.solver_id(), "Major optimality tolerance", s.tolerance)
-        options.SetOption(solver.solver_id(), "Major feasibility tolerance",
-                          FEASIBILITY_TOLERANCE / 10)
-    options.SetOption(CommonSolverOption.kPrintFileName, log_file)
-    return solver, options
-
-
-_ITERATIONS = {"ipopt": re.compile(r"Number of Iterations\.*:\s*(\d+)"),
-               "snopt": re.compile(r"No\. of major iterations\s+(\d+)")}
-
-
-def solve_local(problem: Problem, z0: np.ndarray, index: int = 0,
-                solver_name: str | None = None, margins: dict | None = None
-                ) -> LocalResult:
-    """One local solve from z0."""
-    name = solver_name or problem.task.solver.name
-    prog, z = build_program(problem, margins)
-    prog.SetInitialGuess(z, z0)
-    counter = _CountingEvaluations(problem)
-    with tempfile.TemporaryDirectory() as tmp:
-        log = os.path.join(tmp, "solver.log")
-        solver, options = _solver_options(name, problem.task, log)
-        start = time.perf_counter()
-        result = solver.Solve(prog, z0, options)
-        wall = time.perf_counter() - start
-        match = _ITERATIONS[name].search(open(log).read()) if os.path.exists(log) else None
-    z_opt = result.GetSolution(z)
-    evaluation = problem.evaluate(z_opt)
-    success = bool(result.is_success()) and np.isfinite(evaluation.cost)
-    return LocalResult(
-        index=index, solver=name, status=result.get_solution_result().name,
-        success=success, iterations=int(match.group(1)) if match else None,
-        evaluations=counter.count(), wall_time=wall, cost=float(evaluation.cost),
-        z0=np.asarray(z0, float), z=z_opt)
-
-
-class _CountingEvaluations:
-    """Counts the distinct points the problem evaluates from now on."""
-
-    def __init__(self, problem: Problem):
-        self._problem = problem
-        self._before = problem.evaluations
-
-    def count(self) -> int:
-        return self._problem.evaluations - self._before
-
-
-# ------------------------------------------------------------ global search
-
-
-def start_points(problem: Problem, seed: int, count: int) -> list[np.ndarray]:
-    """Reproducible SPEC 3.5 starts: a0 with the lap time inside the window,
-    other a_i = 0, placement uniform in the start box; each start reaches
-    every grid point of its path.
+def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
+    """Every sampled placement at constant speed, T = t_max, on the search grid.
 
     Raises:
-        TaskError: no reachable start exists in the start box (for instance a
-            fixed placement value puts the path out of reach).
+        TaskError: no sampled placement reaches the whole path.
     """
-    task = problem.task
-    rng = np.random.default_rng(seed)
-    starts = []
-    last_error = None
-    for _ in range(count):
-        for _ in range(_MAX_START_TRIES):
-            T = rng.uniform(task.t_min, task.t_max)
-            a = constant_speed(T, task.order)
-            p = np.array([rng.uniform(v.start_lower, v.start_upper) for v in problem.free])
-            try:
-                problem.placement_stage(p)
-            except UnreachableError as e:
-                last_error = e
-                continue
-            starts.append(np.concatenate([a, p]))
+    start = time.perf_counter()
+    free = program.free
+    rng = np.random.default_rng(task.solver.seed)
+    lower = np.array([v.start_lower for v in free])
+    upper = np.array([v.start_upper for v in free])
+    M, N = task.solver.screen_samples, program.num_points
+    P = lower + (upper - lower) * rng.random((M, len(free)))
+    a = constant_speed(task.t_max, task.order)
+    jets = [task.path.tcp(program.theta, program.placement(np.concatenate([a, p])))
+            for p in P]
+    # The closed-form IK reaches exactly the shoulder distances in this range.
+    near, far = reachable_distances(task.robot)
+    reach = np.array([shoulder_distance(task.robot, j.p) for j in jets])
+    ok = np.all((reach >= near) & (reach <= far), axis=1)
+    energy = np.full(M, np.nan)
+    violation = np.full(M, np.inf)
+    if not ok.any():
+        fixed = ", ".join(f"{v.file_field} = {v.value:g}" for v in task.placement
+                          if not v.free) or "none"
+        raise TaskError(f"{task.source}: placement: no placement of {M} screened in the "
+                        f"start box reaches the whole path (fixed: {fixed})")
+    kept = np.flatnonzero(ok)
+    stacked = TcpJet(*(np.concatenate([getattr(jets[i], f) for i in kept])
+                       for f in ("p", "dp", "ddp", "dddp")))
+    path = joint_path(task.robot, stacked, task.elbow)
+    h = np.full(len(kept) * N, a[0] / 2)
+    lap = sample_trajectory(plants.refine, task.robot.friction, path,
+                            ProfileSample(h, np.zeros_like(h), np.zeros_like(h)))
+    worst = np.zeros(len(kept))
+    for c in program.constraints:
+        if not c.per_point:
+            continue
+        b = c.bounds(task, N)
+        g = np.reshape(c.values(task, lap), (len(kept), -1))
+        worst = np.maximum(worst, np.max(np.maximum(b.lower - g, g - b.upper), axis=1))
+    # The stacked lap is M laps end to end: each point's dt is of its own lap's grid.
+    watts = np.reshape(power(lap.p_joint, task.power), (len(kept), N))
+    energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / (a[0] / 2)
+    violation[kept] = np.maximum(worst, 0.0)
+    return Screened(P, energy, violation, task.t_max, time.perf_counter() - start)
+
+
+def select_starts(task: Task, screened: Screened, count: int) -> list[np.ndarray]:
+    """Free-variable vectors of the ``count`` best screened placements that lie
+    in different basins: feasible by energy, then the least infeasible."""
+    feasible = screened.violation <= FEASIBILITY_TOLERANCE
+    order = np.lexsort((np.where(feasible, screened.energy, screened.violation), ~feasible))
+    order = [i for i in order if np.isfinite(screened.violation[i])]
+    span = np.ptp(np.vstack([screened.placements.min(axis=0),
+                             screened.placements.max(axis=0)]), axis=0)
+    span = np.where(span > 0, span, 1.0)
+    chosen: list[int] = []
+    for i in order:
+        if all(np.any(np.abs(screened.placements[i] - screened.placements[j])
+                      > SEPARATION * span) for j in chosen):
+            chosen.append(i)
+        if len(chosen) == count:
             break
-        else:
-            fixed = ", ".join(f"{v.file_field} = {v.value:g}" for v in task.placement
-                              if not v.free) or "none"
-            raise TaskError(
-                f"{task.source}: placement: no start in the start box reaches the whole "
-                f"path (fixed: {fixed}); e.g. {last_error}")
-    return starts
+    return [screened.placements[i] for i in chosen]
 
 
-_WORKER_PROBLEM: Problem | None = None
+# ----------------------------------------------------------- local solves
+
+
+_WORKER: GridProgram | None = None
 
 
 def _worker_init(task: Task) -> None:
-    global _WORKER_PROBLEM
-    _WORKER_PROBLEM = make_problem(task)
+    global _WORKER
+    _WORKER = GridProgram(task, GridPlants.for_task(task).search, task.solver.grid_points)
 
 
-def _worker_solve(args) -> LocalResult:
-    index, z0 = args
+def _solve_start(program: GridProgram, index: int, z0: np.ndarray) -> LocalResult:
     try:
-        return solve_local(_WORKER_PROBLEM, z0, index)
+        return program.solve(z0, index)
     except Exception as e:  # a crashed start is a failed start, with its reason
-        return LocalResult(index=index, solver=_WORKER_PROBLEM.task.solver.name,
+        return LocalResult(index=index, solver=program.task.solver.name,
                            status=f"error: {type(e).__name__}: {e}", success=False,
                            iterations=None, evaluations=0, wall_time=0.0,
                            cost=float("nan"), z0=z0, z=z0)
 
 
-def search(task: Task, dynamics: Dynamics, jobs: int = 1,
-           progress: Callable[[LocalResult, int], None] | None = None) -> list[LocalResult]:
-    """All starts' local solves, in start order (parallel over ``jobs``; each
-    worker process builds its own plant)."""
-    problem = make_problem(task, dynamics=dynamics)
-    starts = start_points(problem, task.solver.seed, task.solver.starts)
+def _worker_solve(args) -> LocalResult:
+    return _solve_start(_WORKER, *args)
+
+
+def local_solves(program: GridProgram, starts: list[np.ndarray], jobs: int,
+                 progress: Callable[[LocalResult, int], None] | None = None
+                 ) -> list[LocalResult]:
+    """A local solve from each start, in start order (parallel over ``jobs``
+    processes when there is more than one start)."""
     total = len(starts)
     results = []
-    if jobs <= 1:
+    if jobs <= 1 or total <= 1:
         for index, z0 in enumerate(starts):
-            results.append(solve_local(problem, z0, index))
+            results.append(_solve_start(program, index, z0))
             if progress:
                 progress(results[-1], total)
-    else:
-        context = multiprocessing.get_context("fork")
-        with concurrent.futures.ProcessPoolExecutor(
-                jobs, mp_context=context, initializer=_worker_init,
-                initargs=(task,)) as pool:
-            futures = [pool.submit(_worker_solve, (i, z0)) for i, z0 in enumerate(starts)]
-            for future in concurrent.futures.as_completed(futures):
-                results.append(future.result())
-                if progress:
-                    progress(results[-1], total)
+        return results
+    context = multiprocessing.get_context("fork")
+    with concurrent.futures.ProcessPoolExecutor(
+            min(jobs, total), mp_context=context, initializer=_worker_init,
+            initargs=(program.task,)) as pool:
+        futures = [pool.submit(_worker_solve, (i, z0)) for i, z0 in enumerate(starts)]
+        for future in concurrent.futures.as_completed(futures):
+            results.append(future.result())
+            if progress:
+                progress(results[-1], total)
     return sorted(results, key=lambda r: r.index)
 
 
-def refine(task: Task, z0: np.ndarray, dynamics: Dynamics
-           ) -> tuple[list[LocalResult], np.ndarray, dict | None, Trajectory | None]:
-    """Refinement from the best start on the refinement grid, checked on the
-    dense grid, with back-off of violated constraints. Returns the rounds, the
-    final z, and its dense checks and trajectory (None if a round failed)."""
-    s = task.solver
-    fine = make_problem(task, s.refine_grid_points, dynamics)
+# -------------------------------------------------------------- refinement
+
+
+def refine(task: Task, plants: GridPlants, z0: np.ndarray
+           ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
+    """Refinement from z0 on the refinement grid, checked on the dense grid,
+    with back-off of violated limits. Returns the rounds, the final z, and its
+    dense checks and trajectory (None, None if a round failed)."""
+    fine = GridProgram(task, plants.refine, task.solver.refine_grid_points)
     rounds, margins, z = [], {}, z0
     checks = trajectory = None
-    for round_index in range(s.back_off_rounds + 1):
-        result = solve_local(fine, z, index=round_index, margins=margins)
+    for round_index in range(task.solver.back_off_rounds + 1):
+        result = fine.solve(z, index=round_index, margins=margins)
         rounds.append(result)
         if not result.success:
             return rounds, z, None, None
         z = result.z
-        trajectory = dense_trajectory(task, fine, z, dynamics)
+        a, _ = fine.split(z)
+        trajectory = dense_trajectory(task, fine.placement(z), a, plants.refine)
         checks = check_trajectory(task, trajectory)
         violated = {n: c.max_violation for n, c in checks.items()
                     if c.max_violation > FEASIBILITY_TOLERANCE}
@@ -304,78 +212,39 @@ def refine(task: Task, z0: np.ndarray, dynamics: Dynamics
     return rounds, z, checks, trajectory
 
 
-def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
-                dynamics: Dynamics, friction: str = "exact") -> Trajectory:
-    """The lap of (placement, a) on a periodic grid of ``num_points``."""
-    tcp = Circle(task.radius).tcp(periodic_grid(num_points), placement)
-    path = joint_path(task.robot, tcp, task.elbow)
-    return sample_trajectory(dynamics, path, a, friction)
-
-
-def check_grid_points(task: Task) -> int:
-    """Points of the dense check grid: check_factor x the refinement grid."""
-    return task.solver.refine_grid_points * task.solver.check_factor
-
-
-def dense_trajectory(task: Task, problem: Problem, z: np.ndarray,
-                     dynamics: Dynamics) -> Trajectory:
-    """The lap of decision vector z on the check grid."""
-    return sample_plan(task, problem.placement(z), problem.split(z)[0],
-                       check_grid_points(task), dynamics)
+# ------------------------------------------------------------------- plan
 
 
 def plan(task: Task, jobs: int = 1,
          progress: Callable[[LocalResult, int], None] | None = None) -> Plan:
-    """The full SPEC 3.5 search for ``task``.
+    """The full search for ``task``: screening, local solves, refinement,
+    dense check, true energy.
 
     Raises:
         TaskError: bad input found while setting up (e.g. unreachable placement).
         PlanningError: every start failed (the message lists their statuses).
     """
-    dynamics = Dynamics(make_robot(task.robot))
-    starts = search(task, dynamics, jobs, progress)
-    good = [r for r in starts if r.success]
+    start = time.perf_counter()
+    plants = GridPlants.for_task(task)
+    program = GridProgram(task, plants.search, task.solver.grid_points)
+    screened = screen(task, plants, program)
+    a0 = constant_speed(screened.lap_time, task.order)
+    starts = [np.concatenate([a0, p]) for p in
+              select_starts(task, screened, task.solver.starts)]
+    results = local_solves(program, starts, jobs, progress)
+    good = [r for r in results if r.success]
     if not good:
-        reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in starts)
+        reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in results)
         raise PlanningError(f"every start failed: {reasons}")
     best = min(good, key=lambda r: r.cost)
-    rounds, z, checks, trajectory = refine(task, best.z, dynamics)
-    problem = make_problem(task, dynamics=dynamics)
+    rounds, z, checks, trajectory = refine(task, plants, best.z)
     if checks is None:
         # The refinement failed: keep the best start's plan, checked the same way.
         z = best.z
-        trajectory = dense_trajectory(task, problem, z, dynamics)
+        a, _ = program.split(z)
+        trajectory = dense_trajectory(task, program.placement(z), a, plants.refine)
         checks = check_trajectory(task, trajectory)
-    return finish_plan(task, problem.placement(z), problem.split(z)[0], checks, starts,
-                       best.index, rounds, trajectory, dynamics)
-
-
-def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
-                starts: list, best_start: int, refinements: list,
-                trajectory: Trajectory, dynamics: Dynamics) -> Plan:
-    """The true-energy re-evaluation of a plan on the report grid."""
-    n = task.solver.report_grid_points
-    true = sample_plan(task, placement, a, n, dynamics, "exact")
-    penalised = sample_plan(task, placement, a, n, dynamics, "penalised")
-    constant = sample_plan(task, placement, constant_speed(0.5 * (task.t_min + task.t_max),
-                                                           task.order), n, dynamics)
-    return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
-                lap_time=true.lap_time, energy=true.energy(task.power),
-                energy_per_joint=true.energy_per_joint(),
-                energy_penalised=penalised.energy(task.power),
-                energy_constant_speed=constant.energy(task.power),
-                checks=checks, starts=starts, best_start=best_start,
-                refinements=refinements, trajectory=trajectory)
-
-
-def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:
-    """A given plan, not optimised: energies and dense-grid checks.
-
-    Raises:
-        UnreachableError: a path point is out of reach.
-        ValueError: the profile stops or reverses.
-    """
-    dynamics = Dynamics(make_robot(task.robot))
-    trajectory = sample_plan(task, placement, a, check_grid_points(task), dynamics)
-    return finish_plan(task, placement, a, check_trajectory(task, trajectory), [], -1, [],
-                       trajectory, dynamics)
+    a, _ = program.split(z)
+    result = finish_plan(task, program.placement(z), a, checks, results, best.index, rounds,
+                         trajectory, plants.refine)
+    return dataclasses.replace(result, search_time=time.perf_counter() - start)

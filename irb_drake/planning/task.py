@@ -6,20 +6,29 @@ schema must be present, so that a task file says everything it means.
 """
 
 import dataclasses
+import enum
 import math
 from pathlib import Path
 
 import numpy as np
 
 from irb_drake.planning.energy import POWER_MODELS, PowerModel
+from irb_drake.planning.paths import PATH_KINDS, make_path
+from irb_drake.planning.paths import Path as TcpPath
 from irb_drake.robot.data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
 from irb_drake.robot.kinematics import BRANCHES
 from irb_drake.robot.typed_yaml import Checker, ConfigError, load_typed
 
 TASKS_DIR = Path(__file__).resolve().parent / "tasks"
 DEFAULT_TASK = "circle_r15"
-SOLVERS = ("ipopt", "snopt")
-PATH_KINDS = ("circle",)
+
+
+class SolverName(enum.Enum):
+    IPOPT = "ipopt"
+    SNOPT = "snopt"
+
+
+SOLVERS = tuple(s.value for s in SolverName)
 
 # Placement variables in the file, in paths.PLACEMENT_NAMES order: name in the file,
 # SI name, file unit -> SI.
@@ -84,6 +93,7 @@ class LimitsData:
 @dataclasses.dataclass
 class SolverData:
     name: str = "ipopt"
+    screen_samples: int = 0
     starts: int = 0
     seed: int = 0
     grid_points: int = 0
@@ -133,7 +143,7 @@ class Task:
     description: str
     source: str
     robot: RobotModel
-    radius: float
+    path: TcpPath
     t_min: float
     t_max: float
     order: int
@@ -150,6 +160,10 @@ class Task:
     @property
     def free_names(self) -> tuple:
         return tuple(v.name for v in self.placement if v.free)
+
+    @property
+    def solver_name(self) -> SolverName:
+        return SolverName(self.solver.name)
 
 
 def task_file(name_or_file: str) -> Path:
@@ -195,7 +209,7 @@ class _TaskChecker(Checker):
 
 def _validate(data: TaskData, check: Checker) -> None:
     if data.path.kind not in PATH_KINDS:
-        check.fail("path.kind", f"must be one of {PATH_KINDS}, got {data.path.kind!r}")
+        check.fail("path.kind", f"must be one of {tuple(PATH_KINDS)}, got {data.path.kind!r}")
     check.positive("path.radius_m", data.path.radius_m)
     lap = data.lap_time_s
     check.positive("lap_time_s.min_s", lap.min_s)
@@ -238,7 +252,7 @@ def _validate(data: TaskData, check: Checker) -> None:
     s = data.solver
     if s.name not in SOLVERS:
         check.fail("solver.name", f"must be one of {SOLVERS}, got {s.name!r}")
-    for name, low in (("starts", 1), ("grid_points", 8), ("refine_grid_points", 8),
+    for name, low in (("screen_samples", 1), ("starts", 1), ("grid_points", 8), ("refine_grid_points", 8),
                       ("check_factor", 1), ("report_grid_points", 8),
                       ("max_iterations", 1), ("lbfgs_history", 1), ("back_off_rounds", 0)):
         if getattr(s, name) < low:
@@ -257,7 +271,8 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, check: Checker) -> Tas
     jerk = data.limits.jerk_bound_rad_s3
     return Task(
         name=data.name, description=data.description, source=str(path), robot=robot,
-        radius=data.path.radius_m, t_min=data.lap_time_s.min_s, t_max=data.lap_time_s.max_s,
+        path=make_path(data.path.kind, data.path.radius_m),
+        t_min=data.lap_time_s.min_s, t_max=data.lap_time_s.max_s,
         order=data.profile_order,
         power=PowerModel(data.power.model, data.power.regenerative_efficiency),
         power_smoothing=data.power.smoothing_W, placement=tuple(placement),

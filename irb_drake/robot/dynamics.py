@@ -2,41 +2,25 @@
 
     tau = M(q) q_ddot + C(q, q_dot) q_dot + G(q) + tau_f(q_dot)             (3.57)
 
-and the path-dynamics coefficients of a joint path q = phi(s) (thesis 4.2,
-the form Drake's Toppra uses): with q_dot = phi' s_dot and
-q_ddot = phi'' s_dot^2 + phi' s_ddot,
+Two forms: :class:`Dynamics`, one arm and one point per call (the
+controller's, every sample); :class:`GridDynamics`, a whole grid of path
+points per call, on a plant that holds one arm per point (the planner's).
 
-    tau = m(s) s_ddot + c(s) s_dot^2 + g(s) + tau_f(phi' s_dot),
-    m = M phi',   c = M phi'' + C(q, phi') phi',   g = G.
-
-Pitfall handled here (DEVELOPERS.md): ``CalcInverseDynamics`` omits gravity
+Pitfall handled here (measured with Drake 1.51): ``CalcInverseDynamics`` omits gravity
 unless the forces object was first filled by ``CalcForceElementsContribution``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd
+from pydrake.autodiffutils import (
+    AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff)
 from pydrake.multibody.tree import MultibodyForces, MultibodyForces_
 
 from irb_drake.robot.friction import friction_torque
-from irb_drake.robot.plant import Robot
-
-
-@dataclasses.dataclass(frozen=True)
-class PathCoefficients:
-    """m, c, g of the path dynamics at N path points, each (N, n) [N m]."""
-    m: np.ndarray
-    c: np.ndarray
-    g: np.ndarray
-
-    def torque(self, s_dot, s_ddot) -> np.ndarray:
-        """Rigid-body torque (N, n) for path speed and acceleration arrays (N,)."""
-        s_dot = np.asarray(s_dot)[:, None]
-        s_ddot = np.asarray(s_ddot)[:, None]
-        return self.m * s_ddot + self.c * s_dot ** 2 + self.g
+from irb_drake.robot import dual
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.plant import Robot, make_grid_plant
 
 
 class Dynamics:
@@ -104,23 +88,6 @@ class Dynamics:
         tau = plant.CalcInverseDynamics(context, vdot, forces)
         return tau + self.friction_torque(v, friction)
 
-    def path_coefficients(self, q, dq, ddq) -> PathCoefficients:
-        """m, c, g of the path q = phi(s) at N points.
-
-        Args:
-            q, dq, ddq: phi, phi', phi'' as (N, n) arrays (float or AutoDiffXd).
-        """
-        q, dq, ddq = (np.asarray(x) for x in (q, dq, ddq))
-        rows = []
-        for qk, dqk, ddqk in zip(q, dq, ddq):
-            T, plant, context = self._set(qk, dqk)
-            M = plant.CalcMassMatrix(context)
-            c = M @ ddqk + plant.CalcBiasTerm(context)
-            g = -plant.CalcGravityGeneralizedForces(context)
-            rows.append((M @ dqk, c, g))
-        m, c, g = (np.array([r[i] for r in rows]) for i in range(3))
-        return PathCoefficients(m=m, c=c, g=g)
-
 
 def _as_autodiff(x) -> np.ndarray:
     """An AutoDiffXd array from a float or AutoDiffXd array."""
@@ -128,3 +95,73 @@ def _as_autodiff(x) -> np.ndarray:
     if x.dtype == object:
         return x
     return np.array([AutoDiffXd(float(xi)) for xi in x], dtype=object)
+
+
+class GridDynamics:
+    """The rigid-body part of (3.57), M(q) q_ddot + C(q, q_dot) q_dot + G(q),
+    at many points per plant call.
+
+    The plant holds ``instances`` independent copies of the planning arm
+    (robot/plant.py's make_grid_plant): row k of the inputs goes to arm k, so
+    one ``CalcInverseDynamics`` evaluates ``instances`` points. Inputs of any
+    number of points are cut into blocks of that size (the last one padded).
+    Floats are evaluated on the double plant; :class:`~irb_drake.robot.dual.Dual`
+    inputs on the AutoDiffXd plant, with their gradients as its derivatives,
+    so the result carries d tau / d(whatever the inputs depend on).
+    """
+
+    def __init__(self, model: RobotModel, instances: int):
+        plant = make_grid_plant(model, instances)
+        plant_ad = plant.ToAutoDiffXd()
+        self.instances = instances
+        self.n = plant.num_positions() // instances
+        self._float = (plant, plant.CreateDefaultContext(), MultibodyForces(plant))
+        self._autodiff = (plant_ad, plant_ad.CreateDefaultContext(),
+                          MultibodyForces_[AutoDiffXd](plant_ad))
+
+    def inverse_dynamics(self, q, v, vdot):
+        """tau [N m] (N, n) for q, q_dot, q_ddot (N, n) each, floats or Duals."""
+        if not any(isinstance(x, dual.Dual) for x in (q, v, vdot)):
+            return self._blocks(np.asarray(q, float), np.asarray(v, float),
+                                np.asarray(vdot, float), self._call_float)
+        k = next(x.size for x in (q, v, vdot) if isinstance(x, dual.Dual))
+        stacked = [np.concatenate([dual.value(x)[..., None], dual.gradient(x, k)], axis=-1)
+                   for x in (q, v, vdot)]
+        out = self._blocks(*stacked, self._call_autodiff)
+        return dual.Dual(out[..., 0], out[..., 1:])
+
+    def _blocks(self, q, v, vdot, call):
+        """``call`` on blocks of ``instances`` rows; rows carry (n,) or (n, 1 + k)."""
+        N, I = len(q), self.instances
+        out = []
+        for start in range(0, N, I):
+            rows = slice(start, min(start + I, N))
+            pad = I - (rows.stop - rows.start)
+            block = [np.concatenate([x[rows], np.zeros((pad,) + x.shape[1:])]) for x in
+                     (q, v, vdot)]
+            out.append(call(*block)[:I - pad])
+        return np.concatenate(out)
+
+    def _call_float(self, q, v, vdot) -> np.ndarray:
+        plant, context, forces = self._float
+        plant.SetPositions(context, q.reshape(-1))
+        plant.SetVelocities(context, v.reshape(-1))
+        # Gravity enters through the force elements (module docstring).
+        plant.CalcForceElementsContribution(context, forces)
+        return plant.CalcInverseDynamics(context, vdot.reshape(-1), forces).reshape(q.shape)
+
+    def _call_autodiff(self, q, v, vdot) -> np.ndarray:
+        """As _call_float; each input row holds value then gradient, (n, 1 + k)."""
+        plant, context, forces = self._autodiff
+        k = q.shape[-1] - 1
+
+        def autodiff(x):
+            return InitializeAutoDiff(x[..., 0].reshape(-1), x[..., 1:].reshape(-1, k)).ravel()
+
+        plant.SetPositions(context, autodiff(q))
+        plant.SetVelocities(context, autodiff(v))
+        plant.CalcForceElementsContribution(context, forces)
+        tau = plant.CalcInverseDynamics(context, autodiff(vdot), forces)
+        value = ExtractValue(tau).reshape(q.shape[:-1] + (1,))
+        grad = ExtractGradient(tau).reshape(q.shape[:-1] + (k,))
+        return np.concatenate([value, grad], axis=-1)

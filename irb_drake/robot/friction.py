@@ -10,13 +10,16 @@
   choice, documented in the robot data file).
 
 Velocities [rad/s] are arrays over the joints that have friction data (1-3);
-the functions accept float arrays and, except ``exact``, AutoDiffXd arrays.
+:func:`friction_torque` accepts float arrays, AutoDiffXd arrays (except
+``exact``) and :class:`~irb_drake.robot.dual.Dual` arrays (its derivative
+chained by :func:`friction_derivative`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from irb_drake.robot import dual
 from irb_drake.robot.data import Friction
 
 VARIANTS = ("exact", "smooth", "penalised")
@@ -25,6 +28,9 @@ VARIANTS = ("exact", "smooth", "penalised")
 def friction_torque(fr: Friction, v, variant: str = "exact"):
     """tau_f(q_dot) [N m] of ``variant`` (see the module docstring)."""
     _check_variant(variant)
+    if isinstance(v, dual.Dual):
+        return dual.apply(v, friction_torque(fr, v.value, variant),
+                          friction_derivative(fr, v.value, variant))
     v = np.asarray(v)
     stribeck = fr.Fc + (fr.Fs - fr.Fc) * np.exp(-(v / fr.ws) ** 2)
     if variant == "exact":

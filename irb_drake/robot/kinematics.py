@@ -1,8 +1,9 @@
 """Closed-form kinematics of the IRB 1600 (SPEC 2.1, thesis chapter 3).
 
 Every function is written with numpy operations only, so it works for float
-arrays and for arrays of ``AutoDiffXd`` (the planner differentiates the path
-IK with respect to the placement). Lengths in m, angles in rad.
+arrays and for :class:`~irb_drake.robot.dual.Dual` arrays (the planner
+differentiates the path IK with respect to the placement); the IK takes one
+point (3,) or many (N, 3) at once. Lengths in m, angles in rad.
 
 Arm-plane geometry used throughout (q1 = 0, looking along -y): the shoulder
 (joint 2) is at radius a1 and height d1; the lower arm of length a2 makes the
@@ -17,6 +18,7 @@ import dataclasses
 
 import numpy as np
 
+from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 
 ELBOW_UP = "elbow_up"
@@ -68,39 +70,59 @@ def tcp_position(model: RobotModel, q):
     """TCP (flange) position of the simplified robot, closed form (3.8)-(3.10).
 
     Args:
-        q: joints 1-3 [rad]; joints 4-6 are held at 0.
+        q: joints 1-3 [rad], (3,) or (N, 3); joints 4-6 are held at 0.
     Returns:
-        (x, y, z) in the base frame [m].
+        (x, y, z) in the base frame [m], shaped like ``q``.
     """
     a1, d1, a2 = model.dh_a[0], model.dh_d[0], model.dh_a[1]
     d = forearm_length(model)
-    radial = a1 + a2 * np.sin(q[1]) + d * np.cos(q[1] + q[2])
-    z = d1 + a2 * np.cos(q[1]) - d * np.sin(q[1] + q[2])
-    return np.array([radial * np.cos(q[0]), radial * np.sin(q[0]), z])
+    q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
+    radial = a1 + a2 * np.sin(q2) + d * np.cos(q2 + q3)
+    z = d1 + a2 * np.cos(q2) - d * np.sin(q2 + q3)
+    return dual.stack([radial * np.cos(q1), radial * np.sin(q1), z], axis=-1)
+
+
+def shoulder_distance(model: RobotModel, p):
+    """Distance [m] from the shoulder (joint 2's axis) to TCP points p (N, 3),
+    in the arm plane: the l of (4.5)-(4.11)."""
+    rho = np.sqrt(p[..., 0] ** 2 + p[..., 1] ** 2)
+    return np.sqrt((rho - model.dh_a[0]) ** 2 + (p[..., 2] - model.dh_d[0]) ** 2)
+
+
+def reachable_distances(model: RobotModel) -> tuple[float, float]:
+    """The shoulder distances [m] the simplified robot's TCP can have: |d - a2|..a2 + d."""
+    a2, d = float(model.dh_a[1]), forearm_length(model)
+    return abs(d - a2), a2 + d
 
 
 def _arm_plane_ik(model: RobotModel, p, d: float, branch: str):
     """Joints 1-3 that put the end of a forearm of length ``d`` at ``p``.
 
+    ``p`` is one point (3,) or points (N, 3); the result has the same shape.
     The path IK (4.5)-(4.11) and the wrist-centre IK (3.12)-(3.21). The angle
     at the shoulder, asin(d sin(theta_m) / l) in (4.8), is taken as
     atan2(d sin(theta_m), a2 - d cos(theta_m)), which is the same where the
     asin is valid and stays right when that angle exceeds 90 deg.
+
+    Raises:
+        UnreachableError: naming the first point out of reach.
     """
     if branch not in BRANCHES:
         raise ValueError(f"unknown IK branch {branch!r}; use one of {BRANCHES}")
     a1, d1, a2 = model.dh_a[0], model.dh_d[0], model.dh_a[1]
-    x, y, z = p[0], p[1], p[2]
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
     rho = np.sqrt(x * x + y * y)
     theta_f = np.arctan2(d1 - z, rho - a1)
     l_sq = (rho - a1) ** 2 + (d1 - z) ** 2
     cos_m = (a2 * a2 + d * d - l_sq) / (2.0 * a2 * d)
-    c = _value(cos_m)
-    if not abs(c) <= 1.0:
-        l = float(np.sqrt(_value(l_sq)))
-        miss = l - (a2 + d) if c < -1.0 else abs(d - a2) - l
+    c = np.atleast_1d(dual.value(cos_m))
+    bad = np.flatnonzero(~(np.abs(c) <= 1.0))
+    if len(bad):
+        point = np.atleast_2d(dual.value(p))[bad[0]]
+        l = float(np.sqrt(np.atleast_1d(dual.value(l_sq))[bad[0]]))
+        miss = l - (a2 + d) if c[bad[0]] < -1.0 else abs(d - a2) - l
         raise UnreachableError(
-            f"point ({_value(x):.4f}, {_value(y):.4f}, {_value(z):.4f}) m is out of "
+            f"point ({point[0]:.4f}, {point[1]:.4f}, {point[2]:.4f}) m is out of "
             f"reach by {miss * 1e3:.1f} mm (shoulder distance {l * 1e3:.1f} mm, "
             f"reachable {abs(d - a2) * 1e3:.1f}..{(a2 + d) * 1e3:.1f} mm)")
     theta_m = np.arccos(cos_m)
@@ -108,13 +130,14 @@ def _arm_plane_ik(model: RobotModel, p, d: float, branch: str):
     q1 = np.arctan2(y, x)
     if branch == ELBOW_UP:
         theta_b = shoulder - theta_f
-        return np.array([q1, np.pi / 2 - theta_b, np.pi / 2 - theta_m])
+        return dual.stack([q1, np.pi / 2 - theta_b, np.pi / 2 - theta_m], axis=-1)
     theta_b = -shoulder - theta_f
-    return np.array([q1, np.pi / 2 - theta_b, theta_m - 1.5 * np.pi])
+    return dual.stack([q1, np.pi / 2 - theta_b, theta_m - 1.5 * np.pi], axis=-1)
 
 
 def tcp_ik(model: RobotModel, p, branch: str = ELBOW_UP):
-    """Joints 1-3 of the simplified robot with its TCP at ``p`` (4.5)-(4.11).
+    """Joints 1-3 of the simplified robot with its TCP at ``p`` (4.5)-(4.11);
+    ``p`` is (3,) or (N, 3).
 
     Raises:
         UnreachableError: naming the point and by how far it misses.
@@ -157,8 +180,3 @@ def arm_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
         q4 = np.arctan2(-R36[1, 2] / s5, -R36[0, 2] / s5)
         q6 = np.arctan2(R36[2, 1] / s5, -R36[2, 0] / s5)
     return ArmIkSolution(q=np.array([*q123, q4, q5, q6]), singular=bool(singular))
-
-
-def _value(x) -> float:
-    """The float value of a float or an AutoDiffXd scalar."""
-    return float(x.value()) if hasattr(x, "value") else float(x)

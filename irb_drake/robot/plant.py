@@ -37,27 +37,58 @@ class Robot:
         return self.plant.num_positions()
 
 
-def _populate(plant: MultibodyPlant, model: RobotModel, variant: str,
-              payload_kg: float | None) -> Robot:
-    # The committed URDF when it is this model's (the default data file);
-    # otherwise the URDF generated from the model's own data.
+def _urdf_source(model: RobotModel, variant: str) -> tuple[str, str | None]:
+    """(URDF text, committed file or None): the committed file when it is this
+    model's (the default data file), otherwise the text generated from the data."""
     text, path = make_urdf(model, variant), urdf_path(variant)
     if path.is_file() and path.read_text() == text:
-        (instance,) = Parser(plant).AddModels(str(path))
+        return text, str(path)
+    return text, None
+
+
+def _add_arm(plant: MultibodyPlant, parser: Parser, model: RobotModel, source: tuple,
+             payload_kg: float | None) -> ModelInstanceIndex:
+    """One arm from ``source`` (_urdf_source) welded to the world at the origin,
+    with its payload."""
+    text, filename = source
+    if filename is not None:
+        (instance,) = parser.AddModels(filename)
     else:
-        (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
+        (instance,) = parser.AddModelsFromString(text, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_LINK, instance),
                      RigidTransform())
-    tcp = plant.GetFrameByName(TCP_FRAME, instance)
     mass = model.payload_mass if payload_kg is None else payload_kg
     if mass > 0:
         # A point mass at payload_com from the flange, in flange axes (SPEC 2.3).
         inertia = SpatialInertia(mass, model.payload_com, UnitInertia(0.0, 0.0, 0.0))
         body = plant.AddRigidBody(PAYLOAD_BODY, instance, inertia)
-        plant.WeldFrames(tcp, body.body_frame(), RigidTransform())
+        plant.WeldFrames(plant.GetFrameByName(TCP_FRAME, instance), body.body_frame(),
+                         RigidTransform())
+    return instance
+
+
+def _populate(plant: MultibodyPlant, model: RobotModel, variant: str,
+              payload_kg: float | None) -> Robot:
+    instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, variant), payload_kg)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -model.gravity])
     plant.Finalize()
-    return Robot(plant=plant, instance=instance, tcp=tcp, model=model, variant=variant)
+    return Robot(plant=plant, instance=instance, tcp=plant.GetFrameByName(TCP_FRAME, instance),
+                 model=model, variant=variant)
+
+
+def make_grid_plant(model: RobotModel, instances: int) -> MultibodyPlant:
+    """A finalized plant of ``instances`` independent planning arms, all at
+    the origin: arm k is the robot at grid point k, so one plant call
+    evaluates a whole grid (robot/dynamics.py's GridDynamics)."""
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    parser.SetAutoRenaming(True)   # the same URDF, loaded again and again
+    source = _urdf_source(model, "planning3")
+    for _ in range(instances):
+        _add_arm(plant, parser, model, source, None)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -model.gravity])
+    plant.Finalize()
+    return plant
 
 
 def make_robot(model: RobotModel, variant: str = "planning3", time_step: float = 0.0,

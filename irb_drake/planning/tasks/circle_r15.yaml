@@ -23,7 +23,8 @@ limits:
   elbow: elbow_up
 solver:
   name: ipopt                  # or snopt
-  starts: 12
+  screen_samples: 400          # placements screened at constant speed before any local solve
+  starts: 3
   seed: 1
   grid_points: 30              # theta grid of the multi-start search
   refine_grid_points: 60       # theta grid of the refinement from the best start

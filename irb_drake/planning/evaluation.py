@@ -1,0 +1,120 @@
+"""A plan and its evaluation: the lap of a placement and profile on any
+grid, the dense-grid check, and the true energy (SPEC 3.3, 3.5).
+
+The optimiser works with the penalised friction and a smoothed |.| on a
+coarse grid; what a plan reports is re-evaluated here with the exact
+friction and the exact |.| on the task's report grid, independent of the
+optimiser's grids, and checked on a grid ``check_factor`` times denser than
+the refinement grid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from irb_drake.planning.constraints import check_trajectory
+from irb_drake.planning.energy import Trajectory, sample_trajectory
+from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.profiles import ProfileBasis, constant_speed, periodic_grid, sample
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE, LocalResult
+from irb_drake.planning.task import Task
+from irb_drake.robot.dynamics import GridDynamics
+
+
+@dataclasses.dataclass
+class GridPlants:
+    """The batched plants of a task's two optimisation grids, built once.
+
+    Any other grid (screening, dense check, report) is evaluated in float on
+    the refinement plant, in blocks of its size.
+    """
+    search: GridDynamics
+    refine: GridDynamics
+
+    @staticmethod
+    def for_task(task: Task) -> "GridPlants":
+        s = task.solver
+        return GridPlants(GridDynamics(task.robot, s.grid_points),
+                          GridDynamics(task.robot, s.refine_grid_points))
+
+
+@dataclasses.dataclass
+class Plan:
+    """The answer: placement, profile, energies, checks, and how it was found."""
+    task: Task
+    placement: Placement
+    coefficients: np.ndarray
+    lap_time: float
+    energy: float                   # true model, report grid [J]
+    energy_per_joint: np.ndarray    # integral |tau_j q_dot_j| dt [J]
+    energy_penalised: float         # penalised friction, exact |.| [J]
+    energy_constant_speed: float    # h = 2 pi / T_mid at the same placement [J]
+    checks: dict                    # constraint -> Check on the dense grid
+    starts: list                    # LocalResult per start
+    best_start: int
+    refinements: list               # LocalResult per refinement round
+    trajectory: Trajectory          # dense grid, exact friction
+    search_time: float = 0.0        # from the loaded task to this plan [s]
+
+    @property
+    def feasible(self) -> bool:
+        return all(c.max_violation <= FEASIBILITY_TOLERANCE for c in self.checks.values())
+
+
+def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
+                dynamics: GridDynamics, friction: str = "exact") -> Trajectory:
+    """The lap of (placement, a) on a periodic grid of ``num_points`` (float).
+
+    Raises:
+        UnreachableError: a path point is out of reach.
+        ValueError: the profile stops or reverses.
+    """
+    theta = periodic_grid(num_points)
+    path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
+    profile = sample(ProfileBasis.on(theta, len(a)), a)
+    return sample_trajectory(dynamics, task.robot.friction, path, profile, friction)
+
+
+def check_grid_points(task: Task) -> int:
+    """Points of the dense check grid: check_factor x the refinement grid."""
+    return task.solver.refine_grid_points * task.solver.check_factor
+
+
+def dense_trajectory(task: Task, placement: Placement, a: np.ndarray,
+                     dynamics: GridDynamics) -> Trajectory:
+    """The lap on the check grid, exact friction."""
+    return sample_plan(task, placement, a, check_grid_points(task), dynamics)
+
+
+def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
+                starts: list[LocalResult], best_start: int, refinements: list[LocalResult],
+                trajectory: Trajectory, dynamics: GridDynamics) -> Plan:
+    """The true-energy re-evaluation of a plan on the report grid."""
+    n = task.solver.report_grid_points
+    true = sample_plan(task, placement, a, n, dynamics, "exact")
+    penalised = sample_plan(task, placement, a, n, dynamics, "penalised")
+    constant = sample_plan(task, placement, constant_speed(0.5 * (task.t_min + task.t_max),
+                                                           task.order), n, dynamics)
+    return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
+                lap_time=float(true.lap_time), energy=float(true.energy(task.power)),
+                energy_per_joint=true.energy_per_joint(),
+                energy_penalised=float(penalised.energy(task.power)),
+                energy_constant_speed=float(constant.energy(task.power)),
+                checks=checks, starts=starts, best_start=best_start,
+                refinements=refinements, trajectory=trajectory)
+
+
+def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:
+    """A given plan, not optimised: energies and dense-grid checks.
+
+    Raises:
+        UnreachableError: a path point is out of reach.
+        ValueError: the profile stops or reverses.
+    """
+    dynamics = GridDynamics(task.robot, task.solver.refine_grid_points)
+    trajectory = dense_trajectory(task, placement, np.asarray(a, float), dynamics)
+    return finish_plan(task, placement, a, check_trajectory(task, trajectory), [], -1, [],
+                       trajectory, dynamics)

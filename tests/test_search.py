@@ -1,0 +1,98 @@
+"""The search: screening against per-placement evaluation, the choice of
+starts, a short optimisation of circle_r15 (feasible, better than its start,
+reproducible), and its failures."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from irb_drake.planning.constraints import check_trajectory
+from irb_drake.planning.evaluation import GridPlants, evaluate_plan, sample_plan
+from irb_drake.planning.profiles import constant_speed
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
+from irb_drake.planning.search import (
+    SEPARATION, PlanningError, plan, screen, select_starts)
+from irb_drake.planning.task import TaskError, with_overrides
+
+
+def _short(task):
+    return with_overrides(task, screen_samples=60, starts=2, grid_points=20,
+                          refine_grid_points=30, report_grid_points=601, seed=3)
+
+
+@pytest.fixture(scope="module")
+def short_plan(task):
+    return plan(_short(task), jobs=1)
+
+
+@pytest.fixture(scope="module")
+def screened(task):
+    short = _short(task)
+    plants = GridPlants.for_task(short)
+    program = GridProgram(short, plants.search, short.solver.grid_points)
+    return short, plants, program, screen(short, plants, program)
+
+
+def test_screening_equals_each_placement_evaluated_alone(screened):
+    """The batched screen (all placements in one joint path and plant pass)
+    gives each placement's own constant-speed energy and feasibility."""
+    task, plants, program, s = screened
+    a = constant_speed(s.lap_time, task.order)
+    reachable = np.flatnonzero(np.isfinite(s.violation))
+    assert len(reachable) > 10
+    for i in reachable[:8]:
+        placement = program.placement(np.concatenate([a, s.placements[i]]))
+        lap = sample_plan(task, placement, a, program.num_points, plants.refine)
+        assert s.energy[i] == pytest.approx(lap.energy(task.power), rel=1e-12)
+        worst = max(c.max_violation for c in check_trajectory(task, lap).values())
+        assert s.violation[i] == pytest.approx(worst, rel=1e-9, abs=1e-12)
+
+
+def test_starts_are_the_best_distinct_screened_placements(screened):
+    task, _, program, s = screened
+    starts = select_starts(task, s, 4)
+    feasible = s.violation <= FEASIBILITY_TOLERANCE
+    best = np.nanargmin(np.where(feasible, s.energy, np.nan))
+    assert starts[0] == pytest.approx(s.placements[best])
+    span = np.ptp(s.placements, axis=0)
+    for i, p in enumerate(starts):
+        for v, x in zip(program.free, p):
+            assert v.start_lower <= x <= v.start_upper
+        for q in starts[:i]:
+            assert np.any(np.abs(p - q) > SEPARATION * span)
+
+
+def test_short_optimisation_is_feasible_and_better_than_its_start(task, short_plan):
+    short = _short(task)
+    assert short_plan.feasible
+    assert all(c.max_violation <= 1e-6 for c in short_plan.checks.values())
+    best = short_plan.starts[short_plan.best_start]
+    program = GridProgram(short, GridPlants.for_task(short).search, short.solver.grid_points)
+    start = evaluate_plan(short, program.placement(best.z0), program.split(best.z0)[0])
+    assert short_plan.energy < start.energy
+    assert short_plan.energy < short_plan.energy_constant_speed
+    assert short.t_min - 1e-6 <= short_plan.lap_time <= short.t_max + 1e-6
+    assert short_plan.search_time > 0
+
+
+def test_same_seed_same_result(task, short_plan):
+    again = plan(_short(task), jobs=1)
+    assert again.coefficients == pytest.approx(short_plan.coefficients, rel=1e-12, abs=1e-12)
+    assert dataclasses.astuple(again.placement) == pytest.approx(
+        dataclasses.astuple(short_plan.placement), rel=1e-12, abs=1e-12)
+    assert again.energy == pytest.approx(short_plan.energy, rel=1e-12)
+
+
+def test_every_start_failing_is_an_error_with_reasons(task):
+    # One iteration cannot converge: every start fails, and the error says so.
+    hopeless = with_overrides(_short(task), max_iterations=1)
+    with pytest.raises(PlanningError, match="every start failed: start 1: .*start 2: "):
+        plan(hopeless, jobs=1)
+
+
+def test_start_box_out_of_reach_is_a_task_error(task):
+    far = [dataclasses.replace(v, start_lower=1.4, start_upper=1.5) if v.name == "x_c" else v
+           for v in task.placement]
+    with pytest.raises(TaskError, match="no placement .* reaches the whole path"):
+        plan(dataclasses.replace(_short(task), placement=tuple(far)), jobs=1)
