@@ -95,8 +95,8 @@ class Path(abc.ABC):
         s = self.local(np.atleast_1d(np.asarray(theta, float)))
         R = placement.rotation()
 
-        def turned(x):   # R x for rows x (N, 3): each world axis i is x . R[i]
-            return dual.stack([x @ R[i] for i in range(3)], axis=-1)
+        def turned(x):   # R x for each row x of (N, 3): x R^T
+            return x @ R.T
 
         return TcpJet(p=turned(s.p) + placement.centre(), dp=turned(s.dp),
                       ddp=turned(s.ddp), dddp=turned(s.dddp))

@@ -178,51 +178,74 @@ class GridProgram:
 
     # ------------------------------------------------------------- program
 
-    def build(self, margins: dict | None = None):
-        """The MathematicalProgram and its decision variables z.
+    def build(self, margins: dict | None = None, scale: np.ndarray | None = None):
+        """The MathematicalProgram and its decision variables.
 
         ``margins`` (constraint name -> amount) tightens bounds (the back-off).
+        The program's variables are zeta = z / ``scale`` (default 1): a scale
+        that evens out the cost's curvature across the variables lets the
+        solver's quasi-Newton model converge in fewer iterations.
         """
+        scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
         prog = MathematicalProgram()
-        z = prog.NewContinuousVariables(self.nz, "z")
+        zeta = prog.NewContinuousVariables(self.nz, "zeta")
 
-        # Drake calls these with AutoDiffXd whose derivatives are dz/d(decision
+        # Drake calls these with AutoDiffXd whose derivatives are dzeta/d(decision
         # variables), or with floats (values only); either way the numbers come
-        # from the cached evaluation at that z.
+        # from the cached evaluation at z = scale * zeta.
         def cost(x):
             if x.dtype != object:
-                return self.evaluate(x).cost
-            e = self.evaluate(ExtractValue(x).ravel())
-            return InitializeAutoDiff(np.array([e.cost]),
-                                      e.cost_gradient[None, :] @ ExtractGradient(x))[0, 0]
+                return self.evaluate(scale * x).cost
+            e = self.evaluate(scale * ExtractValue(x).ravel())
+            gradient = (e.cost_gradient * scale)[None, :]
+            return InitializeAutoDiff(np.array([e.cost]), gradient @ ExtractGradient(x))[0, 0]
 
         def constraints(x):
             if x.dtype != object:
-                return self.evaluate(x).values
-            e = self.evaluate(ExtractValue(x).ravel())
-            return InitializeAutoDiff(e.values, e.jacobian @ ExtractGradient(x)).ravel()
+                return self.evaluate(scale * x).values
+            e = self.evaluate(scale * ExtractValue(x).ravel())
+            jacobian = e.jacobian * scale[None, :]
+            return InitializeAutoDiff(e.values, jacobian @ ExtractGradient(x)).ravel()
 
-        prog.AddCost(cost, vars=z)
+        prog.AddCost(cost, vars=zeta)
         b = self.stacked_bounds(margins)
-        prog.AddConstraint(constraints, b.lower, b.upper, z, description="planning limits")
-        for v, zi in zip(self.free, z[self.n_a:]):
-            prog.AddBoundingBoxConstraint(v.lower, v.upper, zi)
-        return prog, z
+        prog.AddConstraint(constraints, b.lower, b.upper, zeta, description="planning limits")
+        for i, v in enumerate(self.free):
+            j = self.n_a + i
+            prog.AddBoundingBoxConstraint(v.lower / scale[j], v.upper / scale[j], zeta[j])
+        return prog, zeta
+
+    def curvature_scale(self, z: np.ndarray, step: float = 1e-5) -> np.ndarray:
+        """1 / sqrt(|d^2 cost / dz_i^2|) at z, for :meth:`build`: the diagonal of
+        the cost's Hessian by forward differences of the exact gradient (one
+        evaluation per variable). Ones where z cannot be evaluated."""
+        base = self.evaluate(z).cost_gradient
+        diagonal = np.empty(self.nz)
+        for i in range(self.nz):
+            e = np.zeros(self.nz)
+            e[i] = step
+            diagonal[i] = (self.evaluate(z + e).cost_gradient[i] - base[i]) / step
+        if not np.all(np.isfinite(diagonal)):
+            return np.ones(self.nz)
+        curvature = np.abs(diagonal)
+        # A flat direction (zero curvature) keeps a scale near the others'.
+        return 1.0 / np.sqrt(np.maximum(curvature, 1e-6 * curvature.max()))
 
     def solve(self, z0: np.ndarray, index: int = 0, solver: SolverName | None = None,
-              margins: dict | None = None) -> LocalResult:
-        """One local solve from z0."""
+              margins: dict | None = None, scale: np.ndarray | None = None) -> LocalResult:
+        """One local solve from z0 (variables scaled by ``scale``, see :meth:`build`)."""
         solver = solver or self.task.solver_name
-        prog, z = self.build(margins)
+        scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
+        prog, zeta = self.build(margins, scale)
         before = self.evaluations
         with tempfile.TemporaryDirectory() as tmp:
             log = os.path.join(tmp, "solver.log")
             drake_solver, options = _solver_options(solver, self.task, log)
             start = time.perf_counter()
-            result = drake_solver.Solve(prog, z0, options)
+            result = drake_solver.Solve(prog, np.asarray(z0, float) / scale, options)
             wall = time.perf_counter() - start
             iterations = _iterations(solver, log)
-        z_opt = result.GetSolution(z)
+        z_opt = scale * result.GetSolution(zeta)
         evaluation = self.evaluate(z_opt)
         return LocalResult(
             index=index, solver=solver.value, status=result.get_solution_result().name,

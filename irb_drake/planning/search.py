@@ -136,17 +136,15 @@ def select_starts(task: Task, screened: Screened, count: int) -> list[np.ndarray
 # ----------------------------------------------------------- local solves
 
 
+# The program the worker processes solve on: set before the pool forks, so
+# that each worker inherits it (plants included) instead of building its own.
 _WORKER: GridProgram | None = None
 
 
-def _worker_init(task: Task) -> None:
-    global _WORKER
-    _WORKER = GridProgram(task, GridPlants.for_task(task).search, task.solver.grid_points)
-
-
 def _solve_start(program: GridProgram, index: int, z0: np.ndarray) -> LocalResult:
+    """A local solve from z0, its variables scaled by the cost's curvature at z0."""
     try:
-        return program.solve(z0, index)
+        return program.solve(z0, index, scale=program.curvature_scale(z0))
     except Exception as e:  # a crashed start is a failed start, with its reason
         return LocalResult(index=index, solver=program.task.solver.name,
                            status=f"error: {type(e).__name__}: {e}", success=False,
@@ -158,11 +156,12 @@ def _worker_solve(args) -> LocalResult:
     return _solve_start(_WORKER, *args)
 
 
-def local_solves(program: GridProgram, starts: list[np.ndarray], jobs: int,
-                 progress: Callable[[LocalResult, int], None] | None = None
+def local_solves(program: GridProgram, starts: list[np.ndarray],
+                 jobs: int, progress: Callable[[LocalResult, int], None] | None = None
                  ) -> list[LocalResult]:
     """A local solve from each start, in start order (parallel over ``jobs``
-    processes when there is more than one start)."""
+    forked processes when there is more than one start)."""
+    global _WORKER
     total = len(starts)
     results = []
     if jobs <= 1 or total <= 1:
@@ -171,35 +170,45 @@ def local_solves(program: GridProgram, starts: list[np.ndarray], jobs: int,
             if progress:
                 progress(results[-1], total)
         return results
-    context = multiprocessing.get_context("fork")
-    with concurrent.futures.ProcessPoolExecutor(
-            min(jobs, total), mp_context=context, initializer=_worker_init,
-            initargs=(program.task,)) as pool:
-        futures = [pool.submit(_worker_solve, (i, z0)) for i, z0 in enumerate(starts)]
-        for future in concurrent.futures.as_completed(futures):
-            results.append(future.result())
-            if progress:
-                progress(results[-1], total)
+    _WORKER = program
+    try:
+        with concurrent.futures.ProcessPoolExecutor(
+                min(jobs, total), mp_context=multiprocessing.get_context("fork")) as pool:
+            futures = [pool.submit(_worker_solve, (i, z0))
+                       for i, z0 in enumerate(starts)]
+            for future in concurrent.futures.as_completed(futures):
+                results.append(future.result())
+                if progress:
+                    progress(results[-1], total)
+    finally:
+        _WORKER = None
     return sorted(results, key=lambda r: r.index)
 
 
 # -------------------------------------------------------------- refinement
 
 
-def refine(task: Task, plants: GridPlants, z0: np.ndarray
+def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray
            ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
     """Refinement from z0 on the refinement grid, checked on the dense grid,
     with back-off of violated limits. Returns the rounds, the final z, and its
-    dense checks and trajectory (None, None if a round failed)."""
-    fine = GridProgram(task, plants.refine, task.solver.refine_grid_points)
+    dense checks and trajectory (None, None if a round failed).
+
+    When the refinement grid is the search grid, z0 is already that grid's
+    optimum: the first round only checks it.
+    """
+    s = task.solver
+    fine = GridProgram(task, plants.refine, s.refine_grid_points)
     rounds, margins, z = [], {}, z0
-    checks = trajectory = None
-    for round_index in range(task.solver.back_off_rounds + 1):
-        result = fine.solve(z, index=round_index, margins=margins)
-        rounds.append(result)
-        if not result.success:
-            return rounds, z, None, None
-        z = result.z
+    solve = s.refine_grid_points != s.grid_points
+    for round_index in range(s.back_off_rounds + 1):
+        if solve:
+            result = fine.solve(z, index=round_index, margins=margins, scale=scale)
+            rounds.append(result)
+            if not result.success:
+                return rounds, z, None, None
+            z = result.z
+        solve = True
         a, _ = fine.split(z)
         trajectory = dense_trajectory(task, fine.placement(z), a, plants.refine)
         checks = check_trajectory(task, trajectory)
@@ -237,7 +246,10 @@ def plan(task: Task, jobs: int = 1,
         reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in results)
         raise PlanningError(f"every start failed: {reasons}")
     best = min(good, key=lambda r: r.cost)
-    rounds, z, checks, trajectory = refine(task, plants, best.z)
+    # The refinement's variables are scaled by the curvature at the best start's
+    # optimum, measured on the search grid (cheaper, and close enough).
+    rounds, z, checks, trajectory = refine(task, plants, best.z,
+                                           program.curvature_scale(best.z))
     if checks is None:
         # The refinement failed: keep the best start's plan, checked the same way.
         z = best.z

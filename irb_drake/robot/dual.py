@@ -28,12 +28,23 @@ class Dual:
 
     __array_priority__ = 100   # numpy defers to Dual in mixed operations
 
+    __slots__ = ("value", "grad")
+
     def __init__(self, value, grad):
         self.value = np.asarray(value, float)
         self.grad = np.asarray(grad, float)
         if self.grad.shape[:-1] != self.value.shape:
             raise ValueError(f"gradient shape {self.grad.shape} does not extend value "
                              f"shape {self.value.shape}")
+
+    @classmethod
+    def _of(cls, value: np.ndarray, grad: np.ndarray) -> "Dual":
+        """A Dual from arrays known to be float and of matching shapes (the
+        operators' results: no conversion or check on this hot path)."""
+        out = cls.__new__(cls)
+        out.value = value
+        out.grad = grad
+        return out
 
     @staticmethod
     def seed(values) -> "Dual":
@@ -51,6 +62,11 @@ class Dual:
         return self.value.shape
 
     @property
+    def T(self) -> "Dual":
+        """The transpose of a 2-D Dual."""
+        return Dual._of(self.value.T, np.swapaxes(self.grad, 0, 1))
+
+    @property
     def size(self) -> int:
         return self.grad.shape[-1]
 
@@ -64,13 +80,13 @@ class Dual:
 
     def __add__(self, other):
         if isinstance(other, Dual):
-            return Dual(self.value + other.value, self.grad + other.grad)
-        return Dual(self.value + other, _broadcast(self.grad, np.shape(other)))
+            return Dual._of(self.value + other.value, self.grad + other.grad)
+        return Dual._of(self.value + other, _broadcast(self.grad, np.shape(other)))
 
     __radd__ = __add__
 
     def __neg__(self):
-        return Dual(-self.value, -self.grad)
+        return Dual._of(-self.value, -self.grad)
 
     def __sub__(self, other):
         return self + (-other)
@@ -80,11 +96,11 @@ class Dual:
 
     def __mul__(self, other):
         if isinstance(other, Dual):
-            return Dual(self.value * other.value,
-                        self.grad * other.value[..., None]
-                        + other.grad * self.value[..., None])
+            return Dual._of(self.value * other.value,
+                            self.grad * other.value[..., None]
+                            + other.grad * self.value[..., None])
         other = np.asarray(other, float)
-        return Dual(self.value * other, self.grad * other[..., None])
+        return Dual._of(self.value * other, self.grad * other[..., None])
 
     __rmul__ = __mul__
 
@@ -97,13 +113,13 @@ class Dual:
         return self.reciprocal() * other
 
     def reciprocal(self) -> "Dual":
-        return Dual(1.0 / self.value, -self.grad / (self.value ** 2)[..., None])
+        return Dual._of(1.0 / self.value, -self.grad / (self.value ** 2)[..., None])
 
     def __pow__(self, exponent: float):
         if isinstance(exponent, Dual):
             raise TypeError("Dual ** Dual is not supported")
-        return Dual(self.value ** exponent,
-                    self.grad * (exponent * self.value ** (exponent - 1))[..., None])
+        return Dual._of(self.value ** exponent,
+                        self.grad * (exponent * self.value ** (exponent - 1))[..., None])
 
     def __matmul__(self, matrix):
         """(..., m) @ float (m, n)."""
@@ -111,15 +127,16 @@ class Dual:
         return Dual(self.value @ matrix, np.einsum("...mk,mn->...nk", self.grad, matrix))
 
     def __rmatmul__(self, matrix):
-        """float (n, m) @ Dual (m,) or (m, ...)."""
+        """float (..., m) @ Dual (m,) or (m, n)."""
         matrix = np.asarray(matrix, float)
         if self.value.ndim == 1:
-            return Dual(matrix @ self.value, matrix @ self.grad)
-        return Dual(matrix @ self.value, np.tensordot(matrix, self.grad, axes=(-1, 0)))
+            return Dual._of(matrix @ self.value, matrix @ self.grad)
+        # (..., m) @ (m, n): the gradient's trailing axis rides along.
+        return Dual._of(matrix @ self.value, np.einsum("...m,mnk->...nk", matrix, self.grad))
 
     def __getitem__(self, index):
         index = index if isinstance(index, tuple) else (index,)
-        return Dual(self.value[index], _index_grad(self.grad, index, self.value.ndim))
+        return Dual._of(self.value[index], _index_grad(self.grad, index, self.value.ndim))
 
     def reshape(self, *shape) -> "Dual":
         shape = shape[0] if len(shape) == 1 and isinstance(shape[0], tuple) else shape
@@ -171,7 +188,7 @@ def _broadcast(grad: np.ndarray, other_shape: tuple) -> np.ndarray:
 
 def _chain(x, f_value, f_slope) -> Dual:
     """f(x) with f'(x) known, for an elementwise f."""
-    return Dual(f_value, x.grad * np.asarray(f_slope)[..., None])
+    return Dual._of(np.asarray(f_value, float), x.grad * np.asarray(f_slope)[..., None])
 
 
 def _as_dual(x, like: Dual) -> Dual:

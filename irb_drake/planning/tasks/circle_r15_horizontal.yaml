@@ -22,9 +22,9 @@ limits:
   reach_max_m: 1.075
   elbow: elbow_up
 solver:
-  name: ipopt                  # or snopt
+  name: snopt                  # or ipopt (SNOPT measured 2-3x faster on these problems)
   screen_samples: 400          # placements screened at constant speed before any local solve
-  starts: 3
+  starts: 1                    # local solves on the search grid, from the best distinct screened placements
   seed: 1
   grid_points: 30              # theta grid of the multi-start search
   refine_grid_points: 60       # theta grid of the refinement from the best start
