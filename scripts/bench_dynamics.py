@@ -1,9 +1,10 @@
-"""Times the dynamics: one float and one AutoDiffXd inverse-dynamics call,
-and the path-dynamics coefficients of a 200-point path (float and AutoDiffXd
-with 3 derivatives, the planner's placement variables); prints the medians
-and the numbers the foundation issue asks for.
+"""Times the dynamics and prints the medians: inverse dynamics of one point
+on the one-arm plant (float, AutoDiffXd), of a grid point by point, and of
+the same grid in one call on the plant of one arm per point (float, Dual /
+AutoDiffXd with 8 derivatives, the planner's z); the joint path of a grid in
+float and with Duals; G(0) and M(0).
 
-    python scripts/bench_dynamics.py [--repeats N]
+    python scripts/bench_dynamics.py [--points N] [--repeats K]
 """
 
 import argparse
@@ -13,9 +14,15 @@ import time
 import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
 
+from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.paths import Circle, Placement
+from irb_drake.planning.profiles import periodic_grid
 from irb_drake.robot.data import load_robot
-from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.dual import Dual
+from irb_drake.robot.dynamics import Dynamics, GridDynamics
 from irb_drake.robot.plant import make_robot
+
+DERIVATIVES = 8   # the planner's decision vector: 5 coefficients, 3 placement values
 
 
 def _median_seconds(fn, repeats: int) -> float:
@@ -28,34 +35,37 @@ def _median_seconds(fn, repeats: int) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=200)
+    parser = argparse.ArgumentParser(description="Times the dynamics and prints the medians.")
+    parser.add_argument("--points", type=int, default=30, help="grid points (default 30)")
+    parser.add_argument("--repeats", type=int, default=50, help="timed repeats (default 50)")
     args = parser.parse_args()
-    model = load_robot()
+    model, N, k = load_robot(), args.points, DERIVATIVES
     dynamics = Dynamics(make_robot(model))
-    q, v, a = np.array([0.1, 0.2, -0.3]), np.array([0.3, -0.2, 0.5]), np.array([0.1, 0.2, 0.3])
-    q_ad = InitializeAutoDiff(q).ravel()
-    s = np.linspace(0, 2 * np.pi, 200, endpoint=False)
-    path = np.stack([0.3 * np.sin(s), 0.2 * np.cos(s), 0.1 * np.sin(2 * s)], axis=1)
-    dpath = np.stack([0.3 * np.cos(s), -0.2 * np.sin(s), 0.2 * np.cos(2 * s)], axis=1)
-    ddpath = np.stack([-0.3 * np.sin(s), -0.2 * np.cos(s), -0.4 * np.sin(2 * s)], axis=1)
-    # AutoDiffXd path with 3 derivatives, as for the placement (alpha, x_c, z_c).
-    seed = InitializeAutoDiff(np.zeros(3)).ravel()
-    path_ad = path + seed[None, :]
-    dpath_ad, ddpath_ad = dpath + 0 * seed[None, :], ddpath + 0 * seed[None, :]
-
+    grid = GridDynamics(model, N)
+    path = joint_path(model, Circle(0.15).tcp(periodic_grid(N),
+                                              Placement(alpha=0.66, x_c=0.63, z_c=0.44)))
+    q, v, a = path.q, path.dq, path.ddq
+    rng = np.random.default_rng(0)
+    duals = [Dual(x, rng.normal(size=x.shape + (k,))) for x in (q, v, a)]
+    ad = [InitializeAutoDiff(x.value[0], x.grad[0]).ravel() for x in duals]
+    placement = Dual.seed([0.66, 0.63, 0.44])
     rows = [
-        ("inverse dynamics, float", _median_seconds(
-            lambda: dynamics.inverse_dynamics(q, v, a), args.repeats)),
-        ("inverse dynamics, AutoDiffXd(3)", _median_seconds(
-            lambda: dynamics.inverse_dynamics(q_ad, v, a, "smooth"), args.repeats)),
-        ("path coefficients, 200 points, float", _median_seconds(
-            lambda: dynamics.path_coefficients(path, dpath, ddpath), 10)),
-        ("path coefficients, 200 points, AutoDiffXd(3)", _median_seconds(
-            lambda: dynamics.path_coefficients(path_ad, dpath_ad, ddpath_ad), 5)),
+        ("one point, float", lambda: dynamics.inverse_dynamics(q[0], v[0], a[0], None), 1),
+        (f"one point, AutoDiffXd({k})", lambda: dynamics.inverse_dynamics(*ad, None), 1),
+        (f"{N} points one by one, float",
+         lambda: [dynamics.inverse_dynamics(*x, None) for x in zip(q, v, a)], N),
+        (f"{N} points in one call, float", lambda: grid.inverse_dynamics(q, v, a), N),
+        (f"{N} points in one call, AutoDiffXd({k})", lambda: grid.inverse_dynamics(*duals), N),
+        (f"joint path of {N} points, float", lambda: joint_path(
+            model, Circle(0.15).tcp(periodic_grid(N), Placement(alpha=0.66, x_c=0.63,
+                                                                z_c=0.44))), N),
+        (f"joint path of {N} points, Dual(3)", lambda: joint_path(
+            model, Circle(0.15).tcp(periodic_grid(N), Placement(
+                alpha=placement[0], x_c=placement[1], z_c=placement[2]))), N),
     ]
-    for name, seconds in rows:
-        print(f"{name:48s} {seconds * 1e3:9.3f} ms")
+    for name, fn, points in rows:
+        seconds = _median_seconds(fn, args.repeats)
+        print(f"{name:44s} {seconds * 1e3:9.3f} ms  ({seconds * 1e6 / points:7.2f} us a point)")
     print("gravity torque G(0) [N m]:", np.array2string(dynamics.gravity(np.zeros(3)),
                                                         precision=4))
     print("mass matrix M(0) [kg m^2]:")

@@ -1,48 +1,110 @@
-"""Benchmarks the planner on a task (default circle_r15) and prints:
-the median wall time of one local solve (search grid), the full default run
-(the search in parallel, refinement, dense check, true-energy evaluation),
-the number of distinct cost/constraint evaluations, and the energy reached.
+"""Benchmarks the planner on a task (default circle_r15) and prints its figures.
 
-    python scripts/bench_optimize.py [--task NAME|FILE] [--solves K] [--jobs J]
+    python scripts/bench_optimize.py [--task NAME|FILE] [--repeats K] [--no-baseline]
+
+Prints: one local solve on the search grid (median, from the search's own
+screened starts and from 8 seed-style random starts); the whole search
+(screening to the verified plan with its true energy); the full default
+``scripts/optimize.py`` run, process start and plots included; how one solve
+grows with grid points and with Fourier terms; and, side by side, the
+seed-style baseline -- SLSQP with forward-difference gradients of a float-only
+vectorised evaluation of the same problem, 8 seeded starts -- with the ratio
+of its 8-start time to the whole search. The baseline needs scipy
+(``pip install -e ".[bench]"``).
 """
 
 import argparse
-import os
-import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
-from irb_drake.planning.search import make_problem, plan, solve_local, start_points
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning import benchmark as bench
+from irb_drake.planning.evaluation import GridPlants
+from irb_drake.planning.program import GridProgram
+from irb_drake.planning.search import plan
+from irb_drake.planning.task import DEFAULT_TASK, load_task, with_overrides
+
+BASELINE_STARTS = 8
+
+
+def _solve_line(label: str, timings: list) -> str:
+    return (f"{label}: median {bench.median(t.wall_time for t in timings):.3f} s over "
+            f"{len(timings)} (min {min(t.wall_time for t in timings):.3f}, max "
+            f"{max(t.wall_time for t in timings):.3f}); evaluations median "
+            f"{bench.median(t.evaluations for t in timings):.0f}, iterations median "
+            f"{bench.median(t.iterations or 0 for t in timings):.0f}")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default=DEFAULT_TASK)
-    parser.add_argument("--solves", type=int, default=7, help="local solves to time")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser = argparse.ArgumentParser(
+        description="Benchmarks the planner on a task and prints its figures.")
+    parser.add_argument("--task", default=DEFAULT_TASK, help="shipped task name or YAML file")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="runs of the whole search and of the full run (default 3)")
+    parser.add_argument("--no-baseline", action="store_true",
+                        help="skip the SLSQP baseline (which needs scipy)")
     args = parser.parse_args()
     task = load_task(args.task)
-    problem = make_problem(task)
-    local = [solve_local(problem, z0, i)
-             for i, z0 in enumerate(start_points(problem, task.solver.seed, args.solves))]
-    print(f"task {task.name}, solver {task.solver.name}, search grid {task.solver.grid_points}")
-    print(f"one local solve:   median {statistics.median(r.wall_time for r in local):.3f} s "
-          f"over {len(local)} starts (min {min(r.wall_time for r in local):.3f}, "
-          f"max {max(r.wall_time for r in local):.3f})")
-    print(f"  evaluations:     median {statistics.median(r.evaluations for r in local):.0f} "
-          f"per solve; iterations median "
-          f"{statistics.median(r.iterations or 0 for r in local):.0f}")
-    start = time.perf_counter()
-    result = plan(task, jobs=args.jobs)
-    wall = time.perf_counter() - start
-    evaluations = sum(r.evaluations for r in result.starts + result.refinements)
-    print(f"full default run:  {wall:.2f} s with {args.jobs} jobs "
-          f"({len(result.starts)} starts + {len(result.refinements)} refinement round(s))")
-    print(f"  evaluations:     {evaluations} in all (one evaluation = cost and every "
-          f"constraint with gradients at one point)")
-    print(f"energy reached:    {result.energy:.3f} J per lap (true model), lap "
-          f"{result.lap_time:.3f} s; constant speed at the same placement "
-          f"{result.energy_constant_speed:.3f} J; feasible on dense grid: {result.feasible}")
+    s = task.solver
+    print(f"task {task.name}, solver {s.name}, search grid {s.grid_points}, refinement grid "
+          f"{s.refine_grid_points}, {s.screen_samples} placements screened, {s.starts} start(s)")
+
+    program = GridProgram(task, GridPlants.for_task(task).search, s.grid_points)
+    screened = bench.screened_starts(task, 4)
+    print(_solve_line("one local solve, screened starts",
+                      [bench.time_local_solve(program, z) for z in screened]))
+    seeded = bench.seed_style_starts(program, s.seed, BASELINE_STARTS)
+    print(_solve_line("one local solve, seed-style starts",
+                      [bench.time_local_solve(program, z) for z in seeded]))
+
+    plans = [plan(task, jobs=1) for _ in range(args.repeats)]
+    search = bench.median(p.search_time for p in plans)
+    print(f"search time: median {search:.3f} s over {args.repeats} runs; energy "
+          f"{plans[0].energy:.6f} J per lap (true model), feasible {plans[0].feasible}")
+
+    walls = []
+    script = Path(__file__).resolve().parent / "optimize.py"
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(args.repeats):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, str(script), "--task", args.task, "--out",
+                            str(Path(tmp) / "out")], check=True, capture_output=True)
+            walls.append(time.perf_counter() - start)
+    print(f"full default run: median {bench.median(walls):.2f} s over {args.repeats} "
+          f"(process start, imports, search, plots and files)")
+
+    by_points, by_terms = bench.growth(task, screened[0])
+    print("growth with grid points (one solve, same start):")
+    for n, t in by_points:
+        print(f"  {n:4d} points  {t.wall_time:7.3f} s  {t.evaluations:4d} evaluations  "
+              f"{1e3 * t.wall_time / max(t.evaluations, 1):6.2f} ms each")
+    print("growth with Fourier terms (one solve, same start):")
+    for n, t in by_terms:
+        print(f"  {n:4d} terms   {t.wall_time:7.3f} s  {t.evaluations:4d} evaluations  "
+              f"{1e3 * t.wall_time / max(t.evaluations, 1):6.2f} ms each")
+
+    for k in (1, 6):
+        p = plan(with_overrides(task, starts=k), jobs=1)
+        print(f"reliability, {k} start(s): energy {p.energy:.6f} J; start costs "
+              + ", ".join(f"{r.cost:.6f}" for r in p.starts))
+
+    if args.no_baseline:
+        return
+    results = [bench.slsqp_solve(program, z) for z in seeded]
+    total = sum(t.wall_time for _, t in results)
+    checked = [bench.true_energy(task, program, z) for z, t in results if t.success]
+    best = min(e for e, _ in checked)
+    same = sum(abs(e / plans[0].energy - 1) <= 1e-3 for e, _ in checked)
+    dense = sum(ok for _, ok in checked)
+    print(f"seed-style baseline (SLSQP, forward differences, float): {BASELINE_STARTS} starts "
+          f"in {total:.3f} s ({total / BASELINE_STARTS:.3f} s a start, "
+          f"{bench.median(t.evaluations for _, t in results):.0f} evaluations median); "
+          f"best true energy {best:.6f} J; {same}/{BASELINE_STARTS} starts within 0.1 % of "
+          f"the search's {plans[0].energy:.6f} J; {dense}/{BASELINE_STARTS} feasible on the "
+          f"dense grid (it has no refinement)")
+    print(f"ratio baseline 8-start time / whole search: {total / search:.2f}")
 
 
 if __name__ == "__main__":
