@@ -71,6 +71,7 @@ class LocalResult:
     cost: float                  # the optimiser's cost at the end [J]
     z0: np.ndarray
     z: np.ndarray
+    scale: np.ndarray | None = None   # the variable scale the solve used
 
 
 class GridProgram:
@@ -251,7 +252,7 @@ class GridProgram:
             index=index, solver=solver.value, status=result.get_solution_result().name,
             success=bool(result.is_success()) and np.isfinite(evaluation.cost),
             iterations=iterations, evaluations=self.evaluations - before, wall_time=wall,
-            cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt)
+            cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt, scale=scale)
 
 
 def _solver_options(solver: SolverName, task: Task, log_file: str) -> tuple:

@@ -246,10 +246,9 @@ def plan(task: Task, jobs: int = 1,
         reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in results)
         raise PlanningError(f"every start failed: {reasons}")
     best = min(good, key=lambda r: r.cost)
-    # The refinement's variables are scaled by the curvature at the best start's
-    # optimum, measured on the search grid (cheaper, and close enough).
-    rounds, z, checks, trajectory = refine(task, plants, best.z,
-                                           program.curvature_scale(best.z))
+    # The refinement keeps the best start's variable scale (measured: as few
+    # iterations as a scale measured anew on the refinement grid).
+    rounds, z, checks, trajectory = refine(task, plants, best.z, best.scale)
     if checks is None:
         # The refinement failed: keep the best start's plan, checked the same way.
         z = best.z
