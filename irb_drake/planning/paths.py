@@ -72,6 +72,17 @@ class TcpJet:
     dddp: object
 
 
+def place(local: TcpJet, placement: Placement) -> TcpJet:
+    """A path-frame jet put into the base frame: P = P0 + R s, P^(k) = R s^(k)."""
+    R_T = placement.rotation().T
+
+    def turned(x):   # R x for each row x of (N, 3)
+        return x @ R_T
+
+    return TcpJet(p=turned(local.p) + placement.centre(), dp=turned(local.dp),
+                  ddp=turned(local.ddp), dddp=turned(local.dddp))
+
+
 class Path(abc.ABC):
     """The path protocol: a TCP path in its own frame, parameterised by theta."""
 
@@ -92,14 +103,7 @@ class Path(abc.ABC):
 
     def tcp(self, theta: np.ndarray, placement: Placement) -> TcpJet:
         """P(theta) and its derivatives in the base frame [m] (4.1)-(4.4)."""
-        s = self.local(np.atleast_1d(np.asarray(theta, float)))
-        R = placement.rotation()
-
-        def turned(x):   # R x for each row x of (N, 3): x R^T
-            return x @ R.T
-
-        return TcpJet(p=turned(s.p) + placement.centre(), dp=turned(s.dp),
-                      ddp=turned(s.ddp), dddp=turned(s.dddp))
+        return place(self.local(np.atleast_1d(np.asarray(theta, float))), placement)
 
     def project(self, point: np.ndarray, placement: Placement) -> float:
         """theta of the path point nearest to ``point`` in the base frame [rad]."""

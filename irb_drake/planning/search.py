@@ -37,7 +37,7 @@ from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
     GridPlants, Plan, dense_trajectory, finish_plan)
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import TcpJet
+from irb_drake.planning.paths import TcpJet, place
 from irb_drake.planning.profiles import ProfileSample, constant_speed
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
 from irb_drake.planning.task import Task, TaskError
@@ -80,8 +80,8 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     M, N = task.solver.screen_samples, program.num_points
     P = lower + (upper - lower) * rng.random((M, len(free)))
     a = constant_speed(task.t_max, task.order)
-    jets = [task.path.tcp(program.theta, program.placement(np.concatenate([a, p])))
-            for p in P]
+    shape = task.path.local(program.theta)
+    jets = [place(shape, program.placement(np.concatenate([a, p]))) for p in P]
     # The closed-form IK reaches exactly the shoulder distances in this range.
     near, far = reachable_distances(task.robot)
     reach = np.array([shoulder_distance(task.robot, j.p) for j in jets])
