@@ -1,12 +1,14 @@
 """The report the thesis ends with, for one task: optimised vs ABB same plane vs
-ABB horizontal, planned and executed energy per lap, savings, yearly cost and CO2.
+ABB horizontal, planned and executed energy per lap and per second, savings,
+yearly cost and CO2.
 
     python scripts/compare.py [--task NAME|FILE] [--result DIR] [--execution FILE]
 
 Plans the task first if DIR/result.yaml does not exist (default DIR
-results/<task>), executes the three motions, prints the table and writes
-DIR/comparison.yaml and DIR/comparison.png. Exit 0 done; 1 planning failed;
-2 bad input.
+results/<task>), executes the three motions (the baselines at the plan's lap
+time unless the settings fix it), prints the table and writes
+DIR/comparison.yaml and DIR/comparison.png, each atomically. Exit 0 done;
+1 planning failed; 2 bad input; 130 interrupted (nothing written).
 """
 
 import argparse
@@ -19,42 +21,54 @@ from irb_drake.execution.diagram import execute
 from irb_drake.execution.motions import comparison, load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.comparison_report import comparison_table, plot_comparison
-from irb_drake.output.plan_report import progress_line, write_results
+from irb_drake.output.files import OutputError
+from irb_drake.output.plan_report import plan_folder, progress_line, write_results
 from irb_drake.planning.search import PlanningError, plan
 from irb_drake.planning.task import DEFAULT_TASK, load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default=DEFAULT_TASK)
-    parser.add_argument("--result", type=Path)
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE))
+    parser = argparse.ArgumentParser(
+        description="The report the thesis ends with: optimised vs ABB same plane vs ABB "
+                    "horizontal, energy, savings, yearly cost and CO2.")
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    parser.add_argument("--result", type=Path,
+                        help="folder of result.yaml (default results/<task name>); planned "
+                             "first when it has none")
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help="execution settings file (default: the package's execution.yaml)")
     args = parser.parse_args()
     try:
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = args.result or Path("results") / task.name
+        folder = plan_folder(result_dir, task)
         if not (result_dir / "result.yaml").is_file():
             print(f"no plan in {result_dir}: planning {task.name} first")
-            planned = plan(task, progress=lambda r, n: print(progress_line(r, n), flush=True))
+            planned = plan(task, progress=lambda event: print(progress_line(event), flush=True))
             if not planned.feasible:
                 print("error: the plan is not feasible on the dense grid", file=sys.stderr)
                 return 1
-            write_results(planned, result_dir)
+            write_results(planned, folder)
         record = load_plan_record(result_dir)
-    except ConfigError as e:
+        executions = [execute(task, settings, m, 1) for m in motions(task, settings, record, 1)]
+    except (ConfigError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except PlanningError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    executions = [execute(task, settings, m, 1) for m in motions(task, settings, record, 1)]
+    except KeyboardInterrupt:
+        print("interrupted: no comparison written", file=sys.stderr)
+        return 130
     table = comparison(settings, executions)
     table["task"] = task.name
     print(comparison_table(table))
-    (result_dir / "comparison.yaml").write_text(yaml.safe_dump(table, sort_keys=False))
-    plot_comparison(table, result_dir / "comparison.png")
+    folder.claim()
+    folder.write_text("comparison.yaml", yaml.safe_dump(table, sort_keys=False))
+    folder.write_with("comparison.png", lambda path: plot_comparison(table, path))
     print(f"wrote {result_dir / 'comparison.yaml'} and comparison.png")
     return 0
 

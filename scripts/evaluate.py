@@ -4,8 +4,8 @@
                                --coefficients a0,a1,... [--gamma-deg G] [--y-c Y]
 
 Prints the lap time, the energy (true and with the penalised friction), the
-energy per joint and every constraint's worst margin on the dense check grid.
-Exit 0: feasible; 1: some constraint violated; 2: bad input.
+energy per joint, every constraint's worst margin on the dense check grid
+and a verdict. Exit 0: feasible; 1: some constraint violated; 2: bad input.
 """
 
 import argparse
@@ -13,8 +13,8 @@ import math
 import sys
 
 from irb_drake.planning.constraints import UNITS
+from irb_drake.planning.evaluation import check_grid_points, evaluate_plan
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.evaluation import evaluate_plan
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.task import DEFAULT_TASK, TaskError, load_task
 from irb_drake.robot.kinematics import UnreachableError
@@ -38,18 +38,25 @@ def finite(text: str) -> float:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default=DEFAULT_TASK)
-    parser.add_argument("--alpha-deg", type=finite, required=True)
-    parser.add_argument("--x-c", type=finite, required=True, help="[m]")
-    parser.add_argument("--z-c", type=finite, required=True, help="[m]")
-    parser.add_argument("--gamma-deg", type=finite, help="default: the task's value")
-    parser.add_argument("--y-c", type=finite, help="[m], default: the task's value")
+    parser = argparse.ArgumentParser(description="Evaluates a given plan without optimising it.")
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    parser.add_argument("--alpha-deg", type=finite, required=True,
+                        help="tilt alpha of the path plane [deg]")
+    parser.add_argument("--x-c", type=finite, required=True, help="centre x [m]")
+    parser.add_argument("--z-c", type=finite, required=True, help="centre z [m]")
+    parser.add_argument("--gamma-deg", type=finite,
+                        help="second tilt gamma [deg] (default: the task's value)")
+    parser.add_argument("--y-c", type=finite, help="centre y [m] (default: the task's value)")
     parser.add_argument("--coefficients", type=coefficient_list, required=True,
-                        help="a0,a1,... of the velocity profile (4.16) [rad/s]")
+                        help="a0,a1,... of the velocity profile (4.16) [rad/s], as many as "
+                             "the task's profile_order")
     args = parser.parse_args()
     try:
         task = load_task(args.task)
+        if len(args.coefficients) != task.order:
+            raise TaskError(f"--coefficients: {len(args.coefficients)} given, but the task's "
+                            f"profile_order is {task.order}")
         fixed = {v.name: v.value for v in task.placement}
         gamma = math.radians(args.gamma_deg) if args.gamma_deg is not None else fixed["gamma"]
         placement = Placement(alpha=math.radians(args.alpha_deg), gamma=gamma, x_c=args.x_c,
@@ -64,10 +71,20 @@ def main() -> int:
     print(f"energy (penalised)  {result.energy_penalised:.3f} J")
     print("energy per joint    " + ", ".join(f"{e:.3f}" for e in result.energy_per_joint) + " J")
     print("constraint           worst margin (< 0: violated)")
+    violated = []
     for name, check in result.checks.items():
-        flag = "" if check.max_violation <= FEASIBILITY_TOLERANCE else "  VIOLATED"
+        flag = ""
+        if check.max_violation > FEASIBILITY_TOLERANCE:
+            flag = "  VIOLATED"
+            violated.append(f"{name} by {check.max_violation:.3g} {UNITS[name]}")
         print(f"  {name:20s} {check.worst_margin:12.6g} {UNITS[name]}{flag}")
-    return 0 if result.feasible else 1
+    grid = f"on the dense grid of {check_grid_points(task)} points, tolerance " \
+           f"{FEASIBILITY_TOLERANCE:g} in each constraint's unit"
+    if violated:
+        print(f"verdict: INFEASIBLE {grid}: " + "; ".join(violated))
+        return 1
+    print(f"verdict: feasible {grid}")
+    return 0
 
 
 if __name__ == "__main__":

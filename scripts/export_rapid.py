@@ -2,9 +2,12 @@
 a joint table (theta, q, q_dot per controller sample).
 
     python scripts/export_rapid.py [--task NAME|FILE] [--result DIR] [--out DIR]
+                                   [--execution FILE]
 
 Reads DIR/result.yaml (default results/<task>); writes OUT/baseline.mod and
-OUT/optimised_joint_table.csv (default OUT = the result directory).
+OUT/optimised_joint_table.csv, each atomically (default OUT = the result
+folder). Each MoveC takes half the baseline's lap time (the plan's, unless
+the settings fix it). Exit 0 done; 2 bad input.
 """
 
 import argparse
@@ -13,8 +16,8 @@ from pathlib import Path
 
 from irb_drake.execution.baseline import baseline_placements
 from irb_drake.execution.motions import load_plan_record
-from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.output.files import write_table
+from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, baseline_lap_time, load_execution
+from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import rapid_module
 from irb_drake.planning.task import DEFAULT_TASK, load_task
@@ -23,29 +26,35 @@ from irb_drake.robot.typed_yaml import ConfigError
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default=DEFAULT_TASK)
-    parser.add_argument("--result", type=Path)
-    parser.add_argument("--out", type=Path)
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE))
+    parser = argparse.ArgumentParser(
+        description="Writes the ABB baseline as a RAPID module and the optimised trajectory "
+                    "as a joint table.")
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    parser.add_argument("--result", type=Path,
+                        help="folder of result.yaml (default results/<task name>)")
+    parser.add_argument("--out", type=Path, help="output folder (default: the result folder)")
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help="execution settings file (default: the package's execution.yaml)")
     args = parser.parse_args()
     try:
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = args.result or Path("results") / task.name
         plan = load_plan_record(result_dir)
+        folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
+        segment = baseline_lap_time(settings, plan.lap_time) / 2
         module = rapid_module(task.robot, task.path, baseline_placements(plan.placement),
-                              r.speed, r.zone, r.tool, r.segment_time_s)
-    except (ConfigError, UnreachableError) as e:
+                              r.speed, r.zone, r.tool, segment)
+        table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
+    except (ConfigError, OutputError, UnreachableError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    out = args.out or result_dir
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "baseline.mod").write_text(module)
-    write_table(out / "optimised_joint_table.csv",
-                *joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s))
-    print(f"wrote {out / 'baseline.mod'} and {out / 'optimised_joint_table.csv'}")
+    folder.claim()
+    folder.write_text("baseline.mod", module)
+    folder.write_text("optimised_joint_table.csv", table_text(*table))
+    print(f"wrote {folder.path / 'baseline.mod'} and {folder.path / 'optimised_joint_table.csv'}")
     return 0
 
 

@@ -1,11 +1,12 @@
 """Plans the energy-optimal placement and velocity profile of a task.
 
     python scripts/optimize.py [--task NAME|FILE] [--out DIR] [--starts N]
-                               [--seed S] [--solver ipopt|snopt] [--jobs J]
+                               [--seed S] [--solver snopt|ipopt] [--jobs J]
 
 Writes DIR/result.yaml, DIR/trajectory.csv and plots (default DIR:
-results/<task>/). Exit 0: a feasible plan; 1: no feasible plan (earlier
-results are left as they were); 2: bad input.
+results/<task>/), each file atomically and nothing else in DIR. Exit 0: a
+feasible plan; 1: no feasible plan (earlier results are left as they were);
+2: bad input; 130: interrupted (nothing written).
 """
 
 import argparse
@@ -13,15 +14,10 @@ import os
 import sys
 from pathlib import Path
 
-from irb_drake.output.plan_report import progress_line, summary, write_results
+from irb_drake.output.files import OutputError
+from irb_drake.output.plan_report import plan_folder, progress_line, summary, write_results
 from irb_drake.planning.search import PlanningError, plan
-from irb_drake.planning.task import (
-    DEFAULT_TASK,
-    SOLVERS,
-    TaskError,
-    load_task,
-    with_overrides,
-)
+from irb_drake.planning.task import DEFAULT_TASK, SOLVERS, TaskError, load_task, with_overrides
 
 
 def positive_int(text: str) -> int:
@@ -32,34 +28,45 @@ def positive_int(text: str) -> int:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default=DEFAULT_TASK, help="shipped task name or YAML file")
-    parser.add_argument("--out", type=Path, help="output directory (default results/<task>)")
-    parser.add_argument("--starts", type=positive_int, help="number of random starts")
-    parser.add_argument("--seed", type=int, help="seed of the random starts")
-    parser.add_argument("--solver", choices=SOLVERS)
+    parser = argparse.ArgumentParser(
+        description="Plans the energy-optimal placement and velocity profile of a task.")
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    parser.add_argument("--out", type=Path,
+                        help="output folder (default results/<task name>); a folder that "
+                             "irb_drake did not make must be empty")
+    parser.add_argument("--starts", type=positive_int,
+                        help="local solves from the best screened placements (default: the "
+                             "task's solver.starts)")
+    parser.add_argument("--seed", type=int,
+                        help="seed of the screened placements (default: the task's)")
+    parser.add_argument("--solver", choices=SOLVERS,
+                        help="local solver (default: the task's solver.name)")
     parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
-                        help="parallel processes for the starts (default: all cores)")
+                        help="parallel processes for the local solves (default: all cores)")
     args = parser.parse_args()
     try:
         task = with_overrides(load_task(args.task), starts=args.starts, seed=args.seed,
                               name=args.solver)
-        out = args.out or Path("results") / task.name
-        result = plan(task, jobs=args.jobs, progress=lambda r, n: print(progress_line(r, n),
-                                                                        flush=True))
-    except TaskError as e:
+        folder = plan_folder(args.out or Path("results") / task.name, task)
+        result = plan(task, jobs=args.jobs,
+                      progress=lambda event: print(progress_line(event), flush=True))
+    except (TaskError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except PlanningError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("interrupted: nothing written", file=sys.stderr)
+        return 130
     print(summary(result))
     if not result.feasible:
         print(f"error: the plan violates a constraint on the dense grid; nothing written "
-              f"to {out}", file=sys.stderr)
+              f"to {folder.path}", file=sys.stderr)
         return 1
-    write_results(result, out)
-    print(f"wrote {out}/")
+    write_results(result, folder)
+    print(f"wrote {folder.path}/")
     return 0
 
 

@@ -2,13 +2,16 @@
 
     python scripts/simulate.py [--task NAME|FILE] [--result DIR] [--laps K] [--html]
                                [--execution FILE] [--mass-scale S] [--friction-scale S]
+                               [--time-keeping K]
 
 Reads DIR/result.yaml (from scripts/optimize.py; default DIR results/<task>)
 and writes DIR/execution/: execution.yaml, log_<motion>.csv, execution.png
-(and animation.html with --html). Exit 0 done; 2 bad input.
+(and animation.html with --html), each file atomically and nothing else.
+Exit 0 done; 2 bad input; 130 interrupted (nothing written).
 """
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -20,6 +23,7 @@ from irb_drake.execution.settings import (
     with_plant_error,
 )
 from irb_drake.output.execution_report import write_execution
+from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.planning.task import DEFAULT_TASK, load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -33,44 +37,77 @@ def positive(kind):
     return parse
 
 
+def fraction(text):
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
+    return value
+
+
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default=DEFAULT_TASK)
-    parser.add_argument("--result", type=Path, help="directory of result.yaml")
-    parser.add_argument("--laps", type=positive(int), default=1)
-    parser.add_argument("--html", action="store_true", help="also write animation.html")
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE))
-    parser.add_argument("--mass-scale", type=positive(float), help="plant mass factor")
-    parser.add_argument("--friction-scale", type=positive(float), help="plant friction factor")
+    parser = argparse.ArgumentParser(
+        description="Executes a plan and both ABB baselines in the Drake Diagram and "
+                    "measures them.")
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    parser.add_argument("--result", type=Path,
+                        help="folder of result.yaml (default results/<task name>)")
+    parser.add_argument("--laps", type=positive(int), default=1,
+                        help="laps of each motion (default 1)")
+    parser.add_argument("--html", action="store_true",
+                        help="also write animation.html, a Meshcat recording")
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help="execution settings file (default: the package's execution.yaml)")
+    parser.add_argument("--mass-scale", type=positive(float),
+                        help="the simulated robot's masses times this (model error)")
+    parser.add_argument("--friction-scale", type=positive(float),
+                        help="the simulated robot's friction times this (model error)")
+    parser.add_argument("--time-keeping", type=fraction,
+                        help="time-keeping gain of the optimised motion, 0..1 (default: "
+                             "the settings' controller.time_keeping_gain)")
     args = parser.parse_args()
     try:
         task = load_task(args.task)
         settings = with_plant_error(load_execution(args.execution), args.mass_scale,
                                     args.friction_scale)
+        if args.time_keeping is not None:
+            settings = dataclasses.replace(settings, controller=dataclasses.replace(
+                settings.controller, time_keeping_gain=args.time_keeping))
         result_dir = args.result or Path("results") / task.name
         plan = load_plan_record(result_dir)
-    except ConfigError as e:
+        folder = ResultFolder(result_dir).check()
+        ResultFolder(result_dir / "execution").check()
+    except (ConfigError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    executions = []
-    print(f"{'motion':16s} {'planned J':>10s} {'executed J/lap':>15s} {'RMS mm':>8s} "
-          f"{'max mm':>8s} {'RTF':>6s}  torque bounds")
-    all_motions = motions(task, settings, plan, args.laps)
-    for motion in all_motions:
-        e = execute(task, settings, motion, args.laps)
-        executions.append(e)
-        per_lap = ", ".join(f"{x:.3f}" for x in e.energy_per_lap) or "lap not completed"
-        bounds = ("EXCEEDED by " + ", ".join(f"{x:.1f}" for x in e.torque_excess) + " N m"
-                  if e.torque_bound_exceeded else "kept")
-        print(f"{e.name:16s} {e.planned_energy:10.3f} {per_lap:>15s} "
-              f"{e.rms_tcp_error * 1e3:8.3f} {e.max_tcp_error * 1e3:8.3f} "
-              f"{e.real_time_factor:6.1f}  {bounds}", flush=True)
-    html = None
-    if args.html:
-        from irb_drake.output.animation import animation_html
-        html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
-    write_execution(settings, executions, result_dir, html)
-    print(f"wrote {result_dir / 'execution'}/")
+    try:
+        executions = []
+        print(f"{'motion':16s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
+              f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "
+              f"torque bounds")
+        all_motions = motions(task, settings, plan, args.laps)
+        for motion in all_motions:
+            e = execute(task, settings, motion, args.laps)
+            executions.append(e)
+            per_lap = ", ".join(f"{x:.3f}" for x in e.energy_per_lap) or "lap not completed"
+            inside = len(e.lap_times) and all(task.t_min <= x <= task.t_max for x in e.lap_times)
+            bounds = ("EXCEEDED by " + ", ".join(f"{x:.1f}" for x in e.torque_excess) + " N m"
+                      if e.torque_bound_exceeded else "kept")
+            print(f"{e.name:16s} {e.planned_energy:10.3f} {per_lap:>15s} "
+                  f"{e.energy_per_second:7.3f} {e.mean_lap_time:7.3f} "
+                  f"{'inside' if inside else 'OUTSIDE':>7s} "
+                  f"{e.rms_tcp_error * 1e3:8.3f} {e.max_tcp_error * 1e3:8.3f} "
+                  f"{e.real_time_factor:6.1f}  {bounds}", flush=True)
+        html = None
+        if args.html:
+            from irb_drake.output.animation import animation_html
+            html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
+    except KeyboardInterrupt:
+        print("interrupted: nothing written", file=sys.stderr)
+        return 130
+    print(f"lap window of the task: {task.t_min:g}..{task.t_max:g} s")
+    out = write_execution(task, settings, executions, folder, html)
+    print(f"wrote {out}/")
     return 0
 
 

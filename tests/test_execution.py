@@ -159,7 +159,7 @@ def test_torque_beyond_bounds_is_reported_not_clipped(task, grid_dynamics, setti
     assert e.peak_torque[1] > 20.0           # the commanded torque went past the bound ...
     assert e.torque_excess[1] == pytest.approx(e.peak_torque[1] - 20.0, rel=1e-9)
     assert e.rms_tcp_error < 1e-3            # ... and reached the plant (tracking held)
-    report = execution_dict(settings, [e])["motions"]["optimised"]
+    report = execution_dict(task, settings, [e])["motions"]["optimised"]
     assert report["torque_bound_exceeded"] is True
     assert report["torque_excess_Nm"][1] > 0
 
@@ -187,7 +187,7 @@ def test_rapid_module_targets_and_moves(task, settings):
     circle = task.path
     placements = baseline_placements(Placement(**REFERENCE_PLACEMENT))
     r = settings.rapid
-    text = rapid_module(task.robot, circle, placements, r.speed, r.zone, r.tool, r.segment_time_s)
+    text = rapid_module(task.robot, circle, placements, r.speed, r.zone, r.tool, 5.0)
     targets = _parse_robtargets(text)
     for name, placement in placements.items():
         moves = re.findall(rf"MoveC ({name}_\d+), ({name}_\d+), v100 \\T:=5, z10, tool0;", text)

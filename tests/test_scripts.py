@@ -46,9 +46,15 @@ def optimised(tmp_path_factory):
 def test_optimize_writes_consistent_results(optimised):
     done, out, _ = optimised
     assert done.returncode == 0, done.stderr
-    assert "start   1/2" in done.stdout and "start   2/2" in done.stdout
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("screening")
+    for k in (1, 2):   # each start labels the optimiser's cost as such
+        (line,) = [x for x in lines if x.startswith(f"start {k}/2")]
+        assert "optimiser cost" in line and "penalised friction" in line
+    assert any(x.startswith("dense check") for x in lines)
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["result.yaml", "trajectory.csv", "path_3d.png", "joints.png", "torque.png", "power.png"])
+        [".irb_drake", "result.yaml", "trajectory.csv", "path_3d.png", "joints.png",
+         "torque.png", "power.png"])
     result = yaml.safe_load((out / "result.yaml").read_text())
     assert result["feasible"] is True
     assert result["power_model"]["name"] == "abs_per_joint"
@@ -109,6 +115,7 @@ BAD_TASKS = {
 def test_bad_task_exits_2_naming_the_field_and_leaves_results(tmp_path, case):
     results = tmp_path / "results" / "circle"
     results.mkdir(parents=True)
+    (results / ".irb_drake").write_text("an earlier run's folder\n")
     (results / "result.yaml").write_text("earlier: result\n")
     if case == "missing file":
         task, field = tmp_path / "absent.yaml", "absent.yaml"
@@ -120,7 +127,7 @@ def test_bad_task_exits_2_naming_the_field_and_leaves_results(tmp_path, case):
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and field in lines[0]
     assert [p.name for p in (tmp_path / "results").iterdir()] == ["circle"]
-    assert [p.name for p in results.iterdir()] == ["result.yaml"]
+    assert sorted(p.name for p in results.iterdir()) == [".irb_drake", "result.yaml"]
     assert (results / "result.yaml").read_text() == "earlier: result\n"
 
 
@@ -135,7 +142,7 @@ def test_simulate_writes_execution(simulated):
     done, out, _ = simulated
     assert done.returncode == 0, done.stderr
     files = sorted(p.name for p in (out / "execution").iterdir())
-    assert files == ["execution.png", "execution.yaml", "log_abb_horizontal.csv",
+    assert files == [".irb_drake", "execution.png", "execution.yaml", "log_abb_horizontal.csv",
                      "log_abb_same_plane.csv", "log_optimised.csv"]
     report = yaml.safe_load((out / "execution" / "execution.yaml").read_text())
     assert list(report["motions"]) == ["optimised", "abb_same_plane", "abb_horizontal"]
@@ -158,13 +165,21 @@ def test_compare_table(simulated):
     # SPEC 4.3 by hand: 300 kWh a day at 0.305 NOK/kWh is 33 397.50 NOK a year.
     assert rows["abb_horizontal"]["executed"]["yearly_cost_NOK"] == pytest.approx(33397.5)
     assert rows["abb_horizontal"]["planned"]["co2_t_per_year"] == pytest.approx(77.0)
+    result = yaml.safe_load((out / "result.yaml").read_text())
     for kind in ("planned", "executed"):
-        e_opt = rows["optimised"][kind]["energy_J"]
+        opt = rows["optimised"][kind]
+        # The baselines run at the plan's own lap time (the default setting).
         for base in ("abb_same_plane", "abb_horizontal"):
-            saving = table["savings_percent"][f"vs_{base}"][kind]
-            assert saving == pytest.approx(100 * (1 - e_opt / rows[base][kind]["energy_J"]))
-        assert rows["optimised"][kind]["yearly_cost_NOK"] == pytest.approx(
-            33397.5 * e_opt / rows["abb_horizontal"][kind]["energy_J"])
+            assert rows[base]["planned"]["lap_time_s"] == pytest.approx(result["lap_time_s"])
+            saving = table["savings_percent"][f"vs_{base}"]
+            assert saving[f"{kind}_per_lap"] == pytest.approx(
+                100 * (1 - opt["energy_J"] / rows[base][kind]["energy_J"]))
+            assert saving[f"{kind}_per_second"] == pytest.approx(
+                100 * (1 - opt["power_W"] / rows[base][kind]["power_W"]))
+        # Cost and CO2 scale by mean power (energy per second), not per lap.
+        assert opt["power_W"] == pytest.approx(opt["energy_J"] / opt["lap_time_s"])
+        assert opt["yearly_cost_NOK"] == pytest.approx(
+            33397.5 * opt["power_W"] / rows["abb_horizontal"][kind]["power_W"])
     assert (out / "comparison.png").is_file()
     assert "savings vs_abb_horizontal" in done.stdout
 

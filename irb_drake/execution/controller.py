@@ -33,7 +33,8 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import profile_at
+from irb_drake.planning.profiles import (
+    ProfileBasis, lap_times, periodic_grid, profile_at, sample)
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import tcp_position
@@ -58,16 +59,33 @@ class PathPoint:
 
 class ProfileReference(LeafSystem):
     """Reference (theta, theta_dot, theta_ddot) at now + ``lead`` [s] for the
-    Fourier profile ``a`` along ``path``, from the measured plant state."""
+    Fourier profile ``a`` along ``path``, from the measured plant state.
+
+    Time keeping (``time_keeping`` = k in [0, 1], 0 off): the path parameter
+    is pulled toward the planned theta(t) of the profile's own time law,
+    theta_ref = theta_est + k wrap(theta_plan(t) - theta_est). Without it the
+    reference follows the arm wherever it is on the path, so a plant slower
+    than the controller's model stretches the lap; with it the position gain
+    acts on the time error too, and the lap keeps the plan's time (the arm
+    trails by the small angle that makes up the model's torque deficit).
+    """
 
     def __init__(self, model: RobotModel, path, placement: Placement, a: np.ndarray,
-                 lead: float):
+                 lead: float, time_keeping: float = 0.0, table_points: int = 4096):
         super().__init__()
         self._model = model
         self._path = path
         self._placement = placement
         self._a = np.asarray(a, float)
         self._lead = lead
+        self._gain = time_keeping
+        # The plan's time law t(theta) over one lap, to invert by interpolation.
+        theta = periodic_grid(table_points)
+        h = sample(ProfileBasis.on(theta, len(self._a)), self._a).h
+        t = lap_times(h)
+        self._lap_time = float(t[-1] + 0.5 * (2 * np.pi / table_points) * (1 / h[-1] + 1 / h[0]))
+        self._t_table = np.append(t, self._lap_time)
+        self._theta_table = np.append(theta, 2 * np.pi)
         n = model.num_positioning_joints
         self._n = n
         self.DeclareVectorInputPort("state", 2 * n)
@@ -81,17 +99,25 @@ class ProfileReference(LeafSystem):
         """theta of the path point closest to the TCP at joints q."""
         return self._path.project(tcp_position(self._model, q), self._placement)
 
-    def predict(self, theta: float) -> np.ndarray:
-        """(theta, theta_dot, theta_ddot) ``lead`` seconds after ``theta``."""
+    def planned_theta(self, t: float) -> float:
+        """theta [rad] in [0, 2 pi) of the plan's time law at time t [s]."""
+        return float(np.interp(np.mod(t, self._lap_time), self._t_table, self._theta_table))
+
+    def predict(self, theta: float, t: float | None = None) -> np.ndarray:
+        """(theta, theta_dot, theta_ddot) ``lead`` seconds after ``theta`` at
+        time ``t`` (with time keeping, pulled toward the plan at t + lead)."""
         d = self._lead
         h, h1, h2 = self.profile_at(theta)
         ahead = theta + h * d + 0.5 * h1 * h * d ** 2 + (h2 * h ** 2 + h1 ** 2 * h) * d ** 3 / 6
+        if self._gain > 0 and t is not None:
+            lag = np.mod(self.planned_theta(t + d) - ahead + np.pi, 2 * np.pi) - np.pi
+            ahead = ahead + self._gain * lag
         h, h1, _ = self.profile_at(ahead)
         return np.array([ahead, h, h1 * h])
 
     def _calc_reference(self, context, output: BasicVector) -> None:
         q = self.get_input_port(0).Eval(context)[:self._n]
-        output.SetFromVector(self.predict(self.estimate(q)))
+        output.SetFromVector(self.predict(self.estimate(q), context.get_time()))
 
 
 class PathController(LeafSystem):

@@ -101,13 +101,34 @@ class Execution:
     theta: np.ndarray              # estimate from the measured TCP, unwrapped
     tcp_error: np.ndarray          # distance of the TCP from the path [m]
     joint_error: np.ndarray        # q - phi(theta estimate) [rad]
+    lap_starts: np.ndarray         # times [s] at which laps 1..K start (completed laps)
     lap_ends: np.ndarray           # times [s] at which laps 1..K end
     energy_per_lap: np.ndarray     # [J]
     energy_per_lap_per_joint: np.ndarray  # (K, n) [J]
     planned_energy: float
+    planned_lap_time: float        # [s]
     torque_excess: np.ndarray      # per joint, largest excess over the bounds (0: none) [N m]
     wall_time: float
     simulated_time: float
+
+    @property
+    def lap_times(self) -> np.ndarray:
+        """Duration of each completed lap [s]."""
+        return self.lap_ends - self.lap_starts
+
+    @property
+    def mean_lap_time(self) -> float:
+        return float(np.mean(self.lap_times)) if len(self.lap_times) else float("nan")
+
+    @property
+    def mean_energy_per_lap(self) -> float:
+        return float(np.mean(self.energy_per_lap)) if len(self.energy_per_lap) else float("nan")
+
+    @property
+    def energy_per_second(self) -> float:
+        """Mean power over the completed laps [W]: energy per second of motion."""
+        return float(np.sum(self.energy_per_lap) / np.sum(self.lap_times)) \
+            if len(self.lap_times) else float("nan")
 
     @property
     def rms_tcp_error(self) -> float:
@@ -160,8 +181,9 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     point = PathPoint(model, path, motion.placement, task.elbow)
     controller = builder.AddSystem(PathController(controller_dynamics, point, settings))
     if motion.coefficients is not None:
-        reference = builder.AddSystem(ProfileReference(model, path, motion.placement,
-                                                       motion.coefficients, settings.delay))
+        reference = builder.AddSystem(ProfileReference(
+            model, path, motion.placement, motion.coefficients, settings.delay,
+            settings.controller.time_keeping_gain))
         builder.Connect(plant.get_state_output_port(), reference.get_input_port(0))
         duration = laps * motion.planned_lap_time * LAP_TIME_LIMIT
     else:
@@ -275,7 +297,8 @@ def _measure(task: Task, motion: Motion, laps: int,
                         np.max(model.torque_min - torque, axis=0))
     return Execution(
         name=motion.name, t=t, q=q, q_dot=v, torque=torque, energy=energy, theta=theta,
-        tcp_error=tcp_error, joint_error=joint_error, lap_ends=ends,
+        tcp_error=tcp_error, joint_error=joint_error, lap_starts=starts, lap_ends=ends,
         energy_per_lap=per_joint.sum(axis=1) if len(per_joint) else np.zeros(0),
         energy_per_lap_per_joint=per_joint, planned_energy=motion.planned_energy,
+        planned_lap_time=motion.planned_lap_time,
         torque_excess=np.maximum(excess, 0.0), wall_time=wall, simulated_time=duration)

@@ -13,12 +13,22 @@ controller:
   # "measured" (the SPEC's tau_f(q_dot), predicted over the delay) or
   # "reference" (phi' theta_dot, a feed-forward).
   friction_velocity: measured
+  # Time keeping of the optimised motion's reference, 0..1 (0: off, the pure
+  # path-parameterised controller): theta pulled toward the plan's theta(t) by
+  # this fraction of the lag. Measured on circle_r15 with the +10 % mass /
+  # +20 % friction plant: off, the lap stretches (see execution.yaml's
+  # lap_time_shift_percent); see the README for the figures with it on.
+  time_keeping_gain: 0.0
 plant:
   # The simulated robot may differ from the controller's model (model error).
   mass_scale: 1.0
   friction_scale: 1.0
 baseline:
-  lap_time_s: 10.0            # two MoveC with \T:=5 each (SPEC 4.2)
+  # The ABB baseline's lap: "plan" runs it at the optimised plan's own lap time
+  # (a fair comparison: the same cycle time), "fixed" at lap_time_s (the
+  # thesis's two MoveC with \T:=5 each, 10 s a lap, whatever the task).
+  lap_time: plan
+  lap_time_s: 10.0
   ramps: false                # smooth start from / stop to rest around the laps
   ramp_time_s: 1.0
 simulation:
@@ -36,11 +46,12 @@ simulation:
 rapid:
   speed: v100
   zone: z10
-  tool: tool0
-  segment_time_s: 5.0         # \T:= of each MoveC (half a circle)
+  tool: tool0                 # each MoveC gets \T:= half the baseline's lap time
 economics:
   # SPEC 4.3: a robot using 300 kWh a day at 0.305 NOK/kWh costs 33 397.50 NOK a
   # year and emits about 77 t CO2 (US EPA calculator): the horizontal baseline.
+  # The other motions are scaled by their mean power (energy per second), so
+  # that motions of different lap times compare per unit of working time.
   reference_kwh_per_day: 300.0
   price_nok_per_kwh: 0.305
   reference_co2_t_per_year: 77.0

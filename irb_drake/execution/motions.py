@@ -16,7 +16,7 @@ import yaml
 
 from irb_drake.execution.baseline import TimeLaw, baseline_placements
 from irb_drake.execution.diagram import Execution, Motion
-from irb_drake.execution.settings import ExecutionData
+from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import constant_speed
@@ -67,14 +67,15 @@ def motions(task: Task, settings: ExecutionData, plan: PlanRecord, laps: int) ->
     dynamics = GridDynamics(task.robot, task.solver.refine_grid_points)
     n = task.solver.report_grid_points
     b = settings.baseline
-    law = TimeLaw(b.lap_time_s, laps, b.ramps, b.ramp_time_s)
     planned = sample_plan(task, plan.placement, plan.coefficients, n, dynamics)
     result = [Motion(OPTIMISED, plan.placement, planned.energy(EXECUTED_POWER),
                      planned.lap_time, coefficients=plan.coefficients)]
-    constant = constant_speed(b.lap_time_s, 1)
+    lap = baseline_lap_time(settings, float(planned.lap_time))
+    law = TimeLaw(lap, laps, b.ramps, b.ramp_time_s)
+    constant = constant_speed(lap, 1)
     for name, placement in baseline_placements(plan.placement).items():
         energy = sample_plan(task, placement, constant, n, dynamics).energy(EXECUTED_POWER)
-        result.append(Motion(name, placement, energy, b.lap_time_s, law=law))
+        result.append(Motion(name, placement, energy, lap, law=law))
     return result
 
 
@@ -82,35 +83,53 @@ def motions(task: Task, settings: ExecutionData, plan: PlanRecord, laps: int) ->
 
 
 def comparison(settings: ExecutionData, executions: list[Execution]) -> dict:
-    """SPEC 4.3: planned and executed energy per lap, savings of the optimised
-    motion, and yearly cost and CO2 scaled from the horizontal baseline."""
+    """SPEC 4.3: planned and executed energy per lap, lap time and mean power
+    of each motion; savings of the optimised motion per lap and per second;
+    yearly cost and CO2 scaled from the horizontal baseline by mean power
+    (energy per second), so that motions of different lap times compare per
+    unit of working time."""
     eco = settings.economics
     yearly_cost = eco.reference_kwh_per_day * 365 * eco.price_nok_per_kwh
     by_name = {e.name: e for e in executions}
     rows = {}
     reference = by_name["abb_horizontal"]
-    for kind in ("planned", "executed"):
-        ref_energy = _energy(reference, kind)
+    for kind in KINDS:
+        ref_power = _power(reference, kind)
         for e in executions:
-            energy = _energy(e, kind)
+            energy, lap, watts = _energy(e, kind), _lap_time(e, kind), _power(e, kind)
             rows.setdefault(e.name, {})[kind] = {
                 "energy_J": energy,
-                "yearly_cost_NOK": yearly_cost * energy / ref_energy,
-                "co2_t_per_year": eco.reference_co2_t_per_year * energy / ref_energy,
+                "lap_time_s": lap,
+                "power_W": watts,
+                "yearly_cost_NOK": yearly_cost * watts / ref_power,
+                "co2_t_per_year": eco.reference_co2_t_per_year * watts / ref_power,
             }
     opt = by_name[OPTIMISED]
-    savings = {f"vs_{name}": {kind: 100 * (1 - _energy(opt, kind) / _energy(by_name[name], kind))
-                              for kind in ("planned", "executed")}
-               for name in ("abb_same_plane", "abb_horizontal")}
+    savings = {f"vs_{name}": {
+        f"{kind}_{unit}": 100 * (1 - measure(opt, kind) / measure(by_name[name], kind))
+        for kind in KINDS for unit, measure in (("per_lap", _energy), ("per_second", _power))}
+        for name in ("abb_same_plane", "abb_horizontal")}
     return {"motions": rows, "savings_percent": savings,
+            "baseline_lap_time": settings.baseline.lap_time,
             "reference": {"kwh_per_day": eco.reference_kwh_per_day,
                           "price_nok_per_kwh": eco.price_nok_per_kwh,
                           "yearly_cost_NOK": yearly_cost,
                           "co2_t_per_year": eco.reference_co2_t_per_year,
-                          "scaled_from": "abb_horizontal"}}
+                          "scaled_from": "abb_horizontal", "scaled_by": "power_W"}}
+
+
+KINDS = ("planned", "executed")
 
 
 def _energy(e: Execution, kind: str) -> float:
-    if kind == "planned":
-        return float(e.planned_energy)
-    return float(np.mean(e.energy_per_lap)) if len(e.energy_per_lap) else float("nan")
+    """Energy per lap [J]."""
+    return float(e.planned_energy) if kind == "planned" else e.mean_energy_per_lap
+
+
+def _lap_time(e: Execution, kind: str) -> float:
+    return float(e.planned_lap_time) if kind == "planned" else e.mean_lap_time
+
+
+def _power(e: Execution, kind: str) -> float:
+    """Mean power [W]: energy per lap over lap time."""
+    return _energy(e, kind) / _lap_time(e, kind)

@@ -5,6 +5,7 @@ baseline; the simulation; the RAPID export; the report's yearly figures.
 """
 
 import dataclasses
+import enum
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,11 @@ DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "execution.yaml"
 FRICTION_VELOCITIES = ("measured", "reference")
 
 
+class BaselineLapTime(enum.Enum):
+    PLAN = "plan"     # the optimised plan's own lap time
+    FIXED = "fixed"   # baseline.lap_time_s
+
+
 @dataclasses.dataclass
 class ControllerData:
     period_s: float = 0.0
@@ -23,6 +29,7 @@ class ControllerData:
     kp_1_s2: list[float] = dataclasses.field(default_factory=list)
     kd_1_s: list[float] = dataclasses.field(default_factory=list)
     friction_velocity: str = "measured"
+    time_keeping_gain: float = 0.0
 
 
 @dataclasses.dataclass
@@ -33,6 +40,7 @@ class PlantData:
 
 @dataclasses.dataclass
 class BaselineData:
+    lap_time: str = "plan"
     lap_time_s: float = 0.0
     ramps: bool = False
     ramp_time_s: float = 0.0
@@ -51,7 +59,6 @@ class RapidData:
     speed: str = ""
     zone: str = ""
     tool: str = ""
-    segment_time_s: float = 0.0
 
 
 @dataclasses.dataclass
@@ -101,11 +108,16 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
         check.length(f"controller.{name}", values, 3)
         for i, v in enumerate(values):
             check.non_negative(f"controller.{name}[{i}]", v)
+    check.within("controller.time_keeping_gain", c.time_keeping_gain, 0.0, 1.0)
     if c.friction_velocity not in FRICTION_VELOCITIES:
         check.fail("controller.friction_velocity",
                    f"must be one of {FRICTION_VELOCITIES}, got {c.friction_velocity!r}")
     check.positive("plant.mass_scale", data.plant.mass_scale)
     check.non_negative("plant.friction_scale", data.plant.friction_scale)
+    choices = tuple(m.value for m in BaselineLapTime)
+    if data.baseline.lap_time not in choices:
+        check.fail("baseline.lap_time", f"must be one of {choices}, got "
+                   f"{data.baseline.lap_time!r}")
     check.positive("baseline.lap_time_s", data.baseline.lap_time_s)
     check.positive("baseline.ramp_time_s", data.baseline.ramp_time_s)
     s = data.simulation
@@ -117,12 +129,18 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
     for name in ("speed", "zone", "tool"):
         if not getattr(r, name).isidentifier():
             check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
-    check.positive("rapid.segment_time_s", r.segment_time_s)
     e = data.economics
     check.positive("economics.reference_kwh_per_day", e.reference_kwh_per_day)
     check.positive("economics.price_nok_per_kwh", e.price_nok_per_kwh)
     check.positive("economics.reference_co2_t_per_year", e.reference_co2_t_per_year)
     return data
+
+
+def baseline_lap_time(data: ExecutionData, plan_lap_time: float) -> float:
+    """The ABB baseline's lap time [s] (baseline.lap_time in the settings)."""
+    if BaselineLapTime(data.baseline.lap_time) is BaselineLapTime.PLAN:
+        return plan_lap_time
+    return data.baseline.lap_time_s
 
 
 def execution_friction(friction: Friction, data: ExecutionData, scale: float = 1.0

@@ -30,13 +30,16 @@ def plot_comparison(table: dict, filename: Path) -> None:
 
 def comparison_table(table: dict) -> str:
     """The comparison as console text."""
-    lines = [f"{'motion':16s} {'planned J':>10s} {'executed J':>11s} "
-             f"{'NOK/year':>10s} {'t CO2/year':>11s}   (cost and CO2 from executed)"]
+    lines = [f"{'motion':16s} {'lap s':>7s} {'planned J':>10s} {'executed J':>11s} "
+             f"{'executed W':>11s} {'NOK/year':>10s} {'t CO2/year':>11s}   "
+             f"(cost and CO2 from executed mean power)"]
     for name, row in table["motions"].items():
         ex = row["executed"]
-        lines.append(f"{name:16s} {row['planned']['energy_J']:10.3f} {ex['energy_J']:11.3f} "
+        lines.append(f"{name:16s} {ex['lap_time_s']:7.3f} {row['planned']['energy_J']:10.3f} "
+                     f"{ex['energy_J']:11.3f} {ex['power_W']:11.3f} "
                      f"{ex['yearly_cost_NOK']:10.0f} {ex['co2_t_per_year']:11.1f}")
     for name, s in table["savings_percent"].items():
-        lines.append(f"savings {name:22s} planned {s['planned']:6.2f} %   "
-                     f"executed {s['executed']:6.2f} %")
+        lines.append(f"savings {name:18s} per lap: planned {s['planned_per_lap']:6.2f} %, "
+                     f"executed {s['executed_per_lap']:6.2f} %;  per second: planned "
+                     f"{s['planned_per_second']:6.2f} %, executed {s['executed_per_second']:6.2f} %")
     return "\n".join(lines)

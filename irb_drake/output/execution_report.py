@@ -15,7 +15,8 @@ import yaml  # noqa: E402
 from irb_drake.execution.diagram import Execution  # noqa: E402
 from irb_drake.execution.motions import EXECUTED_POWER  # noqa: E402
 from irb_drake.execution.settings import ExecutionData  # noqa: E402
-from irb_drake.output.files import atomic_directory, versions, write_table  # noqa: E402
+from irb_drake.output.files import ResultFolder, table_text, versions  # noqa: E402
+from irb_drake.planning.task import Task  # noqa: E402
 
 
 def plot_executions(executions: list[Execution], filename: Path) -> None:
@@ -41,22 +42,32 @@ def plot_executions(executions: list[Execution], filename: Path) -> None:
     plt.close(fig)
 
 
-def execution_dict(settings: ExecutionData, executions: list[Execution]) -> dict:
-    """The content of execution.yaml."""
+def execution_dict(task: Task, settings: ExecutionData, executions: list[Execution]) -> dict:
+    """The content of execution.yaml; each motion's executed lap time is
+    reported against the task's lap window, flagged when outside it."""
+    c = settings.controller
     out = {"plant": {"mass_scale": settings.plant.mass_scale,
                      "friction_scale": settings.plant.friction_scale},
+           "time_keeping_gain": c.time_keeping_gain,
+           "lap_window_s": [task.t_min, task.t_max],
            "power_model": EXECUTED_POWER.name, "motions": {}, "versions": versions()}
     for e in executions:
         per_lap = [float(x) for x in e.energy_per_lap]
-        mean = float(np.mean(per_lap)) if per_lap else float("nan")
+        laps = [float(x) for x in e.lap_times]
         out["motions"][e.name] = {
             "planned_energy_J": float(e.planned_energy),
+            "planned_lap_time_s": float(e.planned_lap_time),
             "executed_energy_per_lap_J": per_lap,
+            "executed_energy_per_second_W": e.energy_per_second,
             "executed_energy_per_joint_J": [[float(x) for x in lap]
                                             for lap in e.energy_per_lap_per_joint],
-            "energy_shift_percent": float(100 * (mean / e.planned_energy - 1)),
+            "energy_shift_percent": float(100 * (e.mean_energy_per_lap / e.planned_energy - 1)),
             "laps_completed": len(per_lap),
             "lap_end_times_s": [float(x) for x in e.lap_ends],
+            "executed_lap_times_s": laps,
+            "lap_time_shift_percent": float(100 * (e.mean_lap_time / e.planned_lap_time - 1)),
+            "within_lap_window": bool(laps) and all(task.t_min <= x <= task.t_max
+                                                    for x in laps),
             "rms_tcp_error_mm": e.rms_tcp_error * 1e3,
             "max_tcp_error_mm": e.max_tcp_error * 1e3,
             "max_joint_error_rad": e.max_joint_error,
@@ -81,14 +92,16 @@ def log_table(e: Execution) -> tuple[list[str], np.ndarray]:
     return header, rows
 
 
-def write_execution(settings: ExecutionData, executions: list[Execution], out_dir: Path,
-                    html: str | None = None) -> None:
-    """execution.yaml, logs and plot into ``out_dir``/execution, atomically."""
-    with atomic_directory(Path(out_dir) / "execution") as tmp:
-        (tmp / "execution.yaml").write_text(
-            yaml.safe_dump(execution_dict(settings, executions), sort_keys=False))
-        for e in executions:
-            write_table(tmp / f"log_{e.name}.csv", *log_table(e))
-        plot_executions(executions, tmp / "execution.png")
-        if html is not None:
-            (tmp / "animation.html").write_text(html)
+def write_execution(task: Task, settings: ExecutionData, executions: list[Execution],
+                    folder: ResultFolder, html: str | None = None) -> Path:
+    """execution.yaml, logs and plot into ``folder``/execution, each file
+    atomically (animation.html only when given; an earlier one stays)."""
+    out = folder.claim().sub("execution")
+    out.write_text("execution.yaml",
+                   yaml.safe_dump(execution_dict(task, settings, executions), sort_keys=False))
+    for e in executions:
+        out.write_text(f"log_{e.name}.csv", table_text(*log_table(e)))
+    out.write_with("execution.png", lambda path: plot_executions(executions, path))
+    if html is not None:
+        out.write_text("animation.html", html)
+    return out.path

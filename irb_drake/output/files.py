@@ -1,15 +1,127 @@
-"""Writing results: the atomic directory, CSV tables, the versions stamp."""
+"""Writing results without destroying anything: result folders, atomic
+files, CSV tables, the versions stamp.
+
+Rules (every script follows them through :class:`ResultFolder`):
+
+* A run writes into a folder it may own: one it creates, one that is empty,
+  or one that holds the marker file an earlier irb_drake run left there. A
+  folder with other content is refused (:class:`OutputError`, exit 2).
+* A run replaces only the files it writes, each one atomically: it is
+  written to a hidden temporary file beside its target and renamed over it.
+  Nothing else in the folder is touched; a run that fails or is killed
+  before the rename leaves the earlier file byte for byte.
+* Files and folders get the mode the umask gives (not mkstemp's 0600).
+* A run killed mid-write can leave a hidden temporary *file* (never a
+  folder); the next run into the same folder removes such leftovers, and
+  only those (they carry this module's prefix).
+"""
 
 from __future__ import annotations
 
 import contextlib
 import importlib.metadata
+import os
 import platform
-import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
+
+MARKER = ".irb_drake"            # in every folder irb_drake writes
+_TEMPORARY = ".irb_drake-partial-"
+
+
+class OutputError(ValueError):
+    """A result folder that may not be written (one line: which and why)."""
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+class ResultFolder:
+    """A folder irb_drake may write its files into (module docstring)."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+
+    def check(self) -> "ResultFolder":
+        """Raises if the folder may not be written; creates nothing (a run
+        checks before it computes, and claims when it writes).
+
+        Raises:
+            OutputError: the path is a file, or a folder that is not empty and
+                holds no marker.
+        """
+        p = self.path
+        if p.exists() and not p.is_dir():
+            raise OutputError(f"{p}: exists and is not a folder")
+        if p.is_dir() and not (p / MARKER).is_file() and any(p.iterdir()):
+            raise OutputError(f"{p}: a folder irb_drake did not make, and not empty; "
+                              f"refusing to write into it (choose an empty or new folder)")
+        return self
+
+    def claim(self) -> "ResultFolder":
+        """Creates or adopts the folder (see :meth:`check`) and marks it."""
+        p = self.check().path
+        p.mkdir(parents=True, exist_ok=True)   # mode 0777 less the umask
+        if not (p / MARKER).is_file():
+            self._replace(MARKER, b"irb_drake writes its results here\n")
+        for leftover in p.glob(_TEMPORARY + "*"):
+            with contextlib.suppress(OSError):
+                leftover.unlink()
+        return self
+
+    def sub(self, name: str) -> "ResultFolder":
+        """A claimed subfolder (e.g. execution/)."""
+        return ResultFolder(self.path / name).claim()
+
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        return self._replace(name, data)
+
+    def write_text(self, name: str, text: str) -> Path:
+        return self._replace(name, text.encode())
+
+    def write_with(self, name: str, writer) -> Path:
+        """``writer(path)`` writes the file's content to ``path`` (a plot, a table)."""
+        suffix = Path(name).suffix   # matplotlib picks the format from it
+        fd, tmp = tempfile.mkstemp(prefix=_TEMPORARY, suffix=suffix, dir=self.path)
+        os.close(fd)
+        try:
+            writer(Path(tmp))
+            return self._commit(Path(tmp), name)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+
+    def _replace(self, name: str, data: bytes) -> Path:
+        fd, tmp = tempfile.mkstemp(prefix=_TEMPORARY, dir=self.path)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            return self._commit(Path(tmp), name)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+
+    def _commit(self, tmp: Path, name: str) -> Path:
+        os.chmod(tmp, 0o666 & ~_umask())
+        target = self.path / name
+        os.replace(tmp, target)
+        return target
+
+
+def table_text(header: list[str], rows: np.ndarray) -> str:
+    """A CSV table: one header line of column names, then the rows."""
+    lines = [",".join(header)]
+    lines += [",".join(f"{x:.9g}" for x in row) for row in np.atleast_2d(rows)]
+    return "\n".join(lines) + "\n"
 
 
 def versions() -> dict:
@@ -20,36 +132,3 @@ def versions() -> dict:
             return "unknown"
     return {"irb_drake": version("irb_drake"), "drake": version("drake"),
             "numpy": version("numpy"), "python": platform.python_version()}
-
-
-def write_table(filename: Path, header: list[str], rows: np.ndarray) -> None:
-    """A CSV table: one header line of column names, then the rows."""
-    np.savetxt(filename, rows, delimiter=",", header=",".join(header), comments="",
-               fmt="%.9g")
-
-
-@contextlib.contextmanager
-def atomic_directory(target: Path):
-    """Yields a temporary sibling of ``target`` to write into; on success it
-    replaces ``target``, on failure it is removed and ``target`` stays as it was."""
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
-    try:
-        yield tmp
-        replace_directory(tmp, target)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-
-
-def replace_directory(new: Path, target: Path) -> None:
-    """Moves ``new`` to ``target``, replacing what was there."""
-    old = None
-    if target.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old.", dir=target.parent))
-        old.rmdir()
-        target.rename(old)
-    new.rename(target)
-    if old is not None:
-        with contextlib.suppress(OSError):
-            shutil.rmtree(old)

@@ -1,4 +1,4 @@
-"""What a plan reports: result.yaml, trajectory.csv and plots, written atomically.
+"""What a plan reports: result.yaml, trajectory.csv and plots, each written atomically.
 
 Units at this edge: angles of the placement in degrees, lengths in m,
 energies in J, times in s; the trajectory table is SI (rad, rad/s, N m, W).
@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
-from irb_drake.output.files import atomic_directory, versions, write_table  # noqa: E402
+from irb_drake.output.files import OutputError, ResultFolder, table_text, versions  # noqa: E402
 from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
 from irb_drake.planning.joint_path import joint_path  # noqa: E402
@@ -23,6 +23,7 @@ from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
 from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
 from irb_drake.planning.program import LocalResult  # noqa: E402
+from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
@@ -42,7 +43,8 @@ def result_dict(plan: Plan) -> dict:
     s = task.solver
     return {
         "task": task.name,
-        "task_file": task.source,
+        "task_file": str(Path(task.source).resolve()),
+        "task_as_loaded": task_record(task),
         "power_model": {"name": task.power.name, "efficiency": float(task.power.efficiency)},
         "placement": {"alpha_deg": float(np.degrees(p.alpha)),
                       "gamma_deg": float(np.degrees(p.gamma)),
@@ -85,22 +87,78 @@ def trajectory_table(plan: Plan) -> tuple[list[str], np.ndarray]:
     return header, np.hstack(columns)
 
 
-def write_results(plan: Plan, out_dir: Path) -> None:
-    """result.yaml, trajectory.csv and the plots into ``out_dir``, atomically."""
-    with atomic_directory(out_dir) as tmp:
-        (tmp / "result.yaml").write_text(yaml.safe_dump(result_dict(plan), sort_keys=False))
-        write_table(tmp / "trajectory.csv", *trajectory_table(plan))
-        write_plots(plan, tmp)
+def task_record(task: Task) -> dict:
+    """The task as it was loaded, in the task file's units: what a result is a
+    result of (path, lap window, profile, power, placement, limits, robot)."""
+    model = task.robot
+    n = model.num_positioning_joints
+    deg = np.degrees
+
+    def variable(v):
+        scale = deg if v.name in ("alpha", "gamma") else (lambda x: x)
+        return {"free": bool(v.free), "value": float(scale(v.value)),
+                "lower": float(scale(v.lower)), "upper": float(scale(v.upper))}
+
+    return {
+        "path": task.path.record(),
+        "lap_time_s": {"min_s": float(task.t_min), "max_s": float(task.t_max)},
+        "profile_order": int(task.order),
+        "power": {"model": task.power.name, "efficiency": float(task.power.efficiency),
+                  "smoothing_W": float(task.power_smoothing)},
+        "placement": {v.file_field.split(".", 1)[1]: variable(v) for v in task.placement},
+        "limits": {
+            "min_path_speed_rad_s": float(task.min_path_speed),
+            "jerk_bound_rad_s3": ([] if task.jerk_bound is None
+                                  else [float(x) for x in task.jerk_bound]),
+            "reach_m": [float(task.reach_min), float(task.reach_max)],
+            "elbow": task.elbow,
+        },
+        "robot": {
+            "file": str(Path(task.robot_file).resolve()),
+            "name": model.name,
+            "joint_range_deg": [[float(a), float(b)] for a, b in
+                                zip(deg(model.q_lower[:n]), deg(model.q_upper[:n]))],
+            "speed_limit_rad_s": [float(x) for x in np.minimum(model.v_max[:n],
+                                                                 model.speed_cap)],
+            "acceleration_bound_rad_s2": [float(x) for x in model.accel_bound],
+            "torque_bounds_Nm": [[float(a), float(b)] for a, b in
+                                 zip(model.torque_min, model.torque_max)],
+            "payload_kg": float(model.payload_mass),
+        },
+    }
+
+
+def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
+    """The result folder for ``task``, checked (not yet created).
+
+    Raises:
+        OutputError: the folder may not be written (files.py), or it holds the
+            result of another task file (two task files of the same name must
+            not share a folder silently).
+    """
+    folder = ResultFolder(out_dir).check()
+    existing = Path(out_dir) / "result.yaml"
+    if existing.is_file():
+        try:
+            recorded = yaml.safe_load(existing.read_text()).get("task_file")
+        except (yaml.YAMLError, AttributeError):
+            recorded = None
+        if recorded and Path(recorded).resolve() != Path(task.source).resolve():
+            raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
+                              f"{task.source} (both named {task.name!r}); choose another --out")
+    return folder
+
+
+def write_results(plan: Plan, folder: ResultFolder) -> None:
+    """result.yaml, trajectory.csv and the plots into ``folder``, each atomically."""
+    folder.claim()
+    folder.write_text("result.yaml", yaml.safe_dump(result_dict(plan), sort_keys=False))
+    folder.write_text("trajectory.csv", table_text(*trajectory_table(plan)))
+    for name, plot in zip(PLOTS, (_plot_path, _plot_joints, _plot_torque, _plot_power)):
+        folder.write_with(name, lambda path, plot=plot: plot(plan, path))
 
 
 # -------------------------------------------------------------------- plots
-
-
-def write_plots(plan: Plan, out_dir: Path) -> None:
-    _plot_path(plan, out_dir / PLOTS[0])
-    _plot_joints(plan, out_dir / PLOTS[1])
-    _plot_torque(plan, out_dir / PLOTS[2])
-    _plot_power(plan, out_dir / PLOTS[3])
 
 
 def _plot_path(plan: Plan, filename: Path) -> None:
@@ -199,11 +257,19 @@ def _plot_power(plan: Plan, filename: Path) -> None:
 # ------------------------------------------------------------------ console
 
 
-def progress_line(result: LocalResult, total: int) -> str:
-    """One line per finished start."""
-    energy = f"{result.cost:9.3f} J" if np.isfinite(result.cost) else "      n/a  "
-    return (f"start {result.index + 1:>3}/{total}  energy {energy}  "
-            f"status {result.status}  {result.wall_time:6.2f} s")
+def progress_line(event: Progress) -> str:
+    """One line per step of the search. A local solve shows the optimiser's
+    own cost (penalised friction, smoothed |.|), labelled as such; the true
+    energy is the summary's."""
+    stage = f"{event.stage.value} {event.index}/{event.total}" if event.total > 1 \
+        else event.stage.value
+    r = event.result
+    if r is None:
+        return f"{stage:18s} {event.detail}"
+    if not r.success:
+        return f"{stage:18s} FAILED: {r.status}  ({r.wall_time:.2f} s)"
+    return (f"{stage:18s} optimiser cost {r.cost:9.3f} J (penalised friction, smoothed |.|)  "
+            f"{r.iterations} iterations  {r.wall_time:.2f} s")
 
 
 def summary(plan: Plan) -> str:

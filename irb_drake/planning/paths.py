@@ -98,6 +98,10 @@ class Path(abc.ABC):
         """Length of the path over one lap [m]."""
 
     @abc.abstractmethod
+    def record(self) -> dict:
+        """The path as a task file gives it (kind and its fields), for result.yaml."""
+
+    @abc.abstractmethod
     def project_local(self, point: np.ndarray) -> float:
         """theta in [0, 2 pi) of the shape point nearest to ``point`` (path frame) [rad]."""
 
@@ -131,6 +135,9 @@ class Circle(Path):
 
     def length(self) -> float:
         return 2 * np.pi * self.radius
+
+    def record(self) -> dict:
+        return {"kind": "circle", "radius_m": float(self.radius)}
 
     def project_local(self, point: np.ndarray) -> float:
         # The plane's normal component does not change the nearest angle.

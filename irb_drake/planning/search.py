@@ -24,15 +24,16 @@ search spends them only where they can win:
 
 from __future__ import annotations
 
-import concurrent.futures
 import dataclasses
+import enum
+import signal
 import multiprocessing
 import time
 from typing import Callable
 
 import numpy as np
 
-from irb_drake.planning.constraints import check_trajectory
+from irb_drake.planning.constraints import UNITS, check_trajectory
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
     GridPlants, Plan, dense_trajectory, finish_plan)
@@ -51,6 +52,26 @@ SEPARATION = 0.1
 
 class PlanningError(RuntimeError):
     """No start produced a feasible plan; the message gives every reason."""
+
+
+class Stage(enum.Enum):
+    SCREENING = "screening"
+    START = "start"
+    REFINEMENT = "refinement"
+    CHECK = "dense check"
+
+
+@dataclasses.dataclass(frozen=True)
+class Progress:
+    """One step of the search, for a progress line (output/plan_report.py)."""
+    stage: Stage
+    index: int                        # 1-based, of ``total``
+    total: int
+    result: LocalResult | None = None   # a local solve's, for START and REFINEMENT
+    detail: str = ""
+
+
+ProgressCallback = Callable[[Progress], None]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,6 +118,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     stacked = TcpJet(*(np.concatenate([getattr(jets[i], f) for i in kept])
                        for f in ("p", "dp", "ddp", "dddp")))
     path = joint_path(task.robot, stacked, task.elbow)
+    _check_lap_window(task, path.dq.reshape(len(kept), N, -1))
     h = np.full(len(kept) * N, a[0] / 2)
     lap = sample_trajectory(plants.refine, task.robot.friction, path,
                             ProfileSample(h, np.zeros_like(h), np.zeros_like(h)))
@@ -112,6 +134,27 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / (a[0] / 2)
     violation[kept] = np.maximum(worst, 0.0)
     return Screened(P, energy, violation, task.t_max, time.perf_counter() - start)
+
+
+def _check_lap_window(task: Task, dq: np.ndarray) -> None:
+    """Fails fast when no screened placement can make the lap window.
+
+    The joint speed limits alone bound the lap time from below: theta_dot <=
+    min_j v_j / |phi'_j(theta)|, so T >= integral max_j |phi'_j| / v_j d theta,
+    whatever the profile. ``dq`` is phi' of each placement, (M, N, n).
+
+    Raises:
+        TaskError: even the fastest placement's bound exceeds t_max.
+    """
+    model = task.robot
+    n = dq.shape[-1]
+    limit = np.minimum(model.v_max[:n], model.speed_cap)
+    fastest = float(np.min(np.max(np.abs(dq) / limit, axis=-1).mean(axis=-1) * 2 * np.pi))
+    if fastest > task.t_max:
+        raise TaskError(
+            f"{task.source}: lap_time_s: the window [{task.t_min:g}, {task.t_max:g}] s cannot "
+            f"be met: the joint speed limits (joint_speed) allow no lap faster than "
+            f"{fastest:.2f} s at any of the {len(dq)} placements screened")
 
 
 def select_starts(task: Task, screened: Screened, count: int) -> list[np.ndarray]:
@@ -156,31 +199,40 @@ def _worker_solve(args) -> LocalResult:
     return _solve_start(_WORKER, *args)
 
 
-def local_solves(program: GridProgram, starts: list[np.ndarray],
-                 jobs: int, progress: Callable[[LocalResult, int], None] | None = None
-                 ) -> list[LocalResult]:
+def _ignore_interrupt() -> None:
+    """Workers leave Ctrl-C to the parent, which stops them all at once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def local_solves(program: GridProgram, starts: list[np.ndarray], jobs: int,
+                 progress: ProgressCallback | None = None) -> list[LocalResult]:
     """A local solve from each start, in start order (parallel over ``jobs``
-    forked processes when there is more than one start)."""
+    forked processes when there is more than one start). On Ctrl-C the
+    workers are terminated and KeyboardInterrupt goes on to the caller."""
     global _WORKER
     total = len(starts)
     results = []
+
+    def done(result: LocalResult) -> None:
+        results.append(result)
+        if progress:
+            progress(Progress(Stage.START, result.index + 1, total, result))
+
     if jobs <= 1 or total <= 1:
         for index, z0 in enumerate(starts):
-            results.append(_solve_start(program, index, z0))
-            if progress:
-                progress(results[-1], total)
+            done(_solve_start(program, index, z0))
         return results
     _WORKER = program
+    pool = multiprocessing.get_context("fork").Pool(min(jobs, total), _ignore_interrupt)
     try:
-        with concurrent.futures.ProcessPoolExecutor(
-                min(jobs, total), mp_context=multiprocessing.get_context("fork")) as pool:
-            futures = [pool.submit(_worker_solve, (i, z0))
-                       for i, z0 in enumerate(starts)]
-            for future in concurrent.futures.as_completed(futures):
-                results.append(future.result())
-                if progress:
-                    progress(results[-1], total)
+        for result in pool.imap_unordered(_worker_solve, list(enumerate(starts))):
+            done(result)
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
     finally:
+        pool.join()
         _WORKER = None
     return sorted(results, key=lambda r: r.index)
 
@@ -188,7 +240,8 @@ def local_solves(program: GridProgram, starts: list[np.ndarray],
 # -------------------------------------------------------------- refinement
 
 
-def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray
+def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
+           progress: ProgressCallback | None = None
            ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
     """Refinement from z0 on the refinement grid, checked on the dense grid,
     with back-off of violated limits. Returns the rounds, the final z, and its
@@ -201,10 +254,13 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray
     fine = GridProgram(task, plants.refine, s.refine_grid_points)
     rounds, margins, z = [], {}, z0
     solve = s.refine_grid_points != s.grid_points
-    for round_index in range(s.back_off_rounds + 1):
+    total = s.back_off_rounds + 1
+    for round_index in range(total):
         if solve:
             result = fine.solve(z, index=round_index, margins=margins, scale=scale)
             rounds.append(result)
+            if progress:
+                progress(Progress(Stage.REFINEMENT, round_index + 1, total, result))
             if not result.success:
                 return rounds, z, None, None
             z = result.z
@@ -214,6 +270,10 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray
         checks = check_trajectory(task, trajectory)
         violated = {n: c.max_violation for n, c in checks.items()
                     if c.max_violation > FEASIBILITY_TOLERANCE}
+        if progress:
+            progress(Progress(Stage.CHECK, round_index + 1, total, detail=(
+                "every limit kept" if not violated else "violated, tightening: " + ", ".join(
+                    f"{n} by {v:.2e} {UNITS[n]}" for n, v in violated.items()))))
         if not violated:
             break
         for n, violation in violated.items():
@@ -224,8 +284,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray
 # ------------------------------------------------------------------- plan
 
 
-def plan(task: Task, jobs: int = 1,
-         progress: Callable[[LocalResult, int], None] | None = None) -> Plan:
+def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) -> Plan:
     """The full search for ``task``: screening, local solves, refinement,
     dense check, true energy.
 
@@ -237,6 +296,11 @@ def plan(task: Task, jobs: int = 1,
     plants = GridPlants.for_task(task)
     program = GridProgram(task, plants.search, task.solver.grid_points)
     screened = screen(task, plants, program)
+    if progress:
+        feasible = int(np.sum(screened.violation <= FEASIBILITY_TOLERANCE))
+        progress(Progress(Stage.SCREENING, 1, 1, detail=(
+            f"{len(screened.energy)} placements at constant speed, {feasible} within every "
+            f"limit, {screened.wall_time:.2f} s")))
     a0 = constant_speed(screened.lap_time, task.order)
     starts = [np.concatenate([a0, p]) for p in
               select_starts(task, screened, task.solver.starts)]
@@ -248,7 +312,7 @@ def plan(task: Task, jobs: int = 1,
     best = min(good, key=lambda r: r.cost)
     # The refinement keeps the best start's variable scale (measured: as few
     # iterations as a scale measured anew on the refinement grid).
-    rounds, z, checks, trajectory = refine(task, plants, best.z, best.scale)
+    rounds, z, checks, trajectory = refine(task, plants, best.z, best.scale, progress)
     if checks is None:
         # The refinement failed: keep the best start's plan, checked the same way.
         z = best.z

@@ -143,6 +143,7 @@ class Task:
     description: str
     source: str
     robot: RobotModel
+    robot_file: str
     path: TcpPath
     t_min: float
     t_max: float
@@ -199,7 +200,7 @@ def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
         robot = load_robot(robot_file)
     except ConfigError as e:
         raise TaskError(f"{path}: robot_file: {e}") from None
-    return _to_si(data, path, robot, check)
+    return _to_si(data, path, robot, robot_file)
 
 
 class _TaskChecker(Checker):
@@ -260,7 +261,7 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.positive("solver.tolerance", s.tolerance)
 
 
-def _to_si(data: TaskData, path: Path, robot: RobotModel, check: Checker) -> Task:
+def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path) -> Task:
     placement = []
     for file_field, name, scale in _PLACEMENT_FIELDS:
         v = getattr(data.placement, file_field)
@@ -271,6 +272,7 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, check: Checker) -> Tas
     jerk = data.limits.jerk_bound_rad_s3
     return Task(
         name=data.name, description=data.description, source=str(path), robot=robot,
+        robot_file=str(robot_file),
         path=make_path(data.path.kind, data.path.radius_m),
         t_min=data.lap_time_s.min_s, t_max=data.lap_time_s.max_s,
         order=data.profile_order,
