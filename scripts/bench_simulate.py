@@ -19,10 +19,15 @@ from irb_drake.robot.typed_yaml import ConfigError
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default=DEFAULT_TASK)
-    parser.add_argument("--result", type=Path)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser = argparse.ArgumentParser(
+        description="Benchmarks execution: wall time, real-time factor, TCP error and energy "
+                    "of one lap of each motion, nominal and with the model-error plant.")
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    parser.add_argument("--result", type=Path,
+                        help="folder of result.yaml (default results/<task name>)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="runs of each simulation, the median is printed (default 3)")
     args = parser.parse_args()
     task = load_task(args.task)
     try:

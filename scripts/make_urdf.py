@@ -12,7 +12,8 @@ from irb_drake.robot.urdf import VARIANTS, make_urdf, urdf_path
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        description="Regenerates the URDFs in models/ from the robot data file.")
     parser.add_argument("--robot", default=str(DEFAULT_ROBOT_FILE),
                         help="robot data file (YAML)")
     args = parser.parse_args()

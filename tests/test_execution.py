@@ -12,11 +12,12 @@ from pydrake.systems.analysis import Simulator
 from irb_drake.execution.baseline import BaselineSource, TimeLaw, baseline_placements
 from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
 from irb_drake.execution.diagram import Motion, _scale_masses, execute
-from irb_drake.execution.settings import load_execution
+from irb_drake.execution.settings import load_execution, with_plant_error
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.paths import Placement
+from irb_drake.planning.profiles import ProfileBasis, sample
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import flange_pose
@@ -251,3 +252,44 @@ def test_friction_velocity_setting(task, settings):
     difference = by_reference.command(x, reference) - measured.command(x, reference)
     assert difference == pytest.approx(expected, rel=1e-9, abs=1e-9)
     assert np.abs(expected).max() > 0.1
+
+
+def test_time_keeping_holds_the_lap_time_under_model_error(task, grid_dynamics, settings):
+    """With the +10 % mass / +20 % friction plant the path-parameterised
+    reference lets the lap stretch; time keeping holds it within 1 % of the
+    plan with the TCP within 3 mm RMS, and execution.yaml flags the stretch."""
+    motion = _profile_motion(task, grid_dynamics, A_PROFILE)
+    error = with_plant_error(settings, 1.1, 1.2)
+
+    def run(gain):
+        s = dataclasses.replace(error, controller=dataclasses.replace(
+            error.controller, time_keeping_gain=gain))
+        return s, execute(task, s, motion, laps=1)
+
+    s_off, off = run(0.0)
+    s_on, on = run(0.5)
+    # Off: the lap stretches by more than 5 %, or does not end in 1.5x its time.
+    assert len(off.lap_times) == 0 or off.lap_times[0] > 1.05 * motion.planned_lap_time
+    assert on.lap_times[0] == pytest.approx(motion.planned_lap_time, rel=0.01)
+    assert on.rms_tcp_error <= 3e-3
+    window = dataclasses.replace(task, t_min=motion.planned_lap_time - 0.5,
+                                 t_max=motion.planned_lap_time + 0.5)
+    assert execution_dict(window, s_off, [off])["motions"]["optimised"][
+        "within_lap_window"] is False
+    report = execution_dict(window, s_on, [on])["motions"]["optimised"]
+    assert report["within_lap_window"] is True
+    # Energy per second is the lap's energy over the lap's time.
+    assert report["executed_energy_per_second_W"] == pytest.approx(
+        on.energy_per_lap[0] / on.lap_times[0], rel=1e-12)
+
+
+def test_planned_theta_inverts_the_profile_time_law(task):
+    placement = Placement(**REFERENCE_PLACEMENT)
+    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead=0.0,
+                                 time_keeping=0.5)
+    # t(theta) = integral d theta / h by an independent quadrature, then back.
+    for theta in (0.3, 2.0, 4.5):
+        grid = np.linspace(0.0, theta, 20001)
+        h = sample(ProfileBasis.on(grid, len(A_PROFILE)), A_PROFILE).h
+        t = np.trapezoid(1.0 / h, grid)
+        assert reference.planned_theta(t) == pytest.approx(theta, abs=1e-6)

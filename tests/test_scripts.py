@@ -3,6 +3,7 @@
 import csv
 import re
 import subprocess
+import time
 import sys
 from pathlib import Path
 
@@ -212,3 +213,65 @@ def test_simulate_without_result_exits_2(tmp_path):
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "result.yaml" in lines[0] and "file not found" in lines[0]
+
+
+def test_infeasible_lap_window_fails_fast_naming_the_limit(tmp_path):
+    task = _task_file(tmp_path, lambda raw: raw.update(lap_time_s={"min_s": 0.5, "max_s": 0.6}))
+    start = time.perf_counter()
+    done = run("optimize.py", "--task", task, "--out", tmp_path / "out")
+    assert time.perf_counter() - start < 15
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "lap_time_s" in lines[0] and "joint_speed" in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_evaluate_verdict_and_coefficient_count(optimised):
+    _, out, task = optimised
+    result = yaml.safe_load((out / "result.yaml").read_text())
+    ok = run("evaluate.py", "--task", task, *_evaluate_args(result))
+    assert ok.stdout.strip().splitlines()[-1].startswith("verdict: feasible")
+    assert "tolerance 1e-06" in ok.stdout
+    fast = dict(result, coefficients=[2 * a for a in result["coefficients"]])
+    bad = run("evaluate.py", "--task", task, *_evaluate_args(fast))
+    verdict = bad.stdout.strip().splitlines()[-1]
+    assert verdict.startswith("verdict: INFEASIBLE") and "lap_time by" in verdict
+    short = dict(result, coefficients=result["coefficients"][:3])
+    wrong = run("evaluate.py", "--task", task, *_evaluate_args(short))
+    assert wrong.returncode == 2
+    assert wrong.stderr.strip().splitlines() == [
+        "error: --coefficients: 3 given, but the task's profile_order is 5"]
+
+
+def test_a_constant_speed_plan_saves_nothing_against_constant_speed(optimised):
+    """energy_constant_speed is at the plan's own lap time: evaluating a
+    constant-speed plan reports 0 % saved."""
+    _, out, task = optimised
+    result = yaml.safe_load((out / "result.yaml").read_text())
+    constant = dict(result, coefficients=[4 * np.pi / 9.7, 0.0, 0.0, 0.0, 0.0])
+    done = run("evaluate.py", "--task", task, *_evaluate_args(constant))
+    assert done.returncode == 0, done.stdout + done.stderr
+    from irb_drake.planning.evaluation import evaluate_plan
+    from irb_drake.planning.paths import Placement
+    from irb_drake.planning.task import load_task
+    p = result["placement"]
+    plan = evaluate_plan(load_task(str(task)),
+                         Placement(alpha=np.radians(p["alpha_deg"]), x_c=p["x_c_m"],
+                                   z_c=p["z_c_m"]), np.array(constant["coefficients"]))
+    assert plan.lap_time == pytest.approx(9.7, rel=1e-9)
+    assert plan.energy_constant_speed == pytest.approx(plan.energy, rel=1e-12)
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")))
+def test_every_help_is_complete(script):
+    done = run(script, "--help")
+    assert done.returncode == 0, done.stderr
+    text = done.stdout
+    description = text.split("\n\n")[1].strip()
+    assert description.endswith("."), description      # a whole sentence, not cut
+    options = re.findall(r"^  (-[-\w]+)(.*(?:\n {4,}.*)*)", text, re.M)
+    assert options
+    for name, rest in options:
+        if name in ("-h",):
+            continue
+        assert re.search(r"\s{2,}\S", rest), f"{script}: {name} has no help text"

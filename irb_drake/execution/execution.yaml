@@ -14,11 +14,12 @@ controller:
   # "reference" (phi' theta_dot, a feed-forward).
   friction_velocity: measured
   # Time keeping of the optimised motion's reference, 0..1 (0: off, the pure
-  # path-parameterised controller): theta pulled toward the plan's theta(t) by
-  # this fraction of the lag. Measured on circle_r15 with the +10 % mass /
-  # +20 % friction plant: off, the lap stretches (see execution.yaml's
-  # lap_time_shift_percent); see the README for the figures with it on.
-  time_keeping_gain: 0.0
+  # path-parameterised controller of the method): theta is pulled toward the
+  # plan's theta(t) by this fraction of the lag. CHOICE: on by default, as a
+  # production cell keeps its cycle time. Measured on circle_r15 with the
+  # +10 % mass / +20 % friction plant: off, the 9.850 s lap takes 14.18 s;
+  # 0.2: 9.903 s; 0.5: 9.862 s; 1.0: 9.854 s; RMS TCP error 2.2 mm throughout.
+  time_keeping_gain: 0.5
 plant:
   # The simulated robot may differ from the controller's model (model error).
   mass_scale: 1.0

@@ -285,7 +285,8 @@ def summary(plan: Plan) -> str:
         f"energy (true)      {plan.energy:.3f} J per lap   per joint "
         + ", ".join(f"{e:.3f}" for e in plan.energy_per_joint) + " J",
         f"energy (penalised) {plan.energy_penalised:.3f} J",
-        f"constant speed     {plan.energy_constant_speed:.3f} J at the same placement "
+        f"constant speed     {plan.energy_constant_speed:.3f} J at the same placement and "
+        f"lap time "
         f"({100 * (1 - plan.energy / plan.energy_constant_speed):.2f} % saved)",
         f"dense-grid check   {'feasible' if plan.feasible else 'INFEASIBLE'}; largest "
         f"violation {worst[1].max_violation:.2e} {UNITS[worst[0]]} ({worst[0]})",

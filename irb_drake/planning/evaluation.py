@@ -51,7 +51,7 @@ class Plan:
     energy: float                   # true model, report grid [J]
     energy_per_joint: np.ndarray    # integral |tau_j q_dot_j| dt [J]
     energy_penalised: float         # penalised friction, exact |.| [J]
-    energy_constant_speed: float    # h = 2 pi / T_mid at the same placement [J]
+    energy_constant_speed: float    # h = 2 pi / T at the plan's lap time and placement [J]
     checks: dict                    # constraint -> Check on the dense grid
     starts: list                    # LocalResult per start
     best_start: int
@@ -96,8 +96,10 @@ def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
     n = task.solver.report_grid_points
     true = sample_plan(task, placement, a, n, dynamics, "exact")
     penalised = sample_plan(task, placement, a, n, dynamics, "penalised")
-    constant = sample_plan(task, placement, constant_speed(0.5 * (task.t_min + task.t_max),
-                                                           task.order), n, dynamics)
+    # Constant path speed at the plan's own lap time: what the plan saves by
+    # its profile alone.
+    constant = sample_plan(task, placement, constant_speed(float(true.lap_time), task.order),
+                           n, dynamics)
     return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
                 lap_time=float(true.lap_time), energy=float(true.energy(task.power)),
                 energy_per_joint=true.energy_per_joint(),

@@ -1,0 +1,166 @@
+"""Outputs destroy nothing: result folders, per-file atomic writes, modes,
+killed runs, and a result that says what it is a result of."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from irb_drake.output.files import MARKER, OutputError, ResultFolder
+from irb_drake.planning.task import TASKS_DIR
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _small_task(tmp_path, name="task.yaml", **solver):
+    raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
+    raw["solver"].update(dict(screen_samples=60, starts=1, grid_points=20,
+                              refine_grid_points=30, report_grid_points=601), **solver)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def _optimize(*args, umask=None, **kwargs):
+    def preexec():
+        if umask is not None:
+            os.umask(umask)
+    return subprocess.Popen([sys.executable, str(ROOT / "scripts" / "optimize.py"),
+                             *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, preexec_fn=preexec, **kwargs)
+
+
+def _snapshot(folder: Path) -> dict:
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_a_foreign_folder_with_content_is_refused(tmp_path):
+    w = tmp_path / "w"
+    w.mkdir()
+    (w / "notes.txt").write_text("x\n")
+    done = _optimize("--task", _small_task(tmp_path), "--out", w)
+    out, err = done.communicate(timeout=300)
+    assert done.returncode == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "did not make" in lines[0] and str(w) in lines[0]
+    assert sorted(p.name for p in w.iterdir()) == ["notes.txt"]
+    assert (w / "notes.txt").read_text() == "x\n"
+
+
+def test_an_empty_folder_is_adopted_and_modes_follow_the_umask(tmp_path):
+    w = tmp_path / "w"
+    w.mkdir(mode=0o700)
+    done = _optimize("--task", _small_task(tmp_path), "--out", w, umask=0o027)
+    out, err = done.communicate(timeout=300)
+    assert done.returncode == 0, err
+    for f in w.iterdir():
+        assert f.stat().st_mode & 0o777 == 0o640, f.name   # 0666 less the umask 027
+    fresh = tmp_path / "new" / "deeper"
+    done = _optimize("--task", _small_task(tmp_path), "--out", fresh, umask=0o022)
+    assert done.wait(timeout=300) == 0
+    assert fresh.stat().st_mode & 0o777 == 0o755            # 0777 less the umask 022
+    assert (fresh / "result.yaml").stat().st_mode & 0o777 == 0o644
+
+
+def test_optimize_replaces_only_its_own_files(tmp_path):
+    out = tmp_path / "res"
+    task = _small_task(tmp_path)
+    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    # What the other scripts (and the user) put there stays, byte for byte.
+    (out / "execution").mkdir()
+    (out / "execution" / "animation.html").write_text("<html>earlier</html>")
+    for name in ("comparison.yaml", "baseline.mod", "optimised_joint_table.csv", "mine.txt"):
+        (out / name).write_text(f"earlier {name}\n")
+    others = {k: v for k, v in _snapshot(out).items()
+              if k.name not in ("result.yaml", "trajectory.csv") and k.suffix != ".png"}
+    before = (out / "result.yaml").stat().st_mtime_ns
+    assert _optimize("--task", task, "--out", out, "--seed", 5).wait(timeout=300) == 0
+    after = _snapshot(out)
+    assert all(after[k] == v for k, v in others.items())
+    assert (out / "result.yaml").stat().st_mtime_ns > before
+
+
+def test_a_killed_run_leaves_earlier_results_and_no_temporary_files(tmp_path):
+    out = tmp_path / "res"
+    task = _small_task(tmp_path)
+    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    before = _snapshot(out)
+    # The same task file, now with a search that takes several seconds.
+    _small_task(tmp_path, screen_samples=400, starts=10, grid_points=60)
+    # Killed while importing, after screening, and in the middle of the solves.
+    for lines_before_kill in (0, 1, 2):
+        run = _optimize("--task", task, "--out", out, "--seed", 9, "--jobs", 1)
+        if lines_before_kill == 0:
+            time.sleep(0.3)
+        for _ in range(lines_before_kill):
+            run.stdout.readline()
+        run.send_signal(signal.SIGKILL)
+        run.wait(timeout=60)
+        assert _snapshot(out) == before
+        assert sorted(p.name for p in out.iterdir() if p.is_dir()) == []
+        assert [p.name for p in out.iterdir() if p.name.startswith(".irb_drake-")] == []
+
+
+def test_ctrl_c_stops_within_a_second_with_one_line_and_exit_130(tmp_path):
+    out = tmp_path / "res"
+    run = _optimize("--task", _small_task(tmp_path, screen_samples=400, starts=3,
+                                          grid_points=60),
+                    "--out", out, "--jobs", 2)
+    # Wait for the first progress line: the search is running.
+    first = run.stdout.readline()
+    assert first.startswith("screening")
+    run.send_signal(signal.SIGINT)
+    start = time.perf_counter()
+    out_text, err = run.communicate(timeout=30)
+    assert time.perf_counter() - start < 1.0
+    assert run.returncode == 130
+    assert err.strip().splitlines() == ["interrupted: nothing written"]
+    assert not out.exists()
+
+
+def test_result_records_the_task_as_loaded(tmp_path):
+    out = tmp_path / "res"
+    task = _small_task(tmp_path)
+    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    result = yaml.safe_load((out / "result.yaml").read_text())
+    assert result["task_file"] == str(task.resolve())
+    loaded = result["task_as_loaded"]
+    assert loaded["path"] == {"kind": "circle", "radius_m": 0.15}
+    assert loaded["lap_time_s"] == {"min_s": 9.0, "max_s": 10.0}
+    assert loaded["placement"]["alpha_deg"]["free"] is True
+    assert loaded["limits"]["reach_m"] == [0.345, 1.075]
+    assert loaded["robot"]["acceleration_bound_rad_s2"] == [0.25, 0.1, 0.25]
+
+
+def test_two_task_files_of_one_name_do_not_share_a_folder(tmp_path):
+    out = tmp_path / "res"
+    first = _small_task(tmp_path, "a.yaml")
+    second = _small_task(tmp_path, "b.yaml")   # also named circle_r15
+    assert _optimize("--task", first, "--out", out).wait(timeout=300) == 0
+    before = _snapshot(out)
+    run = _optimize("--task", second, "--out", out)
+    _, err = run.communicate(timeout=300)
+    assert run.returncode == 2
+    assert "holds the result of" in err and str(first.resolve()) in err
+    assert _snapshot(out) == before
+
+
+def test_result_folder_rules_directly(tmp_path):
+    stray = tmp_path / "file"
+    stray.write_text("x")
+    with pytest.raises(OutputError, match="not a folder"):
+        ResultFolder(stray).check()
+    folder = ResultFolder(tmp_path / "new").claim()
+    assert (folder.path / MARKER).is_file()
+    folder.write_text("a.txt", "one")
+    # A leftover of a killed write is removed by the next claim; nothing else is.
+    (folder.path / ".irb_drake-partial-xyz").write_text("half")
+    (folder.path / "user.txt").write_text("keep")
+    ResultFolder(folder.path).claim()
+    assert sorted(p.name for p in folder.path.iterdir()) == [MARKER, "a.txt", "user.txt"]
+
