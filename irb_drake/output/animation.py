@@ -31,6 +31,25 @@ def _shared_meshcat():
     return _meshcat
 
 
+# The camera looks at the arm and the paths from the front left, a little
+# above, from this many times their extent away.
+CAMERA_DIRECTION = np.array([1.0, -1.3, 0.7])
+CAMERA_DISTANCE = 1.6
+
+
+def _frame_camera(meshcat, task: Task, path_points: np.ndarray) -> None:
+    """Frames the recording on the arm (base to shoulder height, its reach
+    toward the paths) and the paths, whatever their placement."""
+    model = task.robot
+    arm = np.array([[0.0, 0.0, -model.plinth_height], [0.0, 0.0, model.dh_d[0] + model.dh_a[1]]])
+    points = np.vstack([arm, path_points])
+    lower, upper = points.min(axis=0), points.max(axis=0)
+    target = 0.5 * (lower + upper)
+    extent = float(np.linalg.norm(upper - lower))
+    direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
+    meshcat.SetCameraPose(target + CAMERA_DISTANCE * extent * direction, target)
+
+
 def animation_html(task: Task, executions: list[Execution], placements: dict) -> str:
     """The HTML recording of ``executions`` (played one after the other)."""
     meshcat = _shared_meshcat()
@@ -48,6 +67,8 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     for k, e in enumerate(executions):
         points = task.path.tcp(np.append(loop, loop[0]), placements[e.name]).p
         meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])
+    _frame_camera(meshcat, task, np.vstack([
+        task.path.tcp(loop, placements[e.name]).p for e in executions]))
     visualizer.StartRecording(set_transforms_while_recording=False)
     offset = 0.0
     for e in executions:

@@ -196,7 +196,8 @@ def _limit_lines(ax, lower, upper, color):
             ax.axhline(bound, color=color, ls="--", lw=0.8)
 
 
-def _plot_joints(plan: Plan, filename: Path) -> None:
+def joints_figure(plan: Plan):
+    """q, q_dot, q_ddot, jerk of each joint against t, with every limit dashed."""
     task, tr = plan.task, plan.trajectory
     bounds = {c.name: c.bounds(task, 1) for c in active_constraints(task)}
     n = tr.q.shape[1]
@@ -208,7 +209,7 @@ def _plot_joints(plan: Plan, filename: Path) -> None:
         for j in range(n):
             ax = axes[r, j]
             ax.plot(tr.t, values[:, j], color=f"C{j}")
-            if name in bounds and name != "joint_range":
+            if name in bounds:
                 _limit_lines(ax, bounds[name].lower[j], bounds[name].upper[j], "red")
             if r == 0:
                 ax.set_title(f"joint {j + 1}")
@@ -218,11 +219,11 @@ def _plot_joints(plan: Plan, filename: Path) -> None:
                 ax.set_xlabel("t [s]")
     fig.suptitle(f"{task.name}: joint motion (dashed: limits)")
     fig.tight_layout()
-    fig.savefig(filename, dpi=100)
-    plt.close(fig)
+    return fig
 
 
-def _plot_torque(plan: Plan, filename: Path) -> None:
+def torque_figure(plan: Plan):
+    """The torque of each joint against t, with its bounds dashed."""
     model, tr = plan.task.robot, plan.trajectory
     n = tr.tau.shape[1]
     fig, axes = plt.subplots(1, n, figsize=(12, 3.5), sharex=True)
@@ -231,9 +232,22 @@ def _plot_torque(plan: Plan, filename: Path) -> None:
         _limit_lines(axes[j], model.torque_min[j], model.torque_max[j], "red")
         axes[j].set_title(f"joint {j + 1} torque [N m]")
         axes[j].set_xlabel("t [s]")
+    fig.suptitle(f"{plan.task.name}: joint torques (dashed: the torque bounds)")
     fig.tight_layout()
+    return fig
+
+
+def _save(fig, filename: Path) -> None:
     fig.savefig(filename, dpi=100)
     plt.close(fig)
+
+
+def _plot_joints(plan: Plan, filename: Path) -> None:
+    _save(joints_figure(plan), filename)
+
+
+def _plot_torque(plan: Plan, filename: Path) -> None:
+    _save(torque_figure(plan), filename)
 
 
 def _plot_power(plan: Plan, filename: Path) -> None:

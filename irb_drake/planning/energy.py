@@ -140,7 +140,7 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointP
     lap_time = (2 * np.pi / len(theta) / profile.h).sum()
     out = {}
     for variant in variants:
-        tau = rigid + friction_torque(friction, q_dot, variant)
+        tau = rigid + friction_torque(friction, q_dot, variant, direction=q_ddot)
         out[variant] = Trajectory(theta=theta, h=profile.h, q=path.q, q_dot=q_dot,
                                   q_ddot=q_ddot, q_dddot=q_dddot, tau=tau,
                                   p_joint=tau * q_dot, tcp=path.tcp.p, lap_time=lap_time)

@@ -25,16 +25,26 @@ from irb_drake.robot.data import Friction
 VARIANTS = ("exact", "smooth", "penalised")
 
 
-def friction_torque(fr: Friction, v, variant: str = "exact"):
-    """tau_f(q_dot) [N m] of ``variant`` (see the module docstring)."""
+def friction_torque(fr: Friction, v, variant: str = "exact", direction=None):
+    """tau_f(q_dot) [N m] of ``variant`` (see the module docstring).
+
+    ``direction`` (shaped like v, e.g. q_ddot) gives sign() at q_dot = 0 for
+    ``exact``: the limit from the direction of motion, so that a joint that
+    starts moving at a sample point pulls its Coulomb friction against that
+    motion rather than jumping through 0.
+    """
     _check_variant(variant)
     if isinstance(v, dual.Dual):
-        return dual.apply(v, friction_torque(fr, v.value, variant),
+        return dual.apply(v, friction_torque(fr, v.value, variant, dual.value(direction)
+                                             if direction is not None else None),
                           friction_derivative(fr, v.value, variant))
     v = np.asarray(v)
     stribeck = fr.Fc + (fr.Fs - fr.Fc) * np.exp(-(v / fr.ws) ** 2)
     if variant == "exact":
-        return stribeck * np.sign(v) + fr.Fv * v
+        sign = np.sign(v)
+        if direction is not None:
+            sign = np.where(v == 0, np.sign(direction), sign)
+        return stribeck * sign + fr.Fv * v
     sign = _smooth_sign(fr, v)
     tau = stribeck * sign + fr.Fv * v
     if variant == "penalised":
