@@ -12,6 +12,8 @@ the settings fix it). Exit 0 done; 2 bad input.
 
 import argparse
 import sys
+
+import numpy as np
 from pathlib import Path
 
 from irb_drake.execution.baseline import baseline_placements
@@ -46,9 +48,9 @@ def main() -> int:
         r = settings.rapid
         segment = baseline_lap_time(settings, plan.lap_time) / 2
         module = rapid_module(task.robot, task.path, baseline_placements(plan.placement),
-                              r.speed, r.zone, r.tool, segment)
+                              r.speed, r.zone, r.tool, segment, np.radians(r.tool_tilt_deg))
         table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
-    except (ConfigError, OutputError, UnreachableError) as e:
+    except (ConfigError, OutputError, UnreachableError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     folder.claim()

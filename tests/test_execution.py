@@ -184,26 +184,68 @@ def test_rapid_module_targets_and_moves(task, settings):
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
 
-    from irb_drake.robot.kinematics import ELBOW_UP, arm_ik
+    from irb_drake.output.rapid import baseline_tilt, robtargets
     circle = task.path
     placements = baseline_placements(Placement(**REFERENCE_PLACEMENT))
     r = settings.rapid
-    text = rapid_module(task.robot, circle, placements, r.speed, r.zone, r.tool, 5.0)
+    tilt = np.radians(r.tool_tilt_deg)
+    text = rapid_module(task.robot, circle, placements, r.speed, r.zone, r.tool, 5.0, tilt)
     targets = _parse_robtargets(text)
+    conf = {m.group(1): tuple(int(c) for c in m.group(2).split(",")) for m in re.finditer(
+        r"CONST robtarget (\w+):=\[\[[^\]]*\],\[[^\]]*\],\[([^\]]*)\]", text)}
     for name, placement in placements.items():
         moves = re.findall(rf"MoveC ({name}_\d+), ({name}_\d+), v100 \\T:=5, z10, tool0;", text)
         assert moves == [(f"{name}_90", f"{name}_180"), (f"{name}_270", f"{name}_0")]
+        side = baseline_tilt(task.robot, circle, placement, tilt)
+        solved = {t.name: t for t in robtargets(task.robot, circle, placement, name, side)}
+        previous = None
         for angle in (0, 90, 180, 270):
-            p, quat = targets[f"{name}_{angle}"]
+            key = f"{name}_{angle}"
+            p, quat = targets[key]
             on_path = circle.tcp(np.array([np.radians(angle)]), placement).p[0]
             assert p == pytest.approx(on_path, abs=1e-6)
             R = RotationMatrix(Quaternion(quat / np.linalg.norm(quat))).matrix()
-            assert R == pytest.approx(tool_rotation(circle, placement), abs=1e-7)
-            X = np.eye(4)
-            X[:3, :3], X[:3, 3] = R, p
-            fk = flange_pose(task.robot, arm_ik(task.robot, X, ELBOW_UP).q)
+            assert R == pytest.approx(tool_rotation(circle, placement, side), abs=1e-7)
+            # The joints behind each target put the flange there, within the ranges,
+            # away from the wrist singularity, and give the written confdata.
+            q = solved[key].joints
+            fk = flange_pose(task.robot, q)
             assert fk[:3, 3] == pytest.approx(p, abs=1e-6)
             assert fk[:3, :3] == pytest.approx(R, abs=1e-7)
+            assert np.all(q >= task.robot.q_lower) and np.all(q <= task.robot.q_upper)
+            assert abs(q[4]) > np.radians(10)
+            assert conf[key] == solved[key].confdata
+            # Axes 4 and 6 are followed, never wrapped: no jump of a half turn or more.
+            if previous is not None:
+                assert np.all(np.abs(q[[3, 5]] - previous[[3, 5]]) < np.pi)
+            previous = q
+
+
+# Hand-worked poses against the ABB manual's confdata rules: quadrants
+# floor(q / 90 deg); cfx = 4 (wrist behind axis 1) + 2 (behind the lower arm)
+# + 1 (axis 5 negative).
+CONFDATA_CASES = [
+    # q = 0 with the wrist bent: in front of axis 1 and of the (vertical) lower arm.
+    ((0, 0, 0, 0, 30, 0), (0, 0, 0, 0)),
+    ((0, 0, 0, 0, -30, 0), (0, 0, 0, 1)),
+    # Quadrants: 100 deg -> 1, -10 deg -> -1, -190 deg -> -3, 370 deg -> 4.
+    ((100, 0, 0, -190, 30, 370), (1, -3, 4, 0)),
+    ((-10, 0, 0, 10, 30, -10), (-1, 0, -1, 0)),
+    # Forearm turned back over the top (q3 = -180 deg): the wrist centre is
+    # 0.15 - 0.6 = -0.45 m, behind axis 1, and behind the vertical lower arm.
+    ((0, 0, -180, 0, 30, 0), (0, 0, 0, 6)),
+    ((0, 0, -180, 0, -30, 0), (0, 0, 0, 7)),
+    # Lower arm leaning back 60 deg (q2 = -60), forearm level ahead (q3 = 60):
+    # the wrist centre is 0.15 - 0.411 + 0.6 = 0.339 m ahead of axis 1, and
+    # ahead of the lower arm.
+    ((0, -60, 60, 0, 30, 0), (0, 0, 0, 0)),
+]
+
+
+@pytest.mark.parametrize("degrees, expected", CONFDATA_CASES)
+def test_confdata_follows_the_abb_rules(model, degrees, expected):
+    from irb_drake.output.rapid import confdata
+    assert confdata(model, np.radians(degrees)) == expected
 
 
 def test_animation_html_is_self_contained_with_recording(task, grid_dynamics, settings):

@@ -48,6 +48,11 @@ rapid:
   speed: v100
   zone: z10
   tool: tool0                 # each MoveC gets \T:= half the baseline's lap time
+  # The tool's z axis is the plane's normal tilted by this much, toward the side
+  # that keeps the wrist away from q5 = 0 (output/rapid.py). Measured on the
+  # circle_r15 plan: untilted, q5 is 9-16 deg in the optimised plane and axis 4
+  # turns a full circle per lap; tilted 30 deg, q5 stays near 40 deg.
+  tool_tilt_deg: 30.0
 economics:
   # SPEC 4.3: a robot using 300 kWh a day at 0.305 NOK/kWh costs 33 397.50 NOK a
   # year and emits about 77 t CO2 (US EPA calculator): the horizontal baseline.

@@ -59,6 +59,7 @@ class RapidData:
     speed: str = ""
     zone: str = ""
     tool: str = ""
+    tool_tilt_deg: float = 0.0
 
 
 @dataclasses.dataclass
@@ -126,6 +127,7 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
     check.positive("simulation.max_step_s", s.max_step_s)
     check.positive("simulation.log_period_s", s.log_period_s)
     r = data.rapid
+    check.within("rapid.tool_tilt_deg", r.tool_tilt_deg, 0.0, 60.0)
     for name in ("speed", "zone", "tool"):
         if not getattr(r, name).isidentifier():
             check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
