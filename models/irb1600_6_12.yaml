@@ -127,6 +127,28 @@ plinth:
   width_mm: 600.0                # square footprint, centred on joint 1
   front_clearance_mm: 300.0      # below z = 0 the TCP must be at x >= this (4.32)-(4.33)
 
+# Collision geometry (not in the method; its limits (4.28)-(4.33) let a path run
+# through the base): the real arm's extent, as axis-aligned bounding boxes of the
+# ROS-Industrial abb_irb1600_support collision meshes of the IRB 1600-6/1.2, each
+# in its link frame of that description. Those frames sit, at q = 0 and unrotated,
+# at link_origins_mm (base_link, link_1 .. link_6). CHOICE: the boxes themselves are
+# the collision primitives; they over-approximate the real shapes, so a clearance
+# they keep the real arm keeps too. In the 3-joint planning model links 4-6 ride on
+# link 3 (joints 4-6 at 0). The plinth (above) is a box under base_link; the floor a
+# half-space at its foot; the tool a sphere at the TCP whose radius each task gives.
+collision:
+  link_origins_mm: [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [150.0, 0.0, 486.5],
+                    [150.0, 0.0, 961.5], [450.0, 0.0, 961.5], [750.0, 0.0, 961.5],
+                    [815.0, 0.0, 961.5]]
+  boxes:
+    - {link: base_link, min_mm: [-382.0, -242.0, 0.0], max_mm: [278.0, 242.0, 171.0]}
+    - {link: link_1, min_mm: [-264.0, -163.0, 125.0], max_mm: [315.0, 193.0, 651.0]}
+    - {link: link_2, min_mm: [-120.0, -252.0, -88.0], max_mm: [103.0, -107.0, 545.0]}
+    - {link: link_3, min_mm: [-175.0, -120.0, -136.0], max_mm: [314.0, 161.0, 108.0]}
+    - {link: link_4, min_mm: [14.0, -63.0, -56.0], max_mm: [355.0, 62.0, 56.0]}
+    - {link: link_5, min_mm: [-42.0, -23.0, -42.0], max_mm: [42.0, 24.0, 42.0]}
+    - {link: link_6, min_mm: [-65.0, -25.0, -25.0], max_mm: [0.0, 25.0, 25.0]}
+
 # Visual geometry only (cylinders drawn along each link); no effect on dynamics.
 visual:
   link_radius_mm: [110.0, 70.0, 60.0, 45.0, 40.0, 35.0]

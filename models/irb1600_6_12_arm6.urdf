@@ -7,6 +7,8 @@
   <link name="base_link">
     <visual><origin xyz="0 0 -0.25" rpy="0 0 0"/><geometry><box size="0.6 0.6 0.5"/></geometry><material name="concrete"/></visual>
     <visual><origin xyz="0 0 0.055" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.143" length="0.11"/></geometry><material name="dark_grey"/></visual>
+    <collision name="plinth"><origin xyz="0 0 -0.25" rpy="0 0 0"/><geometry><box size="0.6 0.6 0.5"/></geometry></collision>
+    <collision name="box_0_of_link_0"><origin xyz="-0.052 0 0.0855" rpy="0 0 0"/><geometry><box size="0.66 0.484 0.171"/></geometry></collision>
   </link>
   <link name="link_1">
     <!-- link_1: SPEC 2.3 data turned from DH frame 1 axes into L_1 -->
@@ -18,6 +20,7 @@
     <visual><origin xyz="0 0 0" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.11" length="0.22"/></geometry><material name="dark_grey"/></visual>
     <visual><origin xyz="0 0 0.24325" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.088" length="0.4865"/></geometry><material name="abb_orange"/></visual>
     <visual><origin xyz="0.075 0 0.4865" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.088" length="0.15"/></geometry><material name="abb_orange"/></visual>
+    <collision name="box_1_of_link_1"><origin xyz="0.0255 0.015 0.388" rpy="0 0 0"/><geometry><box size="0.579 0.356 0.526"/></geometry></collision>
   </link>
   <joint name="joint_1" type="revolute">
     <parent link="base_link"/>
@@ -40,6 +43,7 @@
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.07" length="0.14"/></geometry><material name="dark_grey"/></visual>
     <visual><origin xyz="0.2375 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.056" length="0.475"/></geometry><material name="abb_orange"/></visual>
+    <collision name="box_2_of_link_2"><origin xyz="0.2285 -0.0085 -0.1795" rpy="1.5707963267949 0 1.5707963267949"/><geometry><box size="0.223 0.145 0.633"/></geometry></collision>
   </link>
   <joint name="joint_2" type="revolute">
     <parent link="link_1"/>
@@ -61,6 +65,7 @@
       <inertia ixx="0.2494446" ixy="0" ixz="0" iyy="0.0883915" iyz="9.99999999866761e-08" izz="0.3059867"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.06" length="0.12"/></geometry><material name="dark_grey"/></visual>
+    <collision name="box_3_of_link_3"><origin xyz="-0.014 0.0695 0.0205" rpy="1.5707963267949 0 1.5707963267949"/><geometry><box size="0.489 0.281 0.244"/></geometry></collision>
   </link>
   <joint name="joint_3" type="revolute">
     <parent link="link_2"/>
@@ -83,6 +88,7 @@
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.045" length="0.09"/></geometry><material name="dark_grey"/></visual>
     <visual><origin xyz="0 0 0.3" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.036" length="0.6"/></geometry><material name="abb_orange"/></visual>
+    <collision name="box_4_of_link_4"><origin xyz="0 0.000500000000000001 0.4845" rpy="1.5707963267949 -1.5707963267949 1.5707963267949"/><geometry><box size="0.341 0.125 0.112"/></geometry></collision>
   </link>
   <joint name="joint_4" type="revolute">
     <parent link="link_3"/>
@@ -104,6 +110,7 @@
       <inertia ixx="1e-05" ixy="0" ixz="0" iyy="1e-05" iyz="-3.07982963046435e-38" izz="1e-05"/>
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.04" length="0.08"/></geometry><material name="dark_grey"/></visual>
+    <collision name="box_5_of_link_5"><origin xyz="0 5.21474075935066e-17 0.000499999999999993" rpy="1.5707963267949 0 -1.5707963267949"/><geometry><box size="0.084 0.047 0.084"/></geometry></collision>
   </link>
   <joint name="joint_5" type="revolute">
     <parent link="link_4"/>
@@ -126,6 +133,7 @@
     </inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.035" length="0.07"/></geometry><material name="dark_grey"/></visual>
     <visual><origin xyz="0 0 0.0325" rpy="0 0 -1.5707963267949"/><geometry><cylinder radius="0.028" length="0.065"/></geometry><material name="abb_orange"/></visual>
+    <collision name="box_6_of_link_6"><origin xyz="0 -9.64409354328541e-18 0.0325" rpy="-3.06161699786838e-17 -1.5707963267949 -3.06161699786838e-17"/><geometry><box size="0.065 0.05 0.05"/></geometry></collision>
   </link>
   <joint name="joint_6" type="revolute">
     <parent link="link_5"/>

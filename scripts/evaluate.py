@@ -73,10 +73,11 @@ def main() -> int:
     print("constraint           worst margin (< 0: violated)")
     violated = []
     for name, check in result.checks.items():
-        flag = ""
+        flag = f"  ({check.detail})" if check.detail else ""
         if check.max_violation > FEASIBILITY_TOLERANCE:
-            flag = "  VIOLATED"
-            violated.append(f"{name} by {check.max_violation:.3g} {UNITS[name]}")
+            flag = "  VIOLATED" + flag
+            violated.append(f"{name}: {check.detail}" if check.detail else
+                            f"{name} by {check.max_violation:.3g} {UNITS[name]}")
         print(f"  {name:20s} {check.worst_margin:12.6g} {UNITS[name]}{flag}")
     grid = f"on the dense grid of {check_grid_points(task)} points, tolerance " \
            f"{FEASIBILITY_TOLERANCE:g} in each constraint's unit"

@@ -13,6 +13,7 @@ from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import constant_speed
 from irb_drake.planning.program import GridProgram
+from irb_drake.robot.collision import CollisionModel
 
 A_TEST = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
 
@@ -69,7 +70,8 @@ def test_program_values_equal_float_lap_values(program, grid_dynamics):
     task = program.task
     placement = Placement(**REFERENCE_PLACEMENT)
     e = program.evaluate(program.join(A_TEST, placement))
-    lap = sample_plan(task, placement, A_TEST, program.num_points, grid_dynamics, "smooth")
+    lap = sample_plan(task, placement, A_TEST, program.num_points, grid_dynamics, "smooth",
+                      program.collision)
     for c in program.constraints:
         expected = np.reshape(c.values(task, lap), -1)
         assert program.constraint_values(e, c.name) == pytest.approx(
@@ -80,14 +82,19 @@ def test_program_values_equal_float_lap_values(program, grid_dynamics):
                                    rel=1e-12)
 
 
-def _reference(task, grid_dynamics, placement=None):
+@pytest.fixture(scope="module")
+def collision(task):
+    return CollisionModel(task.robot, task.tool_radius)
+
+
+def _reference(task, grid_dynamics, collision, placement=None):
     placement = placement or Placement(**REFERENCE_PLACEMENT)
     return sample_plan(task, placement, constant_speed(REFERENCE_LAP_TIME, task.order),
-                       300, grid_dynamics)
+                       300, grid_dynamics, collision=collision)
 
 
-def test_reference_plan_is_feasible(task, grid_dynamics):
-    checks = check_trajectory(task, _reference(task, grid_dynamics))
+def test_reference_plan_is_feasible(task, grid_dynamics, collision):
+    checks = check_trajectory(task, _reference(task, grid_dynamics, collision))
     assert set(checks) == {c.name for c in active_constraints(task)}
     assert all(c.max_violation == 0.0 for c in checks.values()), checks
 
@@ -109,13 +116,13 @@ VIOLATIONS = {
 
 
 @pytest.mark.parametrize("name", sorted(VIOLATIONS))
-def test_each_constraint_detects_its_violation(task, grid_dynamics, name):
+def test_each_constraint_detects_its_violation(task, grid_dynamics, collision, name):
     broken = VIOLATIONS[name](task)
-    checks = check_trajectory(broken, _reference(broken, grid_dynamics))
+    checks = check_trajectory(broken, _reference(broken, grid_dynamics, collision))
     assert checks[name].max_violation > 0
     assert [n for n, c in checks.items() if c.max_violation > 0 and n != name] == []
     # The optimiser's stacked constraint sees it too.
-    program = GridProgram(broken, grid_dynamics, 300)
+    program = GridProgram(broken, grid_dynamics, 300, collision)
     a = constant_speed(REFERENCE_LAP_TIME, task.order)
     value = program.constraint_values(
         program.evaluate(program.join(a, Placement(**REFERENCE_PLACEMENT))), name)
@@ -129,8 +136,8 @@ def test_each_constraint_detects_its_violation(task, grid_dynamics, name):
     # A vertical circle reaching 0.55 m below the mounting surface: below the floor.
     ("floor", Placement(alpha=np.pi / 2, x_c=0.55, z_c=-0.4)),
 ])
-def test_plinth_and_floor_detect_violations(task, grid_dynamics, name, placement):
-    checks = check_trajectory(task, _reference(task, grid_dynamics, placement))
+def test_plinth_and_floor_detect_violations(task, grid_dynamics, collision, name, placement):
+    checks = check_trajectory(task, _reference(task, grid_dynamics, collision, placement))
     assert checks[name].max_violation > 0
 
 

@@ -43,9 +43,12 @@ def test_screening_equals_each_placement_evaluated_alone(screened):
     assert len(reachable) > 10
     for i in reachable[:8]:
         placement = program.placement(np.concatenate([a, s.placements[i]]))
-        lap = sample_plan(task, placement, a, program.num_points, plants.refine)
+        lap = sample_plan(task, placement, a, program.num_points, plants.refine,
+                          collision=plants.collision)
         assert s.energy[i] == pytest.approx(lap.energy(task.power), rel=1e-12)
-        worst = max(c.max_violation for c in check_trajectory(task, lap).values())
+        # Every limit but the collisions, which are checked later, for the chosen only.
+        worst = max(c.max_violation for n, c in check_trajectory(task, lap).items()
+                    if n != "collision")
         assert s.violation[i] == pytest.approx(worst, rel=1e-9, abs=1e-12)
 
 

@@ -59,7 +59,8 @@ def result_dict(plan: Plan) -> dict:
         "feasible": bool(plan.feasible),
         "max_violation": {n: {"value": float(c.max_violation), "unit": UNITS[n]}
                           for n, c in plan.checks.items()},
-        "worst_margin": {n: {"value": float(c.worst_margin), "unit": UNITS[n]}
+        "worst_margin": {n: {"value": float(c.worst_margin), "unit": UNITS[n],
+                             **({"where": c.detail} if c.detail else {})}
                          for n, c in plan.checks.items()},
         "grids": {"search": s.grid_points, "refinement": s.refine_grid_points,
                   "check": check_grid_points(task), "report": s.report_grid_points},
@@ -303,7 +304,10 @@ def summary(plan: Plan) -> str:
         f"lap time "
         f"({100 * (1 - plan.energy / plan.energy_constant_speed):.2f} % saved)",
         f"dense-grid check   {'feasible' if plan.feasible else 'INFEASIBLE'}; largest "
-        f"violation {worst[1].max_violation:.2e} {UNITS[worst[0]]} ({worst[0]})",
+        f"violation {worst[1].max_violation:.2e} {UNITS[worst[0]]} ({worst[0]}"
+        f"{': ' + worst[1].detail if worst[1].detail else ''})",
+        f"closest approach   {plan.checks['collision'].detail} (clearance asked: "
+        f"{plan.task.clearance * 1e3:g} mm)",
     ]
     if plan.starts:
         ok = sum(r.success for r in plan.starts)

@@ -23,6 +23,7 @@ import numpy as np
 from irb_drake.planning.energy import Trajectory
 from irb_drake.planning.task import Task
 from irb_drake.robot import dual
+from irb_drake.robot.collision import PAIRS
 from irb_drake.robot.kinematics import shoulder_distance
 
 
@@ -38,9 +39,11 @@ class Bounds:
 
 @dataclasses.dataclass(frozen=True)
 class Check:
-    """Worst margin (>= 0 inside the bounds) and largest violation (>= 0)."""
+    """Worst margin (>= 0 inside the bounds) and largest violation (>= 0);
+    ``detail`` names the worst entry where the constraint can (a pair of bodies)."""
     worst_margin: float
     max_violation: float
+    detail: str = ""
 
 
 def _flat(x):
@@ -58,6 +61,9 @@ class Constraint(abc.ABC):
     unit: str
     #: one value per grid point (or per joint and point); False: one per lap
     per_point: bool = True
+    #: evaluated for every screened placement (search.py); False: too costly,
+    #: checked only for the placements the screening picks
+    screened: bool = True
 
     def applies(self, task: Task) -> bool:
         """Whether the task has this limit at all."""
@@ -70,6 +76,10 @@ class Constraint(abc.ABC):
     @abc.abstractmethod
     def values(self, task: Task, lap: Trajectory):
         """The constrained quantity on ``lap``, flat (float or Dual)."""
+
+    def detail(self, task: Task, lap: Trajectory, index: int) -> str:
+        """What entry ``index`` of :meth:`values` is, for a report ('' if plain)."""
+        return ""
 
 
 class JointRange(Constraint):
@@ -190,10 +200,30 @@ class Floor(Constraint):
         return lap.tcp[:, 2]
 
 
+class Collision(Constraint):
+    """Clearance of every watched pair (robot/collision.py) >= the task's, at
+    every point: the tool against the bodies it is not mounted on, the plinth
+    and the floor; non-adjacent links against each other and the plinth."""
+    name, unit, screened = "collision", "m", False
+
+    def bounds(self, task, num_points):
+        size = num_points * len(PAIRS)
+        return Bounds(np.full(size, task.clearance), np.full(size, np.inf))
+
+    def values(self, task, lap):
+        if lap.clearance is None:
+            raise ValueError("the lap was sampled without the collision model")
+        return _flat(lap.clearance)
+
+    def detail(self, task, lap, index):
+        distance = float(np.reshape(dual.value(lap.clearance), -1)[index])
+        return f"{PAIRS[index % len(PAIRS)].label}, {distance * 1e3:.0f} mm"
+
+
 #: every limit, in the order the program stacks them
 REGISTRY: tuple[Constraint, ...] = (
     JointRange(), JointSpeed(), JointAcceleration(), JointJerk(), JointTorque(),
-    LapTime(), PathSpeed(), Reach(), Plinth(), Floor())
+    LapTime(), PathSpeed(), Reach(), Plinth(), Floor(), Collision())
 
 UNITS = {c.name: c.unit for c in REGISTRY}
 
@@ -209,6 +239,9 @@ def check_trajectory(task: Task, lap: Trajectory) -> dict:
     for c in active_constraints(task):
         b = c.bounds(task, len(lap.theta))
         g = dual.value(c.values(task, lap))
-        worst = float(np.min(np.minimum(g - b.lower, b.upper - g)))
-        checks[c.name] = Check(worst_margin=worst, max_violation=max(0.0, -worst))
+        margins = np.minimum(g - b.lower, b.upper - g)
+        k = int(np.argmin(margins))
+        worst = float(margins[k])
+        checks[c.name] = Check(worst_margin=worst, max_violation=max(0.0, -worst),
+                               detail=c.detail(task, lap, k))
     return checks

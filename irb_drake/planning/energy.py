@@ -33,6 +33,7 @@ import numpy as np
 from irb_drake.planning.joint_path import JointPath
 from irb_drake.planning.profiles import ProfileSample, lap_times
 from irb_drake.robot import dual
+from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.data import Friction
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import friction_torque
@@ -96,6 +97,7 @@ class Trajectory:
     p_joint: object
     tcp: object
     lap_time: object
+    clearance: object = None     # (N, P) [m] of the watched pairs (robot/collision.py)
 
     @property
     def step(self) -> float:
@@ -120,9 +122,11 @@ class Trajectory:
 
 
 def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointPath,
-                        profile: ProfileSample, variants: tuple[str, ...]) -> dict:
+                        profile: ProfileSample, variants: tuple[str, ...],
+                        collision: CollisionModel | None = None) -> dict:
     """The lap of ``profile`` along ``path``, one Trajectory per friction
-    variant (robot/friction.py), sharing one rigid-body dynamics call.
+    variant (robot/friction.py), sharing one rigid-body dynamics call; with
+    ``collision``, the clearances of its watched pairs too.
 
     Raises:
         ValueError: the profile stops or reverses somewhere (h <= 0).
@@ -138,16 +142,20 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointP
     rigid = dynamics.inverse_dynamics(path.q, q_dot, q_ddot)
     theta = 2 * np.pi * np.arange(len(dual.value(profile.h))) / len(dual.value(profile.h))
     lap_time = (2 * np.pi / len(theta) / profile.h).sum()
+    clearance = collision.clearances(path.q) if collision is not None else None
     out = {}
     for variant in variants:
         tau = rigid + friction_torque(friction, q_dot, variant, direction=q_ddot)
         out[variant] = Trajectory(theta=theta, h=profile.h, q=path.q, q_dot=q_dot,
                                   q_ddot=q_ddot, q_dddot=q_dddot, tau=tau,
-                                  p_joint=tau * q_dot, tcp=path.tcp.p, lap_time=lap_time)
+                                  p_joint=tau * q_dot, tcp=path.tcp.p, lap_time=lap_time,
+                                  clearance=clearance)
     return out
 
 
 def sample_trajectory(dynamics: GridDynamics, friction: Friction, path: JointPath,
-                      profile: ProfileSample, variant: str = "exact") -> Trajectory:
+                      profile: ProfileSample, variant: str = "exact",
+                      collision: CollisionModel | None = None) -> Trajectory:
     """The lap of ``profile`` along ``path`` with one friction variant."""
-    return sample_trajectories(dynamics, friction, path, profile, (variant,))[variant]
+    return sample_trajectories(dynamics, friction, path, profile, (variant,),
+                               collision)[variant]

@@ -21,24 +21,28 @@ from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import ProfileBasis, constant_speed, periodic_grid, sample
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, LocalResult
 from irb_drake.planning.task import Task
+from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 
 
 @dataclasses.dataclass
 class GridPlants:
-    """The batched plants of a task's two optimisation grids, built once.
+    """The plants a task's planning needs, built once: the batched plants of
+    its two optimisation grids and the collision model.
 
     Any other grid (screening, dense check, report) is evaluated in float on
     the refinement plant, in blocks of its size.
     """
     search: GridDynamics
     refine: GridDynamics
+    collision: CollisionModel
 
     @staticmethod
     def for_task(task: Task) -> "GridPlants":
         s = task.solver
         return GridPlants(GridDynamics(task.robot, s.grid_points),
-                          GridDynamics(task.robot, s.refine_grid_points))
+                          GridDynamics(task.robot, s.refine_grid_points),
+                          CollisionModel(task.robot, task.tool_radius))
 
 
 @dataclasses.dataclass
@@ -65,7 +69,8 @@ class Plan:
 
 
 def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
-                dynamics: GridDynamics, friction: str = "exact") -> Trajectory:
+                dynamics: GridDynamics, friction: str = "exact",
+                collision: CollisionModel | None = None) -> Trajectory:
     """The lap of (placement, a) on a periodic grid of ``num_points`` (float).
 
     Raises:
@@ -75,7 +80,7 @@ def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int
     theta = periodic_grid(num_points)
     path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
     profile = sample(ProfileBasis.on(theta, len(a)), a)
-    return sample_trajectory(dynamics, task.robot.friction, path, profile, friction)
+    return sample_trajectory(dynamics, task.robot.friction, path, profile, friction, collision)
 
 
 def check_grid_points(task: Task) -> int:
@@ -84,16 +89,18 @@ def check_grid_points(task: Task) -> int:
 
 
 def dense_trajectory(task: Task, placement: Placement, a: np.ndarray,
-                     dynamics: GridDynamics) -> Trajectory:
-    """The lap on the check grid, exact friction."""
-    return sample_plan(task, placement, a, check_grid_points(task), dynamics)
+                     plants: GridPlants) -> Trajectory:
+    """The lap on the check grid, exact friction, with its clearances."""
+    return sample_plan(task, placement, a, check_grid_points(task), plants.refine,
+                       collision=plants.collision)
 
 
 def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
                 starts: list[LocalResult], best_start: int, refinements: list[LocalResult],
-                trajectory: Trajectory, dynamics: GridDynamics) -> Plan:
+                trajectory: Trajectory, plants: GridPlants) -> Plan:
     """The true-energy re-evaluation of a plan on the report grid."""
     n = task.solver.report_grid_points
+    dynamics = plants.refine
     true = sample_plan(task, placement, a, n, dynamics, "exact")
     penalised = sample_plan(task, placement, a, n, dynamics, "penalised")
     # Constant path speed at the plan's own lap time: what the plan saves by
@@ -116,7 +123,8 @@ def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:
         UnreachableError: a path point is out of reach.
         ValueError: the profile stops or reverses.
     """
-    dynamics = GridDynamics(task.robot, task.solver.refine_grid_points)
-    trajectory = dense_trajectory(task, placement, np.asarray(a, float), dynamics)
+    plants = GridPlants(None, GridDynamics(task.robot, task.solver.refine_grid_points),
+                        CollisionModel(task.robot, task.tool_radius))
+    trajectory = dense_trajectory(task, placement, np.asarray(a, float), plants)
     return finish_plan(task, placement, a, check_trajectory(task, trajectory), [], -1, [],
-                       trajectory, dynamics)
+                       trajectory, plants)

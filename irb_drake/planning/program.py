@@ -40,6 +40,7 @@ from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import ProfileBasis, periodic_grid, sample
 from irb_drake.planning.task import SolverName, Task
 from irb_drake.robot import dual
+from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.kinematics import UnreachableError
 
@@ -77,9 +78,11 @@ class LocalResult:
 class GridProgram:
     """The planning problem of ``task`` on a periodic grid of ``num_points`` thetas."""
 
-    def __init__(self, task: Task, dynamics: GridDynamics, num_points: int):
+    def __init__(self, task: Task, dynamics: GridDynamics, num_points: int,
+                 collision: CollisionModel | None = None):
         self.task = task
         self.dynamics = dynamics
+        self.collision = collision or CollisionModel(task.robot, task.tool_radius)
         self.num_points = num_points
         self.theta = periodic_grid(num_points)
         self.basis = ProfileBasis.on(self.theta, task.order)
@@ -128,7 +131,7 @@ class GridProgram:
         tcp = self.task.path.tcp(self.theta, self.placement(z))
         path = joint_path(self.task.robot, tcp, self.task.elbow)
         return sample_trajectories(self.dynamics, self.task.robot.friction, path,
-                                   sample(self.basis, a), variants)
+                                   sample(self.basis, a), variants, self.collision)
 
     def stacked(self, lap: Trajectory):
         """Every active constraint's values on ``lap``, one flat vector."""

@@ -124,7 +124,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
                             ProfileSample(h, np.zeros_like(h), np.zeros_like(h)))
     worst = np.zeros(len(kept))
     for c in program.constraints:
-        if not c.per_point:
+        if not (c.per_point and c.screened):
             continue
         b = c.bounds(task, N)
         g = np.reshape(c.values(task, lap), (len(kept), -1))
@@ -157,23 +157,57 @@ def _check_lap_window(task: Task, dq: np.ndarray) -> None:
             f"{fastest:.2f} s at any of the {len(dq)} placements screened")
 
 
-def select_starts(task: Task, screened: Screened, count: int) -> list[np.ndarray]:
+def select_starts(task: Task, screened: Screened, count: int,
+                  late_violation: Callable[[np.ndarray], float] | None = None
+                  ) -> list[np.ndarray]:
     """Free-variable vectors of the ``count`` best screened placements that lie
-    in different basins: feasible by energy, then the least infeasible."""
+    in different basins: feasible by energy, then the least infeasible.
+
+    ``late_violation`` gives a placement's violation of the limits the
+    screening left out (collisions: too costly for every placement); it is
+    asked only of the placements about to be chosen, and one that fails it
+    is passed over while others remain.
+    """
     feasible = screened.violation <= FEASIBILITY_TOLERANCE
     order = np.lexsort((np.where(feasible, screened.energy, screened.violation), ~feasible))
     order = [i for i in order if np.isfinite(screened.violation[i])]
     span = np.ptp(np.vstack([screened.placements.min(axis=0),
                              screened.placements.max(axis=0)]), axis=0)
     span = np.where(span > 0, span, 1.0)
+
+    def distinct(i, chosen):
+        return all(np.any(np.abs(screened.placements[i] - screened.placements[j])
+                          > SEPARATION * span) for j in chosen)
+
     chosen: list[int] = []
+    passed_over: list[int] = []
     for i in order:
-        if all(np.any(np.abs(screened.placements[i] - screened.placements[j])
-                      > SEPARATION * span) for j in chosen):
-            chosen.append(i)
+        if not distinct(i, chosen):
+            continue
+        if late_violation is not None and late_violation(screened.placements[i]) \
+                > FEASIBILITY_TOLERANCE:
+            passed_over.append(i)
+            continue
+        chosen.append(i)
         if len(chosen) == count:
             break
+    for i in passed_over:   # fewer than count clear ones: the best of the rest
+        if len(chosen) == count:
+            break
+        if distinct(i, chosen):
+            chosen.append(i)
     return [screened.placements[i] for i in chosen]
+
+
+def _collision_violation(task: Task, program: GridProgram, lap_time: float
+                         ) -> Callable[[np.ndarray], float]:
+    """A placement's worst collision violation at constant speed on the search grid."""
+    a = constant_speed(lap_time, task.order)
+
+    def violation(p: np.ndarray) -> float:
+        lap = program.laps(np.concatenate([a, p]), ("exact",))["exact"]
+        return float(np.max(task.clearance - lap.clearance, initial=0.0))
+    return violation
 
 
 # ----------------------------------------------------------- local solves
@@ -251,7 +285,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
     optimum: the first round only checks it.
     """
     s = task.solver
-    fine = GridProgram(task, plants.refine, s.refine_grid_points)
+    fine = GridProgram(task, plants.refine, s.refine_grid_points, plants.collision)
     rounds, margins, z = [], {}, z0
     solve = s.refine_grid_points != s.grid_points
     total = s.back_off_rounds + 1
@@ -266,7 +300,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
             z = result.z
         solve = True
         a, _ = fine.split(z)
-        trajectory = dense_trajectory(task, fine.placement(z), a, plants.refine)
+        trajectory = dense_trajectory(task, fine.placement(z), a, plants)
         checks = check_trajectory(task, trajectory)
         violated = {n: c.max_violation for n, c in checks.items()
                     if c.max_violation > FEASIBILITY_TOLERANCE}
@@ -294,7 +328,7 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
     """
     start = time.perf_counter()
     plants = GridPlants.for_task(task)
-    program = GridProgram(task, plants.search, task.solver.grid_points)
+    program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
     screened = screen(task, plants, program)
     if progress:
         feasible = int(np.sum(screened.violation <= FEASIBILITY_TOLERANCE))
@@ -302,8 +336,9 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
             f"{len(screened.energy)} placements at constant speed, {feasible} within every "
             f"limit, {screened.wall_time:.2f} s")))
     a0 = constant_speed(screened.lap_time, task.order)
-    starts = [np.concatenate([a0, p]) for p in
-              select_starts(task, screened, task.solver.starts)]
+    starts = [np.concatenate([a0, p]) for p in select_starts(
+        task, screened, task.solver.starts,
+        _collision_violation(task, program, screened.lap_time))]
     results = local_solves(program, starts, jobs, progress)
     good = [r for r in results if r.success]
     if not good:
@@ -317,9 +352,9 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
         # The refinement failed: keep the best start's plan, checked the same way.
         z = best.z
         a, _ = program.split(z)
-        trajectory = dense_trajectory(task, program.placement(z), a, plants.refine)
+        trajectory = dense_trajectory(task, program.placement(z), a, plants)
         checks = check_trajectory(task, trajectory)
     a, _ = program.split(z)
     result = finish_plan(task, program.placement(z), a, checks, results, best.index, rounds,
-                         trajectory, plants.refine)
+                         trajectory, plants)
     return dataclasses.replace(result, search_time=time.perf_counter() - start)

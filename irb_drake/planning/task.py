@@ -91,6 +91,12 @@ class LimitsData:
 
 
 @dataclasses.dataclass
+class CollisionData:
+    tool_radius_mm: float = 0.0
+    clearance_mm: float = 0.0
+
+
+@dataclasses.dataclass
 class SolverData:
     name: str = "ipopt"
     screen_samples: int = 0
@@ -117,6 +123,7 @@ class TaskData:
     power: PowerData = dataclasses.field(default_factory=PowerData)
     placement: PlacementData = dataclasses.field(default_factory=PlacementData)
     limits: LimitsData = dataclasses.field(default_factory=LimitsData)
+    collision: CollisionData = dataclasses.field(default_factory=CollisionData)
     solver: SolverData = dataclasses.field(default_factory=SolverData)
 
 
@@ -156,6 +163,8 @@ class Task:
     reach_min: float
     reach_max: float
     elbow: str
+    tool_radius: float          # [m]
+    clearance: float            # [m]
     solver: SolverData
 
     @property
@@ -250,6 +259,8 @@ def _validate(data: TaskData, check: Checker) -> None:
                   limits.reach_max_m)
     if limits.elbow not in BRANCHES:
         check.fail("limits.elbow", f"must be one of {BRANCHES}, got {limits.elbow!r}")
+    check.positive("collision.tool_radius_mm", data.collision.tool_radius_mm)
+    check.non_negative("collision.clearance_mm", data.collision.clearance_mm)
     s = data.solver
     if s.name not in SOLVERS:
         check.fail("solver.name", f"must be one of {SOLVERS}, got {s.name!r}")
@@ -281,7 +292,8 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path) -> T
         min_path_speed=data.limits.min_path_speed_rad_s,
         jerk_bound=np.array(jerk) if jerk else None,
         reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
-        elbow=data.limits.elbow, solver=data.solver)
+        elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * 1e-3,
+        clearance=data.collision.clearance_mm * 1e-3, solver=data.solver)
 
 
 def with_overrides(task: Task, **solver_fields) -> Task:

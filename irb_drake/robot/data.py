@@ -104,6 +104,19 @@ class PlinthData:
 
 
 @dataclasses.dataclass
+class CollisionBoxData:
+    link: str = ""
+    min_mm: list[float] = dataclasses.field(default_factory=list)
+    max_mm: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class CollisionData:
+    link_origins_mm: list[list[float]] = dataclasses.field(default_factory=list)
+    boxes: list[CollisionBoxData] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
 class VisualData:
     link_radius_mm: list[float] = dataclasses.field(default_factory=list)
 
@@ -121,6 +134,7 @@ class RobotData:
     friction: FrictionData = dataclasses.field(default_factory=FrictionData)
     payload: PayloadData = dataclasses.field(default_factory=PayloadData)
     plinth: PlinthData = dataclasses.field(default_factory=PlinthData)
+    collision: CollisionData = dataclasses.field(default_factory=CollisionData)
     visual: VisualData = dataclasses.field(default_factory=VisualData)
 
 
@@ -151,6 +165,19 @@ class Friction:
     smoothing: float        # tanh smoothing velocity [rad/s]
     penalty_speed: float    # low-velocity penalty below this speed [rad/s]
     penalty_torque: np.ndarray  # its peak torque at q_dot -> 0 [N m]
+
+
+COLLISION_LINKS = ("base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6")
+
+
+@dataclasses.dataclass(frozen=True)
+class CollisionBox:
+    """An axis-aligned box [m] in the frame of link ``link`` (0 = base_link) of
+    the collision description; that frame is unrotated at ``origin`` at q = 0."""
+    link: int
+    origin: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
 
 
 @dataclasses.dataclass(frozen=True)
@@ -184,6 +211,7 @@ class RobotModel:
     plinth_height: float            # [m]
     plinth_width: float             # [m]
     plinth_front_clearance: float   # [m]
+    collision_boxes: tuple          # CollisionBox
     link_radius: np.ndarray         # visual only [m]
 
     @property
@@ -258,6 +286,19 @@ def _validate(data: RobotData, check: Checker) -> None:
     check.positive("plinth.height_mm", data.plinth.height_mm)
     check.positive("plinth.width_mm", data.plinth.width_mm)
     check.non_negative("plinth.front_clearance_mm", data.plinth.front_clearance_mm)
+    col = data.collision
+    check.length("collision.link_origins_mm", col.link_origins_mm, len(COLLISION_LINKS))
+    for i, origin in enumerate(col.link_origins_mm):
+        check.length(f"collision.link_origins_mm[{i}]", origin, 3)
+        check.finite(f"collision.link_origins_mm[{i}]", origin)
+    for i, box in enumerate(col.boxes):
+        f = f"collision.boxes[{i}]"
+        if box.link not in COLLISION_LINKS:
+            check.fail(f"{f}.link", f"must be one of {COLLISION_LINKS}, got {box.link!r}")
+        check.length(f"{f}.min_mm", box.min_mm, 3)
+        check.length(f"{f}.max_mm", box.max_mm, 3)
+        for k in range(3):
+            check.ordered(f"{f}.min_mm[{k}]", box.min_mm[k], f"{f}.max_mm[{k}]", box.max_mm[k])
     check.length("visual.link_radius_mm", data.visual.link_radius_mm, 6)
     for i, r in enumerate(data.visual.link_radius_mm):
         check.positive(f"visual.link_radius_mm[{i}]", r)
@@ -335,5 +376,11 @@ def _to_si(data: RobotData, check: Checker) -> RobotModel:
         plinth_height=data.plinth.height_mm * 1e-3,
         plinth_width=data.plinth.width_mm * 1e-3,
         plinth_front_clearance=data.plinth.front_clearance_mm * 1e-3,
+        collision_boxes=tuple(
+            CollisionBox(link=COLLISION_LINKS.index(b.link),
+                         origin=np.array(data.collision.link_origins_mm[
+                             COLLISION_LINKS.index(b.link)]) * 1e-3,
+                         lower=np.array(b.min_mm) * 1e-3, upper=np.array(b.max_mm) * 1e-3)
+            for b in data.collision.boxes),
         link_radius=np.array(data.visual.link_radius_mm) * 1e-3,
     )

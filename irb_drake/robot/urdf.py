@@ -27,6 +27,7 @@ from irb_drake.robot.kinematics import dh_transform
 VARIANTS = ("arm6", "planning3")
 BASE_LINK = "base_link"
 TCP_FRAME = "tcp"
+PLINTH = "plinth"         # the plinth's collision box, on base_link
 # Visual proportions only (radii relative to visual.link_radius_mm of the data file).
 BASE_FLANGE_SCALE = 1.3   # the base's mounting flange against link 1's housing
 SEGMENT_SCALE = 0.8       # a link's arm segments against its joint housing
@@ -59,7 +60,10 @@ def make_urdf(model: RobotModel, variant: str) -> str:
         _base_link(model),
     ]
     for i in range(1, n + 1):
-        out.append(_link(model, i, inertials[i - 1], _segment_ends(model, i, variant)))
+        # The last link carries the collision boxes of the links beyond it.
+        carried = range(i, i + 1) if i < n else range(i, 7)
+        out.append(_link(model, i, inertials[i - 1], _segment_ends(model, i, variant),
+                         _collision_boxes(model, i, carried)))
         out.append(_joint(model, i, efforts[i - 1]))
         out.append(_transmission(i, model.joint_names[i - 1]))
     out.append(_frame(TCP_FRAME, link_name(n), _tcp_in_last_link(model, n)))
@@ -120,6 +124,30 @@ def _segment_ends(model: RobotModel, i: int, variant: str) -> list:
     return [np.zeros(3), np.array([0.0, 0.0, d]), np.array([a, 0.0, d])]
 
 
+def _link_pose_at_zero(model: RobotModel, i: int) -> RigidTransform:
+    """Pose of link frame L_i (0: base_link) in the world at q = 0."""
+    X = RigidTransform()
+    for k in range(1, i + 1):
+        X = X @ _joint_origin(model, k)
+    return X
+
+
+def _collision_boxes(model: RobotModel, i: int, links) -> list[str]:
+    """<collision> boxes of the collision description's links ``links``, in L_i:
+    each box is unrotated at q = 0, so its pose in L_i is X_W_Li(0)^-1 times its
+    centre in the world."""
+    X_LW = _link_pose_at_zero(model, i).inverse()
+    lines = []
+    for k, box in enumerate(model.collision_boxes):
+        if box.link in links:
+            centre_W = box.origin + 0.5 * (box.lower + box.upper)
+            X = X_LW @ RigidTransform(centre_W)
+            lines.append(f'    <collision name="box_{k}_of_link_{box.link}">{_origin(X)}'
+                         f'<geometry><box size="{_vec(box.upper - box.lower)}"/></geometry>'
+                         f'</collision>')
+    return lines
+
+
 def _cylinder(p0: np.ndarray, p1: np.ndarray, radius: float, material: str) -> str:
     """A visual cylinder from p0 to p1 (URDF cylinders lie along their z)."""
     axis = p1 - p0
@@ -145,11 +173,14 @@ def _base_link(model: RobotModel) -> str:
         f'  <link name="{BASE_LINK}">',
         _box([0.0, 0.0, -h / 2], [w, w, h], "concrete"),
         _cylinder(np.zeros(3), np.array([0.0, 0.0, r]), BASE_FLANGE_SCALE * r, "dark_grey"),
+        f'    <collision name="{PLINTH}"><origin xyz="{_vec([0.0, 0.0, -h / 2])}" rpy="0 0 0"/>'
+        f'<geometry><box size="{_vec([w, w, h])}"/></geometry></collision>',
+        *_collision_boxes(model, 0, (0,)),
         "  </link>",
     ])
 
 
-def _link(model: RobotModel, i: int, inertial, ends: list) -> str:
+def _link(model: RobotModel, i: int, inertial, ends: list, collisions: list[str]) -> str:
     R = RotationMatrix.MakeXRotation(model.dh_alpha[i - 1]).matrix()
     com = R @ inertial.com
     I = R @ inertial.inertia @ R.T
@@ -169,6 +200,7 @@ def _link(model: RobotModel, i: int, inertial, ends: list) -> str:
     for p0, p1 in zip(ends[:-1], ends[1:]):
         if np.linalg.norm(p1 - p0) > 0:
             lines.append(_cylinder(p0, p1, SEGMENT_SCALE * radius, "abb_orange"))
+    lines += collisions
     lines.append("  </link>")
     return "\n".join(lines)
 

@@ -21,6 +21,9 @@ limits:
   reach_min_m: 0.345           # shoulder distance of every path point (4.28)-(4.31)
   reach_max_m: 1.075
   elbow: elbow_up
+collision:
+  tool_radius_mm: 30.0         # the tool: a sphere of this radius at the TCP
+  clearance_mm: 10.0           # every watched pair at least this far apart (robot/collision.py)
 solver:
   name: snopt                  # or ipopt (SNOPT measured 2-3x faster on these problems)
   screen_samples: 400          # placements screened at constant speed before any local solve

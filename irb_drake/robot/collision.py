@@ -1,0 +1,153 @@
+"""Clearances between the robot, its tool, the plinth and the floor, by
+Drake's geometry queries (signed distance), with their derivatives.
+
+The planning arm's plant carries the collision boxes of its URDF (from the
+data file: robot/urdf.py), the plinth box under base_link, a slab for the
+floor at the plinth's foot, and the tool: a sphere at the TCP. The
+watched pairs (:data:`PAIRS`) are the tool against every body it is not
+mounted on, the plinth and the floor, and the non-adjacent arm links against
+each other and the plinth. Each pair's clearance is the signed distance of
+its closest geometries (negative: penetration) from
+``ComputeSignedDistancePairwiseClosestPoints``; its derivative with respect
+to q is n^T (J_A(p_A) - J_B(p_B)), with n the unit normal of the closest
+points p_A, p_B and J the translational Jacobians of those points on their
+bodies (the standard first-order variation of a signed distance).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.geometry import (
+    Box, CollisionFilterDeclaration, GeometrySet, ProximityProperties, Role, Sphere)
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import DiagramBuilder
+
+from irb_drake.robot import dual
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.plant import _add_arm, _urdf_source
+from irb_drake.robot.urdf import PLINTH, TCP_FRAME, link_name
+
+FLOOR_SLAB = (20.0, 20.0, 1.0)   # [m]: far wider than the arm reaches
+TOOL = "tool"
+FLOOR = "floor"
+BASE = "base_link"
+
+
+@dataclasses.dataclass(frozen=True)
+class Pair:
+    """Two watched owners of geometry: a body name, or tool/plinth/floor."""
+    a: str
+    b: str
+
+    @property
+    def label(self) -> str:
+        return f"{self.a} vs {self.b}"
+
+
+#: the watched pairs of the planning arm (links 4-6 ride on link_3, which
+#: carries the tool). CHOICE: link_1 vs link_3 is left to joint 3's range:
+#: the bounding boxes, coarse around the shoulder, overlap by 41 mm at q3 =
+#: 55 deg, the manufacturer's own limit, which exists to keep the forearm off
+#: the base turret (the optimum of circle_r15 sits on that limit).
+PAIRS = (Pair(TOOL, BASE), Pair(TOOL, link_name(1)), Pair(TOOL, link_name(2)),
+         Pair(TOOL, PLINTH), Pair(TOOL, FLOOR),
+         Pair(BASE, link_name(2)), Pair(BASE, link_name(3)),
+         Pair(link_name(2), PLINTH), Pair(link_name(3), PLINTH))
+
+
+class CollisionModel:
+    """The planning arm with its collision geometry and the tool sphere."""
+
+    def __init__(self, model: RobotModel, tool_radius: float, max_distance: float = 0.15):
+        """``max_distance`` [m]: a pair farther apart than this reads as this
+        far, with zero derivative -- the exact derivative of min(distance,
+        max_distance); the query then skips far pairs, which is most of them."""
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+        instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, "planning3"), 0.0)
+        tcp = plant.GetFrameByName(TCP_FRAME, instance)
+        tool = plant.RegisterCollisionGeometry(
+            tcp.body(), tcp.GetFixedPoseInBodyFrame(), Sphere(tool_radius), TOOL,
+            ProximityProperties())
+        # The floor: a slab whose top is the plinth's foot (a half-space would
+        # do for the tool, but Drake has no box-to-half-space signed distance).
+        floor = plant.RegisterCollisionGeometry(
+            plant.world_body(),
+            RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2]),
+            Box(*FLOOR_SLAB), FLOOR, ProximityProperties())
+        plant.Finalize()
+        self._diagram = builder.Build()
+        self._context = self._diagram.CreateDefaultContext()
+        self._plant, self._scene_graph = plant, scene_graph
+        self._plant_context = plant.GetMyMutableContextFromRoot(self._context)
+        self._sg_context = scene_graph.GetMyContextFromRoot(self._context)
+        self.max_distance = max_distance
+        self.pairs = PAIRS
+        inspector = scene_graph.model_inspector()
+        self._owner = {}
+        for g in inspector.GetAllGeometryIds(Role.kProximity):
+            if g == tool:
+                self._owner[g] = TOOL
+            elif g == floor:
+                self._owner[g] = FLOOR
+            elif inspector.GetName(g).endswith(PLINTH):
+                self._owner[g] = PLINTH
+            else:
+                self._owner[g] = plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name()
+        self._index = {frozenset((p.a, p.b)): k for k, p in enumerate(PAIRS)}
+        self._inspector = inspector
+        # Only the watched pairs are queried: everything excluded, then each allowed.
+        def owned_by(name):
+            return GeometrySet([g for g, owner in self._owner.items() if owner == name])
+        declaration = CollisionFilterDeclaration().ExcludeWithin(GeometrySet(list(self._owner)))
+        for p in PAIRS:
+            declaration.AllowBetween(owned_by(p.a), owned_by(p.b))
+        scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
+
+    def _body(self, geometry):
+        return self._plant.GetBodyFromFrameId(self._inspector.GetFrameId(geometry))
+
+    def at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance [m] of every watched pair (P,) and d clearance / dq (P, n)
+        at joints q (n,)."""
+        plant, context = self._plant, self._plant_context
+        plant.SetPositions(context, q)
+        query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
+        n = len(q)
+        values = np.full(len(PAIRS), self.max_distance)
+        jacobian = np.zeros((len(PAIRS), n))
+        world = plant.world_frame()
+        for result in query.ComputeSignedDistancePairwiseClosestPoints(self.max_distance):
+            key = frozenset((self._owner[result.id_A], self._owner[result.id_B]))
+            k = self._index.get(key)
+            if k is None or result.distance >= values[k]:
+                continue
+            values[k] = result.distance
+            # d(distance)/dq = nhat_BA . (J_A(p_A) - J_B(p_B)), points fixed on their bodies.
+            row = np.zeros(n)
+            for geometry, point, sign in ((result.id_A, result.p_ACa, 1.0),
+                                          (result.id_B, result.p_BCb, -1.0)):
+                body = self._body(geometry)
+                X_BG = self._inspector.GetPoseInFrame(geometry)
+                J = plant.CalcJacobianTranslationalVelocity(
+                    context, JacobianWrtVariable.kQDot, body.body_frame(), X_BG @ point,
+                    world, world)
+                row += sign * result.nhat_BA_W @ J
+            jacobian[k] = row
+        return values, jacobian
+
+    def clearances(self, q):
+        """Clearances (N, P) [m] of joint rows q (N, n), floats or a Dual
+        (the derivatives chained through dq)."""
+        qv = dual.value(q)
+        rows = [self.at(qk) for qk in qv]
+        values = np.array([r[0] for r in rows])
+        if not isinstance(q, dual.Dual):
+            return values
+        jacobians = np.array([r[1] for r in rows])           # (N, P, n)
+        return dual.Dual(values, np.einsum("kpj,kjz->kpz", jacobians, q.grad))
