@@ -10,7 +10,8 @@ with the recording and the viewer's scripts inlined.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import MeshcatVisualizer, Rgba, StartMeshcat
+from pydrake.geometry import (
+    MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, StartMeshcat)
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.execution.diagram import Execution
@@ -60,6 +61,9 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     builder = DiagramBuilder()
     robot, scene_graph = add_robot_with_scene_graph(builder, task.robot)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    # The collision boxes, translucent, over the visual geometry.
+    collision = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(
+        role=Role.kProximity, prefix="collision", default_color=Rgba(0.3, 0.3, 0.9, 0.25)))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = robot.plant.GetMyMutableContextFromRoot(context)
@@ -69,15 +73,18 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
         meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])
     _frame_camera(meshcat, task, np.vstack([
         task.path.tcp(loop, placements[e.name]).p for e in executions]))
-    visualizer.StartRecording(set_transforms_while_recording=False)
+    for v in (visualizer, collision):
+        v.StartRecording(set_transforms_while_recording=False)
     offset = 0.0
     for e in executions:
         for t in np.arange(0.0, e.t[-1], 1.0 / FRAME_RATE):
             q = np.array([np.interp(t, e.t, e.q[:, j]) for j in range(e.q.shape[1])])
             robot.plant.SetPositions(plant_context, q)
             context.SetTime(offset + t)
-            visualizer.ForcedPublish(visualizer.GetMyContextFromRoot(context))
+            for v in (visualizer, collision):
+                v.ForcedPublish(v.GetMyContextFromRoot(context))
         offset += e.t[-1]
-    visualizer.StopRecording()
-    visualizer.PublishRecording()
+    for v in (visualizer, collision):
+        v.StopRecording()
+        v.PublishRecording()
     return meshcat.StaticHtml()

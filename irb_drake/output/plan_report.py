@@ -25,9 +25,13 @@ from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
 from irb_drake.planning.program import LocalResult  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.robot.collision import CollisionModel  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
+# Corner pairs of a box's 12 edges (corners indexed by their sign bits x, y, z).
+_BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8)
+              if bin(i ^ j).count("1") == 1]
 
 
 def _local(r: LocalResult) -> dict:
@@ -170,12 +174,18 @@ def _plot_path(plan: Plan, filename: Path) -> None:
     ax.plot(*loop.T, color="tab:red", lw=2, label="TCP path")
     arm = np.array([X[:3, 3] for X in dh_frames(model, tr.q[0])])
     ax.plot(*arm.T, "-o", color="tab:orange", lw=4, label="arm at theta = 0")
-    h, w = model.plinth_height, model.plinth_width / 2
-    for z in (0.0, -h):   # plinth outline
-        square = np.array([[-w, -w, z], [w, -w, z], [w, w, z], [-w, w, z], [-w, -w, z]])
-        ax.plot(*square.T, color="grey")
-    for x, y in ((-w, -w), (w, -w), (w, w), (-w, w)):
-        ax.plot([x, x], [y, y], [0, -h], color="grey")
+    h = model.plinth_height
+    # The collision geometry at theta = 0: the plinth, base and link boxes.
+    collision = CollisionModel(model, plan.task.tool_radius)
+    for k, (owner, corners) in enumerate(collision.boxes_at(tr.q[0])):
+        for i, j in _BOX_EDGES:
+            ax.plot(*corners[[i, j]].T, color="grey", lw=0.7,
+                    label="collision boxes at theta = 0" if k == 0 and i == 0 and j == 1
+                    else None)
+    tool = plan.task.tool_radius
+    u = np.linspace(0, 2 * np.pi, 40)
+    ax.plot(tr.tcp[0, 0] + tool * np.cos(u), tr.tcp[0, 1] + tool * np.sin(u),
+            np.full_like(u, tr.tcp[0, 2]), color="tab:red", lw=0.8, label="tool sphere")
     ax.plot([0, 0], [0, 0], [0, model.dh_d[0]], color="black", lw=2, label="joint 1 axis")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -186,7 +196,7 @@ def _plot_path(plan: Plan, filename: Path) -> None:
     ax.set_ylim(-0.7, 0.7)
     ax.set_zlim(-h, lim + 0.2)
     ax.legend(loc="upper left")
-    ax.set_title(f"{plan.task.name}: path, robot base and plinth")
+    ax.set_title(f"{plan.task.name}: path, arm and its collision geometry")
     fig.savefig(filename, dpi=110)
     plt.close(fig)
 

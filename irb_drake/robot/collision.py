@@ -141,6 +141,21 @@ class CollisionModel:
             jacobian[k] = row
         return values, jacobian
 
+    def boxes_at(self, q: np.ndarray) -> list[tuple[str, np.ndarray]]:
+        """(owner, the 8 corners in the world (8, 3) [m]) of every box at q (for plots)."""
+        self._plant.SetPositions(self._plant_context, q)
+        query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
+        out = []
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        for g, owner in self._owner.items():
+            shape = self._inspector.GetShape(g)
+            if owner == FLOOR or not isinstance(shape, Box):
+                continue
+            X = RigidTransform(query.GetPoseInWorld(g).GetAsMatrix4())
+            half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+            out.append((owner, (X.rotation().matrix() @ (signs * half).T).T + X.translation()))
+        return out
+
     def clearances(self, q):
         """Clearances (N, P) [m] of joint rows q (N, n), floats or a Dual
         (the derivatives chained through dq)."""
