@@ -16,7 +16,7 @@ from pathlib import Path
 
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import plan_folder, progress_line, summary, write_results
-from irb_drake.planning.search import PlanningError, plan
+from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.task import DEFAULT_TASK, SOLVERS, TaskError, load_task, with_overrides
 
 
@@ -62,8 +62,8 @@ def main() -> int:
         return 130
     print(summary(result))
     if not result.feasible:
-        print(f"error: the plan violates a constraint on the dense grid; nothing written "
-              f"to {folder.path}", file=sys.stderr)
+        print(f"error: the plan violates {violated(result.checks)} on the dense grid; "
+              f"nothing written to {folder.path}", file=sys.stderr)
         return 1
     write_results(result, folder)
     print(f"wrote {folder.path}/")

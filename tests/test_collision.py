@@ -122,3 +122,22 @@ def test_a_plan_through_the_base_is_rejected_naming_the_pair(task):
     verdict = done.stdout.strip().splitlines()[-1]
     assert verdict.startswith("verdict: INFEASIBLE") and "collision: " in verdict
     assert any(pair.label in verdict for pair in PAIRS) and " mm" in verdict
+
+
+def test_optimize_with_the_placement_fixed_through_the_base_names_the_pair(tmp_path):
+    import yaml
+
+    from irb_drake.planning.task import TASKS_DIR
+    raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
+    for field in ("alpha_deg", "x_c_m", "z_c_m"):
+        raw["placement"][field].update(free=False, value=0.0)
+    task_file = tmp_path / "through_base.yaml"
+    task_file.write_text(yaml.safe_dump(raw))
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--task",
+                           str(task_file), "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 1
+    (line,) = done.stderr.strip().splitlines()
+    assert line.startswith("error: ") and "collision: " in line and " mm" in line
+    assert any(pair.label in line for pair in PAIRS)
+    assert not (tmp_path / "out").exists()

@@ -42,7 +42,7 @@ from irb_drake.planning.paths import TcpJet, place
 from irb_drake.planning.profiles import ProfileSample, constant_speed
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
 from irb_drake.planning.task import Task, TaskError
-from irb_drake.robot.kinematics import reachable_distances, shoulder_distance
+from irb_drake.robot.kinematics import UnreachableError, reachable_distances, shoulder_distance
 
 BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
 # Two screened placements closer than this fraction of the start box, in
@@ -318,6 +318,24 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
 # ------------------------------------------------------------------- plan
 
 
+def violated(checks: dict) -> str:
+    """The violated limits of dense-grid checks, each with what it is and by how much."""
+    return "; ".join(
+        f"{n}: {c.detail}" if c.detail else f"{n} by {c.max_violation:.3g} {UNITS[n]}"
+        for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE)
+
+
+def _violations_at(task: Task, program: GridProgram, plants: GridPlants, z: np.ndarray) -> str:
+    """'; where the solver stopped: <violated limits>' for an error message."""
+    a, _ = program.split(z)
+    try:
+        checks = check_trajectory(task, dense_trajectory(task, program.placement(z), a, plants))
+    except (UnreachableError, ValueError) as e:
+        return f"; where the solver stopped: {e}"
+    found = violated(checks)
+    return f"; where the solver stopped: {found}" if found else ""
+
+
 def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) -> Plan:
     """The full search for ``task``: screening, local solves, refinement,
     dense check, true energy.
@@ -343,7 +361,8 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
     good = [r for r in results if r.success]
     if not good:
         reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in results)
-        raise PlanningError(f"every start failed: {reasons}")
+        raise PlanningError(f"every start failed: {reasons}"
+                            + _violations_at(task, program, plants, results[0].z))
     best = min(good, key=lambda r: r.cost)
     # The refinement keeps the best start's variable scale (measured: as few
     # iterations as a scale measured anew on the refinement grid).
