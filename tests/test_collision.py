@@ -110,7 +110,7 @@ def test_shipped_optima_keep_their_clearance(name):
     check = plan.checks["collision"]
     assert check.max_violation == 0.0
     assert check.worst_margin > 0.05        # every watched pair 60 mm or more apart
-    assert " vs " in check.detail
+    assert " vs " in check.detail or "every pair" in check.detail
 
 
 def test_a_plan_through_the_base_is_rejected_naming_the_pair(task):

@@ -23,7 +23,7 @@ import numpy as np
 from irb_drake.planning.energy import Trajectory
 from irb_drake.planning.task import Task
 from irb_drake.robot import dual
-from irb_drake.robot.collision import PAIRS
+from irb_drake.robot.collision import PAIRS, QUERY_DISTANCE
 from irb_drake.robot.kinematics import shoulder_distance
 
 
@@ -217,6 +217,8 @@ class Collision(Constraint):
 
     def detail(self, task, lap, index):
         distance = float(np.reshape(dual.value(lap.clearance), -1)[index])
+        if distance >= QUERY_DISTANCE:
+            return f"every pair {QUERY_DISTANCE * 1e3:.0f} mm or more apart"
         return f"{PAIRS[index % len(PAIRS)].label}, {distance * 1e3:.0f} mm"
 
 

@@ -33,6 +33,9 @@ from irb_drake.robot.plant import _add_arm, _urdf_source
 from irb_drake.robot.urdf import PLINTH, TCP_FRAME, link_name
 
 FLOOR_SLAB = (20.0, 20.0, 1.0)   # [m]: far wider than the arm reaches
+# Pairs farther apart than this [m] read as this far (CollisionModel): far
+# beyond any clearance a task asks, and the query then skips them.
+QUERY_DISTANCE = 0.15
 TOOL = "tool"
 FLOOR = "floor"
 BASE = "base_link"
@@ -63,7 +66,8 @@ PAIRS = (Pair(TOOL, BASE), Pair(TOOL, link_name(1)), Pair(TOOL, link_name(2)),
 class CollisionModel:
     """The planning arm with its collision geometry and the tool sphere."""
 
-    def __init__(self, model: RobotModel, tool_radius: float, max_distance: float = 0.15):
+    def __init__(self, model: RobotModel, tool_radius: float,
+                 max_distance: float = QUERY_DISTANCE):
         """``max_distance`` [m]: a pair farther apart than this reads as this
         far, with zero derivative -- the exact derivative of min(distance,
         max_distance); the query then skips far pairs, which is most of them."""
