@@ -68,7 +68,7 @@ class ResultFolder:
         p = self.check().path
         p.mkdir(parents=True, exist_ok=True)   # mode 0777 less the umask
         if not (p / MARKER).is_file():
-            self._replace(MARKER, b"irb_drake writes its results here\n")
+            self.write_bytes(MARKER, b"irb_drake writes its results here\n")
         for leftover in p.glob(_TEMPORARY + "*"):
             with contextlib.suppress(OSError):
                 leftover.unlink()
@@ -79,42 +79,33 @@ class ResultFolder:
         return ResultFolder(self.path / name).claim()
 
     def write_bytes(self, name: str, data: bytes) -> Path:
-        return self._replace(name, data)
+        return self.write_with(name, lambda path: _write_synced(path, data))
 
     def write_text(self, name: str, text: str) -> Path:
-        return self._replace(name, text.encode())
+        return self.write_bytes(name, text.encode())
 
     def write_with(self, name: str, writer) -> Path:
-        """``writer(path)`` writes the file's content to ``path`` (a plot, a table)."""
+        """``writer(path)`` writes the file's content to ``path`` (a plot, a table);
+        the file then replaces ``name`` in one rename, with the umask's mode."""
         suffix = Path(name).suffix   # matplotlib picks the format from it
         fd, tmp = tempfile.mkstemp(prefix=_TEMPORARY, suffix=suffix, dir=self.path)
         os.close(fd)
         try:
             writer(Path(tmp))
-            return self._commit(Path(tmp), name)
+            os.chmod(tmp, 0o666 & ~_umask())
+            os.replace(tmp, self.path / name)
         except BaseException:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
             raise
+        return self.path / name
 
-    def _replace(self, name: str, data: bytes) -> Path:
-        fd, tmp = tempfile.mkstemp(prefix=_TEMPORARY, dir=self.path)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            return self._commit(Path(tmp), name)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
 
-    def _commit(self, tmp: Path, name: str) -> Path:
-        os.chmod(tmp, 0o666 & ~_umask())
-        target = self.path / name
-        os.replace(tmp, target)
-        return target
+def _write_synced(path: Path, data: bytes) -> None:
+    with open(path, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def table_text(header: list[str], rows: np.ndarray) -> str:
