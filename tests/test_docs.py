@@ -1,0 +1,35 @@
+"""The documentation stands alone and covers what the code does."""
+
+from pathlib import Path
+
+from irb_drake.planning.constraints import REGISTRY
+from irb_drake.planning.paths import PATH_KINDS
+from irb_drake.planning.task import TASKS_DIR
+
+ROOT = Path(__file__).resolve().parent.parent
+README = (ROOT / "README.md").read_text()
+METHOD = (ROOT / "docs" / "method.md").read_text()
+
+
+def test_readme_and_docs_point_nowhere_outside_the_repository():
+    for text in (README, METHOD):
+        assert "../shared" not in text and "SPEC.md" not in text
+    # Every local link or figure the README names exists in the repository.
+    for name in ("docs/method.md", "docs/circle_r15_path_3d.png", "docs/circle_r15_joints.png",
+                 "docs/circle_r15_power.png", "docs/circle_r15_comparison.png",
+                 "docs/circle_r15_execution.png", "docs/circle_r15_animation.png"):
+        assert name in README and (ROOT / name).is_file(), name
+
+
+def test_method_documents_every_constraint_and_path_kind():
+    for constraint in REGISTRY:
+        assert f"`{constraint.name}`" in METHOD, constraint.name
+    for kind in PATH_KINDS:
+        assert kind in METHOD
+
+
+def test_readme_lists_every_shipped_task_and_script():
+    for task in TASKS_DIR.glob("*.yaml"):
+        assert f"`{task.stem}`" in README, task.stem
+    for script in (ROOT / "scripts").glob("*.py"):
+        assert f"scripts/{script.name}" in README, script.name
