@@ -12,13 +12,17 @@ the settings fix it). Exit 0 done; 2 bad input.
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
 
 from irb_drake.execution.baseline import baseline_placements
 from irb_drake.execution.motions import load_plan_record
-from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, baseline_lap_time, load_execution
+from irb_drake.execution.settings import (
+    DEFAULT_EXECUTION_FILE,
+    baseline_lap_time,
+    load_execution,
+)
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import rapid_module

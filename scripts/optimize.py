@@ -15,9 +15,20 @@ import sys
 from pathlib import Path
 
 from irb_drake.output.files import OutputError
-from irb_drake.output.plan_report import plan_folder, progress_line, summary, write_results
+from irb_drake.output.plan_report import (
+    plan_folder,
+    progress_line,
+    summary,
+    write_results,
+)
 from irb_drake.planning.search import PlanningError, plan, violated
-from irb_drake.planning.task import DEFAULT_TASK, SOLVERS, TaskError, load_task, with_overrides
+from irb_drake.planning.task import (
+    DEFAULT_TASK,
+    SOLVERS,
+    TaskError,
+    load_task,
+    with_overrides,
+)
 
 
 def positive_int(text: str) -> int:

@@ -16,9 +16,9 @@ from irb_drake.execution.settings import load_execution, with_plant_error
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation
 from irb_drake.planning.energy import PowerModel
+from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import ProfileBasis, sample
-from irb_drake.planning.evaluation import sample_plan
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import flange_pose
 from irb_drake.robot.plant import make_robot

@@ -6,9 +6,13 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
-from irb_drake.planning.constraints import REGISTRY, active_constraints, check_trajectory
+
+from irb_drake.planning.constraints import (
+    REGISTRY,
+    active_constraints,
+    check_trajectory,
+)
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import constant_speed

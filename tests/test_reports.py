@@ -4,8 +4,8 @@ column order."""
 
 import numpy as np
 import pytest
-
 from conftest import REFERENCE_PLACEMENT
+
 from irb_drake.output import animation
 from irb_drake.output.plan_report import joints_figure, torque_figure, trajectory_table
 from irb_drake.planning.evaluation import evaluate_plan

@@ -3,8 +3,8 @@
 import csv
 import re
 import subprocess
-import time
 import sys
+import time
 from pathlib import Path
 
 import numpy as np

@@ -12,7 +12,12 @@ from irb_drake.planning.evaluation import GridPlants, evaluate_plan, sample_plan
 from irb_drake.planning.profiles import constant_speed
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
 from irb_drake.planning.search import (
-    SEPARATION, PlanningError, plan, screen, select_starts)
+    SEPARATION,
+    PlanningError,
+    plan,
+    screen,
+    select_starts,
+)
 from irb_drake.planning.task import TaskError, with_overrides
 
 

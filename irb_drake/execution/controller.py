@@ -34,7 +34,12 @@ from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import (
-    ProfileBasis, lap_times, periodic_grid, profile_at, sample)
+    ProfileBasis,
+    lap_times,
+    periodic_grid,
+    profile_at,
+    sample,
+)
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import tcp_position

@@ -18,9 +18,9 @@ from irb_drake.execution.baseline import TimeLaw, baseline_placements
 from irb_drake.execution.diagram import Execution, Motion
 from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.energy import PowerModel
+from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import constant_speed
-from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.task import Task
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.typed_yaml import ConfigError

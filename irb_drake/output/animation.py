@@ -11,7 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.geometry import (
-    MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, StartMeshcat)
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Rgba,
+    Role,
+    StartMeshcat,
+)
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.execution.diagram import Execution
@@ -62,8 +67,9 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     robot, scene_graph = add_robot_with_scene_graph(builder, task.robot)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
     # The collision boxes, translucent, over the visual geometry.
-    collision = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(
-        role=Role.kProximity, prefix="collision", default_color=Rgba(0.3, 0.3, 0.9, 0.25)))
+    collision = MeshcatVisualizer.AddToBuilder(
+        builder, scene_graph, meshcat, MeshcatVisualizerParams(
+            role=Role.kProximity, prefix="collision", default_color=Rgba(0.3, 0.3, 0.9, 0.25)))
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = robot.plant.GetMyMutableContextFromRoot(context)

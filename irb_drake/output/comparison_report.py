@@ -41,5 +41,6 @@ def comparison_table(table: dict) -> str:
     for name, s in table["savings_percent"].items():
         lines.append(f"savings {name:18s} per lap: planned {s['planned_per_lap']:6.2f} %, "
                      f"executed {s['executed_per_lap']:6.2f} %;  per second: planned "
-                     f"{s['planned_per_second']:6.2f} %, executed {s['executed_per_second']:6.2f} %")
+                     f"{s['planned_per_second']:6.2f} %, "
+                     f"executed {s['executed_per_second']:6.2f} %")
     return "\n".join(lines)

@@ -18,10 +18,10 @@ import yaml  # noqa: E402
 from irb_drake.output.files import OutputError, ResultFolder, table_text, versions  # noqa: E402
 from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
+from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
 from irb_drake.planning.joint_path import joint_path  # noqa: E402
 from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
-from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
 from irb_drake.planning.program import LocalResult  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402

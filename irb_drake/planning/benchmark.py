@@ -74,7 +74,7 @@ def slsqp_solve(program: GridProgram, z0: np.ndarray, max_iterations: int = 300
                 ) -> tuple[np.ndarray, SolveTiming]:
     """The baseline: scipy SLSQP, forward-difference gradients of the float
     evaluation (program.laps in float, vectorised over the grid)."""
-    from scipy.optimize import minimize   # the bench extra, only here
+    from scipy.optimize import minimize  # the bench extra, only here
 
     task = program.task
     bounds = program.stacked_bounds()

@@ -18,7 +18,12 @@ from irb_drake.planning.constraints import check_trajectory
 from irb_drake.planning.energy import Trajectory, sample_trajectory
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import ProfileBasis, constant_speed, periodic_grid, sample
+from irb_drake.planning.profiles import (
+    ProfileBasis,
+    constant_speed,
+    periodic_grid,
+    sample,
+)
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, LocalResult
 from irb_drake.planning.task import Task
 from irb_drake.robot.collision import CollisionModel

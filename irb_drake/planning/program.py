@@ -31,7 +31,12 @@ import time
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import (
-    CommonSolverOption, IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions)
+    CommonSolverOption,
+    IpoptSolver,
+    MathematicalProgram,
+    SnoptSolver,
+    SolverOptions,
+)
 
 from irb_drake.planning.constraints import Bounds, active_constraints
 from irb_drake.planning.energy import Trajectory, sample_trajectories

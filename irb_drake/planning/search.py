@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import signal
 import multiprocessing
+import signal
 import time
 from typing import Callable
 
@@ -36,13 +36,21 @@ import numpy as np
 from irb_drake.planning.constraints import UNITS, check_trajectory
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
-    GridPlants, Plan, dense_trajectory, finish_plan)
+    GridPlants,
+    Plan,
+    dense_trajectory,
+    finish_plan,
+)
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import TcpJet, place
 from irb_drake.planning.profiles import ProfileSample, constant_speed
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
 from irb_drake.planning.task import Task, TaskError
-from irb_drake.robot.kinematics import UnreachableError, reachable_distances, shoulder_distance
+from irb_drake.robot.kinematics import (
+    UnreachableError,
+    reachable_distances,
+    shoulder_distance,
+)
 
 BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
 # Two screened placements closer than this fraction of the start box, in

@@ -264,7 +264,8 @@ def _validate(data: TaskData, check: Checker) -> None:
     s = data.solver
     if s.name not in SOLVERS:
         check.fail("solver.name", f"must be one of {SOLVERS}, got {s.name!r}")
-    for name, low in (("screen_samples", 1), ("starts", 1), ("grid_points", 8), ("refine_grid_points", 8),
+    for name, low in (("screen_samples", 1), ("starts", 1), ("grid_points", 8),
+                      ("refine_grid_points", 8),
                       ("check_factor", 1), ("report_grid_points", 8),
                       ("max_iterations", 1), ("lbfgs_history", 1), ("back_off_rounds", 0)):
         if getattr(s, name) < low:

@@ -20,7 +20,13 @@ import dataclasses
 
 import numpy as np
 from pydrake.geometry import (
-    Box, CollisionFilterDeclaration, GeometrySet, ProximityProperties, Role, Sphere)
+    Box,
+    CollisionFilterDeclaration,
+    GeometrySet,
+    ProximityProperties,
+    Role,
+    Sphere,
+)
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph

@@ -14,12 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.autodiffutils import (
-    AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff)
+    AutoDiffXd,
+    ExtractGradient,
+    ExtractValue,
+    InitializeAutoDiff,
+)
 from pydrake.multibody.tree import MultibodyForces, MultibodyForces_
 
-from irb_drake.robot.friction import friction_torque
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
+from irb_drake.robot.friction import friction_torque
 from irb_drake.robot.plant import Robot, make_grid_plant
 
 
