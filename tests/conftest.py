@@ -40,7 +40,7 @@ def task():
 
 
 # A placement and constant-speed lap that satisfy every circle_r15 constraint
-# (checked in test_problem.py); the constraint tests violate it on purpose.
+# (checked in test_program.py); the constraint tests violate it on purpose.
 REFERENCE_PLACEMENT = dict(alpha=0.65, x_c=0.65, z_c=0.42)
 REFERENCE_LAP_TIME = 9.5
 

@@ -135,7 +135,7 @@ class PathController(LeafSystem):
 
     def __init__(self, dynamics: Dynamics, point: PathPoint, settings: ExecutionData):
         """``dynamics`` is the controller's model; its friction is used in
-        the smooth variant (execution_config.execution_friction)."""
+        the smooth variant (execution/settings.py, execution_friction)."""
         super().__init__()
         c = settings.controller
         self._dynamics = dynamics

@@ -44,7 +44,7 @@ from irb_drake.robot.plant import make_robot
 def friction_system(friction: Friction, n: int) -> SymbolicVectorSystem:
     """Input the plant state (q, q_dot); output the generalized force
     -tau_f(q_dot) [N m] of the SPEC 2.4 friction, its sign regularised at the
-    stiction velocity (execution_config.execution_friction). Built from
+    stiction velocity (execution/settings.py, execution_friction). Built from
     friction.py's own expression, evaluated in C++ at every integrator step."""
     x = MakeVectorVariable(2 * n, "x")
     nf = len(friction.Fc)
