@@ -13,9 +13,9 @@ calls on whole arrays, whatever the number of points.
 ``Dual(value, grad)``: ``value`` has any shape S, ``grad`` has shape S + (k,),
 the derivatives with respect to k parameters. Floats mix in as constants.
 Supported: + - * / **, unary -, indexing, ``@`` with a float matrix, and the
-numpy functions the kinematics use (sqrt, sin, cos, tanh, exp, arctan2,
-arccos, abs, sum, where). :func:`stack`, :func:`value` and :func:`apply`
-work on floats and Duals alike, so one function serves both.
+numpy ufuncs the kinematics use (sqrt, sin, cos, tanh, exp, arctan2, arccos,
+abs). :func:`stack`, :func:`where`, :func:`value` and :func:`apply` work on
+floats and Duals alike, so one function serves both.
 """
 
 from __future__ import annotations
@@ -158,15 +158,6 @@ class Dual:
         if rule is None:
             return NotImplemented
         return rule(*inputs)
-
-    def __array_function__(self, func, types, args, kwargs):
-        if func is np.sum:
-            return args[0].sum(*args[1:], **kwargs)
-        if func is np.where:
-            return where(*args)
-        if func is np.stack:
-            return stack(*args, **kwargs)
-        return NotImplemented
 
 
 def _index_grad(grad: np.ndarray, index: tuple, ndim: int) -> np.ndarray:
