@@ -54,7 +54,10 @@ class Placement:
         """R_x(gamma) R_y(-alpha): the path-frame axes in the base frame, 3x3."""
         ca, sa = np.cos(self.alpha), np.sin(self.alpha)
         cg, sg = np.cos(self.gamma), np.sin(self.gamma)
-        # The product written out, so that it works for floats and Duals alike.
+        if not isinstance(self.alpha, dual.Dual) and not isinstance(self.gamma, dual.Dual):
+            # Floats: one array (the controller asks for this every sample).
+            return np.array([[ca, 0.0, -sa], [-sg * sa, cg, -sg * ca], [cg * sa, sg, cg * ca]])
+        # The product written out, so that it works for Duals too.
         return dual.stack([dual.stack([ca, 0.0, -sa]),
                            dual.stack([-sg * sa, cg, -sg * ca]),
                            dual.stack([cg * sa, sg, cg * ca])])
@@ -125,11 +128,13 @@ class Circle(Path):
         self.radius = radius
 
     def local(self, theta: np.ndarray) -> TcpJet:
-        c, s, zero = np.cos(theta), np.sin(theta), np.zeros_like(theta)
+        c, s = np.cos(theta), np.sin(theta)
         r = self.radius
 
-        def xy(u, w):
-            return r * np.stack([u, w, zero], axis=-1)
+        def xy(u, w):   # r (u, w, 0) per point, (N, 3)
+            out = np.zeros(np.shape(theta) + (3,))
+            out[..., 0], out[..., 1] = r * u, r * w
+            return out
 
         return TcpJet(p=xy(c, s), dp=xy(-s, c), ddp=xy(-c, -s), dddp=xy(s, -c))
 

@@ -239,7 +239,7 @@ def stack(items, axis: int = 0):
     items = list(items)
     duals = [x for x in items if isinstance(x, Dual)]
     if not duals:
-        return np.stack([np.asarray(x, float) for x in items], axis=axis)
+        return np.stack(items, axis=axis).astype(float, copy=False)
     k = duals[0].size
     items = [_as_dual(x, duals[0]) for x in items]
     shape = np.broadcast_shapes(*(x.shape for x in items))
