@@ -224,16 +224,29 @@ class GridProgram:
             prog.AddBoundingBoxConstraint(v.lower / scale[j], v.upper / scale[j], zeta[j])
         return prog, zeta
 
-    def curvature_scale(self, z: np.ndarray, step: float = 1e-5) -> np.ndarray:
-        """1 / sqrt(|d^2 cost / dz_i^2|) at z, for :meth:`build`: the diagonal of
-        the cost's Hessian by forward differences of the exact gradient (one
-        evaluation per variable). Ones where z cannot be evaluated."""
-        base = self.evaluate(z).cost_gradient
+    def float_cost(self, z: np.ndarray) -> float:
+        """The cost at z in double precision (no derivatives); nan where z
+        cannot be evaluated."""
+        try:
+            lap = self.laps(np.asarray(z, float), ("penalised",))["penalised"]
+        except (UnreachableError, ValueError):
+            return float("nan")
+        return float(lap.energy(self.task.power, self.task.power_smoothing))
+
+    def curvature_scale(self, z: np.ndarray, step: float = 1e-4) -> np.ndarray:
+        """1 / sqrt(|d^2 cost / dz_i^2|) at z, for :meth:`build`.
+
+        Only a preconditioner (the solver's derivatives are exact): the
+        diagonal of the cost's Hessian by central second differences of the
+        double-precision cost, two cheap evaluations per variable. Ones where
+        z cannot be evaluated.
+        """
+        centre = self.float_cost(z)
         diagonal = np.empty(self.nz)
         for i in range(self.nz):
             e = np.zeros(self.nz)
             e[i] = step
-            diagonal[i] = (self.evaluate(z + e).cost_gradient[i] - base[i]) / step
+            diagonal[i] = (self.float_cost(z + e) - 2 * centre + self.float_cost(z - e)) / step ** 2
         if not np.all(np.isfinite(diagonal)):
             return np.ones(self.nz)
         curvature = np.abs(diagonal)
