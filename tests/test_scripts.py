@@ -52,6 +52,7 @@ def test_optimize_writes_consistent_results(optimised):
     for k in (1, 2):   # each start labels the optimiser's cost as such
         (line,) = [x for x in lines if x.startswith(f"start {k}/2")]
         assert "optimiser cost" in line and "penalised friction" in line
+    assert any(x.startswith("refinement") and "optimiser cost" in x for x in lines)
     assert any(x.startswith("dense check") for x in lines)
     assert sorted(p.name for p in out.iterdir()) == sorted(
         [".irb_drake", "result.yaml", "trajectory.csv", "path_3d.png", "joints.png",
@@ -275,3 +276,31 @@ def test_every_help_is_complete(script):
         if name in ("-h",):
             continue
         assert re.search(r"\s{2,}\S", rest), f"{script}: {name} has no help text"
+
+
+def test_simulate_without_html_keeps_an_earlier_recording(optimised, tmp_path):
+    """simulate.py replaces only the files it writes: without --html the
+    animation.html of an earlier run stays byte for byte."""
+    import shutil
+    _, out, task = optimised
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("execution"))
+    (copy / "execution").mkdir()
+    (copy / "execution" / ".irb_drake").write_text("an earlier run's folder\n")
+    (copy / "execution" / "animation.html").write_text("<html>earlier recording</html>")
+    done = run("simulate.py", "--task", task, "--result", copy)
+    assert done.returncode == 0, done.stderr
+    assert (copy / "execution" / "animation.html").read_text() == \
+        "<html>earlier recording</html>"
+    assert (copy / "execution" / "execution.yaml").is_file()
+
+
+def test_a_failed_start_prints_its_reason_not_an_energy():
+    from irb_drake.output.plan_report import progress_line
+    from irb_drake.planning.program import LocalResult
+    from irb_drake.planning.search import Progress, Stage
+    failed = LocalResult(index=0, solver="snopt", status="kIterationLimit", success=False,
+                         iterations=300, evaluations=310, wall_time=1.5, cost=53.2,
+                         z0=np.zeros(8), z=np.zeros(8))
+    line = progress_line(Progress(Stage.START, 1, 2, failed))
+    assert "FAILED: kIterationLimit" in line and " J" not in line and "53.2" not in line
