@@ -38,14 +38,15 @@ class GridPlants:
     Any other grid (screening, dense check, report) is evaluated in float on
     the refinement plant, in blocks of its size.
     """
-    search: GridDynamics
+    search: GridDynamics | None     # None where nothing is optimised (evaluation)
     refine: GridDynamics
     collision: CollisionModel
 
     @staticmethod
-    def for_task(task: Task) -> "GridPlants":
+    def for_task(task: Task, search: bool = True) -> "GridPlants":
+        """The plants of ``task``; without the search grid's when only evaluating."""
         s = task.solver
-        return GridPlants(GridDynamics(task.robot, s.grid_points),
+        return GridPlants(GridDynamics(task.robot, s.grid_points) if search else None,
                           GridDynamics(task.robot, s.refine_grid_points),
                           CollisionModel(task.robot, task.tool_radius))
 
@@ -128,8 +129,7 @@ def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:
         UnreachableError: a path point is out of reach.
         ValueError: the profile stops or reverses.
     """
-    plants = GridPlants(None, GridDynamics(task.robot, task.solver.refine_grid_points),
-                        CollisionModel(task.robot, task.tool_radius))
+    plants = GridPlants.for_task(task, search=False)
     trajectory = dense_trajectory(task, placement, np.asarray(a, float), plants)
     return finish_plan(task, placement, a, check_trajectory(task, trajectory), [], -1, [],
                        trajectory, plants)
