@@ -90,12 +90,11 @@ def main() -> int:
             e = execute(task, settings, motion, args.laps)
             executions.append(e)
             per_lap = ", ".join(f"{x:.3f}" for x in e.energy_per_lap) or "lap not completed"
-            inside = len(e.lap_times) and all(task.t_min <= x <= task.t_max for x in e.lap_times)
             bounds = ("EXCEEDED by " + ", ".join(f"{x:.1f}" for x in e.torque_excess) + " N m"
                       if e.torque_bound_exceeded else "kept")
             print(f"{e.name:16s} {e.planned_energy:10.3f} {per_lap:>15s} "
                   f"{e.energy_per_second:7.3f} {e.mean_lap_time:7.3f} "
-                  f"{'inside' if inside else 'OUTSIDE':>7s} "
+                  f"{'inside' if e.within(task.t_min, task.t_max) else 'OUTSIDE':>7s} "
                   f"{e.rms_tcp_error * 1e3:8.3f} {e.max_tcp_error * 1e3:8.3f} "
                   f"{e.real_time_factor:6.1f}  {bounds}", flush=True)
         html = None

@@ -61,7 +61,7 @@ def test_cost_gradient_equals_finite_differences(program):
 
 @pytest.mark.parametrize("name", [c.name for c in REGISTRY])
 def test_each_constraint_jacobian_equals_finite_differences(program, name):
-    part = program._slices[name]
+    part = program.rows[name]
     for z in _test_points(program):
         J = program.evaluate(z).jacobian[part]
         fd = _fd_jacobian(lambda x: program.evaluate(x).values[part], z)

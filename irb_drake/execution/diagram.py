@@ -124,6 +124,11 @@ class Execution:
     def mean_energy_per_lap(self) -> float:
         return float(np.mean(self.energy_per_lap)) if len(self.energy_per_lap) else float("nan")
 
+    def within(self, t_min: float, t_max: float) -> bool:
+        """Whether laps were completed and each took between t_min and t_max [s]."""
+        return bool(len(self.lap_times)) and bool(np.all((self.lap_times >= t_min)
+                                                        & (self.lap_times <= t_max)))
+
     @property
     def energy_per_second(self) -> float:
         """Mean power over the completed laps [W]: energy per second of motion."""

@@ -66,8 +66,7 @@ def execution_dict(task: Task, settings: ExecutionData, executions: list[Executi
             "lap_end_times_s": [float(x) for x in e.lap_ends],
             "executed_lap_times_s": laps,
             "lap_time_shift_percent": float(100 * (e.mean_lap_time / e.planned_lap_time - 1)),
-            "within_lap_window": bool(laps) and all(task.t_min <= x <= task.t_max
-                                                    for x in laps),
+            "within_lap_window": e.within(task.t_min, task.t_max),
             "rms_tcp_error_mm": e.rms_tcp_error * 1e3,
             "max_tcp_error_mm": e.max_tcp_error * 1e3,
             "max_joint_error_rad": e.max_joint_error,

@@ -118,13 +118,14 @@ def task_record(task: Task) -> dict:
             "reach_m": [float(task.reach_min), float(task.reach_max)],
             "elbow": task.elbow,
         },
+        "collision": {"tool_radius_mm": float(task.tool_radius * 1e3),
+                      "clearance_mm": float(task.clearance * 1e3)},
         "robot": {
             "file": str(Path(task.robot_file).resolve()),
             "name": model.name,
             "joint_range_deg": [[float(a), float(b)] for a, b in
                                 zip(deg(model.q_lower[:n]), deg(model.q_upper[:n]))],
-            "speed_limit_rad_s": [float(x) for x in np.minimum(model.v_max[:n],
-                                                                 model.speed_cap)],
+            "speed_limit_rad_s": [float(x) for x in model.speed_limit],
             "acceleration_bound_rad_s2": [float(x) for x in model.accel_bound],
             "torque_bounds_Nm": [[float(a), float(b)] for a, b in
                                  zip(model.torque_min, model.torque_max)],

@@ -36,6 +36,10 @@ class Bounds:
         """Bounds moved inwards by ``margin`` (infinite sides stay)."""
         return Bounds(self.lower + margin, self.upper - margin)
 
+    def margin(self, g: np.ndarray) -> np.ndarray:
+        """Elementwise distance of float values g inside the bounds (< 0: outside)."""
+        return np.minimum(g - self.lower, self.upper - g)
+
 
 @dataclasses.dataclass(frozen=True)
 class Check:
@@ -98,8 +102,7 @@ class JointSpeed(Constraint):
     name, unit = "joint_speed", "rad/s"
 
     def bounds(self, task, num_points):
-        n = task.robot.num_positioning_joints
-        cap = np.minimum(task.robot.v_max[:n], task.robot.speed_cap)
+        cap = task.robot.speed_limit
         return _per_joint(-cap, cap, num_points)
 
     def values(self, task, lap):
@@ -240,8 +243,7 @@ def check_trajectory(task: Task, lap: Trajectory) -> dict:
     checks = {}
     for c in active_constraints(task):
         b = c.bounds(task, len(lap.theta))
-        g = dual.value(c.values(task, lap))
-        margins = np.minimum(g - b.lower, b.upper - g)
+        margins = b.margin(dual.value(c.values(task, lap)))
         k = int(np.argmin(margins))
         worst = float(margins[k])
         checks[c.name] = Check(worst_margin=worst, max_violation=max(0.0, -worst),

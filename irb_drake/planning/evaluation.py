@@ -15,8 +15,8 @@ import dataclasses
 import numpy as np
 
 from irb_drake.planning.constraints import check_trajectory
-from irb_drake.planning.energy import Trajectory, sample_trajectory
-from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.energy import Trajectory, sample_trajectories, sample_trajectory
+from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import (
     ProfileBasis,
@@ -74,6 +74,10 @@ class Plan:
         return all(c.max_violation <= FEASIBILITY_TOLERANCE for c in self.checks.values())
 
 
+def _joint_path(task: Task, placement: Placement, theta: np.ndarray) -> JointPath:
+    return joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
+
+
 def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
                 dynamics: GridDynamics, friction: str = "exact",
                 collision: CollisionModel | None = None) -> Trajectory:
@@ -84,9 +88,9 @@ def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int
         ValueError: the profile stops or reverses.
     """
     theta = periodic_grid(num_points)
-    path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
     profile = sample(ProfileBasis.on(theta, len(a)), a)
-    return sample_trajectory(dynamics, task.robot.friction, path, profile, friction, collision)
+    return sample_trajectory(dynamics, task.robot.friction, _joint_path(task, placement, theta),
+                             profile, friction, collision)
 
 
 def check_grid_points(task: Task) -> int:
@@ -105,14 +109,18 @@ def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
                 starts: list[LocalResult], best_start: int, refinements: list[LocalResult],
                 trajectory: Trajectory, plants: GridPlants) -> Plan:
     """The true-energy re-evaluation of a plan on the report grid."""
-    n = task.solver.report_grid_points
-    dynamics = plants.refine
-    true = sample_plan(task, placement, a, n, dynamics, "exact")
-    penalised = sample_plan(task, placement, a, n, dynamics, "penalised")
-    # Constant path speed at the plan's own lap time: what the plan saves by
-    # its profile alone.
-    constant = sample_plan(task, placement, constant_speed(float(true.lap_time), task.order),
-                           n, dynamics)
+    # One joint path on the report grid serves the plan (exact and penalised
+    # friction, one dynamics call) and constant path speed at the plan's own
+    # lap time: what the plan saves by its profile alone.
+    theta = periodic_grid(task.solver.report_grid_points)
+    path = _joint_path(task, placement, theta)
+    basis = ProfileBasis.on(theta, len(a))
+    friction = task.robot.friction
+    laps = sample_trajectories(plants.refine, friction, path, sample(basis, a),
+                               ("exact", "penalised"))
+    true, penalised = laps["exact"], laps["penalised"]
+    constant = sample_trajectory(plants.refine, friction, path,
+                                 sample(basis, constant_speed(float(true.lap_time), len(a))))
     return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
                 lap_time=float(true.lap_time), energy=float(true.energy(task.power)),
                 energy_per_joint=true.energy_per_joint(),

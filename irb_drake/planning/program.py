@@ -41,7 +41,7 @@ from pydrake.solvers import (
 from irb_drake.planning.constraints import Bounds, active_constraints
 from irb_drake.planning.energy import Trajectory, sample_trajectories
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.paths import Placement, place
 from irb_drake.planning.profiles import ProfileBasis, periodic_grid, sample
 from irb_drake.planning.task import SolverName, Task
 from irb_drake.robot import dual
@@ -90,17 +90,18 @@ class GridProgram:
         self.collision = collision or CollisionModel(task.robot, task.tool_radius)
         self.num_points = num_points
         self.theta = periodic_grid(num_points)
+        self._shape = task.path.local(self.theta)   # the path-frame jet: fixed per grid
         self.basis = ProfileBasis.on(self.theta, task.order)
         self.free = [v for v in task.placement if v.free]
         self.n_a = task.order
         self.nz = self.n_a + len(self.free)
         self.constraints = active_constraints(task)
         self.bounds = {c.name: c.bounds(task, num_points) for c in self.constraints}
-        self._slices = {}
+        self.rows = {}   # constraint name -> its slice of the stacked vector
         start = 0
         for c in self.constraints:
             size = len(self.bounds[c.name].lower)
-            self._slices[c.name] = slice(start, start + size)
+            self.rows[c.name] = slice(start, start + size)
             start += size
         self.num_constraints = start
         self._cache_key = None
@@ -133,7 +134,7 @@ class GridProgram:
             UnreachableError: a grid point is out of reach.
         """
         a, _ = self.split(z)
-        tcp = self.task.path.tcp(self.theta, self.placement(z))
+        tcp = place(self._shape, self.placement(z))
         path = joint_path(self.task.robot, tcp, self.task.elbow)
         return sample_trajectories(self.dynamics, self.task.robot.friction, path,
                                    sample(self.basis, a), variants, self.collision)
@@ -175,7 +176,7 @@ class GridProgram:
 
     def constraint_values(self, evaluation: Evaluation, name: str) -> np.ndarray:
         """One constraint's part of the stacked values."""
-        return evaluation.values[self._slices[name]]
+        return evaluation.values[self.rows[name]]
 
     def stacked_bounds(self, margins: dict | None = None) -> Bounds:
         """The stacked lower and upper bounds, each tightened by ``margins[name]``."""

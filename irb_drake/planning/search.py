@@ -134,9 +134,8 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     for c in program.constraints:
         if not (c.per_point and c.screened):
             continue
-        b = c.bounds(task, N)
         g = np.reshape(c.values(task, lap), (len(kept), -1))
-        worst = np.maximum(worst, np.max(np.maximum(b.lower - g, g - b.upper), axis=1))
+        worst = np.maximum(worst, -np.min(c.bounds(task, N).margin(g), axis=1))
     # The stacked lap is M laps end to end: each point's dt is of its own lap's grid.
     watts = np.reshape(power(lap.p_joint, task.power), (len(kept), N))
     energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / (a[0] / 2)
@@ -154,9 +153,7 @@ def _check_lap_window(task: Task, dq: np.ndarray) -> None:
     Raises:
         TaskError: even the fastest placement's bound exceeds t_max.
     """
-    model = task.robot
-    n = dq.shape[-1]
-    limit = np.minimum(model.v_max[:n], model.speed_cap)
+    limit = task.robot.speed_limit
     fastest = float(np.min(np.max(np.abs(dq) / limit, axis=-1).mean(axis=-1) * 2 * np.pi))
     if fastest > task.t_max:
         raise TaskError(
@@ -207,14 +204,17 @@ def select_starts(task: Task, screened: Screened, count: int,
     return [screened.placements[i] for i in chosen]
 
 
-def _collision_violation(task: Task, program: GridProgram, lap_time: float
-                         ) -> Callable[[np.ndarray], float]:
-    """A placement's worst collision violation at constant speed on the search grid."""
+def _late_violation(task: Task, program: GridProgram, lap_time: float
+                    ) -> Callable[[np.ndarray], float]:
+    """A placement's worst violation, at constant speed on the search grid, of
+    the limits the screening leaves out (``Constraint.screened`` False)."""
     a = constant_speed(lap_time, task.order)
+    late = [c for c in program.constraints if not c.screened]
 
     def violation(p: np.ndarray) -> float:
         lap = program.laps(np.concatenate([a, p]), ("exact",))["exact"]
-        return float(np.max(task.clearance - lap.clearance, initial=0.0))
+        return max((-float(np.min(program.bounds[c.name].margin(c.values(task, lap))))
+                    for c in late), default=0.0)
     return violation
 
 
@@ -364,7 +364,7 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
     a0 = constant_speed(screened.lap_time, task.order)
     starts = [np.concatenate([a0, p]) for p in select_starts(
         task, screened, task.solver.starts,
-        _collision_violation(task, program, screened.lap_time))]
+        _late_violation(task, program, screened.lap_time))]
     results = local_solves(program, starts, jobs, progress)
     good = [r for r in results if r.success]
     if not good:

@@ -97,7 +97,6 @@ class CollisionModel:
         self._plant_context = plant.GetMyMutableContextFromRoot(self._context)
         self._sg_context = scene_graph.GetMyContextFromRoot(self._context)
         self.max_distance = max_distance
-        self.pairs = PAIRS
         inspector = scene_graph.model_inspector()
         self._owner = {}
         for g in inspector.GetAllGeometryIds(Role.kProximity):
@@ -122,9 +121,10 @@ class CollisionModel:
     def _body(self, geometry):
         return self._plant.GetBodyFromFrameId(self._inspector.GetFrameId(geometry))
 
-    def at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Clearance [m] of every watched pair (P,) and d clearance / dq (P, n)
-        at joints q (n,)."""
+    def at(self, q: np.ndarray, derivatives: bool = True
+           ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Clearance [m] of every watched pair (P,) and, with ``derivatives``,
+        d clearance / dq (P, n) at joints q (n,)."""
         plant, context = self._plant, self._plant_context
         plant.SetPositions(context, q)
         query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
@@ -138,6 +138,8 @@ class CollisionModel:
             if k is None or result.distance >= values[k]:
                 continue
             values[k] = result.distance
+            if not derivatives:
+                continue
             # d(distance)/dq = nhat_BA . (J_A(p_A) - J_B(p_B)), points fixed on their bodies.
             row = np.zeros(n)
             for geometry, point, sign in ((result.id_A, result.p_ACa, 1.0),
@@ -149,7 +151,7 @@ class CollisionModel:
                     world, world)
                 row += sign * result.nhat_BA_W @ J
             jacobian[k] = row
-        return values, jacobian
+        return values, (jacobian if derivatives else None)
 
     def boxes_at(self, q: np.ndarray) -> list[tuple[str, np.ndarray]]:
         """(owner, the 8 corners in the world (8, 3) [m]) of every box at q (for plots)."""
@@ -169,10 +171,10 @@ class CollisionModel:
     def clearances(self, q):
         """Clearances (N, P) [m] of joint rows q (N, n), floats or a Dual
         (the derivatives chained through dq)."""
-        qv = dual.value(q)
-        rows = [self.at(qk) for qk in qv]
+        with_derivatives = isinstance(q, dual.Dual)
+        rows = [self.at(qk, with_derivatives) for qk in dual.value(q)]
         values = np.array([r[0] for r in rows])
-        if not isinstance(q, dual.Dual):
+        if not with_derivatives:
             return values
         jacobians = np.array([r[1] for r in rows])           # (N, P, n)
         return dual.Dual(values, np.einsum("kpj,kjz->kpz", jacobians, q.grad))

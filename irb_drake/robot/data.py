@@ -218,6 +218,11 @@ class RobotModel:
     def num_positioning_joints(self) -> int:
         return len(self.links)
 
+    @property
+    def speed_limit(self) -> np.ndarray:
+        """|q_dot| bound of joints 1-3 [rad/s]: the datasheet's, capped by the planner's."""
+        return np.minimum(self.v_max[:self.num_positioning_joints], self.speed_cap)
+
 
 # -------------------------------------------------------------------- loading
 
