@@ -1,7 +1,8 @@
 """Evaluates a given plan without optimising it.
 
     python scripts/evaluate.py --task NAME|FILE --alpha-deg A --x-c X --z-c Z
-                               --coefficients a0,a1,... [--gamma-deg G] [--y-c Y]
+                               --coefficients a0,a1,... [--beta-deg B] [--gamma-deg G]
+                               [--y-c Y]
 
 Prints the lap time, the energy (true and with the penalised friction), the
 energy per joint, every constraint's worst margin on the dense check grid
@@ -45,6 +46,8 @@ def main() -> int:
                         help="tilt alpha of the path plane [deg]")
     parser.add_argument("--x-c", type=finite, required=True, help="centre x [m]")
     parser.add_argument("--z-c", type=finite, required=True, help="centre z [m]")
+    parser.add_argument("--beta-deg", type=finite,
+                        help="in-plane turn beta of the shape [deg] (default: the task's value)")
     parser.add_argument("--gamma-deg", type=finite,
                         help="second tilt gamma [deg] (default: the task's value)")
     parser.add_argument("--y-c", type=finite, help="centre y [m] (default: the task's value)")
@@ -58,8 +61,10 @@ def main() -> int:
             raise TaskError(f"--coefficients: {len(args.coefficients)} given, but the task's "
                             f"profile_order is {task.order}")
         fixed = {v.name: v.value for v in task.placement}
+        beta = math.radians(args.beta_deg) if args.beta_deg is not None else fixed["beta"]
         gamma = math.radians(args.gamma_deg) if args.gamma_deg is not None else fixed["gamma"]
-        placement = Placement(alpha=math.radians(args.alpha_deg), gamma=gamma, x_c=args.x_c,
+        placement = Placement(alpha=math.radians(args.alpha_deg), beta=beta, gamma=gamma,
+                              x_c=args.x_c,
                               y_c=args.y_c if args.y_c is not None else fixed["y_c"],
                               z_c=args.z_c)
         result = evaluate_plan(task, placement, args.coefficients)

@@ -6,8 +6,10 @@ a joint table (theta, q, q_dot per controller sample).
 
 Reads DIR/result.yaml (default results/<task>); writes OUT/baseline.mod and
 OUT/optimised_joint_table.csv, each atomically (default OUT = the result
-folder). Each MoveC takes half the baseline's lap time (the plan's, unless
-the settings fix it). Exit 0 done; 2 bad input.
+folder). The module has a work object of the optimised placement, and the
+moves of one lap for the task's shape, each with its share of the
+baseline's lap time (the plan's, unless the settings fix it). Exit 0 done;
+2 bad input.
 """
 
 import argparse
@@ -50,9 +52,9 @@ def main() -> int:
         plan = load_plan_record(result_dir)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
-        segment = baseline_lap_time(settings, plan.lap_time) / 2
         module = rapid_module(task.robot, task.path, baseline_placements(plan.placement),
-                              r.speed, r.zone, r.tool, segment, np.radians(r.tool_tilt_deg))
+                              r.speed, r.zone, r.tool, baseline_lap_time(settings, plan.lap_time),
+                              np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3)
         table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
     except (ConfigError, OutputError, UnreachableError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

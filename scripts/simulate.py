@@ -86,6 +86,7 @@ def main() -> int:
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "
               f"torque bounds")
         all_motions = motions(task, settings, plan, args.laps)
+        tolerance = settings.simulation.lap_window_tolerance_s
         for motion in all_motions:
             e = execute(task, settings, motion, args.laps)
             executions.append(e)
@@ -94,7 +95,7 @@ def main() -> int:
                       if e.torque_bound_exceeded else "kept")
             print(f"{e.name:16s} {e.planned_energy:10.3f} {per_lap:>15s} "
                   f"{e.energy_per_second:7.3f} {e.mean_lap_time:7.3f} "
-                  f"{'inside' if e.within(task.t_min, task.t_max) else 'OUTSIDE':>7s} "
+                  f"{'inside' if e.within(task.t_min, task.t_max, tolerance) else 'OUTSIDE':>7s} "
                   f"{e.rms_tcp_error * 1e3:8.3f} {e.max_tcp_error * 1e3:8.3f} "
                   f"{e.real_time_factor:6.1f}  {bounds}", flush=True)
         html = None

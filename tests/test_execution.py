@@ -65,7 +65,8 @@ def test_energy_meter_equals_trapezoid_over_logs(tracked):
 
 def test_theta_estimate_is_exact_on_the_path(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead=0.0)
+    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead=0.0,
+                                 period=0.004)
     point = PathPoint(task.robot, task.path, placement, task.elbow)
     for theta in np.linspace(0.0, 2 * np.pi, 37, endpoint=False):
         q, _, _ = point.at(theta)
@@ -77,7 +78,7 @@ def test_prediction_equals_integrated_profile(task):
     """theta after the delay equals a fine integration of theta_dot = h(theta)."""
     placement = Placement(**REFERENCE_PLACEMENT)
     lead = 0.012096
-    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead)
+    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead, period=0.004)
     for theta0 in (0.0, 1.0, 2.5, 4.0):
         theta, steps = theta0, 10000
         for _ in range(steps):   # explicit Euler with a tiny step, independent of the Taylor form
@@ -176,45 +177,81 @@ def test_mass_scale_changes_the_plant(task):
 def _parse_robtargets(text):
     pattern = re.compile(r"CONST robtarget (\w+):=\[\[([^\]]*)\],\[([^\]]*)\],\[([^\]]*)\]")
     return {m.group(1): (np.array([float(v) for v in m.group(2).split(",")]) * 1e-3,
-                         np.array([float(v) for v in m.group(3).split(",")]))
+                         np.array([float(v) for v in m.group(3).split(",")]),
+                         tuple(int(c) for c in m.group(4).split(",")))
             for m in pattern.finditer(text)}
 
 
-def test_rapid_module_targets_and_moves(task, settings):
+def _parse_wobjs(text):
+    """name -> 4x4 user frame of each wobjdata (object frame the identity)."""
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RotationMatrix
+    out = {}
+    for m in re.finditer(r"PERS wobjdata (\w+):=\[FALSE,TRUE,\"\",\[\[([^\]]*)\],\[([^\]]*)\]\],"
+                         r"\[\[0,0,0\],\[1,0,0,0\]\]\];", text):
+        X = np.eye(4)
+        quat = np.array([float(v) for v in m.group(3).split(",")])
+        X[:3, :3] = RotationMatrix(Quaternion(quat / np.linalg.norm(quat))).matrix()
+        X[:3, 3] = np.array([float(v) for v in m.group(2).split(",")]) * 1e-3
+        out[m.group(1)] = X
+    return out
+
+
+@pytest.mark.parametrize("task_name", ["circle_r15", "rectangle_glue"])
+def test_rapid_module_targets_and_moves(settings, task_name):
+    """Work objects at the placements, targets in their frames, moves of the
+    shape with \\T:= their share of the lap, each target reached by the 6 joints."""
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
 
-    from irb_drake.output.rapid import baseline_tilt, robtargets
-    circle = task.path
-    placements = baseline_placements(Placement(**REFERENCE_PLACEMENT))
+    from irb_drake.output.rapid import baseline_tilt, robtargets, target_thetas
+    from irb_drake.planning.task import load_task
+    task = load_task(task_name)
+    path = task.path
+    placement = (Placement(**REFERENCE_PLACEMENT) if task_name == "circle_r15" else
+                 Placement(alpha=1.04, beta=1.56, x_c=0.665, z_c=0.585))
+    placements = baseline_placements(placement)
     r = settings.rapid
-    tilt = np.radians(r.tool_tilt_deg)
-    text = rapid_module(task.robot, circle, placements, r.speed, r.zone, r.tool, 5.0, tilt)
-    targets = _parse_robtargets(text)
-    conf = {m.group(1): tuple(int(c) for c in m.group(2).split(",")) for m in re.finditer(
-        r"CONST robtarget (\w+):=\[\[[^\]]*\],\[[^\]]*\],\[([^\]]*)\]", text)}
-    for name, placement in placements.items():
-        moves = re.findall(rf"MoveC ({name}_\d+), ({name}_\d+), v100 \\T:=5, z10, tool0;", text)
-        assert moves == [(f"{name}_90", f"{name}_180"), (f"{name}_270", f"{name}_0")]
-        side = baseline_tilt(task.robot, circle, placement, tilt)
-        solved = {t.name: t for t in robtargets(task.robot, circle, placement, name, side)}
+    tilt, tolerance, lap = np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3, 12.0
+    text = rapid_module(task.robot, path, placements, r.speed, r.zone, r.tool, lap, tilt,
+                        tolerance)
+    targets, wobjs = _parse_robtargets(text), _parse_wobjs(text)
+    thetas = target_thetas(path.moves(tolerance))
+    expected_moves = (["MoveC", "MoveC"] if task_name == "circle_r15" else ["MoveL", "MoveC"] * 4)
+    for name, p in placements.items():
+        # The work object is the placement's path frame.
+        X = wobjs[f"wobj_{name}"]
+        assert X[:3, :3] == pytest.approx(p.rotation(), abs=1e-7)
+        assert X[:3, 3] == pytest.approx(p.centre(), abs=1e-6)
+        body = text.split(f"PROC {name}()")[1].split("ENDPROC")[0]
+        moves = re.findall(rf"(MoveL|MoveC) [^;]*\\T:=([0-9.]+), {r.zone}, {r.tool}"
+                           rf"\\WObj:=wobj_{name};", body)
+        assert [m[0] for m in moves] == expected_moves
+        # Constant TCP speed: the move times add up to the lap, each its share of the length.
+        times = np.array([float(m[1]) for m in moves])
+        assert times.sum() == pytest.approx(lap, abs=1e-3)
+        ends = np.array([m.to for m in path.moves(tolerance)])
+        shares = np.diff(np.concatenate([[0.0], ends])) / (2 * np.pi)
+        assert times == pytest.approx(shares * lap, abs=1e-4)
+        side = baseline_tilt(task.robot, path, p, tilt, thetas)
+        solved = robtargets(task.robot, path, p, name, side, thetas)
         previous = None
-        for angle in (0, 90, 180, 270):
-            key = f"{name}_{angle}"
-            p, quat = targets[key]
-            on_path = circle.tcp(np.array([np.radians(angle)]), placement).p[0]
-            assert p == pytest.approx(on_path, abs=1e-6)
-            R = RotationMatrix(Quaternion(quat / np.linalg.norm(quat))).matrix()
-            assert R == pytest.approx(tool_rotation(circle, placement, side), abs=1e-7)
-            # The joints behind each target put the flange there, within the ranges,
-            # away from the wrist singularity, and give the written confdata.
-            q = solved[key].joints
+        for k, (theta, target) in enumerate(zip(thetas, solved)):
+            position, quat, conf = targets[f"{name}_{k}"]
+            # In the work object: the shape's own coordinates.
+            assert position == pytest.approx(path.local(np.array([theta])).p[0], abs=1e-6)
+            R_local = RotationMatrix(Quaternion(quat / np.linalg.norm(quat))).matrix()
+            assert R_local == pytest.approx(tool_rotation(side), abs=1e-7)
+            # The joints behind each target put the flange at wobj * target, within
+            # the ranges, away from the wrist singularity, with the written confdata.
+            q = target.joints
             fk = flange_pose(task.robot, q)
-            assert fk[:3, 3] == pytest.approx(p, abs=1e-6)
-            assert fk[:3, :3] == pytest.approx(R, abs=1e-7)
+            assert fk[:3, 3] == pytest.approx(X[:3, :3] @ position + X[:3, 3], abs=1e-6)
+            assert fk[:3, 3] == pytest.approx(path.tcp(np.array([theta]), p).p[0], abs=1e-6)
+            assert fk[:3, :3] == pytest.approx(X[:3, :3] @ R_local, abs=1e-6)
             assert np.all(q >= task.robot.q_lower) and np.all(q <= task.robot.q_upper)
             assert abs(q[4]) > np.radians(10)
-            assert conf[key] == solved[key].confdata
+            assert conf == target.confdata
             # Axes 4 and 6 are followed, never wrapped: no jump of a half turn or more.
             if previous is not None:
                 assert np.all(np.abs(q[[3, 5]] - previous[[3, 5]]) < np.pi)
@@ -328,10 +365,34 @@ def test_time_keeping_holds_the_lap_time_under_model_error(task, grid_dynamics, 
 def test_planned_theta_inverts_the_profile_time_law(task):
     placement = Placement(**REFERENCE_PLACEMENT)
     reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead=0.0,
-                                 time_keeping=0.5)
+                                 period=0.004, time_keeping=0.5)
     # t(theta) = integral d theta / h by an independent quadrature, then back.
     for theta in (0.3, 2.0, 4.5):
         grid = np.linspace(0.0, theta, 20001)
         h = sample(ProfileBasis.on(grid, len(A_PROFILE)), A_PROFILE).h
         t = np.trapezoid(1.0 / h, grid)
         assert reference.planned_theta(t) == pytest.approx(theta, abs=1e-6)
+
+
+def test_figure_eight_estimate_stays_on_its_branch_through_the_crossing(grid_dynamics,
+                                                                        settings):
+    """A lap of a path that crosses itself: the controller's estimate of theta,
+    each projection near the last sample's, runs through the crossing without
+    jumping to the other branch, and the lap completes on time."""
+    from irb_drake.planning.task import load_task
+    task = load_task("figure_eight")
+    placement = Placement(alpha=0.81, x_c=0.627, z_c=0.49)
+    a = np.array([4 * np.pi / 10.0, 0.0, 0.0, 0.0, 0.0])     # constant speed, 10 s a lap
+    planned = sample_plan(task, placement, a, 801, grid_dynamics)
+    motion = Motion("optimised", placement, planned.energy(PowerModel()), planned.lap_time,
+                    coefficients=a)
+    e = execute(task, settings, motion, laps=1)
+    assert planned.lap_time == pytest.approx(10.0)
+    assert e.lap_times == pytest.approx([10.0], rel=2e-3)
+    # Two passes through the crossing, each continuous: theta rises steadily.
+    steps = np.diff(e.theta)      # (the last sample may repeat the last log time: 0)
+    nominal = 2 * np.pi / 10.0 * settings.simulation.log_period_s
+    assert steps.min() >= 0 and steps.max() < 3 * nominal
+    assert e.max_tcp_error < 2e-3
+    # The planned energy is met by the executed lap.
+    assert e.energy_per_lap[0] == pytest.approx(motion.planned_energy, rel=0.02)

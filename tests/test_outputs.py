@@ -130,7 +130,7 @@ def test_result_records_the_task_as_loaded(tmp_path):
     result = yaml.safe_load((out / "result.yaml").read_text())
     assert result["task_file"] == str(task.resolve())
     loaded = result["task_as_loaded"]
-    assert loaded["path"] == {"kind": "circle", "radius_m": 0.15}
+    assert loaded["path"] == {"kind": "circle", "radius_mm": 150.0}
     assert loaded["lap_time_s"] == {"min_s": 9.0, "max_s": 10.0}
     assert loaded["placement"]["alpha_deg"]["free"] is True
     assert loaded["limits"]["reach_m"] == [0.345, 1.075]

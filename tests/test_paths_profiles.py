@@ -1,56 +1,18 @@
-"""Paths and profiles: the path protocol's derivatives against finite
-differences, length, projection; the joint path; lap time."""
+"""The joint path and the profiles: derivatives against finite differences,
+placement gradients, the circle's geometry, lap time (the path kinds
+themselves: test_paths.py)."""
 
 import numpy as np
 import pytest
 
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import PATH_KINDS, Circle, Placement, make_path
+from irb_drake.planning.paths import Circle, Placement
 from irb_drake.planning.profiles import ProfileBasis, lap_time, periodic_grid, sample
 from irb_drake.robot.dual import Dual
 from irb_drake.robot.kinematics import tcp_position
 
 PLACEMENTS = [Placement(alpha=0.4, x_c=0.8, z_c=0.3),
-              Placement(alpha=1.1, gamma=0.3, x_c=0.7, y_c=-0.1, z_c=0.1)]
-# One instance of every path kind, as a task file would make it.
-PATHS = [make_path(kind, 0.15) for kind in PATH_KINDS]
-
-
-def _angle_between(a: float, b: float) -> float:
-    """|a - b| on the circle of angles [rad]."""
-    return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
-
-
-@pytest.mark.parametrize("path", PATHS, ids=list(PATH_KINDS))
-@pytest.mark.parametrize("placement", PLACEMENTS)
-def test_path_derivatives_equal_finite_differences(path, placement):
-    theta = np.linspace(0.0, 2 * np.pi, 13)
-    h = 1e-5
-    centre, ahead, behind = (path.tcp(theta + d, placement) for d in (0.0, h, -h))
-    for lower, higher in (("p", "dp"), ("dp", "ddp"), ("ddp", "dddp")):
-        fd = (getattr(ahead, lower) - getattr(behind, lower)) / (2 * h)
-        assert getattr(centre, higher) == pytest.approx(fd, abs=1e-8)
-
-
-@pytest.mark.parametrize("path", PATHS, ids=list(PATH_KINDS))
-def test_path_length_equals_fine_polyline(path):
-    points = path.tcp(np.linspace(0.0, 2 * np.pi, 20001), Placement()).p
-    assert path.length() == pytest.approx(np.linalg.norm(np.diff(points, axis=0), axis=1).sum(),
-                                          rel=1e-7)
-
-
-@pytest.mark.parametrize("path", PATHS, ids=list(PATH_KINDS))
-@pytest.mark.parametrize("placement", PLACEMENTS)
-def test_projection_recovers_theta_on_and_near_the_path(path, placement):
-    theta = periodic_grid(24)
-    tcp = path.tcp(theta, placement)
-    normal = placement.rotation()[:, 2]
-    for p, t, dp in zip(tcp.p, theta, tcp.dp):
-        assert _angle_between(path.project(p, placement), t) < 1e-12
-        # 5 mm off the path, across it within the plane and along the normal.
-        across = np.cross(normal, dp / np.linalg.norm(dp))
-        for offset in (0.005 * across, 0.005 * normal):
-            assert _angle_between(path.project(p + offset, placement), t) < 1e-9
+              Placement(alpha=1.1, beta=0.5, gamma=0.3, x_c=0.7, y_c=-0.1, z_c=0.1)]
 
 
 @pytest.mark.parametrize("placement", PLACEMENTS)
@@ -72,7 +34,7 @@ def test_joint_path_placement_gradient_equals_finite_differences(model):
     """Duals through the path and the IK: d(phi, phi', phi'', phi''')/d(placement)."""
     circle = Circle(0.15)
     theta = periodic_grid(17)
-    x = np.array([1.1, 0.3, 0.7, -0.1, 0.1])
+    x = np.array([1.1, 0.5, 0.3, 0.7, -0.1, 0.1])   # alpha, beta, gamma, x_c, y_c, z_c
 
     def path(values):
         return joint_path(model, circle.tcp(theta, Placement.from_array(values)))

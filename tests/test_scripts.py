@@ -99,7 +99,11 @@ def test_evaluate_exit_codes(optimised):
 BAD_TASKS = {
     "unknown key": (set_field(["solver", "speedup"], 2), "solver.speedup"),
     "wrong type": (set_field(["lap_time_s", "max_s"], "ten"), "lap_time_s.max_s"),
-    "radius not positive": (set_field(["path", "radius_m"], 0.0), "path.radius_m"),
+    "radius not positive": (set_field(["path", "radius_mm"], 0.0), "path.radius_mm: must be"),
+    "polygon crossing itself": (set_field(["path"], {
+        "kind": "rounded_polygon", "corner_radius_mm": 10.0,
+        "vertices_mm": [[0, 0], [200, 200], [200, 0], [0, 200]]}),
+        "path.vertices_mm: the polygon crosses itself"),
     "t_min above t_max": (set_field(["lap_time_s", "min_s"], 11.0), "lap_time_s.min_s"),
     "fixed placement out of reach": (
         lambda raw: raw["placement"]["x_c_m"].update(free=False, value=1.45), "placement.x_c_m"),

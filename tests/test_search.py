@@ -104,3 +104,39 @@ def test_start_box_out_of_reach_is_a_task_error(task):
            for v in task.placement]
     with pytest.raises(TaskError, match="no placement .* reaches the whole path"):
         plan(dataclasses.replace(_short(task), placement=tuple(far)), jobs=1)
+
+
+def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):
+    """A 160 x 120 mm rectangle, 25 mm corners, beta free: the whole search on
+    a shape that is not a circle. The plan keeps every limit on the dense grid,
+    beats its start, and its laps run along the rounded rectangle."""
+    import yaml
+
+    from irb_drake.planning.task import TASKS_DIR, load_task
+    raw = yaml.safe_load((TASKS_DIR / "rectangle_glue.yaml").read_text())
+    raw["path"] = {"kind": "rounded_polygon", "corner_radius_mm": 25.0,
+                   "vertices_mm": [[-80.0, -60.0], [80.0, -60.0], [80.0, 60.0], [-80.0, 60.0]]}
+    raw["lap_time_s"] = {"min_s": 8.0, "max_s": 10.0}
+    (tmp_path / "small.yaml").write_text(yaml.safe_dump(raw))
+    small = with_overrides(load_task(str(tmp_path / "small.yaml")), screen_samples=80, starts=2,
+                           grid_points=24, refine_grid_points=40, report_grid_points=801)
+    result = plan(small, jobs=1)
+    assert result.feasible and "beta" in small.free_names
+    # 40 points put about three on each 35 mm corner: the acceleration peaks
+    # between them are too high to back off, so the refinement grid doubled.
+    assert result.refinements[-1].grid_points == 80
+    best = result.starts[result.best_start]
+    program = GridProgram(small, GridPlants.for_task(small).search, small.solver.grid_points)
+    start = evaluate_plan(small, program.placement(best.z0), program.split(best.z0)[0])
+    assert result.energy < start.energy
+    assert small.t_min - 1e-6 <= result.lap_time <= small.t_max + 1e-6
+    # The TCP of the dense lap lies on the rounded rectangle: inside the
+    # 160 x 120 mm box, on its straight edges away from the corners.
+    P0 = result.placement.centre()
+    local = (result.trajectory.tcp - P0) @ result.placement.rotation()
+    assert np.abs(local[:, 2]).max() < 1e-12
+    box = np.max(np.abs(local[:, :2]), axis=0)
+    assert box == pytest.approx([0.08, 0.06], abs=1e-6)
+    on_edge = np.isclose(np.abs(local[:, 0]), 0.08, atol=1e-9) | \
+        np.isclose(np.abs(local[:, 1]), 0.06, atol=1e-9)
+    assert 0.6 < np.mean(on_edge) < 0.9     # straight edges: 460 of 543 mm

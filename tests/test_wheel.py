@@ -25,7 +25,8 @@ def test_wheel_carries_the_data_files(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     for f in sorted((ROOT / "models").iterdir()):
         assert f"irb_drake/models/{f.name}" in names
-    for f in sorted((ROOT / "irb_drake" / "planning" / "tasks").glob("*.yaml")):
+    tasks = ROOT / "irb_drake" / "planning" / "tasks"
+    for f in sorted(tasks.glob("*.yaml")) + sorted(tasks.glob("*.csv")):
         assert f"irb_drake/planning/tasks/{f.name}" in names
     assert "irb_drake/execution/execution.yaml" in names
 

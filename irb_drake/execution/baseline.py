@@ -1,11 +1,14 @@
-"""The ABB baseline (SPEC 4.2): a model of the controller's own MoveC circle.
+"""The ABB baseline (SPEC 4.2): a model of the controller's own motion.
 
-ABB's planner is closed; the model moves the TCP along the path at the
-constant path speed 2 pi / T (T = 10 s for two MoveC with \\T:=5), optionally
-with smooth ramps from and to rest around the laps, and drives the same
+ABB's planner is closed. A RAPID programmer writes the task's shape as
+MoveC (a circle, a polygon's corners) and MoveL (a polygon's edges, the
+points of a spline or contour), each move with its share of the lap time
+(output/rapid.py): constant TCP speed. As theta is normalised arc length
+for every path kind, that is the constant path speed 2 pi / T, optionally
+with smooth ramps from and to rest around the laps, driving the same
 controller and plant as the optimised motion. Two baselines per task: in the
-optimised plane and position, and in the horizontal plane (alpha = gamma = 0)
-around the same centre.
+optimised plane and position, and in the horizontal plane (alpha = gamma = 0,
+the in-plane turn beta kept) around the same centre.
 """
 
 from __future__ import annotations
@@ -84,6 +87,6 @@ class BaselineSource(LeafSystem):
 
 def baseline_placements(placement: Placement) -> dict:
     """The two baselines' placements: the optimised plane, and horizontal
-    (alpha = gamma = 0) around the same centre."""
+    (alpha = gamma = 0, beta kept) around the same centre."""
     return {"abb_same_plane": placement,
             "abb_horizontal": dataclasses.replace(placement, alpha=0.0, gamma=0.0)}

@@ -76,7 +76,9 @@ class ProfileReference(LeafSystem):
     """
 
     def __init__(self, model: RobotModel, path, placement: Placement, a: np.ndarray,
-                 lead: float, time_keeping: float = 0.0, table_points: int = 4096):
+                 lead: float, period: float, time_keeping: float = 0.0,
+                 table_points: int = 4096):
+        """``period`` [s]: how often the estimate is stored, the controller's sample."""
         super().__init__()
         self._model = model
         self._path = path
@@ -94,15 +96,45 @@ class ProfileReference(LeafSystem):
         n = model.num_positioning_joints
         self._n = n
         self.DeclareVectorInputPort("state", 2 * n)
+        # The last sample's estimate: each projection looks near it, so that the
+        # estimate stays on its branch where a path crosses itself.
+        self._last = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._store_estimate)
+        # One projection per state, cached by Drake: the reference, the stored
+        # estimate and the lap counter all read this port.
+        self._estimate_port = self.DeclareVectorOutputPort(
+            "theta_estimate", 1, self._calc_estimate)
         self.DeclareVectorOutputPort("reference", REFERENCE_SIZE, self._calc_reference)
 
     def profile_at(self, theta: float):
         """h, h', h'' at theta."""
         return profile_at(self._a, theta)
 
-    def estimate(self, q: np.ndarray) -> float:
-        """theta of the path point closest to the TCP at joints q."""
-        return self._path.project(tcp_position(self._model, q), self._placement)
+    def estimate(self, q: np.ndarray, near: float | None = None) -> float:
+        """theta of the path point closest to the TCP at joints q (within the
+        path's NEAR_WINDOW of ``near`` when given)."""
+        return self._path.project(tcp_position(self._model, q), self._placement, near)
+
+    def start(self, context, q: np.ndarray) -> float:
+        """Sets the stored estimate for the arm at joints q (the start of a
+        motion: the nearest point of the whole path); returns it."""
+        theta = self.estimate(q)
+        context.SetDiscreteState(self._last, [theta])
+        return theta
+
+    def _near(self, context) -> float:
+        return float(context.get_discrete_state(self._last).get_value()[0])
+
+    def _calc_estimate(self, context, output: BasicVector) -> None:
+        q = self.get_input_port(0).Eval(context)[:self._n]
+        output.SetAtIndex(0, self.estimate(q, self._near(context)))
+
+    def theta_estimate(self, context) -> float:
+        """The cached estimate of theta [rad] for the state in ``context``."""
+        return float(self._estimate_port.Eval(context)[0])
+
+    def _store_estimate(self, context, discrete_state) -> None:
+        discrete_state.set_value(self._last, [self.theta_estimate(context)])
 
     def planned_theta(self, t: float) -> float:
         """theta [rad] in [0, 2 pi) of the plan's time law at time t [s]."""
@@ -121,8 +153,7 @@ class ProfileReference(LeafSystem):
         return np.array([ahead, h, h1 * h])
 
     def _calc_reference(self, context, output: BasicVector) -> None:
-        q = self.get_input_port(0).Eval(context)[:self._n]
-        output.SetFromVector(self.predict(self.estimate(q), context.get_time()))
+        output.SetFromVector(self.predict(self.theta_estimate(context), context.get_time()))
 
 
 class PathController(LeafSystem):

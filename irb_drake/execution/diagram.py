@@ -124,10 +124,12 @@ class Execution:
     def mean_energy_per_lap(self) -> float:
         return float(np.mean(self.energy_per_lap)) if len(self.energy_per_lap) else float("nan")
 
-    def within(self, t_min: float, t_max: float) -> bool:
-        """Whether laps were completed and each took between t_min and t_max [s]."""
-        return bool(len(self.lap_times)) and bool(np.all((self.lap_times >= t_min)
-                                                        & (self.lap_times <= t_max)))
+    def within(self, t_min: float, t_max: float, tolerance: float) -> bool:
+        """Whether laps were completed and each took between t_min and t_max
+        [s], give or take ``tolerance`` [s]."""
+        laps = self.lap_times
+        return bool(len(laps)) and bool(np.all((laps >= t_min - tolerance)
+                                               & (laps <= t_max + tolerance)))
 
     @property
     def energy_per_second(self) -> float:
@@ -188,7 +190,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     if motion.coefficients is not None:
         reference = builder.AddSystem(ProfileReference(
             model, path, motion.placement, motion.coefficients, settings.delay,
-            settings.controller.time_keeping_gain))
+            settings.controller.period_s, settings.controller.time_keeping_gain))
         builder.Connect(plant.get_state_output_port(), reference.get_input_port(0))
         duration = laps * motion.planned_lap_time * LAP_TIME_LIMIT
     else:
@@ -202,7 +204,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     state = plant.get_state_output_port()
     torque = controller.get_output_port(0)
     builder.Connect(state, controller.get_input_port(0))
-    builder.Connect(reference.get_output_port(0), controller.get_input_port(1))
+    builder.Connect(reference.GetOutputPort("reference"), controller.GetInputPort("reference"))
     builder.Connect(state, friction.get_input_port(0))
     builder.Connect(torque, adder.get_input_port(0))
     builder.Connect(friction.get_output_port(0), adder.get_input_port(1))
@@ -221,15 +223,18 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     _scale_masses(robot, plant_context, settings.plant.mass_scale)
     x0 = _initial_state(motion, point, reference)
     plant.SetPositionsAndVelocities(plant_context, x0)
-    start_reference = (reference.predict(reference.estimate(x0[:n]))
-                       if motion.coefficients is not None else motion.law(settings.delay))
+    if motion.coefficients is not None:
+        theta0 = reference.start(reference.GetMyMutableContextFromRoot(root), x0[:n])
+        start_reference = reference.predict(theta0)
+    else:
+        start_reference = motion.law(settings.delay)
     controller.fill(controller.GetMyMutableContextFromRoot(root),
                     controller.command(x0, start_reference))
     integrator = simulator.get_mutable_integrator()
     integrator.set_target_accuracy(settings.simulation.accuracy)
     integrator.set_maximum_step_size(settings.simulation.max_step_s)
     if motion.coefficients is not None:
-        simulator.set_monitor(_LapCounter(plant, reference.estimate, laps))
+        simulator.set_monitor(_LapCounter(reference, laps))
     start = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - start
@@ -240,16 +245,14 @@ class _LapCounter:
     """Simulator monitor: ends the simulation once theta, estimated from the
     measured TCP and unwrapped, has covered ``laps`` laps."""
 
-    def __init__(self, plant, estimate, laps: int):
-        self._plant = plant
-        self._estimate = estimate
+    def __init__(self, reference: ProfileReference, laps: int):
+        self._reference = reference
         self._target = 2 * np.pi * laps
         self._last = None
         self._covered = 0.0
 
     def __call__(self, root) -> EventStatus:
-        q = self._plant.GetPositions(self._plant.GetMyContextFromRoot(root))
-        theta = self._estimate(q)
+        theta = self._reference.theta_estimate(self._reference.GetMyContextFromRoot(root))
         if self._last is not None:
             step = theta - self._last
             self._covered += step - 2 * np.pi * np.round(step / (2 * np.pi))
@@ -270,6 +273,14 @@ def _initial_state(motion: Motion, point: PathPoint, reference) -> np.ndarray:
     return np.concatenate([q, dq * theta_dot])
 
 
+def _projections(path, placement, tcp: np.ndarray) -> list[float]:
+    """theta of each logged TCP point, each projection near the previous one."""
+    theta = [path.project(tcp[0], placement)]
+    for p in tcp[1:]:
+        theta.append(path.project(p, placement, theta[-1]))
+    return theta
+
+
 def _measure(task: Task, motion: Motion, laps: int,
              point: PathPoint, logs: dict, root, wall: float, duration: float) -> Execution:
     state = logs["state"].FindLog(root)
@@ -284,7 +295,7 @@ def _measure(task: Task, motion: Motion, laps: int,
     q, v = x[:, :n], x[:, n:]
     model, path = task.robot, point.path
     tcp = tcp_position(model, q)
-    theta = np.unwrap([path.project(p, motion.placement) for p in tcp])
+    theta = np.unwrap(_projections(path, motion.placement, tcp))
     theta -= 2 * np.pi * np.round(theta[0] / (2 * np.pi))
     on_path = path.tcp(np.mod(theta, 2 * np.pi), motion.placement)
     tcp_error = np.linalg.norm(tcp - on_path.p, axis=1)

@@ -44,15 +44,22 @@ simulation:
   accuracy: 1.0e-4            # error-controlled integrator (Drake's RK3)
   max_step_s: 0.004032
   log_period_s: 0.004032
+  # An executed lap counts as inside the task's lap window within this much:
+  # a dozen controller samples. A plan at the window's edge executes within
+  # about 0.1 % of its lap time (the arm's lag under time keeping).
+  lap_window_tolerance_s: 0.05
 rapid:
   speed: v100
   zone: z10
-  tool: tool0                 # each MoveC gets \T:= half the baseline's lap time
+  tool: tool0                 # each move gets \T:= its share of the baseline's lap time
   # The tool's z axis is the plane's normal tilted by this much, toward the side
   # that keeps the wrist away from q5 = 0 (output/rapid.py). Measured on the
   # circle_r15 plan: untilted, q5 is 9-16 deg in the optimised plane and axis 4
   # turns a full circle per lap; tilted 30 deg, q5 stays near 40 deg.
   tool_tilt_deg: 30.0
+  # MoveL chords of a spline or contour, and a polygon corner's MoveC, stay
+  # this close to the path (a glue bead's tolerance is about 0.5-1 mm).
+  chord_tolerance_mm: 0.5
 economics:
   # SPEC 4.3: a robot using 300 kWh a day at 0.305 NOK/kWh costs 33 397.50 NOK a
   # year and emits about 77 t CO2 (US EPA calculator): the horizontal baseline.

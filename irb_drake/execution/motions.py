@@ -21,7 +21,7 @@ from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import constant_speed
-from irb_drake.planning.task import Task
+from irb_drake.planning.task import Task, placement_from_record
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -50,11 +50,8 @@ def load_plan_record(result_dir: Path) -> PlanRecord:
         raise ConfigError(f"{path}: file not found (run scripts/optimize.py first)")
     try:
         raw = yaml.safe_load(path.read_text())
-        p = raw["placement"]
         return PlanRecord(
-            placement=Placement(alpha=np.radians(p["alpha_deg"]), gamma=np.radians(p["gamma_deg"]),
-                                x_c=float(p["x_c_m"]), y_c=float(p["y_c_m"]),
-                                z_c=float(p["z_c_m"])),
+            placement=placement_from_record(raw["placement"]),
             coefficients=np.array(raw["coefficients"], float),
             lap_time=float(raw["lap_time_s"]))
     except (KeyError, TypeError, ValueError, yaml.YAMLError) as e:

@@ -52,6 +52,7 @@ class SimulationData:
     accuracy: float = 0.0
     max_step_s: float = 0.0
     log_period_s: float = 0.0
+    lap_window_tolerance_s: float = 0.0
 
 
 @dataclasses.dataclass
@@ -60,6 +61,7 @@ class RapidData:
     zone: str = ""
     tool: str = ""
     tool_tilt_deg: float = 0.0
+    chord_tolerance_mm: float = 0.0
 
 
 @dataclasses.dataclass
@@ -126,8 +128,10 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
     check.positive("simulation.accuracy", s.accuracy)
     check.positive("simulation.max_step_s", s.max_step_s)
     check.positive("simulation.log_period_s", s.log_period_s)
+    check.non_negative("simulation.lap_window_tolerance_s", s.lap_window_tolerance_s)
     r = data.rapid
     check.within("rapid.tool_tilt_deg", r.tool_tilt_deg, 0.0, 60.0)
+    check.positive("rapid.chord_tolerance_mm", r.chord_tolerance_mm)
     for name in ("speed", "zone", "tool"):
         if not getattr(r, name).isidentifier():
             check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")

@@ -24,7 +24,7 @@ from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
 from irb_drake.planning.program import LocalResult  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
-from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.planning.task import Task, file_value, placement_record  # noqa: E402
 from irb_drake.robot.collision import CollisionModel  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
@@ -50,9 +50,7 @@ def result_dict(plan: Plan) -> dict:
         "task_file": str(Path(task.source).resolve()),
         "task_as_loaded": task_record(task),
         "power_model": {"name": task.power.name, "efficiency": float(task.power.efficiency)},
-        "placement": {"alpha_deg": float(np.degrees(p.alpha)),
-                      "gamma_deg": float(np.degrees(p.gamma)),
-                      "x_c_m": float(p.x_c), "y_c_m": float(p.y_c), "z_c_m": float(p.z_c)},
+        "placement": placement_record(p),
         "free_placement": list(task.free_names),
         "coefficients": [float(a) for a in plan.coefficients],
         "lap_time_s": float(plan.lap_time),
@@ -60,13 +58,16 @@ def result_dict(plan: Plan) -> dict:
         "energy_per_joint_J": [float(e) for e in plan.energy_per_joint],
         "energy_penalised_J": float(plan.energy_penalised),
         "energy_constant_speed_J": float(plan.energy_constant_speed),
+        "constant_speed_violates": list(plan.constant_speed_violates),
         "feasible": bool(plan.feasible),
         "max_violation": {n: {"value": float(c.max_violation), "unit": UNITS[n]}
                           for n, c in plan.checks.items()},
         "worst_margin": {n: {"value": float(c.worst_margin), "unit": UNITS[n],
                              **({"where": c.detail} if c.detail else {})}
                          for n, c in plan.checks.items()},
-        "grids": {"search": s.grid_points, "refinement": s.refine_grid_points,
+        "grids": {"search": s.grid_points,
+                  "refinement": (plan.refinements[-1].grid_points if plan.refinements
+                                 else s.refine_grid_points),
                   "check": check_grid_points(task), "report": s.report_grid_points},
         "solver": {
             "name": s.name, "seed": s.seed,
@@ -100,9 +101,8 @@ def task_record(task: Task) -> dict:
     deg = np.degrees
 
     def variable(v):
-        scale = deg if v.name in ("alpha", "gamma") else (lambda x: x)
-        return {"free": bool(v.free), "value": float(scale(v.value)),
-                "lower": float(scale(v.lower)), "upper": float(scale(v.upper))}
+        return {"free": bool(v.free), "value": file_value(v, v.value),
+                "lower": file_value(v, v.lower), "upper": file_value(v, v.upper)}
 
     return {
         "path": task.path.record(),
@@ -304,8 +304,9 @@ def summary(plan: Plan) -> str:
     worst = max(plan.checks.items(), key=lambda kv: kv[1].max_violation)
     lines = [
         f"task               {plan.task.name}  ({plan.task.power.name})",
-        f"placement          alpha {np.degrees(p.alpha):7.3f} deg  gamma "
-        f"{np.degrees(p.gamma):7.3f} deg  centre ({p.x_c:.4f}, {p.y_c:.4f}, {p.z_c:.4f}) m",
+        f"placement          alpha {np.degrees(p.alpha):7.3f} deg  beta "
+        f"{np.degrees(p.beta):7.3f} deg  gamma {np.degrees(p.gamma):7.3f} deg  centre "
+        f"({p.x_c:.4f}, {p.y_c:.4f}, {p.z_c:.4f}) m",
         "coefficients       " + ", ".join(f"{a:.5f}" for a in plan.coefficients),
         f"lap time           {plan.lap_time:.4f} s",
         f"energy (true)      {plan.energy:.3f} J per lap   per joint "
@@ -313,7 +314,9 @@ def summary(plan: Plan) -> str:
         f"energy (penalised) {plan.energy_penalised:.3f} J",
         f"constant speed     {plan.energy_constant_speed:.3f} J at the same placement and "
         f"lap time "
-        f"({100 * (1 - plan.energy / plan.energy_constant_speed):.2f} % saved)",
+        f"({100 * (1 - plan.energy / plan.energy_constant_speed):.2f} % saved; "
+        + (f"it breaks {', '.join(plan.constant_speed_violates)})"
+           if plan.constant_speed_violates else "it is feasible too)"),
         f"dense-grid check   {'feasible' if plan.feasible else 'INFEASIBLE'}; largest "
         f"violation {worst[1].max_violation:.2e} {UNITS[worst[0]]} ({worst[0]}"
         f"{': ' + worst[1].detail if worst[1].detail else ''})",

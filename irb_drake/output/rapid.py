@@ -1,13 +1,24 @@
-"""RAPID export (SPEC 4.2): the baseline circle as the thesis programmed it,
-and the optimised trajectory as a joint table an external controller replays.
+"""RAPID export (SPEC 4.2): the baseline as a RAPID programmer writes it for
+the task's shape, and the optimised trajectory as a joint table an external
+controller replays.
 
-The module has, per baseline plane, four robtargets at theta = 0, 90, 180,
-270 deg and two MoveC (through 90 to 180, through 270 to 0), ``v100``,
-``\\T:=`` half the lap, ``z10``, ``tool0``.
+Every plan gets a ``wobjdata`` work object per baseline placement:
+``wobj_abb_same_plane`` is the optimised placement (its user frame the path
+frame: origin the centre, axes R_x(gamma) R_y(-alpha) R_z(beta)), and
+``wobj_abb_horizontal`` the horizontal one around the same centre. The
+robtargets are written in the work object's frame, so their positions are
+the shape's own coordinates: a user's existing MoveL/MoveC program for the
+part runs in the optimised plane by naming ``\\WObj:=wobj_abb_same_plane``.
 
-CHOICE (the method names no orientation): the tool is held constant along
-the circle, its z axis into the workpiece along the plane's normal, tilted by
-``tool_tilt`` about the plane's y axis, toward whichever side keeps the
+The moves of one lap are the path's own (Path.moves): two MoveC for a circle;
+MoveL along each edge and a MoveC per corner for a rounded polygon; MoveL
+through points within ``chord_tolerance_mm`` for a spline or a contour. Each
+move gets ``\\T:=`` its share of the lap time, the share of the path length
+it covers: constant TCP speed at the baseline's lap time.
+
+CHOICE (the method names no orientation): the tool is held constant in the
+work object, its z axis into the workpiece along the plane's normal, tilted
+by ``tool_tilt`` about the plane's y axis, toward whichever side keeps the
 wrist further from its q5 = 0 singularity (with the flange normal to a plane
 that faces the robot, the forearm points almost along the tool and q5 stays
 near 0, where axis 4 spins). Every target is checked by the 6-joint IK
@@ -20,7 +31,9 @@ near 0, where axis 4 spins). Every target is checked by the 6-joint IK
 
 Axes 4 and 6 are followed continuously from target to target (the wrist
 branch and the turn of each chosen closest to the previous target within
-the joint ranges), never wrapped into (-180, 180].
+the joint ranges), never wrapped into (-180, 180]. The confdata is each
+placement's own, so the two procedures have their own targets (the same
+positions).
 """
 
 from __future__ import annotations
@@ -31,11 +44,11 @@ import itertools
 import numpy as np
 from pydrake.math import RotationMatrix
 
-from irb_drake.planning.paths import Circle, Placement
+from irb_drake.planning.paths import Move, MoveKind, Path, Placement
+from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import ELBOW_UP, arm_ik, dh_frames
 
-TARGET_ANGLES_DEG = (0, 90, 180, 270)
 _EXTAX = "[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]"
 
 
@@ -50,11 +63,16 @@ class RobTarget:
     singular: bool
 
 
-def tool_rotation(circle: Circle, placement: Placement, tilt: float = 0.0) -> np.ndarray:
-    """Constant tool orientation: z into the plane (tilted by ``tilt`` [rad]
-    about the plane's y axis), x along theta = 0."""
-    R = placement.rotation() @ RotationMatrix.MakeYRotation(tilt).matrix()
+def tool_rotation(tilt: float = 0.0) -> np.ndarray:
+    """The constant tool orientation in the work object (path) frame: z into
+    the plane, tilted by ``tilt`` [rad] about the plane's y axis; x along x."""
+    R = RotationMatrix.MakeYRotation(tilt).matrix()
     return np.column_stack([R[:, 0], -R[:, 1], -R[:, 2]])
+
+
+def _quaternion(R: np.ndarray) -> np.ndarray:
+    q = RotationMatrix(R).ToQuaternion()
+    return np.array([q.w(), q.x(), q.y(), q.z()])
 
 
 def confdata(model: RobotModel, q: np.ndarray) -> tuple:
@@ -85,46 +103,66 @@ def _wrist_options(model: RobotModel, X: np.ndarray):
                 yield q, solution.singular
 
 
-def robtargets(model: RobotModel, circle: Circle, placement: Placement, prefix: str,
-               tilt: float) -> list[RobTarget]:
-    """The four robtargets of one baseline circle, the wrist followed
-    continuously from the first (which takes the solution nearest q4 = q6 = 0).
+def target_thetas(moves: list[Move]) -> list[float]:
+    """theta [rad] of every target of one lap of ``moves``: the start, then each
+    move's via (circular moves) and end; the last end (2 pi) is the start again."""
+    thetas = [0.0]
+    for move in moves:
+        if move.via is not None:
+            thetas.append(move.via)
+        thetas.append(move.to)
+    return thetas[:-1]
+
+
+def robtargets(model: RobotModel, path: Path, placement: Placement, prefix: str,
+               tilt: float, thetas: list[float]) -> list[RobTarget]:
+    """The robtargets at ``thetas`` in the work object of ``placement``, the
+    wrist followed continuously from the first (which takes the solution
+    nearest q4 = q6 = 0).
 
     Raises:
         UnreachableError: a target the 6-joint arm cannot reach.
         ValueError: a target with no solution within the joint ranges.
     """
-    R = tool_rotation(circle, placement, tilt)
-    quaternion = RotationMatrix(R).ToQuaternion()
+    local = tool_rotation(tilt)
+    R = dual.value(placement.rotation()) @ local
+    quaternion = _quaternion(local)
+    shape = path.local(np.asarray(thetas, float)).p
+    world = path.tcp(np.asarray(thetas, float), placement).p
     previous = np.zeros(6)
     targets = []
-    for angle in TARGET_ANGLES_DEG:
-        p = circle.tcp(np.array([np.radians(angle)]), placement).p[0]
+    for k, (s, p) in enumerate(zip(shape, world)):
         X = np.eye(4)
         X[:3, :3], X[:3, 3] = R, p
         options = list(_wrist_options(model, X))
         if not options:
-            raise ValueError(f"{prefix}_{angle}: no wrist solution within the joint ranges")
+            raise ValueError(f"{prefix}_{k}: no wrist solution within the joint ranges")
         q, singular = min(options, key=lambda o: float(np.abs(o[0] - previous).max()))
         previous = q
-        targets.append(RobTarget(
-            name=f"{prefix}_{angle}", position_mm=p * 1e3,
-            quaternion=np.array([quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z()]),
-            confdata=confdata(model, q), joints=q, singular=singular))
+        targets.append(RobTarget(name=f"{prefix}_{k}", position_mm=s * 1e3,
+                                 quaternion=quaternion, confdata=confdata(model, q), joints=q,
+                                 singular=singular))
     return targets
 
 
-def baseline_tilt(model: RobotModel, circle: Circle, placement: Placement,
-                  tilt: float) -> float:
+def baseline_tilt(model: RobotModel, path: Path, placement: Placement, tilt: float,
+                  thetas: list[float]) -> float:
     """+tilt or -tilt [rad]: the side that keeps the smallest |q5| over the
     targets largest (a side with a target out of the joint ranges loses)."""
     def wrist_margin(t):
         try:
-            targets = robtargets(model, circle, placement, "check", t)
+            targets = robtargets(model, path, placement, "check", t, thetas)
         except ValueError:   # a target out of the joint ranges on this side
             return -np.inf
         return min(abs(target.joints[4]) for target in targets)
     return max((tilt, -tilt), key=wrist_margin)
+
+
+def _wobj_line(name: str, placement: Placement) -> str:
+    origin = ",".join(f"{x:.3f}" for x in dual.value(placement.centre()) * 1e3)
+    quat = ",".join(f"{x:.8f}" for x in _quaternion(dual.value(placement.rotation())))
+    return (f"    PERS wobjdata {name}:=[FALSE,TRUE,\"\",[[{origin}],[{quat}]],"
+            f"[[0,0,0],[1,0,0,0]]];")
 
 
 def _robtarget_line(t: RobTarget) -> str:
@@ -134,30 +172,48 @@ def _robtarget_line(t: RobTarget) -> str:
     return f"    CONST robtarget {t.name}:=[[{pos}],[{quat}],[{conf}],{_EXTAX}];"
 
 
-def rapid_module(model: RobotModel, circle: Circle, placements: dict, speed: str, zone: str,
-                 tool: str, segment_time: float, tool_tilt: float,
+def rapid_module(model: RobotModel, path: Path, placements: dict, speed: str, zone: str,
+                 tool: str, lap_time: float, tool_tilt: float, tolerance: float,
                  module_name: str = "IrbDrakeBaseline") -> str:
-    """The RAPID module text: one procedure per baseline placement
-    (``tool_tilt`` [rad] as in :func:`tool_rotation`, its side chosen per plane)."""
+    """The RAPID module text: a work object and one procedure per baseline
+    placement, ``lap_time`` [s] a lap, ``tool_tilt`` [rad] as in
+    :func:`tool_rotation` (its side chosen per placement), MoveL chords within
+    ``tolerance`` [m] of the path."""
+    moves = path.moves(tolerance)
+    thetas = target_thetas(moves)
+    index = {theta: k for k, theta in enumerate(thetas)}
+    index[2 * np.pi] = 0        # the lap ends where it started
+    kind = path.record()["kind"]
     lines = [f"MODULE {module_name}",
-             "    ! Generated by irb_drake scripts/export_rapid.py: the ABB baseline circles,",
-             f"    ! radius {circle.radius * 1e3:.1f} mm, two MoveC per lap, "
-             f"{2 * segment_time:g} s a lap; tool tilted {np.degrees(tool_tilt):g} deg from "
-             f"the plane's normal."]
+             "    ! Generated by irb_drake scripts/export_rapid.py: the ABB baseline of a "
+             f"{kind} path,",
+             f"    ! {path.length() * 1e3:.1f} mm a lap in {lap_time:g} s "
+             f"({path.length() * 1e3 / lap_time:.2f} mm/s), {len(moves)} moves; tool tilted "
+             f"{np.degrees(tool_tilt):g} deg from the plane's normal.",
+             "    ! wobj_abb_same_plane is the optimised placement: a program of the part "
+             "runs there with \\WObj:=wobj_abb_same_plane."]
     procs = []
     for name, placement in placements.items():
-        tilt = baseline_tilt(model, circle, placement, tool_tilt)
-        t0, t90, t180, t270 = robtargets(model, circle, placement, name, tilt)
-        for t in (t0, t90, t180, t270):
+        wobj = f"wobj_{name}"
+        lines.append(_wobj_line(wobj, placement))
+        tilt = baseline_tilt(model, path, placement, tool_tilt, thetas)
+        targets = robtargets(model, path, placement, name, tilt, thetas)
+        for t in targets:
             lines.append(_robtarget_line(t))
             if t.singular:
                 lines.append(f"    ! {t.name}: wrist singular (q5 = 0)")
         procs += [f"    PROC {name}()",
-                  f"        MoveJ {t0.name}, {speed}, fine, {tool};",
-                  f"        MoveC {t90.name}, {t180.name}, {speed} \\T:={segment_time:g}, "
-                  f"{zone}, {tool};",
-                  f"        MoveC {t270.name}, {t0.name}, {speed} \\T:={segment_time:g}, "
-                  f"{zone}, {tool};",
-                  "    ENDPROC"]
+                  f"        MoveJ {targets[0].name}, {speed}, fine, {tool}\\WObj:={wobj};"]
+        start = 0.0
+        for move in moves:
+            time = f"{speed} \\T:={(move.to - start) / (2 * np.pi) * lap_time:.4f}"
+            to = targets[index[move.to]].name
+            if move.kind is MoveKind.CIRCULAR:
+                via = targets[index[move.via]].name
+                procs.append(f"        MoveC {via}, {to}, {time}, {zone}, {tool}\\WObj:={wobj};")
+            else:
+                procs.append(f"        MoveL {to}, {time}, {zone}, {tool}\\WObj:={wobj};")
+            start = move.to
+        procs.append("    ENDPROC")
     lines += procs + ["ENDMODULE", ""]
     return "\n".join(lines)

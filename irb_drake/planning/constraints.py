@@ -238,6 +238,14 @@ def active_constraints(task: Task) -> list[Constraint]:
     return [c for c in REGISTRY if c.applies(task)]
 
 
+def bound_width(task: Task, name: str, num_points: int) -> float:
+    """The narrowest range upper - lower of constraint ``name`` on a grid of
+    ``num_points`` (inf for a one-sided limit)."""
+    c = next(c for c in REGISTRY if c.name == name)
+    b = c.bounds(task, num_points)
+    return float(np.min(np.asarray(b.upper) - np.asarray(b.lower)))
+
+
 def check_trajectory(task: Task, lap: Trajectory) -> dict:
     """name -> :class:`Check` of every active constraint on the float lap ``lap``."""
     checks = {}

@@ -62,6 +62,7 @@ class Plan:
     energy_per_joint: np.ndarray    # integral |tau_j q_dot_j| dt [J]
     energy_penalised: float         # penalised friction, exact |.| [J]
     energy_constant_speed: float    # h = 2 pi / T at the plan's lap time and placement [J]
+    constant_speed_violates: tuple  # names of the limits that constant speed breaks
     checks: dict                    # constraint -> Check on the dense grid
     starts: list                    # LocalResult per start
     best_start: int
@@ -119,13 +120,21 @@ def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
     laps = sample_trajectories(plants.refine, friction, path, sample(basis, a),
                                ("exact", "penalised"))
     true, penalised = laps["exact"], laps["penalised"]
-    constant = sample_trajectory(plants.refine, friction, path,
-                                 sample(basis, constant_speed(float(true.lap_time), len(a))))
+    steady = constant_speed(float(true.lap_time), len(a))
+    constant = sample_trajectory(plants.refine, friction, path, sample(basis, steady))
+    # Whether that constant-speed lap is itself feasible: its dense check, with
+    # the plan's clearances (the same joint path on the same grid).
+    constant_dense = dataclasses.replace(
+        sample_plan(task, placement, steady, len(trajectory.theta), plants.refine),
+        clearance=trajectory.clearance)
+    violates = tuple(name for name, c in check_trajectory(task, constant_dense).items()
+                     if c.max_violation > FEASIBILITY_TOLERANCE)
     return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
                 lap_time=float(true.lap_time), energy=float(true.energy(task.power)),
                 energy_per_joint=true.energy_per_joint(),
                 energy_penalised=float(penalised.energy(task.power)),
                 energy_constant_speed=float(constant.energy(task.power)),
+                constant_speed_violates=violates,
                 checks=checks, starts=starts, best_start=best_start,
                 refinements=refinements, trajectory=trajectory)
 

@@ -78,6 +78,7 @@ class LocalResult:
     z0: np.ndarray
     z: np.ndarray
     scale: np.ndarray | None = None   # the variable scale the solve used
+    grid_points: int = 0              # theta grid of the solve
 
 
 class GridProgram:
@@ -274,7 +275,8 @@ class GridProgram:
             index=index, solver=solver.value, status=result.get_solution_result().name,
             success=bool(result.is_success()) and np.isfinite(evaluation.cost),
             iterations=iterations, evaluations=self.evaluations - before, wall_time=wall,
-            cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt, scale=scale)
+            cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt, scale=scale,
+            grid_points=self.num_points)
 
 
 def _solver_options(solver: SolverName, task: Task, log_file: str) -> tuple:

@@ -33,11 +33,12 @@ from typing import Callable
 
 import numpy as np
 
-from irb_drake.planning.constraints import UNITS, check_trajectory
+from irb_drake.planning.constraints import UNITS, bound_width, check_trajectory
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
     GridPlants,
     Plan,
+    check_grid_points,
     dense_trajectory,
     finish_plan,
 )
@@ -290,12 +291,16 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
     dense checks and trajectory (None, None if a round failed).
 
     When the refinement grid is the search grid, z0 is already that grid's
-    optimum: the first round only checks it.
+    optimum: the first round only checks it. A violation that a back-off
+    could only fix by tightening a limit past half its range is a peak the
+    grid does not see (a tight corner between two grid points): the grid
+    is doubled instead (up to half the check grid), and the margins reset.
     """
     s = task.solver
-    fine = GridProgram(task, plants.refine, s.refine_grid_points, plants.collision)
+    points = s.refine_grid_points
+    fine = GridProgram(task, plants.refine, points, plants.collision)
     rounds, margins, z = [], {}, z0
-    solve = s.refine_grid_points != s.grid_points
+    solve = points != s.grid_points
     total = s.back_off_rounds + 1
     for round_index in range(total):
         if solve:
@@ -312,12 +317,26 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
         checks = check_trajectory(task, trajectory)
         violated = {n: c.max_violation for n, c in checks.items()
                     if c.max_violation > FEASIBILITY_TOLERANCE}
+        unseen = [n for n, v in violated.items() if margins.get(n, 0.0) + BACK_OFF_FACTOR * v
+                  > 0.5 * bound_width(task, n, points)]
+        finer = unseen and 2 * points <= check_grid_points(task) // 2
         if progress:
-            progress(Progress(Stage.CHECK, round_index + 1, total, detail=(
-                "every limit kept" if not violated else "violated, tightening: " + ", ".join(
-                    f"{n} by {v:.2e} {UNITS[n]}" for n, v in violated.items()))))
-        if not violated:
-            break
+            if not violated:
+                detail = "every limit kept"
+            elif finer:
+                detail = (f"violated between grid points: {', '.join(unseen)}; refinement grid "
+                          f"{points} -> {2 * points} points")
+            else:
+                detail = "violated, tightening: " + ", ".join(
+                    f"{n} by {v:.2e} {UNITS[n]}" for n, v in violated.items())
+            progress(Progress(Stage.CHECK, round_index + 1, total, detail=detail))
+        if not violated or (unseen and not finer):
+            break      # kept; or a peak no grid up to half the check grid can see
+        if finer:
+            points *= 2
+            fine = GridProgram(task, plants.refine, points, plants.collision)
+            margins = {}
+            continue
         for n, violation in violated.items():
             margins[n] = margins.get(n, 0.0) + BACK_OFF_FACTOR * violation
     return rounds, z, checks, trajectory

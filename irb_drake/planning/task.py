@@ -9,12 +9,13 @@ import dataclasses
 import enum
 import math
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
 from irb_drake.planning.energy import POWER_MODELS, PowerModel
-from irb_drake.planning.paths import PATH_KINDS, make_path
 from irb_drake.planning.paths import Path as TcpPath
+from irb_drake.planning.paths import PathError, Placement, make_path
 from irb_drake.robot.data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
 from irb_drake.robot.kinematics import BRANCHES
 from irb_drake.robot.typed_yaml import Checker, ConfigError, load_typed
@@ -32,7 +33,8 @@ SOLVERS = tuple(s.value for s in SolverName)
 
 # Placement variables in the file, in paths.PLACEMENT_NAMES order: name in the file,
 # SI name, file unit -> SI.
-_PLACEMENT_FIELDS = (("alpha_deg", "alpha", math.pi / 180), ("gamma_deg", "gamma", math.pi / 180),
+_PLACEMENT_FIELDS = (("alpha_deg", "alpha", math.pi / 180), ("beta_deg", "beta", math.pi / 180),
+                     ("gamma_deg", "gamma", math.pi / 180),
                      ("x_c_m", "x_c", 1.0), ("y_c_m", "y_c", 1.0), ("z_c_m", "z_c", 1.0))
 
 
@@ -45,8 +47,14 @@ class TaskError(ConfigError):
 
 @dataclasses.dataclass
 class PathData:
+    """``kind`` and that kind's fields (paths.PATH_KINDS[kind].FIELDS), no others."""
     kind: str = "circle"
-    radius_m: float = 0.0
+    radius_mm: Optional[float] = None
+    vertices_mm: Optional[list[list[float]]] = None
+    corner_radius_mm: Optional[float] = None
+    waypoints_mm: Optional[list[list[float]]] = None
+    file: Optional[str] = None
+    tolerance_mm: Optional[float] = None
 
 
 @dataclasses.dataclass
@@ -75,6 +83,7 @@ class PlacementVariableData:
 @dataclasses.dataclass
 class PlacementData:
     alpha_deg: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
+    beta_deg: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
     gamma_deg: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
     x_c_m: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
     y_c_m: PlacementVariableData = dataclasses.field(default_factory=PlacementVariableData)
@@ -209,7 +218,13 @@ def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
         robot = load_robot(robot_file)
     except ConfigError as e:
         raise TaskError(f"{path}: robot_file: {e}") from None
-    return _to_si(data, path, robot, robot_file)
+    try:
+        tcp_path = make_path(data.path.kind, {
+            f.name: getattr(data.path, f.name) for f in dataclasses.fields(PathData)
+            if f.name != "kind"}, path.parent)
+    except PathError as e:
+        raise TaskError(f"{path}: path.{e}") from None
+    return _to_si(data, path, robot, robot_file, tcp_path)
 
 
 class _TaskChecker(Checker):
@@ -218,9 +233,6 @@ class _TaskChecker(Checker):
 
 
 def _validate(data: TaskData, check: Checker) -> None:
-    if data.path.kind not in PATH_KINDS:
-        check.fail("path.kind", f"must be one of {tuple(PATH_KINDS)}, got {data.path.kind!r}")
-    check.positive("path.radius_m", data.path.radius_m)
     lap = data.lap_time_s
     check.positive("lap_time_s.min_s", lap.min_s)
     check.ordered("lap_time_s.min_s", lap.min_s, "lap_time_s.max_s", lap.max_s)
@@ -273,7 +285,8 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.positive("solver.tolerance", s.tolerance)
 
 
-def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path) -> Task:
+def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
+           tcp_path: TcpPath) -> Task:
     placement = []
     for file_field, name, scale in _PLACEMENT_FIELDS:
         v = getattr(data.placement, file_field)
@@ -285,7 +298,7 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path) -> T
     return Task(
         name=data.name, description=data.description, source=str(path), robot=robot,
         robot_file=str(robot_file),
-        path=make_path(data.path.kind, data.path.radius_m),
+        path=tcp_path,
         t_min=data.lap_time_s.min_s, t_max=data.lap_time_s.max_s,
         order=data.profile_order,
         power=PowerModel(data.power.model, data.power.regenerative_efficiency),
@@ -295,6 +308,24 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path) -> T
         reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
         elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * 1e-3,
         clearance=data.collision.clearance_mm * 1e-3, solver=data.solver)
+
+
+def placement_record(placement: Placement) -> dict:
+    """The placement in the task file's names and units (degrees, metres)."""
+    return {file_field: float(getattr(placement, name)) / scale
+            for file_field, name, scale in _PLACEMENT_FIELDS}
+
+
+def placement_from_record(record: dict) -> Placement:
+    """The inverse of :func:`placement_record` (KeyError for a missing field)."""
+    return Placement(**{name: float(record[file_field]) * scale
+                        for file_field, name, scale in _PLACEMENT_FIELDS})
+
+
+def file_value(variable: PlacementVariable, value: float) -> float:
+    """A value of ``variable`` in the task file's unit (degrees or metres)."""
+    scale = next(s for f, name, s in _PLACEMENT_FIELDS if name == variable.name)
+    return value / scale
 
 
 def with_overrides(task: Task, **solver_fields) -> Task:

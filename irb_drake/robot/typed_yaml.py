@@ -25,7 +25,8 @@ class ConfigError(ValueError):
 def load_typed(schema: type, filename: str | Path):
     """Loads ``filename`` into the dataclass ``schema``.
 
-    Every field must be present and known; types are Drake's yaml rules. On
+    Every field must be present and known, except an ``Optional`` one, which
+    may be left out (it is then None); types are Drake's yaml rules. On
     failure the message names the file and the first offending field.
     """
     path = Path(filename)
@@ -41,8 +42,9 @@ def load_typed(schema: type, filename: str | Path):
     if problem:
         raise ConfigError(f"{path}: {problem}")
     try:
+        # Missing required fields were refused above; Optional ones may be absent.
         return yaml_load_typed(schema=schema, filename=str(path),
-                               allow_schema_with_no_yaml=False)
+                               allow_schema_with_no_yaml=True)
     except (RuntimeError, ValueError, TypeError, AssertionError) as e:
         raise ConfigError(f"{path}: {' '.join(str(e).split())}")
 
@@ -68,6 +70,8 @@ def _find_problem(raw, schema, where: str) -> str | None:
                 return f"{_join(where, key)}: unknown field"
         for name, hint in hints.items():
             if name not in raw:
+                if _optional(hint):
+                    continue
                 return f"{_join(where, name)}: missing field"
             problem = _find_problem(raw[name], hint, _join(where, name))
             if problem:
@@ -98,6 +102,10 @@ def _find_problem(raw, schema, where: str) -> str | None:
             return f"{where}: expected true or false, got {raw!r}"
         return None
     return None
+
+
+def _optional(hint) -> bool:
+    return typing.get_origin(hint) is typing.Union and type(None) in typing.get_args(hint)
 
 
 def _join(where: str, key: str) -> str:

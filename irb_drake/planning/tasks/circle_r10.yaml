@@ -3,7 +3,7 @@
 name: circle_r10
 description: "Circle r = 0.10 m, lap 5-6 s, tilt and position free"
 robot_file: ""                 # empty: the package's models/irb1600_6_12.yaml
-path: {kind: circle, radius_m: 0.10}
+path: {kind: circle, radius_mm: 100.0}
 lap_time_s: {min_s: 5.0, max_s: 6.0}
 profile_order: 5               # n of (4.16): a_0 .. a_4
 power: {model: abs_per_joint, regenerative_efficiency: 0.0, smoothing_W: 0.1}   # |x| ~ sqrt(x^2 + 0.1^2) in the optimiser
@@ -11,6 +11,7 @@ power: {model: abs_per_joint, regenerative_efficiency: 0.0, smoothing_W: 0.1}   
 # drawn in [start_lower, start_upper] (SPEC 3.5: x_c > 0, z_c <= 0.6 m).
 placement:
   alpha_deg: {free: true, value: 0.0, lower: 0.0, upper: 90.0, start_lower: 0.0, start_upper: 90.0}
+  beta_deg: {free: false, value: 0.0, lower: -180.0, upper: 180.0, start_lower: 0.0, start_upper: 0.0}
   gamma_deg: {free: false, value: 0.0, lower: -90.0, upper: 90.0, start_lower: 0.0, start_upper: 0.0}
   x_c_m: {free: true, value: 0.0, lower: 0.0, upper: 1.5, start_lower: 0.4, start_upper: 1.0}
   y_c_m: {free: false, value: 0.0, lower: -1.0, upper: 1.0, start_lower: 0.0, start_upper: 0.0}
