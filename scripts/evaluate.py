@@ -53,13 +53,13 @@ def main() -> int:
     parser.add_argument("--y-c", type=finite, help="centre y [m] (default: the task's value)")
     parser.add_argument("--coefficients", type=coefficient_list, required=True,
                         help="a0,a1,... of the velocity profile (4.16) [rad/s], as many as "
-                             "the task's profile_order")
+                             "the task's profile.order")
     args = parser.parse_args()
     try:
         task = load_task(args.task)
-        if len(args.coefficients) != task.order:
+        if len(args.coefficients) != task.profile.order:
             raise TaskError(f"--coefficients: {len(args.coefficients)} given, but the task's "
-                            f"profile_order is {task.order}")
+                            f"{task.profile.kind.value} profile has {task.profile.order}")
         fixed = {v.name: v.value for v in task.placement}
         beta = math.radians(args.beta_deg) if args.beta_deg is not None else fixed["beta"]
         gamma = math.radians(args.gamma_deg) if args.gamma_deg is not None else fixed["gamma"]

@@ -1,15 +1,17 @@
-"""Plans the energy-optimal placement and velocity profile of a task.
+"""Plans the energy-optimal (or time-optimal) placement and velocity profile of a task.
 
-    python scripts/optimize.py [--task NAME|FILE] [--out DIR] [--starts N]
-                               [--seed S] [--solver snopt|ipopt] [--jobs J]
+    python scripts/optimize.py [--task NAME|FILE] [--out DIR] [--objective energy|time]
+                               [--starts N] [--seed S] [--solver snopt|ipopt] [--jobs J]
 
 Writes DIR/result.yaml, DIR/trajectory.csv and plots (default DIR:
-results/<task>/), each file atomically and nothing else in DIR. Exit 0: a
+results/<task>/, results/<task>_time/ for the time objective), each file
+atomically and nothing else in DIR. Exit 0: a
 feasible plan; 1: no feasible plan (earlier results are left as they were);
 2: bad input; 130: interrupted (nothing written).
 """
 
 import argparse
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -24,7 +26,9 @@ from irb_drake.output.plan_report import (
 from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.task import (
     DEFAULT_TASK,
+    OBJECTIVES,
     SOLVERS,
+    Objective,
     TaskError,
     load_task,
     with_overrides,
@@ -40,12 +44,16 @@ def positive_int(text: str) -> int:
 
 def main() -> int:
     parser = argparse.ArgumentParser(
-        description="Plans the energy-optimal placement and velocity profile of a task.")
+        description="Plans the energy-optimal (or time-optimal) placement and velocity "
+                    "profile of a task.")
     parser.add_argument("--task", default=DEFAULT_TASK,
                         help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
     parser.add_argument("--out", type=Path,
                         help="output folder (default results/<task name>); a folder that "
                              "irb_drake did not make must be empty")
+    parser.add_argument("--objective", choices=OBJECTIVES,
+                        help="minimise the energy per lap or the lap time (default: the task's "
+                             "objective)")
     parser.add_argument("--starts", type=positive_int,
                         help="local solves from the best screened placements (default: the "
                              "task's solver.starts)")
@@ -59,7 +67,10 @@ def main() -> int:
     try:
         task = with_overrides(load_task(args.task), starts=args.starts, seed=args.seed,
                               name=args.solver)
-        folder = plan_folder(args.out or Path("results") / task.name, task)
+        if args.objective:
+            task = dataclasses.replace(task, objective=Objective(args.objective))
+        default = task.name + ("_time" if task.objective is Objective.TIME else "")
+        folder = plan_folder(args.out or Path("results") / default, task)
         result = plan(task, jobs=args.jobs,
                       progress=lambda event: print(progress_line(event), flush=True))
     except (TaskError, OutputError) as e:

@@ -7,7 +7,6 @@ from irb_drake.planning.energy import PowerModel, power
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import constant_speed
 from irb_drake.robot.dual import Dual
 
 
@@ -45,7 +44,7 @@ def test_constant_speed_energy_equals_independent_trapezoid(task, dynamics, grid
     placement = Placement(alpha=0.6, x_c=0.7, z_c=0.35)
     T = 9.5
     omega = 2 * np.pi / T
-    package = sample_plan(task, placement, constant_speed(T, 5), 3001,
+    package = sample_plan(task, placement, task.profile.constant(T), 3001,
                           grid_dynamics).energy(PowerModel())
     M = 2000
     t = np.linspace(0.0, T, M + 1)

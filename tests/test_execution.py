@@ -18,7 +18,7 @@ from irb_drake.output.rapid import rapid_module, tool_rotation
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import ProfileBasis, sample
+from irb_drake.planning.profiles import sample
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import flange_pose
 from irb_drake.robot.plant import make_robot
@@ -65,8 +65,8 @@ def test_energy_meter_equals_trapezoid_over_logs(tracked):
 
 def test_theta_estimate_is_exact_on_the_path(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead=0.0,
-                                 period=0.004)
+    reference = ProfileReference(task.robot, task.path, placement, task.profile, A_PROFILE,
+                                 lead=0.0, period=0.004)
     point = PathPoint(task.robot, task.path, placement, task.elbow)
     for theta in np.linspace(0.0, 2 * np.pi, 37, endpoint=False):
         q, _, _ = point.at(theta)
@@ -78,7 +78,8 @@ def test_prediction_equals_integrated_profile(task):
     """theta after the delay equals a fine integration of theta_dot = h(theta)."""
     placement = Placement(**REFERENCE_PLACEMENT)
     lead = 0.012096
-    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead, period=0.004)
+    reference = ProfileReference(task.robot, task.path, placement, task.profile, A_PROFILE, lead,
+                                 period=0.004)
     for theta0 in (0.0, 1.0, 2.5, 4.0):
         theta, steps = theta0, 10000
         for _ in range(steps):   # explicit Euler with a tiny step, independent of the Taylor form
@@ -364,12 +365,12 @@ def test_time_keeping_holds_the_lap_time_under_model_error(task, grid_dynamics, 
 
 def test_planned_theta_inverts_the_profile_time_law(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    reference = ProfileReference(task.robot, task.path, placement, A_PROFILE, lead=0.0,
-                                 period=0.004, time_keeping=0.5)
+    reference = ProfileReference(task.robot, task.path, placement, task.profile, A_PROFILE,
+                                 lead=0.0, period=0.004, time_keeping=0.5)
     # t(theta) = integral d theta / h by an independent quadrature, then back.
     for theta in (0.3, 2.0, 4.5):
         grid = np.linspace(0.0, theta, 20001)
-        h = sample(ProfileBasis.on(grid, len(A_PROFILE)), A_PROFILE).h
+        h = sample(task.profile.basis(grid), A_PROFILE).h
         t = np.trapezoid(1.0 / h, grid)
         assert reference.planned_theta(t) == pytest.approx(theta, abs=1e-6)
 

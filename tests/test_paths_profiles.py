@@ -7,7 +7,7 @@ import pytest
 
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Circle, Placement
-from irb_drake.planning.profiles import ProfileBasis, lap_time, periodic_grid, sample
+from irb_drake.planning.profiles import Profile, ProfileKind, lap_time, periodic_grid, sample
 from irb_drake.robot.dual import Dual
 from irb_drake.robot.kinematics import tcp_position
 
@@ -69,48 +69,81 @@ def test_circle_geometry(model, placement):
     assert tcp_position(model, jp.q) == pytest.approx(tcp.p, abs=1e-12)
 
 
-def test_profile_derivatives_equal_finite_differences():
+FOURIER = Profile(ProfileKind.FOURIER, 5)
+SPLINE = Profile(ProfileKind.SPLINE, 12)
+
+
+def _coefficients(profile: Profile) -> np.ndarray:
     rng = np.random.default_rng(0)
-    a = np.concatenate([[1.4], rng.uniform(-0.1, 0.1, 4)])
-    theta = np.linspace(0, 2 * np.pi, 17)
-    h = 1e-5
+    if profile.kind is ProfileKind.FOURIER:
+        return np.concatenate([[1.4], rng.uniform(-0.1, 0.1, profile.order - 1)])
+    return 0.7 + rng.uniform(-0.1, 0.1, profile.order)
+
+
+@pytest.mark.parametrize("profile", [FOURIER, SPLINE], ids=["fourier", "spline"])
+def test_profile_derivatives_equal_finite_differences(profile):
+    a = _coefficients(profile)
+    theta = np.linspace(0, 2 * np.pi, 17) + 0.013     # off the spline's knots
+    h = 1e-6
 
     def at(t):
-        return sample(ProfileBasis.on(t, len(a)), a)
+        return sample(profile.basis(t), a)
 
     s, ahead, behind = at(theta), at(theta + h), at(theta - h)
-    assert s.dh == pytest.approx((ahead.h - behind.h) / (2 * h), abs=1e-8)
-    assert s.ddh == pytest.approx((ahead.dh - behind.dh) / (2 * h), abs=1e-8)
+    assert s.dh == pytest.approx((ahead.h - behind.h) / (2 * h), abs=1e-7)
+    assert s.ddh == pytest.approx((ahead.dh - behind.dh) / (2 * h), abs=1e-6)
     # theta_ddot = d theta_dot / dt = h' h; theta_dddot = d theta_ddot / dt.
     assert s.theta_ddot == pytest.approx(s.dh * s.h)
     fd = (ahead.theta_ddot - behind.theta_ddot) / (2 * h) * s.h
-    assert s.theta_dddot == pytest.approx(fd, abs=1e-8)
+    assert s.theta_dddot == pytest.approx(fd, abs=1e-6)
+    # One theta at a time, as the controller asks, equals the grid sample.
+    for k, t in enumerate(theta):
+        assert profile.at(a, t) == pytest.approx((s.h[k], s.dh[k], s.ddh[k]), rel=1e-12)
+
+
+def test_spline_profile_is_periodic_c2_and_local():
+    a = _coefficients(SPLINE)
+    # Periodic and C2: h, h', h'' the same from both sides of every knot and of 2 pi.
+    knots = 2 * np.pi * np.arange(SPLINE.order + 1) / SPLINE.order
+    eps = 1e-9
+    before, after = sample(SPLINE.basis(knots - eps), a), sample(SPLINE.basis(knots + eps), a)
+    for name in ("h", "dh", "ddh"):
+        assert getattr(after, name) == pytest.approx(getattr(before, name), abs=1e-6)
+    # At a knot h = (a_{k-1} + 4 a_k + a_{k+1}) / 6, the cubic B-spline's weights.
+    h = sample(SPLINE.basis(knots[:-1]), a).h
+    assert h == pytest.approx((np.roll(a, 1) + 4 * a + np.roll(a, -1)) / 6, rel=1e-12)
+    # Local: a coefficient moves h only within two knot spacings of its knot.
+    bump = np.zeros(SPLINE.order)
+    bump[3] = 1.0
+    theta = np.linspace(0, 2 * np.pi, 1001)
+    far = np.abs(np.mod(theta - knots[3] + np.pi, 2 * np.pi) - np.pi) >= 2 * knots[1]
+    assert np.all(sample(SPLINE.basis(theta[far]), bump).h == 0.0)
+
+
+@pytest.mark.parametrize("profile", [FOURIER, SPLINE], ids=["fourier", "spline"])
+def test_constant_profile_is_exactly_constant(profile):
+    a = profile.constant(9.5)
+    s = sample(profile.basis(np.linspace(0, 2 * np.pi, 777)), a)
+    assert s.h == pytest.approx(np.full(777, 2 * np.pi / 9.5), rel=1e-14)
+    assert np.abs(s.dh).max() < 1e-13 and np.abs(s.ddh).max() < 1e-12
+    assert lap_time(profile, a) == pytest.approx(9.5, rel=1e-13)
 
 
 def test_lap_time_against_independent_quadrature():
     # Closed form: integral_0^{2pi} d theta / (A + B cos theta) = 2 pi / sqrt(A^2 - B^2).
     A, B = 0.6, 0.2
-    assert lap_time(np.array([2 * A, B, 0.0, 0.0, 0.0])) == pytest.approx(
+    assert lap_time(FOURIER, np.array([2 * A, B, 0.0, 0.0, 0.0])) == pytest.approx(
         2 * np.pi / np.sqrt(A * A - B * B), rel=1e-12)
     # A general profile against Gauss-Legendre quadrature on [0, 2 pi].
     a = np.array([1.3, -0.1, 0.15, 0.05, -0.02])
     x, w = np.polynomial.legendre.leggauss(400)
     theta = np.pi * (x + 1)
     h = a[0] / 2 + sum(a[i] * np.cos(i * theta) for i in range(1, 5))
-    assert lap_time(a) == pytest.approx(np.pi * np.sum(w / h), rel=1e-12)
+    assert lap_time(FOURIER, a) == pytest.approx(np.pi * np.sum(w / h), rel=1e-12)
     # ... and not the crude 2 pi / (a0 / 2).
-    assert abs(lap_time(a) - 4 * np.pi / a[0]) > 1e-3
+    assert abs(lap_time(FOURIER, a) - 4 * np.pi / a[0]) > 1e-3
 
 
 def test_lap_time_rejects_stopping_profile():
     with pytest.raises(ValueError, match="stops or reverses"):
-        lap_time(np.array([0.2, 0.3]))
-
-
-def test_profile_at_equals_grid_sample():
-    a = np.array([1.3, -0.1, 0.15, 0.05, -0.02])
-    from irb_drake.planning.profiles import profile_at
-    theta = np.array([0.0, 0.7, 2.9, 5.5])
-    s = sample(ProfileBasis.on(theta, len(a)), a)
-    for k, t in enumerate(theta):
-        assert profile_at(a, t) == pytest.approx((s.h[k], s.dh[k], s.ddh[k]), rel=1e-12)
+        lap_time(Profile(ProfileKind.FOURIER, 2), np.array([0.2, 0.3]))

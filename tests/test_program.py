@@ -15,7 +15,6 @@ from irb_drake.planning.constraints import (
 )
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import constant_speed
 from irb_drake.planning.program import GridProgram
 from irb_drake.robot.collision import CollisionModel
 
@@ -93,7 +92,7 @@ def collision(task):
 
 def _reference(task, grid_dynamics, collision, placement=None):
     placement = placement or Placement(**REFERENCE_PLACEMENT)
-    return sample_plan(task, placement, constant_speed(REFERENCE_LAP_TIME, task.order),
+    return sample_plan(task, placement, task.profile.constant(REFERENCE_LAP_TIME),
                        300, grid_dynamics, collision=collision)
 
 
@@ -127,7 +126,7 @@ def test_each_constraint_detects_its_violation(task, grid_dynamics, collision, n
     assert [n for n, c in checks.items() if c.max_violation > 0 and n != name] == []
     # The optimiser's stacked constraint sees it too.
     program = GridProgram(broken, grid_dynamics, 300, collision)
-    a = constant_speed(REFERENCE_LAP_TIME, task.order)
+    a = task.profile.constant(REFERENCE_LAP_TIME)
     value = program.constraint_values(
         program.evaluate(program.join(a, Placement(**REFERENCE_PLACEMENT))), name)
     b = program.bounds[name]
@@ -147,7 +146,7 @@ def test_plinth_and_floor_detect_violations(task, grid_dynamics, collision, name
 
 def test_unreachable_placement_evaluates_to_nan(task, grid_dynamics):
     program = GridProgram(task, grid_dynamics, 24)
-    a = constant_speed(REFERENCE_LAP_TIME, program.n_a)
+    a = program.task.profile.constant(REFERENCE_LAP_TIME)
     e = program.evaluate(program.join(a, Placement(alpha=0.5, x_c=1.5, z_c=0.4)))
     assert not e.reachable
     assert np.isnan(e.cost) and np.all(np.isnan(e.jacobian))

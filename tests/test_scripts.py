@@ -112,6 +112,12 @@ BAD_TASKS = {
     "empty window": (lambda raw: raw.update(lap_time_s={"min_s": 70.0, "max_s": 80.0}),
                      "lap_time_s"),
     "unknown solver": (set_field(["solver", "name"], "fmincon"), "solver.name"),
+    "unknown objective": (set_field(["objective"], "cost"), "objective: must be one of"),
+    "unknown profile kind": (set_field(["profile", "kind"], "chebyshev"), "profile.kind"),
+    "spline of three knots": (set_field(["profile"], {"kind": "spline", "order": 3}),
+                              "profile.order: must be >= 4"),
+    "spline grid too coarse": (set_field(["profile"], {"kind": "spline", "order": 24}),
+                               "solver.grid_points: must be >= 60 for a spline profile"),
     "start box outside bounds": (set_field(["placement", "z_c_m", "start_upper"], 2.0),
                                  "placement.z_c_m.start_upper"),
 }
@@ -245,7 +251,7 @@ def test_evaluate_verdict_and_coefficient_count(optimised):
     wrong = run("evaluate.py", "--task", task, *_evaluate_args(short))
     assert wrong.returncode == 2
     assert wrong.stderr.strip().splitlines() == [
-        "error: --coefficients: 3 given, but the task's profile_order is 5"]
+        "error: --coefficients: 3 given, but the task's fourier profile has 5"]
 
 
 def test_a_constant_speed_plan_saves_nothing_against_constant_speed(optimised):
@@ -308,3 +314,59 @@ def test_a_failed_start_prints_its_reason_not_an_energy():
                          z0=np.zeros(8), z=np.zeros(8))
     line = progress_line(Progress(Stage.START, 1, 2, failed))
     assert "FAILED: kIterationLimit" in line and " J" not in line and "53.2" not in line
+
+
+def test_evaluate_takes_the_in_plane_turn():
+    """A rectangle turned by beta is another task; a circle turned by beta at
+    constant speed is the same lap started elsewhere, so the same energy."""
+    import math
+
+    from irb_drake.planning.evaluation import evaluate_plan
+    from irb_drake.planning.paths import Placement
+    from irb_drake.planning.task import load_task
+    steady = f"{4 * math.pi / 24:.12f},0,0,0,0"
+    energies = {}
+    for beta in ("89.6", "0"):
+        done = run("evaluate.py", "--task", "rectangle_glue", "--alpha-deg", "59.4", "--beta-deg",
+                   beta, "--x-c", "0.664", "--z-c", "0.583", "--coefficients", steady)
+        assert done.returncode in (0, 1), done.stderr
+        energies[beta] = float(done.stdout.split("energy (true)")[1].split()[0])
+    assert abs(energies["89.6"] - energies["0"]) > 1.0
+    circle = load_task("circle_r15")
+    a = np.array([4 * np.pi / 9.5, 0, 0, 0, 0])
+    base = evaluate_plan(circle, Placement(alpha=0.65, x_c=0.65, z_c=0.42), a)
+    turned = evaluate_plan(circle, Placement(alpha=0.65, beta=0.8, x_c=0.65, z_c=0.42), a)
+    assert turned.energy == pytest.approx(base.energy, rel=1e-6)
+
+
+def test_time_objective_and_pareto_curve(tmp_path):
+    """optimize.py --objective time writes a faster plan than the window; pareto.py
+    draws a short curve at the placement of a plan, both profile kinds."""
+    out = tmp_path / "circle"
+    done = run("optimize.py", "--out", out)
+    assert done.returncode == 0, done.stderr
+    timed = tmp_path / "circle_time"
+    done = run("optimize.py", "--objective", "time", "--out", timed)
+    assert done.returncode == 0, done.stderr
+    fast = yaml.safe_load((timed / "result.yaml").read_text())
+    assert fast["task_as_loaded"]["objective"] == "time"
+    assert fast["lap_time_s"] < 9.0 and "lap_time" not in fast["max_violation"]
+    assert fast["solver"]["starts"][0]["cost_unit"] == "s"
+    done = run("pareto.py", "--result", out, "--lap-times", "7:9:2", "--placement", "fixed",
+               "--spline-order", "8")
+    assert done.returncode == 0, done.stdout + done.stderr
+    table = yaml.safe_load((out / "pareto.yaml").read_text())
+    fastest = table["time_optimal_s"]
+    # Neither planned profile beats Toppra beyond its grid; the spline not slower than Fourier
+    # by more than the 8 knots' coarseness.
+    assert fastest["fourier"] >= fastest["toppra"] * (1 - 2e-4)
+    assert fastest["spline"] >= fastest["toppra"] * (1 - 2e-4)
+    assert [c["profile"]["kind"] for c in table["curves"]] == ["fourier", "spline"]
+    for curve in table["curves"]:
+        assert [p["lap_time_s"] for p in curve["points"]] == [7.0, 9.0]
+        assert all(p["feasible"] for p in curve["points"])
+        # Energy per lap falls from 7 s to 9 s at the plan's placement.
+        assert curve["points"][1]["energy_J"] < curve["points"][0]["energy_J"]
+        for p in curve["points"]:
+            assert p["mean_power_W"] == pytest.approx(p["energy_J"] / p["lap_time_s"])
+    assert (out / "pareto.png").is_file() and (out / "result.yaml").is_file()

@@ -9,7 +9,6 @@ import pytest
 
 from irb_drake.planning.constraints import check_trajectory
 from irb_drake.planning.evaluation import GridPlants, evaluate_plan, sample_plan
-from irb_drake.planning.profiles import constant_speed
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
 from irb_drake.planning.search import (
     SEPARATION,
@@ -43,7 +42,7 @@ def test_screening_equals_each_placement_evaluated_alone(screened):
     """The batched screen (all placements in one joint path and plant pass)
     gives each placement's own constant-speed energy and feasibility."""
     task, plants, program, s = screened
-    a = constant_speed(s.lap_time, task.order)
+    a = task.profile.constant(s.lap_time)
     reachable = np.flatnonzero(np.isfinite(s.violation))
     assert len(reachable) > 10
     for i in reachable[:8]:

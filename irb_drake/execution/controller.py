@@ -33,13 +33,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import (
-    ProfileBasis,
-    lap_times,
-    periodic_grid,
-    profile_at,
-    sample,
-)
+from irb_drake.planning.profiles import Profile, lap_times, periodic_grid, sample
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import tcp_position
@@ -75,20 +69,21 @@ class ProfileReference(LeafSystem):
     trails by the small angle that makes up the model's torque deficit).
     """
 
-    def __init__(self, model: RobotModel, path, placement: Placement, a: np.ndarray,
-                 lead: float, period: float, time_keeping: float = 0.0,
+    def __init__(self, model: RobotModel, path, placement: Placement, profile: Profile,
+                 a: np.ndarray, lead: float, period: float, time_keeping: float = 0.0,
                  table_points: int = 4096):
         """``period`` [s]: how often the estimate is stored, the controller's sample."""
         super().__init__()
         self._model = model
         self._path = path
         self._placement = placement
+        self._profile = profile
         self._a = np.asarray(a, float)
         self._lead = lead
         self._gain = time_keeping
         # The plan's time law t(theta) over one lap, to invert by interpolation.
         theta = periodic_grid(table_points)
-        h = sample(ProfileBasis.on(theta, len(self._a)), self._a).h
+        h = sample(profile.basis(theta), self._a).h
         t = lap_times(h)
         self._lap_time = float(t[-1] + 0.5 * (2 * np.pi / table_points) * (1 / h[-1] + 1 / h[0]))
         self._t_table = np.append(t, self._lap_time)
@@ -108,7 +103,7 @@ class ProfileReference(LeafSystem):
 
     def profile_at(self, theta: float):
         """h, h', h'' at theta."""
-        return profile_at(self._a, theta)
+        return self._profile.at(self._a, theta)
 
     def estimate(self, q: np.ndarray, near: float | None = None) -> float:
         """theta of the path point closest to the TCP at joints q (within the

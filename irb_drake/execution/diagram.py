@@ -189,7 +189,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     controller = builder.AddSystem(PathController(controller_dynamics, point, settings))
     if motion.coefficients is not None:
         reference = builder.AddSystem(ProfileReference(
-            model, path, motion.placement, motion.coefficients, settings.delay,
+            model, path, motion.placement, task.profile, motion.coefficients, settings.delay,
             settings.controller.period_s, settings.controller.time_keeping_gain))
         builder.Connect(plant.get_state_output_port(), reference.get_input_port(0))
         duration = laps * motion.planned_lap_time * LAP_TIME_LIMIT

@@ -20,7 +20,6 @@ from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import constant_speed
 from irb_drake.planning.task import Task, placement_from_record
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.typed_yaml import ConfigError
@@ -69,7 +68,7 @@ def motions(task: Task, settings: ExecutionData, plan: PlanRecord, laps: int) ->
                      planned.lap_time, coefficients=plan.coefficients)]
     lap = baseline_lap_time(settings, float(planned.lap_time))
     law = TimeLaw(lap, laps, b.ramps, b.ramp_time_s)
-    constant = constant_speed(lap, 1)
+    constant = task.profile.constant(lap)
     for name, placement in baseline_placements(plan.placement).items():
         energy = sample_plan(task, placement, constant, n, dynamics).energy(EXECUTED_POWER)
         result.append(Motion(name, placement, energy, lap, law=law))

@@ -21,14 +21,17 @@ from irb_drake.planning.energy import power  # noqa: E402
 from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
 from irb_drake.planning.joint_path import joint_path  # noqa: E402
 from irb_drake.planning.paths import Placement  # noqa: E402
-from irb_drake.planning.profiles import ProfileBasis, lap_times, periodic_grid, sample  # noqa: E402
+from irb_drake.planning.profiles import lap_times, periodic_grid, sample  # noqa: E402
 from irb_drake.planning.program import LocalResult  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
-from irb_drake.planning.task import Task, file_value, placement_record  # noqa: E402
+from irb_drake.planning.task import Objective, Task, file_value, placement_record  # noqa: E402
 from irb_drake.robot.collision import CollisionModel  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
+COST_UNITS = {Objective.ENERGY: "J", Objective.TIME: "s"}
+_COST_LABELS = {Objective.ENERGY: "J (penalised friction, smoothed |.|)",
+                Objective.TIME: "s (lap time)"}
 # Corner pairs of a box's 12 edges (corners indexed by their sign bits x, y, z).
 _BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8)
               if bin(i ^ j).count("1") == 1]
@@ -38,7 +41,7 @@ def _local(r: LocalResult) -> dict:
     return {"index": r.index + 1, "solver": r.solver, "status": r.status,
             "success": bool(r.success), "iterations": r.iterations,
             "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
-            "cost_J": float(r.cost)}
+            "cost": float(r.cost), "cost_unit": COST_UNITS[r.objective]}
 
 
 def result_dict(plan: Plan) -> dict:
@@ -107,7 +110,8 @@ def task_record(task: Task) -> dict:
     return {
         "path": task.path.record(),
         "lap_time_s": {"min_s": float(task.t_min), "max_s": float(task.t_max)},
-        "profile_order": int(task.order),
+        "objective": task.objective.value,
+        "profile": task.profile.record(),
         "power": {"model": task.power.name, "efficiency": float(task.power.efficiency),
                   "smoothing_W": float(task.power_smoothing)},
         "placement": {v.file_field.split(".", 1)[1]: variable(v) for v in task.placement},
@@ -294,7 +298,7 @@ def progress_line(event: Progress) -> str:
         return f"{stage:18s} {event.detail}"
     if not r.success:
         return f"{stage:18s} FAILED: {r.status}  ({r.wall_time:.2f} s)"
-    return (f"{stage:18s} optimiser cost {r.cost:9.3f} J (penalised friction, smoothed |.|)  "
+    return (f"{stage:18s} optimiser cost {r.cost:9.3f} {_COST_LABELS[r.objective]}  "
             f"{r.iterations} iterations  {r.wall_time:.2f} s")
 
 
@@ -340,13 +344,13 @@ def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
     (the task's report grid) and interpolated at t_k = k * period.
     """
     theta_fine = periodic_grid(task.solver.report_grid_points)
-    h_fine = sample(ProfileBasis.on(theta_fine, len(a)), a).h
+    h_fine = sample(task.profile.basis(theta_fine), a).h
     t_fine = lap_times(h_fine)
     lap = float(np.sum(2 * np.pi / len(h_fine) / h_fine))
     t = np.arange(0.0, lap, period)
     theta = np.interp(t, np.append(t_fine, lap), np.append(theta_fine, 2 * np.pi))
     path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
-    h = sample(ProfileBasis.on(theta, len(a)), a).h
+    h = sample(task.profile.basis(theta), a).h
     n = path.q.shape[1]
     header = (["t_s", "theta_rad"] + [f"q{j + 1}_rad" for j in range(n)]
               + [f"q_dot{j + 1}_rad_s" for j in range(n)])

@@ -17,7 +17,6 @@ import time
 import numpy as np
 
 from irb_drake.planning.evaluation import GridPlants, evaluate_plan
-from irb_drake.planning.profiles import constant_speed
 from irb_drake.planning.program import GridProgram
 from irb_drake.planning.search import screen, select_starts
 from irb_drake.planning.task import Task, with_overrides
@@ -41,7 +40,7 @@ def seed_style_starts(program: GridProgram, seed: int, count: int) -> list[np.nd
     rng = np.random.default_rng(seed)
     starts = []
     while len(starts) < count:
-        a = constant_speed(rng.uniform(task.t_min, task.t_max), task.order)
+        a = task.profile.constant(rng.uniform(task.t_min, task.t_max))
         p = np.array([rng.uniform(v.start_lower, v.start_upper) for v in program.free])
         z = np.concatenate([a, p])
         try:
@@ -57,7 +56,7 @@ def screened_starts(task: Task, count: int) -> list[np.ndarray]:
     plants = GridPlants.for_task(task)
     program = GridProgram(task, plants.search, task.solver.grid_points)
     screened = screen(task, plants, program)
-    a0 = constant_speed(screened.lap_time, task.order)
+    a0 = task.profile.constant(screened.lap_time)
     return [np.concatenate([a0, p]) for p in select_starts(task, screened, count)]
 
 
@@ -131,8 +130,9 @@ def growth(task: Task, z0: np.ndarray, grid_points=(30, 60, 120, 240),
         by_points.append((n, time_local_solve(program, z0)))
     by_terms = []
     for order in orders:
-        t = dataclasses.replace(task, order=order)
+        t = dataclasses.replace(task, profile=dataclasses.replace(task.profile, order=order))
         program = GridProgram(t, GridPlants.for_task(t).search, t.solver.grid_points)
-        a = np.concatenate([z0[:task.order], np.zeros(order - task.order)])
-        by_terms.append((order, time_local_solve(program, np.concatenate([a, z0[task.order:]]))))
+        n = task.profile.order
+        a = np.concatenate([z0[:n], np.zeros(order - n)])
+        by_terms.append((order, time_local_solve(program, np.concatenate([a, z0[n:]]))))
     return by_points, by_terms

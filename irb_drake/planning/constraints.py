@@ -21,7 +21,7 @@ import dataclasses
 import numpy as np
 
 from irb_drake.planning.energy import Trajectory
-from irb_drake.planning.task import Task
+from irb_drake.planning.task import Objective, Task
 from irb_drake.robot import dual
 from irb_drake.robot.collision import PAIRS, QUERY_DISTANCE
 from irb_drake.robot.kinematics import shoulder_distance
@@ -148,6 +148,10 @@ class JointTorque(Constraint):
 class LapTime(Constraint):
     name, unit, per_point = "lap_time", "s", False
 
+    def applies(self, task):
+        # Minimising the lap time, the window is what the plan answers, not a limit.
+        return task.objective is Objective.ENERGY
+
     def bounds(self, task, num_points):
         return Bounds(np.array([task.t_min]), np.array([task.t_max]))
 
@@ -236,6 +240,11 @@ UNITS = {c.name: c.unit for c in REGISTRY}
 def active_constraints(task: Task) -> list[Constraint]:
     """The registry's constraints that ``task`` has."""
     return [c for c in REGISTRY if c.applies(task)]
+
+
+def per_point(name: str) -> bool:
+    """Whether constraint ``name`` holds at each grid point (not one number a lap)."""
+    return next(c for c in REGISTRY if c.name == name).per_point
 
 
 def bound_width(task: Task, name: str, num_points: int) -> float:

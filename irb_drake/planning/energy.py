@@ -131,7 +131,8 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointP
     Raises:
         ValueError: the profile stops or reverses somewhere (h <= 0).
     """
-    if np.any(dual.value(profile.h) <= 0):
+    if np.any(dual.value(profile.h) <= 0) or (
+            profile.lap_time is not None and not np.isfinite(dual.value(profile.lap_time))):
         raise ValueError("the profile stops or reverses (h <= 0 somewhere)")
     h = profile.h[:, None]
     tdd = profile.theta_ddot[:, None]
@@ -141,7 +142,8 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointP
                + path.dq * profile.theta_dddot[:, None])
     rigid = dynamics.inverse_dynamics(path.q, q_dot, q_ddot)
     theta = 2 * np.pi * np.arange(len(dual.value(profile.h))) / len(dual.value(profile.h))
-    lap_time = (2 * np.pi / len(theta) / profile.h).sum()
+    lap_time = (profile.lap_time if profile.lap_time is not None
+                else (2 * np.pi / len(theta) / profile.h).sum())
     clearance = collision.clearances(path.q) if collision is not None else None
     out = {}
     for variant in variants:

@@ -19,8 +19,6 @@ from irb_drake.planning.energy import Trajectory, sample_trajectories, sample_tr
 from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import (
-    ProfileBasis,
-    constant_speed,
     periodic_grid,
     sample,
 )
@@ -89,7 +87,7 @@ def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int
         ValueError: the profile stops or reverses.
     """
     theta = periodic_grid(num_points)
-    profile = sample(ProfileBasis.on(theta, len(a)), a)
+    profile = sample(task.profile.basis(theta), a)
     return sample_trajectory(dynamics, task.robot.friction, _joint_path(task, placement, theta),
                              profile, friction, collision)
 
@@ -115,12 +113,12 @@ def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
     # lap time: what the plan saves by its profile alone.
     theta = periodic_grid(task.solver.report_grid_points)
     path = _joint_path(task, placement, theta)
-    basis = ProfileBasis.on(theta, len(a))
+    basis = task.profile.basis(theta)
     friction = task.robot.friction
     laps = sample_trajectories(plants.refine, friction, path, sample(basis, a),
                                ("exact", "penalised"))
     true, penalised = laps["exact"], laps["penalised"]
-    steady = constant_speed(float(true.lap_time), len(a))
+    steady = task.profile.constant(float(true.lap_time))
     constant = sample_trajectory(plants.refine, friction, path, sample(basis, steady))
     # Whether that constant-speed lap is itself feasible: its dense check, with
     # the plan's clearances (the same joint path on the same grid).

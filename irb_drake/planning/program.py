@@ -1,4 +1,4 @@
-"""The energy problem on a theta grid as a Drake MathematicalProgram.
+"""The energy (or lap-time) problem on a theta grid as a Drake MathematicalProgram.
 
 Decision vector z = [a_0 .. a_{n-1}, free placement variables] (rad/s, rad,
 m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
@@ -12,9 +12,10 @@ m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
    (robot/dynamics.py's GridDynamics): the Drake plant gives d tau / dz;
 5. friction in two variants: smooth (the torque constraint) and penalised
    (5.1.2, the cost);
-6. the cost, the energy (4.20) with the penalised friction and a smoothed
-   |.|, and every active constraint of the registry (constraints.py),
-   stacked into one vector with its Jacobian.
+6. the cost -- the energy (4.20) with the penalised friction and a smoothed
+   |.|, or the lap time when the task's objective is time -- and every
+   active constraint of the registry (constraints.py), stacked into one
+   vector with its Jacobian.
 
 The program binds that as one cost and one vector constraint, both served
 from the same cached evaluation; the placement's range is a bounding box.
@@ -42,8 +43,8 @@ from irb_drake.planning.constraints import Bounds, active_constraints
 from irb_drake.planning.energy import Trajectory, sample_trajectories
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement, place
-from irb_drake.planning.profiles import ProfileBasis, periodic_grid, sample
-from irb_drake.planning.task import SolverName, Task
+from irb_drake.planning.profiles import periodic_grid, sample
+from irb_drake.planning.task import Objective, SolverName, Task
 from irb_drake.robot import dual
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
@@ -74,11 +75,12 @@ class LocalResult:
     iterations: int | None
     evaluations: int
     wall_time: float
-    cost: float                  # the optimiser's cost at the end [J]
+    cost: float                  # the optimiser's cost at the end [J, or s for the lap time]
     z0: np.ndarray
     z: np.ndarray
     scale: np.ndarray | None = None   # the variable scale the solve used
     grid_points: int = 0              # theta grid of the solve
+    objective: Objective = Objective.ENERGY   # what ``cost`` is
 
 
 class GridProgram:
@@ -92,9 +94,9 @@ class GridProgram:
         self.num_points = num_points
         self.theta = periodic_grid(num_points)
         self._shape = task.path.local(self.theta)   # the path-frame jet: fixed per grid
-        self.basis = ProfileBasis.on(self.theta, task.order)
+        self.basis = task.profile.basis(self.theta)
         self.free = [v for v in task.placement if v.free]
-        self.n_a = task.order
+        self.n_a = task.profile.order
         self.nz = self.n_a + len(self.free)
         self.constraints = active_constraints(task)
         self.bounds = {c.name: c.bounds(task, num_points) for c in self.constraints}
@@ -162,11 +164,18 @@ class GridProgram:
         except (UnreachableError, ValueError):
             result = self._unreachable()
         else:
-            energy = laps["penalised"].energy(self.task.power, self.task.power_smoothing)
+            cost = self.objective(laps)
             values, jacobian = self.stacked(laps["smooth"])
-            result = Evaluation(float(energy.value), energy.grad, values, jacobian)
+            result = Evaluation(float(cost.value), cost.grad, values, jacobian)
         self._cache_key, self._cache = key, result
         return result
+
+    def objective(self, laps: dict):
+        """The cost of the laps: the energy (4.20) with the penalised friction
+        and a smoothed |.| [J], or the lap time [s] (the task's objective)."""
+        if self.task.objective is Objective.TIME:
+            return laps["smooth"].lap_time
+        return laps["penalised"].energy(self.task.power, self.task.power_smoothing)
 
     def _unreachable(self) -> Evaluation:
         """NaN everywhere: IPOPT then shortens its step (an evaluation error);
@@ -230,10 +239,10 @@ class GridProgram:
         """The cost at z in double precision (no derivatives); nan where z
         cannot be evaluated."""
         try:
-            lap = self.laps(np.asarray(z, float), ("penalised",))["penalised"]
+            laps = self.laps(np.asarray(z, float), ("smooth", "penalised"))
         except (UnreachableError, ValueError):
             return float("nan")
-        return float(lap.energy(self.task.power, self.task.power_smoothing))
+        return float(self.objective(laps))
 
     def curvature_scale(self, z: np.ndarray, step: float = 1e-4) -> np.ndarray:
         """1 / sqrt(|d^2 cost / dz_i^2|) at z, for :meth:`build`.
@@ -276,7 +285,7 @@ class GridProgram:
             success=bool(result.is_success()) and np.isfinite(evaluation.cost),
             iterations=iterations, evaluations=self.evaluations - before, wall_time=wall,
             cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt, scale=scale,
-            grid_points=self.num_points)
+            grid_points=self.num_points, objective=self.task.objective)
 
 
 def _solver_options(solver: SolverName, task: Task, log_file: str) -> tuple:

@@ -33,7 +33,7 @@ from typing import Callable
 
 import numpy as np
 
-from irb_drake.planning.constraints import UNITS, bound_width, check_trajectory
+from irb_drake.planning.constraints import UNITS, bound_width, check_trajectory, per_point
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
     GridPlants,
@@ -44,9 +44,9 @@ from irb_drake.planning.evaluation import (
 )
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import TcpJet, place
-from irb_drake.planning.profiles import ProfileSample, constant_speed
+from irb_drake.planning.profiles import ProfileSample
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
-from irb_drake.planning.task import Task, TaskError
+from irb_drake.planning.task import Objective, Task, TaskError
 from irb_drake.robot.kinematics import (
     UnreachableError,
     reachable_distances,
@@ -88,6 +88,8 @@ class Screened:
     """Screening of placements (M free-variable vectors) at constant speed."""
     placements: np.ndarray      # (M, k)
     energy: np.ndarray          # (M,) true energy [J]; nan where unreachable
+    fastest: np.ndarray         # (M,) shortest constant-speed lap the speed, acceleration
+                                # and jerk limits allow [s]; nan where unreachable
     violation: np.ndarray       # (M,) worst violation of any per-point limit; inf unreachable
     lap_time: float             # of the constant-speed lap screened [s]
     wall_time: float
@@ -109,7 +111,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     upper = np.array([v.start_upper for v in free])
     M, N = task.solver.screen_samples, program.num_points
     P = lower + (upper - lower) * rng.random((M, len(free)))
-    a = constant_speed(task.t_max, task.order)
+    a = task.profile.constant(task.t_max)
     shape = task.path.local(program.theta)
     jets = [place(shape, program.placement(np.concatenate([a, p]))) for p in P]
     # The closed-form IK reaches exactly the shoulder distances in this range.
@@ -117,6 +119,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     reach = np.array([shoulder_distance(task.robot, j.p) for j in jets])
     ok = np.all((reach >= near) & (reach <= far), axis=1)
     energy = np.full(M, np.nan)
+    fastest = np.full(M, np.nan)
     violation = np.full(M, np.inf)
     if not ok.any():
         fixed = ", ".join(f"{v.file_field} = {v.value:g}" for v in task.placement
@@ -127,8 +130,10 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     stacked = TcpJet(*(np.concatenate([getattr(jets[i], f) for i in kept])
                        for f in ("p", "dp", "ddp", "dddp")))
     path = joint_path(task.robot, stacked, task.elbow)
-    _check_lap_window(task, path.dq.reshape(len(kept), N, -1))
-    h = np.full(len(kept) * N, a[0] / 2)
+    if task.objective is Objective.ENERGY:
+        _check_lap_window(task, path.dq.reshape(len(kept), N, -1))
+    speed = 2 * np.pi / task.t_max
+    h = np.full(len(kept) * N, speed)
     lap = sample_trajectory(plants.refine, task.robot.friction, path,
                             ProfileSample(h, np.zeros_like(h), np.zeros_like(h)))
     worst = np.zeros(len(kept))
@@ -139,9 +144,25 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
         worst = np.maximum(worst, -np.min(c.bounds(task, N).margin(g), axis=1))
     # The stacked lap is M laps end to end: each point's dt is of its own lap's grid.
     watts = np.reshape(power(lap.p_joint, task.power), (len(kept), N))
-    energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / (a[0] / 2)
+    energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / speed
+    fastest[kept] = _fastest_constant_lap(task, path, len(kept))
     violation[kept] = np.maximum(worst, 0.0)
-    return Screened(P, energy, violation, task.t_max, time.perf_counter() - start)
+    return Screened(P, energy, fastest, violation, task.t_max, time.perf_counter() - start)
+
+
+def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
+    """Per placement, the shortest lap at constant path speed h within the
+    joint speed, acceleration and jerk limits: q' = phi' h, q'' = phi'' h^2,
+    q''' = phi''' h^3 at constant h, so h <= min over the lap and joints of
+    v / |phi'|, sqrt(a / |phi''|), (j / |phi'''|)^(1/3); T = 2 pi / h [s]."""
+    model = task.robot
+    limits = [(path.dq, model.speed_limit, 1.0), (path.ddq, model.accel_bound, 2.0)]
+    if task.jerk_bound is not None:
+        limits.append((path.dddq, task.jerk_bound, 3.0))
+    with np.errstate(divide="ignore"):
+        h = np.min([np.min(np.reshape((bound / np.abs(d)) ** (1 / power), (count, -1)), axis=1)
+                    for d, bound, power in limits], axis=0)
+    return 2 * np.pi / h
 
 
 def _check_lap_window(task: Task, dq: np.ndarray) -> None:
@@ -167,7 +188,9 @@ def select_starts(task: Task, screened: Screened, count: int,
                   late_violation: Callable[[np.ndarray], float] | None = None
                   ) -> list[np.ndarray]:
     """Free-variable vectors of the ``count`` best screened placements that lie
-    in different basins: feasible by energy, then the least infeasible.
+    in different basins: feasible ones by energy (by their fastest
+    constant-speed lap when minimising the lap time), then the least
+    infeasible.
 
     ``late_violation`` gives a placement's violation of the limits the
     screening left out (collisions: too costly for every placement); it is
@@ -175,7 +198,8 @@ def select_starts(task: Task, screened: Screened, count: int,
     is passed over while others remain.
     """
     feasible = screened.violation <= FEASIBILITY_TOLERANCE
-    order = np.lexsort((np.where(feasible, screened.energy, screened.violation), ~feasible))
+    score = screened.fastest if task.objective is Objective.TIME else screened.energy
+    order = np.lexsort((np.where(feasible, score, screened.violation), ~feasible))
     order = [i for i in order if np.isfinite(screened.violation[i])]
     span = np.ptp(np.vstack([screened.placements.min(axis=0),
                              screened.placements.max(axis=0)]), axis=0)
@@ -209,7 +233,7 @@ def _late_violation(task: Task, program: GridProgram, lap_time: float
                     ) -> Callable[[np.ndarray], float]:
     """A placement's worst violation, at constant speed on the search grid, of
     the limits the screening leaves out (``Constraint.screened`` False)."""
-    a = constant_speed(lap_time, task.order)
+    a = task.profile.constant(lap_time)
     late = [c for c in program.constraints if not c.screened]
 
     def violation(p: np.ndarray) -> float:
@@ -317,8 +341,8 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
         checks = check_trajectory(task, trajectory)
         violated = {n: c.max_violation for n, c in checks.items()
                     if c.max_violation > FEASIBILITY_TOLERANCE}
-        unseen = [n for n, v in violated.items() if margins.get(n, 0.0) + BACK_OFF_FACTOR * v
-                  > 0.5 * bound_width(task, n, points)]
+        unseen = [n for n, v in violated.items() if per_point(n) and margins.get(n, 0.0)
+                  + BACK_OFF_FACTOR * v > 0.5 * bound_width(task, n, points)]
         finer = unseen and 2 * points <= check_grid_points(task) // 2
         if progress:
             if not violated:
@@ -380,7 +404,7 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
         progress(Progress(Stage.SCREENING, 1, 1, detail=(
             f"{len(screened.energy)} placements at constant speed, {feasible} within every "
             f"limit, {screened.wall_time:.2f} s")))
-    a0 = constant_speed(screened.lap_time, task.order)
+    a0 = task.profile.constant(screened.lap_time)
     starts = [np.concatenate([a0, p]) for p in select_starts(
         task, screened, task.solver.starts,
         _late_violation(task, program, screened.lap_time))]

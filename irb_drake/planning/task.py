@@ -16,6 +16,7 @@ import numpy as np
 from irb_drake.planning.energy import POWER_MODELS, PowerModel
 from irb_drake.planning.paths import Path as TcpPath
 from irb_drake.planning.paths import PathError, Placement, make_path
+from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.robot.data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
 from irb_drake.robot.kinematics import BRANCHES
 from irb_drake.robot.typed_yaml import Checker, ConfigError, load_typed
@@ -29,7 +30,23 @@ class SolverName(enum.Enum):
     SNOPT = "snopt"
 
 
+class Objective(enum.Enum):
+    """What a plan minimises: the energy per lap (the method's), or the lap time."""
+    ENERGY = "energy"
+    TIME = "time"
+
+
+# The smallest number of coefficients per profile kind (a spline needs its
+# four-knot support to fit in one lap).
+_MIN_ORDER = {ProfileKind.FOURIER: 1, ProfileKind.SPLINE: 4}
+# A spline profile's grids need this many points per knot to see each
+# coefficient's bump (a coarser grid leaves directions the cost cannot see).
+SPLINE_POINTS_PER_KNOT = 2.5
+
+
 SOLVERS = tuple(s.value for s in SolverName)
+OBJECTIVES = tuple(o.value for o in Objective)
+PROFILE_KINDS = tuple(k.value for k in ProfileKind)
 
 # Placement variables in the file, in paths.PLACEMENT_NAMES order: name in the file,
 # SI name, file unit -> SI.
@@ -61,6 +78,12 @@ class PathData:
 class LapTimeData:
     min_s: float = 0.0
     max_s: float = 0.0
+
+
+@dataclasses.dataclass
+class ProfileData:
+    kind: str = "fourier"
+    order: int = 0
 
 
 @dataclasses.dataclass
@@ -128,7 +151,8 @@ class TaskData:
     robot_file: str = ""
     path: PathData = dataclasses.field(default_factory=PathData)
     lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
-    profile_order: int = 0
+    objective: str = "energy"
+    profile: ProfileData = dataclasses.field(default_factory=ProfileData)
     power: PowerData = dataclasses.field(default_factory=PowerData)
     placement: PlacementData = dataclasses.field(default_factory=PlacementData)
     limits: LimitsData = dataclasses.field(default_factory=LimitsData)
@@ -163,7 +187,8 @@ class Task:
     path: TcpPath
     t_min: float
     t_max: float
-    order: int
+    objective: Objective
+    profile: Profile
     power: PowerModel
     power_smoothing: float
     placement: tuple           # PlacementVariable, in paths.PLACEMENT_NAMES order
@@ -243,8 +268,14 @@ def _validate(data: TaskData, check: Checker) -> None:
         check.fail("lap_time_s", f"window [{lap.min_s}, {lap.max_s}] s is empty: with "
                    f"theta_dot >= {limits.min_path_speed_rad_s} rad/s a lap takes "
                    f"less than {slowest:.2f} s")
-    if data.profile_order < 1:
-        check.fail("profile_order", f"must be >= 1, got {data.profile_order}")
+    if data.objective not in OBJECTIVES:
+        check.fail("objective", f"must be one of {OBJECTIVES}, got {data.objective!r}")
+    if data.profile.kind not in PROFILE_KINDS:
+        check.fail("profile.kind", f"must be one of {PROFILE_KINDS}, got {data.profile.kind!r}")
+    least = _MIN_ORDER[ProfileKind(data.profile.kind)]
+    if data.profile.order < least:
+        check.fail("profile.order", f"must be >= {least} for a {data.profile.kind} profile, "
+                   f"got {data.profile.order}")
     if data.power.model not in POWER_MODELS:
         check.fail("power.model", f"must be one of {POWER_MODELS}, got {data.power.model!r}")
     check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
@@ -283,6 +314,13 @@ def _validate(data: TaskData, check: Checker) -> None:
         if getattr(s, name) < low:
             check.fail(f"solver.{name}", f"must be >= {low}, got {getattr(s, name)}")
     check.positive("solver.tolerance", s.tolerance)
+    if data.profile.kind == ProfileKind.SPLINE.value:
+        least = math.ceil(SPLINE_POINTS_PER_KNOT * data.profile.order)
+        for name in ("grid_points", "refine_grid_points"):
+            if getattr(s, name) < least:
+                check.fail(f"solver.{name}", f"must be >= {least} for a spline profile of "
+                           f"{data.profile.order} knots ({SPLINE_POINTS_PER_KNOT:g} a knot), "
+                           f"got {getattr(s, name)}")
 
 
 def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
@@ -300,7 +338,8 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         robot_file=str(robot_file),
         path=tcp_path,
         t_min=data.lap_time_s.min_s, t_max=data.lap_time_s.max_s,
-        order=data.profile_order,
+        objective=Objective(data.objective),
+        profile=Profile(ProfileKind(data.profile.kind), data.profile.order),
         power=PowerModel(data.power.model, data.power.regenerative_efficiency),
         power_smoothing=data.power.smoothing_W, placement=tuple(placement),
         min_path_speed=data.limits.min_path_speed_rad_s,
@@ -326,6 +365,17 @@ def file_value(variable: PlacementVariable, value: float) -> float:
     """A value of ``variable`` in the task file's unit (degrees or metres)."""
     scale = next(s for f, name, s in _PLACEMENT_FIELDS if name == variable.name)
     return value / scale
+
+
+def with_profile(task: Task, profile: Profile) -> Task:
+    """The task with another profile, its grids raised where a spline needs
+    more points (SPLINE_POINTS_PER_KNOT)."""
+    s = task.solver
+    if profile.kind is ProfileKind.SPLINE:
+        least = math.ceil(SPLINE_POINTS_PER_KNOT * profile.order)
+        s = dataclasses.replace(s, grid_points=max(s.grid_points, least),
+                                refine_grid_points=max(s.refine_grid_points, 2 * least))
+    return dataclasses.replace(task, profile=profile, solver=s)
 
 
 def with_overrides(task: Task, **solver_fields) -> Task:

@@ -5,7 +5,8 @@ description: "Circle r = 0.15 m, lap 9-10 s, tilt and position free"
 robot_file: ""                 # empty: the package's models/irb1600_6_12.yaml
 path: {kind: circle, radius_mm: 150.0}
 lap_time_s: {min_s: 9.0, max_s: 10.0}
-profile_order: 5               # n of (4.16): a_0 .. a_4
+objective: energy              # or time: the shortest lap within every limit
+profile: {kind: fourier, order: 5}   # n of (4.16): a_0 .. a_4; or {kind: spline, order: N knots}
 power: {model: abs_per_joint, regenerative_efficiency: 0.0, smoothing_W: 0.1}   # |x| ~ sqrt(x^2 + 0.1^2) in the optimiser
 # Each variable: fixed at value, or free in [lower, upper] with random starts
 # drawn in [start_lower, start_upper] (SPEC 3.5: x_c > 0, z_c <= 0.6 m).

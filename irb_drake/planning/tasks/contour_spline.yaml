@@ -7,7 +7,8 @@ path:
   kind: spline
   waypoints_mm: [[160.0, 0.0], [110.0, 90.0], [10.0, 110.0], [-90.0, 140.0], [-160.0, 50.0], [-130.0, -70.0], [-30.0, -60.0], [70.0, -110.0]]
 lap_time_s: {min_s: 10.0, max_s: 12.0}
-profile_order: 5               # n of (4.16): a_0 .. a_4
+objective: energy              # or time: the shortest lap within every limit
+profile: {kind: fourier, order: 5}   # n of (4.16): a_0 .. a_4; or {kind: spline, order: N knots}
 power: {model: abs_per_joint, regenerative_efficiency: 0.0, smoothing_W: 0.1}   # |x| ~ sqrt(x^2 + 0.1^2) in the optimiser
 # Each variable: fixed at value, or free in [lower, upper] with random starts
 # drawn in [start_lower, start_upper] (SPEC 3.5: x_c > 0, z_c <= 0.6 m).

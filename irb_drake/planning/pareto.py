@@ -1,0 +1,121 @@
+"""Cycle time against energy: the energy-optimal lap at each fixed lap time.
+
+A point of the curve is the task planned for the least energy with its lap
+window shrunk to one lap time T (t_min = t_max = T), with the placement held
+at a given one (``PlacementMode.FIXED``) or re-optimised at that T
+(``FREE``), for a profile kind (Fourier or the free-form spline). The
+points are independent plans, so they run in parallel on a
+``concurrent.futures`` executor (a pool of forked processes by default).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import enum
+import multiprocessing
+import signal
+import time
+
+import numpy as np
+
+from irb_drake.planning.evaluation import Plan
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.profiles import Profile
+from irb_drake.planning.search import PlanningError, plan
+from irb_drake.planning.task import Objective, Task, with_overrides, with_profile
+from irb_drake.planning.time_optimal import fixed_at
+from irb_drake.robot.kinematics import UnreachableError
+
+
+class PlacementMode(enum.Enum):
+    FIXED = "fixed"      # the task's optimised placement held
+    FREE = "free"        # re-optimised at each lap time
+
+
+@dataclasses.dataclass(frozen=True)
+class CurvePoint:
+    """One planned point of a curve (SI; energy in J)."""
+    lap_time: float              # the fixed lap time asked for [s]
+    mode: PlacementMode
+    profile: Profile
+    energy: float                # true energy per lap; nan when the plan failed
+    feasible: bool
+    placement: Placement | None
+    wall_time: float             # [s]
+    reason: str = ""             # why a failed point failed
+
+    @property
+    def mean_power(self) -> float:
+        """Energy per second of motion [W]."""
+        return self.energy / self.lap_time
+
+
+def at_lap_time(task: Task, lap_time: float) -> Task:
+    """The task planned for energy at exactly ``lap_time`` [s]."""
+    return dataclasses.replace(task, t_min=lap_time, t_max=lap_time, objective=Objective.ENERGY)
+
+
+def point_task(task: Task, lap_time: float, mode: PlacementMode, profile: Profile,
+               placement: Placement) -> Task:
+    """The task of one curve point (``placement`` is held when ``mode`` is FIXED)."""
+    if mode is PlacementMode.FIXED:   # nothing to screen: one placement, one start
+        held = with_overrides(fixed_at(task, placement), screen_samples=1, starts=1)
+    else:
+        held = task
+    return with_profile(at_lap_time(held, lap_time), profile)
+
+
+def plan_point(task: Task, lap_time: float, mode: PlacementMode, profile: Profile,
+               placement: Placement) -> CurvePoint:
+    """One point: the energy-optimal plan at ``lap_time``, or its failure."""
+    start = time.perf_counter()
+    try:
+        result = plan(point_task(task, lap_time, mode, profile, placement), jobs=1)
+    except (PlanningError, UnreachableError, ValueError) as e:
+        return CurvePoint(lap_time, mode, profile, float("nan"), False, None,
+                          time.perf_counter() - start, reason=str(e))
+    return CurvePoint(lap_time, mode, profile, float(result.energy), bool(result.feasible),
+                      result.placement, time.perf_counter() - start)
+
+
+def _ignore_interrupt() -> None:
+    """Workers leave Ctrl-C to the parent, which stops them all."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def local_executor(jobs: int) -> concurrent.futures.Executor:
+    """A pool of ``jobs`` forked processes (each inherits the loaded task)."""
+    return concurrent.futures.ProcessPoolExecutor(
+        max_workers=jobs, mp_context=multiprocessing.get_context("fork"),
+        initializer=_ignore_interrupt)
+
+
+def from_plan(result: Plan, mode: PlacementMode, profile: Profile) -> CurvePoint:
+    """A curve point that is an existing plan (the time-optimal lap)."""
+    return CurvePoint(float(result.lap_time), mode, profile, float(result.energy),
+                      bool(result.feasible), result.placement, float(result.search_time))
+
+
+def curves(task: Task, lap_times: np.ndarray, modes: list[PlacementMode],
+           profiles: list[Profile], placement: Placement,
+           executor: concurrent.futures.Executor,
+           fastest: dict[Profile, Plan]) -> list[CurvePoint]:
+    """Every (mode, profile, lap time) point, planned on ``executor``; in that order.
+
+    ``fastest`` holds each profile's time-optimal lap at ``placement``: at
+    (or below) its lap time the placement held leaves that lap alone, so
+    the point is that plan (an energy plan there, with its limits tightened
+    by the back-off, would find nothing).
+    """
+    jobs = [(float(T), mode, profile) for mode in modes for profile in profiles
+            for T in lap_times]
+    futures = []
+    for T, mode, profile in jobs:
+        quickest = fastest.get(profile)
+        if mode is PlacementMode.FIXED and quickest is not None and \
+                T <= quickest.lap_time * (1 + 1e-9):
+            futures.append(from_plan(quickest, mode, profile))
+        else:
+            futures.append(executor.submit(plan_point, task, T, mode, profile, placement))
+    return [f if isinstance(f, CurvePoint) else f.result() for f in futures]

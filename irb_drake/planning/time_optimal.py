@@ -1,0 +1,128 @@
+"""The time-optimal lap, cross-checked by Drake's own TOPP-RA.
+
+The planner minimises the lap time with the task's ``objective: time``
+(program.py): the same program, the lap time T = integral d theta / h as the
+cost, every limit but the lap window kept. :func:`toppra_lap` solves the
+same question on the same joint path with Drake's
+``pydrake.multibody.optimization.Toppra`` -- the time-optimal path
+parameterization by reachability analysis, a bang-bang profile on a fine
+grid instead of a few Fourier terms -- so that the two can be compared:
+
+* the path is the task's joint path phi(theta) at the placement, a cubic
+  Hermite spline through phi and phi' at ``grid_points`` knots over one lap,
+  started half a step off theta = 0 (Toppra's forward pass can fail at a
+  knot where a joint's path derivative is exactly zero, as at theta = 0 and
+  pi on a circle);
+* the limits are the joint speed limits, the acceleration bounds and the
+  torque bounds; Toppra's torque is rigid-body only, so friction cannot be
+  folded in (at these speeds the torques stay far from their bounds);
+* a lap that starts and ends at the same path speed v: the largest v for
+  which ``SolvePathParameterization(v, v)`` finds a solution, found by
+  bisection (it returns None otherwise, and says why only in the drake log,
+  silenced meanwhile).
+
+Toppra's grid converges from above, about 1e-4 relative at 2000 points a lap.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+from pydrake.multibody.optimization import Toppra
+from pydrake.trajectories import PiecewisePolynomial
+
+from irb_drake.planning.evaluation import Plan
+from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.profiles import Profile
+from irb_drake.planning.search import plan
+from irb_drake.planning.task import Objective, Task, with_overrides, with_profile
+from irb_drake.robot.plant import make_robot
+
+BISECTIONS = 12          # boundary speed to 2^-12 of its bracket
+GRID_POINTS = 2000
+
+
+class ToppraError(RuntimeError):
+    """Toppra found no lap at any boundary speed."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ToppraLap:
+    """Toppra's time-optimal lap at one placement."""
+    lap_time: float            # [s]
+    boundary_speed: float      # theta_dot where the lap starts and ends [rad/s]
+    grid_points: int
+
+
+def fixed_at(task: Task, placement: Placement) -> Task:
+    """The task with every placement variable fixed at ``placement``."""
+    return dataclasses.replace(task, placement=tuple(
+        dataclasses.replace(v, free=False, value=float(getattr(placement, v.name)))
+        for v in task.placement))
+
+
+def _toppra(task: Task, placement: Placement, grid_points: int) -> tuple:
+    """The Toppra problem, and the path and robot it refers to (the binding
+    does not keep them alive: the caller must)."""
+    step = 2 * np.pi / grid_points
+    theta = step * (np.arange(grid_points + 1) + 0.5)
+    path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
+    spline = PiecewisePolynomial.CubicHermite(theta, path.q.T, path.dq.T)
+    robot = make_robot(task.robot, "planning3")
+    toppra = Toppra(spline, robot.plant, theta)
+    m = task.robot
+    toppra.AddJointVelocityLimit(-m.speed_limit, m.speed_limit)
+    toppra.AddJointAccelerationLimit(-m.accel_bound, m.accel_bound)
+    toppra.AddJointTorqueLimit(m.torque_min, m.torque_max)
+    return toppra, spline, robot
+
+
+def toppra_lap(task: Task, placement: Placement, grid_points: int = GRID_POINTS) -> ToppraLap:
+    """Toppra's shortest lap [s] that starts and ends at one path speed (module
+    docstring), at ``placement``, on ``grid_points`` a lap.
+
+    Raises:
+        ToppraError: no boundary speed gives a solution (not even from rest).
+    """
+    toppra, _spline, _robot = _toppra(task, placement, grid_points)
+    # An upper bound of the boundary speed: the joint speed limits at the start.
+    start = joint_path(task.robot, task.path.tcp(np.array([np.pi / grid_points]), placement),
+                       task.elbow)
+    with np.errstate(divide="ignore"):
+        high = float(np.min(task.robot.speed_limit / np.abs(start.dq[0])))
+    # pydrake sends Drake's C++ log to Python's "drake" logger.
+    drake_log = logging.getLogger("drake")
+    log_level = drake_log.level
+    drake_log.setLevel(logging.CRITICAL + 1)
+    try:
+        best = toppra.SolvePathParameterization(0.0, 0.0)
+        if best is None:
+            raise ToppraError("Toppra found no lap even from rest to rest (the drake log says "
+                              "why; rerun with it on)")
+        low, speed = 0.0, 0.0
+        for _ in range(BISECTIONS):
+            middle = 0.5 * (low + high)
+            s = toppra.SolvePathParameterization(middle, middle)
+            if s is None:
+                high = middle
+            else:
+                low, best, speed = middle, s, middle
+    finally:
+        drake_log.setLevel(log_level)
+    return ToppraLap(lap_time=float(best.end_time() - best.start_time()), boundary_speed=speed,
+                     grid_points=grid_points)
+
+
+def time_optimal_plan(task: Task, placement: Placement, profile: Profile) -> Plan:
+    """The planner's shortest lap at ``placement`` held fixed, with ``profile``
+    (its grids raised for a spline, task.with_profile).
+
+    Raises:
+        PlanningError: the solve failed.
+    """
+    held = with_overrides(fixed_at(task, placement), screen_samples=1, starts=1)
+    timed = dataclasses.replace(with_profile(held, profile), objective=Objective.TIME)
+    return plan(timed, jobs=1)

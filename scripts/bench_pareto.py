@@ -1,0 +1,89 @@
+"""Benchmarks the time-optimal lap and the energy-time curve, and prints the figures.
+
+    python scripts/bench_pareto.py [--tasks NAME ...] [--points N] [--spline-order K]
+                                   [--jobs J]
+
+Prints, per task (default the three reference circles), at its energy
+optimum's placement: the planner's time-optimal lap with the Fourier profile
+and with the free-form spline of K knots (default 24), Drake's Toppra lap on
+the same joint path, and the gaps; the time-optimal plan of the first task
+with its placement free (its search time). Then, for the first task, the
+N-point curve (default 12) from the Fourier time-optimum to twice it: wall
+time with the placement fixed and free, Fourier points alone and with the
+spline, over J processes (default all cores).
+"""
+
+import argparse
+import dataclasses
+import os
+import time
+
+import numpy as np
+
+from irb_drake.planning.pareto import PlacementMode, curves, local_executor
+from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.planning.search import plan
+from irb_drake.planning.task import Objective, load_task
+from irb_drake.planning.time_optimal import time_optimal_plan, toppra_lap
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description="Benchmarks the time-optimal lap and the energy-time curve.")
+    parser.add_argument("--tasks", nargs="+",
+                        default=["circle_r15", "circle_r10", "circle_r15_horizontal"],
+                        help="shipped task names or YAML files (default the three circles)")
+    parser.add_argument("--points", type=int, default=12,
+                        help="lap times of the curve (default 12)")
+    parser.add_argument("--spline-order", type=int, default=24,
+                        help="knots of the free-form spline profile (default 24)")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                        help="parallel processes (default: all cores)")
+    args = parser.parse_args()
+    spline = Profile(ProfileKind.SPLINE, args.spline_order)
+    first = None
+    for name in args.tasks:
+        task = load_task(name)
+        optimum = plan(task, jobs=args.jobs)
+        p = optimum.placement
+        start = time.perf_counter()
+        fourier = time_optimal_plan(task, p, task.profile)
+        fourier_wall = time.perf_counter() - start
+        start = time.perf_counter()
+        free_form = time_optimal_plan(task, p, spline)
+        spline_wall = time.perf_counter() - start
+        start = time.perf_counter()
+        toppra = toppra_lap(task, p)
+        toppra_wall = time.perf_counter() - start
+        T = toppra.lap_time
+        print(f"{name}: at the energy optimum's placement (energy {optimum.energy:.3f} J, lap "
+              f"{optimum.lap_time:.3f} s)")
+        print(f"  time-optimal  fourier {fourier.lap_time:.4f} s "
+              f"({100 * (fourier.lap_time / T - 1):+.2f} %, {fourier_wall:.2f} s)  "
+              f"spline({args.spline_order}) {free_form.lap_time:.4f} s "
+              f"({100 * (free_form.lap_time / T - 1):+.2f} %, {spline_wall:.2f} s)  toppra "
+              f"{T:.4f} s ({toppra.grid_points} points, {toppra_wall:.2f} s)")
+        if first is None:
+            first = (task, optimum, fourier, free_form)
+    task, optimum, fourier, free_form = first
+    start = time.perf_counter()
+    timed = plan(dataclasses.replace(task, objective=Objective.TIME), jobs=args.jobs)
+    print(f"{task.name}: time-optimal plan, placement free: {timed.lap_time:.4f} s, search "
+          f"{timed.search_time:.2f} s, wall {time.perf_counter() - start:.2f} s")
+    lap_times = np.linspace(fourier.lap_time, 2 * fourier.lap_time, args.points)
+    quickest = {task.profile: fourier, spline: free_form}
+    with local_executor(args.jobs) as executor:
+        for mode in PlacementMode:
+            for profiles in ([task.profile], [task.profile, spline]):
+                start = time.perf_counter()
+                points = curves(task, lap_times, [mode], profiles, optimum.placement, executor,
+                                quickest)
+                wall = time.perf_counter() - start
+                kinds = " + ".join(p.kind.value for p in profiles)
+                feasible = sum(p.feasible for p in points)
+                print(f"{task.name}: {args.points}-point curve, placement {mode.value}, {kinds}: "
+                      f"{wall:.1f} s ({feasible}/{len(points)} feasible)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,154 @@
+"""Cycle time against energy for a task: the time-optimal lap and the
+energy-optimal lap at each lap time from there to twice it.
+
+    python scripts/pareto.py [--task NAME|FILE] [--result DIR] [--lap-times A:B:N]
+                             [--placement fixed|free] [--spline-order K] [--jobs J]
+                             [--execution FILE]
+
+Uses the plan of DIR/result.yaml (default results/<task>; planned first if
+there is none). At its placement: the time-optimal lap with the Fourier
+profile and with the free-form spline of K knots (default 24), and Drake's
+Toppra on the same joint path. Then at each lap time (default 12 from the
+Fourier time-optimum to twice it) the energy-optimal lap with both profile
+kinds, the placement held fixed and re-optimised (both unless --placement
+says one), in parallel over J processes. Prints each curve; writes
+DIR/pareto.yaml and DIR/pareto.png, each atomically. Exit 0 done; 1
+planning failed; 2 bad input; 130 interrupted (nothing written).
+"""
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from irb_drake.execution.motions import load_plan_record, motions
+from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.output.files import OutputError
+from irb_drake.output.pareto_report import curve_of, pareto_dict, plot_pareto, profile_gap
+from irb_drake.output.plan_report import plan_folder, progress_line, write_results
+from irb_drake.planning.pareto import PlacementMode, curves, local_executor
+from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.planning.search import PlanningError, plan
+from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
+from irb_drake.robot.typed_yaml import ConfigError
+
+CURVE_POINTS = 12
+
+
+def lap_time_range(text: str) -> tuple[float, float, int]:
+    """A:B:N -> (A, B, N) with 0 < A < B, N >= 2."""
+    try:
+        a, b, n = text.split(":")
+        a, b, n = float(a), float(b), int(n)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected A:B:N, got {text!r}") from None
+    if not (0 < a < b and np.isfinite(b) and n >= 2):
+        raise argparse.ArgumentTypeError(f"need 0 < A < B and N >= 2, got {text!r}")
+    return a, b, n
+
+
+def positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(
+        description="Cycle time against energy: the time-optimal lap and the energy-optimal "
+                    "lap at each lap time.")
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    parser.add_argument("--result", type=Path,
+                        help="folder of result.yaml (default results/<task name>); planned "
+                             "first when it has none")
+    parser.add_argument("--lap-times", type=lap_time_range,
+                        help=f"A:B:N lap times [s] (default {CURVE_POINTS} from the time-optimal "
+                             f"lap to twice it)")
+    parser.add_argument("--placement", choices=[m.value for m in PlacementMode],
+                        help="only the curve with the placement fixed, or only re-optimised "
+                             "(default both)")
+    parser.add_argument("--spline-order", type=positive_int, default=24,
+                        help="knots of the free-form spline profile (default 24)")
+    parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
+                        help="parallel processes (default: all cores)")
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help="execution settings file: the baselines' lap time (default: the "
+                             "package's execution.yaml)")
+    args = parser.parse_args()
+    try:
+        task = load_task(args.task)
+        settings = load_execution(args.execution)
+        if args.spline_order < 4:
+            raise ConfigError(f"--spline-order: must be >= 4, got {args.spline_order}")
+        result_dir = args.result or Path("results") / task.name
+        folder = plan_folder(result_dir, task)
+        if not (result_dir / "result.yaml").is_file():
+            print(f"no plan in {result_dir}: planning {task.name} first")
+            planned = plan(task, jobs=args.jobs,
+                           progress=lambda event: print(progress_line(event), flush=True))
+            if not planned.feasible:
+                print("error: the plan is not feasible on the dense grid", file=sys.stderr)
+                return 1
+            write_results(planned, folder)
+        record = load_plan_record(result_dir)
+        fourier = Profile(ProfileKind.FOURIER, task.profile.order)
+        spline = Profile(ProfileKind.SPLINE, args.spline_order)
+        profiles = [fourier, spline]
+        start = time.perf_counter()
+        quickest = {p: time_optimal_plan(task, record.placement, p) for p in profiles}
+        fastest = {p.kind.value: result.lap_time for p, result in quickest.items()}
+        time_optimal_wall = time.perf_counter() - start
+        start = time.perf_counter()
+        fastest["toppra"] = toppra_lap(task, record.placement).lap_time
+        toppra_wall = time.perf_counter() - start
+        print("time-optimal lap  " + ", ".join(f"{k} {v:.4f} s" for k, v in fastest.items()))
+        a, b, n = args.lap_times or (fastest["fourier"], 2 * fastest["fourier"], CURVE_POINTS)
+        lap_times = np.linspace(a, b, n)
+        modes = ([PlacementMode(args.placement)] if args.placement else list(PlacementMode))
+        timings = {"time_optimal": time_optimal_wall, "toppra": toppra_wall}
+        points = []
+        with local_executor(args.jobs) as executor:
+            for mode in modes:
+                start = time.perf_counter()
+                points += curves(task, lap_times, [mode], profiles, record.placement, executor,
+                                 quickest)
+                timings[f"curve_{mode.value}"] = time.perf_counter() - start
+        baselines = {m.name: (m.planned_lap_time, m.planned_energy)
+                     for m in motions(task, settings, record, 1) if m.law is not None}
+        planned_energy = next(m.planned_energy for m in motions(task, settings, record, 1)
+                              if m.law is None)
+    except (ConfigError, OutputError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (PlanningError, ToppraError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted: nothing written", file=sys.stderr)
+        return 130
+    for mode in modes:
+        print(f"placement {mode.value} ({timings[f'curve_{mode.value}']:.1f} s)")
+        gaps = profile_gap(points, mode, fourier, spline)
+        for f, s, gap in zip(curve_of(points, mode, fourier), curve_of(points, mode, spline),
+                             gaps):
+            print(f"  T {f.lap_time:7.3f} s  fourier {f.energy:8.3f} J  spline {s.energy:8.3f} J"
+                  f"  ({gap:+.2f} %)" + ("" if f.feasible and s.feasible else "  INFEASIBLE"))
+    table = pareto_dict(task, record.placement, record.lap_time, planned_energy, fastest,
+                        baselines, points, modes, profiles, timings)
+    folder.claim()
+    folder.write_text("pareto.yaml", yaml.safe_dump(table, sort_keys=False))
+    folder.write_with("pareto.png", lambda path: plot_pareto(task, fastest, baselines, points,
+                                                             modes, profiles, path))
+    print(f"wrote {result_dir / 'pareto.yaml'} and pareto.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

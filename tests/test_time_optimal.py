@@ -1,0 +1,97 @@
+"""The time-optimal lap against Drake's Toppra, the free-form profile, and
+the energy-time curve."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from conftest import REFERENCE_PLACEMENT
+
+from irb_drake.planning.constraints import REGISTRY, active_constraints
+from irb_drake.planning.evaluation import GridPlants, dense_trajectory, evaluate_plan
+from irb_drake.planning.pareto import PlacementMode, from_plan, plan_point
+from irb_drake.planning.paths import Placement
+from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.planning.task import Objective
+from irb_drake.planning.time_optimal import time_optimal_plan, toppra_lap
+
+PLACEMENT = Placement(**REFERENCE_PLACEMENT)
+SPLINE = Profile(ProfileKind.SPLINE, 24)
+
+
+@pytest.fixture(scope="module")
+def toppra(task):
+    return toppra_lap(task, PLACEMENT)
+
+
+@pytest.fixture(scope="module")
+def fastest(task):
+    """The planner's time-optimal laps at the reference placement, both kinds."""
+    return {p.kind: time_optimal_plan(task, PLACEMENT, p) for p in (task.profile, SPLINE)}
+
+
+def test_toppra_grid_converges_from_above(task, toppra):
+    coarse = toppra_lap(task, PLACEMENT, grid_points=1000)
+    assert coarse.lap_time >= toppra.lap_time
+    assert coarse.lap_time == pytest.approx(toppra.lap_time, rel=1e-3)
+    assert toppra.boundary_speed > 0
+
+
+def test_time_optimal_laps_against_toppra(task, fastest, toppra):
+    """Neither profile beats Toppra (beyond its grid's 1e-4); the free-form
+    spline of 24 knots comes within 0.5 % of it, the five Fourier terms not."""
+    fourier, spline = fastest[ProfileKind.FOURIER], fastest[ProfileKind.SPLINE]
+    assert fourier.feasible and spline.feasible
+    floor = toppra.lap_time * (1 - 2e-4)
+    assert fourier.lap_time >= floor and spline.lap_time >= floor
+    assert spline.lap_time <= fourier.lap_time
+    assert spline.lap_time <= 1.005 * toppra.lap_time
+    # Much faster than the task's window: time is what the plan minimised.
+    assert fourier.lap_time < 0.8 * task.t_min
+
+
+def test_time_optimal_lap_keeps_every_limit_and_leans_on_one(task, fastest):
+    """Every limit on the dense grid, and at each point some per-point limit
+    close to its bound: the lap is as fast as the limits let it be."""
+    spline = fastest[ProfileKind.SPLINE]
+    timed = dataclasses.replace(spline.task, objective=Objective.TIME)
+    assert all(c.max_violation <= 1e-6 for c in spline.checks.values())
+    assert "lap_time" not in spline.checks        # no window when minimising the lap time
+    plants = GridPlants.for_task(timed, search=False)
+    lap = dense_trajectory(timed, PLACEMENT, spline.coefficients, plants)
+    closest = np.full(len(lap.theta), np.inf)
+    for c in active_constraints(timed):
+        if not c.per_point:
+            continue
+        b = c.bounds(timed, len(lap.theta))
+        width = np.minimum(b.upper - b.lower, np.abs(b.upper) + np.abs(b.lower))
+        margin = np.reshape(b.margin(np.reshape(c.values(timed, lap), -1)), (len(lap.theta), -1))
+        relative = margin / np.reshape(width, margin.shape)
+        closest = np.minimum(closest, np.min(relative, axis=1))
+    # Within 1e-4 of a bound somewhere, within 5 % of one on most of the lap.
+    assert closest.min() < 1e-4
+    assert np.mean(closest < 0.05) > 0.5
+    assert {c.name for c in REGISTRY} >= set(spline.checks)
+
+
+def test_spline_and_fourier_constant_laps_are_the_same_lap(task):
+    fourier = evaluate_plan(task, PLACEMENT, task.profile.constant(9.5))
+    spline_task = dataclasses.replace(task, profile=SPLINE)
+    spline = evaluate_plan(spline_task, PLACEMENT, SPLINE.constant(9.5))
+    assert spline.lap_time == pytest.approx(9.5, rel=1e-12)
+    assert spline.energy == pytest.approx(fourier.energy, rel=1e-12)
+
+
+def test_energy_falls_as_the_lap_slows_from_the_time_optimum(task, fastest):
+    """At the placement held, the energy-optimal lap costs less the slower it
+    is over [T_min, 2 T_min]: inertia and viscous friction fall with speed,
+    while the Coulomb part per lap stays and the Stribeck rise is slower."""
+    quickest = fastest[ProfileKind.FOURIER]
+    points = [from_plan(quickest, PlacementMode.FIXED, task.profile)] + [
+        plan_point(task, T, PlacementMode.FIXED, task.profile, PLACEMENT)
+        for T in np.linspace(quickest.lap_time, 2 * quickest.lap_time, 4)[1:]]
+    assert all(p.feasible for p in points), [p.reason for p in points]
+    energy = np.array([p.energy for p in points])
+    assert np.all(np.diff(energy) < 0)
+    power = np.array([p.mean_power for p in points])
+    assert np.all(np.diff(power) < 0)
