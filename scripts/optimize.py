@@ -33,6 +33,7 @@ from irb_drake.planning.task import (
     load_task,
     with_overrides,
 )
+from irb_drake.planning.time_optimal import ToppraError, toppra_lap
 
 
 def positive_int(text: str) -> int:
@@ -40,6 +41,17 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
+
+
+def toppra_line(task, result) -> str:
+    """Drake's Toppra on the plan's joint path, for comparison with its lap time."""
+    try:
+        lap = toppra_lap(task, result.placement)
+    except ToppraError as e:
+        return f"toppra             no lap: {e}"
+    return (f"toppra             {lap.lap_time:.4f} s on the same joint path and limits "
+            f"(rigid-body torque, {lap.grid_points} points; the plan is "
+            f"{100 * (result.lap_time / lap.lap_time - 1):+.2f} %)")
 
 
 def main() -> int:
@@ -83,6 +95,8 @@ def main() -> int:
         print("interrupted: nothing written", file=sys.stderr)
         return 130
     print(summary(result))
+    if task.objective is Objective.TIME:
+        print(toppra_line(task, result))
     if not result.feasible:
         print(f"error: the plan violates {violated(result.checks)} on the dense grid; "
               f"nothing written to {folder.path}", file=sys.stderr)

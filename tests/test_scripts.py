@@ -349,6 +349,9 @@ def test_time_objective_and_pareto_curve(tmp_path):
     done = run("optimize.py", "--objective", "time", "--out", timed)
     assert done.returncode == 0, done.stderr
     fast = yaml.safe_load((timed / "result.yaml").read_text())
+    # Toppra on the plan's joint path, printed beside it, is faster, but not by much.
+    toppra = float(re.search(r"^toppra +([0-9.]+) s", done.stdout, re.M).group(1))
+    assert toppra <= fast["lap_time_s"] <= 1.05 * toppra
     assert fast["task_as_loaded"]["objective"] == "time"
     assert fast["lap_time_s"] < 9.0 and "lap_time" not in fast["max_violation"]
     assert fast["solver"]["starts"][0]["cost_unit"] == "s"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from conftest import REFERENCE_PLACEMENT
 
-from irb_drake.planning.constraints import REGISTRY, active_constraints
+from irb_drake.planning.constraints import active_constraints
 from irb_drake.planning.evaluation import GridPlants, dense_trajectory, evaluate_plan
 from irb_drake.planning.pareto import PlacementMode, from_plan, plan_point
 from irb_drake.planning.paths import Placement
@@ -50,11 +50,14 @@ def test_time_optimal_laps_against_toppra(task, fastest, toppra):
     assert fourier.lap_time < 0.8 * task.t_min
 
 
-def test_time_optimal_lap_keeps_every_limit_and_leans_on_one(task, fastest):
-    """Every limit on the dense grid, and at each point some per-point limit
-    close to its bound: the lap is as fast as the limits let it be."""
-    spline = fastest[ProfileKind.SPLINE]
-    timed = dataclasses.replace(spline.task, objective=Objective.TIME)
+def test_time_optimal_lap_keeps_every_limit_and_leans_on_one(task):
+    """Every limit on the dense grid, and along most of the lap some per-point
+    limit within 1e-4 (in its unit) of its bound: the lap is as fast as the
+    limits let it be. (A fine spline, 48 knots: with 24 the profile touches
+    the limits at points and stays within 1e-3 of one on 60 % of the lap.)"""
+    spline = time_optimal_plan(task, PLACEMENT, Profile(ProfileKind.SPLINE, 48))
+    timed = spline.task
+    assert timed.objective is Objective.TIME
     assert all(c.max_violation <= 1e-6 for c in spline.checks.values())
     assert "lap_time" not in spline.checks        # no window when minimising the lap time
     plants = GridPlants.for_task(timed, search=False)
@@ -64,14 +67,9 @@ def test_time_optimal_lap_keeps_every_limit_and_leans_on_one(task, fastest):
         if not c.per_point:
             continue
         b = c.bounds(timed, len(lap.theta))
-        width = np.minimum(b.upper - b.lower, np.abs(b.upper) + np.abs(b.lower))
         margin = np.reshape(b.margin(np.reshape(c.values(timed, lap), -1)), (len(lap.theta), -1))
-        relative = margin / np.reshape(width, margin.shape)
-        closest = np.minimum(closest, np.min(relative, axis=1))
-    # Within 1e-4 of a bound somewhere, within 5 % of one on most of the lap.
-    assert closest.min() < 1e-4
-    assert np.mean(closest < 0.05) > 0.5
-    assert {c.name for c in REGISTRY} >= set(spline.checks)
+        closest = np.minimum(closest, np.min(margin, axis=1))
+    assert np.mean(closest < 1e-4) > 0.5
 
 
 def test_spline_and_fourier_constant_laps_are_the_same_lap(task):
