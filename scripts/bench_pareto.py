@@ -1,16 +1,17 @@
 """Benchmarks the time-optimal lap and the energy-time curve, and prints the figures.
 
     python scripts/bench_pareto.py [--tasks NAME ...] [--points N] [--spline-order K]
-                                   [--jobs J]
+                                   [--time-spline-order K] [--jobs J]
 
 Prints, per task (default the three reference circles), at its energy
 optimum's placement: the planner's time-optimal lap with the Fourier profile
-and with the free-form spline of K knots (default 24), Drake's Toppra lap on
+and with the free-form spline (--time-spline-order, default 24 knots), Drake's Toppra lap on
 the same joint path, and the gaps; the time-optimal plan of the first task
 with its placement free (its search time). Then, for the first task, the
 N-point curve (default 12) from the Fourier time-optimum to twice it: wall
 time with the placement fixed and free, Fourier points alone and with the
-spline, over J processes (default all cores).
+spline of --spline-order knots (default 12), over J processes (default all
+cores).
 """
 
 import argparse
@@ -35,12 +36,15 @@ def main() -> None:
                         help="shipped task names or YAML files (default the three circles)")
     parser.add_argument("--points", type=int, default=12,
                         help="lap times of the curve (default 12)")
-    parser.add_argument("--spline-order", type=int, default=24,
-                        help="knots of the free-form spline profile (default 24)")
+    parser.add_argument("--spline-order", type=int, default=12,
+                        help="knots of the curve's free-form spline profile (default 12)")
+    parser.add_argument("--time-spline-order", type=int, default=24,
+                        help="knots of the time-optimal free-form spline (default 24)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                         help="parallel processes (default: all cores)")
     args = parser.parse_args()
     spline = Profile(ProfileKind.SPLINE, args.spline_order)
+    timed_spline = Profile(ProfileKind.SPLINE, args.time_spline_order)
     first = None
     for name in args.tasks:
         task = load_task(name)
@@ -50,7 +54,7 @@ def main() -> None:
         fourier = time_optimal_plan(task, p, task.profile)
         fourier_wall = time.perf_counter() - start
         start = time.perf_counter()
-        free_form = time_optimal_plan(task, p, spline)
+        free_form = time_optimal_plan(task, p, timed_spline)
         spline_wall = time.perf_counter() - start
         start = time.perf_counter()
         toppra = toppra_lap(task, p)
@@ -60,7 +64,7 @@ def main() -> None:
               f"{optimum.lap_time:.3f} s)")
         print(f"  time-optimal  fourier {fourier.lap_time:.4f} s "
               f"({100 * (fourier.lap_time / T - 1):+.2f} %, {fourier_wall:.2f} s)  "
-              f"spline({args.spline_order}) {free_form.lap_time:.4f} s "
+              f"spline({args.time_spline_order}) {free_form.lap_time:.4f} s "
               f"({100 * (free_form.lap_time / T - 1):+.2f} %, {spline_wall:.2f} s)  toppra "
               f"{T:.4f} s ({toppra.grid_points} points, {toppra_wall:.2f} s)")
         if first is None:
@@ -71,7 +75,7 @@ def main() -> None:
     print(f"{task.name}: time-optimal plan, placement free: {timed.lap_time:.4f} s, search "
           f"{timed.search_time:.2f} s, wall {time.perf_counter() - start:.2f} s")
     lap_times = np.linspace(fourier.lap_time, 2 * fourier.lap_time, args.points)
-    quickest = {task.profile: fourier, spline: free_form}
+    quickest = {task.profile: fourier, timed_spline: free_form}
     with local_executor(args.jobs) as executor:
         for mode in PlacementMode:
             for profiles in ([task.profile], [task.profile, spline]):

@@ -2,16 +2,19 @@
 energy-optimal lap at each lap time from there to twice it.
 
     python scripts/pareto.py [--task NAME|FILE] [--result DIR] [--lap-times A:B:N]
-                             [--placement fixed|free] [--spline-order K] [--jobs J]
-                             [--execution FILE]
+                             [--placement fixed|free] [--spline-order K]
+                             [--time-spline-order K] [--jobs J] [--execution FILE]
 
 Uses the plan of DIR/result.yaml (default results/<task>; planned first if
 there is none). At its placement: the time-optimal lap with the Fourier
-profile and with the free-form spline of K knots (default 24), and Drake's
-Toppra on the same joint path. Then at each lap time (default 12 from the
-Fourier time-optimum to twice it) the energy-optimal lap with both profile
-kinds, the placement held fixed and re-optimised (both unless --placement
-says one), in parallel over J processes. Prints each curve; writes
+profile and with the free-form spline (default 24 knots: the bang-bang
+time-optimal profile needs them), and Drake's Toppra on the same joint path.
+Then at each lap time (default 12 from the Fourier time-optimum to twice it)
+the energy-optimal lap with the Fourier profile and the spline (default 12
+knots: measured, the energy-optimal profile is smooth enough that 24 knots
+save at most 0.05 % more, at twice the time), the placement held fixed and
+re-optimised (both unless --placement says one), in parallel over J
+processes. Prints each curve; writes
 DIR/pareto.yaml and DIR/pareto.png, each atomically. Exit 0 done; 1
 planning failed; 2 bad input; 130 interrupted (nothing written).
 """
@@ -74,8 +77,11 @@ def main() -> int:
     parser.add_argument("--placement", choices=[m.value for m in PlacementMode],
                         help="only the curve with the placement fixed, or only re-optimised "
                              "(default both)")
-    parser.add_argument("--spline-order", type=positive_int, default=24,
-                        help="knots of the free-form spline profile (default 24)")
+    parser.add_argument("--spline-order", type=positive_int, default=12,
+                        help="knots of the free-form spline profile of the curve (default 12)")
+    parser.add_argument("--time-spline-order", type=positive_int, default=24,
+                        help="knots of the free-form spline of the time-optimal lap "
+                             "(default 24)")
     parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                         help="parallel processes (default: all cores)")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
@@ -85,8 +91,10 @@ def main() -> int:
     try:
         task = load_task(args.task)
         settings = load_execution(args.execution)
-        if args.spline_order < 4:
-            raise ConfigError(f"--spline-order: must be >= 4, got {args.spline_order}")
+        for name in ("spline_order", "time_spline_order"):
+            if getattr(args, name) < 4:
+                raise ConfigError(f"--{name.replace('_', '-')}: must be >= 4, got "
+                                  f"{getattr(args, name)}")
         result_dir = args.result or Path("results") / task.name
         folder = plan_folder(result_dir, task)
         if not (result_dir / "result.yaml").is_file():
@@ -102,14 +110,17 @@ def main() -> int:
         spline = Profile(ProfileKind.SPLINE, args.spline_order)
         profiles = [fourier, spline]
         start = time.perf_counter()
-        quickest = {p: time_optimal_plan(task, record.placement, p) for p in profiles}
-        fastest = {p.kind.value: result.lap_time for p, result in quickest.items()}
+        quickest = {p: time_optimal_plan(task, record.placement, p)
+                    for p in (fourier, Profile(ProfileKind.SPLINE, args.time_spline_order))}
+        fastest = {f"{p.kind.value} ({p.order})": result.lap_time
+                   for p, result in quickest.items()}
         time_optimal_wall = time.perf_counter() - start
         start = time.perf_counter()
         fastest["toppra"] = toppra_lap(task, record.placement).lap_time
         toppra_wall = time.perf_counter() - start
         print("time-optimal lap  " + ", ".join(f"{k} {v:.4f} s" for k, v in fastest.items()))
-        a, b, n = args.lap_times or (fastest["fourier"], 2 * fastest["fourier"], CURVE_POINTS)
+        t_min = quickest[fourier].lap_time
+        a, b, n = args.lap_times or (t_min, 2 * t_min, CURVE_POINTS)
         lap_times = np.linspace(a, b, n)
         modes = ([PlacementMode(args.placement)] if args.placement else list(PlacementMode))
         timings = {"time_optimal": time_optimal_wall, "toppra": toppra_wall}

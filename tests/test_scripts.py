@@ -356,14 +356,14 @@ def test_time_objective_and_pareto_curve(tmp_path):
     assert fast["lap_time_s"] < 9.0 and "lap_time" not in fast["max_violation"]
     assert fast["solver"]["starts"][0]["cost_unit"] == "s"
     done = run("pareto.py", "--result", out, "--lap-times", "7:9:2", "--placement", "fixed",
-               "--spline-order", "8")
+               "--spline-order", "8", "--time-spline-order", "8")
     assert done.returncode == 0, done.stdout + done.stderr
     table = yaml.safe_load((out / "pareto.yaml").read_text())
     fastest = table["time_optimal_s"]
     # Neither planned profile beats Toppra beyond its grid; the spline not slower than Fourier
     # by more than the 8 knots' coarseness.
-    assert fastest["fourier"] >= fastest["toppra"] * (1 - 2e-4)
-    assert fastest["spline"] >= fastest["toppra"] * (1 - 2e-4)
+    assert fastest["fourier (5)"] >= fastest["toppra"] * (1 - 2e-4)
+    assert fastest["spline (8)"] >= fastest["toppra"] * (1 - 2e-4)
     assert [c["profile"]["kind"] for c in table["curves"]] == ["fourier", "spline"]
     for curve in table["curves"]:
         assert [p["lap_time_s"] for p in curve["points"]] == [7.0, 9.0]
