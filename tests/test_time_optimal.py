@@ -93,3 +93,18 @@ def test_energy_falls_as_the_lap_slows_from_the_time_optimum(task, fastest):
     assert np.all(np.diff(energy) < 0)
     power = np.array([p.mean_power for p in points])
     assert np.all(np.diff(power) < 0)
+
+
+@pytest.mark.parametrize("lap_time", [8.2, 11.5])
+def test_the_spline_profile_bounds_the_fourier_one(task, lap_time):
+    """At one lap time and placement the free-form spline needs no more than
+    the five Fourier terms in what the optimiser minimises (the energy with
+    the penalised friction); its true energy can be higher by a hair where the
+    penalty trades energy for distance from zero joint speed (measured: at
+    most 0.01 % along circle_r15's curve)."""
+    fourier = plan_point(task, lap_time, PlacementMode.FIXED, task.profile, PLACEMENT)
+    spline = plan_point(task, lap_time, PlacementMode.FIXED, Profile(ProfileKind.SPLINE, 12),
+                        PLACEMENT)
+    assert fourier.feasible and spline.feasible
+    assert spline.energy_penalised <= fourier.energy_penalised * (1 + 1e-6)
+    assert spline.energy <= fourier.energy * (1 + 2e-4)

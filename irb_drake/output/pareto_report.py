@@ -41,6 +41,7 @@ def pareto_dict(task: Task, placement, plan_lap_time: float, plan_energy: float,
             curves.append({
                 "placement": mode.value, "profile": profile.record(),
                 "points": [{"lap_time_s": p.lap_time, "energy_J": p.energy,
+                            "energy_penalised_J": p.energy_penalised,
                             "mean_power_W": p.mean_power, "feasible": p.feasible,
                             **({"placement": placement_record(p.placement)} if p.placement
                                else {"reason": p.reason}),

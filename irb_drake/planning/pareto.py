@@ -40,6 +40,7 @@ class CurvePoint:
     mode: PlacementMode
     profile: Profile
     energy: float                # true energy per lap; nan when the plan failed
+    energy_penalised: float      # the same lap with the optimiser's penalised friction
     feasible: bool
     placement: Placement | None
     wall_time: float             # [s]
@@ -73,10 +74,10 @@ def plan_point(task: Task, lap_time: float, mode: PlacementMode, profile: Profil
     try:
         result = plan(point_task(task, lap_time, mode, profile, placement), jobs=1)
     except (PlanningError, UnreachableError, ValueError) as e:
-        return CurvePoint(lap_time, mode, profile, float("nan"), False, None,
+        return CurvePoint(lap_time, mode, profile, float("nan"), float("nan"), False, None,
                           time.perf_counter() - start, reason=str(e))
-    return CurvePoint(lap_time, mode, profile, float(result.energy), bool(result.feasible),
-                      result.placement, time.perf_counter() - start)
+    return dataclasses.replace(from_plan(result, mode, profile), lap_time=lap_time,
+                               wall_time=time.perf_counter() - start)
 
 
 def _ignore_interrupt() -> None:
@@ -94,7 +95,8 @@ def local_executor(jobs: int) -> concurrent.futures.Executor:
 def from_plan(result: Plan, mode: PlacementMode, profile: Profile) -> CurvePoint:
     """A curve point that is an existing plan (the time-optimal lap)."""
     return CurvePoint(float(result.lap_time), mode, profile, float(result.energy),
-                      bool(result.feasible), result.placement, float(result.search_time))
+                      float(result.energy_penalised), bool(result.feasible), result.placement,
+                      float(result.search_time))
 
 
 def curves(task: Task, lap_times: np.ndarray, modes: list[PlacementMode],
