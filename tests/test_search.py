@@ -17,7 +17,7 @@ from irb_drake.planning.search import (
     screen,
     select_starts,
 )
-from irb_drake.planning.task import TaskError, with_overrides
+from irb_drake.planning.task import Objective, TaskError, with_overrides
 
 
 def _short(task):
@@ -139,3 +139,26 @@ def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):
     on_edge = np.isclose(np.abs(local[:, 0]), 0.08, atol=1e-9) | \
         np.isclose(np.abs(local[:, 1]), 0.06, atol=1e-9)
     assert 0.6 < np.mean(on_edge) < 0.9     # straight edges: 460 of 543 mm
+
+
+def test_fastest_constant_lap_is_where_speed_or_acceleration_binds(task):
+    """The screening's fastest constant-speed lap of a placement: at that lap
+    time the joint speed and acceleration limits hold on the grid and one of
+    them is reached; 1 % faster, one is broken. (The lap-time objective
+    starts its solves 5 % slower than it.)"""
+    timed = dataclasses.replace(_short(task), objective=Objective.TIME)
+    plants = GridPlants.for_task(timed)
+    program = GridProgram(timed, plants.search, timed.solver.grid_points)
+    s = screen(timed, plants, program)
+    for i in np.flatnonzero(np.isfinite(s.fastest))[:5]:
+        placement = program.placement(np.concatenate([timed.profile.constant(9.0),
+                                                      s.placements[i]]))
+        margins = {}
+        for factor in (1.0, 0.99):
+            lap = sample_plan(timed, placement, timed.profile.constant(factor * s.fastest[i]),
+                              program.num_points, plants.refine, collision=plants.collision)
+            checks = check_trajectory(timed, lap)
+            margins[factor] = min(checks[n].worst_margin
+                                  for n in ("joint_speed", "joint_acceleration"))
+        assert abs(margins[1.0]) < 1e-9
+        assert margins[0.99] < -1e-6

@@ -152,7 +152,8 @@ class Path(abc.ABC):
 
     @abc.abstractmethod
     def record(self) -> dict:
-        """The path as a task file gives it (kind and its fields), for result.yaml."""
+        """The path as a task file gives it (kind and its fields), for result.yaml;
+        a kind may add what it derived from them (a contour's fit)."""
 
     @abc.abstractmethod
     def project_local(self, point: np.ndarray, near: float | None = None) -> float:

@@ -54,6 +54,7 @@ from irb_drake.robot.kinematics import (
 )
 
 BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
+TIME_START_SLACK = 1.05  # lap-time objective: start 5 % slower than the fastest constant lap
 # Two screened placements closer than this fraction of the start box, in
 # every free variable, lie in one basin: only the better one starts a solve.
 SEPARATION = 0.1
@@ -163,6 +164,17 @@ def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
         h = np.min([np.min(np.reshape((bound / np.abs(d)) ** (1 / power), (count, -1)), axis=1)
                     for d, bound, power in limits], axis=0)
     return 2 * np.pi / h
+
+
+def _start_lap_time(task: Task, screened: Screened, placement: np.ndarray) -> float:
+    """The constant-speed lap a local solve starts from [s]: the screened one
+    (t_max); for the lap-time objective, TIME_START_SLACK times the fastest
+    constant lap the placement's speed, acceleration and jerk limits allow,
+    a start that keeps them and leaves the solver only the lap to shorten."""
+    if task.objective is Objective.ENERGY:
+        return screened.lap_time
+    i = int(np.flatnonzero(np.all(screened.placements == placement, axis=1))[0])
+    return TIME_START_SLACK * float(screened.fastest[i])
 
 
 def _check_lap_window(task: Task, dq: np.ndarray) -> None:
@@ -404,10 +416,10 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
         progress(Progress(Stage.SCREENING, 1, 1, detail=(
             f"{len(screened.energy)} placements at constant speed, {feasible} within every "
             f"limit, {screened.wall_time:.2f} s")))
-    a0 = task.profile.constant(screened.lap_time)
-    starts = [np.concatenate([a0, p]) for p in select_starts(
-        task, screened, task.solver.starts,
-        _late_violation(task, program, screened.lap_time))]
+    chosen = select_starts(task, screened, task.solver.starts,
+                           _late_violation(task, program, screened.lap_time))
+    starts = [np.concatenate([task.profile.constant(_start_lap_time(task, screened, p)), p])
+              for p in chosen]
     results = local_solves(program, starts, jobs, progress)
     good = [r for r in results if r.success]
     if not good:
