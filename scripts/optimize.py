@@ -1,7 +1,8 @@
 """Plans the energy-optimal (or time-optimal) placement and velocity profile of a task.
 
     python scripts/optimize.py [--task NAME|FILE] [--out DIR] [--objective energy|time]
-                               [--starts N] [--seed S] [--solver snopt|ipopt] [--jobs J]
+                               [--profile KIND:ORDER] [--starts N] [--seed S]
+                               [--solver snopt|ipopt] [--jobs J]
 
 Writes DIR/result.yaml, DIR/trajectory.csv and plots (default DIR:
 results/<task>/, results/<task>_time/ for the time objective), each file
@@ -24,16 +25,28 @@ from irb_drake.output.plan_report import (
     write_results,
 )
 from irb_drake.planning.search import PlanningError, plan, violated
+from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.task import (
     DEFAULT_TASK,
     OBJECTIVES,
+    PROFILE_KINDS,
     SOLVERS,
     Objective,
     TaskError,
     load_task,
     with_overrides,
+    with_profile,
 )
 from irb_drake.planning.time_optimal import ToppraError, toppra_lap
+
+
+def profile_option(text: str) -> Profile:
+    """KIND:ORDER, e.g. spline:48 -> a Profile (its range checked with the task's)."""
+    kind, _, order = text.partition(":")
+    if kind not in PROFILE_KINDS or not order.isdigit():
+        raise argparse.ArgumentTypeError(f"expected KIND:ORDER with KIND one of {PROFILE_KINDS}, "
+                                         f"got {text!r}")
+    return Profile(ProfileKind(kind), int(order))
 
 
 def positive_int(text: str) -> int:
@@ -66,6 +79,10 @@ def main() -> int:
     parser.add_argument("--objective", choices=OBJECTIVES,
                         help="minimise the energy per lap or the lap time (default: the task's "
                              "objective)")
+    parser.add_argument("--profile", type=profile_option,
+                        help="the velocity profile as KIND:ORDER, fourier:5 or spline:N "
+                             "(default: the task's; a spline's grids are raised to 2.5 "
+                             "points a knot)")
     parser.add_argument("--starts", type=positive_int,
                         help="local solves from the best screened placements (default: the "
                              "task's solver.starts)")
@@ -81,6 +98,8 @@ def main() -> int:
                               name=args.solver)
         if args.objective:
             task = dataclasses.replace(task, objective=Objective(args.objective))
+        if args.profile:
+            task = with_profile(task, args.profile)
         default = task.name + ("_time" if task.objective is Objective.TIME else "")
         folder = plan_folder(args.out or Path("results") / default, task)
         result = plan(task, jobs=args.jobs,

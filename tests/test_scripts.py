@@ -355,6 +355,17 @@ def test_time_objective_and_pareto_curve(tmp_path):
     assert fast["task_as_loaded"]["objective"] == "time"
     assert fast["lap_time_s"] < 9.0 and "lap_time" not in fast["max_violation"]
     assert fast["solver"]["starts"][0]["cost_unit"] == "s"
+    # The shortest lap with a 16-knot spline instead of the task's five cosines.
+    done = run("optimize.py", "--objective", "time", "--profile", "spline:16", "--out",
+               tmp_path / "spline_time")
+    assert done.returncode == 0, done.stderr
+    free_form = yaml.safe_load((tmp_path / "spline_time" / "result.yaml").read_text())
+    assert free_form["task_as_loaded"]["profile"] == {"kind": "spline", "order": 16}
+    assert len(free_form["coefficients"]) == 16
+    assert free_form["grids"]["search"] >= 40
+    assert free_form["lap_time_s"] < fast["lap_time_s"]
+    bad = run("optimize.py", "--profile", "spline:3", "--out", tmp_path / "never")
+    assert bad.returncode == 2 and "order >= 4" in bad.stderr and not (tmp_path / "never").exists()
     done = run("pareto.py", "--result", out, "--lap-times", "7:9:2", "--placement", "fixed",
                "--spline-order", "8", "--time-spline-order", "8")
     assert done.returncode == 0, done.stdout + done.stderr

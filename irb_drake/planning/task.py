@@ -369,7 +369,15 @@ def file_value(variable: PlacementVariable, value: float) -> float:
 
 def with_profile(task: Task, profile: Profile) -> Task:
     """The task with another profile, its grids raised where a spline needs
-    more points (SPLINE_POINTS_PER_KNOT)."""
+    more points (SPLINE_POINTS_PER_KNOT).
+
+    Raises:
+        TaskError: too few coefficients for the kind.
+    """
+    least = _MIN_ORDER[profile.kind]
+    if profile.order < least:
+        raise TaskError(f"profile: a {profile.kind.value} profile needs order >= {least}, "
+                        f"got {profile.order}")
     s = task.solver
     if profile.kind is ProfileKind.SPLINE:
         least = math.ceil(SPLINE_POINTS_PER_KNOT * profile.order)
