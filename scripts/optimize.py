@@ -24,8 +24,8 @@ from irb_drake.output.plan_report import (
     summary,
     write_results,
 )
-from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.task import (
     DEFAULT_TASK,
     OBJECTIVES,
