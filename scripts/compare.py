@@ -22,8 +22,8 @@ from irb_drake.execution.motions import comparison, load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.comparison_report import comparison_table, plot_comparison
 from irb_drake.output.files import OutputError
-from irb_drake.output.plan_report import plan_folder, progress_line, write_results
-from irb_drake.planning.search import PlanningError, plan
+from irb_drake.output.plan_report import plan_folder, plan_unless_present
+from irb_drake.planning.search import PlanningError
 from irb_drake.planning.task import DEFAULT_TASK, load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -45,13 +45,9 @@ def main() -> int:
         settings = load_execution(args.execution)
         result_dir = args.result or Path("results") / task.name
         folder = plan_folder(result_dir, task)
-        if not (result_dir / "result.yaml").is_file():
-            print(f"no plan in {result_dir}: planning {task.name} first")
-            planned = plan(task, progress=lambda event: print(progress_line(event), flush=True))
-            if not planned.feasible:
-                print("error: the plan is not feasible on the dense grid", file=sys.stderr)
-                return 1
-            write_results(planned, folder)
+        if not plan_unless_present(task, result_dir, folder):
+            print("error: the plan is not feasible on the dense grid", file=sys.stderr)
+            return 1
         record = load_plan_record(result_dir)
         executions = [execute(task, settings, m, 1) for m in motions(task, settings, record, 1)]
     except (ConfigError, OutputError) as e:

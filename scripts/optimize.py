@@ -17,6 +17,7 @@ import os
 import sys
 from pathlib import Path
 
+from irb_drake.output.arguments import positive_int
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import (
     plan_folder,
@@ -47,13 +48,6 @@ def profile_option(text: str) -> Profile:
         raise argparse.ArgumentTypeError(f"expected KIND:ORDER with KIND one of {PROFILE_KINDS}, "
                                          f"got {text!r}")
     return Profile(ProfileKind(kind), int(order))
-
-
-def positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
 
 
 def toppra_line(task, result) -> str:

@@ -30,13 +30,19 @@ import yaml
 
 from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.output.arguments import positive_int
 from irb_drake.output.files import OutputError
-from irb_drake.output.pareto_report import curve_of, pareto_dict, plot_pareto, profile_gap
-from irb_drake.output.plan_report import plan_folder, progress_line, write_results
+from irb_drake.output.pareto_report import (
+    curve_of,
+    pareto_dict,
+    plot_pareto,
+    profile_gap,
+)
+from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.planning.pareto import PlacementMode, curves, local_executor
 from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.search import PlanningError, plan
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.search import PlanningError
+from irb_drake.planning.task import DEFAULT_TASK, TaskError, load_task, with_profile
 from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -53,13 +59,6 @@ def lap_time_range(text: str) -> tuple[float, float, int]:
     if not (0 < a < b and np.isfinite(b) and n >= 2):
         raise argparse.ArgumentTypeError(f"need 0 < A < B and N >= 2, got {text!r}")
     return a, b, n
-
-
-def positive_int(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
 
 
 def main() -> int:
@@ -91,27 +90,24 @@ def main() -> int:
     try:
         task = load_task(args.task)
         settings = load_execution(args.execution)
-        for name in ("spline_order", "time_spline_order"):
-            if getattr(args, name) < 4:
-                raise ConfigError(f"--{name.replace('_', '-')}: must be >= 4, got "
-                                  f"{getattr(args, name)}")
-        result_dir = args.result or Path("results") / task.name
-        folder = plan_folder(result_dir, task)
-        if not (result_dir / "result.yaml").is_file():
-            print(f"no plan in {result_dir}: planning {task.name} first")
-            planned = plan(task, jobs=args.jobs,
-                           progress=lambda event: print(progress_line(event), flush=True))
-            if not planned.feasible:
-                print("error: the plan is not feasible on the dense grid", file=sys.stderr)
-                return 1
-            write_results(planned, folder)
-        record = load_plan_record(result_dir)
         fourier = Profile(ProfileKind.FOURIER, task.profile.order)
         spline = Profile(ProfileKind.SPLINE, args.spline_order)
+        timed_spline = Profile(ProfileKind.SPLINE, args.time_spline_order)
+        for option, profile in (("--spline-order", spline), ("--time-spline-order", timed_spline)):
+            try:
+                with_profile(task, profile)     # the order's range, before any planning
+            except TaskError as e:
+                raise ConfigError(f"{option}: {e}") from None
         profiles = [fourier, spline]
+        result_dir = args.result or Path("results") / task.name
+        folder = plan_folder(result_dir, task)
+        if not plan_unless_present(task, result_dir, folder, args.jobs):
+            print("error: the plan is not feasible on the dense grid", file=sys.stderr)
+            return 1
+        record = load_plan_record(result_dir)
         start = time.perf_counter()
         quickest = {p: time_optimal_plan(task, record.placement, p)
-                    for p in (fourier, Profile(ProfileKind.SPLINE, args.time_spline_order))}
+                    for p in (fourier, timed_spline)}
         fastest = {f"{p.kind.value} ({p.order})": result.lap_time
                    for p, result in quickest.items()}
         time_optimal_wall = time.perf_counter() - start
@@ -131,10 +127,10 @@ def main() -> int:
                 points += curves(task, lap_times, [mode], profiles, record.placement, executor,
                                  quickest)
                 timings[f"curve_{mode.value}"] = time.perf_counter() - start
+        planned = motions(task, settings, record, 1)
         baselines = {m.name: (m.planned_lap_time, m.planned_energy)
-                     for m in motions(task, settings, record, 1) if m.law is not None}
-        planned_energy = next(m.planned_energy for m in motions(task, settings, record, 1)
-                              if m.law is None)
+                     for m in planned if m.law is not None}
+        planned_energy = next(m.planned_energy for m in planned if m.law is None)
     except (ConfigError, OutputError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -58,7 +58,7 @@ def test_screening_equals_each_placement_evaluated_alone(screened):
 
 def test_starts_are_the_best_distinct_screened_placements(screened):
     task, _, program, s = screened
-    starts = select_starts(task, s, 4)
+    starts = [s.placements[i] for i in select_starts(task, s, 4)]
     feasible = s.violation <= FEASIBILITY_TOLERANCE
     best = np.nanargmin(np.where(feasible, s.energy, np.nan))
     assert starts[0] == pytest.approx(s.placements[best])

@@ -16,6 +16,7 @@ from irb_drake.execution.diagram import Execution  # noqa: E402
 from irb_drake.execution.motions import EXECUTED_POWER  # noqa: E402
 from irb_drake.execution.settings import ExecutionData  # noqa: E402
 from irb_drake.output.files import ResultFolder, table_text, versions  # noqa: E402
+from irb_drake.output.plan_report import label_joint_grid  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
 
 
@@ -24,17 +25,11 @@ def plot_executions(executions: list[Execution], filename: Path) -> None:
     rows = (("q [rad]", lambda e: e.q), ("q_dot [rad/s]", lambda e: e.q_dot),
             ("tau [N m]", lambda e: e.torque), ("power [W]", lambda e: e.torque * e.q_dot))
     fig, axes = plt.subplots(len(rows), n, figsize=(13, 10), sharex=True)
-    for r, (label, get) in enumerate(rows):
+    for r, (_, get) in enumerate(rows):
         for j in range(n):
-            ax = axes[r, j]
             for k, e in enumerate(executions):
-                ax.plot(e.t, get(e)[:, j], color=f"C{k}", lw=1, label=e.name)
-            if r == 0:
-                ax.set_title(f"joint {j + 1}")
-            if j == 0:
-                ax.set_ylabel(label)
-            if r == len(rows) - 1:
-                ax.set_xlabel("t [s]")
+                axes[r, j].plot(e.t, get(e)[:, j], color=f"C{k}", lw=1, label=e.name)
+    label_joint_grid(axes, [row[0] for row in rows])
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("executed motions")
     fig.tight_layout()

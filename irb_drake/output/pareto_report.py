@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from irb_drake.planning.pareto import CurvePoint, PlacementMode  # noqa: E402
+from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import Profile  # noqa: E402
 from irb_drake.planning.task import Task, placement_record  # noqa: E402
 
@@ -31,7 +32,7 @@ def profile_gap(points: list[CurvePoint], mode: PlacementMode, fourier: Profile,
     return [100 * (a.energy - b.energy) / a.energy for a, b in zip(f, s)]
 
 
-def pareto_dict(task: Task, placement, plan_lap_time: float, plan_energy: float,
+def pareto_dict(task: Task, placement: Placement, plan_lap_time: float, plan_energy: float,
                 time_optimal: dict, baselines: dict, points: list[CurvePoint],
                 modes: list[PlacementMode], profiles: list[Profile], timings: dict) -> dict:
     """The content of pareto.yaml (plain types; energies J, times s, power W)."""

@@ -16,6 +16,7 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
 from irb_drake.output.files import OutputError, ResultFolder, table_text, versions  # noqa: E402
+from irb_drake.planning import search  # noqa: E402
 from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
 from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
@@ -159,6 +160,37 @@ def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
     return folder
 
 
+def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
+                        jobs: int = 1) -> bool:
+    """Plans ``task`` into ``folder`` when ``result_dir`` has no result.yaml yet
+    (printing the progress); whether a plan is there now (False: the new plan
+    is infeasible, and nothing was written).
+
+    Raises:
+        TaskError, PlanningError: as planning.search.plan.
+    """
+    if (Path(result_dir) / "result.yaml").is_file():
+        return True
+    print(f"no plan in {result_dir}: planning {task.name} first")
+    planned = search.plan(task, jobs=jobs,
+                          progress=lambda event: print(progress_line(event), flush=True))
+    if not planned.feasible:
+        return False
+    write_results(planned, folder)
+    return True
+
+
+def label_joint_grid(axes: np.ndarray, row_labels: list[str]) -> None:
+    """Titles a grid of axes (a row per quantity, a column per joint, time
+    along x): joint numbers on top, the quantity at the left, t at the bottom."""
+    for j, ax in enumerate(axes[0]):
+        ax.set_title(f"joint {j + 1}")
+    for label, ax in zip(row_labels, axes[:, 0]):
+        ax.set_ylabel(label)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+
+
 def write_results(plan: Plan, folder: ResultFolder) -> None:
     """result.yaml, trajectory.csv and the plots into ``folder``, each atomically."""
     folder.claim()
@@ -221,18 +253,13 @@ def joints_figure(plan: Plan):
             ("q_ddot [rad/s^2]", tr.q_ddot, "joint_acceleration"),
             ("jerk [rad/s^3]", tr.q_dddot, "joint_jerk"))
     fig, axes = plt.subplots(len(rows), n, figsize=(12, 10), sharex=True)
-    for r, (label, values, name) in enumerate(rows):
+    for r, (_, values, name) in enumerate(rows):
         for j in range(n):
             ax = axes[r, j]
             ax.plot(tr.t, values[:, j], color=f"C{j}")
             if name in bounds:
                 _limit_lines(ax, bounds[name].lower[j], bounds[name].upper[j], "red")
-            if r == 0:
-                ax.set_title(f"joint {j + 1}")
-            if j == 0:
-                ax.set_ylabel(label)
-            if r == len(rows) - 1:
-                ax.set_xlabel("t [s]")
+    label_joint_grid(axes, [row[0] for row in rows])
     fig.suptitle(f"{task.name}: joint motion (dashed: limits)")
     fig.tight_layout()
     return fig

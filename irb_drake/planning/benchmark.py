@@ -18,7 +18,7 @@ import numpy as np
 
 from irb_drake.planning.evaluation import GridPlants, evaluate_plan
 from irb_drake.planning.program import GridProgram
-from irb_drake.planning.search import screen, select_starts
+from irb_drake.planning.search import screen, select_starts, start_points
 from irb_drake.planning.task import Task, with_overrides
 from irb_drake.robot.kinematics import UnreachableError
 
@@ -56,8 +56,7 @@ def screened_starts(task: Task, count: int) -> list[np.ndarray]:
     plants = GridPlants.for_task(task)
     program = GridProgram(task, plants.search, task.solver.grid_points)
     screened = screen(task, plants, program)
-    a0 = task.profile.constant(screened.lap_time)
-    return [np.concatenate([a0, p]) for p in select_starts(task, screened, count)]
+    return start_points(task, screened, select_starts(task, screened, count))
 
 
 def time_local_solve(program: GridProgram, z0: np.ndarray) -> SolveTiming:

@@ -166,15 +166,14 @@ def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
     return 2 * np.pi / h
 
 
-def _start_lap_time(task: Task, screened: Screened, placement: np.ndarray) -> float:
+def _start_lap_time(task: Task, screened: Screened, index: int) -> float:
     """The constant-speed lap a local solve starts from [s]: the screened one
     (t_max); for the lap-time objective, TIME_START_SLACK times the fastest
     constant lap the placement's speed, acceleration and jerk limits allow,
     a start that keeps them and leaves the solver only the lap to shorten."""
     if task.objective is Objective.ENERGY:
         return screened.lap_time
-    i = int(np.flatnonzero(np.all(screened.placements == placement, axis=1))[0])
-    return TIME_START_SLACK * float(screened.fastest[i])
+    return TIME_START_SLACK * float(screened.fastest[index])
 
 
 def _check_lap_window(task: Task, dq: np.ndarray) -> None:
@@ -198,9 +197,9 @@ def _check_lap_window(task: Task, dq: np.ndarray) -> None:
 
 def select_starts(task: Task, screened: Screened, count: int,
                   late_violation: Callable[[np.ndarray], float] | None = None
-                  ) -> list[np.ndarray]:
-    """Free-variable vectors of the ``count`` best screened placements that lie
-    in different basins: feasible ones by energy (by their fastest
+                  ) -> list[int]:
+    """Indices of the ``count`` best screened placements that lie in
+    different basins: feasible ones by energy (by their fastest
     constant-speed lap when minimising the lap time), then the least
     infeasible.
 
@@ -238,7 +237,14 @@ def select_starts(task: Task, screened: Screened, count: int,
             break
         if distinct(i, chosen):
             chosen.append(i)
-    return [screened.placements[i] for i in chosen]
+    return chosen
+
+
+def start_points(task: Task, screened: Screened, chosen: list[int]) -> list[np.ndarray]:
+    """z0 of each chosen screened placement: its free values and the constant
+    profile of its start lap time (:func:`_start_lap_time`)."""
+    return [np.concatenate([task.profile.constant(_start_lap_time(task, screened, i)),
+                            screened.placements[i]]) for i in chosen]
 
 
 def _late_violation(task: Task, program: GridProgram, lap_time: float
@@ -416,10 +422,8 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
         progress(Progress(Stage.SCREENING, 1, 1, detail=(
             f"{len(screened.energy)} placements at constant speed, {feasible} within every "
             f"limit, {screened.wall_time:.2f} s")))
-    chosen = select_starts(task, screened, task.solver.starts,
-                           _late_violation(task, program, screened.lap_time))
-    starts = [np.concatenate([task.profile.constant(_start_lap_time(task, screened, p)), p])
-              for p in chosen]
+    starts = start_points(task, screened, select_starts(
+        task, screened, task.solver.starts, _late_violation(task, program, screened.lap_time)))
     results = local_solves(program, starts, jobs, progress)
     good = [r for r in results if r.success]
     if not good:

@@ -272,10 +272,9 @@ def _validate(data: TaskData, check: Checker) -> None:
         check.fail("objective", f"must be one of {OBJECTIVES}, got {data.objective!r}")
     if data.profile.kind not in PROFILE_KINDS:
         check.fail("profile.kind", f"must be one of {PROFILE_KINDS}, got {data.profile.kind!r}")
-    least = _MIN_ORDER[ProfileKind(data.profile.kind)]
-    if data.profile.order < least:
-        check.fail("profile.order", f"must be >= {least} for a {data.profile.kind} profile, "
-                   f"got {data.profile.order}")
+    problem = _order_problem(Profile(ProfileKind(data.profile.kind), data.profile.order))
+    if problem:
+        check.fail("profile.order", problem)
     if data.power.model not in POWER_MODELS:
         check.fail("power.model", f"must be one of {POWER_MODELS}, got {data.power.model!r}")
     check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
@@ -367,6 +366,15 @@ def file_value(variable: PlacementVariable, value: float) -> float:
     return value / scale
 
 
+def _order_problem(profile: Profile) -> str | None:
+    """What is wrong with the profile's number of coefficients, or None."""
+    least = _MIN_ORDER[profile.kind]
+    if profile.order < least:
+        return (f"must be >= {least}, got {profile.order} (a {profile.kind.value} profile "
+                f"needs order >= {least})")
+    return None
+
+
 def with_profile(task: Task, profile: Profile) -> Task:
     """The task with another profile, its grids raised where a spline needs
     more points (SPLINE_POINTS_PER_KNOT).
@@ -374,10 +382,9 @@ def with_profile(task: Task, profile: Profile) -> Task:
     Raises:
         TaskError: too few coefficients for the kind.
     """
-    least = _MIN_ORDER[profile.kind]
-    if profile.order < least:
-        raise TaskError(f"profile: a {profile.kind.value} profile needs order >= {least}, "
-                        f"got {profile.order}")
+    problem = _order_problem(profile)
+    if problem:
+        raise TaskError(f"profile.order: {problem}")
     s = task.solver
     if profile.kind is ProfileKind.SPLINE:
         least = math.ceil(SPLINE_POINTS_PER_KNOT * profile.order)

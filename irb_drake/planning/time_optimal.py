@@ -65,8 +65,8 @@ def fixed_at(task: Task, placement: Placement) -> Task:
 
 
 def _toppra(task: Task, placement: Placement, grid_points: int) -> tuple:
-    """The Toppra problem, and the path and robot it refers to (the binding
-    does not keep them alive: the caller must)."""
+    """The Toppra problem, the joint path at its knots, and the spline and
+    robot it refers to (the binding does not keep them alive: the caller must)."""
     step = 2 * np.pi / grid_points
     theta = step * (np.arange(grid_points + 1) + 0.5)
     path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
@@ -77,7 +77,7 @@ def _toppra(task: Task, placement: Placement, grid_points: int) -> tuple:
     toppra.AddJointVelocityLimit(-m.speed_limit, m.speed_limit)
     toppra.AddJointAccelerationLimit(-m.accel_bound, m.accel_bound)
     toppra.AddJointTorqueLimit(m.torque_min, m.torque_max)
-    return toppra, spline, robot
+    return toppra, path, (spline, robot)
 
 
 def toppra_lap(task: Task, placement: Placement, grid_points: int = GRID_POINTS) -> ToppraLap:
@@ -87,12 +87,10 @@ def toppra_lap(task: Task, placement: Placement, grid_points: int = GRID_POINTS)
     Raises:
         ToppraError: no boundary speed gives a solution (not even from rest).
     """
-    toppra, _spline, _robot = _toppra(task, placement, grid_points)
-    # An upper bound of the boundary speed: the joint speed limits at the start.
-    start = joint_path(task.robot, task.path.tcp(np.array([np.pi / grid_points]), placement),
-                       task.elbow)
+    toppra, path, _alive = _toppra(task, placement, grid_points)
+    # An upper bound of the boundary speed: the joint speed limits at the first knot.
     with np.errstate(divide="ignore"):
-        high = float(np.min(task.robot.speed_limit / np.abs(start.dq[0])))
+        high = float(np.min(task.robot.speed_limit / np.abs(path.dq[0])))
     # pydrake sends Drake's C++ log to Python's "drake" logger.
     drake_log = logging.getLogger("drake")
     log_level = drake_log.level
