@@ -176,3 +176,16 @@ def test_autodiff_inverse_dynamics_gradient(model, dynamics):
         assert J[:, j] == pytest.approx((fp - fm) / (2 * h), rel=1e-5, abs=1e-5)
     assert ExtractValue(tau_ad).ravel() == pytest.approx(
         dynamics.inverse_dynamics(q, v, a, "smooth"), rel=1e-12)
+
+
+def test_path_torque_equals_the_plant_at_any_path_motion(model, grid_dynamics):
+    """tau = m theta_ddot + b theta_dot^2 + c from three plant calls equals the
+    plant's inverse dynamics of q_dot = phi' theta_dot, q_ddot = phi''
+    theta_dot^2 + phi' theta_ddot, at path motions the coefficients never saw."""
+    rng = np.random.default_rng(11)
+    q, dq, ddq = _random_states(model, rng, 50)
+    torque = grid_dynamics.along_path(q, dq, ddq)
+    for _ in range(3):
+        h, hdd = rng.uniform(0.2, 2.0, (50, 1)), rng.uniform(-3, 3, (50, 1))
+        direct = grid_dynamics.inverse_dynamics(q, dq * h, ddq * h ** 2 + dq * hdd)
+        assert torque.at(h, hdd) == pytest.approx(direct, rel=1e-10, abs=1e-10)

@@ -150,3 +150,28 @@ def test_unreachable_placement_evaluates_to_nan(task, grid_dynamics):
     e = program.evaluate(program.join(a, Placement(alpha=0.5, x_c=1.5, z_c=0.4)))
     assert not e.reachable
     assert np.isnan(e.cost) and np.all(np.isnan(e.jacobian))
+
+
+def test_fixed_placement_program_equals_the_free_one(program, grid_dynamics):
+    """With every placement variable held (the joint path, torque coefficients
+    and clearances computed once), cost, values and their derivatives in the
+    profile coefficients equal those of the program with the placement free;
+    the geometric limits, constants then, are left out of the program."""
+    from irb_drake.planning.time_optimal import fixed_at
+    placement = Placement(**REFERENCE_PLACEMENT)
+    fixed = GridProgram(fixed_at(program.task, placement), grid_dynamics, program.num_points)
+    assert fixed.nz == program.n_a
+    assert [c.name for c in fixed.constraints] == [c.name for c in program.constraints
+                                                   if not c.geometric]
+    for a in (A_TEST, A_TEST + 0.03):
+        free = program.evaluate(program.join(a, placement))
+        held = fixed.evaluate(a)
+        assert held.cost == pytest.approx(free.cost, rel=1e-12)
+        assert held.cost_gradient == pytest.approx(free.cost_gradient[:program.n_a],
+                                                   rel=1e-9, abs=1e-12)
+        for name, rows in fixed.rows.items():
+            free_rows = program.rows[name]
+            assert held.values[rows] == pytest.approx(free.values[free_rows], rel=1e-10,
+                                                      abs=1e-12)
+            assert held.jacobian[rows] == pytest.approx(
+                free.jacobian[free_rows, :program.n_a], rel=1e-8, abs=1e-10)

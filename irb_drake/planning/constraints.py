@@ -68,6 +68,9 @@ class Constraint(abc.ABC):
     #: evaluated for every screened placement (search.py); False: too costly,
     #: checked only for the placements the screening picks
     screened: bool = True
+    #: the values depend on the joint path alone, not on the profile: with the
+    #: placement held fixed they are constants, checked but not optimised over
+    geometric: bool = False
 
     def applies(self, task: Task) -> bool:
         """Whether the task has this limit at all."""
@@ -87,7 +90,7 @@ class Constraint(abc.ABC):
 
 
 class JointRange(Constraint):
-    name, unit = "joint_range", "rad"
+    name, unit, geometric = "joint_range", "rad", True
 
     def bounds(self, task, num_points):
         n = task.robot.num_positioning_joints
@@ -172,7 +175,7 @@ class PathSpeed(Constraint):
 
 class Reach(Constraint):
     """Shoulder (joint 2) to TCP distance of every path point (4.28)-(4.31)."""
-    name, unit = "reach", "m"
+    name, unit, geometric = "reach", "m", True
 
     def bounds(self, task, num_points):
         return Bounds(np.full(num_points, task.reach_min), np.full(num_points, task.reach_max))
@@ -184,7 +187,7 @@ class Reach(Constraint):
 class Plinth(Constraint):
     """max(x - x_min, z) >= 0: below z = 0 the TCP is in front of the plinth
     (4.32)-(4.33)."""
-    name, unit = "plinth", "m"
+    name, unit, geometric = "plinth", "m", True
 
     def bounds(self, task, num_points):
         return Bounds(np.zeros(num_points), np.full(num_points, np.inf))
@@ -197,7 +200,7 @@ class Plinth(Constraint):
 
 class Floor(Constraint):
     """The TCP never goes below the floor, z >= -plinth height."""
-    name, unit = "floor", "m"
+    name, unit, geometric = "floor", "m", True
 
     def bounds(self, task, num_points):
         return Bounds(np.full(num_points, -task.robot.plinth_height),
@@ -211,7 +214,7 @@ class Collision(Constraint):
     """Clearance of every watched pair (robot/collision.py) >= the task's, at
     every point: the tool against the bodies it is not mounted on, the plinth
     and the floor; non-adjacent links against each other and the plinth."""
-    name, unit, screened = "collision", "m", False
+    name, unit, screened, geometric = "collision", "m", False, True
 
     def bounds(self, task, num_points):
         size = num_points * len(PAIRS)

@@ -35,7 +35,7 @@ from irb_drake.planning.profiles import ProfileSample, lap_times
 from irb_drake.robot import dual
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.data import Friction
-from irb_drake.robot.dynamics import GridDynamics
+from irb_drake.robot.dynamics import GridDynamics, PathTorque
 from irb_drake.robot.friction import friction_torque
 
 
@@ -121,12 +121,32 @@ class Trajectory:
         return np.abs(dual.value(self.p_joint)).T @ dual.value(self.dt())
 
 
-def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointPath,
-                        profile: ProfileSample, variants: tuple[str, ...],
+@dataclasses.dataclass(frozen=True)
+class FixedPath:
+    """A joint path with what depends on it alone, computed once: its
+    rigid-body torque as a function of the path motion, and its clearances
+    (N, P) [m] (None when not asked for). A placement held fixed leaves
+    only the profile free: each lap along it is then closed-form arithmetic."""
+    path: JointPath
+    torque: PathTorque
+    clearance: np.ndarray | None
+
+
+def fix_path(dynamics: GridDynamics, path: JointPath,
+             collision: CollisionModel | None = None) -> FixedPath:
+    """The :class:`FixedPath` of a float joint path."""
+    clearance = collision.clearances(path.q) if collision is not None else None
+    return FixedPath(path, dynamics.along_path(path.q, path.dq, path.ddq), clearance)
+
+
+def sample_trajectories(dynamics: GridDynamics, friction: Friction,
+                        path: JointPath | FixedPath, profile: ProfileSample,
+                        variants: tuple[str, ...],
                         collision: CollisionModel | None = None) -> dict:
     """The lap of ``profile`` along ``path``, one Trajectory per friction
     variant (robot/friction.py), sharing one rigid-body dynamics call; with
-    ``collision``, the clearances of its watched pairs too.
+    ``collision``, the clearances of its watched pairs too. A
+    :class:`FixedPath` brings its own torque and clearances: no plant call.
 
     Raises:
         ValueError: the profile stops or reverses somewhere (h <= 0).
@@ -134,17 +154,23 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointP
     if np.any(dual.value(profile.h) <= 0) or (
             profile.lap_time is not None and not np.isfinite(dual.value(profile.lap_time))):
         raise ValueError("the profile stops or reverses (h <= 0 somewhere)")
+    fixed = path if isinstance(path, FixedPath) else None
+    path = fixed.path if fixed else path
     h = profile.h[:, None]
     tdd = profile.theta_ddot[:, None]
     q_dot = path.dq * h
     q_ddot = path.ddq * h ** 2 + path.dq * tdd
     q_dddot = (path.dddq * h ** 3 + 3 * path.ddq * h * tdd
                + path.dq * profile.theta_dddot[:, None])
-    rigid = dynamics.inverse_dynamics(path.q, q_dot, q_ddot)
+    rigid = (fixed.torque.at(h, tdd) if fixed
+             else dynamics.inverse_dynamics(path.q, q_dot, q_ddot))
     theta = 2 * np.pi * np.arange(len(dual.value(profile.h))) / len(dual.value(profile.h))
     lap_time = (profile.lap_time if profile.lap_time is not None
                 else (2 * np.pi / len(theta) / profile.h).sum())
-    clearance = collision.clearances(path.q) if collision is not None else None
+    if fixed:
+        clearance = fixed.clearance
+    else:
+        clearance = collision.clearances(path.q) if collision is not None else None
     out = {}
     for variant in variants:
         tau = rigid + friction_torque(friction, q_dot, variant, direction=q_ddot)
@@ -155,7 +181,7 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction, path: JointP
     return out
 
 
-def sample_trajectory(dynamics: GridDynamics, friction: Friction, path: JointPath,
+def sample_trajectory(dynamics: GridDynamics, friction: Friction, path: JointPath | FixedPath,
                       profile: ProfileSample, variant: str = "exact",
                       collision: CollisionModel | None = None) -> Trajectory:
     """The lap of ``profile`` along ``path`` with one friction variant."""

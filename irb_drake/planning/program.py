@@ -5,7 +5,9 @@ m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
 
 1. the placement from z as Duals, d/dz seeded (planning/paths.py);
 2. the TCP path and the joint path phi, phi', phi'', phi''' on the grid,
-   vectorised over the points, the derivatives carried along (joint_path.py);
+   vectorised over the points, the derivatives carried along (joint_path.py)
+   -- computed once, with its torque coefficients and clearances
+   (energy.py's FixedPath), when no placement variable is free;
 3. the profile h, h', h'' = basis @ a and the joint motion (4.13)-(4.15);
 4. the rigid-body torque of every grid point in one AutoDiffXd
    ``CalcInverseDynamics`` call on a plant holding one arm per point
@@ -40,7 +42,7 @@ from pydrake.solvers import (
 )
 
 from irb_drake.planning.constraints import Bounds, active_constraints
-from irb_drake.planning.energy import Trajectory, sample_trajectories
+from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement, place
 from irb_drake.planning.profiles import periodic_grid, sample
@@ -98,7 +100,9 @@ class GridProgram:
         self.free = [v for v in task.placement if v.free]
         self.n_a = task.profile.order
         self.nz = self.n_a + len(self.free)
-        self.constraints = active_constraints(task)
+        # With the placement held, the geometric limits are constants of the
+        # path: the program leaves them out (the dense check still has them).
+        self.constraints = [c for c in active_constraints(task) if self.free or not c.geometric]
         self.bounds = {c.name: c.bounds(task, num_points) for c in self.constraints}
         self.rows = {}   # constraint name -> its slice of the stacked vector
         start = 0
@@ -109,6 +113,7 @@ class GridProgram:
         self.num_constraints = start
         self._cache_key = None
         self._cache = None
+        self._fixed: FixedPath | None = None
         self.evaluations = 0   # distinct points evaluated (for the benchmark)
 
     # ------------------------------------------------------------ z vector
@@ -137,10 +142,27 @@ class GridProgram:
             UnreachableError: a grid point is out of reach.
         """
         a, _ = self.split(z)
-        tcp = place(self._shape, self.placement(z))
-        path = joint_path(self.task.robot, tcp, self.task.elbow)
+        if self.free:
+            tcp = place(self._shape, self.placement(z))
+            path = joint_path(self.task.robot, tcp, self.task.elbow)
+        else:
+            path = self._fixed_path()
         return sample_trajectories(self.dynamics, self.task.robot.friction, path,
                                    sample(self.basis, a), variants, self.collision)
+
+    def _fixed_path(self) -> FixedPath:
+        """The joint path, its torque coefficients and clearances when no
+        placement variable is free: they do not depend on z, so they are
+        computed once (energy.py's FixedPath).
+
+        Raises:
+            UnreachableError: a grid point is out of reach.
+        """
+        if self._fixed is None:
+            tcp = place(self._shape, self.placement(np.zeros(self.nz)))
+            path = joint_path(self.task.robot, tcp, self.task.elbow)
+            self._fixed = fix_path(self.dynamics, path, self.collision)
+        return self._fixed
 
     def stacked(self, lap: Trajectory):
         """Every active constraint's values on ``lap``, one flat vector."""

@@ -12,6 +12,8 @@ unless the forces object was first filled by ``CalcForceElementsContribution``.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from pydrake.autodiffutils import (
     AutoDiffXd,
@@ -134,6 +136,15 @@ class GridDynamics:
         out = self._blocks(*stacked, self._call_autodiff)
         return dual.Dual(out[..., 0], out[..., 1:])
 
+    def along_path(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> "PathTorque":
+        """The rigid-body torque of motions along the fixed joint path
+        q = phi(theta) with phi' = ``dq``, phi'' = ``ddq`` (floats, (N, n)):
+        three float plant calls (see :class:`PathTorque`)."""
+        rest = np.zeros_like(q)
+        gravity = self.inverse_dynamics(q, rest, rest)
+        return PathTorque(m=self.inverse_dynamics(q, rest, dq) - gravity,
+                          b=self.inverse_dynamics(q, dq, ddq) - gravity, c=gravity)
+
     def _blocks(self, q, v, vdot, call):
         """``call`` on blocks of ``instances`` rows; rows carry (n,) or (n, 1 + k)."""
         N, I = len(q), self.instances
@@ -169,3 +180,28 @@ class GridDynamics:
         value = ExtractValue(tau).reshape(q.shape[:-1] + (1,))
         grad = ExtractGradient(tau).reshape(q.shape[:-1] + (k,))
         return np.concatenate([value, grad], axis=-1)
+
+
+@dataclasses.dataclass(frozen=True)
+class PathTorque:
+    """The rigid-body part of (3.57) along one fixed joint path, as a
+    function of the path motion only.
+
+    With q_dot = phi' theta_dot and q_ddot = phi'' theta_dot^2 + phi'
+    theta_ddot (4.13)-(4.14), and C(q, q_dot) q_dot quadratic in q_dot,
+
+        tau = m theta_ddot + b theta_dot^2 + c,
+        m = M phi',  b = M phi'' + C(q, phi') phi',  c = G(q),
+
+    each (N, n) [N m per unit]: the plant's inverse dynamics at (q, 0, phi'),
+    (q, phi', phi'') and (q, 0, 0), less gravity for the first two. A
+    placement held fixed leaves only the profile free, and the torque is
+    then this closed form in it: no plant call per evaluation.
+    """
+    m: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+
+    def at(self, theta_dot, theta_ddot):
+        """tau [N m] (N, n) for path speed and acceleration (N, 1) each, floats or Duals."""
+        return self.m * theta_ddot + self.b * theta_dot ** 2 + self.c
