@@ -59,7 +59,7 @@ def main() -> None:
     print(_solve_line("one local solve, seed-style starts",
                       [bench.time_local_solve(program, z) for z in seeded]))
 
-    plans = [plan(task, jobs=1) for _ in range(args.repeats)]
+    plans = [plan(task) for _ in range(args.repeats)]
     search = bench.median(p.search_time for p in plans)
     print(f"search time: median {search:.3f} s over {args.repeats} runs; energy "
           f"{plans[0].energy:.6f} J per lap (true model), feasible {plans[0].feasible}")
@@ -86,7 +86,7 @@ def main() -> None:
               f"{1e3 * t.wall_time / max(t.evaluations, 1):6.2f} ms each")
 
     for k in (1, 6):
-        p = plan(with_overrides(task, starts=k), jobs=1)
+        p = plan(with_overrides(task, starts=k))
         print(f"reliability, {k} start(s): energy {p.energy:.6f} J; start costs "
               + ", ".join(f"{r.cost:.6f}" for r in p.starts))
 

@@ -2,6 +2,7 @@
 
     python scripts/bench_pareto.py [--tasks NAME ...] [--points N] [--spline-order K]
                                    [--time-spline-order K] [--jobs J]
+                                   [--scheduler tcp://HOST:PORT]
 
 Prints, per task (default the three reference circles), at its energy
 optimum's placement: the planner's time-optimal lap with the Fourier profile
@@ -11,19 +12,20 @@ with its placement free (its search time). Then, for the first task, the
 N-point curve (default 12) from the Fourier time-optimum to twice it: wall
 time with the placement fixed and free, Fourier points alone and with the
 spline of --spline-order knots (default 12), over J processes (default all
-cores).
+cores) or on a Dask cluster.
 """
 
 import argparse
 import dataclasses
-import os
 import time
 
 import numpy as np
 
-from irb_drake.planning.pareto import PlacementMode, curves, local_executor
+from irb_drake.output.arguments import add_backend_arguments, backend
+from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import plan
+from irb_drake.planning.sweep import Sweeper
 from irb_drake.planning.task import Objective, load_task
 from irb_drake.planning.time_optimal import time_optimal_plan, toppra_lap
 
@@ -40,15 +42,19 @@ def main() -> None:
                         help="knots of the curve's free-form spline profile (default 12)")
     parser.add_argument("--time-spline-order", type=int, default=24,
                         help="knots of the time-optimal free-form spline (default 24)")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                        help="parallel processes (default: all cores)")
+    add_backend_arguments(parser, "local solves and curve points")
     args = parser.parse_args()
+    with Sweeper(backend(args)) as sweeper:
+        run(args, sweeper)
+
+
+def run(args: argparse.Namespace, sweeper: Sweeper) -> None:
     spline = Profile(ProfileKind.SPLINE, args.spline_order)
     timed_spline = Profile(ProfileKind.SPLINE, args.time_spline_order)
     first = None
     for name in args.tasks:
         task = load_task(name)
-        optimum = plan(task, jobs=args.jobs)
+        optimum = plan(task, sweeper)
         p = optimum.placement
         start = time.perf_counter()
         fourier = time_optimal_plan(task, p, task.profile)
@@ -71,22 +77,21 @@ def main() -> None:
             first = (task, optimum, fourier, free_form)
     task, optimum, fourier, free_form = first
     start = time.perf_counter()
-    timed = plan(dataclasses.replace(task, objective=Objective.TIME), jobs=args.jobs)
+    timed = plan(dataclasses.replace(task, objective=Objective.TIME), sweeper)
     print(f"{task.name}: time-optimal plan, placement free: {timed.lap_time:.4f} s, search "
           f"{timed.search_time:.2f} s, wall {time.perf_counter() - start:.2f} s")
     lap_times = np.linspace(fourier.lap_time, 2 * fourier.lap_time, args.points)
     quickest = {task.profile: fourier, timed_spline: free_form}
-    with local_executor(args.jobs) as executor:
-        for mode in PlacementMode:
-            for profiles in ([task.profile], [task.profile, spline]):
-                start = time.perf_counter()
-                points = curves(task, lap_times, [mode], profiles, optimum.placement, executor,
-                                quickest)
-                wall = time.perf_counter() - start
-                kinds = " + ".join(p.kind.value for p in profiles)
-                feasible = sum(p.feasible for p in points)
-                print(f"{task.name}: {args.points}-point curve, placement {mode.value}, {kinds}: "
-                      f"{wall:.1f} s ({feasible}/{len(points)} feasible)")
+    for mode in PlacementMode:
+        for profiles in ([task.profile], [task.profile, spline]):
+            start = time.perf_counter()
+            points = curves(task, lap_times, [mode], profiles, optimum.placement, sweeper,
+                            quickest)
+            wall = time.perf_counter() - start
+            kinds = " + ".join(p.kind.value for p in profiles)
+            feasible = sum(p.feasible for p in points)
+            print(f"{task.name}: {args.points}-point curve, placement {mode.value}, {kinds}: "
+                  f"{wall:.1f} s ({feasible}/{len(points)} feasible)")
 
 
 if __name__ == "__main__":

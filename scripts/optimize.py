@@ -2,22 +2,22 @@
 
     python scripts/optimize.py [--task NAME|FILE] [--out DIR] [--objective energy|time]
                                [--profile KIND:ORDER] [--starts N] [--seed S]
-                               [--solver snopt|ipopt] [--jobs J]
+                               [--solver snopt|ipopt] [--jobs J] [--scheduler tcp://HOST:PORT]
 
 Writes DIR/result.yaml, DIR/trajectory.csv and plots (default DIR:
 results/<task>/, results/<task>_time/ for the time objective), each file
-atomically and nothing else in DIR. Exit 0: a
+atomically and nothing else in DIR. The local solves run on J local
+processes, or on the Dask cluster of the scheduler given. Exit 0: a
 feasible plan; 1: no feasible plan (earlier results are left as they were);
 2: bad input; 130: interrupted (nothing written).
 """
 
 import argparse
 import dataclasses
-import os
 import sys
 from pathlib import Path
 
-from irb_drake.output.arguments import positive_int
+from irb_drake.output.arguments import add_backend_arguments, backend, positive_int
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import (
     plan_folder,
@@ -27,6 +27,7 @@ from irb_drake.output.plan_report import (
 )
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError, plan, violated
+from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import (
     DEFAULT_TASK,
     OBJECTIVES,
@@ -84,8 +85,7 @@ def main() -> int:
                         help="seed of the screened placements (default: the task's)")
     parser.add_argument("--solver", choices=SOLVERS,
                         help="local solver (default: the task's solver.name)")
-    parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
-                        help="parallel processes for the local solves (default: all cores)")
+    add_backend_arguments(parser, "local solves")
     args = parser.parse_args()
     try:
         task = with_overrides(load_task(args.task), starts=args.starts, seed=args.seed,
@@ -96,12 +96,13 @@ def main() -> int:
             task = with_profile(task, args.profile)
         default = task.name + ("_time" if task.objective is Objective.TIME else "")
         folder = plan_folder(args.out or Path("results") / default, task)
-        result = plan(task, jobs=args.jobs,
-                      progress=lambda event: print(progress_line(event), flush=True))
-    except (TaskError, OutputError) as e:
+        with Sweeper(backend(args)) as sweeper:
+            result = plan(task, sweeper,
+                          progress=lambda event: print(progress_line(event), flush=True))
+    except (TaskError, OutputError, BackendError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except PlanningError as e:
+    except (PlanningError, SweepError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -3,7 +3,8 @@ energy-optimal lap at each lap time from there to twice it.
 
     python scripts/pareto.py [--task NAME|FILE] [--result DIR] [--lap-times A:B:N]
                              [--placement fixed|free] [--spline-order K]
-                             [--time-spline-order K] [--jobs J] [--execution FILE]
+                             [--time-spline-order K] [--jobs J] [--scheduler tcp://HOST:PORT]
+                             [--execution FILE]
 
 Uses the plan of DIR/result.yaml (default results/<task>; planned first if
 there is none). At its placement: the time-optimal lap with the Fourier
@@ -14,13 +15,12 @@ the energy-optimal lap with the Fourier profile and the spline (default 12
 knots: measured, the energy-optimal profile is smooth enough that 24 knots
 save at most 0.05 % more, at twice the time), the placement held fixed and
 re-optimised (both unless --placement says one), in parallel over J
-processes. Prints each curve; writes
+processes or on the Dask cluster of the scheduler given. Prints each curve; writes
 DIR/pareto.yaml and DIR/pareto.png, each atomically. Exit 0 done; 1
 planning failed; 2 bad input; 130 interrupted (nothing written).
 """
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -30,7 +30,7 @@ import yaml
 
 from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.output.arguments import positive_int
+from irb_drake.output.arguments import add_backend_arguments, backend, positive_int
 from irb_drake.output.files import OutputError
 from irb_drake.output.pareto_report import (
     curve_of,
@@ -39,9 +39,10 @@ from irb_drake.output.pareto_report import (
     profile_gap,
 )
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
-from irb_drake.planning.pareto import PlacementMode, curves, local_executor
+from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError
+from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import DEFAULT_TASK, TaskError, load_task, with_profile
 from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
 from irb_drake.robot.typed_yaml import ConfigError
@@ -81,8 +82,7 @@ def main() -> int:
     parser.add_argument("--time-spline-order", type=positive_int, default=24,
                         help="knots of the free-form spline of the time-optimal lap "
                              "(default 24)")
-    parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
-                        help="parallel processes (default: all cores)")
+    add_backend_arguments(parser, "plans")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings file: the baselines' lap time (default: the "
                              "package's execution.yaml)")
@@ -99,42 +99,42 @@ def main() -> int:
             except TaskError as e:
                 raise ConfigError(f"{option}: {e}") from None
         profiles = [fourier, spline]
-        result_dir = args.result or Path("results") / task.name
-        folder = plan_folder(result_dir, task)
-        if not plan_unless_present(task, result_dir, folder, args.jobs):
-            print("error: the plan is not feasible on the dense grid", file=sys.stderr)
-            return 1
-        record = load_plan_record(result_dir)
-        start = time.perf_counter()
-        quickest = {p: time_optimal_plan(task, record.placement, p)
-                    for p in (fourier, timed_spline)}
-        fastest = {f"{p.kind.value} ({p.order})": result.lap_time
-                   for p, result in quickest.items()}
-        time_optimal_wall = time.perf_counter() - start
-        start = time.perf_counter()
-        fastest["toppra"] = toppra_lap(task, record.placement).lap_time
-        toppra_wall = time.perf_counter() - start
-        print("time-optimal lap  " + ", ".join(f"{k} {v:.4f} s" for k, v in fastest.items()))
-        t_min = quickest[fourier].lap_time
-        a, b, n = args.lap_times or (t_min, 2 * t_min, CURVE_POINTS)
-        lap_times = np.linspace(a, b, n)
-        modes = ([PlacementMode(args.placement)] if args.placement else list(PlacementMode))
-        timings = {"time_optimal": time_optimal_wall, "toppra": toppra_wall}
-        points = []
-        with local_executor(args.jobs) as executor:
+        with Sweeper(backend(args)) as sweeper:
+            result_dir = args.result or Path("results") / task.name
+            folder = plan_folder(result_dir, task)
+            if not plan_unless_present(task, result_dir, folder, sweeper):
+                print("error: the plan is not feasible on the dense grid", file=sys.stderr)
+                return 1
+            record = load_plan_record(result_dir)
+            start = time.perf_counter()
+            quickest = {p: time_optimal_plan(task, record.placement, p)
+                        for p in (fourier, timed_spline)}
+            fastest = {f"{p.kind.value} ({p.order})": result.lap_time
+                       for p, result in quickest.items()}
+            time_optimal_wall = time.perf_counter() - start
+            start = time.perf_counter()
+            fastest["toppra"] = toppra_lap(task, record.placement).lap_time
+            toppra_wall = time.perf_counter() - start
+            print("time-optimal lap  " + ", ".join(f"{k} {v:.4f} s" for k, v in fastest.items()))
+            t_min = quickest[fourier].lap_time
+            a, b, n = args.lap_times or (t_min, 2 * t_min, CURVE_POINTS)
+            lap_times = np.linspace(a, b, n)
+            modes = ([PlacementMode(args.placement)] if args.placement else list(PlacementMode))
+            timings = {"time_optimal": time_optimal_wall, "toppra": toppra_wall}
+            points = []
             for mode in modes:
                 start = time.perf_counter()
-                points += curves(task, lap_times, [mode], profiles, record.placement, executor,
+                points += curves(task, lap_times, [mode], profiles, record.placement, sweeper,
                                  quickest)
                 timings[f"curve_{mode.value}"] = time.perf_counter() - start
         planned = motions(task, settings, record, 1)
         baselines = {m.name: (m.planned_lap_time, m.planned_energy)
                      for m in planned if m.law is not None}
         planned_energy = next(m.planned_energy for m in planned if m.law is None)
-    except (ConfigError, OutputError) as e:
+    except (ConfigError, OutputError, BackendError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    except (PlanningError, ToppraError) as e:
+    except (PlanningError, ToppraError, SweepError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -27,7 +27,7 @@ def _short(task):
 
 @pytest.fixture(scope="module")
 def short_plan(task):
-    return plan(_short(task), jobs=1)
+    return plan(_short(task))
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +84,7 @@ def test_short_optimisation_is_feasible_and_better_than_its_start(task, short_pl
 
 
 def test_same_seed_same_result(task, short_plan):
-    again = plan(_short(task), jobs=1)
+    again = plan(_short(task))
     assert again.coefficients == pytest.approx(short_plan.coefficients, rel=1e-12, abs=1e-12)
     assert dataclasses.astuple(again.placement) == pytest.approx(
         dataclasses.astuple(short_plan.placement), rel=1e-12, abs=1e-12)
@@ -95,14 +95,14 @@ def test_every_start_failing_is_an_error_with_reasons(task):
     # One iteration cannot converge: every start fails, and the error says so.
     hopeless = with_overrides(_short(task), max_iterations=1)
     with pytest.raises(PlanningError, match="every start failed: start 1: .*start 2: "):
-        plan(hopeless, jobs=1)
+        plan(hopeless)
 
 
 def test_start_box_out_of_reach_is_a_task_error(task):
     far = [dataclasses.replace(v, start_lower=1.4, start_upper=1.5) if v.name == "x_c" else v
            for v in task.placement]
     with pytest.raises(TaskError, match="no placement .* reaches the whole path"):
-        plan(dataclasses.replace(_short(task), placement=tuple(far)), jobs=1)
+        plan(dataclasses.replace(_short(task), placement=tuple(far)))
 
 
 def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):
@@ -119,7 +119,7 @@ def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):
     (tmp_path / "small.yaml").write_text(yaml.safe_dump(raw))
     small = with_overrides(load_task(str(tmp_path / "small.yaml")), screen_samples=80, starts=2,
                            grid_points=24, refine_grid_points=40, report_grid_points=801)
-    result = plan(small, jobs=1)
+    result = plan(small)
     assert result.feasible and "beta" in small.free_names
     # 40 points put about three on each 35 mm corner: the acceleration peaks
     # between them are too high to back off, so the refinement grid doubled.

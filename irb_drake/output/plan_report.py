@@ -25,6 +25,7 @@ from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import lap_times, periodic_grid, sample  # noqa: E402
 from irb_drake.planning.program import LocalResult  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
+from irb_drake.planning.sweep import Sweeper  # noqa: E402
 from irb_drake.planning.task import Objective, Task, file_value, placement_record  # noqa: E402
 from irb_drake.robot.collision import CollisionModel  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
@@ -161,10 +162,10 @@ def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
 
 
 def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
-                        jobs: int = 1) -> bool:
+                        sweeper: Sweeper | None = None) -> bool:
     """Plans ``task`` into ``folder`` when ``result_dir`` has no result.yaml yet
-    (printing the progress); whether a plan is there now (False: the new plan
-    is infeasible, and nothing was written).
+    (printing the progress; the local solves on ``sweeper``); whether a plan
+    is there now (False: the new plan is infeasible, and nothing was written).
 
     Raises:
         TaskError, PlanningError: as planning.search.plan.
@@ -172,7 +173,7 @@ def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
     if (Path(result_dir) / "result.yaml").is_file():
         return True
     print(f"no plan in {result_dir}: planning {task.name} first")
-    planned = search.plan(task, jobs=jobs,
+    planned = search.plan(task, sweeper,
                           progress=lambda event: print(progress_line(event), flush=True))
     if not planned.feasible:
         return False

@@ -23,6 +23,7 @@ from irb_drake.planning.profiles import (
     sample,
 )
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, LocalResult
+from irb_drake.planning.sweep import cached, digest
 from irb_drake.planning.task import Task
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
@@ -42,11 +43,18 @@ class GridPlants:
 
     @staticmethod
     def for_task(task: Task, search: bool = True) -> "GridPlants":
-        """The plants of ``task``; without the search grid's when only evaluating."""
+        """The plants of ``task``; without the search grid's when only evaluating.
+
+        Built once per process for each robot, grid sizes and tool
+        (sweep.cached): the many plans of a sweep share them.
+        """
         s = task.solver
-        return GridPlants(GridDynamics(task.robot, s.grid_points) if search else None,
-                          GridDynamics(task.robot, s.refine_grid_points),
-                          CollisionModel(task.robot, task.tool_radius))
+        grid = s.grid_points if search else None
+        return cached(
+            digest("plants", task.robot, grid, s.refine_grid_points, task.tool_radius),
+            lambda: GridPlants(GridDynamics(task.robot, grid) if search else None,
+                               GridDynamics(task.robot, s.refine_grid_points),
+                               CollisionModel(task.robot, task.tool_radius)))
 
 
 @dataclasses.dataclass

@@ -4,17 +4,14 @@ A point of the curve is the task planned for the least energy with its lap
 window shrunk to one lap time T (t_min = t_max = T), with the placement held
 at a given one (``PlacementMode.FIXED``) or re-optimised at that T
 (``FREE``), for a profile kind (Fourier or the free-form spline). The
-points are independent plans, so they run in parallel on a
-``concurrent.futures`` executor (a pool of forked processes by default).
+points are independent plans, so they run in parallel on a sweep backend
+(sweep.py: local processes or a Dask cluster).
 """
 
 from __future__ import annotations
 
-import concurrent.futures
 import dataclasses
 import enum
-import multiprocessing
-import signal
 import time
 
 import numpy as np
@@ -23,6 +20,7 @@ from irb_drake.planning.evaluation import Plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import Profile
 from irb_drake.planning.search import PlanningError, plan
+from irb_drake.planning.sweep import Sweeper
 from irb_drake.planning.task import Objective, Task, with_overrides, with_profile
 from irb_drake.planning.time_optimal import fixed_at
 from irb_drake.robot.kinematics import UnreachableError
@@ -72,24 +70,12 @@ def plan_point(task: Task, lap_time: float, mode: PlacementMode, profile: Profil
     """One point: the energy-optimal plan at ``lap_time``, or its failure."""
     start = time.perf_counter()
     try:
-        result = plan(point_task(task, lap_time, mode, profile, placement), jobs=1)
+        result = plan(point_task(task, lap_time, mode, profile, placement))
     except (PlanningError, UnreachableError, ValueError) as e:
         return CurvePoint(lap_time, mode, profile, float("nan"), float("nan"), False, None,
                           time.perf_counter() - start, reason=str(e))
     return dataclasses.replace(from_plan(result, mode, profile), lap_time=lap_time,
                                wall_time=time.perf_counter() - start)
-
-
-def _ignore_interrupt() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them all."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def local_executor(jobs: int) -> concurrent.futures.Executor:
-    """A pool of ``jobs`` forked processes (each inherits the loaded task)."""
-    return concurrent.futures.ProcessPoolExecutor(
-        max_workers=jobs, mp_context=multiprocessing.get_context("fork"),
-        initializer=_ignore_interrupt)
 
 
 def from_plan(result: Plan, mode: PlacementMode, profile: Profile) -> CurvePoint:
@@ -101,9 +87,8 @@ def from_plan(result: Plan, mode: PlacementMode, profile: Profile) -> CurvePoint
 
 def curves(task: Task, lap_times: np.ndarray, modes: list[PlacementMode],
            profiles: list[Profile], placement: Placement,
-           executor: concurrent.futures.Executor,
-           fastest: dict[Profile, Plan]) -> list[CurvePoint]:
-    """Every (mode, profile, lap time) point, planned on ``executor``; in that order.
+           sweeper: Sweeper, fastest: dict[Profile, Plan]) -> list[CurvePoint]:
+    """Every (mode, profile, lap time) point, planned on ``sweeper``; in that order.
 
     ``fastest`` holds each profile's time-optimal lap at ``placement``: at
     (or below) its lap time the placement held leaves that lap alone, so
@@ -112,12 +97,15 @@ def curves(task: Task, lap_times: np.ndarray, modes: list[PlacementMode],
     """
     jobs = [(float(T), mode, profile) for mode in modes for profile in profiles
             for T in lap_times]
-    futures = []
+    points: list[CurvePoint | None] = []
+    planned = []
     for T, mode, profile in jobs:
         quickest = fastest.get(profile)
         if mode is PlacementMode.FIXED and quickest is not None and \
                 T <= quickest.lap_time * (1 + 1e-9):
-            futures.append(from_plan(quickest, mode, profile))
+            points.append(from_plan(quickest, mode, profile))
         else:
-            futures.append(executor.submit(plan_point, task, T, mode, profile, placement))
-    return [f if isinstance(f, CurvePoint) else f.result() for f in futures]
+            points.append(None)
+            planned.append((task, T, mode, profile, placement))
+    results = iter(sweeper.map(plan_point, planned))
+    return [p if p is not None else next(results) for p in points]

@@ -13,7 +13,7 @@ search spends them only where they can win:
    apart (:data:`SEPARATION`), feasible ones first by energy, then the
    least infeasible; each starts a local solve (IPOPT or SNOPT) on the
    search grid, with a0 for that lap time and a_i = 0 (SPEC 3.5), in
-   parallel over ``jobs`` processes.
+   parallel on the sweep's backend (sweep.py: local processes or Dask).
 3. **Refinement** from the best start on the finer refinement grid; then
    the check of every limit on a grid ``check_factor`` times denser, with
    the exact friction. Where the check finds a violation, that limit is
@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import multiprocessing
-import signal
 import time
 from typing import Callable
 
@@ -46,6 +44,7 @@ from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import TcpJet, place
 from irb_drake.planning.profiles import ProfileSample
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
+from irb_drake.planning.sweep import Sweeper
 from irb_drake.planning.task import Objective, Task, TaskError
 from irb_drake.robot.kinematics import (
     UnreachableError,
@@ -264,11 +263,6 @@ def _late_violation(task: Task, program: GridProgram, lap_time: float
 # ----------------------------------------------------------- local solves
 
 
-# The program the worker processes solve on: set before the pool forks, so
-# that each worker inherits it (plants included) instead of building its own.
-_WORKER: GridProgram | None = None
-
-
 def _solve_start(program: GridProgram, index: int, z0: np.ndarray) -> LocalResult:
     """A local solve from z0, its variables scaled by the cost's curvature at z0."""
     try:
@@ -280,46 +274,23 @@ def _solve_start(program: GridProgram, index: int, z0: np.ndarray) -> LocalResul
                            cost=float("nan"), z0=z0, z=z0)
 
 
-def _worker_solve(args) -> LocalResult:
-    return _solve_start(_WORKER, *args)
+def _solve_job(task: Task, index: int, z0: np.ndarray) -> LocalResult:
+    """A sweep job: the local solve from z0 on the task's search grid (the
+    plants built once per worker, or inherited from the parent)."""
+    plants = GridPlants.for_task(task)
+    program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
+    return _solve_start(program, index, z0)
 
 
-def _ignore_interrupt() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them all at once."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def local_solves(program: GridProgram, starts: list[np.ndarray], jobs: int,
+def local_solves(task: Task, starts: list[np.ndarray], sweeper: Sweeper,
                  progress: ProgressCallback | None = None) -> list[LocalResult]:
-    """A local solve from each start, in start order (parallel over ``jobs``
-    forked processes when there is more than one start). On Ctrl-C the
-    workers are terminated and KeyboardInterrupt goes on to the caller."""
-    global _WORKER
-    total = len(starts)
-    results = []
-
-    def done(result: LocalResult) -> None:
-        results.append(result)
+    """A local solve from each start on ``sweeper``, in start order. On
+    Ctrl-C the workers are stopped and KeyboardInterrupt goes on."""
+    def done(count: int, total: int, result: LocalResult) -> None:
         if progress:
             progress(Progress(Stage.START, result.index + 1, total, result))
-
-    if jobs <= 1 or total <= 1:
-        for index, z0 in enumerate(starts):
-            done(_solve_start(program, index, z0))
-        return results
-    _WORKER = program
-    pool = multiprocessing.get_context("fork").Pool(min(jobs, total), _ignore_interrupt)
-    try:
-        for result in pool.imap_unordered(_worker_solve, list(enumerate(starts))):
-            done(result)
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
-        _WORKER = None
-    return sorted(results, key=lambda r: r.index)
+    return sweeper.map(_solve_job, [(task, index, z0) for index, z0 in enumerate(starts)],
+                       done)
 
 
 # -------------------------------------------------------------- refinement
@@ -405,9 +376,10 @@ def _violations_at(task: Task, program: GridProgram, plants: GridPlants, z: np.n
     return f"; where the solver stopped: {found}" if found else ""
 
 
-def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) -> Plan:
-    """The full search for ``task``: screening, local solves, refinement,
-    dense check, true energy.
+def plan(task: Task, sweeper: Sweeper | None = None,
+         progress: ProgressCallback | None = None) -> Plan:
+    """The full search for ``task``: screening, local solves (on
+    ``sweeper``; default in this process), refinement, dense check, true energy.
 
     Raises:
         TaskError: bad input found while setting up (e.g. unreachable placement).
@@ -424,7 +396,7 @@ def plan(task: Task, jobs: int = 1, progress: ProgressCallback | None = None) ->
             f"limit, {screened.wall_time:.2f} s")))
     starts = start_points(task, screened, select_starts(
         task, screened, task.solver.starts, _late_violation(task, program, screened.lap_time)))
-    results = local_solves(program, starts, jobs, progress)
+    results = local_solves(task, starts, sweeper or Sweeper(), progress)
     good = [r for r in results if r.success]
     if not good:
         reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in results)

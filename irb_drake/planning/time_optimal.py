@@ -123,4 +123,4 @@ def time_optimal_plan(task: Task, placement: Placement, profile: Profile) -> Pla
     """
     held = with_overrides(fixed_at(task, placement), screen_samples=1, starts=1)
     timed = dataclasses.replace(with_profile(held, profile), objective=Objective.TIME)
-    return plan(timed, jobs=1)
+    return plan(timed)
