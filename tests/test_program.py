@@ -157,7 +157,7 @@ def test_fixed_placement_program_equals_the_free_one(program, grid_dynamics):
     and clearances computed once), cost, values and their derivatives in the
     profile coefficients equal those of the program with the placement free;
     the geometric limits, constants then, are left out of the program."""
-    from irb_drake.planning.time_optimal import fixed_at
+    from irb_drake.planning.task import fixed_at
     placement = Placement(**REFERENCE_PLACEMENT)
     fixed = GridProgram(fixed_at(program.task, placement), grid_dynamics, program.num_points)
     assert fixed.nz == program.n_a

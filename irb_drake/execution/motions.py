@@ -35,7 +35,8 @@ class PlanRecord:
     """What execution needs of a result.yaml."""
     placement: Placement
     coefficients: np.ndarray
-    lap_time: float
+    lap_time: float                  # [s]
+    energy: float                    # true energy per lap [J]
 
 
 def load_plan_record(result_dir: Path) -> PlanRecord:
@@ -52,7 +53,8 @@ def load_plan_record(result_dir: Path) -> PlanRecord:
         return PlanRecord(
             placement=placement_from_record(raw["placement"]),
             coefficients=np.array(raw["coefficients"], float),
-            lap_time=float(raw["lap_time_s"]))
+            lap_time=float(raw["lap_time_s"]),
+            energy=float(raw["energy_J"]))
     except (KeyError, TypeError, ValueError, yaml.YAMLError) as e:
         raise ConfigError(f"{path}: not a result of scripts/optimize.py ({e})") from None
 

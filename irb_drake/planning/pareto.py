@@ -21,8 +21,7 @@ from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import Profile
 from irb_drake.planning.search import PlanningError, plan
 from irb_drake.planning.sweep import Sweeper
-from irb_drake.planning.task import Objective, Task, with_overrides, with_profile
-from irb_drake.planning.time_optimal import fixed_at
+from irb_drake.planning.task import Objective, Task, fixed_at, with_overrides, with_profile
 from irb_drake.robot.kinematics import UnreachableError
 
 

@@ -297,14 +297,15 @@ def local_solves(task: Task, starts: list[np.ndarray], sweeper: Sweeper,
 
 
 def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
-           progress: ProgressCallback | None = None
+           progress: ProgressCallback | None = None, solve_first: bool = False
            ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
     """Refinement from z0 on the refinement grid, checked on the dense grid,
     with back-off of violated limits. Returns the rounds, the final z, and its
     dense checks and trajectory (None, None if a round failed).
 
     When the refinement grid is the search grid, z0 is already that grid's
-    optimum: the first round only checks it. A violation that a back-off
+    optimum: the first round only checks it (unless ``solve_first``: z0 is
+    only a start). A violation that a back-off
     could only fix by tightening a limit past half its range is a peak the
     grid does not see (a tight corner between two grid points): the grid
     is doubled instead (up to half the check grid), and the margins reset.
@@ -313,7 +314,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
     points = s.refine_grid_points
     fine = GridProgram(task, plants.refine, points, plants.collision)
     rounds, margins, z = [], {}, z0
-    solve = points != s.grid_points
+    solve = solve_first or points != s.grid_points
     total = s.back_off_rounds + 1
     for round_index in range(total):
         if solve:

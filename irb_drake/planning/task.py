@@ -393,6 +393,13 @@ def with_profile(task: Task, profile: Profile) -> Task:
     return dataclasses.replace(task, profile=profile, solver=s)
 
 
+def fixed_at(task: Task, placement: Placement) -> Task:
+    """The task with every placement variable fixed at ``placement``."""
+    return dataclasses.replace(task, placement=tuple(
+        dataclasses.replace(v, free=False, value=float(getattr(placement, v.name)))
+        for v in task.placement))
+
+
 def with_overrides(task: Task, **solver_fields) -> Task:
     """The task with some solver fields replaced (command-line options)."""
     changes = {k: v for k, v in solver_fields.items() if v is not None}

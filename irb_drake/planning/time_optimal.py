@@ -38,7 +38,7 @@ from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import Profile
 from irb_drake.planning.search import plan
-from irb_drake.planning.task import Objective, Task, with_overrides, with_profile
+from irb_drake.planning.task import Objective, Task, fixed_at, with_overrides, with_profile
 from irb_drake.robot.plant import make_robot
 
 BISECTIONS = 12          # boundary speed to 2^-12 of its bracket
@@ -55,13 +55,6 @@ class ToppraLap:
     lap_time: float            # [s]
     boundary_speed: float      # theta_dot where the lap starts and ends [rad/s]
     grid_points: int
-
-
-def fixed_at(task: Task, placement: Placement) -> Task:
-    """The task with every placement variable fixed at ``placement``."""
-    return dataclasses.replace(task, placement=tuple(
-        dataclasses.replace(v, free=False, value=float(getattr(placement, v.name)))
-        for v in task.placement))
 
 
 def _toppra(task: Task, placement: Placement, grid_points: int) -> tuple:
