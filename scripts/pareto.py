@@ -39,6 +39,7 @@ from irb_drake.output.pareto_report import (
     profile_gap,
 )
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
+from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError
@@ -125,7 +126,7 @@ def main() -> int:
             for mode in modes:
                 start = time.perf_counter()
                 points += curves(task, lap_times, [mode], profiles, record.placement, sweeper,
-                                 quickest)
+                                 quickest, ProgressLine(f"placement {mode.value}", "plans"))
                 timings[f"curve_{mode.value}"] = time.perf_counter() - start
         planned = motions(task, settings, record, 1)
         baselines = {m.name: (m.planned_lap_time, m.planned_energy)

@@ -2,6 +2,7 @@
 local pool and on a Dask cluster; dead workers' jobs retried; the progress
 line; placement maps equal on every backend."""
 
+import dataclasses
 import io
 import os
 import sys
@@ -146,3 +147,39 @@ def test_progress_line_plain_every_five_percent_and_in_place_on_a_terminal():
         line(done, 10)
     text = terminal.getvalue()
     assert text.count("\r") == 10 and text.count("\n") == 1 and text.endswith("\n")
+
+
+def test_search_on_the_cluster_finds_the_same_plan(task, cluster):
+    """The multi-start search's local solves on Dask workers: the same plan."""
+    from irb_drake.planning.search import plan
+    two = dataclasses.replace(task, solver=dataclasses.replace(task.solver, starts=2))
+    here = plan(two)
+    with Sweeper(Backend(scheduler=cluster.scheduler_address)) as sweeper:
+        there = plan(two, sweeper)
+    assert there.energy == here.energy
+    assert np.array_equal(there.coefficients, here.coefficients)
+    assert [r.cost for r in there.starts] == [r.cost for r in here.starts]
+
+
+def test_a_map_completes_when_a_worker_dies_mid_sweep(task, tmp_path, monkeypatch):
+    """A forked worker dies on its first try at one cell: the map still
+    completes, equal cell by cell to the undisturbed map."""
+    from irb_drake.planning import placement_map as module
+    grid = (np.radians([38.0]), np.linspace(0.5, 0.8, 3), np.linspace(0.2, 0.5, 3))
+    calm = placement_map(task, MapProfile.CONSTANT, Placement(), *grid, Sweeper(), 9.5)
+    constant_cell = module._constant_cell
+    marker = tmp_path / "died"
+
+    def dies_once(task, plants, placement, lap_time):
+        if placement.z_c == grid[2][1] and placement.x_c == grid[1][2] \
+                and not marker.exists():
+            marker.touch()
+            os._exit(1)
+        return constant_cell(task, plants, placement, lap_time)
+    # The pool forks after this: its workers run the patched module.
+    monkeypatch.setattr(module, "_constant_cell", dies_once)
+    with Sweeper(Backend(jobs=2)) as sweeper:
+        shaken = placement_map(task, MapProfile.CONSTANT, Placement(), *grid, sweeper, 9.5)
+    assert marker.exists()
+    assert np.array_equal(shaken.grid("energy"), calm.grid("energy"), equal_nan=True)
+    assert [c.reasons for c in shaken.flat()] == [c.reasons for c in calm.flat()]

@@ -20,7 +20,7 @@ from irb_drake.planning.evaluation import Plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import Profile
 from irb_drake.planning.search import PlanningError, plan
-from irb_drake.planning.sweep import Sweeper
+from irb_drake.planning.sweep import ProgressCallback, Sweeper
 from irb_drake.planning.task import Objective, Task, fixed_at, with_overrides, with_profile
 from irb_drake.robot.kinematics import UnreachableError
 
@@ -86,8 +86,10 @@ def from_plan(result: Plan, mode: PlacementMode, profile: Profile) -> CurvePoint
 
 def curves(task: Task, lap_times: np.ndarray, modes: list[PlacementMode],
            profiles: list[Profile], placement: Placement,
-           sweeper: Sweeper, fastest: dict[Profile, Plan]) -> list[CurvePoint]:
-    """Every (mode, profile, lap time) point, planned on ``sweeper``; in that order.
+           sweeper: Sweeper, fastest: dict[Profile, Plan],
+           progress: ProgressCallback | None = None) -> list[CurvePoint]:
+    """Every (mode, profile, lap time) point, planned on ``sweeper``; in that
+    order (``progress(done, total, point)`` after each plan).
 
     ``fastest`` holds each profile's time-optimal lap at ``placement``: at
     (or below) its lap time the placement held leaves that lap alone, so
@@ -106,5 +108,5 @@ def curves(task: Task, lap_times: np.ndarray, modes: list[PlacementMode],
         else:
             points.append(None)
             planned.append((task, T, mode, profile, placement))
-    results = iter(sweeper.map(plan_point, planned))
+    results = iter(sweeper.map(plan_point, planned, progress))
     return [p if p is not None else next(results) for p in points]
