@@ -77,7 +77,7 @@ def main() -> None:
                                   sweeper)
         _report("profile optimised per cell", optimised, free.energy)
     if args.dask:
-        from distributed import LocalCluster   # the cluster extra, only when asked for
+        from distributed import LocalCluster  # the cluster extra, only when asked for
         with LocalCluster(n_workers=args.jobs, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster:
             with Sweeper(Backend(scheduler=cluster.scheduler_address)) as sweeper:

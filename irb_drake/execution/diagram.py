@@ -34,7 +34,7 @@ from irb_drake.execution.settings import ExecutionData, execution_friction
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.task import Task
-from irb_drake.robot.data import Friction
+from irb_drake.robot.data import Friction, RobotModel
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import friction_torque
 from irb_drake.robot.kinematics import tcp_position
@@ -174,13 +174,17 @@ def _scale_masses(robot, context, scale: float) -> None:
 
 
 def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
-            log_period: float | None = None) -> Execution:
-    """Simulates ``laps`` laps of ``motion`` and measures it."""
+            log_period: float | None = None, robot_model: RobotModel | None = None
+            ) -> Execution:
+    """Simulates ``laps`` laps of ``motion`` and measures it; the simulated
+    robot is ``robot_model`` where it is not the task's (e.g. a robot whose
+    friction differs from the data file the plan and the controller use)."""
     model = task.robot
+    simulated = robot_model or model
     path = task.path
     nominal = dataclasses.replace(model, friction=execution_friction(model.friction, settings))
     controller_dynamics = Dynamics(make_robot(nominal))  # the controller's model
-    robot = make_robot(model)                            # the simulated robot
+    robot = make_robot(simulated)                        # the simulated robot
     plant = robot.plant
     n = plant.num_positions()
     builder = DiagramBuilder()
@@ -197,7 +201,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
         reference = builder.AddSystem(BaselineSource(motion.law, settings.delay))
         duration = motion.law.duration
     friction = builder.AddSystem(friction_system(
-        execution_friction(model.friction, settings, settings.plant.friction_scale), n))
+        execution_friction(simulated.friction, settings, settings.plant.friction_scale), n))
     adder = builder.AddSystem(Adder(2, n))
     meter_inputs = builder.AddSystem(Multiplexer([n, 2 * n]))
     meter = builder.AddSystem(energy_meter(n))

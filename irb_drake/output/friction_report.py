@@ -1,0 +1,122 @@
+"""A friction identification's files: the robot data file with the identified
+friction, friction_fit.yaml and friction_fit.png (execution/identification.py)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+from irb_drake.execution.identification import (  # noqa: E402
+    JOINTS,
+    Identification,
+    JointFit,
+)
+from irb_drake.output.files import OutputError  # noqa: E402
+from irb_drake.robot.data import Friction  # noqa: E402
+
+#: the first line of every robot file this module writes: only such a file
+#: is ever replaced by a later identification
+HEADER = "# Written by irb_drake scripts/identify_friction.py"
+HEADER_LINES = 2
+# The friction block's joint lines of a data file written like the shipped
+# one: "friction:", "  joints:", then one flow mapping per joint (comment
+# lines among them are replaced with them).
+_JOINT_LINES = re.compile(r"(^friction:[ \t]*\n(?:[ \t]*#.*\n)*[ \t]+joints:[ \t]*\n)"
+                          r"((?:[ \t]+(?:- \{[^\n]*\}[ \t]*(?:#[^\n]*)?|#[^\n]*)\n)+)",
+                          re.M)
+
+
+def _joint_line(fit: JointFit, indent: str) -> str:
+    return (f"{indent}- {{Fs_Nm: {fit.Fs:.6g}, Fc_Nm: {fit.Fc:.6g}, "
+            f"Fv_Nm_s_rad: {fit.Fv:.6g}, ws_rad_s: {fit.ws:.6g}}}\n")
+
+
+def check_robot_target(path: Path) -> None:
+    """Raises OutputError unless ``path`` is new or was written by this module."""
+    if path.exists():
+        first = path.read_text().splitlines()[:1]
+        if not path.is_file() or not first or not first[0].startswith(HEADER):
+            raise OutputError(f"{path}: exists and was not written by identify_friction.py; "
+                              f"refusing to replace it (choose another --out)")
+
+
+def robot_file_text(base: Path, identification: Identification, logs: list[str]) -> str:
+    """The data file ``base`` with its friction joints replaced by the
+    symmetric fits: its comments kept where the block is written like the
+    shipped file's, else the whole file re-written by the YAML dumper."""
+    text = base.read_text()
+    if text.startswith(HEADER):      # an earlier identification's: its header goes
+        text = text.split("\n", HEADER_LINES)[HEADER_LINES]
+    header = (f"{HEADER} from {len(logs)} log(s): {', '.join(logs)}\n"
+              f"# (friction.joints identified; everything else copied from "
+              f"{Path(base).resolve()})\n")
+    match = _JOINT_LINES.search(text)
+    if match and len([line for line in match.group(2).splitlines()
+                      if line.strip().startswith("-")]) == JOINTS:
+        indent = re.match(r"[ \t]*", match.group(2)).group(0)
+        lines = (f"{indent}# identified from the logs named at the top of this file\n"
+                 + "".join(_joint_line(f, indent) for f in identification.symmetric))
+        return header + text[:match.start(2)] + lines + text[match.end(2):]
+    raw = yaml.safe_load(text)
+    raw["friction"]["joints"] = [
+        {"Fs_Nm": f.Fs, "Fc_Nm": f.Fc, "Fv_Nm_s_rad": f.Fv, "ws_rad_s": f.ws}
+        for f in identification.symmetric]
+    return header + yaml.safe_dump(raw, sort_keys=False)
+
+
+def _fit_record(f: JointFit) -> dict:
+    return {"Fs_Nm": f.Fs, "Fc_Nm": f.Fc, "Fv_Nm_s_rad": f.Fv, "ws_rad_s": f.ws,
+            "residual_rms_Nm": f.rms, "runs": f.runs}
+
+
+def fit_dict(identification: Identification, before: Friction, logs: list[str],
+             robot_file: Path) -> dict:
+    """The content of friction_fit.yaml (SI; N m, rad/s)."""
+    per_joint = []
+    for j, fit in enumerate(identification.symmetric):
+        directions = {("positive" if f.direction > 0 else "negative"): _fit_record(f)
+                      for f in identification.per_direction if f.joint == j}
+        per_joint.append({
+            "joint": j + 1, "fit": _fit_record(fit),
+            "per_direction": directions or "too few runs in each direction alone",
+            "data_file_before": {"Fs_Nm": float(before.Fs[j]), "Fc_Nm": float(before.Fc[j]),
+                                 "Fv_Nm_s_rad": float(before.Fv[j]),
+                                 "ws_rad_s": float(before.ws[j])}})
+    return {"logs": logs, "robot_file": str(robot_file), "joints": per_joint,
+            "runs": [{"joint": r.joint + 1, "speed_rad_s": r.speed, "friction_Nm": r.friction,
+                      "samples": r.samples, "log": r.log} for r in identification.runs]}
+
+
+def plot_fit(identification: Identification, before: Friction, path: Path) -> None:
+    """Friction against speed per joint: the runs of both directions
+    (mirrored), the fit and the data file's curve before."""
+    fig, axes = plt.subplots(1, JOINTS, figsize=(14, 4.2), layout="constrained")
+    for j, (ax, fit) in enumerate(zip(axes, identification.symmetric)):
+        runs = [r for r in identification.runs if r.joint == j]
+        for sign, marker, label in ((1, "o", "runs, q_dot > 0"), (-1, "s", "runs, q_dot < 0")):
+            mine = [r for r in runs if np.sign(r.speed) == sign]
+            ax.plot([abs(r.speed) for r in mine], [sign * r.friction for r in mine], marker,
+                    mfc="none", label=label)
+        speeds = np.geomspace(min(abs(r.speed) for r in runs) / 2,
+                              max(abs(r.speed) for r in runs) * 1.2, 300)
+        ax.plot(speeds, fit.torque(speeds), "k-", label="fit")
+        old = JointFit(j, 0, before.Fs[j], before.Fc[j], before.Fv[j], before.ws[j], 0.0, 0)
+        ax.plot(speeds, old.torque(speeds), "k--", lw=0.8, label="data file before")
+        ax.set_xscale("log")
+        ax.set_title(f"joint {j + 1}: Fs {fit.Fs:.2f}, Fc {fit.Fc:.2f} N m, Fv {fit.Fv:.2f} "
+                     f"N m s/rad, ws {1e3 * fit.ws:.2f} mrad/s", fontsize=8)
+        ax.set_xlabel("|q_dot| [rad/s]")
+        ax.set_ylabel("friction torque [N m]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("Friction identified from constant-speed runs (gravity removed through the "
+                 "plant)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
