@@ -397,3 +397,23 @@ def test_figure_eight_estimate_stays_on_its_branch_through_the_crossing(grid_dyn
     assert e.max_tcp_error < 2e-3
     # The planned energy is met by the executed lap.
     assert e.energy_per_lap[0] == pytest.approx(motion.planned_energy, rel=0.02)
+
+
+@pytest.mark.parametrize("name, tolerance", [("circle_r15", (1e-12, 1e-12, 1e-9)),
+                                             ("figure_eight", (1e-11, 1e-10, 1e-7)),
+                                             ("rectangle_glue", (1e-9, 1e-6, 2e-3))])
+def test_path_point_tables_equal_the_joint_path(name, tolerance):
+    """The controller's splines of the joint path at thetas off their knots
+    equal the closed-form joint path there (phi, phi', phi''); the rounded
+    rectangle is C2 only, so phi'' is least accurate where its blends meet."""
+    from irb_drake.planning.joint_path import joint_path
+    from irb_drake.planning.task import load_task
+    task = load_task(name)
+    placement = (Placement(alpha=0.66, x_c=0.63, z_c=0.43) if name == "circle_r15"
+                 else Placement(alpha=0.4, beta=1.5, x_c=0.75, z_c=0.3))
+    point = PathPoint(task.robot, task.path, placement, task.elbow)
+    theta = np.random.default_rng(4).uniform(0, 2 * np.pi, 500)
+    exact = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
+    table = [point.at(t) for t in theta]
+    for k, (values, tol) in enumerate(zip((exact.q, exact.dq, exact.ddq), tolerance)):
+        assert np.abs(np.array([row[k] for row in table]) - values).max() < tol

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.joint_path import joint_path
@@ -41,19 +42,39 @@ from irb_drake.robot.kinematics import tcp_position
 REFERENCE_SIZE = 3  # theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]
 
 
-class PathPoint:
-    """phi, phi', phi'' of a path at one theta (any path with ``tcp``)."""
+# Knots a lap of the joint path's tables (PathPoint). Measured against the
+# joint path itself at 2000 random thetas: circle_r15 phi within 1e-15 rad,
+# phi' 3e-15, phi'' 1e-11 rad/rad^2; figure_eight 1e-13, 2e-12, 8e-9;
+# rectangle_glue (C2 only: phi''' jumps where a corner blend meets an edge)
+# 6e-11, 9e-8, 7e-4.
+PATH_TABLE_POINTS = 8192
 
-    def __init__(self, model: RobotModel, path, placement: Placement, branch: str):
-        self._model = model
+
+class PathPoint:
+    """phi, phi', phi'' of a path at one theta (any path with ``tcp``).
+
+    The controller asks for them every sample: instead of the IK of one
+    point each time, the joint path of a whole lap is computed once
+    (vectorised) and held in two of Drake's cubic Hermite splines, through
+    (phi, phi') and through (phi', phi'') at PATH_TABLE_POINTS knots, read
+    in C++: phi from the first, phi' and phi'' from the second.
+    """
+
+    def __init__(self, model: RobotModel, path, placement: Placement, branch: str,
+                 table_points: int = PATH_TABLE_POINTS):
         self.path = path
         self.placement = placement
         self.branch = branch
+        theta = 2 * np.pi * np.arange(table_points + 1) / table_points
+        jp = joint_path(model, path.tcp(np.mod(theta, 2 * np.pi), placement), branch)
+        self._position = PiecewisePolynomial.CubicHermite(theta, jp.q.T, jp.dq.T)
+        self._slope = PiecewisePolynomial.CubicHermite(theta, jp.dq.T, jp.ddq.T)
 
     def at(self, theta: float):
-        jp = joint_path(self._model, self.path.tcp(np.array([theta]), self.placement),
-                        self.branch)
-        return jp.q[0], jp.dq[0], jp.ddq[0]
+        """(phi, phi', phi'') at theta [rad], each (n,)."""
+        s = float(np.mod(theta, 2 * np.pi))
+        return (self._position.value(s)[:, 0], self._slope.value(s)[:, 0],
+                self._slope.EvalDerivative(s, 1)[:, 0])
 
 
 class ProfileReference(LeafSystem):
@@ -116,6 +137,10 @@ class ProfileReference(LeafSystem):
         theta = self.estimate(q)
         context.SetDiscreteState(self._last, [theta])
         return theta
+
+    def stored_estimate(self, context) -> float:
+        """The estimate stored at the last controller sample [rad]."""
+        return self._near(context)
 
     def _near(self, context) -> float:
         return float(context.get_discrete_state(self._last).get_value()[0])

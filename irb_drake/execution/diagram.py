@@ -247,7 +247,10 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
 
 class _LapCounter:
     """Simulator monitor: ends the simulation once theta, estimated from the
-    measured TCP and unwrapped, has covered ``laps`` laps."""
+    measured TCP and unwrapped, has covered ``laps`` laps. It reads the
+    estimate the reference stores every controller sample (no projection per
+    integrator step), so it stops within a sample past the lap end; the laps
+    are measured from the logs (``_measure``), not from where it stopped."""
 
     def __init__(self, reference: ProfileReference, laps: int):
         self._reference = reference
@@ -256,7 +259,7 @@ class _LapCounter:
         self._covered = 0.0
 
     def __call__(self, root) -> EventStatus:
-        theta = self._reference.theta_estimate(self._reference.GetMyContextFromRoot(root))
+        theta = self._reference.stored_estimate(self._reference.GetMyContextFromRoot(root))
         if self._last is not None:
             step = theta - self._last
             self._covered += step - 2 * np.pi * np.round(step / (2 * np.pi))

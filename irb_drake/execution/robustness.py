@@ -1,0 +1,198 @@
+"""Monte Carlo robustness: the plan and both baselines executed on robots
+that differ from the data file the plan was made with.
+
+Settings (irb_drake/execution/robustness.yaml, :func:`load_robustness`):
+per sample, each link's mass (with its inertia) and centre of mass, the
+friction of joints 1-3 (a common log-normal factor times a factor per
+parameter) and a payload at the TCP are drawn. All samples are drawn up
+front from the seed, in the parent process, so that the sample statistics
+are the same on every sweep backend (one job per sample, sweep.py). Each
+sample executes the three motions (motions.py) on the drawn robot -- the
+controller keeps the data file's model -- and measures executed energy per
+lap and per second, lap time, RMS and largest TCP error and how far the
+commanded torque exceeds its bounds.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.execution.diagram import Motion, execute
+from irb_drake.execution.settings import ExecutionData
+from irb_drake.planning.sweep import ProgressCallback, Sweeper
+from irb_drake.planning.task import Task
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.typed_yaml import Checker, load_typed
+
+DEFAULT_ROBUSTNESS_FILE = Path(__file__).resolve().parent / "robustness.yaml"
+QUANTITIES = ("energy_per_lap", "energy_per_second", "lap_time", "rms_tcp_error",
+              "max_tcp_error", "torque_excess")
+UNITS = {"energy_per_lap": "J", "energy_per_second": "W", "lap_time": "s",
+         "rms_tcp_error": "m", "max_tcp_error": "m", "torque_excess": "N m"}
+
+
+@dataclasses.dataclass
+class MassesData:
+    relative_std: float = 0.0
+
+
+@dataclasses.dataclass
+class ComData:
+    std_mm: float = 0.0
+
+
+@dataclasses.dataclass
+class FrictionSpreadData:
+    scale_log_std: float = 0.0
+    parameter_relative_std: float = 0.0
+
+
+@dataclasses.dataclass
+class PayloadSpreadData:
+    min_kg: float = 0.0
+    max_kg: float = 0.0
+
+
+@dataclasses.dataclass
+class RobustnessData:
+    masses: MassesData = dataclasses.field(default_factory=MassesData)
+    com: ComData = dataclasses.field(default_factory=ComData)
+    friction: FrictionSpreadData = dataclasses.field(default_factory=FrictionSpreadData)
+    payload: PayloadSpreadData = dataclasses.field(default_factory=PayloadSpreadData)
+    laps: int = 0
+    seed: int = 0
+
+
+def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> RobustnessData:
+    """Reads and validates the Monte Carlo settings.
+
+    Raises:
+        ConfigError: one line naming the file and field.
+    """
+    data = load_typed(RobustnessData, filename)
+    check = Checker(filename)
+    check.non_negative("masses.relative_std", data.masses.relative_std)
+    check.non_negative("com.std_mm", data.com.std_mm)
+    check.non_negative("friction.scale_log_std", data.friction.scale_log_std)
+    check.non_negative("friction.parameter_relative_std", data.friction.parameter_relative_std)
+    check.non_negative("payload.min_kg", data.payload.min_kg)
+    check.ordered("payload.min_kg", data.payload.min_kg, "payload.max_kg", data.payload.max_kg)
+    if data.laps < 1:
+        check.fail("laps", f"must be >= 1, got {data.laps}")
+    return data
+
+
+@dataclasses.dataclass(frozen=True)
+class Sample:
+    """One drawn robot: factors on the data file's values (SI)."""
+    index: int
+    mass_scale: np.ndarray          # (3,) per link
+    com_offset: np.ndarray          # (3, 3) per link [m]
+    friction_scale: float           # the common factor
+    friction_factors: np.ndarray    # (3, 4) per joint: Fs, Fc, Fv, ws
+    payload: float                  # [kg]
+
+
+def draw_samples(settings: RobustnessData, count: int, seed: int | None = None) -> list[Sample]:
+    """``count`` samples from ``seed`` (default the settings')."""
+    rng = np.random.default_rng(settings.seed if seed is None else seed)
+    samples = []
+    for k in range(count):
+        samples.append(Sample(
+            index=k,
+            mass_scale=1 + settings.masses.relative_std * rng.standard_normal(3),
+            com_offset=1e-3 * settings.com.std_mm * rng.standard_normal((3, 3)),
+            friction_scale=float(np.exp(settings.friction.scale_log_std
+                                        * rng.standard_normal())),
+            friction_factors=1 + settings.friction.parameter_relative_std
+            * rng.standard_normal((3, 4)),
+            payload=float(rng.uniform(settings.payload.min_kg, settings.payload.max_kg))))
+    return samples
+
+
+def perturbed(model: RobotModel, sample: Sample) -> RobotModel:
+    """The data file's robot with the sample's masses, c.o.m., friction and payload."""
+    links = tuple(dataclasses.replace(link, mass=link.mass * s, com=link.com + d,
+                                      inertia=link.inertia * s)
+                  for link, s, d in zip(model.links, sample.mass_scale, sample.com_offset))
+    f, k = model.friction, sample.friction_factors * sample.friction_scale
+    friction = dataclasses.replace(f, Fs=f.Fs * k[:, 0], Fc=f.Fc * k[:, 1], Fv=f.Fv * k[:, 2],
+                                   ws=f.ws * sample.friction_factors[:, 3])
+    return dataclasses.replace(model, links=links, friction=friction,
+                               payload_mass=model.payload_mass + sample.payload)
+
+
+@dataclasses.dataclass(frozen=True)
+class Measure:
+    """One motion executed on one sample (SI; nan where no lap completed)."""
+    motion: str
+    energy_per_lap: float
+    energy_per_second: float
+    lap_time: float
+    rms_tcp_error: float
+    max_tcp_error: float
+    torque_excess: float            # the largest over joints 1-3 [N m]
+
+
+def run_sample(task: Task, settings: ExecutionData, motions: list[Motion], sample: Sample,
+               laps: int) -> list[Measure]:
+    """A sweep job: every motion executed on the sample's robot."""
+    robot = perturbed(task.robot, sample)
+    out = []
+    for motion in motions:
+        done = execute(task, settings, motion, laps, robot_model=robot)
+        out.append(Measure(motion.name, done.mean_energy_per_lap, done.energy_per_second,
+                           done.mean_lap_time, done.rms_tcp_error, done.max_tcp_error,
+                           float(np.max(done.torque_excess))))
+    return out
+
+
+def monte_carlo(task: Task, settings: ExecutionData, motions: list[Motion],
+                samples: list[Sample], laps: int, sweeper: Sweeper,
+                progress: ProgressCallback | None = None) -> list[list[Measure]]:
+    """Every sample's measures, in sample order, on ``sweeper``."""
+    return sweeper.map(run_sample, [(task, settings, motions, s, laps) for s in samples],
+                       progress)
+
+
+def _stats(values: np.ndarray) -> dict:
+    values = values[np.isfinite(values)]
+    if not len(values):
+        return {"count": 0}
+    p5, p50, p95 = np.percentile(values, [5, 50, 95])
+    return {"count": int(len(values)), "mean": float(values.mean()),
+            "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
+            "p5": float(p5), "median": float(p50), "p95": float(p95),
+            "min": float(values.min()), "max": float(values.max())}
+
+
+def saving(results: list[list[Measure]], against: str, quantity: str) -> np.ndarray:
+    """Per sample, how much less the optimised motion spends than ``against``
+    [%] in ``quantity`` (energy_per_lap or energy_per_second)."""
+    out = []
+    for measures in results:
+        by = {m.motion: m for m in measures}
+        mine, theirs = getattr(by["optimised"], quantity), getattr(by[against], quantity)
+        out.append(100 * (1 - mine / theirs))
+    return np.array(out)
+
+
+def summary(results: list[list[Measure]]) -> dict:
+    """Per motion and quantity the sample statistics; the optimised motion's
+    savings against each baseline and how often it beats it."""
+    names = [m.motion for m in results[0]]
+    out = {"motions": {}, "savings_percent": {}}
+    for k, name in enumerate(names):
+        out["motions"][name] = {
+            f"{q}_{UNITS[q].replace(' ', '')}": _stats(np.array([getattr(r[k], q)
+                                                                 for r in results]))
+            for q in QUANTITIES}
+    for against in names[1:]:
+        for quantity in ("energy_per_lap", "energy_per_second"):
+            values = saving(results, against, quantity)
+            finite = values[np.isfinite(values)]
+            out["savings_percent"][f"vs_{against}_{quantity}"] = {
+                **_stats(values), "beats_fraction": float(np.mean(finite > 0))
+                if len(finite) else float("nan")}
+    return out

@@ -1,0 +1,77 @@
+"""A Monte Carlo robustness run's files: robustness.yaml, samples.csv and
+robustness.png (execution/robustness.py)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from irb_drake.execution.robustness import (  # noqa: E402
+    QUANTITIES,
+    Measure,
+    RobustnessData,
+    Sample,
+    saving,
+    summary,
+)
+from irb_drake.output.files import table_text  # noqa: E402
+
+
+def samples_table(samples: list[Sample], results: list[list[Measure]]) -> str:
+    """samples.csv: one row per sample, its draw and every motion's measures (SI)."""
+    names = [m.motion for m in results[0]]
+    header = (["sample", "friction_scale", "payload_kg"]
+              + [f"mass_scale_{k + 1}" for k in range(3)]
+              + [f"{name}_{q}" for name in names for q in QUANTITIES])
+    rows = [[s.index, s.friction_scale, s.payload, *s.mass_scale,
+             *[getattr(m, q) for m in r for q in QUANTITIES]]
+            for s, r in zip(samples, results)]
+    return table_text(header, np.array(rows, float))
+
+
+def robustness_dict(task_name: str, settings: RobustnessData, seed: int, count: int,
+                    results: list[list[Measure]], wall_time: float, backend: str) -> dict:
+    """The content of robustness.yaml: the settings, the sample statistics."""
+    return {"task": task_name, "samples": count, "seed": seed, "laps": settings.laps,
+            "drawn": {"mass_relative_std": settings.masses.relative_std,
+                      "com_std_mm": settings.com.std_mm,
+                      "friction_scale_log_std": settings.friction.scale_log_std,
+                      "friction_parameter_relative_std":
+                          settings.friction.parameter_relative_std,
+                      "payload_kg": [settings.payload.min_kg, settings.payload.max_kg]},
+            **summary(results), "wall_time_s": round(wall_time, 1), "backend": backend}
+
+
+def plot_robustness(samples: list[Sample], results: list[list[Measure]], path: Path) -> None:
+    """Histograms of the executed energy per lap of each motion and of the
+    saving against the same-plane baseline; the saving against the friction
+    scale of each sample."""
+    names = [m.motion for m in results[0]]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
+    for k, name in enumerate(names):
+        axes[0].hist([r[k].energy_per_lap for r in results], bins=20, alpha=0.6, label=name)
+    axes[0].set_xlabel("executed energy per lap [J]")
+    axes[0].set_ylabel("samples")
+    axes[0].legend(fontsize=8)
+    same_plane = saving(results, "abb_same_plane", "energy_per_lap")
+    axes[1].hist(same_plane, bins=20, color="tab:green")
+    axes[1].axvline(0.0, color="black", lw=0.8)
+    axes[1].set_xlabel("saving vs abb_same_plane per lap [%]")
+    axes[1].set_ylabel("samples")
+    scale = [s.friction_scale for s in samples]
+    for against, colour in (("abb_same_plane", "tab:green"), ("abb_horizontal", "tab:red")):
+        axes[2].plot(scale, saving(results, against, "energy_per_lap"), "o", ms=4,
+                     color=colour, label=f"vs {against}")
+    axes[2].set_xlabel("friction scale of the sample")
+    axes[2].set_ylabel("saving per lap [%]")
+    axes[2].set_yscale("symlog", linthresh=1.0)
+    axes[2].legend(fontsize=8)
+    axes[2].grid(True, alpha=0.3)
+    fig.suptitle(f"Monte Carlo: {len(samples)} robots drawn around the data file's")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
