@@ -23,7 +23,7 @@ from pathlib import Path
 import yaml
 
 from irb_drake.execution.friction_experiment import DEFAULT_FRICTION_FILE, load_friction_settings
-from irb_drake.execution.identification import IdentificationError, identify, read_log
+from irb_drake.execution.identification import identify, read_log
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.friction_report import (
     check_robot_target,

@@ -15,8 +15,9 @@ task's free optimum, the plan of DIR/result.yaml (default results/<task>;
 planned first if there is none). The default alphas are 0 and the free
 optimum's. Then the alpha-z_c map at the best cell's x_c, N alphas over the
 task's alpha range (default 19; 0: none). Lengths in metres, angles in
-degrees; a range that starts below zero needs the = form, --z-c=-0.3:0.6:41. Writes OUT/map.yaml and OUT/map.png (default OUT: DIR/map_<profile>),
-each atomically. Exit 0 done; 1 no feasible cell or planning failed; 2 bad
+degrees; a range that starts below zero needs the = form,
+--z-c=-0.3:0.6:41. Writes OUT/map.yaml and OUT/map.png (default OUT:
+DIR/map_<profile>), each atomically. Exit 0 done; 1 no feasible cell or planning failed; 2 bad
 input; 130 interrupted (nothing written).
 """
 
