@@ -39,10 +39,13 @@ def _joint_line(fit: JointFit, indent: str) -> str:
 
 
 def check_robot_target(path: Path) -> None:
-    """Raises OutputError unless ``path`` is new or was written by this module."""
+    """Raises OutputError unless ``path`` is new (in an existing folder) or a
+    file this module wrote."""
+    if not path.parent.is_dir():
+        raise OutputError(f"{path}: its folder {path.parent} does not exist")
     if path.exists():
-        first = path.read_text().splitlines()[:1]
-        if not path.is_file() or not first or not first[0].startswith(HEADER):
+        first = path.read_text().splitlines()[:1] if path.is_file() else []
+        if not first or not first[0].startswith(HEADER):
             raise OutputError(f"{path}: exists and was not written by identify_friction.py; "
                               f"refusing to replace it (choose another --out)")
 
