@@ -17,14 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution.identification import JointLog
+from irb_drake.execution.identification import LOG_BLOCK, JointLog
+from irb_drake.planning.program import grid_dynamics
 from irb_drake.robot.data import Friction, JointFrictionData, RobotModel
-from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import friction_torque
 from irb_drake.robot.typed_yaml import Checker, load_typed
 
 DEFAULT_FRICTION_FILE = Path(__file__).resolve().parent / "friction.yaml"
-TORQUE_BLOCK = 256        # log samples per inverse-dynamics call of the grid plant
 
 
 @dataclasses.dataclass
@@ -203,8 +202,7 @@ def run_joint(model: RobotModel, settings: ExperimentData, joint: int,
     q = np.tile(np.radians(settings.pose_deg), (len(t), 1))
     q_dot, q_ddot = np.zeros_like(q), np.zeros_like(q)
     q[:, joint], q_dot[:, joint], q_ddot[:, joint] = motion.T
-    dynamics = GridDynamics(true_robot, min(len(t), TORQUE_BLOCK))
-    tau = dynamics.inverse_dynamics(q, q_dot, q_ddot)
+    tau = grid_dynamics(true_robot, LOG_BLOCK).inverse_dynamics(q, q_dot, q_ddot)
     tau[:, :n] += friction_torque(true_robot.friction, q_dot[:, :n], "exact", direction=q_ddot)
     tau = tau + rng.normal(0.0, settings.torque_noise_Nm, tau.shape)
     return JointLog(name=f"joint{joint + 1}", t=t, q=q, q_dot=q_dot, tau=tau)

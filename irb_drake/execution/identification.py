@@ -31,6 +31,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, Solve
 from pydrake.symbolic import exp
 
+from irb_drake.planning.program import grid_dynamics
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.typed_yaml import ConfigError
@@ -40,7 +41,7 @@ LOG_COLUMNS = (("t",) + tuple(f"q{j}" for j in range(1, JOINTS + 1))
                + tuple(f"q_dot{j}" for j in range(1, JOINTS + 1))
                + tuple(f"tau{j}" for j in range(1, JOINTS + 1)))
 PARAMETERS = ("Fs", "Fc", "Fv", "ws")
-RESIDUAL_BLOCK = 256     # log samples per inverse-dynamics call of the grid plant
+LOG_BLOCK = 256     # log samples per inverse-dynamics call of the grid plant
 
 
 class IdentificationError(ConfigError):
@@ -234,7 +235,7 @@ def identify(model: RobotModel, logs: list[JointLog], settings) -> Identificatio
     Raises:
         IdentificationError: a joint has too few steady runs, or a fit failed.
     """
-    dynamics = GridDynamics(model, RESIDUAL_BLOCK)
+    dynamics = grid_dynamics(model, LOG_BLOCK)
     runs = [r for log in logs for r in steady_runs(dynamics, log, settings)]
     symmetric, per_direction = [], []
     for j in range(JOINTS):

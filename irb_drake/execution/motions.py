@@ -20,8 +20,8 @@ from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
+from irb_drake.planning.program import grid_dynamics
 from irb_drake.planning.task import Task, placement_from_record
-from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.typed_yaml import ConfigError
 
 OPTIMISED = "optimised"
@@ -62,7 +62,7 @@ def load_plan_record(result_dir: Path) -> PlanRecord:
 def motions(task: Task, settings: ExecutionData, plan: PlanRecord, laps: int) -> list[Motion]:
     """The optimised motion and the two baselines, with planned energies per
     lap (true model, abs_per_joint, on the task's report grid)."""
-    dynamics = GridDynamics(task.robot, task.solver.refine_grid_points)
+    dynamics = grid_dynamics(task.robot, task.solver.refine_grid_points)
     n = task.solver.report_grid_points
     b = settings.baseline
     planned = sample_plan(task, plan.placement, plan.coefficients, n, dynamics)

@@ -18,12 +18,13 @@ from irb_drake.planning.constraints import check_trajectory
 from irb_drake.planning.energy import Trajectory, sample_trajectories, sample_trajectory
 from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import (
-    periodic_grid,
-    sample,
+from irb_drake.planning.profiles import periodic_grid, sample
+from irb_drake.planning.program import (
+    FEASIBILITY_TOLERANCE,
+    LocalResult,
+    collision_model,
+    grid_dynamics,
 )
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE, LocalResult
-from irb_drake.planning.sweep import cached, digest
 from irb_drake.planning.task import Task
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
@@ -45,16 +46,13 @@ class GridPlants:
     def for_task(task: Task, search: bool = True) -> "GridPlants":
         """The plants of ``task``; without the search grid's when only evaluating.
 
-        Built once per process for each robot, grid sizes and tool
-        (sweep.cached): the many plans of a sweep share them.
+        Each plant is built once per process (program.grid_dynamics,
+        program.collision_model): the many plans of a sweep share them.
         """
         s = task.solver
-        grid = s.grid_points if search else None
-        return cached(
-            digest("plants", task.robot, grid, s.refine_grid_points, task.tool_radius),
-            lambda: GridPlants(GridDynamics(task.robot, grid) if search else None,
-                               GridDynamics(task.robot, s.refine_grid_points),
-                               CollisionModel(task.robot, task.tool_radius)))
+        return GridPlants(grid_dynamics(task.robot, s.grid_points) if search else None,
+                          grid_dynamics(task.robot, s.refine_grid_points),
+                          collision_model(task.robot, task.tool_radius))
 
 
 @dataclasses.dataclass

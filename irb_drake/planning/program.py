@@ -46,15 +46,31 @@ from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_tr
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement, place
 from irb_drake.planning.profiles import periodic_grid, sample
+from irb_drake.planning.sweep import cached, digest
 from irb_drake.planning.task import Objective, SolverName, Task
 from irb_drake.robot import dual
 from irb_drake.robot.collision import CollisionModel
+from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.kinematics import UnreachableError
 
 FEASIBILITY_TOLERANCE = 1e-6   # every violation <= this, in the constraint's own unit
 # The solvers are asked for 10x that, so that a converged solve passes the check.
 SOLVER_FEASIBILITY = FEASIBILITY_TOLERANCE / 10
+
+
+def grid_dynamics(model: RobotModel, instances: int) -> GridDynamics:
+    """The grid plant of ``instances`` arms of ``model``, built once per
+    process (sweep.cached): every plan, map cell and report shares it."""
+    return cached(digest("grid dynamics", model, instances),
+                  lambda: GridDynamics(model, instances))
+
+
+def collision_model(model: RobotModel, tool_radius: float) -> CollisionModel:
+    """The collision model of ``model`` with a tool of ``tool_radius`` [m],
+    built once per process (sweep.cached)."""
+    return cached(digest("collision model", model, tool_radius),
+                  lambda: CollisionModel(model, tool_radius))
 
 
 @dataclasses.dataclass
@@ -92,7 +108,7 @@ class GridProgram:
                  collision: CollisionModel | None = None):
         self.task = task
         self.dynamics = dynamics
-        self.collision = collision or CollisionModel(task.robot, task.tool_radius)
+        self.collision = collision or collision_model(task.robot, task.tool_radius)
         self.num_points = num_points
         self.theta = periodic_grid(num_points)
         self._shape = task.path.local(self.theta)   # the path-frame jet: fixed per grid
