@@ -34,7 +34,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import Profile, lap_times, periodic_grid, sample
+from irb_drake.planning.profiles import Profile, time_law
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import tcp_position
@@ -103,12 +103,8 @@ class ProfileReference(LeafSystem):
         self._lead = lead
         self._gain = time_keeping
         # The plan's time law t(theta) over one lap, to invert by interpolation.
-        theta = periodic_grid(table_points)
-        h = sample(profile.basis(theta), self._a).h
-        t = lap_times(h)
-        self._lap_time = float(t[-1] + 0.5 * (2 * np.pi / table_points) * (1 / h[-1] + 1 / h[0]))
-        self._t_table = np.append(t, self._lap_time)
-        self._theta_table = np.append(theta, 2 * np.pi)
+        self._theta_table, self._t_table = time_law(profile, self._a, table_points)
+        self._lap_time = float(self._t_table[-1])
         n = model.num_positioning_joints
         self._n = n
         self.DeclareVectorInputPort("state", 2 * n)
@@ -140,14 +136,11 @@ class ProfileReference(LeafSystem):
 
     def stored_estimate(self, context) -> float:
         """The estimate stored at the last controller sample [rad]."""
-        return self._near(context)
-
-    def _near(self, context) -> float:
         return float(context.get_discrete_state(self._last).get_value()[0])
 
     def _calc_estimate(self, context, output: BasicVector) -> None:
         q = self.get_input_port(0).Eval(context)[:self._n]
-        output.SetAtIndex(0, self.estimate(q, self._near(context)))
+        output.SetAtIndex(0, self.estimate(q, self.stored_estimate(context)))
 
     def theta_estimate(self, context) -> float:
         """The cached estimate of theta [rad] for the state in ``context``."""

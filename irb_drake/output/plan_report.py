@@ -22,12 +22,11 @@ from irb_drake.planning.energy import power  # noqa: E402
 from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
 from irb_drake.planning.joint_path import joint_path  # noqa: E402
 from irb_drake.planning.paths import Placement  # noqa: E402
-from irb_drake.planning.profiles import lap_times, periodic_grid, sample  # noqa: E402
-from irb_drake.planning.program import LocalResult  # noqa: E402
+from irb_drake.planning.profiles import sample, time_law  # noqa: E402
+from irb_drake.planning.program import LocalResult, collision_model  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.sweep import Sweeper  # noqa: E402
 from irb_drake.planning.task import Objective, Task, file_value, placement_record  # noqa: E402
-from irb_drake.robot.collision import CollisionModel  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
@@ -214,7 +213,7 @@ def _plot_path(plan: Plan, filename: Path) -> None:
     ax.plot(*arm.T, "-o", color="tab:orange", lw=4, label="arm at theta = 0")
     h = model.plinth_height
     # The collision geometry at theta = 0: the plinth, base and link boxes.
-    collision = CollisionModel(model, plan.task.tool_radius)
+    collision = collision_model(model, plan.task.tool_radius)
     for k, (owner, corners) in enumerate(collision.boxes_at(tr.q[0])):
         for i, j in _BOX_EDGES:
             ax.plot(*corners[[i, j]].T, color="grey", lw=0.7,
@@ -371,12 +370,9 @@ def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
     theta(t) inverts t(theta) = integral d theta / h, tabulated on a fine grid
     (the task's report grid) and interpolated at t_k = k * period.
     """
-    theta_fine = periodic_grid(task.solver.report_grid_points)
-    h_fine = sample(task.profile.basis(theta_fine), a).h
-    t_fine = lap_times(h_fine)
-    lap = float(np.sum(2 * np.pi / len(h_fine) / h_fine))
-    t = np.arange(0.0, lap, period)
-    theta = np.interp(t, np.append(t_fine, lap), np.append(theta_fine, 2 * np.pi))
+    theta_fine, t_fine = time_law(task.profile, a, task.solver.report_grid_points)
+    t = np.arange(0.0, t_fine[-1], period)
+    theta = np.interp(t, t_fine, theta_fine)
     path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
     h = sample(task.profile.basis(theta), a).h
     n = path.q.shape[1]

@@ -153,17 +153,31 @@ def sample(basis: ProfileBasis, a: np.ndarray) -> ProfileSample:
     return ProfileSample(h=basis.H0 @ a, dh=basis.H1 @ a, ddh=basis.H2 @ a, lap_time=lap)
 
 
-def lap_time(profile: Profile, a: np.ndarray, num_points: int = 2048) -> float:
-    """T = integral_0^{2 pi} d theta / h(theta) [s], for h > 0.
+def time_law(profile: Profile, a: np.ndarray, num_points: int = 2048
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The profile's time law over one lap: theta_k = 2 pi k / N, k = 0..N
+    (the lap's end included) and t_k = integral_0^{theta_k} d theta / h [s]
+    by the trapezoid rule; t_N is the lap time. For h > 0.
 
-    Quadrature by the periodic trapezoid rule, which converges geometrically
-    for a smooth periodic integrand (a trigonometric polynomial h) and as
-    N^-2 or better for a C2 spline.
+    The periodic trapezoid rule converges geometrically for a smooth periodic
+    integrand (a trigonometric polynomial h) and as N^-2 or better for a C2
+    spline.
+
+    Raises:
+        ValueError: the profile stops or reverses.
     """
-    h = sample(profile.basis(periodic_grid(num_points)), a).h
+    theta = periodic_grid(num_points)
+    h = sample(profile.basis(theta), a).h
     if np.any(h <= 0):
         raise ValueError("lap time is undefined: the profile stops or reverses")
-    return float(np.sum(2 * np.pi / num_points / h))
+    t = lap_times(h)
+    lap = t[-1] + 0.5 * (2 * np.pi / num_points) * (1 / h[-1] + 1 / h[0])
+    return np.append(theta, 2 * np.pi), np.append(t, lap)
+
+
+def lap_time(profile: Profile, a: np.ndarray, num_points: int = 2048) -> float:
+    """T = integral_0^{2 pi} d theta / h(theta) [s] (:func:`time_law`)."""
+    return float(time_law(profile, a, num_points)[1][-1])
 
 
 def lap_times(h: np.ndarray) -> np.ndarray:
