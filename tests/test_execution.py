@@ -205,7 +205,7 @@ def test_rapid_module_targets_and_moves(settings, task_name):
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
 
-    from irb_drake.output.rapid import baseline_tilt, robtargets, target_thetas
+    from irb_drake.output.rapid import baseline_targets, target_thetas
     from irb_drake.planning.task import load_task
     task = load_task(task_name)
     path = task.path
@@ -234,8 +234,7 @@ def test_rapid_module_targets_and_moves(settings, task_name):
         ends = np.array([m.to for m in path.moves(tolerance)])
         shares = np.diff(np.concatenate([[0.0], ends])) / (2 * np.pi)
         assert times == pytest.approx(shares * lap, abs=1e-4)
-        side = baseline_tilt(task.robot, path, p, tilt, thetas)
-        solved = robtargets(task.robot, path, p, name, side, thetas)
+        side, solved = baseline_targets(task.robot, path, p, name, tilt, thetas)
         previous = None
         for k, (theta, target) in enumerate(zip(thetas, solved)):
             position, quat, conf = targets[f"{name}_{k}"]

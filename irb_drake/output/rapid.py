@@ -145,17 +145,27 @@ def robtargets(model: RobotModel, path: Path, placement: Placement, prefix: str,
     return targets
 
 
-def baseline_tilt(model: RobotModel, path: Path, placement: Placement, tilt: float,
-                  thetas: list[float]) -> float:
-    """+tilt or -tilt [rad]: the side that keeps the smallest |q5| over the
-    targets largest (a side with a target out of the joint ranges loses)."""
-    def wrist_margin(t):
+def baseline_targets(model: RobotModel, path: Path, placement: Placement, prefix: str,
+                     tilt: float, thetas: list[float]) -> tuple[float, list[RobTarget]]:
+    """The robtargets (:func:`robtargets`) of the tool tilted +tilt or -tilt
+    [rad], whichever keeps the smallest |q5| over the targets largest (a side
+    with a target out of the joint ranges loses); (that tilt, its targets).
+
+    Raises:
+        ValueError: neither side has every target within the joint ranges.
+    """
+    sides = []
+    for side in (tilt, -tilt):
         try:
-            targets = robtargets(model, path, placement, "check", t, thetas)
+            targets = robtargets(model, path, placement, prefix, side, thetas)
         except ValueError:   # a target out of the joint ranges on this side
-            return -np.inf
-        return min(abs(target.joints[4]) for target in targets)
-    return max((tilt, -tilt), key=wrist_margin)
+            continue
+        sides.append((min(abs(target.joints[4]) for target in targets), side, targets))
+    if not sides:
+        raise ValueError(f"{prefix}: no tool tilt of +-{np.degrees(tilt):g} deg has every "
+                         f"target within the joint ranges")
+    _, side, targets = max(sides, key=lambda entry: entry[0])
+    return side, targets
 
 
 def _wobj_line(name: str, placement: Placement) -> str:
@@ -196,8 +206,7 @@ def rapid_module(model: RobotModel, path: Path, placements: dict, speed: str, zo
     for name, placement in placements.items():
         wobj = f"wobj_{name}"
         lines.append(_wobj_line(wobj, placement))
-        tilt = baseline_tilt(model, path, placement, tool_tilt, thetas)
-        targets = robtargets(model, path, placement, name, tilt, thetas)
+        _, targets = baseline_targets(model, path, placement, name, tool_tilt, thetas)
         for t in targets:
             lines.append(_robtarget_line(t))
             if t.singular:
