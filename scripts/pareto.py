@@ -30,7 +30,12 @@ import yaml
 
 from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.output.arguments import add_backend_arguments, backend, positive_int
+from irb_drake.output.arguments import (
+    add_backend_arguments,
+    backend,
+    positive_grid_range,
+    positive_int,
+)
 from irb_drake.output.files import OutputError
 from irb_drake.output.pareto_report import (
     curve_of,
@@ -51,18 +56,6 @@ from irb_drake.robot.typed_yaml import ConfigError
 CURVE_POINTS = 12
 
 
-def lap_time_range(text: str) -> tuple[float, float, int]:
-    """A:B:N -> (A, B, N) with 0 < A < B, N >= 2."""
-    try:
-        a, b, n = text.split(":")
-        a, b, n = float(a), float(b), int(n)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected A:B:N, got {text!r}") from None
-    if not (0 < a < b and np.isfinite(b) and n >= 2):
-        raise argparse.ArgumentTypeError(f"need 0 < A < B and N >= 2, got {text!r}")
-    return a, b, n
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(
         description="Cycle time against energy: the time-optimal lap and the energy-optimal "
@@ -72,7 +65,7 @@ def main() -> int:
     parser.add_argument("--result", type=Path,
                         help="folder of result.yaml (default results/<task name>); planned "
                              "first when it has none")
-    parser.add_argument("--lap-times", type=lap_time_range,
+    parser.add_argument("--lap-times", type=positive_grid_range,
                         help=f"A:B:N lap times [s] (default {CURVE_POINTS} from the time-optimal "
                              f"lap to twice it)")
     parser.add_argument("--placement", choices=[m.value for m in PlacementMode],
@@ -118,8 +111,8 @@ def main() -> int:
             toppra_wall = time.perf_counter() - start
             print("time-optimal lap  " + ", ".join(f"{k} {v:.4f} s" for k, v in fastest.items()))
             t_min = quickest[fourier].lap_time
-            a, b, n = args.lap_times or (t_min, 2 * t_min, CURVE_POINTS)
-            lap_times = np.linspace(a, b, n)
+            lap_times = (args.lap_times if args.lap_times is not None
+                         else np.linspace(t_min, 2 * t_min, CURVE_POINTS))
             modes = ([PlacementMode(args.placement)] if args.placement else list(PlacementMode))
             timings = {"time_optimal": time_optimal_wall, "toppra": toppra_wall}
             points = []

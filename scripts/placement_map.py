@@ -30,7 +30,12 @@ import yaml
 
 from irb_drake.execution.baseline import baseline_placements
 from irb_drake.execution.motions import load_plan_record
-from irb_drake.output.arguments import add_backend_arguments, backend
+from irb_drake.output.arguments import (
+    add_backend_arguments,
+    backend,
+    grid_range,
+    non_negative_int,
+)
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.map_report import NEAR_OPTIMUM, map_dict, near_region, plot_map
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
@@ -44,18 +49,6 @@ from irb_drake.robot.typed_yaml import ConfigError
 ALPHA_Z_POINTS = 19       # 5 deg steps over 0-90 deg
 
 
-def grid_range(text: str) -> np.ndarray:
-    """A:B:N -> N values from A to B, A < B, N >= 2."""
-    try:
-        a, b, n = text.split(":")
-        a, b, n = float(a), float(b), int(n)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected A:B:N, got {text!r}") from None
-    if not (np.isfinite(a) and np.isfinite(b) and a < b and n >= 2):
-        raise argparse.ArgumentTypeError(f"need A < B and N >= 2, got {text!r}")
-    return np.linspace(a, b, n)
-
-
 def alpha_list(text: str) -> np.ndarray:
     """A,B,... or A:B:N [deg]."""
     if ":" in text:
@@ -67,14 +60,6 @@ def alpha_list(text: str) -> np.ndarray:
     if not np.all(np.isfinite(values)):
         raise argparse.ArgumentTypeError(f"not finite: {text!r}")
     return values
-
-
-def count(text: str) -> int:
-    """An integer >= 0."""
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
 
 
 def _within(task, option: str, name: str, values: np.ndarray, unit: str, scale: float) -> None:
@@ -103,7 +88,7 @@ def main() -> int:
                         help="the profile per cell: optimised (default) or constant speed")
     parser.add_argument("--lap-time", type=float, metavar="S",
                         help="the constant-speed lap [s] (default: the free optimum's)")
-    parser.add_argument("--alpha-z-map", type=count, default=ALPHA_Z_POINTS, metavar="N",
+    parser.add_argument("--alpha-z-map", type=non_negative_int, default=ALPHA_Z_POINTS, metavar="N",
                         help=f"alphas of the alpha-z_c map at the best x_c (default "
                              f"{ALPHA_Z_POINTS}; 0: none)")
     parser.add_argument("--result", type=Path,

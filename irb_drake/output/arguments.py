@@ -3,6 +3,8 @@
 import argparse
 import os
 
+import numpy as np
+
 from irb_drake.planning.sweep import Backend
 
 
@@ -12,6 +14,34 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (a count where 0 means none)."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def grid_range(text: str) -> np.ndarray:
+    """A:B:N -> N values from A to B, finite, A < B, N >= 2."""
+    try:
+        a, b, n = text.split(":")
+        a, b, n = float(a), float(b), int(n)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected A:B:N, got {text!r}") from None
+    if not (np.isfinite(a) and np.isfinite(b) and a < b and n >= 2):
+        raise argparse.ArgumentTypeError(f"need A < B and N >= 2, got {text!r}")
+    return np.linspace(a, b, n)
+
+
+def positive_grid_range(text: str) -> np.ndarray:
+    """:func:`grid_range` with A > 0 (lap times, speeds)."""
+    values = grid_range(text)
+    if values[0] <= 0:
+        raise argparse.ArgumentTypeError(f"need 0 < A < B and N >= 2, got {text!r}")
+    return values
 
 
 def add_backend_arguments(parser: argparse.ArgumentParser, what: str) -> None:
