@@ -1,5 +1,6 @@
 """The documentation stands alone and covers what the code does."""
 
+import re
 from pathlib import Path
 
 from irb_drake.planning.constraints import REGISTRY
@@ -14,11 +15,17 @@ METHOD = (ROOT / "docs" / "method.md").read_text()
 def test_readme_and_docs_point_nowhere_outside_the_repository():
     for text in (README, METHOD):
         assert "../shared" not in text and "SPEC.md" not in text
-    # Every local link or figure the README names exists in the repository.
+    # Every local link or figure the README names exists in the repository
+    # (the figures of each feature among them).
+    named = set(re.findall(r"\(docs/[\w.\-]+\)", README))
     for name in ("docs/method.md", "docs/circle_r15_path_3d.png", "docs/circle_r15_joints.png",
                  "docs/circle_r15_power.png", "docs/circle_r15_comparison.png",
-                 "docs/circle_r15_execution.png", "docs/circle_r15_animation.png"):
-        assert name in README and (ROOT / name).is_file(), name
+                 "docs/circle_r15_execution.png", "docs/circle_r15_animation.png",
+                 "docs/circle_r15_map.png", "docs/circle_r15_pareto.png",
+                 "docs/friction_fit.png", "docs/circle_r15_robustness.png"):
+        assert f"({name})" in named, name
+    for name in named:
+        assert (ROOT / name[1:-1]).is_file(), name
 
 
 def test_method_documents_every_constraint_and_path_kind():

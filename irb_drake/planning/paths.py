@@ -507,13 +507,12 @@ def read_contour(file: FilePath, tolerance: float) -> np.ndarray:
     if len(rows) < 4:
         raise PathError("file", f"{file}: needs at least 3 points and the closing row, "
                         f"got {len(rows)} rows")
-    points = np.array(rows) * 1e-3
-    gap = np.linalg.norm(points[-1] - points[0])
+    gap = np.linalg.norm(np.subtract(rows[-1], rows[0])) * 1e-3     # rows are in mm
     if gap > tolerance:
         raise PathError("file", f"{file}: the loop does not close: the last row is "
                         f"{gap * 1e3:.3f} mm from the first (tolerance {tolerance * 1e3:g} mm)")
     try:
-        return _points("file", (points[:-1] * 1e3).tolist(), (3,))
+        return _points("file", rows[:-1], (3,))
     except PathError as e:
         raise PathError("file", f"{file}: {str(e).split(': ', 1)[1]}") from None
 
