@@ -12,7 +12,7 @@ from pydrake.systems.analysis import Simulator
 from irb_drake.execution.baseline import BaselineSource, TimeLaw, baseline_placements
 from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
 from irb_drake.execution.diagram import Motion, _scale_masses, execute
-from irb_drake.execution.settings import load_execution, with_plant_error
+from irb_drake.execution.settings import execution_friction, load_execution, with_plant_error
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation
 from irb_drake.planning.energy import PowerModel
@@ -63,23 +63,26 @@ def test_energy_meter_equals_trapezoid_over_logs(tracked):
     assert e.energy[-1].sum() > 10.0
 
 
-def test_theta_estimate_is_exact_on_the_path(task):
+def test_theta_estimate_is_exact_on_the_path_and_counts_laps(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    reference = ProfileReference(task.robot, task.path, placement, task.profile, A_PROFILE,
-                                 lead=0.0, period=0.004)
     point = PathPoint(task.robot, task.path, placement, task.elbow)
+    reference = ProfileReference(task.robot, point, task.profile, A_PROFILE, lead=0.0)
     for theta in np.linspace(0.0, 2 * np.pi, 37, endpoint=False):
         q, _, _ = point.at(theta)
         assert reference.estimate(q) == pytest.approx(theta, abs=1e-10)
         assert reference.predict(theta)[0] == pytest.approx(theta, abs=1e-15)
+        # Near the last sample's estimate in lap 3 (within half a lap), the
+        # estimate continues it: the same point, 2 pi further per lap.
+        for near in (theta + 4 * np.pi - 0.3, theta + 4 * np.pi + 3.0):
+            assert reference.estimate(q, near) == pytest.approx(theta + 4 * np.pi, abs=1e-10)
 
 
 def test_prediction_equals_integrated_profile(task):
     """theta after the delay equals a fine integration of theta_dot = h(theta)."""
     placement = Placement(**REFERENCE_PLACEMENT)
     lead = 0.012096
-    reference = ProfileReference(task.robot, task.path, placement, task.profile, A_PROFILE, lead,
-                                 period=0.004)
+    point = PathPoint(task.robot, task.path, placement, task.elbow)
+    reference = ProfileReference(task.robot, point, task.profile, A_PROFILE, lead)
     for theta0 in (0.0, 1.0, 2.5, 4.0):
         theta, steps = theta0, 10000
         for _ in range(steps):   # explicit Euler with a tiny step, independent of the Taylor form
@@ -87,30 +90,58 @@ def test_prediction_equals_integrated_profile(task):
         assert reference.predict(theta0)[0] == pytest.approx(theta, abs=1e-6)
 
 
+def _controller(task, settings):
+    return PathController(make_robot(task.robot),
+                          execution_friction(task.robot.friction, settings), settings)
+
+
 def test_output_delay_is_exactly_three_samples(task, settings):
-    dynamics = Dynamics(make_robot(task.robot))
     placement = Placement(**REFERENCE_PLACEMENT)
     point = PathPoint(task.robot, task.path, placement, task.elbow)
-    controller = PathController(dynamics, point, settings)
+    controller = _controller(task, settings)
     context = controller.CreateDefaultContext()
     q, dq, _ = point.at(0.0)
     x = np.concatenate([q, dq * 0.6])
-    controller.get_input_port(0).FixValue(context, x)
-    controller.get_input_port(1).FixValue(context, [0.0, 0.6, 0.0])
+    controller.GetInputPort("state").FixValue(context, x)
+    controller.GetInputPort("joint_reference").FixValue(
+        context, point.joint_reference([0.0, 0.6, 0.0]))
     simulator = Simulator(controller, context)
     Ts = controller.period
     outputs = []
     for k in range(12):
         if k == 4:   # the reference steps between samples 3 and 4
-            controller.get_input_port(1).FixValue(context, [0.3, 0.6, 0.0])
+            controller.GetInputPort("joint_reference").FixValue(
+                context, point.joint_reference([0.3, 0.6, 0.0]))
         simulator.AdvanceTo(k * Ts + 1e-9)
-        outputs.append(controller.get_output_port(0).Eval(context).copy())
+        outputs.append(controller.GetOutputPort("torque").Eval(context).copy())
     # The FIFO starts empty: the first torque (computed at sample 0) appears at
     # sample 3, the step (seen at sample 4) at sample 7, and nothing else changes.
     changed = [k for k in range(1, 12) if np.abs(outputs[k] - outputs[k - 1]).max() > 1e-9]
     assert settings.controller.delay_samples == 3
     assert changed == [0 + 3, 4 + 3]
     assert np.abs(outputs[2]).max() == 0.0
+
+
+def test_controller_command_is_the_law_at_the_predicted_state(task, settings):
+    """The controller's command (Drake systems: the feedback matrix, the
+    inverse dynamics, the friction feed-forward) equals the SPEC 4.1 law
+    computed here by the plant's CalcInverseDynamics, term by term."""
+    model = dataclasses.replace(task.robot,
+                                friction=execution_friction(task.robot.friction, settings))
+    dynamics = Dynamics(make_robot(model))
+    point = PathPoint(task.robot, task.path, Placement(**REFERENCE_PLACEMENT), task.elbow)
+    controller = _controller(task, settings)
+    rng = np.random.default_rng(7)
+    d, kp, kd = settings.delay, settings.kp, settings.kd
+    for theta in (0.3, 2.0, 5.1):
+        reference = point.joint_reference([theta, 0.7, -0.2])
+        q_ref, v_ref, a_ref = reference[:3], reference[3:6], reference[6:]
+        x = np.concatenate([q_ref + rng.normal(0, 2e-3, 3), v_ref + rng.normal(0, 2e-2, 3)])
+        q_p = x[:3] + x[3:] * d + 0.5 * a_ref * d ** 2
+        v_p = x[3:] + a_ref * d
+        vdot = a_ref - kp * (q_p - q_ref) - kd * (v_p - v_ref)
+        expected = dynamics.inverse_dynamics(q_p, v_p, vdot, friction="smooth")
+        assert controller.command(x, reference) == pytest.approx(expected, rel=1e-10, abs=1e-9)
 
 
 def test_baseline_lap_time_and_constant_speed(task):
@@ -136,12 +167,18 @@ def test_baseline_lap_time_and_constant_speed(task):
         assert ramped(tk - eps)[1] == pytest.approx(ramped(tk + eps)[1], abs=1e-6)
 
 
-def test_baseline_source_leads_by_the_delay():
+def test_baseline_source_leads_by_the_delay(task):
     law = TimeLaw(lap_time=10.0, laps=1)
-    source = BaselineSource(law, lead=0.012)
+    point = PathPoint(task.robot, task.path, Placement(**REFERENCE_PLACEMENT), task.elbow)
+    source = BaselineSource(law, lead=0.012, point=point)
     context = source.CreateDefaultContext()
     context.SetTime(2.0)
-    assert source.get_output_port(0).Eval(context) == pytest.approx(law(2.012))
+    # On the path at theta(2.012 s), moving along it at theta_dot(2.012 s).
+    theta, theta_dot, _ = law(2.012)
+    q, dq, _ = point.at(theta)
+    reference = source.GetOutputPort("joint_reference").Eval(context)
+    assert reference[:3] == pytest.approx(q, abs=1e-12)
+    assert reference[3:6] == pytest.approx(dq * theta_dot, abs=1e-12)
 
 
 def test_baselines_placements():
@@ -313,14 +350,15 @@ def test_baseline_with_ramps_starts_and_ends_at_rest(task, settings):
 def test_friction_velocity_setting(task, settings):
     """'reference' evaluates the controller's friction at phi' theta_dot instead
     of the measured (predicted) velocity; nothing else changes."""
-    dynamics = Dynamics(make_robot(task.robot))
+    dynamics = Dynamics(make_robot(dataclasses.replace(
+        task.robot, friction=execution_friction(task.robot.friction, settings))))
     placement = Placement(**REFERENCE_PLACEMENT)
     point = PathPoint(task.robot, task.path, placement, task.elbow)
-    reference = np.array([0.4, 0.6, 0.05])
-    q, dq, ddq = point.at(reference[0])
+    reference = point.joint_reference([0.4, 0.6, 0.05])
+    q, dq, ddq = point.at(0.4)
     x = np.concatenate([q + 1e-3, dq * 0.6 + 0.02])          # off the reference
-    measured = PathController(dynamics, point, settings)
-    by_reference = PathController(dynamics, point, dataclasses.replace(
+    measured = _controller(task, settings)
+    by_reference = _controller(task, dataclasses.replace(
         settings, controller=dataclasses.replace(settings.controller,
                                                  friction_velocity="reference")))
     d = settings.delay
@@ -364,8 +402,9 @@ def test_time_keeping_holds_the_lap_time_under_model_error(task, grid_dynamics, 
 
 def test_planned_theta_inverts_the_profile_time_law(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    reference = ProfileReference(task.robot, task.path, placement, task.profile, A_PROFILE,
-                                 lead=0.0, period=0.004, time_keeping=0.5)
+    point = PathPoint(task.robot, task.path, placement, task.elbow)
+    reference = ProfileReference(task.robot, point, task.profile, A_PROFILE, lead=0.0,
+                                 time_keeping=0.5)
     # t(theta) = integral d theta / h by an independent quadrature, then back.
     for theta in (0.3, 2.0, 4.5):
         grid = np.linspace(0.0, theta, 20001)

@@ -16,9 +16,8 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
 
-from irb_drake.execution.controller import REFERENCE_SIZE
+from irb_drake.execution.controller import PathPoint, PathReference
 from irb_drake.planning.paths import Placement
 
 
@@ -72,17 +71,17 @@ class TimeLaw:
         return np.array([total - down[0], down[1], -down[2]])
 
 
-class BaselineSource(LeafSystem):
-    """Outputs the baseline's (theta, theta_dot, theta_ddot) at now + ``lead``."""
+class BaselineSource(PathReference):
+    """The baseline's joint reference along ``point``'s path, timed by the
+    clock: the law's (theta, theta_dot, theta_ddot) at now + ``lead`` [s]."""
 
-    def __init__(self, law: TimeLaw, lead: float):
-        super().__init__()
+    def __init__(self, law: TimeLaw, lead: float, point: PathPoint):
+        super().__init__(point)
         self.law = law
         self._lead = lead
-        self.DeclareVectorOutputPort("reference", REFERENCE_SIZE, self._calc)
 
-    def _calc(self, context, output: BasicVector) -> None:
-        output.SetFromVector(self.law(context.get_time() + self._lead))
+    def timing(self, context) -> np.ndarray:
+        return self.law(context.get_time() + self._lead)
 
 
 def baseline_placements(placement: Placement) -> dict:

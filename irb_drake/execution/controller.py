@@ -1,46 +1,67 @@
 """The path-parameterised inverse-dynamics controller (SPEC 4.1, (3.61)-(3.66), (5.10)).
 
-Two Drake systems:
+Every controller sample it computes, for the time its torque will act (now +
+delay d),
 
-* :class:`ProfileReference` -- the path-parameterised timing of a velocity
-  profile: from the measured TCP it estimates theta (the path's own
-  projection, so any path works) and predicts theta over the controller's
-  input-output delay by the Taylor series of theta_dot = h(theta), using the
-  exact theta_ddot = h' h and theta_dddot = h'' h^2 + h'^2 h (4.17)-(4.18);
-  the neglected fourth-order term is below 1e-8 rad over 12 ms.
-* :class:`PathController` -- every sample it computes, for the time its
-  torque will act (now + delay),
+    tau = M(q) [a - Kp y - Kd w] + C(q, q_dot) q_dot + G(q) + tau_f(q_dot)
 
-      tau = M(q) [a - Kp y - Kd w] + C(q, q_dot) q_dot + G(q) + tau_f(q_dot)
+with q_ref = phi(theta), y = q - q_ref, w = q_dot - phi'(theta) theta_dot,
+a = phi'' theta_dot^2 + phi' theta_ddot, for the timing (theta, theta_dot,
+theta_ddot) of the reference at now + d, and holds it for ``delay_samples``
+samples before it reaches the joints. Two parts:
 
-  with q_ref = phi(theta), y = q - q_ref, w = q_dot - phi'(theta) theta_dot,
-  a = phi'' theta_dot^2 + phi' theta_ddot, for the reference (theta,
-  theta_dot, theta_ddot) at its input, and holds it for ``delay_samples``
-  samples in its discrete state (a FIFO) before it reaches the output.
+* :class:`PathReference` (custom LeafSystems): the path parameterisation.
+  Its subclass :class:`ProfileReference` times a velocity profile from the
+  measured TCP: it estimates theta (the path's own projection, so any path
+  works) and predicts theta over the delay by the Taylor series of theta_dot
+  = h(theta), with the exact theta_ddot = h' h and theta_dddot = h'' h^2 +
+  h'^2 h (4.17)-(4.18) (the neglected fourth-order term is below 1e-8 rad
+  over 12 ms); ``baseline.BaselineSource`` times the ABB baseline by the
+  clock. Either outputs the joint reference (q_ref, v_ref = phi' theta_dot,
+  a_ref = a).
+* :class:`PathController` (a Diagram of Drake systems): the state predicted
+  over the delay and the commanded acceleration a - Kp y - Kd w (one
+  MatrixGain: both are linear in the state and the reference), Drake's
+  InverseDynamics, the friction feed-forward, and the sampled output delay
+  (a DiscreteTimeDelay). All of it runs in C++ and only when the delay
+  samples it; the reference is the only Python a sample costs (what makes a
+  simulated lap fast). (Drake's InverseDynamicsController is not used: its
+  PID holds an integral state, so every integrator stage would evaluate the
+  reference.)
 
 CHOICE (the SPEC writes y with the measured q): the measured state is first
 predicted over the same delay, q + q_dot d + a d^2 / 2 and q_dot + a d, so that
-y and w compare state and reference at the same instant. With the measured q
-the feedback would see a permanent lag of q_dot d and drive the arm faster
-than the profile, by about Kp d / Kd (24 % with the default gains).
+y and w compare state and reference at the same instant, and the inverse
+dynamics is evaluated at that predicted state. With the measured q the
+feedback would see a permanent lag of q_dot d and drive the arm faster than
+the profile, by about Kp d / Kd (24 % with the default gains).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import (
+    Adder,
+    Demultiplexer,
+    DiscreteTimeDelay,
+    MatrixGain,
+    Multiplexer,
+    ZeroOrderHold,
+)
 from pydrake.trajectories import PiecewisePolynomial
 
-from irb_drake.execution.settings import ExecutionData
+from irb_drake.execution.friction_system import FrictionSign, friction_system
+from irb_drake.execution.settings import ExecutionData, FrictionVelocity
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import Profile, time_law
-from irb_drake.robot.data import RobotModel
-from irb_drake.robot.dynamics import Dynamics
+from irb_drake.planning.profiles import Profile, periodic_grid, sample, time_law
+from irb_drake.robot.data import Friction, RobotModel
 from irb_drake.robot.kinematics import tcp_position
-
-REFERENCE_SIZE = 3  # theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]
-
+from irb_drake.robot.plant import Robot
 
 # Knots a lap of the joint path's tables (PathPoint). Measured against the
 # joint path itself at 2000 random thetas: circle_r15 phi within 1e-15 rad,
@@ -49,11 +70,17 @@ REFERENCE_SIZE = 3  # theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2]
 # 6e-11, 9e-8, 7e-4.
 PATH_TABLE_POINTS = 8192
 
+# Knots a lap of a profile's table (ProfileReference): h, h' within 1e-13
+# of the profile itself for the shipped plans' Fourier profiles.
+PROFILE_TABLE_POINTS = 4096
+
+TWO_PI = 2 * math.pi
+
 
 class PathPoint:
     """phi, phi', phi'' of a path at one theta (any path with ``tcp``).
 
-    The controller asks for them every sample: instead of the IK of one
+    The reference asks for them every sample: instead of the IK of one
     point each time, the joint path of a whole lap is computed once
     (vectorised) and held in two of Drake's cubic Hermite splines, through
     (phi, phi') and through (phi', phi'') at PATH_TABLE_POINTS knots, read
@@ -65,6 +92,7 @@ class PathPoint:
         self.path = path
         self.placement = placement
         self.branch = branch
+        self.n = model.num_positioning_joints
         theta = 2 * np.pi * np.arange(table_points + 1) / table_points
         jp = joint_path(model, path.tcp(np.mod(theta, 2 * np.pi), placement), branch)
         self._position = PiecewisePolynomial.CubicHermite(theta, jp.q.T, jp.dq.T)
@@ -72,14 +100,38 @@ class PathPoint:
 
     def at(self, theta: float):
         """(phi, phi', phi'') at theta [rad], each (n,)."""
-        s = float(np.mod(theta, 2 * np.pi))
+        s = float(theta) % TWO_PI
         return (self._position.value(s)[:, 0], self._slope.value(s)[:, 0],
                 self._slope.EvalDerivative(s, 1)[:, 0])
 
+    def joint_reference(self, timing: np.ndarray) -> np.ndarray:
+        """(q_ref, v_ref, a_ref) (3n,) [rad, rad/s, rad/s^2] for the timing
+        (theta, theta_dot, theta_ddot) [rad, rad/s, rad/s^2] (4.12)-(4.14)."""
+        theta, theta_dot, theta_ddot = timing
+        q, dq, ddq = self.at(theta)
+        return np.concatenate([q, dq * theta_dot, ddq * theta_dot ** 2 + dq * theta_ddot])
 
-class ProfileReference(LeafSystem):
-    """Reference (theta, theta_dot, theta_ddot) at now + ``lead`` [s] for the
-    Fourier profile ``a`` along ``path``, from the measured plant state.
+
+class PathReference(LeafSystem):
+    """Base of the references: output ``joint_reference`` (q_ref, v_ref,
+    a_ref) along ``point``'s path for the timing its subclass gives."""
+
+    def __init__(self, point: PathPoint):
+        super().__init__()
+        self.point = point
+        self.DeclareVectorOutputPort("joint_reference", 3 * point.n, self._calc_joint_reference)
+
+    def timing(self, context) -> np.ndarray:
+        """(theta, theta_dot, theta_ddot) of the reference at now + lead."""
+        raise NotImplementedError
+
+    def _calc_joint_reference(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.point.joint_reference(self.timing(context)))
+
+
+class ProfileReference(PathReference):
+    """The reference of the Fourier profile ``a`` along ``point``'s path, at
+    now + ``lead`` [s], timed from the measured plant state.
 
     Time keeping (``time_keeping`` = k in [0, 1], 0 off): the path parameter
     is pulled toward the planned theta(t) of the profile's own time law,
@@ -88,70 +140,69 @@ class ProfileReference(LeafSystem):
     than the controller's model stretches the lap; with it the position gain
     acts on the time error too, and the lap keeps the plan's time (the arm
     trails by the small angle that makes up the model's torque deficit).
+
+    The estimate is continued across laps (unwrapped: it counts the laps),
+    each projection made near the last sample's estimate, which the input
+    ``last_estimate`` gives -- a ZeroOrderHold of the output
+    ``theta_estimate`` at the controller's sample (:func:`hold_estimate`),
+    so that the estimate stays on its branch where a path crosses itself.
     """
 
-    def __init__(self, model: RobotModel, path, placement: Placement, profile: Profile,
-                 a: np.ndarray, lead: float, period: float, time_keeping: float = 0.0,
-                 table_points: int = 4096):
-        """``period`` [s]: how often the estimate is stored, the controller's sample."""
-        super().__init__()
+    def __init__(self, model: RobotModel, point: PathPoint, profile: Profile, a: np.ndarray,
+                 lead: float, time_keeping: float = 0.0,
+                 table_points: int = PROFILE_TABLE_POINTS):
+        super().__init__(point)
         self._model = model
-        self._path = path
-        self._placement = placement
-        self._profile = profile
+        self._project = point.path.projector(point.placement)
         self._a = np.asarray(a, float)
         self._lead = lead
         self._gain = time_keeping
+        # h and h' of the profile, read in C++ every sample: a cubic Hermite
+        # spline through (h, h') with slopes (h', h'').
+        theta = np.append(periodic_grid(table_points), TWO_PI)
+        h = sample(profile.basis(theta), self._a)
+        self._profile = PiecewisePolynomial.CubicHermite(
+            theta, np.vstack([h.h, h.dh]), np.vstack([h.dh, h.ddh]))
         # The plan's time law t(theta) over one lap, to invert by interpolation.
         self._theta_table, self._t_table = time_law(profile, self._a, table_points)
         self._lap_time = float(self._t_table[-1])
-        n = model.num_positioning_joints
+        n = point.n
         self._n = n
         self.DeclareVectorInputPort("state", 2 * n)
-        # The last sample's estimate: each projection looks near it, so that the
-        # estimate stays on its branch where a path crosses itself.
-        self._last = self.DeclareDiscreteState(1)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._store_estimate)
-        # One projection per state, cached by Drake: the reference, the stored
-        # estimate and the lap counter all read this port.
+        self.DeclareVectorInputPort("last_estimate", 1)
+        # One projection per state, cached by Drake: the joint reference and
+        # the hold both read this port.
         self._estimate_port = self.DeclareVectorOutputPort(
             "theta_estimate", 1, self._calc_estimate)
-        self.DeclareVectorOutputPort("reference", REFERENCE_SIZE, self._calc_reference)
 
-    def profile_at(self, theta: float):
-        """h, h', h'' at theta."""
-        return self._profile.at(self._a, theta)
+    def profile_at(self, theta: float) -> tuple[float, float, float]:
+        """h, h', h'' at theta (from the table)."""
+        s = theta % TWO_PI
+        h, h1 = self._profile.value(s).ravel().tolist()
+        return h, h1, float(self._profile.EvalDerivative(s, 1)[1, 0])
 
     def estimate(self, q: np.ndarray, near: float | None = None) -> float:
-        """theta of the path point closest to the TCP at joints q (within the
-        path's NEAR_WINDOW of ``near`` when given)."""
-        return self._path.project(tcp_position(self._model, q), self._placement, near)
-
-    def start(self, context, q: np.ndarray) -> float:
-        """Sets the stored estimate for the arm at joints q (the start of a
-        motion: the nearest point of the whole path); returns it."""
-        theta = self.estimate(q)
-        context.SetDiscreteState(self._last, [theta])
-        return theta
-
-    def stored_estimate(self, context) -> float:
-        """The estimate stored at the last controller sample [rad]."""
-        return float(context.get_discrete_state(self._last).get_value()[0])
+        """theta of the path point closest to the TCP at joints q, in [0, 2
+        pi); with ``near``, within the path's NEAR_WINDOW of it, continued
+        from it (within pi of ``near``)."""
+        theta = self._project(tcp_position(self._model, q), None if near is None
+                              else near % TWO_PI)
+        if near is None:
+            return theta
+        return near + (theta - near + math.pi) % TWO_PI - math.pi
 
     def _calc_estimate(self, context, output: BasicVector) -> None:
         q = self.get_input_port(0).Eval(context)[:self._n]
-        output.SetAtIndex(0, self.estimate(q, self.stored_estimate(context)))
+        near = self.get_input_port(1).Eval(context)[0]
+        output.SetAtIndex(0, self.estimate(q, near))
 
     def theta_estimate(self, context) -> float:
         """The cached estimate of theta [rad] for the state in ``context``."""
         return float(self._estimate_port.Eval(context)[0])
 
-    def _store_estimate(self, context, discrete_state) -> None:
-        discrete_state.set_value(self._last, [self.theta_estimate(context)])
-
     def planned_theta(self, t: float) -> float:
         """theta [rad] in [0, 2 pi) of the plan's time law at time t [s]."""
-        return float(np.interp(np.mod(t, self._lap_time), self._t_table, self._theta_table))
+        return float(np.interp(t % self._lap_time, self._t_table, self._theta_table))
 
     def predict(self, theta: float, t: float | None = None) -> np.ndarray:
         """(theta, theta_dot, theta_ddot) ``lead`` seconds after ``theta`` at
@@ -160,71 +211,103 @@ class ProfileReference(LeafSystem):
         h, h1, h2 = self.profile_at(theta)
         ahead = theta + h * d + 0.5 * h1 * h * d ** 2 + (h2 * h ** 2 + h1 ** 2 * h) * d ** 3 / 6
         if self._gain > 0 and t is not None:
-            lag = np.mod(self.planned_theta(t + d) - ahead + np.pi, 2 * np.pi) - np.pi
+            lag = (self.planned_theta(t + d) - ahead + math.pi) % TWO_PI - math.pi
             ahead = ahead + self._gain * lag
-        h, h1, _ = self.profile_at(ahead)
+        h, h1 = self._profile.value(ahead % TWO_PI).ravel().tolist()
         return np.array([ahead, h, h1 * h])
 
-    def _calc_reference(self, context, output: BasicVector) -> None:
-        output.SetFromVector(self.predict(self.theta_estimate(context), context.get_time()))
+    def timing(self, context) -> np.ndarray:
+        return self.predict(self.theta_estimate(context), context.get_time())
 
 
-class PathController(LeafSystem):
+def hold_estimate(builder: DiagramBuilder, reference: ProfileReference,
+                  period: float) -> ZeroOrderHold:
+    """Adds the hold that feeds ``reference`` its last sample's estimate:
+    its state [rad] is that estimate, unwrapped since the start of a motion."""
+    hold = builder.AddNamedSystem("last_estimate", ZeroOrderHold(period, 1))
+    builder.Connect(reference.GetOutputPort("theta_estimate"), hold.get_input_port())
+    builder.Connect(hold.get_output_port(), reference.GetInputPort("last_estimate"))
+    return hold
+
+
+def feedback_gain(kp: np.ndarray, kd: np.ndarray, delay: float) -> np.ndarray:
+    """The (3n, 5n) matrix that maps (q, q_dot, q_ref, v_ref, a_ref) to the
+    state predicted over ``delay`` d [s] and the commanded acceleration:
+
+        q_p = q + q_dot d + a_ref d^2 / 2,   v_p = q_dot + a_ref d,
+        vdot = a_ref - Kp (q_p - q_ref) - Kd (v_p - v_ref)
+
+    with the gains Kp [1/s^2], Kd [1/s] per joint."""
+    n = len(kp)
+    eye, zero = np.eye(n), np.zeros((n, n))
+    Kp, Kd = np.diag(kp), np.diag(kd)
+    predicted = np.block([[eye, delay * eye, zero, zero, 0.5 * delay ** 2 * eye],
+                          [zero, eye, zero, zero, delay * eye]])
+    # a_ref - Kp (P_q x - q_ref) - Kd (P_v x - v_ref), x the whole input.
+    selected = np.block([[zero, zero, Kp, Kd, eye]])
+    vdot = selected - np.hstack([Kp, Kd]) @ predicted
+    return np.vstack([predicted, vdot])
+
+
+class PathController(Diagram):
     """The SPEC 4.1 inverse-dynamics controller with its output delay.
 
-    Ports: input ``state`` (q, q_dot of the plant), input ``reference``
-    (theta, theta_dot, theta_ddot at the time the torque acts); output
-    ``torque`` [N m], the command computed ``delay_samples`` samples ago.
+    Ports: input ``state`` (q, q_dot of the plant), input ``joint_reference``
+    (q_ref, v_ref, a_ref at the time the torque acts: a PathReference's);
+    output ``torque`` [N m], the command computed ``delay_samples`` samples
+    ago, and ``command``, the one it computes now (before the delay).
     """
 
-    def __init__(self, dynamics: Dynamics, point: PathPoint, settings: ExecutionData):
-        """``dynamics`` is the controller's model; its friction is used in
-        the smooth variant (execution/settings.py, execution_friction)."""
+    def __init__(self, robot: Robot, friction: Friction, settings: ExecutionData):
+        """``robot`` is the controller's model (kept alive here: Drake's
+        controller holds it by reference); ``friction`` its friction, used
+        in the smooth variant (execution/settings.py, execution_friction)."""
         super().__init__()
         c = settings.controller
-        self._dynamics = dynamics
-        self._point = point
-        self._kp, self._kd = settings.kp, settings.kd
-        self._delay = settings.delay
-        self._friction_on_reference = c.friction_velocity == "reference"
-        self._slots = c.delay_samples + 1   # [computed now, ..., applied now]
-        n = dynamics.n
-        self._n = n
+        n = robot.plant.num_positions()
+        self.robot = robot
         self.period = c.period_s
-        self.DeclareVectorInputPort("state", 2 * n)
-        self.DeclareVectorInputPort("reference", REFERENCE_SIZE)
-        self._fifo = self.DeclareDiscreteState(self._slots * n)
-        self.DeclarePeriodicDiscreteUpdateEvent(c.period_s, 0.0, self._update)
-        self.DeclareVectorOutputPort("torque", n, self._calc_torque,
-                                     prerequisites_of_calc={self.xd_ticket()})
+        self._slots = c.delay_samples + 1   # the delay's state: [oldest, ..., newest]
+        builder = DiagramBuilder()
+        inputs = builder.AddNamedSystem("inputs", Multiplexer([2 * n, 3 * n]))
+        feedback = builder.AddNamedSystem("feedback", MatrixGain(
+            feedback_gain(settings.kp, settings.kd, settings.delay)))
+        split = builder.AddNamedSystem("predicted_state_and_acceleration",
+                                       Demultiplexer([2 * n, n]))
+        dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(robot.plant))
+        # Both inputs carry the velocity at entries n..2n-1: the predicted state
+        # (then the commanded acceleration) or the joint reference.
+        feed_forward = builder.AddNamedSystem("friction_feed_forward", friction_system(
+            friction, n, 3 * n, n, FrictionSign.FEED_FORWARD))
+        total = builder.AddNamedSystem("command", Adder(2, n))
+        self._delay = builder.AddNamedSystem(
+            "delay", DiscreteTimeDelay(c.period_s, c.delay_samples, n))
+        builder.ExportInput(inputs.get_input_port(0), "state")
+        builder.ExportInput(inputs.get_input_port(1), "joint_reference")
+        builder.Connect(inputs.get_output_port(), feedback.get_input_port())
+        builder.Connect(feedback.get_output_port(), split.get_input_port())
+        builder.Connect(split.get_output_port(0), dynamics.GetInputPort("estimated_state"))
+        builder.Connect(split.get_output_port(1), dynamics.GetInputPort("desired_acceleration"))
+        if settings.friction_velocity is FrictionVelocity.MEASURED:
+            builder.Connect(feedback.get_output_port(), feed_forward.get_input_port(0))
+        else:
+            builder.ConnectInput("joint_reference", feed_forward.get_input_port(0))
+        builder.Connect(dynamics.GetOutputPort("generalized_force"), total.get_input_port(0))
+        builder.Connect(feed_forward.get_output_port(0), total.get_input_port(1))
+        builder.Connect(total.get_output_port(), self._delay.get_input_port())
+        builder.ExportOutput(self._delay.get_output_port(), "torque")
+        builder.ExportOutput(total.get_output_port(), "command")
+        builder.BuildInto(self)
+        self._context = self.CreateDefaultContext()
 
-    def command(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
-        """tau [N m] for measured state x and the reference at now + delay."""
-        n, d = self._n, self._delay
-        theta, theta_dot, theta_ddot = reference
-        q_ref, dq, ddq = self._point.at(theta)
-        v_ref = dq * theta_dot
-        a_ref = ddq * theta_dot ** 2 + dq * theta_ddot
-        q = x[:n] + x[n:] * d + 0.5 * a_ref * d ** 2     # predicted over the delay
-        v = x[n:] + a_ref * d
-        y = q - q_ref
-        w = v - v_ref
-        vdot = a_ref - self._kp * y - self._kd * w
-        v_friction = v_ref if self._friction_on_reference else v
-        return (self._dynamics.inverse_dynamics(q, v, vdot, friction=None)
-                + self._dynamics.friction_torque(v_friction, "smooth"))
+    def command(self, x: np.ndarray, joint_reference: np.ndarray) -> np.ndarray:
+        """tau [N m] computed now for measured state x and the joint
+        reference at now + delay (the ``command`` port, on the side)."""
+        self.GetInputPort("state").FixValue(self._context, x)
+        self.GetInputPort("joint_reference").FixValue(self._context, joint_reference)
+        return self.GetOutputPort("command").Eval(self._context).copy()
 
-    def fill(self, context, torque: np.ndarray) -> None:
-        """Sets every FIFO slot to ``torque`` (the start of a motion)."""
-        context.SetDiscreteState(self._fifo, np.tile(torque, self._slots))
-
-    def _update(self, context, discrete_state) -> None:
-        x = self.get_input_port(0).Eval(context)
-        reference = self.get_input_port(1).Eval(context)
-        fifo = context.get_discrete_state(self._fifo).get_value()
-        shifted = np.concatenate([self.command(x, reference), fifo[:-self._n]])
-        discrete_state.set_value(self._fifo, shifted)
-
-    def _calc_torque(self, context, output: BasicVector) -> None:
-        fifo = context.get_discrete_state(self._fifo).get_value()
-        output.SetFromVector(fifo[-self._n:])
+    def fill(self, root_context, torque: np.ndarray) -> None:
+        """Sets every slot of the delay to ``torque`` (the start of a motion)."""
+        self._delay.GetMyMutableContextFromRoot(root_context).SetDiscreteState(
+            np.tile(torque, self._slots))

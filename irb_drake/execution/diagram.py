@@ -1,11 +1,12 @@
 """Execution in a Drake Diagram: what a motion really costs (SPEC 4).
 
 The diagram: the robot's continuous MultibodyPlant; a friction system that
-applies the exact friction (possibly scaled: model error) through the
-plant's applied-generalized-force port; the controller (controller.py) with
-its reference -- the optimised profile or the ABB baseline (baseline.py);
-an energy meter integrating |tau_i q_dot_i| of the commanded torque and the
-plant's velocity per joint; loggers. The controller's torque also enters the
+applies the friction (possibly scaled: model error) through the plant's
+applied-generalized-force port; the controller (controller.py) with its
+reference -- the optimised profile or the ABB baseline (baseline.py); an
+energy meter integrating |tau_i q_dot_i| of the commanded torque and the
+plant's velocity per joint; loggers. Only the reference is Python, once a
+controller sample; everything between samples runs in C++. The controller's torque also enters the
 applied-generalized-force port, not the actuation port, because the plant
 clips actuation to the URDF effort limits without a word; a torque beyond the
 SPEC 2.2 bounds is reported instead (:class:`Execution`).
@@ -20,7 +21,7 @@ import numpy as np
 from pydrake.multibody.tree import BodyIndex, SpatialInertia
 from pydrake.symbolic import MakeVectorVariable
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     Adder,
     LogVectorOutput,
@@ -29,35 +30,20 @@ from pydrake.systems.primitives import (
 )
 
 from irb_drake.execution.baseline import BaselineSource, TimeLaw
-from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
+from irb_drake.execution.controller import (
+    PathController,
+    PathPoint,
+    ProfileReference,
+    hold_estimate,
+)
+from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, execution_friction
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.task import Task
-from irb_drake.robot.data import Friction, RobotModel
-from irb_drake.robot.dynamics import Dynamics
-from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import tcp_position
 from irb_drake.robot.plant import make_robot
-
-
-def friction_system(friction: Friction, n: int) -> SymbolicVectorSystem:
-    """Input the plant state (q, q_dot); output the generalized force
-    -tau_f(q_dot) [N m] of the SPEC 2.4 friction, its sign regularised at the
-    stiction velocity (execution/settings.py, execution_friction). Built from
-    friction.py's own expression, evaluated in C++ at every integrator step."""
-    x = MakeVectorVariable(2 * n, "x")
-    nf = len(friction.Fc)
-    # numpy raises spurious floating-point flags when its ufuncs build symbolic
-    # expressions (object arrays); no number is computed here.
-    with np.errstate(all="ignore"):
-        force = np.concatenate([-friction_torque(friction, x[n:n + nf], "smooth"),
-                                np.zeros(n - nf)])
-    # One constant dummy state: Drake 1.51's SymbolicVectorSystem without state
-    # fails an assertion in DoCalcTimeDerivatives inside a continuous diagram.
-    dummy = MakeVectorVariable(1, "unused")
-    return SymbolicVectorSystem(state=dummy, input=x, dynamics=[0.0 * dummy[0]],
-                                output=force)
 
 
 def energy_meter(n: int) -> SymbolicVectorSystem:
@@ -74,7 +60,7 @@ def energy_meter(n: int) -> SymbolicVectorSystem:
 # The optimised motion runs until its laps are done (theta estimated from the
 # measured TCP), but at most this many times its planned duration.
 LAP_TIME_LIMIT = 1.5
-LAP_END_TOLERANCE = 1e-6   # [rad]: the monitor stops within a step past the lap end
+LAP_END_TOLERANCE = 1e-6   # [rad]: a lap that ends at the last log still counts
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,37 +168,37 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     model = task.robot
     simulated = robot_model or model
     path = task.path
-    nominal = dataclasses.replace(model, friction=execution_friction(model.friction, settings))
-    controller_dynamics = Dynamics(make_robot(nominal))  # the controller's model
-    robot = make_robot(simulated)                        # the simulated robot
-    plant = robot.plant
-    n = plant.num_positions()
+    n = model.num_positioning_joints
     builder = DiagramBuilder()
-    builder.AddSystem(plant)
+    robot = make_robot(simulated)                        # the simulated robot
+    plant = builder.AddNamedSystem("plant", robot.plant)
     point = PathPoint(model, path, motion.placement, task.elbow)
-    controller = builder.AddSystem(PathController(controller_dynamics, point, settings))
+    controller = builder.AddNamedSystem("controller", PathController(
+        make_robot(model), execution_friction(model.friction, settings), settings))
     if motion.coefficients is not None:
-        reference = builder.AddSystem(ProfileReference(
-            model, path, motion.placement, task.profile, motion.coefficients, settings.delay,
-            settings.controller.period_s, settings.controller.time_keeping_gain))
-        builder.Connect(plant.get_state_output_port(), reference.get_input_port(0))
-        duration = laps * motion.planned_lap_time * LAP_TIME_LIMIT
+        reference = builder.AddNamedSystem("reference", ProfileReference(
+            model, point, task.profile, motion.coefficients, settings.delay,
+            settings.controller.time_keeping_gain))
+        builder.Connect(plant.get_state_output_port(), reference.GetInputPort("state"))
+        hold = hold_estimate(builder, reference, settings.controller.period_s)
     else:
-        reference = builder.AddSystem(BaselineSource(motion.law, settings.delay))
-        duration = motion.law.duration
-    friction = builder.AddSystem(friction_system(
-        execution_friction(simulated.friction, settings, settings.plant.friction_scale), n))
-    adder = builder.AddSystem(Adder(2, n))
-    meter_inputs = builder.AddSystem(Multiplexer([n, 2 * n]))
-    meter = builder.AddSystem(energy_meter(n))
+        reference = builder.AddNamedSystem("reference", BaselineSource(
+            motion.law, settings.delay, point))
+    friction = builder.AddNamedSystem("friction", friction_system(
+        execution_friction(simulated.friction, settings, settings.plant.friction_scale),
+        n, 2 * n, n, FrictionSign.RESISTING))
+    forces = builder.AddNamedSystem("applied_forces", Adder(2, n))
+    meter_inputs = builder.AddNamedSystem("meter_inputs", Multiplexer([n, 2 * n]))
+    meter = builder.AddNamedSystem("energy_meter", energy_meter(n))
     state = plant.get_state_output_port()
-    torque = controller.get_output_port(0)
-    builder.Connect(state, controller.get_input_port(0))
-    builder.Connect(reference.GetOutputPort("reference"), controller.GetInputPort("reference"))
+    torque = controller.GetOutputPort("torque")
+    builder.Connect(state, controller.GetInputPort("state"))
+    builder.Connect(reference.GetOutputPort("joint_reference"),
+                    controller.GetInputPort("joint_reference"))
     builder.Connect(state, friction.get_input_port(0))
-    builder.Connect(torque, adder.get_input_port(0))
-    builder.Connect(friction.get_output_port(0), adder.get_input_port(1))
-    builder.Connect(adder.get_output_port(0), plant.get_applied_generalized_force_input_port())
+    builder.Connect(torque, forces.get_input_port(0))
+    builder.Connect(friction.get_output_port(0), forces.get_input_port(1))
+    builder.Connect(forces.get_output_port(0), plant.get_applied_generalized_force_input_port())
     builder.Connect(torque, meter_inputs.get_input_port(0))
     builder.Connect(state, meter_inputs.get_input_port(1))
     builder.Connect(meter_inputs.get_output_port(0), meter.get_input_port(0))
@@ -228,45 +214,39 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     x0 = _initial_state(motion, point, reference)
     plant.SetPositionsAndVelocities(plant_context, x0)
     if motion.coefficients is not None:
-        theta0 = reference.start(reference.GetMyMutableContextFromRoot(root), x0[:n])
-        start_reference = reference.predict(theta0)
-    else:
-        start_reference = motion.law(settings.delay)
-    controller.fill(controller.GetMyMutableContextFromRoot(root),
-                    controller.command(x0, start_reference))
+        # The start: the nearest point of the whole path.
+        hold_context = hold.GetMyMutableContextFromRoot(root)
+        hold_context.SetDiscreteState([reference.estimate(x0[:n])])
+    # The delay starts full of the first command (the arm was already moving).
+    controller.fill(root, controller.GetOutputPort("command").Eval(
+        controller.GetMyContextFromRoot(root)))
     integrator = simulator.get_mutable_integrator()
     integrator.set_target_accuracy(settings.simulation.accuracy)
     integrator.set_maximum_step_size(settings.simulation.max_step_s)
-    if motion.coefficients is not None:
-        simulator.set_monitor(_LapCounter(reference, laps))
     start = time.perf_counter()
-    simulator.AdvanceTo(duration)
+    if motion.coefficients is None:
+        simulator.AdvanceTo(motion.law.duration)
+    else:
+        _advance_laps(simulator, hold_context, laps, motion.planned_lap_time,
+                      settings.controller.period_s)
     wall = time.perf_counter() - start
     return _measure(task, motion, laps, point, logs, root, wall, root.get_time())
 
 
-class _LapCounter:
-    """Simulator monitor: ends the simulation once theta, estimated from the
-    measured TCP and unwrapped, has covered ``laps`` laps. It reads the
-    estimate the reference stores every controller sample (no projection per
-    integrator step), so it stops within a sample past the lap end; the laps
-    are measured from the logs (``_measure``), not from where it stopped."""
-
-    def __init__(self, reference: ProfileReference, laps: int):
-        self._reference = reference
-        self._target = 2 * np.pi * laps
-        self._last = None
-        self._covered = 0.0
-
-    def __call__(self, root) -> EventStatus:
-        theta = self._reference.stored_estimate(self._reference.GetMyContextFromRoot(root))
-        if self._last is not None:
-            step = theta - self._last
-            self._covered += step - 2 * np.pi * np.round(step / (2 * np.pi))
-        self._last = theta
-        if self._covered >= self._target:
-            return EventStatus.ReachedTermination(None, "laps completed")
-        return EventStatus.Succeeded()
+def _advance_laps(simulator: Simulator, hold_context, laps: int, lap_time: float,
+                  period: float) -> None:
+    """Simulates the optimised motion until its estimate of theta (the hold's
+    state, unwrapped) has covered ``laps`` laps: to the plan's end, then
+    sample by sample, at most LAP_TIME_LIMIT times the plan's duration. A
+    faster arm runs on to the plan's end; the laps are measured from the
+    logs (``_measure``), not from where the simulation stopped."""
+    start = hold_context.get_discrete_state_vector().GetAtIndex(0)
+    simulator.AdvanceTo(laps * lap_time)
+    end = laps * lap_time * LAP_TIME_LIMIT
+    context = simulator.get_context()
+    while (hold_context.get_discrete_state_vector().GetAtIndex(0) - start
+           < 2 * np.pi * laps) and context.get_time() < end:
+        simulator.AdvanceTo(min(context.get_time() + period, end))
 
 
 def _initial_state(motion: Motion, point: PathPoint, reference) -> np.ndarray:

@@ -42,7 +42,10 @@ simulation:
   # The controller's model uses the same friction (plant = model when nominal).
   stiction_velocity_rad_s: 0.01
   accuracy: 1.0e-4            # error-controlled integrator (Drake's RK3)
-  max_step_s: 0.004032
+  # The controller's samples end a step anyway; a largest step equal to the
+  # sample period would leave a step of one rounding error (1e-16 s) before
+  # many samples (381 of 2444 on a circle_r15 lap), three derivatives each.
+  max_step_s: 0.01
   log_period_s: 0.004032
   # An executed lap counts as inside the task's lap window within this much:
   # a dozen controller samples. A plan at the window's edge executes within

@@ -14,7 +14,12 @@ from irb_drake.robot.data import Friction
 from irb_drake.robot.typed_yaml import Checker, load_typed
 
 DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "execution.yaml"
-FRICTION_VELOCITIES = ("measured", "reference")
+
+
+class FrictionVelocity(enum.Enum):
+    """The velocity at which the controller evaluates its friction model."""
+    MEASURED = "measured"     # the measured q_dot, predicted over the delay (the SPEC's)
+    REFERENCE = "reference"   # phi' theta_dot of the reference: a feed-forward
 
 
 class BaselineLapTime(enum.Enum):
@@ -89,6 +94,10 @@ class ExecutionData:
         return np.array(self.controller.kd_1_s)
 
     @property
+    def friction_velocity(self) -> FrictionVelocity:
+        return FrictionVelocity(self.controller.friction_velocity)
+
+    @property
     def delay(self) -> float:
         """The input-output delay [s]."""
         return self.controller.delay_samples * self.controller.period_s
@@ -112,9 +121,10 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
         for i, v in enumerate(values):
             check.non_negative(f"controller.{name}[{i}]", v)
     check.within("controller.time_keeping_gain", c.time_keeping_gain, 0.0, 1.0)
-    if c.friction_velocity not in FRICTION_VELOCITIES:
+    velocities = tuple(m.value for m in FrictionVelocity)
+    if c.friction_velocity not in velocities:
         check.fail("controller.friction_velocity",
-                   f"must be one of {FRICTION_VELOCITIES}, got {c.friction_velocity!r}")
+                   f"must be one of {velocities}, got {c.friction_velocity!r}")
     check.positive("plant.mass_scale", data.plant.mass_scale)
     check.non_negative("plant.friction_scale", data.plant.friction_scale)
     choices = tuple(m.value for m in BaselineLapTime)

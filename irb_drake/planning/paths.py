@@ -173,9 +173,18 @@ class Path(abc.ABC):
     def project(self, point: np.ndarray, placement: Placement,
                 near: float | None = None) -> float:
         """theta of the path point nearest to ``point`` in the base frame [rad]."""
-        R = dual.value(placement.rotation())
-        local = R.T @ (np.asarray(point, float) - dual.value(placement.centre()))
-        return self.project_local(local, near)
+        return self.projector(placement)(point, near)
+
+    def projector(self, placement: Placement):
+        """:meth:`project` at ``placement`` as a function of (point, near), the
+        placement's frame computed once (the controller projects every sample)."""
+        R_T = dual.value(placement.rotation()).T
+        centre = dual.value(placement.centre())
+
+        def project(point: np.ndarray, near: float | None = None) -> float:
+            return self.project_local(R_T @ (np.asarray(point, float) - centre), near)
+
+        return project
 
 
 class Circle(Path):

@@ -239,7 +239,10 @@ def stack(items, axis: int = 0):
     items = list(items)
     duals = [x for x in items if isinstance(x, Dual)]
     if not duals:
-        return np.stack(items, axis=axis).astype(float, copy=False)
+        # np.array stacks along a new first axis, cheaper than np.stack (the
+        # controller stacks three scalars every sample).
+        values = np.array(items, float)
+        return values if values.ndim == 1 or axis == 0 else np.moveaxis(values, 0, axis)
     k = duals[0].size
     items = [_as_dual(x, duals[0]) for x in items]
     shape = np.broadcast_shapes(*(x.shape for x in items))
