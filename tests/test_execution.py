@@ -18,7 +18,7 @@ from irb_drake.output.rapid import rapid_module, tool_rotation
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.profiles import sample
+from irb_drake.planning.profiles import Profile, ProfileKind, sample
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import flange_pose
 from irb_drake.robot.plant import make_robot
@@ -75,6 +75,21 @@ def test_theta_estimate_is_exact_on_the_path_and_counts_laps(task):
         # estimate continues it: the same point, 2 pi further per lap.
         for near in (theta + 4 * np.pi - 0.3, theta + 4 * np.pi + 3.0):
             assert reference.estimate(q, near) == pytest.approx(theta + 4 * np.pi, abs=1e-10)
+
+
+@pytest.mark.parametrize("kind, order, tolerance", [("fourier", 5, (1e-12, 1e-11, 1e-8)),
+                                                    ("spline", 24, (1e-10, 1e-6, 1e-3))])
+def test_profile_table_equals_the_profile(task, kind, order, tolerance):
+    """The reference's spline table of h, h', h'' at thetas off its knots
+    equals the profile's own evaluation (a spline profile is C2 only)."""
+    profile = Profile(ProfileKind(kind), order)
+    a = A_PROFILE if kind == "fourier" else 0.6 + 0.05 * np.sin(np.arange(order))
+    point = PathPoint(task.robot, task.path, Placement(**REFERENCE_PLACEMENT), task.elbow)
+    reference = ProfileReference(task.robot, point, profile, a, lead=0.012)
+    thetas = np.random.default_rng(2).uniform(0, 2 * np.pi, 300)
+    table = np.array([reference.profile_at(t) for t in thetas])
+    exact = np.array([profile.at(a, t) for t in thetas])
+    assert np.all(np.abs(table - exact).max(axis=0) < tolerance)
 
 
 def test_prediction_equals_integrated_profile(task):

@@ -70,8 +70,11 @@ from irb_drake.robot.plant import Robot
 # 6e-11, 9e-8, 7e-4.
 PATH_TABLE_POINTS = 8192
 
-# Knots a lap of a profile's table (ProfileReference): h, h' within 1e-13
-# of the profile itself for the shipped plans' Fourier profiles.
+# Knots a lap of a profile's table (ProfileReference). Measured against the
+# profile itself at 2000 random thetas: the circle_r15 plan's Fourier profile
+# h within 2e-13 rad/s, h' 7e-13, h'' 1.3e-9; a 24-knot spline profile (C2
+# only: h''' jumps at its knots) 2e-11, 5e-8, 1.4e-4 -- h'' enters only the
+# prediction's third-order term, d^3 / 6 = 3e-7 s^3.
 PROFILE_TABLE_POINTS = 4096
 
 TWO_PI = 2 * math.pi
@@ -130,7 +133,7 @@ class PathReference(LeafSystem):
 
 
 class ProfileReference(PathReference):
-    """The reference of the Fourier profile ``a`` along ``point``'s path, at
+    """The reference of the velocity profile ``a`` along ``point``'s path, at
     now + ``lead`` [s], timed from the measured plant state.
 
     Time keeping (``time_keeping`` = k in [0, 1], 0 off): the path parameter
