@@ -6,10 +6,11 @@ applied-generalized-force port; the controller (controller.py) with its
 reference -- the optimised profile or the ABB baseline (baseline.py); an
 energy meter integrating |tau_i q_dot_i| of the commanded torque and the
 plant's velocity per joint; loggers. Only the reference is Python, once a
-controller sample; everything between samples runs in C++. The controller's torque also enters the
-applied-generalized-force port, not the actuation port, because the plant
-clips actuation to the URDF effort limits without a word; a torque beyond the
-SPEC 2.2 bounds is reported instead (:class:`Execution`).
+controller sample; everything between samples runs in C++. The controller's
+torque also enters the applied-generalized-force port, not the actuation
+port, because the plant clips actuation to the URDF effort limits without a
+word; a torque beyond the SPEC 2.2 bounds is reported instead
+(:class:`Execution`).
 """
 
 from __future__ import annotations
