@@ -232,6 +232,21 @@ def test_projection_recovers_theta_on_and_near_the_path(paths, name, placement):
             assert _angle(path.project(p + offset, placement, near=t), t) < 1e-7
 
 
+@pytest.mark.parametrize("name", ["rectangle_glue", "contour_spline", "figure_eight",
+                                  "contour_csv"])
+def test_projection_is_exact_across_every_junction(paths, name):
+    """Points on the curve just before, at and just after each junction of
+    its pieces (the closing one included) project to their own theta: the
+    nearest point may lie across the junction from the best table point."""
+    path = paths[name]
+    curve = path.curve
+    for start in curve.piece_starts[:-1]:
+        for ds in (-1e-3, -3e-4, -1e-5, 0.0, 1e-5, 3e-4, 1e-3):   # [m] along the curve
+            t = (start + ds) % curve.length / curve.length * 2 * np.pi
+            point = path.local(np.array([t])).p[0]
+            assert _angle(path.project_local(point, near=t), t) < 1e-9
+
+
 def _angle(a: float, b: float) -> float:
     return abs((a - b + np.pi) % (2 * np.pi) - np.pi)
 

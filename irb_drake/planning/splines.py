@@ -123,15 +123,21 @@ class PolyCurve:
 
     def nearest(self, point: np.ndarray, piece: int, u: float, steps: int) -> tuple[int, float]:
         """(piece, u) of the curve point nearest to ``point``, by Newton's method on
-        f(u) = (c - x) . c' = 0 from (piece, u), staying within that piece."""
+        f(u) = (c - x) . c' = 0 from (piece, u). A step past either end of a
+        piece carries on in the next (previous) piece of the closed chain, from
+        its start (end): the nearest point may lie just across a junction."""
         for _ in range(steps):
             c = self.jet(np.array([piece]), np.array([u]))
             e = c.p[0] - point
             slope = c.d1[0] @ c.d1[0] + e @ c.d2[0]
             if slope <= 0:      # not in a minimum's basin: keep the start
                 break
-            u = float(np.clip(u - (e @ c.d1[0]) / slope, 0.0, 1.0))
-        return piece, u
+            u = u - (e @ c.d1[0]) / slope
+            if u > 1.0:
+                piece, u = (piece + 1) % self.pieces, 0.0
+            elif u < 0.0:
+                piece, u = (piece - 1) % self.pieces, 1.0
+        return piece, float(u)
 
     def arc_jet(self, s: np.ndarray) -> Jet:
         """P and its first three derivatives in arc length s [m] (module docstring)."""
