@@ -35,6 +35,7 @@ import abc
 import csv
 import dataclasses
 import enum
+import math
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -272,10 +273,13 @@ class ArcLengthPath(Path):
 
     def project_local(self, point: np.ndarray, near: float | None = None) -> float:
         point = np.asarray(point, float)
-        candidates = np.arange(len(self._table_theta))
-        if near is not None:
-            gap = np.abs(np.mod(self._table_theta - near + np.pi, TWO_PI) - np.pi)
-            candidates = candidates[gap <= NEAR_WINDOW]
+        points = len(self._table_theta)
+        if near is None:
+            candidates = np.arange(points)
+        else:   # the table is uniform in theta: the window's entries by index
+            step = TWO_PI / points
+            candidates = np.arange(math.ceil((near - NEAR_WINDOW) / step),
+                                   math.floor((near + NEAR_WINDOW) / step) + 1) % points
         d2 = np.sum((self._table_p[candidates] - point) ** 2, axis=1)
         best = candidates[np.argmin(d2)]
         # Newton in the curve's own parameter (no arc-length inversion), then back to s.

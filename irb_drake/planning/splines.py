@@ -126,13 +126,17 @@ class PolyCurve:
         f(u) = (c - x) . c' = 0 from (piece, u). A step past either end of a
         piece carries on in the next (previous) piece of the closed chain, from
         its start (end): the nearest point may lie just across a junction."""
+        exponents = np.arange(DEGREE + 1)
         for _ in range(steps):
-            c = self.jet(np.array([piece]), np.array([u]))
-            e = c.p[0] - point
-            slope = c.d1[0] @ c.d1[0] + e @ c.d2[0]
+            # c, c', c'' of one point: three (6,) @ (6, 3) products (the
+            # controller projects every sample; jet() is for many points).
+            powers = u ** exponents
+            c, d1, d2 = (powers @ C[piece] for C in self._C[:3])
+            e = c - point
+            slope = d1 @ d1 + e @ d2
             if slope <= 0:      # not in a minimum's basin: keep the start
                 break
-            u = u - (e @ c.d1[0]) / slope
+            u = u - (e @ d1) / slope
             if u > 1.0:
                 piece, u = (piece + 1) % self.pieces, 0.0
             elif u < 0.0:
