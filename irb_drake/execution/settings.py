@@ -121,16 +121,10 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
         for i, v in enumerate(values):
             check.non_negative(f"controller.{name}[{i}]", v)
     check.within("controller.time_keeping_gain", c.time_keeping_gain, 0.0, 1.0)
-    velocities = tuple(m.value for m in FrictionVelocity)
-    if c.friction_velocity not in velocities:
-        check.fail("controller.friction_velocity",
-                   f"must be one of {velocities}, got {c.friction_velocity!r}")
+    check.one_of("controller.friction_velocity", c.friction_velocity, FrictionVelocity)
     check.positive("plant.mass_scale", data.plant.mass_scale)
     check.non_negative("plant.friction_scale", data.plant.friction_scale)
-    choices = tuple(m.value for m in BaselineLapTime)
-    if data.baseline.lap_time not in choices:
-        check.fail("baseline.lap_time", f"must be one of {choices}, got "
-                   f"{data.baseline.lap_time!r}")
+    check.one_of("baseline.lap_time", data.baseline.lap_time, BaselineLapTime)
     check.positive("baseline.lap_time_s", data.baseline.lap_time_s)
     check.positive("baseline.ramp_time_s", data.baseline.ramp_time_s)
     s = data.simulation

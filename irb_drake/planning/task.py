@@ -268,15 +268,12 @@ def _validate(data: TaskData, check: Checker) -> None:
         check.fail("lap_time_s", f"window [{lap.min_s}, {lap.max_s}] s is empty: with "
                    f"theta_dot >= {limits.min_path_speed_rad_s} rad/s a lap takes "
                    f"less than {slowest:.2f} s")
-    if data.objective not in OBJECTIVES:
-        check.fail("objective", f"must be one of {OBJECTIVES}, got {data.objective!r}")
-    if data.profile.kind not in PROFILE_KINDS:
-        check.fail("profile.kind", f"must be one of {PROFILE_KINDS}, got {data.profile.kind!r}")
+    check.one_of("objective", data.objective, OBJECTIVES)
+    check.one_of("profile.kind", data.profile.kind, PROFILE_KINDS)
     problem = _order_problem(Profile(ProfileKind(data.profile.kind), data.profile.order))
     if problem:
         check.fail("profile.order", problem)
-    if data.power.model not in POWER_MODELS:
-        check.fail("power.model", f"must be one of {POWER_MODELS}, got {data.power.model!r}")
+    check.one_of("power.model", data.power.model, POWER_MODELS)
     check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
     check.positive("power.smoothing_W", data.power.smoothing_W)
     for file_field, _, _ in _PLACEMENT_FIELDS:
@@ -299,13 +296,11 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.non_negative("limits.reach_min_m", limits.reach_min_m)
     check.ordered("limits.reach_min_m", limits.reach_min_m, "limits.reach_max_m",
                   limits.reach_max_m)
-    if limits.elbow not in BRANCHES:
-        check.fail("limits.elbow", f"must be one of {BRANCHES}, got {limits.elbow!r}")
+    check.one_of("limits.elbow", limits.elbow, BRANCHES)
     check.positive("collision.tool_radius_mm", data.collision.tool_radius_mm)
     check.non_negative("collision.clearance_mm", data.collision.clearance_mm)
     s = data.solver
-    if s.name not in SOLVERS:
-        check.fail("solver.name", f"must be one of {SOLVERS}, got {s.name!r}")
+    check.one_of("solver.name", s.name, SOLVERS)
     for name, low in (("screen_samples", 1), ("starts", 1), ("grid_points", 8),
                       ("refine_grid_points", 8),
                       ("check_factor", 1), ("report_grid_points", 8),

@@ -298,8 +298,7 @@ def _validate(data: RobotData, check: Checker) -> None:
         check.finite(f"collision.link_origins_mm[{i}]", origin)
     for i, box in enumerate(col.boxes):
         f = f"collision.boxes[{i}]"
-        if box.link not in COLLISION_LINKS:
-            check.fail(f"{f}.link", f"must be one of {COLLISION_LINKS}, got {box.link!r}")
+        check.one_of(f"{f}.link", box.link, COLLISION_LINKS)
         check.length(f"{f}.min_mm", box.min_mm, 3)
         check.length(f"{f}.max_mm", box.max_mm, 3)
         for k in range(3):
@@ -313,10 +312,7 @@ def _validate_link(link: LinkData, f: str, check: Checker) -> None:
     check.positive(f"{f}.mass_g", link.mass_g)
     check.length(f"{f}.com_mm", link.com_mm, 3)
     check.finite(f"{f}.com_mm", link.com_mm)
-    if link.inertia_unit not in _INERTIA_UNITS_TO_KG_M2:
-        check.fail(f"{f}.inertia_unit",
-                   f"must be one of {sorted(_INERTIA_UNITS_TO_KG_M2)}, "
-                   f"got {link.inertia_unit!r}")
+    check.one_of(f"{f}.inertia_unit", link.inertia_unit, sorted(_INERTIA_UNITS_TO_KG_M2))
     check.length(f"{f}.inertia", link.inertia, 3)
     for r, row in enumerate(link.inertia):
         check.length(f"{f}.inertia[{r}]", row, 3)

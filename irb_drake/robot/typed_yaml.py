@@ -10,6 +10,7 @@ message is one line naming the file and the field.
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 import typing
 from pathlib import Path
@@ -146,6 +147,14 @@ class Checker:
         self.finite(field_hi, hi)
         if not lo <= hi:
             self.fail(field_lo, f"{lo} exceeds {field_hi} = {hi}")
+
+    def one_of(self, field: str, value, choices) -> None:
+        """``value`` is one of ``choices`` (a sequence, or an Enum class: its values)."""
+        if isinstance(choices, type) and issubclass(choices, enum.Enum):
+            choices = tuple(m.value for m in choices)
+        choices = tuple(choices)
+        if value not in choices:
+            self.fail(field, f"must be one of {choices}, got {value!r}")
 
     def within(self, field: str, value: float, lo: float, hi: float) -> None:
         self.finite(field, value)
