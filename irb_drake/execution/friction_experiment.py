@@ -19,7 +19,13 @@ import numpy as np
 
 from irb_drake.execution.identification import LOG_BLOCK, JointLog
 from irb_drake.planning.program import grid_dynamics
-from irb_drake.robot.data import Friction, JointFrictionData, RobotModel
+from irb_drake.robot.data import (
+    Friction,
+    JointFrictionData,
+    RobotModel,
+    check_joint_friction,
+    joint_friction,
+)
 from irb_drake.robot.friction import friction_torque
 from irb_drake.robot.typed_yaml import Checker, load_typed
 
@@ -78,11 +84,7 @@ def load_friction_settings(filename: "str | Path" = DEFAULT_FRICTION_FILE
     check = Checker(filename)
     e = data.experiment
     check.length("experiment.robot_friction", e.robot_friction, 3)
-    for i, f in enumerate(e.robot_friction):
-        field = f"experiment.robot_friction[{i}]"
-        for name in ("Fs_Nm", "Fc_Nm", "Fv_Nm_s_rad"):
-            check.non_negative(f"{field}.{name}", getattr(f, name))
-        check.positive(f"{field}.ws_rad_s", f.ws_rad_s)
+    check_joint_friction(check, "experiment.robot_friction", e.robot_friction)
     check.length("experiment.pose_deg", e.pose_deg, 3)
     check.positive("experiment.speeds_rad_s.min", e.speeds_rad_s.min)
     check.ordered("experiment.speeds_rad_s.min", e.speeds_rad_s.min,
@@ -104,10 +106,7 @@ def load_friction_settings(filename: "str | Path" = DEFAULT_FRICTION_FILE
 
 def experiment_friction(settings: ExperimentData, like: Friction) -> Friction:
     """The simulated robot's friction (``like``'s smoothing and penalty kept)."""
-    f = settings.robot_friction
-    return dataclasses.replace(
-        like, Fs=np.array([j.Fs_Nm for j in f]), Fc=np.array([j.Fc_Nm for j in f]),
-        Fv=np.array([j.Fv_Nm_s_rad for j in f]), ws=np.array([j.ws_rad_s for j in f]))
+    return dataclasses.replace(like, **joint_friction(settings.robot_friction))
 
 
 # ------------------------------------------------------------------ the plan

@@ -32,8 +32,9 @@ from pydrake.solvers import MathematicalProgram, Solve
 from pydrake.symbolic import exp
 
 from irb_drake.planning.program import grid_dynamics
-from irb_drake.robot.data import RobotModel
+from irb_drake.robot.data import Friction, RobotModel
 from irb_drake.robot.dynamics import GridDynamics
+from irb_drake.robot.friction import friction_torque
 from irb_drake.robot.typed_yaml import ConfigError
 
 JOINTS = 3
@@ -167,10 +168,12 @@ class JointFit:
     runs: int
 
     def torque(self, v: np.ndarray) -> np.ndarray:
-        """The fitted tau_f at speeds v [rad/s] (exact sign)."""
-        v = np.asarray(v, float)
-        return ((self.Fc + (self.Fs - self.Fc) * np.exp(-(v / self.ws) ** 2)) * np.sign(v)
-                + self.Fv * v)
+        """The fitted tau_f at speeds v [rad/s]: robot/friction.py's exact variant."""
+        # One joint's Friction; the exact variant reads neither smoothing nor penalty.
+        joint = Friction(Fs=np.array([self.Fs]), Fc=np.array([self.Fc]),
+                         Fv=np.array([self.Fv]), ws=np.array([self.ws]), smoothing=0.0,
+                         penalty_speed=0.0, penalty_torque=np.zeros(1))
+        return friction_torque(joint, np.asarray(v, float)[..., None], "exact")[..., 0]
 
 
 def _initial_guess(speed: np.ndarray, torque: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ from irb_drake.execution.identification import (  # noqa: E402
 )
 from irb_drake.output.files import OutputError  # noqa: E402
 from irb_drake.robot.data import Friction  # noqa: E402
+from irb_drake.robot.friction import friction_torque  # noqa: E402
 
 #: the first line of every robot file this module writes: only such a file
 #: is ever replaced by a later identification
@@ -110,8 +111,8 @@ def plot_fit(identification: Identification, before: Friction, path: Path) -> No
         speeds = np.geomspace(min(abs(r.speed) for r in runs) / 2,
                               max(abs(r.speed) for r in runs) * 1.2, 300)
         ax.plot(speeds, fit.torque(speeds), "k-", label="fit")
-        old = JointFit(j, 0, before.Fs[j], before.Fc[j], before.Fv[j], before.ws[j], 0.0, 0)
-        ax.plot(speeds, old.torque(speeds), "k--", lw=0.8, label="data file before")
+        old = friction_torque(before, np.outer(speeds, np.ones(JOINTS)), "exact")[:, j]
+        ax.plot(speeds, old, "k--", lw=0.8, label="data file before")
         ax.set_xscale("log")
         ax.set_title(f"joint {j + 1}: Fs {fit.Fs:.2f}, Fc {fit.Fc:.2f} N m, Fv {fit.Fv:.2f} "
                      f"N m s/rad, ws {1e3 * fit.ws:.2f} mrad/s", fontsize=8)

@@ -273,12 +273,7 @@ def _validate(data: RobotData, check: Checker) -> None:
         check.positive(f"wrist_placeholders[{i}].effort_Nm", w.effort_Nm)
     fr = data.friction
     check.length("friction.joints", fr.joints, n)
-    for i, jf in enumerate(fr.joints):
-        f = f"friction.joints[{i}]"
-        check.non_negative(f"{f}.Fc_Nm", jf.Fc_Nm)
-        check.non_negative(f"{f}.Fs_Nm", jf.Fs_Nm)
-        check.non_negative(f"{f}.Fv_Nm_s_rad", jf.Fv_Nm_s_rad)
-        check.positive(f"{f}.ws_rad_s", jf.ws_rad_s)
+    check_joint_friction(check, "friction.joints", fr.joints)
     check.positive("friction.smoothing_rad_s", fr.smoothing_rad_s)
     lv = fr.low_velocity_penalty
     check.positive("friction.low_velocity_penalty.speed_rad_s", lv.speed_rad_s)
@@ -306,6 +301,24 @@ def _validate(data: RobotData, check: Checker) -> None:
     check.length("visual.link_radius_mm", data.visual.link_radius_mm, 6)
     for i, r in enumerate(data.visual.link_radius_mm):
         check.positive(f"visual.link_radius_mm[{i}]", r)
+
+
+def check_joint_friction(check: Checker, field: str, joints: list[JointFrictionData]) -> None:
+    """Fs, Fc, Fv >= 0 and ws > 0 in each row ``field[i]`` of joint friction."""
+    for i, jf in enumerate(joints):
+        f = f"{field}[{i}]"
+        check.non_negative(f"{f}.Fs_Nm", jf.Fs_Nm)
+        check.non_negative(f"{f}.Fc_Nm", jf.Fc_Nm)
+        check.non_negative(f"{f}.Fv_Nm_s_rad", jf.Fv_Nm_s_rad)
+        check.positive(f"{f}.ws_rad_s", jf.ws_rad_s)
+
+
+def joint_friction(joints: list[JointFrictionData]) -> dict:
+    """Friction's Fs, Fc, Fv, ws (arrays over the joints, SI) from rows of
+    joint friction."""
+    return {"Fs": np.array([j.Fs_Nm for j in joints]), "Fc": np.array([j.Fc_Nm for j in joints]),
+            "Fv": np.array([j.Fv_Nm_s_rad for j in joints]),
+            "ws": np.array([j.ws_rad_s for j in joints])}
 
 
 def _validate_link(link: LinkData, f: str, check: Checker) -> None:
@@ -365,10 +378,7 @@ def _to_si(data: RobotData, check: Checker) -> RobotModel:
         wrist_links=tuple(_inertial(link) for link in data.wrist_placeholders),
         wrist_effort=np.array([w.effort_Nm for w in data.wrist_placeholders]),
         friction=Friction(
-            Fs=np.array([f.Fs_Nm for f in fr.joints]),
-            Fc=np.array([f.Fc_Nm for f in fr.joints]),
-            Fv=np.array([f.Fv_Nm_s_rad for f in fr.joints]),
-            ws=np.array([f.ws_rad_s for f in fr.joints]),
+            **joint_friction(fr.joints),
             smoothing=fr.smoothing_rad_s,
             penalty_speed=fr.low_velocity_penalty.speed_rad_s,
             penalty_torque=np.array(fr.low_velocity_penalty.torque_Nm)),
