@@ -20,6 +20,7 @@ from irb_drake.execution.diagram import execute
 from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.robustness import draw_samples, load_robustness, monte_carlo
 from irb_drake.execution.settings import load_execution, with_plant_error
+from irb_drake.output.arguments import non_negative_int, positive_int
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.planning.task import DEFAULT_TASK, load_task
 from irb_drake.robot.typed_yaml import ConfigError
@@ -33,11 +34,11 @@ def main() -> int:
                         help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
     parser.add_argument("--result", type=Path,
                         help="folder of result.yaml (default results/<task name>)")
-    parser.add_argument("--repeats", type=int, default=3,
+    parser.add_argument("--repeats", type=positive_int, default=3,
                         help="runs of each simulation, the median is printed (default 3)")
-    parser.add_argument("--samples", type=int, default=0,
+    parser.add_argument("--samples", type=non_negative_int, default=0,
                         help="robots of a Monte Carlo to time (default 0: none)")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+    parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                         help="local processes of the Monte Carlo (default: all cores)")
     args = parser.parse_args()
     task = load_task(args.task)

@@ -20,6 +20,7 @@ import yaml
 from irb_drake.execution.diagram import execute
 from irb_drake.execution.motions import comparison, load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.output.arguments import exit_codes
 from irb_drake.output.comparison_report import comparison_table, plot_comparison
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
@@ -40,25 +41,15 @@ def main() -> int:
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings file (default: the package's execution.yaml)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError), failed=(PlanningError,),
+                    interrupted="no comparison written"):
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = args.result or Path("results") / task.name
         folder = plan_folder(result_dir, task)
-        if not plan_unless_present(task, result_dir, folder):
-            print("error: the plan is not feasible on the dense grid", file=sys.stderr)
-            return 1
+        plan_unless_present(task, result_dir, folder)
         record = load_plan_record(result_dir)
         executions = [execute(task, settings, m, 1) for m in motions(task, settings, record, 1)]
-    except (ConfigError, OutputError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except PlanningError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("interrupted: no comparison written", file=sys.stderr)
-        return 130
     table = comparison(settings, executions)
     table["task"] = task.name
     print(comparison_table(table))

@@ -17,7 +17,12 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from irb_drake.output.arguments import add_backend_arguments, backend, positive_int
+from irb_drake.output.arguments import (
+    add_backend_arguments,
+    backend,
+    exit_codes,
+    positive_int,
+)
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import (
     plan_folder,
@@ -87,7 +92,8 @@ def main() -> int:
                         help="local solver (default: the task's solver.name)")
     add_backend_arguments(parser, "local solves")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(TaskError, OutputError, BackendError),
+                    failed=(PlanningError, SweepError)):
         task = with_overrides(load_task(args.task), starts=args.starts, seed=args.seed,
                               name=args.solver)
         if args.objective:
@@ -99,15 +105,6 @@ def main() -> int:
         with Sweeper(backend(args)) as sweeper:
             result = plan(task, sweeper,
                           progress=lambda event: print(progress_line(event), flush=True))
-    except (TaskError, OutputError, BackendError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (PlanningError, SweepError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("interrupted: nothing written", file=sys.stderr)
-        return 130
     print(summary(result))
     if task.objective is Objective.TIME:
         print(toppra_line(task, result))

@@ -33,6 +33,7 @@ from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.arguments import (
     add_backend_arguments,
     backend,
+    exit_codes,
     positive_grid_range,
     positive_int,
 )
@@ -81,7 +82,8 @@ def main() -> int:
                         help="execution settings file: the baselines' lap time (default: the "
                              "package's execution.yaml)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
+                    failed=(PlanningError, ToppraError, SweepError)):
         task = load_task(args.task)
         settings = load_execution(args.execution)
         fourier = Profile(ProfileKind.FOURIER, task.profile.order)
@@ -96,9 +98,7 @@ def main() -> int:
         with Sweeper(backend(args)) as sweeper:
             result_dir = args.result or Path("results") / task.name
             folder = plan_folder(result_dir, task)
-            if not plan_unless_present(task, result_dir, folder, sweeper):
-                print("error: the plan is not feasible on the dense grid", file=sys.stderr)
-                return 1
+            plan_unless_present(task, result_dir, folder, sweeper)
             record = load_plan_record(result_dir)
             start = time.perf_counter()
             quickest = {p: time_optimal_plan(task, record.placement, p)
@@ -125,15 +125,6 @@ def main() -> int:
         baselines = {m.name: (m.planned_lap_time, m.planned_energy)
                      for m in planned if m.law is not None}
         planned_energy = next(m.planned_energy for m in planned if m.law is None)
-    except (ConfigError, OutputError, BackendError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (PlanningError, ToppraError, SweepError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("interrupted: nothing written", file=sys.stderr)
-        return 130
     for mode in modes:
         print(f"placement {mode.value} ({timings[f'curve_{mode.value}']:.1f} s)")
         gaps = profile_gap(points, mode, fourier, spline)

@@ -33,6 +33,7 @@ from irb_drake.execution.motions import load_plan_record
 from irb_drake.output.arguments import (
     add_backend_arguments,
     backend,
+    exit_codes,
     grid_range,
     non_negative_int,
 )
@@ -99,7 +100,8 @@ def main() -> int:
     add_backend_arguments(parser, "map's rows")
     args = parser.parse_args()
     profile = MapProfile(args.profile)
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
+                    failed=(PlanningError, SweepError)):
         task = load_task(args.task)
         if args.lap_time is not None and not (np.isfinite(args.lap_time) and args.lap_time > 0):
             raise ConfigError(f"--lap-time: must be a positive number of seconds, got "
@@ -115,11 +117,7 @@ def main() -> int:
         result_dir = args.result or Path("results") / task.name
         out = ResultFolder(args.out or result_dir / f"map_{profile.value}").check()
         with Sweeper(backend(args)) as sweeper:
-            if not plan_unless_present(task, result_dir, plan_folder(result_dir, task),
-                                       sweeper):
-                print("error: the free optimum's plan is not feasible on the dense grid",
-                      file=sys.stderr)
-                return 1
+            plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
             record = load_plan_record(result_dir)
             free = record.placement
             alphas = (np.radians(args.alpha_deg) if args.alpha_deg is not None
@@ -135,15 +133,6 @@ def main() -> int:
                     task, profile, free, np.linspace(alpha.lower, alpha.upper, args.alpha_z_map),
                     np.array([best.x_c]), args.z_c, sweeper, lap_time,
                     ProgressLine("alpha-z_c map"))
-    except (ConfigError, OutputError, BackendError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (PlanningError, SweepError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("\ninterrupted: nothing written", file=sys.stderr)
-        return 130
     print(f"x_c-z_c map: {len(xz.flat())} cells in {xz.wall_time:.1f} s on "
           f"{sweeper.backend.describe()}" + (f"; alpha-z_c map: {len(alpha_z.flat())} cells in "
                                              f"{alpha_z.wall_time:.1f} s" if alpha_z else ""))

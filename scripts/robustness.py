@@ -33,7 +33,12 @@ from irb_drake.execution.robustness import (
     monte_carlo,
 )
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.output.arguments import add_backend_arguments, backend, positive_int
+from irb_drake.output.arguments import (
+    add_backend_arguments,
+    backend,
+    exit_codes,
+    positive_int,
+)
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
@@ -69,7 +74,8 @@ def main() -> int:
     parser.add_argument("--out", type=Path, help="output folder (default <result>/robustness)")
     add_backend_arguments(parser, "samples")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
+                    failed=(PlanningError, SweepError)):
         task = load_task(args.task)
         settings = load_robustness(args.settings)
         execution = load_execution(args.execution)
@@ -77,10 +83,7 @@ def main() -> int:
         out = ResultFolder(args.out or result_dir / "robustness").check()
         seed = settings.seed if args.seed is None else args.seed
         with Sweeper(backend(args)) as sweeper:
-            if not plan_unless_present(task, result_dir, plan_folder(result_dir, task),
-                                       sweeper):
-                print("error: the plan is not feasible on the dense grid", file=sys.stderr)
-                return 1
+            plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
             record = load_plan_record(result_dir)
             planned = motions(task, execution, record, settings.laps)
             samples = draw_samples(settings, args.samples, seed)
@@ -88,15 +91,6 @@ def main() -> int:
             results = monte_carlo(task, execution, planned, samples, settings.laps, sweeper,
                                   ProgressLine("Monte Carlo", "samples"))
             wall = time.perf_counter() - start
-    except (ConfigError, OutputError, BackendError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except (PlanningError, SweepError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("\ninterrupted: nothing written", file=sys.stderr)
-        return 130
     table = robustness_dict(task.name, settings, seed, len(samples), results, wall,
                             sweeper.backend.describe())
     print(f"{len(samples)} samples x {len(planned)} motions in {wall:.1f} s on "

@@ -22,19 +22,11 @@ from irb_drake.execution.settings import (
     load_execution,
     with_plant_error,
 )
+from irb_drake.output.arguments import exit_codes, positive_float, positive_int
 from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.planning.task import DEFAULT_TASK, load_task
 from irb_drake.robot.typed_yaml import ConfigError
-
-
-def positive(kind):
-    def parse(text):
-        value = kind(text)
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-        return value
-    return parse
 
 
 def fraction(text):
@@ -52,21 +44,21 @@ def main() -> int:
                         help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
     parser.add_argument("--result", type=Path,
                         help="folder of result.yaml (default results/<task name>)")
-    parser.add_argument("--laps", type=positive(int), default=1,
+    parser.add_argument("--laps", type=positive_int, default=1,
                         help="laps of each motion (default 1)")
     parser.add_argument("--html", action="store_true",
                         help="also write animation.html, a Meshcat recording")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings file (default: the package's execution.yaml)")
-    parser.add_argument("--mass-scale", type=positive(float),
+    parser.add_argument("--mass-scale", type=positive_float,
                         help="the simulated robot's masses times this (model error)")
-    parser.add_argument("--friction-scale", type=positive(float),
+    parser.add_argument("--friction-scale", type=positive_float,
                         help="the simulated robot's friction times this (model error)")
     parser.add_argument("--time-keeping", type=fraction,
                         help="time-keeping gain of the optimised motion, 0..1 (default: "
                              "the settings' controller.time_keeping_gain)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError)):
         task = load_task(args.task)
         settings = with_plant_error(load_execution(args.execution), args.mass_scale,
                                     args.friction_scale)
@@ -77,10 +69,7 @@ def main() -> int:
         plan = load_plan_record(result_dir)
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
-    except (ConfigError, OutputError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    try:
+    with exit_codes(bad_input=()):
         executions = []
         print(f"{'motion':16s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "
@@ -102,9 +91,6 @@ def main() -> int:
         if args.html:
             from irb_drake.output.animation import animation_html
             html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
-    except KeyboardInterrupt:
-        print("interrupted: nothing written", file=sys.stderr)
-        return 130
     print(f"lap window of the task: {task.t_min:g}..{task.t_max:g} s")
     out = write_execution(task, settings, executions, folder, html)
     print(f"wrote {out}/")

@@ -1,7 +1,11 @@
-"""Command-line arguments shared by the scripts (argparse ``type=`` and groups)."""
+"""Command-line arguments shared by the scripts (argparse ``type=`` and
+groups), and their exit codes: 0 done, 1 a run that failed, 2 bad input,
+130 interrupted."""
 
 import argparse
+import contextlib
 import os
+import sys
 
 import numpy as np
 
@@ -13,6 +17,14 @@ def positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (a scale, a time)."""
+    value = float(text)
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
     return value
 
 
@@ -56,3 +68,24 @@ def add_backend_arguments(parser: argparse.ArgumentParser, what: str) -> None:
 def backend(args: argparse.Namespace) -> Backend:
     """The sweep backend the parsed --jobs and --scheduler ask for."""
     return Backend(jobs=args.jobs, scheduler=args.scheduler)
+
+
+@contextlib.contextmanager
+def exit_codes(bad_input: tuple, failed: tuple = (), interrupted: str = "nothing written"):
+    """Around a script's run: an error of ``bad_input`` types ends it with one
+    line ``error: ...`` on stderr and exit code 2, one of ``failed`` types
+    (the run could not finish) with 1, Ctrl-C with ``interrupted: ...`` and
+    130 -- by SystemExit, no traceback."""
+    try:
+        yield
+    except bad_input as e:
+        print(f"error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+    except failed as e:
+        print(f"error: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
+    except KeyboardInterrupt:
+        # A progress line on a terminal may be mid-line (output/progress.py).
+        fresh = "\n" if sys.stdout.isatty() else ""
+        print(f"{fresh}interrupted: {interrupted}", file=sys.stderr)
+        raise SystemExit(130) from None

@@ -161,23 +161,23 @@ def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
 
 
 def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
-                        sweeper: Sweeper | None = None) -> bool:
+                        sweeper: Sweeper | None = None) -> None:
     """Plans ``task`` into ``folder`` when ``result_dir`` has no result.yaml yet
-    (printing the progress; the local solves on ``sweeper``); whether a plan
-    is there now (False: the new plan is infeasible, and nothing was written).
+    (printing the progress; the local solves on ``sweeper``).
 
     Raises:
-        TaskError, PlanningError: as planning.search.plan.
+        TaskError, PlanningError: as planning.search.plan; PlanningError too
+            when the new plan is infeasible (then nothing is written).
     """
     if (Path(result_dir) / "result.yaml").is_file():
-        return True
+        return
     print(f"no plan in {result_dir}: planning {task.name} first")
     planned = search.plan(task, sweeper,
                           progress=lambda event: print(progress_line(event), flush=True))
     if not planned.feasible:
-        return False
+        raise search.PlanningError(f"the plan of {task.name} is not feasible on the dense "
+                                   f"grid: nothing written")
     write_results(planned, folder)
-    return True
 
 
 def label_joint_grid(axes: np.ndarray, row_labels: list[str]) -> None:
