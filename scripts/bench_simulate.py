@@ -2,15 +2,14 @@
 motion of a task (nominal plant), and the same with the model-error plant.
 
     python scripts/bench_simulate.py [--task NAME|FILE] [--result DIR] [--repeats N]
-                                     [--samples N] [--jobs J]
+                                     [--samples N] [--jobs J] [--scheduler tcp://HOST:PORT]
 
 Needs DIR/result.yaml (scripts/optimize.py; default results/<task>). With
 --samples, also the wall time of a Monte Carlo of N robots drawn from the
-package's robustness.yaml (three motions each) on J local processes.
+package's robustness.yaml (three motions each) on the sweep backend.
 """
 
 import argparse
-import os
 import statistics
 import sys
 import time
@@ -20,8 +19,14 @@ from irb_drake.execution.diagram import execute
 from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.robustness import draw_samples, load_robustness, monte_carlo
 from irb_drake.execution.settings import load_execution, with_plant_error
-from irb_drake.output.arguments import non_negative_int, positive_int
-from irb_drake.planning.sweep import Backend, Sweeper
+from irb_drake.output.arguments import (
+    add_backend_arguments,
+    backend,
+    exit_codes,
+    non_negative_int,
+    positive_int,
+)
+from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import DEFAULT_TASK, load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -38,15 +43,11 @@ def main() -> int:
                         help="runs of each simulation, the median is printed (default 3)")
     parser.add_argument("--samples", type=non_negative_int, default=0,
                         help="robots of a Monte Carlo to time (default 0: none)")
-    parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
-                        help="local processes of the Monte Carlo (default: all cores)")
+    add_backend_arguments(parser, "Monte Carlo samples")
     args = parser.parse_args()
-    task = load_task(args.task)
-    try:
+    with exit_codes(bad_input=(ConfigError,)):
+        task = load_task(args.task)
         record = load_plan_record(args.result or Path("results") / task.name)
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     nominal = load_execution()
     for label, settings in (("nominal", nominal),
                             ("mass +10 %, friction +20 %", with_plant_error(nominal, 1.1, 1.2))):
@@ -60,15 +61,17 @@ def main() -> int:
                   f"real-time factor {e.simulated_time / wall:5.1f}; RMS TCP error "
                   f"{e.rms_tcp_error * 1e3:.3f} mm, energy {per_lap:.3f} J vs planned "
                   f"{e.planned_energy:.3f} J ({100 * (per_lap / e.planned_energy - 1):+.2f} %)")
-    if args.samples:
+    if not args.samples:
+        return 0
+    with exit_codes(bad_input=(BackendError,), failed=(SweepError,)):
         spread = load_robustness()
         planned = motions(task, nominal, record, spread.laps)
         samples = draw_samples(spread, args.samples)
         start = time.perf_counter()
-        with Sweeper(Backend(args.jobs)) as sweeper:
+        with Sweeper(backend(args)) as sweeper:
             monte_carlo(task, nominal, planned, samples, spread.laps, sweeper)
-        print(f"Monte Carlo: {args.samples} samples x {len(planned)} motions in "
-              f"{time.perf_counter() - start:.1f} s on {args.jobs} processes")
+    print(f"Monte Carlo: {args.samples} samples x {len(planned)} motions in "
+          f"{time.perf_counter() - start:.1f} s on {sweeper.backend.describe()}")
     return 0
 
 
