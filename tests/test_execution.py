@@ -110,6 +110,14 @@ def _controller(task, settings):
                           execution_friction(task.robot.friction, settings), settings)
 
 
+def _command(controller, x, reference):
+    """The torque the controller computes now (its ``command`` port) for state x."""
+    context = controller.CreateDefaultContext()
+    controller.GetInputPort("state").FixValue(context, x)
+    controller.GetInputPort("joint_reference").FixValue(context, reference)
+    return controller.GetOutputPort("command").Eval(context)
+
+
 def test_output_delay_is_exactly_three_samples(task, settings):
     placement = Placement(**REFERENCE_PLACEMENT)
     point = PathPoint(task.robot, task.path, placement, task.elbow)
@@ -156,7 +164,7 @@ def test_controller_command_is_the_law_at_the_predicted_state(task, settings):
         v_p = x[3:] + a_ref * d
         vdot = a_ref - kp * (q_p - q_ref) - kd * (v_p - v_ref)
         expected = dynamics.inverse_dynamics(q_p, v_p, vdot, friction="smooth")
-        assert controller.command(x, reference) == pytest.approx(expected, rel=1e-10, abs=1e-9)
+        assert _command(controller, x, reference) == pytest.approx(expected, rel=1e-10, abs=1e-9)
 
 
 def test_baseline_lap_time_and_constant_speed(task):
@@ -381,7 +389,7 @@ def test_friction_velocity_setting(task, settings):
     v_measured = x[3:] + a_ref * d
     expected = (dynamics.friction_torque(dq * 0.6, "smooth")
                 - dynamics.friction_torque(v_measured, "smooth"))
-    difference = by_reference.command(x, reference) - measured.command(x, reference)
+    difference = _command(by_reference, x, reference) - _command(measured, x, reference)
     assert difference == pytest.approx(expected, rel=1e-9, abs=1e-9)
     assert np.abs(expected).max() > 0.1
 

@@ -301,14 +301,6 @@ class PathController(Diagram):
         builder.ExportOutput(self._delay.get_output_port(), "torque")
         builder.ExportOutput(total.get_output_port(), "command")
         builder.BuildInto(self)
-        self._context = self.CreateDefaultContext()
-
-    def command(self, x: np.ndarray, joint_reference: np.ndarray) -> np.ndarray:
-        """tau [N m] computed now for measured state x and the joint
-        reference at now + delay (the ``command`` port, on the side)."""
-        self.GetInputPort("state").FixValue(self._context, x)
-        self.GetInputPort("joint_reference").FixValue(self._context, joint_reference)
-        return self.GetOutputPort("command").Eval(self._context).copy()
 
     def fill(self, root_context, torque: np.ndarray) -> None:
         """Sets every slot of the delay to ``torque`` (the start of a motion)."""
