@@ -219,8 +219,8 @@ def test_projection_recovers_theta_on_and_near_the_path(paths, name, placement):
     tcp = path.tcp(theta, placement)
     normal = placement.rotation()[:, 2]
     for p, t, dp, ddp in zip(tcp.p, theta, tcp.dp, tcp.ddp):
-        assert _angle(path.project(p, placement), t) < 1e-9
-        assert _angle(path.project(p, placement, near=t + 0.05), t) < 1e-9
+        assert _angle(path.projector(placement)(p), t) < 1e-9
+        assert _angle(path.projector(placement)(p, near=t + 0.05), t) < 1e-9
         # 2 mm off the path, along the normal, and across it on the outside of the bend.
         tangent = dp / np.linalg.norm(dp)
         up = normal - (normal @ tangent) * tangent      # a contour leaves the plane a little
@@ -229,7 +229,7 @@ def test_projection_recovers_theta_on_and_near_the_path(paths, name, placement):
         if across @ ddp > 0:
             across = -across
         for offset in (0.002 * up, 0.002 * across):
-            assert _angle(path.project(p + offset, placement, near=t), t) < 1e-7
+            assert _angle(path.projector(placement)(p + offset, near=t), t) < 1e-7
 
 
 @pytest.mark.parametrize("name", ["rectangle_glue", "contour_spline", "figure_eight",
@@ -266,9 +266,9 @@ def test_projection_near_the_figure_eights_crossing_stays_on_its_branch():
         estimate = branch - 0.2
         for t in np.linspace(branch - 0.2, branch + 0.2, 81):
             point = path.tcp(np.array([t]), placement).p[0]
-            estimate = path.project(point, placement, near=estimate)
+            estimate = path.projector(placement)(point, near=estimate)
             assert _angle(estimate, t) < 1e-9
-        assert _angle(path.project(world, placement, near=branch + 0.01), branch) < 1e-6
+        assert _angle(path.projector(placement)(world, near=branch + 0.01), branch) < 1e-6
     assert NEAR_WINDOW < _angle(first, second)
 
 

@@ -263,9 +263,10 @@ def _initial_state(motion: Motion, point: PathPoint, reference) -> np.ndarray:
 
 def _projections(path, placement, tcp: np.ndarray) -> list[float]:
     """theta of each logged TCP point, each projection near the previous one."""
-    theta = [path.project(tcp[0], placement)]
+    project = path.projector(placement)
+    theta = [project(tcp[0])]
     for p in tcp[1:]:
-        theta.append(path.project(p, placement, theta[-1]))
+        theta.append(project(p, theta[-1]))
     return theta
 
 

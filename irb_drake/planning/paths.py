@@ -171,14 +171,11 @@ class Path(abc.ABC):
         """P(theta) and its derivatives in the base frame [m] (4.1)-(4.4)."""
         return place(self.local(np.atleast_1d(np.asarray(theta, float))), placement)
 
-    def project(self, point: np.ndarray, placement: Placement,
-                near: float | None = None) -> float:
-        """theta of the path point nearest to ``point`` in the base frame [rad]."""
-        return self.projector(placement)(point, near)
-
     def projector(self, placement: Placement):
-        """:meth:`project` at ``placement`` as a function of (point, near), the
-        placement's frame computed once (the controller projects every sample)."""
+        """The projection at ``placement``: a function (point, near) -> theta of
+        the path point nearest to ``point`` in the base frame [rad] (near:
+        as :meth:`project_local`); the placement's frame computed once (the
+        controller projects every sample)."""
         R_T = dual.value(placement.rotation()).T
         centre = dual.value(placement.centre())
 
