@@ -37,7 +37,7 @@ import numpy as np
 from irb_drake.planning.constraints import REGISTRY, check_trajectory
 from irb_drake.planning.evaluation import GridPlants, dense_trajectory
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.search import refine
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
 from irb_drake.planning.task import Task, fixed_at, with_overrides
@@ -158,9 +158,7 @@ def _optimised_cell(task: Task, plants: GridPlants, placement: Placement,
     geometric = _violated(check_trajectory(held, lap), _GEOMETRIC)
     if geometric:       # no profile changes these: no solve
         return _masked(placement, geometric)
-    program = GridProgram(held, plants.refine, task.solver.refine_grid_points, plants.collision)
-    rounds, z, checks, lap = refine(held, plants, z0, program.curvature_scale(z0),
-                                    solve_first=True)
+    rounds, z, checks, lap = refine(held, plants, z0, solve_first=True)
     if checks is None:   # a round failed: what the dense check finds where it stopped
         try:
             found = _violated(check_trajectory(held, dense_trajectory(held, placement, z,

@@ -296,12 +296,14 @@ def local_solves(task: Task, starts: list[np.ndarray], sweeper: Sweeper,
 # -------------------------------------------------------------- refinement
 
 
-def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
+def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | None = None,
            progress: ProgressCallback | None = None, solve_first: bool = False
            ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
     """Refinement from z0 on the refinement grid, checked on the dense grid,
-    with back-off of violated limits. Returns the rounds, the final z, and its
-    dense checks and trajectory (None, None if a round failed).
+    with back-off of violated limits; the variables scaled by ``scale``
+    (default: the cost's curvature at z0 on the refinement grid). Returns the
+    rounds, the final z, and its dense checks and trajectory (None, None if a
+    round failed).
 
     When the refinement grid is the search grid, z0 is already that grid's
     optimum: the first round only checks it (unless ``solve_first``: z0 is
@@ -313,6 +315,8 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray,
     s = task.solver
     points = s.refine_grid_points
     fine = GridProgram(task, plants.refine, points, plants.collision)
+    if scale is None:
+        scale = fine.curvature_scale(z0)
     rounds, margins, z = [], {}, z0
     solve = solve_first or points != s.grid_points
     total = s.back_off_rounds + 1
