@@ -13,6 +13,7 @@ import argparse
 import math
 import sys
 
+from irb_drake.output.arguments import exit_codes
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.evaluation import check_grid_points, evaluate_plan
 from irb_drake.planning.paths import Placement
@@ -55,7 +56,7 @@ def main() -> int:
                         help="a0,a1,... of the velocity profile (4.16) [rad/s], as many as "
                              "the task's profile.order")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(TaskError, UnreachableError, ValueError)):
         task = load_task(args.task)
         if len(args.coefficients) != task.profile.order:
             raise TaskError(f"--coefficients: {len(args.coefficients)} given, but the task's "
@@ -68,9 +69,6 @@ def main() -> int:
                               y_c=args.y_c if args.y_c is not None else fixed["y_c"],
                               z_c=args.z_c)
         result = evaluate_plan(task, placement, args.coefficients)
-    except (TaskError, UnreachableError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     print(f"lap time            {result.lap_time:.4f} s")
     print(f"energy (true)       {result.energy:.3f} J  ({task.power.name})")
     print(f"energy (penalised)  {result.energy_penalised:.3f} J")

@@ -25,6 +25,7 @@ from irb_drake.execution.settings import (
     baseline_lap_time,
     load_execution,
 )
+from irb_drake.output.arguments import exit_codes
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import rapid_module
@@ -45,7 +46,7 @@ def main() -> int:
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings file (default: the package's execution.yaml)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError, ValueError)):
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = args.result or Path("results") / task.name
@@ -56,9 +57,6 @@ def main() -> int:
                               r.speed, r.zone, r.tool, baseline_lap_time(settings, plan.lap_time),
                               np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3)
         table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
-    except (ConfigError, OutputError, UnreachableError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     folder.claim()
     folder.write_text("baseline.mod", module)
     folder.write_text("optimised_joint_table.csv", table_text(*table))

@@ -24,6 +24,7 @@ from irb_drake.execution.friction_experiment import (
     run_experiment,
 )
 from irb_drake.execution.identification import write_log
+from irb_drake.output.arguments import exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.robot.typed_yaml import ConfigError
@@ -42,13 +43,10 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=Path("results") / "friction_experiment",
                         help="output folder (default results/friction_experiment)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError)):
         settings = load_friction_settings(args.settings).experiment
         model = load_robot(args.robot)
         folder = ResultFolder(args.out).check()
-    except (ConfigError, OutputError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     logs = run_experiment(model, settings)
     folder.claim()
     for log in logs:

@@ -24,6 +24,7 @@ import yaml
 
 from irb_drake.execution.friction_experiment import DEFAULT_FRICTION_FILE, load_friction_settings
 from irb_drake.execution.identification import identify, read_log
+from irb_drake.output.arguments import exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.friction_report import (
     check_robot_target,
@@ -52,7 +53,7 @@ def main() -> int:
                         help="folder of friction_fit.yaml and .png (default "
                              "results/friction_fit)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError)):  # IdentificationError is a ConfigError
         settings = load_friction_settings(args.settings).identification
         model = load_robot(args.robot)
         check_robot_target(args.out)
@@ -61,9 +62,6 @@ def main() -> int:
         result = identify(model, logs, settings)
         names = [str(p) for p in args.logs]
         text = robot_file_text(args.robot, result, names)
-    except (ConfigError, OutputError) as e:      # IdentificationError is a ConfigError
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     print(f"{len(result.runs)} steady runs in {len(logs)} log(s)")
     print("joint  direction   Fs [N m]  Fc [N m]  Fv [N m s/rad]  ws [rad/s]  RMS [N m]  runs")
     for fit in sorted(result.symmetric + result.per_direction,

@@ -6,6 +6,7 @@
 import argparse
 import sys
 
+from irb_drake.output.arguments import exit_codes
 from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.robot.urdf import VARIANTS, make_urdf, urdf_path
@@ -17,11 +18,8 @@ def main() -> int:
     parser.add_argument("--robot", default=str(DEFAULT_ROBOT_FILE),
                         help="robot data file (YAML)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError,)):
         model = load_robot(args.robot)
-    except ConfigError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     for variant in VARIANTS:
         path = urdf_path(variant)
         path.write_text(make_urdf(model, variant))

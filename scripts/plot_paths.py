@@ -10,6 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from irb_drake.output.arguments import exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.path_figure import plot_paths
 from irb_drake.planning.task import load_task, shipped_tasks
@@ -24,12 +25,9 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=Path("results") / "paths",
                         help="output folder (default results/paths)")
     args = parser.parse_args()
-    try:
+    with exit_codes(bad_input=(ConfigError, OutputError)):
         tasks = [load_task(name) for name in (args.task or shipped_tasks())]
         folder = ResultFolder(args.out).check()
-    except (ConfigError, OutputError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
     folder.claim()
     written = folder.write_with("paths.png", lambda path: plot_paths(tasks, path))
     print(f"wrote {written}")

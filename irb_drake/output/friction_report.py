@@ -3,6 +3,7 @@ friction, friction_fit.yaml and friction_fit.png (execution/identification.py)."
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from irb_drake.execution.identification import (  # noqa: E402
     JointFit,
 )
 from irb_drake.output.files import OutputError  # noqa: E402
-from irb_drake.robot.data import Friction  # noqa: E402
+from irb_drake.robot.data import Friction, JointFrictionData  # noqa: E402
 from irb_drake.robot.friction import friction_torque  # noqa: E402
 
 #: the first line of every robot file this module writes: only such a file
@@ -34,9 +35,19 @@ _JOINT_LINES = re.compile(r"(^friction:[ \t]*\n(?:[ \t]*#.*\n)*[ \t]+joints:[ \t
                           re.M)
 
 
+def _row(Fs: float, Fc: float, Fv: float, ws: float) -> dict:
+    """One joint's friction (SI) as the robot file writes it: JointFrictionData's fields."""
+    return dataclasses.asdict(JointFrictionData(Fs_Nm=float(Fs), Fc_Nm=float(Fc),
+                                                Fv_Nm_s_rad=float(Fv), ws_rad_s=float(ws)))
+
+
+def _fit_row(fit: JointFit) -> dict:
+    return _row(fit.Fs, fit.Fc, fit.Fv, fit.ws)
+
+
 def _joint_line(fit: JointFit, indent: str) -> str:
-    return (f"{indent}- {{Fs_Nm: {fit.Fs:.6g}, Fc_Nm: {fit.Fc:.6g}, "
-            f"Fv_Nm_s_rad: {fit.Fv:.6g}, ws_rad_s: {fit.ws:.6g}}}\n")
+    fields = ", ".join(f"{name}: {value:.6g}" for name, value in _fit_row(fit).items())
+    return f"{indent}- {{{fields}}}\n"
 
 
 def check_robot_target(path: Path) -> None:
@@ -69,15 +80,12 @@ def robot_file_text(base: Path, identification: Identification, logs: list[str])
                  + "".join(_joint_line(f, indent) for f in identification.symmetric))
         return header + text[:match.start(2)] + lines + text[match.end(2):]
     raw = yaml.safe_load(text)
-    raw["friction"]["joints"] = [
-        {"Fs_Nm": f.Fs, "Fc_Nm": f.Fc, "Fv_Nm_s_rad": f.Fv, "ws_rad_s": f.ws}
-        for f in identification.symmetric]
+    raw["friction"]["joints"] = [_fit_row(f) for f in identification.symmetric]
     return header + yaml.safe_dump(raw, sort_keys=False)
 
 
 def _fit_record(f: JointFit) -> dict:
-    return {"Fs_Nm": f.Fs, "Fc_Nm": f.Fc, "Fv_Nm_s_rad": f.Fv, "ws_rad_s": f.ws,
-            "residual_rms_Nm": f.rms, "runs": f.runs}
+    return {**_fit_row(f), "residual_rms_Nm": f.rms, "runs": f.runs}
 
 
 def fit_dict(identification: Identification, before: Friction, logs: list[str],
@@ -90,9 +98,7 @@ def fit_dict(identification: Identification, before: Friction, logs: list[str],
         per_joint.append({
             "joint": j + 1, "fit": _fit_record(fit),
             "per_direction": directions or "too few runs in each direction alone",
-            "data_file_before": {"Fs_Nm": float(before.Fs[j]), "Fc_Nm": float(before.Fc[j]),
-                                 "Fv_Nm_s_rad": float(before.Fv[j]),
-                                 "ws_rad_s": float(before.ws[j])}})
+            "data_file_before": _row(before.Fs[j], before.Fc[j], before.Fv[j], before.ws[j])})
     return {"logs": logs, "robot_file": str(robot_file), "joints": per_joint,
             "runs": [{"joint": r.joint + 1, "speed_rad_s": r.speed, "friction_Nm": r.friction,
                       "samples": r.samples, "log": r.log} for r in identification.runs]}
