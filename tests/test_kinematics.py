@@ -34,6 +34,7 @@ def test_drake_fk_equals_dh_fk(model, variant, planning_robot, arm_robot):
         assert np.abs(X_drake - X_dh).max() < 1e-9
         if variant == "planning3":
             assert np.abs(kin.tcp_position(model, q) - X_dh[:3, 3]).max() < 1e-9
+            assert np.abs(np.array(kin.tcp_point(model, q)) - X_dh[:3, 3]).max() < 1e-9
 
 
 def _branch_of(q):

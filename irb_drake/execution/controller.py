@@ -39,7 +39,9 @@ the profile, by about Kp d / Kd (24 % with the default gains).
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from pydrake.systems.controllers import InverseDynamics
@@ -60,7 +62,7 @@ from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import Profile, periodic_grid, sample, time_law
 from irb_drake.robot.data import Friction, RobotModel
-from irb_drake.robot.kinematics import tcp_position
+from irb_drake.robot.kinematics import tcp_point
 from irb_drake.robot.plant import Robot
 
 # Knots a lap of the joint path's tables (PathPoint). Measured against the
@@ -85,9 +87,10 @@ class PathPoint:
 
     The reference asks for them every sample: instead of the IK of one
     point each time, the joint path of a whole lap is computed once
-    (vectorised) and held in two of Drake's cubic Hermite splines, through
-    (phi, phi') and through (phi', phi'') at PATH_TABLE_POINTS knots, read
-    in C++: phi from the first, phi' and phi'' from the second.
+    (vectorised) and held in one of Drake's cubic Hermite splines at
+    PATH_TABLE_POINTS knots, read in C++: through (phi, phi') with slopes
+    (phi', phi''), so that its value gives phi and phi' and its derivative
+    phi'' (rows n..2n-1).
     """
 
     def __init__(self, model: RobotModel, path, placement: Placement, branch: str,
@@ -98,21 +101,27 @@ class PathPoint:
         self.n = model.num_positioning_joints
         theta = 2 * np.pi * np.arange(table_points + 1) / table_points
         jp = joint_path(model, path.tcp(np.mod(theta, 2 * np.pi), placement), branch)
-        self._position = PiecewisePolynomial.CubicHermite(theta, jp.q.T, jp.dq.T)
-        self._slope = PiecewisePolynomial.CubicHermite(theta, jp.dq.T, jp.ddq.T)
+        self._table = PiecewisePolynomial.CubicHermite(
+            theta, np.vstack([jp.q.T, jp.dq.T]), np.vstack([jp.dq.T, jp.ddq.T]))
 
     def at(self, theta: float):
         """(phi, phi', phi'') at theta [rad], each (n,)."""
         s = float(theta) % TWO_PI
-        return (self._position.value(s)[:, 0], self._slope.value(s)[:, 0],
-                self._slope.EvalDerivative(s, 1)[:, 0])
+        n = self.n
+        value = self._table.value(s)[:, 0]
+        return value[:n], value[n:], self._table.EvalDerivative(s, 1)[n:, 0]
 
-    def joint_reference(self, timing: np.ndarray) -> np.ndarray:
+    def joint_reference(self, timing: Sequence[float]) -> np.ndarray:
         """(q_ref, v_ref, a_ref) (3n,) [rad, rad/s, rad/s^2] for the timing
         (theta, theta_dot, theta_ddot) [rad, rad/s, rad/s^2] (4.12)-(4.14)."""
         theta, theta_dot, theta_ddot = timing
         q, dq, ddq = self.at(theta)
-        return np.concatenate([q, dq * theta_dot, ddq * theta_dot ** 2 + dq * theta_ddot])
+        n = self.n
+        out = np.empty(3 * n)
+        out[:n] = q
+        out[n:2 * n] = dq * theta_dot
+        out[2 * n:] = ddq * (theta_dot * theta_dot) + dq * theta_ddot
+        return out
 
 
 class PathReference(LeafSystem):
@@ -124,7 +133,7 @@ class PathReference(LeafSystem):
         self.point = point
         self.DeclareVectorOutputPort("joint_reference", 3 * point.n, self._calc_joint_reference)
 
-    def timing(self, context) -> np.ndarray:
+    def timing(self, context) -> Sequence[float]:
         """(theta, theta_dot, theta_ddot) of the reference at now + lead."""
         raise NotImplementedError
 
@@ -166,13 +175,15 @@ class ProfileReference(PathReference):
         h = sample(profile.basis(theta), self._a)
         self._profile = PiecewisePolynomial.CubicHermite(
             theta, np.vstack([h.h, h.dh]), np.vstack([h.dh, h.ddh]))
-        # The plan's time law t(theta) over one lap, to invert by interpolation.
-        self._theta_table, self._t_table = time_law(profile, self._a, table_points)
-        self._lap_time = float(self._t_table[-1])
+        # The plan's time law t(theta) over one lap, to invert by interpolation
+        # (Python lists: bisect on them is what one sample needs, numpy is slower).
+        theta_table, t_table = time_law(profile, self._a, table_points)
+        self._theta_table, self._t_table = theta_table.tolist(), t_table.tolist()
+        self._lap_time = self._t_table[-1]
         n = point.n
         self._n = n
-        self.DeclareVectorInputPort("state", 2 * n)
-        self.DeclareVectorInputPort("last_estimate", 1)
+        self._state_port = self.DeclareVectorInputPort("state", 2 * n)
+        self._near_port = self.DeclareVectorInputPort("last_estimate", 1)
         # One projection per state, cached by Drake: the joint reference and
         # the hold both read this port.
         self._estimate_port = self.DeclareVectorOutputPort(
@@ -188,15 +199,15 @@ class ProfileReference(PathReference):
         """theta of the path point closest to the TCP at joints q, in [0, 2
         pi); with ``near``, within the path's NEAR_WINDOW of it, continued
         from it (within pi of ``near``)."""
-        theta = self._project(tcp_position(self._model, q), None if near is None
+        theta = self._project(tcp_point(self._model, q), None if near is None
                               else near % TWO_PI)
         if near is None:
             return theta
         return near + (theta - near + math.pi) % TWO_PI - math.pi
 
     def _calc_estimate(self, context, output: BasicVector) -> None:
-        q = self.get_input_port(0).Eval(context)[:self._n]
-        near = self.get_input_port(1).Eval(context)[0]
+        q = self._state_port.Eval(context)
+        near = float(self._near_port.Eval(context)[0])
         output.SetAtIndex(0, self.estimate(q, near))
 
     def theta_estimate(self, context) -> float:
@@ -204,10 +215,14 @@ class ProfileReference(PathReference):
         return float(self._estimate_port.Eval(context)[0])
 
     def planned_theta(self, t: float) -> float:
-        """theta [rad] in [0, 2 pi) of the plan's time law at time t [s]."""
-        return float(np.interp(t % self._lap_time, self._t_table, self._theta_table))
+        """theta [rad] in [0, 2 pi) of the plan's time law at time t [s]
+        (linear between the table's points)."""
+        t = t % self._lap_time
+        times, thetas = self._t_table, self._theta_table
+        k = min(bisect.bisect_right(times, t), len(times) - 1) - 1
+        return thetas[k] + (thetas[k + 1] - thetas[k]) * (t - times[k]) / (times[k + 1] - times[k])
 
-    def predict(self, theta: float, t: float | None = None) -> np.ndarray:
+    def predict(self, theta: float, t: float | None = None) -> tuple[float, float, float]:
         """(theta, theta_dot, theta_ddot) ``lead`` seconds after ``theta`` at
         time ``t`` (with time keeping, pulled toward the plan at t + lead)."""
         d = self._lead
@@ -217,9 +232,9 @@ class ProfileReference(PathReference):
             lag = (self.planned_theta(t + d) - ahead + math.pi) % TWO_PI - math.pi
             ahead = ahead + self._gain * lag
         h, h1 = self._profile.value(ahead % TWO_PI).ravel().tolist()
-        return np.array([ahead, h, h1 * h])
+        return ahead, h, h1 * h
 
-    def timing(self, context) -> np.ndarray:
+    def timing(self, context) -> tuple[float, float, float]:
         return self.predict(self.theta_estimate(context), context.get_time())
 
 

@@ -15,6 +15,7 @@ elevation -(q2 + q3).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -80,6 +81,22 @@ def tcp_position(model: RobotModel, q):
     radial = a1 + a2 * np.sin(q2) + d * np.cos(q2 + q3)
     z = d1 + a2 * np.cos(q2) - d * np.sin(q2 + q3)
     return dual.stack([radial * np.cos(q1), radial * np.sin(q1), z], axis=-1)
+
+
+def tcp_point(model: RobotModel, q) -> tuple[float, float, float]:
+    """:func:`tcp_position` of one configuration, joints 1-3 of ``q`` [rad],
+    in Python floats: the same (3.8)-(3.10) for the controller's sample,
+    where numpy's overhead on single numbers is most of the cost.
+
+    Returns:
+        (x, y, z) in the base frame [m].
+    """
+    a1, d1, a2 = float(model.dh_a[0]), float(model.dh_d[0]), float(model.dh_a[1])
+    d = forearm_length(model)
+    q1, q2, q3 = float(q[0]), float(q[1]), float(q[2])
+    radial = a1 + a2 * math.sin(q2) + d * math.cos(q2 + q3)
+    return (radial * math.cos(q1), radial * math.sin(q1),
+            d1 + a2 * math.cos(q2) - d * math.sin(q2 + q3))
 
 
 def shoulder_distance(model: RobotModel, p):
