@@ -175,3 +175,62 @@ def test_fixed_placement_program_equals_the_free_one(program, grid_dynamics):
                                                       abs=1e-12)
             assert held.jacobian[rows] == pytest.approx(
                 free.jacobian[free_rows, :program.n_a], rel=1e-8, abs=1e-10)
+
+
+def _start(task):
+    """The search's best screened start for ``task`` (30-point grid)."""
+    from irb_drake.planning.benchmark import screened_starts
+    return screened_starts(task, 1)[0]
+
+
+def test_collision_idle_only_while_every_pair_reads_the_query_distance():
+    from irb_drake.planning.constraints import Collision
+    from irb_drake.robot.collision import QUERY_DISTANCE
+    far = np.full(12, QUERY_DISTANCE)
+    assert Collision().idle(far)
+    far[5] = QUERY_DISTANCE - 1e-6
+    assert not Collision().idle(far)
+
+
+def test_a_solve_without_the_idle_collision_rows_finds_the_whole_programs_optimum(task):
+    """circle_r15 from its search start: every pair stays beyond the query
+    distance, so the collision rows are left out; the solve ends where the
+    solve of the whole program does."""
+    from irb_drake.planning.evaluation import GridPlants
+    plants = GridPlants.for_task(task)
+    z0 = _start(task)
+    program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
+    assert program.idle_constraints(z0) == {"collision"}
+    scale = program.curvature_scale(z0)
+    lazy = program.solve(z0, scale=scale)
+    whole = GridProgram(task, plants.search, task.solver.grid_points,
+                        plants.collision)._solve(z0, 0, None, None, scale)
+    assert lazy.success and whole.success
+    assert lazy.z == pytest.approx(whole.z, abs=1e-7)
+    assert not program.violated(lazy.z, frozenset({"collision"}))
+
+
+def test_a_collision_the_reduced_solve_runs_into_is_solved_again_with_it(task):
+    """A 100 mm tool and a 120 mm clearance: the start is clear of everything
+    (collision idle) but the optimum without the collision rows brings the
+    tool to 95 mm of the arm; the whole program is then solved from there, to
+    the optimum of the whole program, at the clearance."""
+    from irb_drake.planning.evaluation import GridPlants
+    tight = dataclasses.replace(task, tool_radius=0.1, clearance=0.12)
+    plants = GridPlants.for_task(tight)
+    z0 = _start(tight)
+    program = GridProgram(tight, plants.search, tight.solver.grid_points, plants.collision)
+    idle = program.idle_constraints(z0)
+    assert idle == {"collision"}
+    scale = program.curvature_scale(z0)
+    reduced = GridProgram(tight, plants.search, tight.solver.grid_points, plants.collision,
+                          idle)._solve(z0, 0, None, None, scale)
+    assert program.violated(reduced.z, idle)
+    lazy = program.solve(z0, scale=scale)
+    whole = GridProgram(tight, plants.search, tight.solver.grid_points,
+                        plants.collision)._solve(z0, 0, None, None, scale)
+    assert lazy.success and not program.violated(lazy.z, idle)
+    clearance = program.laps(lazy.z, ("smooth",))["smooth"].clearance
+    assert np.min(clearance) == pytest.approx(0.12, abs=1e-6)
+    assert lazy.cost == pytest.approx(whole.cost, rel=1e-8)
+    assert lazy.evaluations > reduced.evaluations

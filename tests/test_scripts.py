@@ -120,6 +120,8 @@ BAD_TASKS = {
                                "solver.grid_points: must be >= 60 for a spline profile"),
     "start box outside bounds": (set_field(["placement", "z_c_m", "start_upper"], 2.0),
                                  "placement.z_c_m.start_upper"),
+    "clearance beyond the query": (set_field(["collision", "clearance_mm"], 150.0),
+                                   "collision.clearance_mm: must be < 150"),
 }
 
 

@@ -71,6 +71,9 @@ class Constraint(abc.ABC):
     #: the values depend on the joint path alone, not on the profile: with the
     #: placement held fixed they are constants, checked but not optimised over
     geometric: bool = False
+    #: the values come from the collision model's clearances (the lap's
+    #: ``clearance``): the program computes them only while it has this limit
+    uses_clearance: bool = False
 
     def applies(self, task: Task) -> bool:
         """Whether the task has this limit at all."""
@@ -87,6 +90,13 @@ class Constraint(abc.ABC):
     def detail(self, task: Task, lap: Trajectory, index: int) -> str:
         """What entry ``index`` of :meth:`values` is, for a report ('' if plain)."""
         return ""
+
+    def idle(self, values: np.ndarray) -> bool:
+        """Whether float ``values`` of this limit tell a solver nothing: each
+        one constant near this point (zero derivative) and inside the
+        bounds. A local solve then leaves the limit out and checks it at
+        its end (program.py). Only a limit whose values saturate can be."""
+        return False
 
 
 class JointRange(Constraint):
@@ -214,7 +224,7 @@ class Collision(Constraint):
     """Clearance of every watched pair (robot/collision.py) >= the task's, at
     every point: the tool against the bodies it is not mounted on, the plinth
     and the floor; non-adjacent links against each other and the plinth."""
-    name, unit, screened, geometric = "collision", "m", False, True
+    name, unit, screened, geometric, uses_clearance = "collision", "m", False, True, True
 
     def bounds(self, task, num_points):
         size = num_points * len(PAIRS)
@@ -230,6 +240,12 @@ class Collision(Constraint):
         if distance >= QUERY_DISTANCE:
             return f"every pair {QUERY_DISTANCE * 1e3:.0f} mm or more apart"
         return f"{PAIRS[index % len(PAIRS)].label}, {distance * 1e3:.0f} mm"
+
+    def idle(self, values):
+        # Every pair at least QUERY_DISTANCE apart reads as exactly that far,
+        # with zero derivative (robot/collision.py); the task's clearance is
+        # less than that (task.py), so such values are inside the bounds.
+        return bool(np.all(values >= QUERY_DISTANCE))
 
 
 #: every limit, in the order the program stacks them

@@ -41,7 +41,7 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
-from irb_drake.planning.constraints import Bounds, active_constraints
+from irb_drake.planning.constraints import Bounds, Constraint, active_constraints
 from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement, place
@@ -105,7 +105,8 @@ class GridProgram:
     """The planning problem of ``task`` on a periodic grid of ``num_points`` thetas."""
 
     def __init__(self, task: Task, dynamics: GridDynamics, num_points: int,
-                 collision: CollisionModel | None = None):
+                 collision: CollisionModel | None = None, omit: frozenset[str] = frozenset()):
+        """``omit``: names of active constraints to leave out (:meth:`solve`)."""
         self.task = task
         self.dynamics = dynamics
         self.collision = collision or collision_model(task.robot, task.tool_radius)
@@ -118,7 +119,12 @@ class GridProgram:
         self.nz = self.n_a + len(self.free)
         # With the placement held, the geometric limits are constants of the
         # path: the program leaves them out (the dense check still has them).
-        self.constraints = [c for c in active_constraints(task) if self.free or not c.geometric]
+        self.constraints = [c for c in active_constraints(task)
+                            if (self.free or not c.geometric) and c.name not in omit]
+        # The clearances (the costliest part of a lap after the dynamics) only
+        # while a constraint reads them.
+        self._clearances = self.collision if any(c.uses_clearance for c in self.constraints) \
+            else None
         self.bounds = {c.name: c.bounds(task, num_points) for c in self.constraints}
         self.rows = {}   # constraint name -> its slice of the stacked vector
         start = 0
@@ -130,6 +136,7 @@ class GridProgram:
         self._cache_key = None
         self._cache = None
         self._fixed: FixedPath | None = None
+        self._reduced: dict[frozenset[str], GridProgram] = {}   # by omitted names (solve)
         self.evaluations = 0   # distinct points evaluated (for the benchmark)
 
     # ------------------------------------------------------------ z vector
@@ -164,7 +171,7 @@ class GridProgram:
         else:
             path = self._fixed_path()
         return sample_trajectories(self.dynamics, self.task.robot.friction, path,
-                                   sample(self.basis, a), variants, self.collision)
+                                   sample(self.basis, a), variants, self._clearances)
 
     def _fixed_path(self) -> FixedPath:
         """The joint path, its torque coefficients and clearances when no
@@ -177,7 +184,7 @@ class GridProgram:
         if self._fixed is None:
             tcp = place(self._shape, self.placement(np.zeros(self.nz)))
             path = joint_path(self.task.robot, tcp, self.task.elbow)
-            self._fixed = fix_path(self.dynamics, path, self.collision)
+            self._fixed = fix_path(self.dynamics, path, self._clearances)
         return self._fixed
 
     def stacked(self, lap: Trajectory):
@@ -302,9 +309,63 @@ class GridProgram:
         # A flat direction (zero curvature) keeps a scale near the others'.
         return 1.0 / np.sqrt(np.maximum(curvature, 1e-6 * curvature.max()))
 
+    def idle_constraints(self, z: np.ndarray) -> frozenset[str]:
+        """Names of this program's constraints that tell a solver nothing at z
+        (``Constraint.idle``: saturated values, zero derivatives), from one
+        float evaluation; none where z cannot be evaluated."""
+        if not any(type(c).idle is not Constraint.idle for c in self.constraints):
+            return frozenset()
+        try:
+            lap = self.laps(np.asarray(z, float), ("smooth",))["smooth"]
+        except (UnreachableError, ValueError):
+            return frozenset()
+        return frozenset(c.name for c in self.constraints
+                         if c.idle(np.reshape(c.values(self.task, lap), -1)))
+
+    def violated(self, z: np.ndarray, names: frozenset[str], margins: dict | None = None) -> bool:
+        """Whether z violates any of the constraints ``names`` (bounds tightened
+        by ``margins``) by more than the solver's feasibility tolerance; True
+        where z cannot be evaluated."""
+        try:
+            lap = self.laps(np.asarray(z, float), ("smooth",))["smooth"]
+        except (UnreachableError, ValueError):
+            return True
+        margins = margins or {}
+        return any(np.min(self.bounds[c.name].tightened(margins.get(c.name, 0.0)).margin(
+            np.reshape(c.values(self.task, lap), -1))) < -SOLVER_FEASIBILITY
+            for c in self.constraints if c.name in names)
+
     def solve(self, z0: np.ndarray, index: int = 0, solver: SolverName | None = None,
               margins: dict | None = None, scale: np.ndarray | None = None) -> LocalResult:
-        """One local solve from z0 (variables scaled by ``scale``, see :meth:`build`)."""
+        """One local solve from z0 (variables scaled by ``scale``, see :meth:`build`).
+
+        Constraints idle at z0 (:meth:`idle_constraints`: every pair of the
+        collision model beyond its query distance) are left out of the
+        program, which makes each evaluation cheaper, and checked where the
+        solve ends: kept there, they are inactive at that point, so it is a
+        solution of the whole problem too (their multipliers are zero);
+        violated, the whole program is solved again from there.
+        """
+        idle = self.idle_constraints(z0)
+        if not idle:
+            return self._solve(z0, index, solver, margins, scale)
+        if idle not in self._reduced:
+            self._reduced[idle] = GridProgram(self.task, self.dynamics, self.num_points,
+                                              self.collision, idle)
+        reduced = self._reduced[idle]
+        first = reduced._solve(z0, index, solver, margins, scale)
+        if first.success and not self.violated(first.z, idle, margins):
+            return first
+        second = self._solve(first.z if first.success else z0, index, solver, margins, scale)
+        return dataclasses.replace(
+            second, z0=first.z0, wall_time=first.wall_time + second.wall_time,
+            evaluations=first.evaluations + second.evaluations,
+            iterations=None if None in (first.iterations, second.iterations)
+            else first.iterations + second.iterations)
+
+    def _solve(self, z0: np.ndarray, index: int, solver: SolverName | None,
+               margins: dict | None, scale: np.ndarray | None) -> LocalResult:
+        """One solver run of this program from z0."""
         solver = solver or self.task.solver_name
         scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
         prog, zeta = self.build(margins, scale)

@@ -17,6 +17,7 @@ from irb_drake.planning.energy import POWER_MODELS, PowerModel
 from irb_drake.planning.paths import Path as TcpPath
 from irb_drake.planning.paths import PathError, Placement, make_path
 from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import DEFAULT_ROBOT_FILE, RobotModel, load_robot
 from irb_drake.robot.kinematics import BRANCHES
 from irb_drake.robot.typed_yaml import Checker, ConfigError, load_typed
@@ -299,6 +300,10 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.one_of("limits.elbow", limits.elbow, BRANCHES)
     check.positive("collision.tool_radius_mm", data.collision.tool_radius_mm)
     check.non_negative("collision.clearance_mm", data.collision.clearance_mm)
+    # The clearance query reads every pair farther apart than this as that far.
+    if data.collision.clearance_mm >= QUERY_DISTANCE * 1e3:
+        check.fail("collision.clearance_mm", f"must be < {QUERY_DISTANCE * 1e3:g} (the "
+                   f"collision model's query distance), got {data.collision.clearance_mm:g}")
     s = data.solver
     check.one_of("solver.name", s.name, SOLVERS)
     for name, low in (("screen_samples", 1), ("starts", 1), ("grid_points", 8),
