@@ -61,7 +61,8 @@ def main() -> None:
 
     plans = [plan(task) for _ in range(args.repeats)]
     search = bench.median(p.search_time for p in plans)
-    print(f"search time: median {search:.3f} s over {args.repeats} runs; energy "
+    print(f"search time: median {search:.3f} s over {args.repeats} runs (min "
+          f"{min(p.search_time for p in plans):.3f}); energy "
           f"{plans[0].energy:.6f} J per lap (true model), feasible {plans[0].feasible}")
 
     walls = []
@@ -73,7 +74,7 @@ def main() -> None:
                             str(Path(tmp) / "out")], check=True, capture_output=True)
             walls.append(time.perf_counter() - start)
     print(f"full default run: median {bench.median(walls):.2f} s over {args.repeats} "
-          f"(process start, imports, search, plots and files)")
+          f"(min {min(walls):.2f}; process start, imports, search, plots and files)")
 
     by_points, by_terms = bench.growth(task, screened[0])
     print("growth with grid points (one solve, same start):")

@@ -40,7 +40,7 @@ def main() -> int:
     parser.add_argument("--result", type=Path,
                         help="folder of result.yaml (default results/<task name>)")
     parser.add_argument("--repeats", type=positive_int, default=3,
-                        help="runs of each simulation, the median is printed (default 3)")
+                        help="runs of each simulation: the median and the best are printed (default 3)")
     parser.add_argument("--samples", type=non_negative_int, default=0,
                         help="robots of a Monte Carlo to time (default 0: none)")
     add_backend_arguments(parser, "Monte Carlo samples")
@@ -56,9 +56,11 @@ def main() -> int:
             runs = [execute(task, settings, motion, 1) for _ in range(args.repeats)]
             e = runs[0]
             wall = statistics.median(r.wall_time for r in runs)
+            best = min(r.wall_time for r in runs)
             per_lap = e.energy_per_lap[0] if len(e.energy_per_lap) else float("nan")
             print(f"  {motion.name:16s} simulated {e.simulated_time:6.2f} s in {wall:5.2f} s: "
-                  f"real-time factor {e.simulated_time / wall:5.1f}; RMS TCP error "
+                  f"real-time factor {e.simulated_time / wall:5.1f} (best run "
+                  f"{e.simulated_time / best:5.1f}); RMS TCP error "
                   f"{e.rms_tcp_error * 1e3:.3f} mm, energy {per_lap:.3f} J vs planned "
                   f"{e.planned_energy:.3f} J ({100 * (per_lap / e.planned_energy - 1):+.2f} %)")
     if not args.samples:
