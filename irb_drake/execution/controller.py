@@ -10,15 +10,18 @@ a = phi'' theta_dot^2 + phi' theta_ddot, for the timing (theta, theta_dot,
 theta_ddot) of the reference at now + d, and holds it for ``delay_samples``
 samples before it reaches the joints. Two parts:
 
-* :class:`PathReference` (custom LeafSystems): the path parameterisation.
-  Its subclass :class:`ProfileReference` times a velocity profile from the
-  measured TCP: it estimates theta (the path's own projection, so any path
-  works) and predicts theta over the delay by the Taylor series of theta_dot
-  = h(theta), with the exact theta_ddot = h' h and theta_dddot = h'' h^2 +
-  h'^2 h (4.17)-(4.18) (the neglected fourth-order term is below 1e-8 rad
-  over 12 ms); ``baseline.BaselineSource`` times the ABB baseline by the
-  clock. Either outputs the joint reference (q_ref, v_ref = phi' theta_dot,
-  a_ref = a).
+* The references (custom LeafSystems): the path parameterisation, each
+  giving the joint reference (q_ref, v_ref = phi' theta_dot, a_ref = a)
+  through :class:`PathPoint`. :class:`ProfileReference` times a velocity
+  profile from the measured TCP: it estimates theta (the path's own
+  projection, so any path works) and predicts theta over the delay by the
+  Taylor series of theta_dot = h(theta), with the exact theta_ddot = h' h
+  and theta_dddot = h'' h^2 + h'^2 h (4.17)-(4.18) (the neglected
+  fourth-order term is below 1e-8 rad over 12 ms); one output holds the
+  joint reference and the estimate, so that a sample costs one Python
+  evaluation (:func:`add_profile_reference` splits it in C++).
+  ``baseline.BaselineSource``, a :class:`PathReference`, times the ABB
+  baseline by the clock.
 * :class:`PathController` (a Diagram of Drake systems): the state predicted
   over the delay and the commanded acceleration a - Kp y - Kd w (one
   MatrixGain: both are linear in the state and the reference), Drake's
@@ -45,7 +48,13 @@ from collections.abc import Sequence
 
 import numpy as np
 from pydrake.systems.controllers import InverseDynamics
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import (
+    BasicVector,
+    Diagram,
+    DiagramBuilder,
+    LeafSystem,
+    OutputPort,
+)
 from pydrake.systems.primitives import (
     Adder,
     Demultiplexer,
@@ -125,8 +134,9 @@ class PathPoint:
 
 
 class PathReference(LeafSystem):
-    """Base of the references: output ``joint_reference`` (q_ref, v_ref,
-    a_ref) along ``point``'s path for the timing its subclass gives."""
+    """Base of a reference timed without feedback: output ``joint_reference``
+    (q_ref, v_ref, a_ref) along ``point``'s path for the timing its subclass
+    gives."""
 
     def __init__(self, point: PathPoint):
         super().__init__()
@@ -141,9 +151,13 @@ class PathReference(LeafSystem):
         output.SetFromVector(self.point.joint_reference(self.timing(context)))
 
 
-class ProfileReference(PathReference):
+class ProfileReference(LeafSystem):
     """The reference of the velocity profile ``a`` along ``point``'s path, at
     now + ``lead`` [s], timed from the measured plant state.
+
+    Ports: input ``state`` (q, q_dot of the plant), input ``last_estimate``;
+    output ``reference``, (q_ref, v_ref, a_ref, theta_estimate) (3n + 1)
+    [rad, rad/s, rad/s^2, rad].
 
     Time keeping (``time_keeping`` = k in [0, 1], 0 off): the path parameter
     is pulled toward the planned theta(t) of the profile's own time law,
@@ -155,15 +169,16 @@ class ProfileReference(PathReference):
 
     The estimate is continued across laps (unwrapped: it counts the laps),
     each projection made near the last sample's estimate, which the input
-    ``last_estimate`` gives -- a ZeroOrderHold of the output
-    ``theta_estimate`` at the controller's sample (:func:`hold_estimate`),
-    so that the estimate stays on its branch where a path crosses itself.
+    ``last_estimate`` gives -- a ZeroOrderHold of the output's estimate at
+    the controller's sample (:func:`add_profile_reference`), so that the
+    estimate stays on its branch where a path crosses itself.
     """
 
     def __init__(self, model: RobotModel, point: PathPoint, profile: Profile, a: np.ndarray,
                  lead: float, time_keeping: float = 0.0,
                  table_points: int = PROFILE_TABLE_POINTS):
-        super().__init__(point)
+        super().__init__()
+        self.point = point
         self._model = model
         self._project = point.path.projector(point.placement)
         self._a = np.asarray(a, float)
@@ -184,10 +199,7 @@ class ProfileReference(PathReference):
         self._n = n
         self._state_port = self.DeclareVectorInputPort("state", 2 * n)
         self._near_port = self.DeclareVectorInputPort("last_estimate", 1)
-        # One projection per state, cached by Drake: the joint reference and
-        # the hold both read this port.
-        self._estimate_port = self.DeclareVectorOutputPort(
-            "theta_estimate", 1, self._calc_estimate)
+        self.DeclareVectorOutputPort("reference", 3 * n + 1, self._calc_reference)
 
     def profile_at(self, theta: float) -> tuple[float, float, float]:
         """h, h', h'' at theta (from the table)."""
@@ -204,15 +216,6 @@ class ProfileReference(PathReference):
         if near is None:
             return theta
         return near + (theta - near + math.pi) % TWO_PI - math.pi
-
-    def _calc_estimate(self, context, output: BasicVector) -> None:
-        q = self._state_port.Eval(context)
-        near = float(self._near_port.Eval(context)[0])
-        output.SetAtIndex(0, self.estimate(q, near))
-
-    def theta_estimate(self, context) -> float:
-        """The cached estimate of theta [rad] for the state in ``context``."""
-        return float(self._estimate_port.Eval(context)[0])
 
     def planned_theta(self, t: float) -> float:
         """theta [rad] in [0, 2 pi) of the plan's time law at time t [s]
@@ -234,18 +237,34 @@ class ProfileReference(PathReference):
         h, h1 = self._profile.value(ahead % TWO_PI).ravel().tolist()
         return ahead, h, h1 * h
 
-    def timing(self, context) -> tuple[float, float, float]:
-        return self.predict(self.theta_estimate(context), context.get_time())
+    def _calc_reference(self, context, output: BasicVector) -> None:
+        theta = self.estimate(self._state_port.Eval(context),
+                              float(self._near_port.Eval(context)[0]))
+        n3 = 3 * self._n
+        value = output.get_mutable_value()
+        value[:n3] = self.point.joint_reference(self.predict(theta, context.get_time()))
+        value[n3] = theta
 
 
-def hold_estimate(builder: DiagramBuilder, reference: ProfileReference,
-                  period: float) -> ZeroOrderHold:
-    """Adds the hold that feeds ``reference`` its last sample's estimate:
-    its state [rad] is that estimate, unwrapped since the start of a motion."""
+def add_profile_reference(builder: DiagramBuilder, reference: ProfileReference,
+                          state: OutputPort, period: float
+                          ) -> tuple[OutputPort, ZeroOrderHold]:
+    """Adds ``reference``, fed by the plant's ``state`` port, the split of
+    its output, and the hold that feeds it its last sample's estimate.
+
+    Returns:
+        The joint-reference port (3n), and the hold: its state [rad] is the
+        last sample's estimate, unwrapped since the start of a motion.
+    """
+    n = reference.point.n
+    builder.AddNamedSystem("reference", reference)
+    split = builder.AddNamedSystem("reference_split", Demultiplexer([3 * n, 1]))
     hold = builder.AddNamedSystem("last_estimate", ZeroOrderHold(period, 1))
-    builder.Connect(reference.GetOutputPort("theta_estimate"), hold.get_input_port())
+    builder.Connect(state, reference.GetInputPort("state"))
+    builder.Connect(reference.GetOutputPort("reference"), split.get_input_port())
+    builder.Connect(split.get_output_port(1), hold.get_input_port())
     builder.Connect(hold.get_output_port(), reference.GetInputPort("last_estimate"))
-    return hold
+    return split.get_output_port(0), hold
 
 
 def feedback_gain(kp: np.ndarray, kd: np.ndarray, delay: float) -> np.ndarray:

@@ -35,7 +35,7 @@ from irb_drake.execution.controller import (
     PathController,
     PathPoint,
     ProfileReference,
-    hold_estimate,
+    add_profile_reference,
 )
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, execution_friction
@@ -177,14 +177,14 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     controller = builder.AddNamedSystem("controller", PathController(
         make_robot(model), execution_friction(model.friction, settings), settings))
     if motion.coefficients is not None:
-        reference = builder.AddNamedSystem("reference", ProfileReference(
-            model, point, task.profile, motion.coefficients, settings.delay,
-            settings.controller.time_keeping_gain))
-        builder.Connect(plant.get_state_output_port(), reference.GetInputPort("state"))
-        hold = hold_estimate(builder, reference, settings.controller.period_s)
+        reference = ProfileReference(model, point, task.profile, motion.coefficients,
+                                     settings.delay, settings.controller.time_keeping_gain)
+        joint_reference, hold = add_profile_reference(
+            builder, reference, plant.get_state_output_port(), settings.controller.period_s)
     else:
         reference = builder.AddNamedSystem("reference", BaselineSource(
             motion.law, settings.delay, point))
+        joint_reference = reference.GetOutputPort("joint_reference")
     friction = builder.AddNamedSystem("friction", friction_system(
         execution_friction(simulated.friction, settings, settings.plant.friction_scale),
         n, 2 * n, n, FrictionSign.RESISTING))
@@ -194,8 +194,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     state = plant.get_state_output_port()
     torque = controller.GetOutputPort("torque")
     builder.Connect(state, controller.GetInputPort("state"))
-    builder.Connect(reference.GetOutputPort("joint_reference"),
-                    controller.GetInputPort("joint_reference"))
+    builder.Connect(joint_reference, controller.GetInputPort("joint_reference"))
     builder.Connect(state, friction.get_input_port(0))
     builder.Connect(torque, forces.get_input_port(0))
     builder.Connect(friction.get_output_port(0), forces.get_input_port(1))

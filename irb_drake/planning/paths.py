@@ -224,7 +224,7 @@ class Circle(Path):
     def project_local(self, point: np.ndarray, near: float | None = None) -> float:
         # Exact and unique (a circle does not cross itself): ``near`` is not needed.
         # The plane's normal component does not change the nearest angle.
-        return float(np.mod(np.arctan2(point[1], point[0]), TWO_PI))
+        return math.atan2(float(point[1]), float(point[0])) % TWO_PI
 
 
 class ArcLengthPath(Path):
