@@ -37,6 +37,37 @@ def test_toppra_grid_converges_from_above(task, toppra):
     assert toppra.boundary_speed > 0
 
 
+def test_a_grid_toppra_fails_on_is_replaced_by_the_next(task, toppra, monkeypatch):
+    """Toppra's per-knot problem can fail on one grid and not on the next:
+    toppra_lap then takes the next grid, and reports which; it fails only
+    when every grid of its attempts does."""
+    from irb_drake.planning import time_optimal
+    solve = time_optimal._toppra_lap
+    tried = []
+
+    def first_fails(task, placement, points):
+        tried.append(points)
+        if points == time_optimal.GRID_POINTS:
+            raise time_optimal.ToppraError("no lap")
+        return solve(task, placement, points)
+
+    monkeypatch.setattr(time_optimal, "_toppra_lap", first_fails)
+    lap = toppra_lap(task, PLACEMENT)
+    assert tried == [time_optimal.GRID_POINTS, time_optimal.GRID_POINTS + 1]
+    assert lap.grid_points == time_optimal.GRID_POINTS + 1
+    assert lap.lap_time == pytest.approx(toppra.lap_time, rel=1e-5)
+
+    def always_fails(task, placement, points):
+        tried.append(points)
+        raise time_optimal.ToppraError("no lap")
+
+    tried.clear()
+    monkeypatch.setattr(time_optimal, "_toppra_lap", always_fails)
+    with pytest.raises(time_optimal.ToppraError):
+        toppra_lap(task, PLACEMENT)
+    assert len(tried) == time_optimal.GRID_ATTEMPTS
+
+
 def test_time_optimal_laps_against_toppra(task, fastest, toppra):
     """Neither profile beats Toppra (beyond its grid's 1e-4); the free-form
     spline of 24 knots comes within 0.5 % of it, the five Fourier terms not."""

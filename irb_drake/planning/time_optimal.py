@@ -19,7 +19,12 @@ grid instead of a few Fourier terms -- so that the two can be compared:
 * a lap that starts and ends at the same path speed v: the largest v for
   which ``SolvePathParameterization(v, v)`` finds a solution, found by
   bisection (it returns None otherwise, and says why only in the drake log,
-  silenced meanwhile).
+  silenced meanwhile);
+* Toppra's per-knot problem now and then fails on one grid and not on the
+  next (measured on a circle_r15 time-optimal plan: "failed to find the
+  maximum path acceleration at knot 1499/2000" with 2000 knots, a lap with
+  1999 and 2001 whose times agree to 2e-7): a grid that finds no lap even
+  from rest is replaced by the next one, up to GRID_ATTEMPTS grids.
 
 Toppra's grid converges from above, about 1e-4 relative at 2000 points a lap.
 """
@@ -43,6 +48,7 @@ from irb_drake.robot.plant import make_robot
 
 BISECTIONS = 12          # boundary speed to 2^-12 of its bracket
 GRID_POINTS = 2000
+GRID_ATTEMPTS = 3        # grids of GRID_POINTS, + 1, + 2 knots (module docstring)
 
 
 class ToppraError(RuntimeError):
@@ -75,11 +81,23 @@ def _toppra(task: Task, placement: Placement, grid_points: int) -> tuple:
 
 def toppra_lap(task: Task, placement: Placement, grid_points: int = GRID_POINTS) -> ToppraLap:
     """Toppra's shortest lap [s] that starts and ends at one path speed (module
-    docstring), at ``placement``, on ``grid_points`` a lap.
+    docstring), at ``placement``, on ``grid_points`` a lap (or the next grid
+    that finds one, up to GRID_ATTEMPTS grids).
 
     Raises:
-        ToppraError: no boundary speed gives a solution (not even from rest).
+        ToppraError: no boundary speed gives a solution (not even from rest)
+            on any of the grids.
     """
+    for points in range(grid_points, grid_points + GRID_ATTEMPTS):
+        try:
+            return _toppra_lap(task, placement, points)
+        except ToppraError:
+            if points == grid_points + GRID_ATTEMPTS - 1:
+                raise
+
+
+def _toppra_lap(task: Task, placement: Placement, grid_points: int) -> ToppraLap:
+    """:func:`toppra_lap` on one grid of ``grid_points`` knots."""
     toppra, path, _alive = _toppra(task, placement, grid_points)
     # An upper bound of the boundary speed: the joint speed limits at the first knot.
     with np.errstate(divide="ignore"):
@@ -91,8 +109,9 @@ def toppra_lap(task: Task, placement: Placement, grid_points: int = GRID_POINTS)
     try:
         best = toppra.SolvePathParameterization(0.0, 0.0)
         if best is None:
-            raise ToppraError("Toppra found no lap even from rest to rest (the drake log says "
-                              "why; rerun with it on)")
+            raise ToppraError(f"Toppra found no lap even from rest to rest on grids of "
+                              f"{grid_points - GRID_ATTEMPTS + 1}..{grid_points} knots (the "
+                              f"drake log says why; rerun with it on)")
         low, speed = 0.0, 0.0
         for _ in range(BISECTIONS):
             middle = 0.5 * (low + high)
