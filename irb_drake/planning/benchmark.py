@@ -18,7 +18,7 @@ import numpy as np
 
 from irb_drake.planning.evaluation import GridPlants, evaluate_plan
 from irb_drake.planning.program import GridProgram
-from irb_drake.planning.search import screen, select_starts, start_points
+from irb_drake.planning.search import screen, select_starts, solve_start, start_points
 from irb_drake.planning.task import Task, with_overrides
 from irb_drake.robot.kinematics import UnreachableError
 
@@ -60,10 +60,10 @@ def screened_starts(task: Task, count: int) -> list[np.ndarray]:
 
 
 def time_local_solve(program: GridProgram, z0: np.ndarray) -> SolveTiming:
-    """One local solve as the search does it (scaled variables), timed with
-    its scale."""
+    """One local solve as the search does it (scaled variables, the start
+    tolerance: search.solve_start), timed with its scale."""
     start = time.perf_counter()
-    result = program.solve(z0, scale=program.curvature_scale(z0))
+    result = solve_start(program, z0)
     return SolveTiming(time.perf_counter() - start, result.iterations, result.evaluations,
                        result.cost, result.success)
 

@@ -336,8 +336,10 @@ class GridProgram:
             for c in self.constraints if c.name in names)
 
     def solve(self, z0: np.ndarray, index: int = 0, solver: SolverName | None = None,
-              margins: dict | None = None, scale: np.ndarray | None = None) -> LocalResult:
-        """One local solve from z0 (variables scaled by ``scale``, see :meth:`build`).
+              margins: dict | None = None, scale: np.ndarray | None = None,
+              tolerance: float | None = None) -> LocalResult:
+        """One local solve from z0 (variables scaled by ``scale``, see :meth:`build`)
+        to the optimality ``tolerance`` (default the task's ``solver.tolerance``).
 
         Constraints idle at z0 (:meth:`idle_constraints`: every pair of the
         collision model beyond its query distance) are left out of the
@@ -348,15 +350,16 @@ class GridProgram:
         """
         idle = self.idle_constraints(z0)
         if not idle:
-            return self._solve(z0, index, solver, margins, scale)
+            return self._solve(z0, index, solver, margins, scale, tolerance)
         if idle not in self._reduced:
             self._reduced[idle] = GridProgram(self.task, self.dynamics, self.num_points,
                                               self.collision, idle)
         reduced = self._reduced[idle]
-        first = reduced._solve(z0, index, solver, margins, scale)
+        first = reduced._solve(z0, index, solver, margins, scale, tolerance)
         if first.success and not self.violated(first.z, idle, margins):
             return first
-        second = self._solve(first.z if first.success else z0, index, solver, margins, scale)
+        second = self._solve(first.z if first.success else z0, index, solver, margins, scale,
+                             tolerance)
         return dataclasses.replace(
             second, z0=first.z0, wall_time=first.wall_time + second.wall_time,
             evaluations=first.evaluations + second.evaluations,
@@ -364,7 +367,8 @@ class GridProgram:
             else first.iterations + second.iterations)
 
     def _solve(self, z0: np.ndarray, index: int, solver: SolverName | None,
-               margins: dict | None, scale: np.ndarray | None) -> LocalResult:
+               margins: dict | None, scale: np.ndarray | None,
+               tolerance: float | None = None) -> LocalResult:
         """One solver run of this program from z0."""
         solver = solver or self.task.solver_name
         scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
@@ -372,7 +376,8 @@ class GridProgram:
         before = self.evaluations
         with tempfile.TemporaryDirectory() as tmp:
             log = os.path.join(tmp, "solver.log")
-            drake_solver, options = _solver_options(solver, self.task, log)
+            drake_solver, options = _solver_options(
+                solver, self.task, log, tolerance or self.task.solver.tolerance)
             start = time.perf_counter()
             result = drake_solver.Solve(prog, np.asarray(z0, float) / scale, options)
             wall = time.perf_counter() - start
@@ -387,14 +392,14 @@ class GridProgram:
             grid_points=self.num_points, objective=self.task.objective)
 
 
-def _solver_options(solver: SolverName, task: Task, log_file: str) -> tuple:
+def _solver_options(solver: SolverName, task: Task, log_file: str, tolerance: float) -> tuple:
     options = SolverOptions()
     s = task.solver
     if solver is SolverName.IPOPT:
         drake_solver = IpoptSolver()
         sid = drake_solver.solver_id()
         options.SetOption(sid, "max_iter", s.max_iterations)
-        options.SetOption(sid, "tol", s.tolerance)
+        options.SetOption(sid, "tol", tolerance)
         options.SetOption(sid, "constr_viol_tol", SOLVER_FEASIBILITY)
         options.SetOption(sid, "print_level", 0)
         options.SetOption(sid, "file_print_level", 3)
@@ -403,7 +408,7 @@ def _solver_options(solver: SolverName, task: Task, log_file: str) -> tuple:
         drake_solver = SnoptSolver()
         sid = drake_solver.solver_id()
         options.SetOption(sid, "Major iterations limit", s.max_iterations)
-        options.SetOption(sid, "Major optimality tolerance", s.tolerance)
+        options.SetOption(sid, "Major optimality tolerance", tolerance)
         options.SetOption(sid, "Major feasibility tolerance", SOLVER_FEASIBILITY)
     options.SetOption(CommonSolverOption.kPrintFileName, log_file)
     return drake_solver, options

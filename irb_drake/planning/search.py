@@ -263,10 +263,13 @@ def _late_violation(task: Task, program: GridProgram, lap_time: float
 # ----------------------------------------------------------- local solves
 
 
-def _solve_start(program: GridProgram, index: int, z0: np.ndarray) -> LocalResult:
-    """A local solve from z0, its variables scaled by the cost's curvature at z0."""
+def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalResult:
+    """A start's local solve from z0, its variables scaled by the cost's
+    curvature at z0, to the task's ``solver.start_tolerance`` (it only ranks
+    the starts: the refinement solves to ``solver.tolerance``)."""
     try:
-        return program.solve(z0, index, scale=program.curvature_scale(z0))
+        return program.solve(z0, index, scale=program.curvature_scale(z0),
+                             tolerance=program.task.solver.start_tolerance)
     except Exception as e:  # a crashed start is a failed start, with its reason
         return LocalResult(index=index, solver=program.task.solver.name,
                            status=f"error: {type(e).__name__}: {e}", success=False,
@@ -279,7 +282,7 @@ def _solve_job(task: Task, index: int, z0: np.ndarray) -> LocalResult:
     plants built once per worker, or inherited from the parent)."""
     plants = GridPlants.for_task(task)
     program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
-    return _solve_start(program, index, z0)
+    return solve_start(program, z0, index)
 
 
 def local_solves(task: Task, starts: list[np.ndarray], sweeper: Sweeper,
@@ -305,9 +308,10 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     rounds, the final z, and its dense checks and trajectory (None, None if a
     round failed).
 
-    When the refinement grid is the search grid, z0 is already that grid's
-    optimum: the first round only checks it (unless ``solve_first``: z0 is
-    only a start). A violation that a back-off
+    When the refinement grid is the search grid and the starts were solved
+    to the task's tolerance, z0 is already that grid's optimum: the first
+    round only checks it (unless ``solve_first``: z0 is only a start). A
+    violation that a back-off
     could only fix by tightening a limit past half its range is a peak the
     grid does not see (a tight corner between two grid points): the grid
     is doubled instead (up to half the check grid), and the margins reset.
@@ -318,7 +322,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     if scale is None:
         scale = fine.curvature_scale(z0)
     rounds, margins, z = [], {}, z0
-    solve = solve_first or points != s.grid_points
+    solve = solve_first or points != s.grid_points or s.start_tolerance > s.tolerance
     total = s.back_off_rounds + 1
     for round_index in range(total):
         if solve:

@@ -141,6 +141,7 @@ class SolverData:
     report_grid_points: int = 0
     max_iterations: int = 0
     tolerance: float = 0.0
+    start_tolerance: float = 0.0
     lbfgs_history: int = 0
     back_off_rounds: int = 0
 
@@ -313,6 +314,7 @@ def _validate(data: TaskData, check: Checker) -> None:
         if getattr(s, name) < low:
             check.fail(f"solver.{name}", f"must be >= {low}, got {getattr(s, name)}")
     check.positive("solver.tolerance", s.tolerance)
+    check.positive("solver.start_tolerance", s.start_tolerance)
     if data.profile.kind == ProfileKind.SPLINE.value:
         least = math.ceil(SPLINE_POINTS_PER_KNOT * data.profile.order)
         for name in ("grid_points", "refine_grid_points"):

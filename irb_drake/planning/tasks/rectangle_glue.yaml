@@ -39,6 +39,7 @@ solver:
   check_factor: 10             # constraints re-checked on a grid this much denser than that
   report_grid_points: 3001     # reported energy: a grid independent of the optimiser's
   max_iterations: 300
-  tolerance: 1.0e-7
+  tolerance: 1.0e-7            # optimality tolerance of the refinement (the plan)
+  start_tolerance: 1.0e-3      # of the search-grid solves: they only rank the starts
   lbfgs_history: 20            # IPOPT limited_memory_max_history (quasi-Newton memory)
   back_off_rounds: 3           # re-solves with bounds tightened by a dense-grid violation
