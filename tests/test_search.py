@@ -91,6 +91,30 @@ def test_same_seed_same_result(task, short_plan):
     assert again.energy == pytest.approx(short_plan.energy, rel=1e-12)
 
 
+@pytest.mark.parametrize("refine_grid", ["finer", "same"])
+def test_loosely_solved_starts_plan_what_tightly_solved_ones_do(task, refine_grid):
+    """The start solves stop at the looser start tolerance; the refinement
+    solves to the task's tolerance, also when its grid is the search grid
+    (then it solves, where tight starts would only be checked): the same
+    plan either way, from fewer start evaluations."""
+    short = _short(task)
+    if refine_grid == "same":
+        short = with_overrides(short, refine_grid_points=short.solver.grid_points)
+    assert short.solver.start_tolerance > short.solver.tolerance
+    loose = plan(short)
+    tight = plan(with_overrides(short, start_tolerance=short.solver.tolerance))
+    assert loose.energy == pytest.approx(tight.energy, rel=1e-7)
+    assert loose.coefficients == pytest.approx(tight.coefficients, abs=1e-5)
+    # The best start: the same basin (two starts may share one), its cost
+    # within the start tolerance of the tight one's.
+    best = {name: min(r.cost for r in p.starts if r.success)
+            for name, p in (("loose", loose), ("tight", tight))}
+    assert best["loose"] == pytest.approx(best["tight"], rel=short.solver.start_tolerance)
+    assert sum(r.evaluations for r in loose.starts) < sum(r.evaluations for r in tight.starts)
+    if refine_grid == "same":
+        assert loose.refinements
+
+
 def test_every_start_failing_is_an_error_with_reasons(task):
     # One iteration cannot converge: every start fails, and the error says so.
     hopeless = with_overrides(_short(task), max_iterations=1)
