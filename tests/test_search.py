@@ -100,7 +100,7 @@ def test_loosely_solved_starts_plan_what_tightly_solved_ones_do(task, refine_gri
     short = _short(task)
     if refine_grid == "same":
         short = with_overrides(short, refine_grid_points=short.solver.grid_points)
-    assert short.solver.start_tolerance > short.solver.tolerance
+    assert short.solver.tolerance_of_starts() > short.solver.tolerance
     loose = plan(short)
     tight = plan(with_overrides(short, start_tolerance=short.solver.tolerance))
     assert loose.energy == pytest.approx(tight.energy, rel=1e-7)
@@ -113,6 +113,19 @@ def test_loosely_solved_starts_plan_what_tightly_solved_ones_do(task, refine_gri
     assert sum(r.evaluations for r in loose.starts) < sum(r.evaluations for r in tight.starts)
     if refine_grid == "same":
         assert loose.refinements
+
+
+def test_a_task_file_without_start_tolerance_solves_its_starts_to_its_tolerance(tmp_path):
+    import yaml
+
+    from irb_drake.planning.task import TASKS_DIR, load_task
+    raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
+    del raw["solver"]["start_tolerance"]
+    (tmp_path / "older.yaml").write_text(yaml.safe_dump(raw))
+    older = load_task(str(tmp_path / "older.yaml"))
+    assert older.solver.start_tolerance is None
+    assert older.solver.tolerance_of_starts() == older.solver.tolerance == 1e-7
+    assert load_task("circle_r15").solver.tolerance_of_starts() == 1e-3
 
 
 def test_every_start_failing_is_an_error_with_reasons(task):

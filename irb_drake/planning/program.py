@@ -346,7 +346,9 @@ class GridProgram:
         program, which makes each evaluation cheaper, and checked where the
         solve ends: kept there, they are inactive at that point, so it is a
         solution of the whole problem too (their multipliers are zero);
-        violated, the whole program is solved again from there.
+        violated, the whole program is solved again from there. A solve
+        that fails with fewer limits would fail with all of them: its result
+        stands.
         """
         idle = self.idle_constraints(z0)
         if not idle:
@@ -356,10 +358,9 @@ class GridProgram:
                                               self.collision, idle)
         reduced = self._reduced[idle]
         first = reduced._solve(z0, index, solver, margins, scale, tolerance)
-        if first.success and not self.violated(first.z, idle, margins):
+        if not first.success or not self.violated(first.z, idle, margins):
             return first
-        second = self._solve(first.z if first.success else z0, index, solver, margins, scale,
-                             tolerance)
+        second = self._solve(first.z, index, solver, margins, scale, tolerance)
         return dataclasses.replace(
             second, z0=first.z0, wall_time=first.wall_time + second.wall_time,
             evaluations=first.evaluations + second.evaluations,

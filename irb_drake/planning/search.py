@@ -269,7 +269,7 @@ def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalRe
     the starts: the refinement solves to ``solver.tolerance``)."""
     try:
         return program.solve(z0, index, scale=program.curvature_scale(z0),
-                             tolerance=program.task.solver.start_tolerance)
+                             tolerance=program.task.solver.tolerance_of_starts())
     except Exception as e:  # a crashed start is a failed start, with its reason
         return LocalResult(index=index, solver=program.task.solver.name,
                            status=f"error: {type(e).__name__}: {e}", success=False,
@@ -311,10 +311,10 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     When the refinement grid is the search grid and the starts were solved
     to the task's tolerance, z0 is already that grid's optimum: the first
     round only checks it (unless ``solve_first``: z0 is only a start). A
-    violation that a back-off
-    could only fix by tightening a limit past half its range is a peak the
-    grid does not see (a tight corner between two grid points): the grid
-    is doubled instead (up to half the check grid), and the margins reset.
+    violation that a back-off could only fix by tightening a limit past half
+    its range is a peak the grid does not see (a tight corner between two
+    grid points): the grid is doubled instead (up to half the check grid),
+    and the margins reset.
     """
     s = task.solver
     points = s.refine_grid_points
@@ -322,7 +322,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     if scale is None:
         scale = fine.curvature_scale(z0)
     rounds, margins, z = [], {}, z0
-    solve = solve_first or points != s.grid_points or s.start_tolerance > s.tolerance
+    solve = solve_first or points != s.grid_points or s.tolerance_of_starts() > s.tolerance
     total = s.back_off_rounds + 1
     for round_index in range(total):
         if solve:

@@ -141,9 +141,15 @@ class SolverData:
     report_grid_points: int = 0
     max_iterations: int = 0
     tolerance: float = 0.0
-    start_tolerance: float = 0.0
+    # The start solves only rank the starts (search.py): a looser tolerance
+    # may do for them; unset, they solve to ``tolerance`` too.
+    start_tolerance: Optional[float] = None
     lbfgs_history: int = 0
     back_off_rounds: int = 0
+
+    def tolerance_of_starts(self) -> float:
+        """The optimality tolerance of the start solves."""
+        return self.tolerance if self.start_tolerance is None else self.start_tolerance
 
 
 @dataclasses.dataclass
@@ -314,7 +320,8 @@ def _validate(data: TaskData, check: Checker) -> None:
         if getattr(s, name) < low:
             check.fail(f"solver.{name}", f"must be >= {low}, got {getattr(s, name)}")
     check.positive("solver.tolerance", s.tolerance)
-    check.positive("solver.start_tolerance", s.start_tolerance)
+    if s.start_tolerance is not None:
+        check.positive("solver.start_tolerance", s.start_tolerance)
     if data.profile.kind == ProfileKind.SPLINE.value:
         least = math.ceil(SPLINE_POINTS_PER_KNOT * data.profile.order)
         for name in ("grid_points", "refine_grid_points"):
