@@ -393,3 +393,37 @@ def test_every_shipped_path_record_reloads_to_the_same_path(tmp_path):
         theta = np.linspace(0, 2 * np.pi, 37)
         assert again.local(theta).p == pytest.approx(task.path.local(theta).p, abs=1e-12)
     assert isinstance(load_task("rectangle_glue").path, RoundedPolygon)
+
+
+def test_placement_rotation_is_the_three_turns_with_their_derivatives():
+    """R = R_x(gamma) R_y(-alpha) R_z(beta), built here from elementary
+    rotations; with the angles as Duals, d R / d angle equals central
+    differences of the float rotation."""
+    from irb_drake.robot import dual
+
+    def turn(axis, t):
+        c, s = math.cos(t), math.sin(t)
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]    # the plane the turn about ``axis`` acts in
+        R = np.eye(3)
+        R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+        return R
+
+    alpha, beta, gamma = 1.1, 0.7, 0.3
+    expected = turn(0, gamma) @ turn(1, -alpha) @ turn(2, beta)
+    assert Placement(alpha=alpha, beta=beta, gamma=gamma).rotation() == \
+        pytest.approx(expected, abs=1e-15)
+    seeded = dual.Dual.seed([alpha, beta, gamma, 0.4])
+    R = Placement(alpha=seeded[0], beta=seeded[1], gamma=seeded[2], x_c=seeded[3]).rotation()
+    assert R.value == pytest.approx(expected, abs=1e-15)
+    h = 1e-6
+    for k, name in enumerate(("alpha", "beta", "gamma")):
+        values = {"alpha": alpha, "beta": beta, "gamma": gamma}
+        up, down = dict(values), dict(values)
+        up[name] += h
+        down[name] -= h
+        fd = (Placement(**up).rotation() - Placement(**down).rotation()) / (2 * h)
+        assert R.grad[..., k] == pytest.approx(fd, abs=1e-9)
+    assert np.all(R.grad[..., 3] == 0.0)
+    # One angle a Dual, the others floats.
+    tilted = Placement(alpha=dual.Dual.seed([alpha])[0], beta=beta, gamma=gamma).rotation()
+    assert tilted.grad[..., 0] == pytest.approx(R.grad[..., 0], abs=1e-15)

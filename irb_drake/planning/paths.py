@@ -59,6 +59,30 @@ class PathError(ValueError):
         self.field = field
 
 
+def _rot_x(t: float, derivative: int = 0) -> np.ndarray:
+    """R_x(t) (3x3), or its derivative in t when ``derivative`` is 1."""
+    c, s = math.cos(t), math.sin(t)
+    if derivative:
+        return np.array([[0.0, 0.0, 0.0], [0.0, -s, -c], [0.0, c, -s]])
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _rot_y(t: float, derivative: int = 0) -> np.ndarray:
+    """R_y(t) (3x3), or its derivative in t when ``derivative`` is 1."""
+    c, s = math.cos(t), math.sin(t)
+    if derivative:
+        return np.array([[-s, 0.0, c], [0.0, 0.0, 0.0], [-c, 0.0, -s]])
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rot_z(t: float, derivative: int = 0) -> np.ndarray:
+    """R_z(t) (3x3), or its derivative in t when ``derivative`` is 1."""
+    c, s = math.cos(t), math.sin(t)
+    if derivative:
+        return np.array([[-s, -c, 0.0], [c, -s, 0.0], [0.0, 0.0, 0.0]])
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 @dataclasses.dataclass(frozen=True)
 class Placement:
     """Where the task sits: tilts and in-plane turn [rad], centre [m] (floats or Duals)."""
@@ -77,18 +101,22 @@ class Placement:
         return Placement(**dict(zip(PLACEMENT_NAMES, values)))
 
     def rotation(self):
-        """R_x(gamma) R_y(-alpha) R_z(beta): the path-frame axes in the base frame, 3x3."""
-        ca, sa = np.cos(self.alpha), np.sin(self.alpha)
-        cb, sb = np.cos(self.beta), np.sin(self.beta)
-        cg, sg = np.cos(self.gamma), np.sin(self.gamma)
-        # Columns of R_x(gamma) R_y(-alpha), then the in-plane turn mixes the first two.
-        e1 = (ca, -sg * sa, cg * sa)
-        e2 = (0.0, cg, sg)
-        e3 = (-sa, -sg * ca, cg * ca)
-        rows = [(e1[i] * cb + e2[i] * sb, e2[i] * cb - e1[i] * sb, e3[i]) for i in range(3)]
-        if not any(isinstance(x, dual.Dual) for x in (self.alpha, self.beta, self.gamma)):
-            return np.array(rows, float)   # floats: one array (asked for every sample)
-        return dual.stack([dual.stack(list(row)) for row in rows])
+        """R_x(gamma) R_y(-alpha) R_z(beta): the path-frame axes in the base
+        frame, 3x3; a Dual when an angle is, its gradient from the three
+        matrices' own derivatives (what the planner asks every evaluation)."""
+        angles = (self.alpha, self.beta, self.gamma)
+        alpha, beta, gamma = (float(dual.value(x)) for x in angles)
+        Rx, Ry, Rz = _rot_x(gamma), _rot_y(-alpha), _rot_z(beta)
+        R = Rx @ Ry @ Rz
+        duals = [x for x in angles if isinstance(x, dual.Dual)]
+        if not duals:
+            return R
+        # d/d alpha R_y(-alpha) = -R_y'(-alpha).
+        partials = (-Rx @ _rot_y(-alpha, 1) @ Rz, Rx @ Ry @ _rot_z(beta, 1),
+                    _rot_x(gamma, 1) @ Ry @ Rz)
+        k = duals[0].size
+        return dual.Dual(R, sum(P[..., None] * dual.gradient(x, k)
+                                for P, x in zip(partials, angles)))
 
     def centre(self):
         return dual.stack([self.x_c, self.y_c, self.z_c])
