@@ -207,7 +207,7 @@ def test_a_solve_without_the_idle_collision_rows_finds_the_whole_programs_optimu
                         plants.collision)._solve(z0, 0, None, None, scale)
     assert lazy.success and whole.success
     assert lazy.z == pytest.approx(whole.z, abs=1e-7)
-    assert not program.violated(lazy.z, frozenset({"collision"}))
+    assert not program.violated(lazy.z, program.rows_of({"collision"}))
 
 
 def test_a_collision_the_reduced_solve_runs_into_is_solved_again_with_it(task):
@@ -225,12 +225,60 @@ def test_a_collision_the_reduced_solve_runs_into_is_solved_again_with_it(task):
     scale = program.curvature_scale(z0)
     reduced = GridProgram(tight, plants.search, tight.solver.grid_points, plants.collision,
                           idle)._solve(z0, 0, None, None, scale)
-    assert program.violated(reduced.z, idle)
+    assert program.violated(reduced.z, program.rows_of(idle))
     lazy = program.solve(z0, scale=scale)
     whole = GridProgram(tight, plants.search, tight.solver.grid_points,
                         plants.collision)._solve(z0, 0, None, None, scale)
-    assert lazy.success and not program.violated(lazy.z, idle)
+    assert lazy.success and not program.violated(lazy.z, program.rows_of(idle))
     clearance = program.laps(lazy.z, ("smooth",))["smooth"].clearance
     assert np.min(clearance) == pytest.approx(0.12, abs=1e-6)
     assert lazy.cost == pytest.approx(whole.cost, rel=1e-8)
     assert lazy.evaluations > reduced.evaluations
+
+
+def test_a_warm_start_keeps_only_the_rows_near_their_bounds(task):
+    """From the search grid's optimum, the refinement's solve with only the
+    two-sided rows within a tenth of their range of a bound (and every
+    one-sided row) ends where the solve of every row does."""
+    from irb_drake.planning.evaluation import GridPlants
+    from irb_drake.planning.search import WARM_START_ROWS, solve_start
+    plants = GridPlants.for_task(task)
+    coarse = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
+    start = solve_start(coarse, _start(task))
+    fine = GridProgram(task, plants.refine, task.solver.refine_grid_points, plants.collision)
+    kept = fine.near_rows(start.z, WARM_START_ROWS)
+    two_sided = np.isfinite(fine.stacked_bounds().upper - fine.stacked_bounds().lower)
+    assert kept[~two_sided].all() and kept[two_sided].sum() < 0.2 * two_sided.sum()
+    warm = fine.solve(start.z, scale=start.scale, near=WARM_START_ROWS)
+    every = GridProgram(task, plants.refine, task.solver.refine_grid_points,
+                        plants.collision)._solve(start.z, 0, None, None, start.scale)
+    assert warm.success and every.success
+    assert warm.cost == pytest.approx(every.cost, rel=1e-10)
+    assert warm.z == pytest.approx(every.z, abs=1e-6)
+
+
+def test_rows_left_out_that_end_violated_are_solved_again_with_every_row(task):
+    """From the constant-speed start, the acceleration rows are far from
+    their bounds but two are active at the optimum: a solve with only the
+    near rows ends violating them, and the whole program is solved again
+    from there, to the optimum of every row."""
+    from irb_drake.planning.evaluation import GridPlants
+    plants = GridPlants.for_task(task)
+    z0 = _start(task)
+    program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
+    scale = program.curvature_scale(z0)
+    kept = program.near_rows(z0, 0.1)
+    acceleration = program.rows_of({"joint_acceleration"})
+    assert not kept[acceleration].any()
+    left_out = ~kept | program.rows_of(program.idle_constraints(z0))
+    reduced = GridProgram(task, plants.search, task.solver.grid_points, plants.collision,
+                          program.idle_constraints(z0))
+    first = reduced._solve(z0, 0, None, None, scale,
+                           rows=kept[~program.rows_of(program.idle_constraints(z0))])
+    assert program.violated(first.z, left_out)
+    again = program.solve(z0, scale=scale, near=0.1)
+    every = GridProgram(task, plants.search, task.solver.grid_points,
+                        plants.collision)._solve(z0, 0, None, None, scale)
+    assert again.success and not program.violated(again.z, np.ones_like(kept))
+    assert again.cost == pytest.approx(every.cost, rel=1e-8)
+    assert again.evaluations > first.evaluations

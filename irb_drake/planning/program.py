@@ -243,14 +243,18 @@ class GridProgram:
 
     # ------------------------------------------------------------- program
 
-    def build(self, margins: dict | None = None, scale: np.ndarray | None = None):
+    def build(self, margins: dict | None = None, scale: np.ndarray | None = None,
+              rows: np.ndarray | None = None):
         """The MathematicalProgram and its decision variables.
 
         ``margins`` (constraint name -> amount) tightens bounds (the back-off).
         The program's variables are zeta = z / ``scale`` (default 1): a scale
         that evens out the cost's curvature across the variables lets the
-        solver's quasi-Newton model converge in fewer iterations.
+        solver's quasi-Newton model converge in fewer iterations. ``rows``
+        (a mask of the stacked constraint vector, default all) selects the
+        rows the program holds.
         """
+        rows = np.ones(self.num_constraints, bool) if rows is None else rows
         scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
         prog = MathematicalProgram()
         zeta = prog.NewContinuousVariables(self.nz, "zeta")
@@ -267,14 +271,15 @@ class GridProgram:
 
         def constraints(x):
             if x.dtype != object:
-                return self.evaluate(scale * x).values
+                return self.evaluate(scale * x).values[rows]
             e = self.evaluate(scale * ExtractValue(x).ravel())
-            jacobian = e.jacobian * scale[None, :]
-            return InitializeAutoDiff(e.values, jacobian @ ExtractGradient(x)).ravel()
+            jacobian = e.jacobian[rows] * scale[None, :]
+            return InitializeAutoDiff(e.values[rows], jacobian @ ExtractGradient(x)).ravel()
 
         prog.AddCost(cost, vars=zeta)
         b = self.stacked_bounds(margins)
-        prog.AddConstraint(constraints, b.lower, b.upper, zeta, description="planning limits")
+        prog.AddConstraint(constraints, b.lower[rows], b.upper[rows], zeta,
+                           description="planning limits")
         for i, v in enumerate(self.free):
             j = self.n_a + i
             prog.AddBoundingBoxConstraint(v.lower / scale[j], v.upper / scale[j], zeta[j])
@@ -322,45 +327,77 @@ class GridProgram:
         return frozenset(c.name for c in self.constraints
                          if c.idle(np.reshape(c.values(self.task, lap), -1)))
 
-    def violated(self, z: np.ndarray, names: frozenset[str], margins: dict | None = None) -> bool:
-        """Whether z violates any of the constraints ``names`` (bounds tightened
-        by ``margins``) by more than the solver's feasibility tolerance; True
-        where z cannot be evaluated."""
+    def _margins_at(self, z: np.ndarray, margins: dict | None) -> np.ndarray | None:
+        """Each stacked row's margin inside its bounds (tightened by
+        ``margins``) at z, in float; None where z cannot be evaluated."""
         try:
             lap = self.laps(np.asarray(z, float), ("smooth",))["smooth"]
         except (UnreachableError, ValueError):
-            return True
-        margins = margins or {}
-        return any(np.min(self.bounds[c.name].tightened(margins.get(c.name, 0.0)).margin(
-            np.reshape(c.values(self.task, lap), -1))) < -SOLVER_FEASIBILITY
-            for c in self.constraints if c.name in names)
+            return None
+        return self.stacked_bounds(margins).margin(self.stacked(lap))
+
+    def near_rows(self, z: np.ndarray, near: float, margins: dict | None = None
+                  ) -> np.ndarray | None:
+        """The rows a warm-started solve from z needs (a mask of the stacked
+        vector): every row of a one-sided limit, and the rows of a two-sided
+        one within ``near`` times its range of a bound at z; None (all)
+        where z cannot be evaluated."""
+        margin = self._margins_at(z, margins)
+        if margin is None:
+            return None
+        b = self.stacked_bounds(margins)
+        width = b.upper - b.lower
+        return ~np.isfinite(width) | (margin < near * width)
+
+    def rows_of(self, names: frozenset[str]) -> np.ndarray:
+        """The stacked rows of the constraints ``names``."""
+        mask = np.zeros(self.num_constraints, bool)
+        for name in names:
+            mask[self.rows[name]] = True
+        return mask
+
+    def violated(self, z: np.ndarray, rows: np.ndarray, margins: dict | None = None) -> bool:
+        """Whether z violates any of the stacked ``rows`` (a mask; bounds
+        tightened by ``margins``) by more than the solver's feasibility
+        tolerance; True where z cannot be evaluated."""
+        margin = self._margins_at(z, margins)
+        return margin is None or bool(np.any(margin[rows] < -SOLVER_FEASIBILITY))
 
     def solve(self, z0: np.ndarray, index: int = 0, solver: SolverName | None = None,
               margins: dict | None = None, scale: np.ndarray | None = None,
-              tolerance: float | None = None) -> LocalResult:
+              tolerance: float | None = None, near: float | None = None) -> LocalResult:
         """One local solve from z0 (variables scaled by ``scale``, see :meth:`build`)
         to the optimality ``tolerance`` (default the task's ``solver.tolerance``).
 
-        Constraints idle at z0 (:meth:`idle_constraints`: every pair of the
-        collision model beyond its query distance) are left out of the
-        program, which makes each evaluation cheaper, and checked where the
-        solve ends: kept there, they are inactive at that point, so it is a
+        Rows that cannot matter at z0 are left out of the program, which makes
+        each evaluation cheaper: the constraints idle at z0
+        (:meth:`idle_constraints`: every pair of the collision model beyond
+        its query distance) and, for a warm start (``near`` given, e.g. from
+        the optimum of a coarser grid), the rows of two-sided limits far from
+        their bounds (:meth:`near_rows`). They are checked where the solve
+        ends: kept there, they are inactive at that point, so it is a
         solution of the whole problem too (their multipliers are zero);
         violated, the whole program is solved again from there. A solve
-        that fails with fewer limits would fail with all of them: its result
-        stands.
+        that fails with fewer rows is solved again with all of them, from
+        z0 (without a row the cost may run off where that row holds it).
         """
         idle = self.idle_constraints(z0)
-        if not idle:
+        kept = self.near_rows(z0, near, margins) if near is not None else None
+        if not idle and kept is None:
             return self._solve(z0, index, solver, margins, scale, tolerance)
+        left_out = self.rows_of(idle)
+        if kept is not None:
+            left_out |= ~kept
         if idle not in self._reduced:
-            self._reduced[idle] = GridProgram(self.task, self.dynamics, self.num_points,
-                                              self.collision, idle)
+            self._reduced[idle] = (GridProgram(self.task, self.dynamics, self.num_points,
+                                               self.collision, idle) if idle else self)
         reduced = self._reduced[idle]
-        first = reduced._solve(z0, index, solver, margins, scale, tolerance)
-        if not first.success or not self.violated(first.z, idle, margins):
+        rows = None if kept is None else kept[~self.rows_of(idle)]
+        first = reduced._solve(z0, index, solver, margins, scale, tolerance, rows)
+        if first.success and not self.violated(first.z, left_out, margins):
             return first
-        second = self._solve(first.z, index, solver, margins, scale, tolerance)
+        second = self._solve(first.z if first.success else z0, index, solver, margins, scale,
+                             tolerance)
         return dataclasses.replace(
             second, z0=first.z0, wall_time=first.wall_time + second.wall_time,
             evaluations=first.evaluations + second.evaluations,
@@ -369,11 +406,11 @@ class GridProgram:
 
     def _solve(self, z0: np.ndarray, index: int, solver: SolverName | None,
                margins: dict | None, scale: np.ndarray | None,
-               tolerance: float | None = None) -> LocalResult:
-        """One solver run of this program from z0."""
+               tolerance: float | None = None, rows: np.ndarray | None = None) -> LocalResult:
+        """One solver run of this program (its ``rows``, default all) from z0."""
         solver = solver or self.task.solver_name
         scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
-        prog, zeta = self.build(margins, scale)
+        prog, zeta = self.build(margins, scale, rows)
         before = self.evaluations
         with tempfile.TemporaryDirectory() as tmp:
             log = os.path.join(tmp, "solver.log")

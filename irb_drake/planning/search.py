@@ -53,6 +53,15 @@ from irb_drake.robot.kinematics import (
 )
 
 BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
+# A refinement round starts at an optimum (of the search grid, or of the round
+# before a back-off): the rows of a two-sided limit farther than this fraction
+# of its range from a bound there are left out of its program and checked
+# where it ends (program.py, GridProgram.solve). Measured on the shipped tasks:
+# every row active at the refined optimum was at its bound at the start
+# already; on its 60-point grid circle_r15 keeps 85 of 781 two-sided rows.
+# Not when minimising the lap time: there the speed and acceleration rows are
+# what bounds the cost, and without the far ones the solve runs off.
+WARM_START_ROWS = 0.1
 TIME_START_SLACK = 1.05  # lap-time objective: start 5 % slower than the fastest constant lap
 # Two screened placements closer than this fraction of the start box, in
 # every free variable, lie in one basin: only the better one starts a solve.
@@ -326,7 +335,9 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     total = s.back_off_rounds + 1
     for round_index in range(total):
         if solve:
-            result = fine.solve(z, index=round_index, margins=margins, scale=scale)
+            result = fine.solve(z, index=round_index, margins=margins, scale=scale,
+                                near=WARM_START_ROWS if task.objective is Objective.ENERGY
+                                else None)
             rounds.append(result)
             if progress:
                 progress(Progress(Stage.REFINEMENT, round_index + 1, total, result))
