@@ -137,6 +137,8 @@ class GridProgram:
         self._cache = None
         self._fixed: FixedPath | None = None
         self._reduced: dict[frozenset[str], GridProgram] = {}   # by omitted names (solve)
+        # The constraints that can be idle (those that override Constraint.idle).
+        self._lazy = [c for c in self.constraints if type(c).idle is not Constraint.idle]
         self.evaluations = 0   # distinct points evaluated (for the benchmark)
 
     # ------------------------------------------------------------ z vector
@@ -314,27 +316,40 @@ class GridProgram:
         # A flat direction (zero curvature) keeps a scale near the others'.
         return 1.0 / np.sqrt(np.maximum(curvature, 1e-6 * curvature.max()))
 
+    def _float_lap(self, z: np.ndarray) -> Trajectory | None:
+        """The smooth-friction lap at z in float; None where z cannot be evaluated."""
+        try:
+            return self.laps(np.asarray(z, float), ("smooth",))["smooth"]
+        except (UnreachableError, ValueError):
+            return None
+
+    def _idle(self, lap: Trajectory | None) -> frozenset[str]:
+        """Names of the constraints idle on ``lap`` (none where it is None)."""
+        if lap is None:
+            return frozenset()
+        return frozenset(c.name for c in self._lazy
+                         if c.idle(np.reshape(c.values(self.task, lap), -1)))
+
     def idle_constraints(self, z: np.ndarray) -> frozenset[str]:
         """Names of this program's constraints that tell a solver nothing at z
         (``Constraint.idle``: saturated values, zero derivatives), from one
         float evaluation; none where z cannot be evaluated."""
-        if not any(type(c).idle is not Constraint.idle for c in self.constraints):
-            return frozenset()
-        try:
-            lap = self.laps(np.asarray(z, float), ("smooth",))["smooth"]
-        except (UnreachableError, ValueError):
-            return frozenset()
-        return frozenset(c.name for c in self.constraints
-                         if c.idle(np.reshape(c.values(self.task, lap), -1)))
+        return self._idle(self._float_lap(z)) if self._lazy else frozenset()
 
-    def _margins_at(self, z: np.ndarray, margins: dict | None) -> np.ndarray | None:
+    def _margins(self, lap: Trajectory | None, margins: dict | None) -> np.ndarray | None:
         """Each stacked row's margin inside its bounds (tightened by
-        ``margins``) at z, in float; None where z cannot be evaluated."""
-        try:
-            lap = self.laps(np.asarray(z, float), ("smooth",))["smooth"]
-        except (UnreachableError, ValueError):
+        ``margins``) on ``lap``; None where it is None."""
+        return None if lap is None else self.stacked_bounds(margins).margin(self.stacked(lap))
+
+    def _near(self, lap: Trajectory | None, near: float,
+              margins: dict | None) -> np.ndarray | None:
+        """:meth:`near_rows` on ``lap``."""
+        margin = self._margins(lap, margins)
+        if margin is None:
             return None
-        return self.stacked_bounds(margins).margin(self.stacked(lap))
+        b = self.stacked_bounds(margins)
+        width = b.upper - b.lower
+        return ~np.isfinite(width) | (margin < near * width)
 
     def near_rows(self, z: np.ndarray, near: float, margins: dict | None = None
                   ) -> np.ndarray | None:
@@ -342,14 +357,9 @@ class GridProgram:
         vector): every row of a one-sided limit, and the rows of a two-sided
         one within ``near`` times its range of a bound at z; None (all)
         where z cannot be evaluated."""
-        margin = self._margins_at(z, margins)
-        if margin is None:
-            return None
-        b = self.stacked_bounds(margins)
-        width = b.upper - b.lower
-        return ~np.isfinite(width) | (margin < near * width)
+        return self._near(self._float_lap(z), near, margins)
 
-    def rows_of(self, names: frozenset[str]) -> np.ndarray:
+    def rows_of(self, names) -> np.ndarray:
         """The stacked rows of the constraints ``names``."""
         mask = np.zeros(self.num_constraints, bool)
         for name in names:
@@ -360,7 +370,7 @@ class GridProgram:
         """Whether z violates any of the stacked ``rows`` (a mask; bounds
         tightened by ``margins``) by more than the solver's feasibility
         tolerance; True where z cannot be evaluated."""
-        margin = self._margins_at(z, margins)
+        margin = self._margins(self._float_lap(z), margins)
         return margin is None or bool(np.any(margin[rows] < -SOLVER_FEASIBILITY))
 
     def solve(self, z0: np.ndarray, index: int = 0, solver: SolverName | None = None,
@@ -374,25 +384,31 @@ class GridProgram:
         (:meth:`idle_constraints`: every pair of the collision model beyond
         its query distance) and, for a warm start (``near`` given, e.g. from
         the optimum of a coarser grid), the rows of two-sided limits far from
-        their bounds (:meth:`near_rows`). They are checked where the solve
-        ends: kept there, they are inactive at that point, so it is a
+        their bounds (:meth:`near_rows`) -- not when minimising the lap time,
+        where the speed and acceleration rows are what holds the cost and
+        without the far ones the solve runs off. They are checked where the
+        solve ends: kept there, they are inactive at that point, so it is a
         solution of the whole problem too (their multipliers are zero);
         violated, the whole program is solved again from there. A solve
         that fails with fewer rows is solved again with all of them, from
         z0 (without a row the cost may run off where that row holds it).
         """
-        idle = self.idle_constraints(z0)
-        kept = self.near_rows(z0, near, margins) if near is not None else None
+        if self.task.objective is not Objective.ENERGY:
+            near = None
+        lap = self._float_lap(z0) if self._lazy or near is not None else None
+        idle = self._idle(lap)
+        kept = self._near(lap, near, margins) if near is not None else None
         if not idle and kept is None:
             return self._solve(z0, index, solver, margins, scale, tolerance)
-        left_out = self.rows_of(idle)
-        if kept is not None:
-            left_out |= ~kept
-        if idle not in self._reduced:
-            self._reduced[idle] = (GridProgram(self.task, self.dynamics, self.num_points,
-                                               self.collision, idle) if idle else self)
-        reduced = self._reduced[idle]
-        rows = None if kept is None else kept[~self.rows_of(idle)]
+        omitted = self.rows_of(idle)
+        left_out = omitted if kept is None else omitted | ~kept
+        reduced = self
+        if idle:
+            if idle not in self._reduced:
+                self._reduced[idle] = GridProgram(self.task, self.dynamics, self.num_points,
+                                                  self.collision, idle)
+            reduced = self._reduced[idle]
+        rows = None if kept is None else kept[~omitted]
         first = reduced._solve(z0, index, solver, margins, scale, tolerance, rows)
         if first.success and not self.violated(first.z, left_out, margins):
             return first

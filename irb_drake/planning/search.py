@@ -59,8 +59,6 @@ BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
 # where it ends (program.py, GridProgram.solve). Measured on the shipped tasks:
 # every row active at the refined optimum was at its bound at the start
 # already; on its 60-point grid circle_r15 keeps 85 of 781 two-sided rows.
-# Not when minimising the lap time: there the speed and acceleration rows are
-# what bounds the cost, and without the far ones the solve runs off.
 WARM_START_ROWS = 0.1
 TIME_START_SLACK = 1.05  # lap-time objective: start 5 % slower than the fastest constant lap
 # Two screened placements closer than this fraction of the start box, in
@@ -336,8 +334,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     for round_index in range(total):
         if solve:
             result = fine.solve(z, index=round_index, margins=margins, scale=scale,
-                                near=WARM_START_ROWS if task.objective is Objective.ENERGY
-                                else None)
+                                near=WARM_START_ROWS)
             rounds.append(result)
             if progress:
                 progress(Progress(Stage.REFINEMENT, round_index + 1, total, result))
