@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution.identification import LOG_BLOCK, JointLog
+from irb_drake.execution.identification import JOINTS, LOG_BLOCK, JointLog
 from irb_drake.planning.program import grid_dynamics
 from irb_drake.robot.data import (
     Friction,
@@ -83,9 +83,9 @@ def load_friction_settings(filename: "str | Path" = DEFAULT_FRICTION_FILE
     data = load_typed(FrictionStudyData, filename)
     check = Checker(filename)
     e = data.experiment
-    check.length("experiment.robot_friction", e.robot_friction, 3)
+    check.length("experiment.robot_friction", e.robot_friction, JOINTS)
     check_joint_friction(check, "experiment.robot_friction", e.robot_friction)
-    check.length("experiment.pose_deg", e.pose_deg, 3)
+    check.length("experiment.pose_deg", e.pose_deg, JOINTS)
     check.positive("experiment.speeds_rad_s.min", e.speeds_rad_s.min)
     check.ordered("experiment.speeds_rad_s.min", e.speeds_rad_s.min,
                   "experiment.speeds_rad_s.max", e.speeds_rad_s.max)
@@ -210,4 +210,4 @@ def run_joint(model: RobotModel, settings: ExperimentData, joint: int,
 def run_experiment(model: RobotModel, settings: ExperimentData) -> list[JointLog]:
     """The plan for each of joints 1-3, one log each (seeded noise)."""
     rng = np.random.default_rng(settings.seed)
-    return [run_joint(model, settings, j, rng) for j in range(3)]
+    return [run_joint(model, settings, j, rng) for j in range(JOINTS)]

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.execution.diagram import Motion, execute
+from irb_drake.execution.identification import JOINTS, PARAMETERS
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
 from irb_drake.planning.task import Task
@@ -87,10 +88,10 @@ def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> Robustn
 class Sample:
     """One drawn robot: factors on the data file's values (SI)."""
     index: int
-    mass_scale: np.ndarray          # (3,) per link
-    com_offset: np.ndarray          # (3, 3) per link [m]
-    friction_scale: float           # the common factor
-    friction_factors: np.ndarray    # (3, 4) per joint: Fs, Fc, Fv, ws
+    mass_scale: np.ndarray          # (JOINTS,) per moving link
+    com_offset: np.ndarray          # (JOINTS, 3) per moving link [m]
+    friction_scale: float           # the common factor (on Fs, Fc and Fv)
+    friction_factors: np.ndarray    # (JOINTS, len(PARAMETERS)) per joint and parameter
     payload: float                  # [kg]
 
 
@@ -101,12 +102,12 @@ def draw_samples(settings: RobustnessData, count: int, seed: int | None = None) 
     for k in range(count):
         samples.append(Sample(
             index=k,
-            mass_scale=1 + settings.masses.relative_std * rng.standard_normal(3),
-            com_offset=1e-3 * settings.com.std_mm * rng.standard_normal((3, 3)),
+            mass_scale=1 + settings.masses.relative_std * rng.standard_normal(JOINTS),
+            com_offset=1e-3 * settings.com.std_mm * rng.standard_normal((JOINTS, 3)),
             friction_scale=float(np.exp(settings.friction.scale_log_std
                                         * rng.standard_normal())),
             friction_factors=1 + settings.friction.parameter_relative_std
-            * rng.standard_normal((3, 4)),
+            * rng.standard_normal((JOINTS, len(PARAMETERS))),
             payload=float(rng.uniform(settings.payload.min_kg, settings.payload.max_kg))))
     return samples
 
@@ -116,9 +117,12 @@ def perturbed(model: RobotModel, sample: Sample) -> RobotModel:
     links = tuple(dataclasses.replace(link, mass=link.mass * s, com=link.com + d,
                                       inertia=link.inertia * s)
                   for link, s, d in zip(model.links, sample.mass_scale, sample.com_offset))
-    f, k = model.friction, sample.friction_factors * sample.friction_scale
-    friction = dataclasses.replace(f, Fs=f.Fs * k[:, 0], Fc=f.Fc * k[:, 1], Fv=f.Fv * k[:, 2],
-                                   ws=f.ws * sample.friction_factors[:, 3])
+    # The common factor scales the torques, not the Stribeck velocity.
+    factors = {name: sample.friction_factors[:, i] * (1.0 if name == "ws"
+                                                      else sample.friction_scale)
+               for i, name in enumerate(PARAMETERS)}
+    friction = dataclasses.replace(model.friction, **{
+        name: getattr(model.friction, name) * k for name, k in factors.items()})
     return dataclasses.replace(model, links=links, friction=friction,
                                payload_mass=model.payload_mass + sample.payload)
 
