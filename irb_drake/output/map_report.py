@@ -12,7 +12,12 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from irb_drake.planning.paths import Placement  # noqa: E402
-from irb_drake.planning.placement_map import REASON_ORDER, Cell, PlacementMap  # noqa: E402
+from irb_drake.planning.placement_map import (  # noqa: E402
+    REASON_ORDER,
+    Cell,
+    MapProfile,
+    PlacementMap,
+)
 from irb_drake.planning.task import Task, placement_record  # noqa: E402
 
 #: the region "near the optimum": cells within this of the free optimum's energy
@@ -142,7 +147,8 @@ def plot_map(xz: PlacementMap, alpha_z: PlacementMap | None, free: Placement,
     fig, axes = plt.subplots(1, panels, figsize=(5.6 * panels + 1.0, 5.6), squeeze=False,
                              layout="constrained")
     axes = axes[0]
-    energies = [xz.grid("energy")] + ([alpha_z.grid("energy")] if alpha_z else [])
+    xz_energy = xz.grid("energy")
+    energies = [xz_energy] + ([alpha_z.grid("energy")] if alpha_z else [])
     finite = np.concatenate([e[np.isfinite(e)] for e in energies] + [np.array([free_energy])])
     # From the free optimum to the 95th percentile: a few extreme cells do
     # not wash out the rest (the contours resolve the region near the optimum).
@@ -151,7 +157,7 @@ def plot_map(xz: PlacementMap, alpha_z: PlacementMap | None, free: Placement,
     image = None
     best = xz.best()
     for k, ax in enumerate(axes[:len(xz.alpha)]):
-        energy = xz.grid("energy")[k]
+        energy = xz_energy[k]
         reasons = [[c.reason for c in row] for row in xz.cells[k]]
         image = _panel(ax, xz.x_c, xz.z_c, energy, reasons, free_energy, norm)
         alpha = xz.alpha[k]
@@ -167,7 +173,7 @@ def plot_map(xz: PlacementMap, alpha_z: PlacementMap | None, free: Placement,
         ax.legend(loc="lower right", fontsize=7)
     if alpha_z is not None:
         ax = axes[-1]
-        energy = alpha_z.grid("energy")[:, :, 0].T            # (Z, A)
+        energy = energies[-1][:, :, 0].T            # (Z, A)
         reasons = [[alpha_z.cells[a][z][0].reason for a in range(len(alpha_z.alpha))]
                    for z in range(len(alpha_z.z_c))]
         image = _panel(ax, np.degrees(alpha_z.alpha), alpha_z.z_c, energy, reasons, free_energy,
@@ -186,7 +192,7 @@ def plot_map(xz: PlacementMap, alpha_z: PlacementMap | None, free: Placement,
     if handles:
         fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=8,
                    title="masked: the first limit violated", title_fontsize=8)
-    what = ("profile optimised per cell" if xz.profile.value == "optimised"
+    what = ("profile optimised per cell" if xz.profile is MapProfile.OPTIMISED
             else f"constant speed, lap {xz.lap_time:.2f} s")
     fig.suptitle(f"Placement map: energy per lap, {what}")
     fig.savefig(path, dpi=110)
