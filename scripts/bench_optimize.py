@@ -20,11 +20,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from irb_drake.output.arguments import (
+    add_task_argument,
+)
 from irb_drake.planning import benchmark as bench
 from irb_drake.planning.evaluation import GridPlants
 from irb_drake.planning.program import GridProgram
 from irb_drake.planning.search import plan
-from irb_drake.planning.task import DEFAULT_TASK, load_task, with_overrides
+from irb_drake.planning.task import load_task, with_overrides
 
 BASELINE_STARTS = 8
 
@@ -40,7 +43,7 @@ def _solve_line(label: str, timings: list) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(
         description="Benchmarks the planner on a task and prints its figures.")
-    parser.add_argument("--task", default=DEFAULT_TASK, help="shipped task name or YAML file")
+    add_task_argument(parser)
     parser.add_argument("--repeats", type=int, default=3,
                         help="runs of the whole search and of the full run (default 3)")
     parser.add_argument("--no-baseline", action="store_true",

@@ -18,6 +18,9 @@ import os
 
 import numpy as np
 
+from irb_drake.output.arguments import (
+    add_task_argument,
+)
 from irb_drake.output.map_report import NEAR_OPTIMUM, near_region
 from irb_drake.planning.placement_map import MapProfile, PlacementMap, placement_map
 from irb_drake.planning.search import plan
@@ -47,8 +50,7 @@ def _report(name: str, m: PlacementMap, free_energy: float) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="Benchmarks placement maps.")
-    parser.add_argument("--task", default="circle_r15",
-                        help="shipped task name or YAML file (default circle_r15)")
+    add_task_argument(parser)
     parser.add_argument("--points", type=int, default=41, help="cells per axis (default 41)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                         help="local processes, and the LocalCluster's workers (default: all "

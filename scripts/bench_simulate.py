@@ -13,7 +13,6 @@ import argparse
 import statistics
 import sys
 import time
-from pathlib import Path
 
 from irb_drake.execution.diagram import execute
 from irb_drake.execution.motions import load_plan_record, motions
@@ -21,13 +20,16 @@ from irb_drake.execution.robustness import draw_samples, load_robustness, monte_
 from irb_drake.execution.settings import load_execution, with_plant_error
 from irb_drake.output.arguments import (
     add_backend_arguments,
+    add_result_argument,
+    add_task_argument,
     backend,
     exit_codes,
     non_negative_int,
     positive_int,
+    result_folder,
 )
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -35,19 +37,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="Benchmarks execution: wall time, real-time factor, TCP error and energy "
                     "of one lap of each motion, nominal and with the model-error plant.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
-    parser.add_argument("--result", type=Path,
-                        help="folder of result.yaml (default results/<task name>)")
+    add_task_argument(parser)
+    add_result_argument(parser)
     parser.add_argument("--repeats", type=positive_int, default=3,
-                        help="runs of each simulation: the median and the best are printed (default 3)")
+                        help="runs of each simulation: the median and the best are printed "
+                             "(default 3)")
     parser.add_argument("--samples", type=non_negative_int, default=0,
                         help="robots of a Monte Carlo to time (default 0: none)")
     add_backend_arguments(parser, "Monte Carlo samples")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError,)):
         task = load_task(args.task)
-        record = load_plan_record(args.result or Path("results") / task.name)
+        record = load_plan_record(result_folder(args.result, task))
     nominal = load_execution()
     for label, settings in (("nominal", nominal),
                             ("mass +10 %, friction +20 %", with_plant_error(nominal, 1.1, 1.2))):

@@ -13,19 +13,23 @@ DIR/comparison.yaml and DIR/comparison.png, each atomically. Exit 0 done;
 
 import argparse
 import sys
-from pathlib import Path
 
 import yaml
 
 from irb_drake.execution.diagram import execute
 from irb_drake.execution.motions import comparison, load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.output.arguments import exit_codes
+from irb_drake.output.arguments import (
+    add_result_argument,
+    add_task_argument,
+    exit_codes,
+    result_folder,
+)
 from irb_drake.output.comparison_report import comparison_table, plot_comparison
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.planning.search import PlanningError
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -33,11 +37,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="The report the thesis ends with: optimised vs ABB same plane vs ABB "
                     "horizontal, energy, savings, yearly cost and CO2.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
-    parser.add_argument("--result", type=Path,
-                        help="folder of result.yaml (default results/<task name>); planned "
-                             "first when it has none")
+    add_task_argument(parser)
+    add_result_argument(parser, planned_first=True)
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings file (default: the package's execution.yaml)")
     args = parser.parse_args()
@@ -45,7 +46,7 @@ def main() -> int:
                     interrupted="no comparison written"):
         task = load_task(args.task)
         settings = load_execution(args.execution)
-        result_dir = args.result or Path("results") / task.name
+        result_dir = result_folder(args.result, task)
         folder = plan_folder(result_dir, task)
         plan_unless_present(task, result_dir, folder)
         record = load_plan_record(result_dir)

@@ -13,12 +13,15 @@ import argparse
 import math
 import sys
 
-from irb_drake.output.arguments import exit_codes
+from irb_drake.output.arguments import (
+    add_task_argument,
+    exit_codes,
+)
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.evaluation import check_grid_points, evaluate_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.task import DEFAULT_TASK, TaskError, load_task
+from irb_drake.planning.task import TaskError, load_task
 from irb_drake.robot.kinematics import UnreachableError
 
 
@@ -41,8 +44,7 @@ def finite(text: str) -> float:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description="Evaluates a given plan without optimising it.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    add_task_argument(parser)
     parser.add_argument("--alpha-deg", type=finite, required=True,
                         help="tilt alpha of the path plane [deg]")
     parser.add_argument("--x-c", type=finite, required=True, help="centre x [m]")

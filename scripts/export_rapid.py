@@ -25,11 +25,16 @@ from irb_drake.execution.settings import (
     baseline_lap_time,
     load_execution,
 )
-from irb_drake.output.arguments import exit_codes
+from irb_drake.output.arguments import (
+    add_result_argument,
+    add_task_argument,
+    exit_codes,
+    result_folder,
+)
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import rapid_module
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.task import load_task
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -38,10 +43,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="Writes the ABB baseline as a RAPID module and the optimised trajectory "
                     "as a joint table.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
-    parser.add_argument("--result", type=Path,
-                        help="folder of result.yaml (default results/<task name>)")
+    add_task_argument(parser)
+    add_result_argument(parser)
     parser.add_argument("--out", type=Path, help="output folder (default: the result folder)")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings file (default: the package's execution.yaml)")
@@ -49,7 +52,7 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError, ValueError)):
         task = load_task(args.task)
         settings = load_execution(args.execution)
-        result_dir = args.result or Path("results") / task.name
+        result_dir = result_folder(args.result, task)
         plan = load_plan_record(result_dir)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid

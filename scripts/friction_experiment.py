@@ -24,7 +24,7 @@ from irb_drake.execution.friction_experiment import (
     run_experiment,
 )
 from irb_drake.execution.identification import write_log
-from irb_drake.output.arguments import exit_codes
+from irb_drake.output.arguments import RESULTS, exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.robot.typed_yaml import ConfigError
@@ -40,7 +40,7 @@ def main() -> int:
     parser.add_argument("--robot", default=str(DEFAULT_ROBOT_FILE),
                         help="robot data file of everything but the friction (default: the "
                              "package's)")
-    parser.add_argument("--out", type=Path, default=Path("results") / "friction_experiment",
+    parser.add_argument("--out", type=Path, default=RESULTS / "friction_experiment",
                         help="output folder (default results/friction_experiment)")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError)):

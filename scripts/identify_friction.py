@@ -24,7 +24,7 @@ import yaml
 
 from irb_drake.execution.friction_experiment import DEFAULT_FRICTION_FILE, load_friction_settings
 from irb_drake.execution.identification import identify, read_log
-from irb_drake.output.arguments import exit_codes
+from irb_drake.output.arguments import RESULTS, exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.friction_report import (
     check_robot_target,
@@ -49,7 +49,7 @@ def main() -> int:
     parser.add_argument("--settings", default=str(DEFAULT_FRICTION_FILE),
                         help="friction settings: what a steady run is (default: the "
                              "package's friction.yaml)")
-    parser.add_argument("--report", type=Path, default=Path("results") / "friction_fit",
+    parser.add_argument("--report", type=Path, default=RESULTS / "friction_fit",
                         help="folder of friction_fit.yaml and .png (default "
                              "results/friction_fit)")
     args = parser.parse_args()

@@ -18,7 +18,9 @@ import sys
 from pathlib import Path
 
 from irb_drake.output.arguments import (
+    RESULTS,
     add_backend_arguments,
+    add_task_argument,
     backend,
     exit_codes,
     positive_int,
@@ -34,7 +36,6 @@ from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import (
-    DEFAULT_TASK,
     OBJECTIVES,
     PROFILE_KINDS,
     SOLVERS,
@@ -71,8 +72,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="Plans the energy-optimal (or time-optimal) placement and velocity "
                     "profile of a task.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    add_task_argument(parser)
     parser.add_argument("--out", type=Path,
                         help="output folder (default results/<task name>); a folder that "
                              "irb_drake did not make must be empty")
@@ -101,7 +101,7 @@ def main() -> int:
         if args.profile:
             task = with_profile(task, args.profile)
         default = task.name + ("_time" if task.objective is Objective.TIME else "")
-        folder = plan_folder(args.out or Path("results") / default, task)
+        folder = plan_folder(args.out or RESULTS / default, task)
         with Sweeper(backend(args)) as sweeper:
             result = plan(task, sweeper,
                           progress=lambda event: print(progress_line(event), flush=True))

@@ -23,7 +23,6 @@ planning failed; 2 bad input; 130 interrupted (nothing written).
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import yaml
@@ -32,10 +31,13 @@ from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.arguments import (
     add_backend_arguments,
+    add_result_argument,
+    add_task_argument,
     backend,
     exit_codes,
     positive_grid_range,
     positive_int,
+    result_folder,
 )
 from irb_drake.output.files import OutputError
 from irb_drake.output.pareto_report import (
@@ -50,7 +52,7 @@ from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import DEFAULT_TASK, TaskError, load_task, with_profile
+from irb_drake.planning.task import TaskError, load_task, with_profile
 from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -61,11 +63,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="Cycle time against energy: the time-optimal lap and the energy-optimal "
                     "lap at each lap time.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
-    parser.add_argument("--result", type=Path,
-                        help="folder of result.yaml (default results/<task name>); planned "
-                             "first when it has none")
+    add_task_argument(parser)
+    add_result_argument(parser, planned_first=True)
     parser.add_argument("--lap-times", type=positive_grid_range,
                         help=f"A:B:N lap times [s] (default {CURVE_POINTS} from the time-optimal "
                              f"lap to twice it)")
@@ -96,7 +95,7 @@ def main() -> int:
                 raise ConfigError(f"{option}: {e}") from None
         profiles = [fourier, spline]
         with Sweeper(backend(args)) as sweeper:
-            result_dir = args.result or Path("results") / task.name
+            result_dir = result_folder(args.result, task)
             folder = plan_folder(result_dir, task)
             plan_unless_present(task, result_dir, folder, sweeper)
             record = load_plan_record(result_dir)

@@ -32,10 +32,13 @@ from irb_drake.execution.baseline import baseline_placements
 from irb_drake.execution.motions import load_plan_record
 from irb_drake.output.arguments import (
     add_backend_arguments,
+    add_result_argument,
+    add_task_argument,
     backend,
     exit_codes,
     grid_range,
     non_negative_int,
+    result_folder,
 )
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.map_report import NEAR_OPTIMUM, map_dict, near_region, plot_map
@@ -44,7 +47,7 @@ from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.placement_map import MapProfile, placement_map
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 ALPHA_Z_POINTS = 19       # 5 deg steps over 0-90 deg
@@ -76,8 +79,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="Placement map: the least energy per lap with the placement held at "
                     "each cell.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    add_task_argument(parser)
     parser.add_argument("--x-c", type=grid_range, required=True, metavar="A:B:N",
                         help="x_c values [m]")
     parser.add_argument("--z-c", type=grid_range, required=True, metavar="A:B:N",
@@ -92,9 +94,7 @@ def main() -> int:
     parser.add_argument("--alpha-z-map", type=non_negative_int, default=ALPHA_Z_POINTS, metavar="N",
                         help=f"alphas of the alpha-z_c map at the best x_c (default "
                              f"{ALPHA_Z_POINTS}; 0: none)")
-    parser.add_argument("--result", type=Path,
-                        help="folder of the free optimum's result.yaml (default "
-                             "results/<task name>); planned first when it has none")
+    add_result_argument(parser, planned_first=True, what="the free optimum's result.yaml")
     parser.add_argument("--out", type=Path,
                         help="output folder (default <result>/map_<profile>)")
     add_backend_arguments(parser, "map's rows")
@@ -114,7 +114,7 @@ def main() -> int:
         if args.alpha_deg is not None:
             _within(task, "--alpha-deg", "alpha", np.radians(args.alpha_deg), "deg",
                     np.pi / 180)
-        result_dir = args.result or Path("results") / task.name
+        result_dir = result_folder(args.result, task)
         out = ResultFolder(args.out or result_dir / f"map_{profile.value}").check()
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)

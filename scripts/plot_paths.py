@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from irb_drake.output.arguments import exit_codes
+from irb_drake.output.arguments import RESULTS, exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.path_figure import plot_paths
 from irb_drake.planning.task import load_task, shipped_tasks
@@ -22,7 +22,7 @@ def main() -> int:
         description="Plots the shapes of tasks' paths in their own frames.")
     parser.add_argument("--task", nargs="+", default=None,
                         help="shipped task names or YAML files (default: every shipped task)")
-    parser.add_argument("--out", type=Path, default=Path("results") / "paths",
+    parser.add_argument("--out", type=Path, default=RESULTS / "paths",
                         help="output folder (default results/paths)")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError)):

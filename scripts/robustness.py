@@ -35,9 +35,12 @@ from irb_drake.execution.robustness import (
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.arguments import (
     add_backend_arguments,
+    add_result_argument,
+    add_task_argument,
     backend,
     exit_codes,
     positive_int,
+    result_folder,
 )
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
@@ -49,7 +52,7 @@ from irb_drake.output.robustness_report import (
 )
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 SAMPLES = 200
@@ -59,8 +62,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="Monte Carlo robustness: the optimised motion and both baselines on "
                     "robots drawn around the data file.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+    add_task_argument(parser)
     parser.add_argument("--samples", type=positive_int, default=SAMPLES,
                         help=f"robots drawn (default {SAMPLES})")
     parser.add_argument("--seed", type=int, help="seed of the draw (default: the settings')")
@@ -68,9 +70,7 @@ def main() -> int:
                         help="the distributions (default: the package's robustness.yaml)")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings (default: the package's execution.yaml)")
-    parser.add_argument("--result", type=Path,
-                        help="folder of result.yaml (default results/<task name>); planned "
-                             "first when it has none")
+    add_result_argument(parser, planned_first=True)
     parser.add_argument("--out", type=Path, help="output folder (default <result>/robustness)")
     add_backend_arguments(parser, "samples")
     args = parser.parse_args()
@@ -79,7 +79,7 @@ def main() -> int:
         task = load_task(args.task)
         settings = load_robustness(args.settings)
         execution = load_execution(args.execution)
-        result_dir = args.result or Path("results") / task.name
+        result_dir = result_folder(args.result, task)
         out = ResultFolder(args.out or result_dir / "robustness").check()
         seed = settings.seed if args.seed is None else args.seed
         with Sweeper(backend(args)) as sweeper:

@@ -13,7 +13,6 @@ Exit 0 done; 2 bad input; 130 interrupted (nothing written).
 import argparse
 import dataclasses
 import sys
-from pathlib import Path
 
 from irb_drake.execution.diagram import execute
 from irb_drake.execution.motions import load_plan_record, motions
@@ -22,10 +21,17 @@ from irb_drake.execution.settings import (
     load_execution,
     with_plant_error,
 )
-from irb_drake.output.arguments import exit_codes, positive_float, positive_int
+from irb_drake.output.arguments import (
+    add_result_argument,
+    add_task_argument,
+    exit_codes,
+    positive_float,
+    positive_int,
+    result_folder,
+)
 from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
-from irb_drake.planning.task import DEFAULT_TASK, load_task
+from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -40,10 +46,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(
         description="Executes a plan and both ABB baselines in the Drake Diagram and "
                     "measures them.")
-    parser.add_argument("--task", default=DEFAULT_TASK,
-                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
-    parser.add_argument("--result", type=Path,
-                        help="folder of result.yaml (default results/<task name>)")
+    add_task_argument(parser)
+    add_result_argument(parser)
     parser.add_argument("--laps", type=positive_int, default=1,
                         help="laps of each motion (default 1)")
     parser.add_argument("--html", action="store_true",
@@ -65,7 +69,7 @@ def main() -> int:
         if args.time_keeping is not None:
             settings = dataclasses.replace(settings, controller=dataclasses.replace(
                 settings.controller, time_keeping_gain=args.time_keeping))
-        result_dir = args.result or Path("results") / task.name
+        result_dir = result_folder(args.result, task)
         plan = load_plan_record(result_dir)
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()

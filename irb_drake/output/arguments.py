@@ -6,10 +6,14 @@ import argparse
 import contextlib
 import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from irb_drake.planning.sweep import Backend
+from irb_drake.planning.task import DEFAULT_TASK, Task
+
+RESULTS = Path("results")   # where the scripts write, unless told: RESULTS / <task name>
 
 
 def positive_int(text: str) -> int:
@@ -54,6 +58,26 @@ def positive_grid_range(text: str) -> np.ndarray:
     if values[0] <= 0:
         raise argparse.ArgumentTypeError(f"need 0 < A < B and N >= 2, got {text!r}")
     return values
+
+
+def add_task_argument(parser: argparse.ArgumentParser) -> None:
+    """--task: a shipped task's name or a task YAML file."""
+    parser.add_argument("--task", default=DEFAULT_TASK,
+                        help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+
+
+def add_result_argument(parser: argparse.ArgumentParser, planned_first: bool = False,
+                        what: str = "result.yaml") -> None:
+    """--result: the folder of a plan's ``what``, default results/<task name>;
+    ``planned_first``: the script plans there first when it has none."""
+    suffix = "; planned first when it has none" if planned_first else ""
+    parser.add_argument("--result", type=Path,
+                        help=f"folder of {what} (default {RESULTS}/<task name>){suffix}")
+
+
+def result_folder(given: Path | None, task: Task) -> Path:
+    """The folder --result names, or results/<task name>."""
+    return given or RESULTS / task.name
 
 
 def add_backend_arguments(parser: argparse.ArgumentParser, what: str) -> None:
