@@ -26,7 +26,7 @@ def samples_table(samples: list[Sample], results: list[list[Measure]]) -> str:
     """samples.csv: one row per sample, its draw and every motion's measures (SI)."""
     names = [m.motion for m in results[0]]
     header = (["sample", "friction_scale", "payload_kg"]
-              + [f"mass_scale_{k + 1}" for k in range(3)]
+              + [f"mass_scale_{k + 1}" for k in range(len(samples[0].mass_scale))]
               + [f"{name}_{q}" for name in names for q in QUANTITIES])
     rows = [[s.index, s.friction_scale, s.payload, *s.mass_scale,
              *[getattr(m, q) for m in r for q in QUANTITIES]]
@@ -58,15 +58,15 @@ def plot_robustness(samples: list[Sample], results: list[list[Measure]], path: P
     axes[0].set_xlabel("executed energy per lap [J]")
     axes[0].set_ylabel("samples")
     axes[0].legend(fontsize=8)
-    same_plane = saving(results, "abb_same_plane", "energy_per_lap")
-    axes[1].hist(same_plane, bins=20, color="tab:green")
+    savings = {against: saving(results, against, "energy_per_lap")
+               for against in ("abb_same_plane", "abb_horizontal")}
+    axes[1].hist(savings["abb_same_plane"], bins=20, color="tab:green")
     axes[1].axvline(0.0, color="black", lw=0.8)
     axes[1].set_xlabel("saving vs abb_same_plane per lap [%]")
     axes[1].set_ylabel("samples")
     scale = [s.friction_scale for s in samples]
     for against, colour in (("abb_same_plane", "tab:green"), ("abb_horizontal", "tab:red")):
-        axes[2].plot(scale, saving(results, against, "energy_per_lap"), "o", ms=4,
-                     color=colour, label=f"vs {against}")
+        axes[2].plot(scale, savings[against], "o", ms=4, color=colour, label=f"vs {against}")
     axes[2].set_xlabel("friction scale of the sample")
     axes[2].set_ylabel("saving per lap [%]")
     axes[2].set_yscale("symlog", linthresh=1.0)
