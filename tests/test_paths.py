@@ -18,6 +18,7 @@ from irb_drake.planning.paths import (
     Placement,
     RoundedPolygon,
     make_path,
+    place,
 )
 from irb_drake.planning.task import TASKS_DIR, TaskError, load_task
 
@@ -427,3 +428,17 @@ def test_placement_rotation_is_the_three_turns_with_their_derivatives():
     # One angle a Dual, the others floats.
     tilted = Placement(alpha=dual.Dual.seed([alpha])[0], beta=beta, gamma=gamma).rotation()
     assert tilted.grad[..., 0] == pytest.approx(R.grad[..., 0], abs=1e-15)
+
+
+def test_a_batch_of_placements_puts_the_path_where_each_placement_alone_does():
+    """place() of M placements at once (the screening's batch: arrays for the
+    free fields, floats for the fixed) equals place() of each one alone."""
+    local = load_task("circle_r15").path.local(np.linspace(0.0, 2 * np.pi, 7, endpoint=False))
+    alpha = np.array([0.0, 0.4, 1.2])
+    x_c = np.array([0.5, 0.8, 1.1])
+    batch = place(local, Placement(alpha=alpha, beta=0.3, gamma=-0.2, x_c=x_c, z_c=0.25))
+    for m in range(3):
+        alone = place(local, Placement(alpha=alpha[m], beta=0.3, gamma=-0.2, x_c=x_c[m],
+                                       z_c=0.25))
+        for field in ("p", "dp", "ddp", "dddp"):
+            assert getattr(batch, field)[m] == pytest.approx(getattr(alone, field), abs=1e-15)

@@ -282,3 +282,25 @@ def test_rows_left_out_that_end_violated_are_solved_again_with_every_row(task):
     assert again.success and not program.violated(again.z, np.ones_like(kept))
     assert again.cost == pytest.approx(every.cost, rel=1e-8)
     assert again.evaluations > first.evaluations
+
+
+def test_the_curvature_scale_is_the_costs_second_difference_through_the_plant(task):
+    """The scale's differences in the profile coefficients run along the
+    start's joint path fixed once (closed-form torque, no plant call); they
+    agree with second differences of the cost of whole laps, each computed
+    anew through the IK and the plant."""
+    from irb_drake.planning.evaluation import GridPlants
+    program = GridProgram(task, GridPlants.for_task(task).search, task.solver.grid_points)
+    z0 = _start(task)
+
+    def cost(z):
+        return float(program.objective(program.laps(z)))
+
+    step = 1e-4
+    curvature = np.empty(program.nz)
+    for i in range(program.nz):
+        e = np.zeros(program.nz)
+        e[i] = step
+        curvature[i] = abs(cost(z0 + e) - 2 * cost(z0) + cost(z0 - e)) / step ** 2
+    assert np.all(curvature > 1.0)   # no flat direction: the plain 1 / sqrt applies
+    assert program.curvature_scale(z0, step) == pytest.approx(1 / np.sqrt(curvature), rel=1e-3)

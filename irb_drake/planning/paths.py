@@ -59,33 +59,47 @@ class PathError(ValueError):
         self.field = field
 
 
-def _rot_x(t: float, derivative: int = 0) -> np.ndarray:
-    """R_x(t) (3x3), or its derivative in t when ``derivative`` is 1."""
-    c, s = math.cos(t), math.sin(t)
+def _matrix(rows: list) -> np.ndarray:
+    """A (..., 3, 3) array from a 3 x 3 nest of entries of one shape (...)."""
+    return np.moveaxis(np.array(rows, float), (0, 1), (-2, -1))
+
+
+def _rot_x(t, derivative: int = 0) -> np.ndarray:
+    """R_x(t) (..., 3, 3) for an angle or an array of angles t (...), or its
+    derivative in t when ``derivative`` is 1."""
+    c, s = np.cos(t), np.sin(t)
+    o, i = np.zeros_like(c), np.ones_like(c)
     if derivative:
-        return np.array([[0.0, 0.0, 0.0], [0.0, -s, -c], [0.0, c, -s]])
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+        return _matrix([[o, o, o], [o, -s, -c], [o, c, -s]])
+    return _matrix([[i, o, o], [o, c, -s], [o, s, c]])
 
 
-def _rot_y(t: float, derivative: int = 0) -> np.ndarray:
-    """R_y(t) (3x3), or its derivative in t when ``derivative`` is 1."""
-    c, s = math.cos(t), math.sin(t)
+def _rot_y(t, derivative: int = 0) -> np.ndarray:
+    """R_y(t) (..., 3, 3), or its derivative in t when ``derivative`` is 1."""
+    c, s = np.cos(t), np.sin(t)
+    o, i = np.zeros_like(c), np.ones_like(c)
     if derivative:
-        return np.array([[-s, 0.0, c], [0.0, 0.0, 0.0], [-c, 0.0, -s]])
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        return _matrix([[-s, o, c], [o, o, o], [-c, o, -s]])
+    return _matrix([[c, o, s], [o, i, o], [-s, o, c]])
 
 
-def _rot_z(t: float, derivative: int = 0) -> np.ndarray:
-    """R_z(t) (3x3), or its derivative in t when ``derivative`` is 1."""
-    c, s = math.cos(t), math.sin(t)
+def _rot_z(t, derivative: int = 0) -> np.ndarray:
+    """R_z(t) (..., 3, 3), or its derivative in t when ``derivative`` is 1."""
+    c, s = np.cos(t), np.sin(t)
+    o, i = np.zeros_like(c), np.ones_like(c)
     if derivative:
-        return np.array([[-s, -c, 0.0], [c, -s, 0.0], [0.0, 0.0, 0.0]])
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return _matrix([[-s, -c, o], [c, -s, o], [o, o, o]])
+    return _matrix([[c, -s, o], [s, c, o], [o, o, i]])
 
 
 @dataclasses.dataclass(frozen=True)
 class Placement:
-    """Where the task sits: tilts and in-plane turn [rad], centre [m] (floats or Duals)."""
+    """Where the task sits: tilts and in-plane turn [rad], centre [m].
+
+    Each field a float or a Dual; or, for a batch of M placements (floats
+    only, e.g. the search's screening), some fields arrays (M,) and the
+    others floats shared by all.
+    """
     alpha: object = 0.0
     beta: object = 0.0
     gamma: object = 0.0
@@ -102,10 +116,11 @@ class Placement:
 
     def rotation(self):
         """R_x(gamma) R_y(-alpha) R_z(beta): the path-frame axes in the base
-        frame, 3x3; a Dual when an angle is, its gradient from the three
-        matrices' own derivatives (what the planner asks every evaluation)."""
+        frame, 3x3 ((M, 3, 3) for a batch); a Dual when an angle is, its
+        gradient from the three matrices' own derivatives (what the planner
+        asks every evaluation)."""
         angles = (self.alpha, self.beta, self.gamma)
-        alpha, beta, gamma = (float(dual.value(x)) for x in angles)
+        alpha, beta, gamma = np.broadcast_arrays(*(dual.value(x) for x in angles))
         Rx, Ry, Rz = _rot_x(gamma), _rot_y(-alpha), _rot_z(beta)
         R = Rx @ Ry @ Rz
         duals = [x for x in angles if isinstance(x, dual.Dual)]
@@ -119,7 +134,10 @@ class Placement:
                                 for P, x in zip(partials, angles)))
 
     def centre(self):
-        return dual.stack([self.x_c, self.y_c, self.z_c])
+        """(x_c, y_c, z_c) [m], (3,) ((M, 3) for a batch)."""
+        if any(isinstance(x, dual.Dual) for x in (self.x_c, self.y_c, self.z_c)):
+            return dual.stack([self.x_c, self.y_c, self.z_c])
+        return np.stack(np.broadcast_arrays(self.x_c, self.y_c, self.z_c), axis=-1)
 
 
 class MoveKind(enum.Enum):
@@ -147,13 +165,20 @@ class TcpJet:
 
 
 def place(local: TcpJet, placement: Placement) -> TcpJet:
-    """A path-frame jet put into the base frame: P = P0 + R s, P^(k) = R s^(k)."""
-    R_T = placement.rotation().T
+    """A path-frame jet put into the base frame: P = P0 + R s, P^(k) = R s^(k);
+    each (N, 3), or (M, N, 3) for a batch of M placements."""
+    R = placement.rotation()
+    centre = placement.centre()
+    if isinstance(R, dual.Dual):
+        R_T = R.T
+    else:   # one placement or a batch: the last two axes are the matrix's
+        R_T = np.swapaxes(R, -1, -2)
+        centre = centre[..., None, :]
 
     def turned(x):   # R x for each row x of (N, 3)
         return x @ R_T
 
-    return TcpJet(p=turned(local.p) + placement.centre(), dp=turned(local.dp),
+    return TcpJet(p=turned(local.p) + centre, dp=turned(local.dp),
                   ddp=turned(local.ddp), dddp=turned(local.dddp))
 
 

@@ -43,7 +43,7 @@ from pydrake.solvers import (
 
 from irb_drake.planning.constraints import Bounds, Constraint, active_constraints
 from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
-from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.paths import Placement, place
 from irb_drake.planning.profiles import periodic_grid, sample
 from irb_drake.planning.sweep import cached, digest
@@ -57,6 +57,8 @@ from irb_drake.robot.kinematics import UnreachableError
 FEASIBILITY_TOLERANCE = 1e-6   # every violation <= this, in the constraint's own unit
 # The solvers are asked for 10x that, so that a converged solve passes the check.
 SOLVER_FEASIBILITY = FEASIBILITY_TOLERANCE / 10
+# The friction variant (robot/friction.py) each objective's cost is computed with.
+COST_VARIANT = {Objective.ENERGY: "penalised", Objective.TIME: "smooth"}
 
 
 def grid_dynamics(model: RobotModel, instances: int) -> GridDynamics:
@@ -167,13 +169,20 @@ class GridProgram:
             UnreachableError: a grid point is out of reach.
         """
         a, _ = self.split(z)
-        if self.free:
-            tcp = place(self._shape, self.placement(z))
-            path = joint_path(self.task.robot, tcp, self.task.elbow)
-        else:
-            path = self._fixed_path()
-        return sample_trajectories(self.dynamics, self.task.robot.friction, path,
+        return sample_trajectories(self.dynamics, self.task.robot.friction, self._path(z),
                                    sample(self.basis, a), variants, self._clearances)
+
+    def _path(self, z) -> JointPath | FixedPath:
+        """The joint path of z's placement (floats or Duals as z); the fixed
+        one when no placement variable is free.
+
+        Raises:
+            UnreachableError: a grid point is out of reach.
+        """
+        if not self.free:
+            return self._fixed_path()
+        tcp = place(self._shape, self.placement(z))
+        return joint_path(self.task.robot, tcp, self.task.elbow)
 
     def _fixed_path(self) -> FixedPath:
         """The joint path, its torque coefficients and clearances when no
@@ -219,10 +228,12 @@ class GridProgram:
 
     def objective(self, laps: dict):
         """The cost of the laps: the energy (4.20) with the penalised friction
-        and a smoothed |.| [J], or the lap time [s] (the task's objective)."""
+        and a smoothed |.| [J], or the lap time [s] (the task's objective);
+        ``laps`` holds at least the variant ``COST_VARIANT`` names."""
+        lap = laps[COST_VARIANT[self.task.objective]]
         if self.task.objective is Objective.TIME:
-            return laps["smooth"].lap_time
-        return laps["penalised"].energy(self.task.power, self.task.power_smoothing)
+            return lap.lap_time
+        return lap.energy(self.task.power, self.task.power_smoothing)
 
     def _unreachable(self) -> Evaluation:
         """NaN everywhere: IPOPT then shortens its step (an evaluation error);
@@ -287,11 +298,16 @@ class GridProgram:
             prog.AddBoundingBoxConstraint(v.lower / scale[j], v.upper / scale[j], zeta[j])
         return prog, zeta
 
-    def float_cost(self, z: np.ndarray) -> float:
-        """The cost at z in double precision (no derivatives); nan where z
-        cannot be evaluated."""
+    def float_cost(self, z: np.ndarray, path: FixedPath | None = None) -> float:
+        """The cost at z in double precision (no derivatives, no clearances:
+        only constraints read them), along ``path`` (the fixed joint path of
+        z's placement) when given; nan where z cannot be evaluated."""
+        z = np.asarray(z, float)
+        a, _ = self.split(z)
         try:
-            laps = self.laps(np.asarray(z, float), ("smooth", "penalised"))
+            laps = sample_trajectories(self.dynamics, self.task.robot.friction,
+                                       path or self._path(z), sample(self.basis, a),
+                                       (COST_VARIANT[self.task.objective],))
         except (UnreachableError, ValueError):
             return float("nan")
         return float(self.objective(laps))
@@ -301,15 +317,28 @@ class GridProgram:
 
         Only a preconditioner (the solver's derivatives are exact): the
         diagonal of the cost's Hessian by central second differences of the
-        double-precision cost, two cheap evaluations per variable. Ones where
-        z cannot be evaluated.
+        double-precision cost, two cheap evaluations per variable. A profile
+        coefficient leaves the joint path where it is, so its differences
+        run along z's path fixed once (energy.py's FixedPath: no plant
+        call). Ones where z cannot be evaluated.
         """
-        centre = self.float_cost(z)
+        z = np.asarray(z, float)
+        try:
+            path = self._path(z)
+            fixed = path if isinstance(path, FixedPath) else fix_path(self.dynamics, path)
+        except (UnreachableError, ValueError):
+            return np.ones(self.nz)
+        # Each difference with its own centre: the closed form and the plant
+        # call agree only to rounding, which a second difference magnifies.
+        along_fixed = self.float_cost(z, fixed)
+        along_plant = self.float_cost(z) if self.free else along_fixed
         diagonal = np.empty(self.nz)
         for i in range(self.nz):
+            along, centre = (fixed, along_fixed) if i < self.n_a else (None, along_plant)
             e = np.zeros(self.nz)
             e[i] = step
-            diagonal[i] = (self.float_cost(z + e) - 2 * centre + self.float_cost(z - e)) / step ** 2
+            diagonal[i] = (self.float_cost(z + e, along) - 2 * centre
+                           + self.float_cost(z - e, along)) / step ** 2
         if not np.all(np.isfinite(diagonal)):
             return np.ones(self.nz)
         curvature = np.abs(diagonal)

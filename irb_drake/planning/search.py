@@ -41,7 +41,7 @@ from irb_drake.planning.evaluation import (
     finish_plan,
 )
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import TcpJet, place
+from irb_drake.planning.paths import Placement, TcpJet, place
 from irb_drake.planning.profiles import ProfileSample
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
 from irb_drake.planning.sweep import Sweeper
@@ -118,12 +118,12 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     upper = np.array([v.start_upper for v in free])
     M, N = task.solver.screen_samples, program.num_points
     P = lower + (upper - lower) * rng.random((M, len(free)))
-    a = task.profile.constant(task.t_max)
-    shape = task.path.local(program.theta)
-    jets = [place(shape, program.placement(np.concatenate([a, p]))) for p in P]
+    batch = Placement(**({v.name: v.value for v in task.placement}
+                         | {v.name: P[:, i] for i, v in enumerate(free)}))
+    jets = place(task.path.local(program.theta), batch)   # each (M, N, 3)
     # The closed-form IK reaches exactly the shoulder distances in this range.
     near, far = reachable_distances(task.robot)
-    reach = np.array([shoulder_distance(task.robot, j.p) for j in jets])
+    reach = shoulder_distance(task.robot, jets.p)
     ok = np.all((reach >= near) & (reach <= far), axis=1)
     energy = np.full(M, np.nan)
     fastest = np.full(M, np.nan)
@@ -134,7 +134,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
         raise TaskError(f"{task.source}: placement: no placement of {M} screened in the "
                         f"start box reaches the whole path (fixed: {fixed})")
     kept = np.flatnonzero(ok)
-    stacked = TcpJet(*(np.concatenate([getattr(jets[i], f) for i in kept])
+    stacked = TcpJet(*(getattr(jets, f)[kept].reshape(-1, 3)
                        for f in ("p", "dp", "ddp", "dddp")))
     path = joint_path(task.robot, stacked, task.elbow)
     if task.objective is Objective.ENERGY:
