@@ -432,13 +432,17 @@ def test_placement_rotation_is_the_three_turns_with_their_derivatives():
 
 def test_a_batch_of_placements_puts_the_path_where_each_placement_alone_does():
     """place() of M placements at once (the screening's batch: arrays for the
-    free fields, floats for the fixed) equals place() of each one alone."""
+    free fields, floats for the fixed) equals place() of each one alone, with
+    an angle free and with only the centre free."""
     local = load_task("circle_r15").path.local(np.linspace(0.0, 2 * np.pi, 7, endpoint=False))
-    alpha = np.array([0.0, 0.4, 1.2])
     x_c = np.array([0.5, 0.8, 1.1])
-    batch = place(local, Placement(alpha=alpha, beta=0.3, gamma=-0.2, x_c=x_c, z_c=0.25))
-    for m in range(3):
-        alone = place(local, Placement(alpha=alpha[m], beta=0.3, gamma=-0.2, x_c=x_c[m],
-                                       z_c=0.25))
-        for field in ("p", "dp", "ddp", "dddp"):
-            assert getattr(batch, field)[m] == pytest.approx(getattr(alone, field), abs=1e-15)
+    for angle in (np.array([0.0, 0.4, 1.2]), 0.4):
+        alpha = np.broadcast_to(angle, 3)
+        batch = place(local, Placement(alpha=angle, beta=0.3, gamma=-0.2, x_c=x_c, z_c=0.25))
+        for m in range(3):
+            alone = place(local, Placement(alpha=alpha[m], beta=0.3, gamma=-0.2, x_c=x_c[m],
+                                           z_c=0.25))
+            for field in ("p", "dp", "ddp", "dddp"):
+                assert getattr(batch, field).shape == (3, 7, 3)
+                assert getattr(batch, field)[m] == pytest.approx(getattr(alone, field),
+                                                                 abs=1e-15)

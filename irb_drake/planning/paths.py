@@ -178,8 +178,12 @@ def place(local: TcpJet, placement: Placement) -> TcpJet:
     def turned(x):   # R x for each row x of (N, 3)
         return x @ R_T
 
-    return TcpJet(p=turned(local.p) + centre, dp=turned(local.dp),
-                  ddp=turned(local.ddp), dddp=turned(local.dddp))
+    p = turned(local.p) + centre
+    if isinstance(p, dual.Dual):
+        return TcpJet(p=p, dp=turned(local.dp), ddp=turned(local.ddp), dddp=turned(local.dddp))
+    # A batch whose angles are shared turns each placement's derivatives alike.
+    return TcpJet(p, *(np.broadcast_to(turned(x), p.shape)
+                       for x in (local.dp, local.ddp, local.dddp)))
 
 
 class Path(abc.ABC):

@@ -120,7 +120,10 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     P = lower + (upper - lower) * rng.random((M, len(free)))
     batch = Placement(**({v.name: v.value for v in task.placement}
                          | {v.name: P[:, i] for i, v in enumerate(free)}))
-    jets = place(task.path.local(program.theta), batch)   # each (M, N, 3)
+    placed = place(task.path.local(program.theta), batch)
+    # Each (M, N, 3); with every placement variable fixed, one placement M times.
+    jets = TcpJet(*(np.broadcast_to(getattr(placed, f.name), (M, N, 3))
+                    for f in dataclasses.fields(TcpJet)))
     # The closed-form IK reaches exactly the shoulder distances in this range.
     near, far = reachable_distances(task.robot)
     reach = shoulder_distance(task.robot, jets.p)
@@ -134,8 +137,8 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
         raise TaskError(f"{task.source}: placement: no placement of {M} screened in the "
                         f"start box reaches the whole path (fixed: {fixed})")
     kept = np.flatnonzero(ok)
-    stacked = TcpJet(*(getattr(jets, f)[kept].reshape(-1, 3)
-                       for f in ("p", "dp", "ddp", "dddp")))
+    stacked = TcpJet(*(getattr(jets, f.name)[kept].reshape(-1, 3)
+                       for f in dataclasses.fields(TcpJet)))
     path = joint_path(task.robot, stacked, task.elbow)
     if task.objective is Objective.ENERGY:
         _check_lap_window(task, path.dq.reshape(len(kept), N, -1))
