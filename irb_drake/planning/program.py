@@ -306,7 +306,8 @@ class GridProgram:
         a, _ = self.split(z)
         try:
             laps = sample_trajectories(self.dynamics, self.task.robot.friction,
-                                       path or self._path(z), sample(self.basis, a),
+                                       path if path is not None else self._path(z),
+                                       sample(self.basis, a),
                                        (COST_VARIANT[self.task.objective],))
         except (UnreachableError, ValueError):
             return float("nan")
