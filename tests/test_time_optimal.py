@@ -48,7 +48,7 @@ def test_a_grid_toppra_fails_on_is_replaced_by_the_next(task, toppra, monkeypatc
     def first_fails(task, placement, points):
         tried.append(points)
         if points == time_optimal.GRID_POINTS:
-            raise time_optimal.ToppraError("no lap")
+            return None     # no lap on this grid
         return solve(task, placement, points)
 
     monkeypatch.setattr(time_optimal, "_toppra_lap", first_fails)
@@ -59,11 +59,12 @@ def test_a_grid_toppra_fails_on_is_replaced_by_the_next(task, toppra, monkeypatc
 
     def always_fails(task, placement, points):
         tried.append(points)
-        raise time_optimal.ToppraError("no lap")
+        return None
 
     tried.clear()
     monkeypatch.setattr(time_optimal, "_toppra_lap", always_fails)
-    with pytest.raises(time_optimal.ToppraError):
+    last = time_optimal.GRID_POINTS + time_optimal.GRID_ATTEMPTS - 1
+    with pytest.raises(time_optimal.ToppraError, match=f"{time_optimal.GRID_POINTS}..{last} "):
         toppra_lap(task, PLACEMENT)
     assert len(tried) == time_optimal.GRID_ATTEMPTS
 

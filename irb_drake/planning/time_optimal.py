@@ -89,15 +89,17 @@ def toppra_lap(task: Task, placement: Placement, grid_points: int = GRID_POINTS)
             on any of the grids.
     """
     for points in range(grid_points, grid_points + GRID_ATTEMPTS):
-        try:
-            return _toppra_lap(task, placement, points)
-        except ToppraError:
-            if points == grid_points + GRID_ATTEMPTS - 1:
-                raise
+        lap = _toppra_lap(task, placement, points)
+        if lap is not None:
+            return lap
+    raise ToppraError(f"Toppra found no lap even from rest to rest on grids of {grid_points}.."
+                      f"{grid_points + GRID_ATTEMPTS - 1} knots (the drake log says why; rerun "
+                      f"with it on)")
 
 
-def _toppra_lap(task: Task, placement: Placement, grid_points: int) -> ToppraLap:
-    """:func:`toppra_lap` on one grid of ``grid_points`` knots."""
+def _toppra_lap(task: Task, placement: Placement, grid_points: int) -> ToppraLap | None:
+    """:func:`toppra_lap` on one grid of ``grid_points`` knots; None where
+    Toppra finds no lap on it even from rest to rest."""
     toppra, path, _alive = _toppra(task, placement, grid_points)
     # An upper bound of the boundary speed: the joint speed limits at the first knot.
     with np.errstate(divide="ignore"):
@@ -109,9 +111,7 @@ def _toppra_lap(task: Task, placement: Placement, grid_points: int) -> ToppraLap
     try:
         best = toppra.SolvePathParameterization(0.0, 0.0)
         if best is None:
-            raise ToppraError(f"Toppra found no lap even from rest to rest on grids of "
-                              f"{grid_points - GRID_ATTEMPTS + 1}..{grid_points} knots (the "
-                              f"drake log says why; rerun with it on)")
+            return None
         low, speed = 0.0, 0.0
         for _ in range(BISECTIONS):
             middle = 0.5 * (low + high)
