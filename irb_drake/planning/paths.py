@@ -61,14 +61,16 @@ class PathError(ValueError):
 
 def _matrix(rows: list) -> np.ndarray:
     """A (..., 3, 3) array from a 3 x 3 nest of entries of one shape (...)."""
-    return np.moveaxis(np.array(rows, float), (0, 1), (-2, -1))
+    m = np.array(rows, float)
+    return m if m.ndim == 2 else np.moveaxis(m, (0, 1), (-2, -1))
 
 
 def _rot_x(t, derivative: int = 0) -> np.ndarray:
     """R_x(t) (..., 3, 3) for an angle or an array of angles t (...), or its
     derivative in t when ``derivative`` is 1."""
     c, s = np.cos(t), np.sin(t)
-    o, i = np.zeros_like(c), np.ones_like(c)
+    o = 0.0 * c     # 0 and 1 of the angles' shape
+    i = o + 1.0
     if derivative:
         return _matrix([[o, o, o], [o, -s, -c], [o, c, -s]])
     return _matrix([[i, o, o], [o, c, -s], [o, s, c]])
@@ -77,7 +79,8 @@ def _rot_x(t, derivative: int = 0) -> np.ndarray:
 def _rot_y(t, derivative: int = 0) -> np.ndarray:
     """R_y(t) (..., 3, 3), or its derivative in t when ``derivative`` is 1."""
     c, s = np.cos(t), np.sin(t)
-    o, i = np.zeros_like(c), np.ones_like(c)
+    o = 0.0 * c
+    i = o + 1.0
     if derivative:
         return _matrix([[-s, o, c], [o, o, o], [-c, o, -s]])
     return _matrix([[c, o, s], [o, i, o], [-s, o, c]])
@@ -86,7 +89,8 @@ def _rot_y(t, derivative: int = 0) -> np.ndarray:
 def _rot_z(t, derivative: int = 0) -> np.ndarray:
     """R_z(t) (..., 3, 3), or its derivative in t when ``derivative`` is 1."""
     c, s = np.cos(t), np.sin(t)
-    o, i = np.zeros_like(c), np.ones_like(c)
+    o = 0.0 * c
+    i = o + 1.0
     if derivative:
         return _matrix([[-s, -c, o], [c, -s, o], [o, o, o]])
     return _matrix([[c, -s, o], [s, c, o], [o, o, i]])
