@@ -84,8 +84,12 @@ class BaselineSource(PathReference):
         return self.law(context.get_time() + self._lead)
 
 
+SAME_PLANE = "abb_same_plane"     # the baseline in the optimised plane
+HORIZONTAL = "abb_horizontal"     # the baseline in the horizontal plane
+
+
 def baseline_placements(placement: Placement) -> dict:
-    """The two baselines' placements: the optimised plane, and horizontal
-    (alpha = gamma = 0, beta kept) around the same centre."""
-    return {"abb_same_plane": placement,
-            "abb_horizontal": dataclasses.replace(placement, alpha=0.0, gamma=0.0)}
+    """The two baselines' placements by name: the optimised plane, and
+    horizontal (alpha = gamma = 0, beta kept) around the same centre."""
+    return {SAME_PLANE: placement,
+            HORIZONTAL: dataclasses.replace(placement, alpha=0.0, gamma=0.0)}

@@ -43,6 +43,12 @@ LOG_COLUMNS = (("t",) + tuple(f"q{j}" for j in range(1, JOINTS + 1))
                + tuple(f"tau{j}" for j in range(1, JOINTS + 1)))
 PARAMETERS = ("Fs", "Fc", "Fv", "ws")
 LOG_BLOCK = 256     # log samples per inverse-dynamics call of the grid plant
+# The fit's range of u = ws / (the slowest run's speed): from a twentieth of
+# the slowest run (a Stribeck hump no run resolves) to ten times the fastest
+# (no hump at all). It only keeps the exponent finite: the fits of the
+# shipped experiment end far inside it, at u = 2.3-5.5.
+STRIBECK_RATIO_LOWER = 0.05
+STRIBECK_FASTEST_FACTOR = 10.0
 
 
 class IdentificationError(ConfigError):
@@ -210,7 +216,8 @@ def fit_runs(joint: int, direction: int, runs: list[Run]) -> JointFit:
     model = [Fc + (Fs - Fc) * exp(-(v / (u * scale)) ** 2) + Fv * v for v in speed]
     prog.AddCost(sum((m - t) ** 2 for m, t in zip(model, torque)))
     prog.AddBoundingBoxConstraint(0.0, np.inf, [Fs, Fc, Fv])
-    prog.AddBoundingBoxConstraint(0.05, 10 * speed.max() / scale, u)
+    prog.AddBoundingBoxConstraint(STRIBECK_RATIO_LOWER,
+                                  STRIBECK_FASTEST_FACTOR * speed.max() / scale, u)
     result = Solve(prog, np.concatenate([guess[:3], [guess[3] / scale]]))
     if not result.is_success():
         raise IdentificationError(f"joint {joint + 1}: the least-squares fit failed "

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from irb_drake.execution.baseline import TimeLaw, baseline_placements
+from irb_drake.execution.baseline import HORIZONTAL, SAME_PLANE, TimeLaw, baseline_placements
 from irb_drake.execution.diagram import Execution, Motion
 from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.energy import PowerModel
@@ -25,7 +25,7 @@ from irb_drake.planning.task import Task, placement_from_record
 from irb_drake.robot.typed_yaml import ConfigError
 
 OPTIMISED = "optimised"
-MOTIONS = (OPTIMISED, "abb_same_plane", "abb_horizontal")
+MOTIONS = (OPTIMISED, SAME_PLANE, HORIZONTAL)
 # Executed energy is measured the thesis's way, whatever the task's power model.
 EXECUTED_POWER = PowerModel("abs_per_joint")
 
@@ -90,7 +90,7 @@ def comparison(settings: ExecutionData, executions: list[Execution]) -> dict:
     yearly_cost = eco.reference_kwh_per_day * 365 * eco.price_nok_per_kwh
     by_name = {e.name: e for e in executions}
     rows = {}
-    reference = by_name["abb_horizontal"]
+    reference = by_name[HORIZONTAL]
     for kind in KINDS:
         ref_power = _power(reference, kind)
         for e in executions:
@@ -106,14 +106,14 @@ def comparison(settings: ExecutionData, executions: list[Execution]) -> dict:
     savings = {f"vs_{name}": {
         f"{kind}_{unit}": 100 * (1 - measure(opt, kind) / measure(by_name[name], kind))
         for kind in KINDS for unit, measure in (("per_lap", _energy), ("per_second", _power))}
-        for name in ("abb_same_plane", "abb_horizontal")}
+        for name in (SAME_PLANE, HORIZONTAL)}
     return {"motions": rows, "savings_percent": savings,
             "baseline_lap_time": settings.baseline.lap_time,
             "reference": {"kwh_per_day": eco.reference_kwh_per_day,
                           "price_nok_per_kwh": eco.price_nok_per_kwh,
                           "yearly_cost_NOK": yearly_cost,
                           "co2_t_per_year": eco.reference_co2_t_per_year,
-                          "scaled_from": "abb_horizontal", "scaled_by": "power_W"}}
+                          "scaled_from": HORIZONTAL, "scaled_by": "power_W"}}
 
 
 KINDS = ("planned", "executed")

@@ -20,6 +20,7 @@ import numpy as np
 
 from irb_drake.execution.diagram import Motion, execute
 from irb_drake.execution.identification import JOINTS, PARAMETERS
+from irb_drake.execution.motions import OPTIMISED
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
 from irb_drake.planning.task import Task
@@ -177,7 +178,7 @@ def saving(results: list[list[Measure]], against: str, quantity: str) -> np.ndar
     out = []
     for measures in results:
         by = {m.motion: m for m in measures}
-        mine, theirs = getattr(by["optimised"], quantity), getattr(by[against], quantity)
+        mine, theirs = getattr(by[OPTIMISED], quantity), getattr(by[against], quantity)
         out.append(100 * (1 - mine / theirs))
     return np.array(out)
 

@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from irb_drake.execution.baseline import HORIZONTAL, SAME_PLANE  # noqa: E402
 from irb_drake.execution.robustness import (  # noqa: E402
     QUANTITIES,
     Measure,
@@ -59,13 +60,13 @@ def plot_robustness(samples: list[Sample], results: list[list[Measure]], path: P
     axes[0].set_ylabel("samples")
     axes[0].legend(fontsize=8)
     savings = {against: saving(results, against, "energy_per_lap")
-               for against in ("abb_same_plane", "abb_horizontal")}
-    axes[1].hist(savings["abb_same_plane"], bins=20, color="tab:green")
+               for against in (SAME_PLANE, HORIZONTAL)}
+    axes[1].hist(savings[SAME_PLANE], bins=20, color="tab:green")
     axes[1].axvline(0.0, color="black", lw=0.8)
-    axes[1].set_xlabel("saving vs abb_same_plane per lap [%]")
+    axes[1].set_xlabel(f"saving vs {SAME_PLANE} per lap [%]")
     axes[1].set_ylabel("samples")
     scale = [s.friction_scale for s in samples]
-    for against, colour in (("abb_same_plane", "tab:green"), ("abb_horizontal", "tab:red")):
+    for against, colour in ((SAME_PLANE, "tab:green"), (HORIZONTAL, "tab:red")):
         axes[2].plot(scale, savings[against], "o", ms=4, color=colour, label=f"vs {against}")
     axes[2].set_xlabel("friction scale of the sample")
     axes[2].set_ylabel("saving per lap [%]")
