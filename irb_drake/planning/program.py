@@ -162,15 +162,20 @@ class GridProgram:
 
     # ---------------------------------------------------------- evaluation
 
-    def laps(self, z, variants: tuple[str, ...] = ("smooth", "penalised")) -> dict:
-        """The lap of z on the grid per friction variant (floats or Duals as z).
+    def laps(self, z, variants: tuple[str, ...] = ("smooth", "penalised"),
+             path: FixedPath | None = None, clearances: bool = True) -> dict:
+        """The lap of z on the grid per friction variant (floats or Duals as z),
+        along ``path`` (the fixed joint path of z's placement) when given; with
+        the clearances unless ``clearances`` is False.
 
         Raises:
             UnreachableError: a grid point is out of reach.
         """
         a, _ = self.split(z)
-        return sample_trajectories(self.dynamics, self.task.robot.friction, self._path(z),
-                                   sample(self.basis, a), variants, self._clearances)
+        return sample_trajectories(self.dynamics, self.task.robot.friction,
+                                   path if path is not None else self._path(z),
+                                   sample(self.basis, a), variants,
+                                   self._clearances if clearances else None)
 
     def _path(self, z) -> JointPath | FixedPath:
         """The joint path of z's placement (floats or Duals as z); the fixed
@@ -302,13 +307,9 @@ class GridProgram:
         """The cost at z in double precision (no derivatives, no clearances:
         only constraints read them), along ``path`` (the fixed joint path of
         z's placement) when given; nan where z cannot be evaluated."""
-        z = np.asarray(z, float)
-        a, _ = self.split(z)
         try:
-            laps = sample_trajectories(self.dynamics, self.task.robot.friction,
-                                       path if path is not None else self._path(z),
-                                       sample(self.basis, a),
-                                       (COST_VARIANT[self.task.objective],))
+            laps = self.laps(np.asarray(z, float), (COST_VARIANT[self.task.objective],), path,
+                             clearances=False)
         except (UnreachableError, ValueError):
             return float("nan")
         return float(self.objective(laps))
