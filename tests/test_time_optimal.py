@@ -130,13 +130,11 @@ def test_energy_falls_as_the_lap_slows_from_the_time_optimum(task, fastest):
 @pytest.mark.parametrize("lap_time", [8.2, 11.5])
 def test_the_spline_profile_bounds_the_fourier_one(task, lap_time):
     """At one lap time and placement the free-form spline needs no more than
-    the five Fourier terms in what the optimiser minimises (the energy with
-    the penalised friction); its true energy can be higher by a hair where the
-    penalty trades energy for distance from zero joint speed (measured: at
-    most 0.01 % along circle_r15's curve)."""
+    the five Fourier terms in what the delivered plans minimise, the true
+    energy (the true-energy stage at a held placement), to within what the
+    stage's |.| smoothing can move it: 1e-3 W a joint over the lap."""
     fourier = plan_point(task, lap_time, PlacementMode.FIXED, task.profile, PLACEMENT)
     spline = plan_point(task, lap_time, PlacementMode.FIXED, Profile(ProfileKind.SPLINE, 12),
                         PLACEMENT)
     assert fourier.feasible and spline.feasible
-    assert spline.energy_penalised <= fourier.energy_penalised * (1 + 1e-6)
-    assert spline.energy <= fourier.energy * (1 + 2e-4)
+    assert spline.energy <= fourier.energy + 3 * task.true_energy_smoothing * lap_time

@@ -19,20 +19,17 @@ from irb_drake.output.files import OutputError, ResultFolder, table_text, versio
 from irb_drake.planning import search  # noqa: E402
 from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
-from irb_drake.planning.evaluation import Plan, check_grid_points  # noqa: E402
+from irb_drake.planning.evaluation import ConstantLap, Plan, check_grid_points  # noqa: E402
 from irb_drake.planning.joint_path import joint_path  # noqa: E402
 from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import sample, time_law  # noqa: E402
 from irb_drake.planning.program import LocalResult, collision_model  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.sweep import Sweeper  # noqa: E402
-from irb_drake.planning.task import Objective, Task, file_value, placement_record  # noqa: E402
+from irb_drake.planning.task import Task, file_value, placement_record  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
-COST_UNITS = {Objective.ENERGY: "J", Objective.TIME: "s"}
-_COST_LABELS = {Objective.ENERGY: "J (penalised friction, smoothed |.|)",
-                Objective.TIME: "s (lap time)"}
 # Corner pairs of a box's 12 edges (corners indexed by their sign bits x, y, z).
 _BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8)
               if bin(i ^ j).count("1") == 1]
@@ -42,7 +39,15 @@ def _local(r: LocalResult) -> dict:
     return {"index": r.index + 1, "solver": r.solver, "status": r.status,
             "success": bool(r.success), "iterations": r.iterations,
             "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
-            "cost": float(r.cost), "cost_unit": COST_UNITS[r.objective]}
+            "cost": float(r.cost), "cost_unit": r.minimised.unit if r.minimised else None,
+            "cost_is": r.minimised.label if r.minimised else None}
+
+
+def _constant_lap(lap: ConstantLap | None) -> dict | None:
+    """The best constant-speed lap in the window, or None (none keeps every limit)."""
+    if lap is None:
+        return None
+    return {"lap_time_s": lap.lap_time, "energy_J": lap.energy}
 
 
 def result_dict(plan: Plan) -> dict:
@@ -61,8 +66,12 @@ def result_dict(plan: Plan) -> dict:
         "energy_J": float(plan.energy),
         "energy_per_joint_J": [float(e) for e in plan.energy_per_joint],
         "energy_penalised_J": float(plan.energy_penalised),
+        "optimiser_friction": task.optimiser_friction.value,
+        "delivered": plan.delivered.value,
+        "candidates_J": {k.value: float(e) for k, e in plan.candidates.items()},
         "energy_constant_speed_J": float(plan.energy_constant_speed),
         "constant_speed_violates": list(plan.constant_speed_violates),
+        "best_constant_speed": _constant_lap(plan.best_constant_speed),
         "feasible": bool(plan.feasible),
         "max_violation": {n: {"value": float(c.max_violation), "unit": UNITS[n]}
                           for n, c in plan.checks.items()},
@@ -78,6 +87,7 @@ def result_dict(plan: Plan) -> dict:
             "best_start": plan.best_start + 1 if plan.best_start >= 0 else None,
             "starts": [_local(r) for r in plan.starts],
             "refinement": [_local(r) for r in plan.refinements],
+            "true_energy_stage": [_local(r) for r in plan.true_energy_rounds],
         },
         "versions": versions(),
     }
@@ -112,9 +122,11 @@ def task_record(task: Task) -> dict:
         "path": task.path.record(),
         "lap_time_s": {"min_s": float(task.t_min), "max_s": float(task.t_max)},
         "objective": task.objective.value,
+        "optimiser_friction": task.optimiser_friction.value,
         "profile": task.profile.record(),
         "power": {"model": task.power.name, "efficiency": float(task.power.efficiency),
-                  "smoothing_W": float(task.power_smoothing)},
+                  "smoothing_W": float(task.power_smoothing),
+                  "true_energy_smoothing_W": float(task.true_energy_smoothing)},
         "placement": {v.file_field.split(".", 1)[1]: variable(v) for v in task.placement},
         "limits": {
             "min_path_speed_rad_s": float(task.min_path_speed),
@@ -325,7 +337,8 @@ def progress_line(event: Progress) -> str:
         return f"{stage:18s} {event.detail}"
     if not r.success:
         return f"{stage:18s} FAILED: {r.status}  ({r.wall_time:.2f} s)"
-    return (f"{stage:18s} optimiser cost {r.cost:9.3f} {_COST_LABELS[r.objective]}  "
+    return (f"{stage:18s} optimiser cost {r.cost:9.3f} {r.minimised.unit} "
+            f"({r.minimised.label})  "
             f"{r.iterations} iterations  {r.wall_time:.2f} s")
 
 
@@ -343,6 +356,9 @@ def summary(plan: Plan) -> str:
         f"energy (true)      {plan.energy:.3f} J per lap   per joint "
         + ", ".join(f"{e:.3f}" for e in plan.energy_per_joint) + " J",
         f"energy (penalised) {plan.energy_penalised:.3f} J",
+        f"optimised with     {plan.task.optimiser_friction.value} friction; delivered: "
+        f"{plan.delivered.value.replace('_', ' ')}",
+        _best_constant_line(plan),
         f"constant speed     {plan.energy_constant_speed:.3f} J at the same placement and "
         f"lap time "
         f"({100 * (1 - plan.energy / plan.energy_constant_speed):.2f} % saved; "
@@ -361,6 +377,17 @@ def summary(plan: Plan) -> str:
         lines.append(f"search time        {plan.search_time:.3f} s (screening, local solves, "
                      f"refinement, dense check, true energy)")
     return "\n".join(lines)
+
+
+def _best_constant_line(plan: Plan) -> str:
+    """The best constant-speed lap across the window at the plan's placement."""
+    best = plan.best_constant_speed
+    if best is None:
+        return ("best constant      none across the lap window keeps every limit at this "
+                "placement")
+    return (f"best constant      {best.energy:.3f} J at {best.lap_time:.3f} s, the least of "
+            f"the window's constant-speed laps that keep every limit (the plan saves "
+            f"{100 * (1 - plan.energy / best.energy):.2f} %)")
 
 
 def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float

@@ -11,11 +11,17 @@ the refinement grid.
 from __future__ import annotations
 
 import dataclasses
+import enum
 
 import numpy as np
 
 from irb_drake.planning.constraints import check_trajectory
-from irb_drake.planning.energy import Trajectory, sample_trajectories, sample_trajectory
+from irb_drake.planning.energy import (
+    Trajectory,
+    fix_path,
+    sample_trajectories,
+    sample_trajectory,
+)
 from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import periodic_grid, sample
@@ -55,6 +61,26 @@ class GridPlants:
                           collision_model(task.robot, task.tool_radius))
 
 
+class Delivered(enum.Enum):
+    """Which candidate a delivered energy plan is (search.deliver)."""
+    PENALISED_OPTIMUM = "penalised_optimum"     # the search's optimum as it is
+    TRUE_ENERGY_STAGE = "true_energy_stage"     # its profile re-optimised for true energy
+    CONSTANT_SPEED = "constant_speed"           # constant path speed at the best lap time
+
+
+@dataclasses.dataclass(frozen=True)
+class ConstantLap:
+    """Constant path speed at one lap time and placement: the simple
+    alternative a plan competes with."""
+    lap_time: float          # [s]
+    energy: float            # true energy on the report grid [J]
+    violates: tuple          # names of the limits it breaks on the dense grid
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violates
+
+
 @dataclasses.dataclass
 class Plan:
     """The answer: placement, profile, energies, checks, and how it was found."""
@@ -73,6 +99,12 @@ class Plan:
     refinements: list               # LocalResult per refinement round
     trajectory: Trajectory          # dense grid, exact friction
     search_time: float = 0.0        # from the loaded task to this plan [s]
+    delivered: Delivered = Delivered.PENALISED_OPTIMUM
+    # The least-energy constant-speed lap across the window that keeps every
+    # limit at this placement (None: none does, or not an energy plan).
+    best_constant_speed: ConstantLap | None = None
+    candidates: dict = dataclasses.field(default_factory=dict)   # Delivered -> true energy [J]
+    true_energy_rounds: list = dataclasses.field(default_factory=list)   # LocalResult
 
     @property
     def feasible(self) -> bool:
@@ -124,23 +156,55 @@ def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
     laps = sample_trajectories(plants.refine, friction, path, sample(basis, a),
                                ("exact", "penalised"))
     true, penalised = laps["exact"], laps["penalised"]
-    steady = task.profile.constant(float(true.lap_time))
-    constant = sample_trajectory(plants.refine, friction, path, sample(basis, steady))
-    # Whether that constant-speed lap is itself feasible: its dense check, with
-    # the plan's clearances (the same joint path on the same grid).
-    constant_dense = dataclasses.replace(
-        sample_plan(task, placement, steady, len(trajectory.theta), plants.refine),
-        clearance=trajectory.clearance)
-    violates = tuple(name for name, c in check_trajectory(task, constant_dense).items()
-                     if c.max_violation > FEASIBILITY_TOLERANCE)
+    constant, = constant_speed_laps(task, placement, [float(true.lap_time)], plants,
+                                    report=path, clearance=trajectory.clearance)
     return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
                 lap_time=float(true.lap_time), energy=float(true.energy(task.power)),
                 energy_per_joint=true.energy_per_joint(),
                 energy_penalised=float(penalised.energy(task.power)),
-                energy_constant_speed=float(constant.energy(task.power)),
-                constant_speed_violates=violates,
+                energy_constant_speed=constant.energy,
+                constant_speed_violates=constant.violates,
                 checks=checks, starts=starts, best_start=best_start,
                 refinements=refinements, trajectory=trajectory)
+
+
+def constant_speed_laps(task: Task, placement: Placement, lap_times, plants: GridPlants,
+                        report: JointPath | None = None, clearance: np.ndarray | None = None
+                        ) -> list[ConstantLap]:
+    """Constant path speed 2 pi / T at ``placement`` for each T of
+    ``lap_times`` [s]: the true energy on the report grid and the limits
+    broken on the dense grid.
+
+    Each grid's joint path is fixed once with its torque coefficients
+    (energy.py's FixedPath), so each lap time is closed-form arithmetic.
+    ``report`` (the report grid's joint path) and ``clearance`` (the dense
+    grid's, (N, P) [m]) are reused where a caller has them.
+
+    Raises:
+        UnreachableError: a path point is out of reach.
+    """
+    friction = task.robot.friction
+    grids = []
+    for points, path in ((task.solver.report_grid_points, report),
+                         (check_grid_points(task), None)):
+        theta = periodic_grid(points)
+        path = path if path is not None else _joint_path(task, placement, theta)
+        grids.append((fix_path(plants.refine, path), task.profile.basis(theta)))
+    (report_path, report_basis), (dense_path, dense_basis) = grids
+    if clearance is None:
+        clearance = plants.collision.clearances(dense_path.path.q)
+    dense_path = dataclasses.replace(dense_path, clearance=clearance)
+    laps = []
+    for T in lap_times:
+        steady = task.profile.constant(float(T))
+        energy = sample_trajectory(plants.refine, friction, report_path,
+                                   sample(report_basis, steady)).energy(task.power)
+        dense = sample_trajectory(plants.refine, friction, dense_path,
+                                  sample(dense_basis, steady))
+        violates = tuple(name for name, c in check_trajectory(task, dense).items()
+                         if c.max_violation > FEASIBILITY_TOLERANCE)
+        laps.append(ConstantLap(float(T), float(energy), violates))
+    return laps
 
 
 def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:

@@ -12,12 +12,13 @@ m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
 4. the rigid-body torque of every grid point in one AutoDiffXd
    ``CalcInverseDynamics`` call on a plant holding one arm per point
    (robot/dynamics.py's GridDynamics): the Drake plant gives d tau / dz;
-5. friction in two variants: smooth (the torque constraint) and penalised
-   (5.1.2, the cost);
-6. the cost -- the energy (4.20) with the penalised friction and a smoothed
-   |.|, or the lap time when the task's objective is time -- and every
-   active constraint of the registry (constraints.py), stacked into one
-   vector with its Jacobian.
+5. friction in the variants it needs: smooth (the torque constraint) and
+   the cost's (:class:`Cost`: penalised (5.1.2) in the search, smooth in
+   the true-energy stage);
+6. the cost -- the energy (4.20) with that friction and a smoothed |.|, or
+   the lap time when the task's objective is time -- and every active
+   constraint of the registry (constraints.py), stacked into one vector
+   with its Jacobian.
 
 The program binds that as one cost and one vector constraint, both served
 from the same cached evaluation; the placement's range is a bounding box.
@@ -57,8 +58,44 @@ from irb_drake.robot.kinematics import UnreachableError
 FEASIBILITY_TOLERANCE = 1e-6   # every violation <= this, in the constraint's own unit
 # The solvers are asked for 10x that, so that a converged solve passes the check.
 SOLVER_FEASIBILITY = FEASIBILITY_TOLERANCE / 10
-# The friction variant (robot/friction.py) each objective's cost is computed with.
-COST_VARIANT = {Objective.ENERGY: "penalised", Objective.TIME: "smooth"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Cost:
+    """What a local solve minimises: the lap time, or the energy (4.20) with
+    the friction variant ``friction`` (robot/friction.py) and |.| smoothed
+    by ``smoothing`` [W] (energy.py)."""
+    objective: Objective
+    friction: str
+    smoothing: float = 0.0
+
+    @property
+    def unit(self) -> str:
+        return "s" if self.objective is Objective.TIME else "J"
+
+    @property
+    def label(self) -> str:
+        """What the cost is, for a progress line."""
+        if self.objective is Objective.TIME:
+            return "lap time"
+        friction = "penalised friction" if self.friction == "penalised" else "true friction"
+        return f"{friction}, |.| smoothed {self.smoothing:g} W"
+
+
+def search_cost(task: Task) -> Cost:
+    """The cost of the search and its refinement: the lap time, or the
+    energy with the low-velocity-penalised friction and the task's
+    ``power.smoothing_W`` (docs/method.md §3.7)."""
+    if task.objective is Objective.TIME:
+        return Cost(Objective.TIME, "smooth")
+    return Cost(Objective.ENERGY, "penalised", task.power_smoothing)
+
+
+def true_energy_cost(task: Task) -> Cost:
+    """The cost of the true-energy stage: the friction the report uses
+    (sign() smoothed at the data file's smoothing_rad_s) and |.| smoothed by
+    the task's ``power.true_energy_smoothing_W``."""
+    return Cost(Objective.ENERGY, "smooth", task.true_energy_smoothing)
 
 
 def grid_dynamics(model: RobotModel, instances: int) -> GridDynamics:
@@ -100,16 +137,19 @@ class LocalResult:
     z: np.ndarray
     scale: np.ndarray | None = None   # the variable scale the solve used
     grid_points: int = 0              # theta grid of the solve
-    objective: Objective = Objective.ENERGY   # what ``cost`` is
+    minimised: Cost | None = None     # what ``cost`` is (None: the solve never ran)
 
 
 class GridProgram:
     """The planning problem of ``task`` on a periodic grid of ``num_points`` thetas."""
 
     def __init__(self, task: Task, dynamics: GridDynamics, num_points: int,
-                 collision: CollisionModel | None = None, omit: frozenset[str] = frozenset()):
-        """``omit``: names of active constraints to leave out (:meth:`solve`)."""
+                 collision: CollisionModel | None = None, omit: frozenset[str] = frozenset(),
+                 cost: Cost | None = None):
+        """``omit``: names of active constraints to leave out (:meth:`solve`);
+        ``cost``: what it minimises (default :func:`search_cost`)."""
         self.task = task
+        self.cost = cost or search_cost(task)
         self.dynamics = dynamics
         self.collision = collision or collision_model(task.robot, task.tool_radius)
         self.num_points = num_points
@@ -162,9 +202,10 @@ class GridProgram:
 
     # ---------------------------------------------------------- evaluation
 
-    def laps(self, z, variants: tuple[str, ...] = ("smooth", "penalised"),
+    def laps(self, z, variants: tuple[str, ...] | None = None,
              path: FixedPath | None = None, clearances: bool = True) -> dict:
-        """The lap of z on the grid per friction variant (floats or Duals as z),
+        """The lap of z on the grid per friction variant (floats or Duals as z;
+        default the constraints' smooth one and the cost's),
         along ``path`` (the fixed joint path of z's placement) when given; with
         the clearances unless ``clearances`` is False.
 
@@ -172,6 +213,8 @@ class GridProgram:
             UnreachableError: a grid point is out of reach.
         """
         a, _ = self.split(z)
+        if variants is None:
+            variants = tuple(dict.fromkeys(("smooth", self.cost.friction)))
         return sample_trajectories(self.dynamics, self.task.robot.friction,
                                    path if path is not None else self._path(z),
                                    sample(self.basis, a), variants,
@@ -232,13 +275,13 @@ class GridProgram:
         return result
 
     def objective(self, laps: dict):
-        """The cost of the laps: the energy (4.20) with the penalised friction
-        and a smoothed |.| [J], or the lap time [s] (the task's objective);
-        ``laps`` holds at least the variant ``COST_VARIANT`` names."""
-        lap = laps[COST_VARIANT[self.task.objective]]
-        if self.task.objective is Objective.TIME:
+        """The cost of the laps (:attr:`cost`): the energy (4.20) with the
+        cost's friction and smoothed |.| [J], or the lap time [s]; ``laps``
+        holds at least the cost's friction variant."""
+        lap = laps[self.cost.friction]
+        if self.cost.objective is Objective.TIME:
             return lap.lap_time
-        return lap.energy(self.task.power, self.task.power_smoothing)
+        return lap.energy(self.task.power, self.cost.smoothing)
 
     def _unreachable(self) -> Evaluation:
         """NaN everywhere: IPOPT then shortens its step (an evaluation error);
@@ -308,7 +351,7 @@ class GridProgram:
         only constraints read them), along ``path`` (the fixed joint path of
         z's placement) when given; nan where z cannot be evaluated."""
         try:
-            laps = self.laps(np.asarray(z, float), (COST_VARIANT[self.task.objective],), path,
+            laps = self.laps(np.asarray(z, float), (self.cost.friction,), path,
                              clearances=False)
         except (UnreachableError, ValueError):
             return float("nan")
@@ -424,7 +467,7 @@ class GridProgram:
         that fails with fewer rows is solved again with all of them, from
         z0 (without a row the cost may run off where that row holds it).
         """
-        if self.task.objective is not Objective.ENERGY:
+        if self.cost.objective is not Objective.ENERGY:
             near = None
         lap = self._float_lap(z0) if self._lazy or near is not None else None
         idle = self._idle(lap)
@@ -437,7 +480,7 @@ class GridProgram:
         if idle:
             if idle not in self._reduced:
                 self._reduced[idle] = GridProgram(self.task, self.dynamics, self.num_points,
-                                                  self.collision, idle)
+                                                  self.collision, idle, self.cost)
             reduced = self._reduced[idle]
         rows = None if kept is None else kept[~omitted]
         first = reduced._solve(z0, index, solver, margins, scale, tolerance, rows)
@@ -474,7 +517,7 @@ class GridProgram:
             success=bool(result.is_success()) and np.isfinite(evaluation.cost),
             iterations=iterations, evaluations=self.evaluations - before, wall_time=wall,
             cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt, scale=scale,
-            grid_points=self.num_points, objective=self.task.objective)
+            grid_points=self.num_points, minimised=self.cost)
 
 
 def _solver_options(solver: SolverName, task: Task, log_file: str, tolerance: float) -> tuple:

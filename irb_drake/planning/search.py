@@ -34,18 +34,26 @@ import numpy as np
 from irb_drake.planning.constraints import UNITS, bound_width, check_trajectory, per_point
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
+    Delivered,
     GridPlants,
     Plan,
     check_grid_points,
+    constant_speed_laps,
     dense_trajectory,
     finish_plan,
 )
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import Placement, TcpJet, place
 from irb_drake.planning.profiles import ProfileSample
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram, LocalResult
+from irb_drake.planning.program import (
+    FEASIBILITY_TOLERANCE,
+    Cost,
+    GridProgram,
+    LocalResult,
+    true_energy_cost,
+)
 from irb_drake.planning.sweep import Sweeper
-from irb_drake.planning.task import Objective, Task, TaskError
+from irb_drake.planning.task import Objective, OptimiserFriction, Task, TaskError, fixed_at
 from irb_drake.robot.kinematics import (
     UnreachableError,
     reachable_distances,
@@ -60,6 +68,10 @@ BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
 # every row active at the refined optimum was at its bound at the start
 # already; on its 60-point grid circle_r15 keeps 85 of 781 two-sided rows.
 WARM_START_ROWS = 0.1
+# The constant-speed laps an energy plan competes with: this many lap times
+# evenly across the window, its ends included (8 k + 1: every eighth of the
+# window is among them).
+CONSTANT_SPEED_LAPS = 41
 TIME_START_SLACK = 1.05  # lap-time objective: start 5 % slower than the fastest constant lap
 # Two screened placements closer than this fraction of the start box, in
 # every free variable, lie in one basin: only the better one starts a solve.
@@ -74,7 +86,9 @@ class Stage(enum.Enum):
     SCREENING = "screening"
     START = "start"
     REFINEMENT = "refinement"
+    TRUE_ENERGY = "true energy"
     CHECK = "dense check"
+    DELIVERED = "delivered"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -284,7 +298,7 @@ def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalRe
         return LocalResult(index=index, solver=program.task.solver.name,
                            status=f"error: {type(e).__name__}: {e}", success=False,
                            iterations=None, evaluations=0, wall_time=0.0,
-                           cost=float("nan"), z0=z0, z=z0)
+                           cost=float("nan"), z0=z0, z=z0, minimised=program.cost)
 
 
 def _solve_job(task: Task, index: int, z0: np.ndarray) -> LocalResult:
@@ -310,7 +324,8 @@ def local_solves(task: Task, starts: list[np.ndarray], sweeper: Sweeper,
 
 
 def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | None = None,
-           progress: ProgressCallback | None = None, solve_first: bool = False
+           progress: ProgressCallback | None = None, solve_first: bool = False,
+           cost: Cost | None = None, stage: Stage | None = None
            ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
     """Refinement from z0 on the refinement grid, checked on the dense grid,
     with back-off of violated limits; the variables scaled by ``scale``
@@ -325,10 +340,14 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     its range is a peak the grid does not see (a tight corner between two
     grid points): the grid is doubled instead (up to half the check grid),
     and the margins reset.
+
+    ``cost`` is what each round minimises (default the search's); ``stage``
+    names its rounds in the progress (default :attr:`Stage.REFINEMENT`).
     """
     s = task.solver
+    stage = stage or Stage.REFINEMENT
     points = s.refine_grid_points
-    fine = GridProgram(task, plants.refine, points, plants.collision)
+    fine = GridProgram(task, plants.refine, points, plants.collision, cost=cost)
     if scale is None:
         scale = fine.curvature_scale(z0)
     rounds, margins, z = [], {}, z0
@@ -340,7 +359,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
                                 near=WARM_START_ROWS)
             rounds.append(result)
             if progress:
-                progress(Progress(Stage.REFINEMENT, round_index + 1, total, result))
+                progress(Progress(stage, round_index + 1, total, result))
             if not result.success:
                 return rounds, z, None, None
             z = result.z
@@ -367,7 +386,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
             break      # kept; or a peak no grid up to half the check grid can see
         if finer:
             points *= 2
-            fine = GridProgram(task, plants.refine, points, plants.collision)
+            fine = GridProgram(task, plants.refine, points, plants.collision, cost=cost)
             margins = {}
             continue
         for n, violation in violated.items():
@@ -435,4 +454,66 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     a, _ = program.split(z)
     result = finish_plan(task, program.placement(z), a, checks, results, best.index, rounds,
                          trajectory, plants)
+    if task.objective is Objective.ENERGY:
+        result = deliver(task, plants, result, progress)
     return dataclasses.replace(result, search_time=time.perf_counter() - start)
+
+
+def deliver(task: Task, plants: GridPlants, optimum: Plan,
+            progress: ProgressCallback | None = None) -> Plan:
+    """The energy plan delivered from the search's (penalised) ``optimum``
+    (docs/method.md §3.7): the least true energy among the candidates that
+    keep every limit on the dense grid, all at the optimum's placement --
+
+    * the penalised optimum itself;
+    * with ``optimiser_friction: true_energy`` (the default), the
+      true-energy stage: the profile re-optimised from it for the true
+      energy (true friction, |.| barely smoothed) with the placement held,
+      refined and checked like the refinement; and constant path speed at
+      the best of :data:`CONSTANT_SPEED_LAPS` lap times across the window.
+
+    So a delivered plan never spends more true energy than constant speed
+    at its placement anywhere in the window. With ``penalised`` the
+    penalised optimum is delivered as it is (the thesis's plan), the best
+    constant-speed lap reported beside it. An infeasible optimum is
+    returned as it is.
+    """
+    window = constant_speed_laps(task, optimum.placement,
+                                 np.linspace(task.t_min, task.t_max, CONSTANT_SPEED_LAPS),
+                                 plants)
+    best_constant = min((c for c in window if c.feasible), key=lambda c: c.energy,
+                        default=None)
+    constant = {Delivered.CONSTANT_SPEED: best_constant.energy} if best_constant else {}
+    optimum = dataclasses.replace(optimum, best_constant_speed=best_constant,
+                                  candidates={Delivered.PENALISED_OPTIMUM: optimum.energy}
+                                  | constant)
+    if not optimum.feasible or task.optimiser_friction is OptimiserFriction.PENALISED:
+        return optimum
+    candidates = [optimum]
+    held = fixed_at(task, optimum.placement)
+    rounds, a, checks, trajectory = refine(held, plants, optimum.coefficients, progress=progress,
+                                           solve_first=True, cost=true_energy_cost(task),
+                                           stage=Stage.TRUE_ENERGY)
+    if checks is not None:
+        stage = finish_plan(task, optimum.placement, a, checks, optimum.starts,
+                            optimum.best_start, optimum.refinements, trajectory, plants)
+        if stage.feasible:
+            candidates.append(dataclasses.replace(stage, delivered=Delivered.TRUE_ENERGY_STAGE))
+    best = min(candidates, key=lambda p: p.energy)
+    if best_constant is not None and best_constant.energy < best.energy:
+        steady = task.profile.constant(best_constant.lap_time)
+        dense = dense_trajectory(task, optimum.placement, steady, plants)
+        best = dataclasses.replace(
+            finish_plan(task, optimum.placement, steady, check_trajectory(task, dense),
+                        optimum.starts, optimum.best_start, optimum.refinements, dense, plants),
+            delivered=Delivered.CONSTANT_SPEED)
+    chosen = dataclasses.replace(
+        best, best_constant_speed=best_constant, true_energy_rounds=rounds,
+        candidates={p.delivered: p.energy for p in candidates} | constant)
+    if progress:
+        others = ", ".join(f"{k.value.replace('_', ' ')} {e:.3f} J"
+                           for k, e in chosen.candidates.items() if k is not chosen.delivered)
+        progress(Progress(Stage.DELIVERED, 1, 1, detail=(
+            f"{chosen.delivered.value.replace('_', ' ')}: {chosen.energy:.3f} J true energy at "
+            f"{chosen.lap_time:.3f} s ({others})")))
+    return chosen

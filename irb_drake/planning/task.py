@@ -37,6 +37,17 @@ class Objective(enum.Enum):
     TIME = "time"
 
 
+class OptimiserFriction(enum.Enum):
+    """The friction model an energy plan is optimised with (docs/method.md §3.7).
+
+    Both search the placement with the low-velocity-penalised friction; the
+    default then re-optimises the profile at that placement for the true
+    energy and delivers the least true energy among that stage, the
+    penalised optimum and constant speed across the lap window."""
+    TRUE_ENERGY = "true_energy"
+    PENALISED = "penalised"    # the thesis's (5.1.2): the penalised optimum as it is
+
+
 # The smallest number of coefficients per profile kind (a spline needs its
 # four-knot support to fit in one lap).
 _MIN_ORDER = {ProfileKind.FOURIER: 1, ProfileKind.SPLINE: 4}
@@ -47,6 +58,16 @@ SPLINE_POINTS_PER_KNOT = 2.5
 
 SOLVERS = tuple(s.value for s in SolverName)
 OBJECTIVES = tuple(o.value for o in Objective)
+OPTIMISER_FRICTIONS = tuple(f.value for f in OptimiserFriction)
+# Unset in a task file (earlier files do not have them): these.
+DEFAULT_OPTIMISER_FRICTION = OptimiserFriction.TRUE_ENERGY
+# |.| ~ sqrt(x^2 + d^2) in the true-energy stage [W]: within d of |x| a joint,
+# so a lap of T seconds is off by at most 3 d T (0.08 J at 26 s). The search's
+# power.smoothing_W (0.1 W) adds ~d a joint for every second a joint's power
+# is near zero, which makes slow laps look dearer than they are (measured on
+# rectangle_glue: its true-energy stage ends at 24 s with 0.1 W, at 26 s, 0.3 J
+# cheaper, with 1e-3 W and with 1e-5 W alike).
+DEFAULT_TRUE_ENERGY_SMOOTHING_W = 1e-3
 PROFILE_KINDS = tuple(k.value for k in ProfileKind)
 
 # Placement variables in the file, in paths.PLACEMENT_NAMES order: name in the file,
@@ -92,6 +113,8 @@ class PowerData:
     model: str = "abs_per_joint"
     regenerative_efficiency: float = 0.0
     smoothing_W: float = 0.0
+    # |.| smoothing of the true-energy stage; unset: DEFAULT_TRUE_ENERGY_SMOOTHING_W.
+    true_energy_smoothing_W: Optional[float] = None
 
 
 @dataclasses.dataclass
@@ -160,6 +183,8 @@ class TaskData:
     path: PathData = dataclasses.field(default_factory=PathData)
     lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
     objective: str = "energy"
+    # true_energy or penalised (OptimiserFriction); unset: true_energy.
+    optimiser_friction: Optional[str] = None
     profile: ProfileData = dataclasses.field(default_factory=ProfileData)
     power: PowerData = dataclasses.field(default_factory=PowerData)
     placement: PlacementData = dataclasses.field(default_factory=PlacementData)
@@ -196,9 +221,11 @@ class Task:
     t_min: float
     t_max: float
     objective: Objective
+    optimiser_friction: OptimiserFriction
     profile: Profile
     power: PowerModel
     power_smoothing: float
+    true_energy_smoothing: float   # [W], the true-energy stage's |.| smoothing
     placement: tuple           # PlacementVariable, in paths.PLACEMENT_NAMES order
     min_path_speed: float
     jerk_bound: np.ndarray | None
@@ -277,6 +304,8 @@ def _validate(data: TaskData, check: Checker) -> None:
                    f"theta_dot >= {limits.min_path_speed_rad_s} rad/s a lap takes "
                    f"less than {slowest:.2f} s")
     check.one_of("objective", data.objective, OBJECTIVES)
+    if data.optimiser_friction is not None:
+        check.one_of("optimiser_friction", data.optimiser_friction, OPTIMISER_FRICTIONS)
     check.one_of("profile.kind", data.profile.kind, PROFILE_KINDS)
     problem = _order_problem(Profile(ProfileKind(data.profile.kind), data.profile.order))
     if problem:
@@ -284,6 +313,8 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.one_of("power.model", data.power.model, POWER_MODELS)
     check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
     check.positive("power.smoothing_W", data.power.smoothing_W)
+    if data.power.true_energy_smoothing_W is not None:
+        check.positive("power.true_energy_smoothing_W", data.power.true_energy_smoothing_W)
     for file_field, _, _ in _PLACEMENT_FIELDS:
         v = getattr(data.placement, file_field)
         f = f"placement.{file_field}"
@@ -347,9 +378,15 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         path=tcp_path,
         t_min=data.lap_time_s.min_s, t_max=data.lap_time_s.max_s,
         objective=Objective(data.objective),
+        optimiser_friction=(DEFAULT_OPTIMISER_FRICTION if data.optimiser_friction is None
+                            else OptimiserFriction(data.optimiser_friction)),
         profile=Profile(ProfileKind(data.profile.kind), data.profile.order),
         power=PowerModel(data.power.model, data.power.regenerative_efficiency),
-        power_smoothing=data.power.smoothing_W, placement=tuple(placement),
+        power_smoothing=data.power.smoothing_W,
+        true_energy_smoothing=(DEFAULT_TRUE_ENERGY_SMOOTHING_W
+                               if data.power.true_energy_smoothing_W is None
+                               else data.power.true_energy_smoothing_W),
+        placement=tuple(placement),
         min_path_speed=data.limits.min_path_speed_rad_s,
         jerk_bound=np.array(jerk) if jerk else None,
         reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
