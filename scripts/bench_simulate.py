@@ -6,7 +6,7 @@ motion of a task (nominal plant), and the same with the model-error plant.
 
 Needs DIR/result.yaml (scripts/optimize.py; default results/<task>). With
 --samples, also the wall time of a Monte Carlo of N robots drawn from the
-package's robustness.yaml (three motions each) on the sweep backend.
+package's robustness.yaml (the plan and its baselines each) on the sweep backend.
 """
 
 import argparse
@@ -15,7 +15,7 @@ import sys
 import time
 
 from irb_drake.execution.diagram import execute
-from irb_drake.execution.motions import load_plan_record, motions
+from irb_drake.execution.motions import choose_baselines, load_plan_record, motions
 from irb_drake.execution.robustness import draw_samples, load_robustness, monte_carlo
 from irb_drake.execution.settings import load_execution, with_plant_error
 from irb_drake.output.arguments import (
@@ -50,10 +50,11 @@ def main() -> int:
         task = load_task(args.task)
         record = load_plan_record(result_folder(args.result, task))
     nominal = load_execution()
+    baselines = choose_baselines(task, nominal, record)
     for label, settings in (("nominal", nominal),
                             ("mass +10 %, friction +20 %", with_plant_error(nominal, 1.1, 1.2))):
         print(f"{label}:")
-        for motion in motions(task, settings, record, 1):
+        for motion in motions(task, settings, record, 1, baselines):
             runs = [execute(task, settings, motion, 1) for _ in range(args.repeats)]
             e = runs[0]
             wall = statistics.median(r.wall_time for r in runs)
@@ -68,7 +69,7 @@ def main() -> int:
         return 0
     with exit_codes(bad_input=(BackendError,), failed=(SweepError,)):
         spread = load_robustness()
-        planned = motions(task, nominal, record, spread.laps)
+        planned = motions(task, nominal, record, spread.laps, baselines)
         samples = draw_samples(spread, args.samples)
         start = time.perf_counter()
         with Sweeper(backend(args)) as sweeper:

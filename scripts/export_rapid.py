@@ -6,10 +6,11 @@ a joint table (theta, q, q_dot per controller sample).
 
 Reads DIR/result.yaml (default results/<task>); writes OUT/baseline.mod and
 OUT/optimised_joint_table.csv, each atomically (default OUT = the result
-folder). The module has a work object of the optimised placement, and the
-moves of one lap for the task's shape, each with its share of the
-baseline's lap time (the plan's, unless the settings fix it). Exit 0 done;
-2 bad input.
+folder). The module has a work object and a procedure per baseline the arm
+can make (docs/method.md §5.2; one it cannot make is named in one line and
+gets none), with the moves of one lap for the task's shape, each with its
+share of the baseline's lap time (the plan's, unless the settings fix it).
+Exit 0 done; 2 bad input.
 """
 
 import argparse
@@ -18,8 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution.baseline import baseline_placements
-from irb_drake.execution.motions import load_plan_record
+from irb_drake.execution.motions import choose_baselines, infeasible_line, load_plan_record
 from irb_drake.execution.settings import (
     DEFAULT_EXECUTION_FILE,
     baseline_lap_time,
@@ -56,7 +56,12 @@ def main() -> int:
         plan = load_plan_record(result_dir)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
-        module = rapid_module(task.robot, task.path, baseline_placements(plan.placement),
+        baselines = choose_baselines(task, settings, plan)
+        for b in baselines:
+            if not b.feasible:
+                print(infeasible_line(b))
+        placements = {b.name: b.placement for b in baselines if b.feasible}
+        module = rapid_module(task.robot, task.path, placements,
                               r.speed, r.zone, r.tool, baseline_lap_time(settings, plan.lap_time),
                               np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3)
         table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)

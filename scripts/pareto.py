@@ -27,7 +27,7 @@ import time
 import numpy as np
 import yaml
 
-from irb_drake.execution.motions import load_plan_record, motions
+from irb_drake.execution.motions import choose_baselines, load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.arguments import (
     add_backend_arguments,
@@ -120,7 +120,8 @@ def main() -> int:
                 points += curves(task, lap_times, [mode], profiles, record.placement, sweeper,
                                  quickest, ProgressLine(f"placement {mode.value}", "plans"))
                 timings[f"curve_{mode.value}"] = time.perf_counter() - start
-        planned = motions(task, settings, record, 1)
+        # The baselines the arm can make (motions.choose_baselines) at their lap time.
+        planned = motions(task, settings, record, 1, choose_baselines(task, settings, record))
         baselines = {m.name: (m.planned_lap_time, m.planned_energy)
                      for m in planned if m.law is not None}
         planned_energy = next(m.planned_energy for m in planned if m.law is None)

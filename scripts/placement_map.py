@@ -28,8 +28,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from irb_drake.execution.baseline import HORIZONTAL, baseline_placements
-from irb_drake.execution.motions import load_plan_record
+from irb_drake.execution.motions import horizontal, load_plan_record
 from irb_drake.output.arguments import (
     add_backend_arguments,
     add_result_argument,
@@ -151,11 +150,11 @@ def main() -> int:
     table = map_dict(task, xz, alpha_z, free, record.energy, record.lap_time,
                      sweeper.backend.describe())
     print("masked: " + (", ".join(f"{r} {n}" for r, n in table["masked"].items()) or "none"))
-    horizontal = baseline_placements(free)[HORIZONTAL]
+    flat = horizontal(free)
     out.claim()
     out.write_text("map.yaml", yaml.safe_dump(table, sort_keys=False))
     out.write_with("map.png", lambda path: plot_map(xz, alpha_z, free, record.energy,
-                                                    horizontal, path))
+                                                    flat, path))
     print(f"wrote {out.path / 'map.yaml'} and map.png")
     return 0
 

@@ -1,5 +1,5 @@
-"""Monte Carlo robustness: the optimised motion and both ABB baselines
-executed on robots drawn around the data file the plan was made with.
+"""Monte Carlo robustness: the optimised motion and the ABB baselines the arm
+can make, executed on robots drawn around the data file the plan was made with.
 
     python scripts/robustness.py [--task NAME|FILE] [--samples N] [--seed S]
                                  [--settings FILE] [--execution FILE] [--result DIR]
@@ -25,7 +25,12 @@ from pathlib import Path
 
 import yaml
 
-from irb_drake.execution.motions import load_plan_record, motions
+from irb_drake.execution.motions import (
+    choose_baselines,
+    infeasible_line,
+    load_plan_record,
+    motions,
+)
 from irb_drake.execution.robustness import (
     DEFAULT_ROBUSTNESS_FILE,
     draw_samples,
@@ -60,8 +65,8 @@ SAMPLES = 200
 
 def main() -> int:
     parser = argparse.ArgumentParser(
-        description="Monte Carlo robustness: the optimised motion and both baselines on "
-                    "robots drawn around the data file.")
+        description="Monte Carlo robustness: the optimised motion and the baselines the "
+                    "arm can make on robots drawn around the data file.")
     add_task_argument(parser)
     parser.add_argument("--samples", type=positive_int, default=SAMPLES,
                         help=f"robots drawn (default {SAMPLES})")
@@ -85,7 +90,11 @@ def main() -> int:
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
             record = load_plan_record(result_dir)
-            planned = motions(task, execution, record, settings.laps)
+            baselines = choose_baselines(task, execution, record)
+            for b in baselines:
+                if not b.feasible:
+                    print(infeasible_line(b))
+            planned = motions(task, execution, record, settings.laps, baselines)
             samples = draw_samples(settings, args.samples, seed)
             start = time.perf_counter()
             results = monte_carlo(task, execution, planned, samples, settings.laps, sweeper,

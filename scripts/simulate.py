@@ -1,4 +1,5 @@
-"""Executes a plan and both ABB baselines in the Drake Diagram and measures them.
+"""Executes a plan and the ABB baselines the arm can make in the Drake Diagram
+and measures them.
 
     python scripts/simulate.py [--task NAME|FILE] [--result DIR] [--laps K] [--html]
                                [--execution FILE] [--mass-scale S] [--friction-scale S]
@@ -6,7 +7,9 @@
 
 Reads DIR/result.yaml (from scripts/optimize.py; default DIR results/<task>)
 and writes DIR/execution/: execution.yaml, log_<motion>.csv, execution.png
-(and animation.html with --html), each file atomically and nothing else.
+(and animation.html with --html), each file atomically and nothing else. A
+baseline the arm cannot make (docs/method.md §5.2) is named in one line with
+the limits it breaks and not executed.
 Exit 0 done; 2 bad input; 130 interrupted (nothing written).
 """
 
@@ -15,7 +18,12 @@ import dataclasses
 import sys
 
 from irb_drake.execution.diagram import execute
-from irb_drake.execution.motions import load_plan_record, motions
+from irb_drake.execution.motions import (
+    choose_baselines,
+    infeasible_line,
+    load_plan_record,
+    motions,
+)
 from irb_drake.execution.settings import (
     DEFAULT_EXECUTION_FILE,
     load_execution,
@@ -44,8 +52,8 @@ def fraction(text):
 
 def main() -> int:
     parser = argparse.ArgumentParser(
-        description="Executes a plan and both ABB baselines in the Drake Diagram and "
-                    "measures them.")
+        description="Executes a plan and the ABB baselines the arm can make in the Drake "
+                    "Diagram and measures them.")
     add_task_argument(parser)
     add_result_argument(parser)
     parser.add_argument("--laps", type=positive_int, default=1,
@@ -74,11 +82,15 @@ def main() -> int:
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=()):
+        baselines = choose_baselines(task, settings, plan)
+        for b in baselines:
+            if not b.feasible:
+                print(infeasible_line(b))
         executions = []
         print(f"{'motion':16s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "
               f"torque bounds")
-        all_motions = motions(task, settings, plan, args.laps)
+        all_motions = motions(task, settings, plan, args.laps, baselines)
         tolerance = settings.simulation.lap_window_tolerance_s
         for motion in all_motions:
             e = execute(task, settings, motion, args.laps)

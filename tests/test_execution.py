@@ -9,7 +9,8 @@ import pytest
 from conftest import REFERENCE_PLACEMENT
 from pydrake.systems.analysis import Simulator
 
-from irb_drake.execution.baseline import BaselineSource, TimeLaw, baseline_placements
+from irb_drake.execution.baseline import BaselineSource, TimeLaw
+from irb_drake.execution.motions import HORIZONTAL, SAME_PLANE, horizontal
 from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
 from irb_drake.execution.diagram import Motion, _scale_masses, execute
 from irb_drake.execution.settings import execution_friction, load_execution, with_plant_error
@@ -204,12 +205,11 @@ def test_baseline_source_leads_by_the_delay(task):
     assert reference[3:6] == pytest.approx(dq * theta_dot, abs=1e-12)
 
 
-def test_baselines_placements():
-    p = Placement(alpha=0.6, gamma=0.1, x_c=0.7, y_c=0.05, z_c=0.3)
-    same, horizontal = baseline_placements(p).values()
-    assert same == p
-    assert (horizontal.alpha, horizontal.gamma) == (0.0, 0.0)
-    assert (horizontal.x_c, horizontal.y_c, horizontal.z_c) == (0.7, 0.05, 0.3)
+def test_horizontal_placement():
+    p = Placement(alpha=0.6, beta=0.2, gamma=0.1, x_c=0.7, y_c=0.05, z_c=0.3)
+    flat = horizontal(p)
+    assert (flat.alpha, flat.gamma, flat.beta) == (0.0, 0.0, 0.2)
+    assert (flat.x_c, flat.y_c, flat.z_c) == (0.7, 0.05, 0.3)
 
 
 def test_torque_beyond_bounds_is_reported_not_clipped(task, grid_dynamics, settings):
@@ -271,7 +271,7 @@ def test_rapid_module_targets_and_moves(settings, task_name):
     path = task.path
     placement = (Placement(**REFERENCE_PLACEMENT) if task_name == "circle_r15" else
                  Placement(alpha=1.04, beta=1.56, x_c=0.665, z_c=0.585))
-    placements = baseline_placements(placement)
+    placements = {SAME_PLANE: placement, HORIZONTAL: horizontal(placement)}
     r = settings.rapid
     tilt, tolerance, lap = np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3, 12.0
     text = rapid_module(task.robot, path, placements, r.speed, r.zone, r.tool, lap, tilt,

@@ -115,7 +115,7 @@ def test_plan_with_the_identified_file_executes_as_planned(task, model, settings
         optimum = plan(planning_task)
         record = PlanRecord(optimum.placement, optimum.coefficients, optimum.lap_time,
                             optimum.energy)
-        motion = motions(planning_task, execution, record, 1)[0]
+        motion = motions(planning_task, execution, record, 1, [])[0]
         done = execute(planning_task, execution, motion, robot_model=robot)
         error = abs(done.mean_energy_per_lap / motion.planned_energy - 1)
         assert bool(error < 0.01) == within, (planning_model is identified, error)

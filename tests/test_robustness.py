@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from irb_drake.execution.diagram import execute
-from irb_drake.execution.motions import PlanRecord, motions
+from irb_drake.execution.motions import SAME_PLANE, PlanRecord, assess_baseline, motions
 from irb_drake.execution.robustness import (
     Sample,
     draw_samples,
@@ -21,6 +21,7 @@ from irb_drake.execution.robustness import (
     summary,
 )
 from irb_drake.execution.settings import load_execution
+from irb_drake.planning.evaluation import GridPlants
 from irb_drake.planning.search import plan
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.robot.dynamics import Dynamics
@@ -36,7 +37,9 @@ def planned(task):
     execution = load_execution()
     record = PlanRecord(optimum.placement, optimum.coefficients, optimum.lap_time,
                         optimum.energy)
-    return execution, motions(task, execution, record, 1)
+    same = assess_baseline(task, GridPlants.for_task(task, search=False), SAME_PLANE,
+                           optimum.placement, optimum.lap_time, "")
+    return execution, motions(task, execution, record, 1, [same])
 
 
 def test_draws_repeat_from_the_seed_and_differ_across_seeds():
@@ -101,8 +104,10 @@ def test_robustness_script_writes_its_files(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     out = result / "robustness"
     table = yaml.safe_load((out / "robustness.yaml").read_text())
+    # Flat around circle_r15's centre the arm cannot go: the least-energy
+    # flat placement it can make stands in.
     assert table["samples"] == 2 and set(table["motions"]) == {
-        "optimised", "abb_same_plane", "abb_horizontal"}
+        "optimised", "abb_same_plane", "abb_horizontal_least_energy"}
     rows = np.loadtxt(out / "samples.csv", delimiter=",", skiprows=1)
     assert rows.shape[0] == 2
     header = (out / "samples.csv").read_text().splitlines()[0].split(",")

@@ -155,11 +155,18 @@ def simulated(optimised):
 def test_simulate_writes_execution(simulated):
     done, out, _ = simulated
     assert done.returncode == 0, done.stderr
+    # Flat around the plan's centre the arm cannot go (joint 3 leaves its
+    # range): one line says so, and the least-energy flat placement it can
+    # make runs instead.
+    (line,) = [x for x in done.stdout.splitlines() if x.startswith("abb_horizontal:")]
+    assert "not a motion the arm can make" in line and "joint_range" in line
     files = sorted(p.name for p in (out / "execution").iterdir())
-    assert files == [".irb_drake", "execution.png", "execution.yaml", "log_abb_horizontal.csv",
-                     "log_abb_same_plane.csv", "log_optimised.csv"]
+    assert files == [".irb_drake", "execution.png", "execution.yaml",
+                     "log_abb_horizontal_least_energy.csv", "log_abb_same_plane.csv",
+                     "log_optimised.csv"]
     report = yaml.safe_load((out / "execution" / "execution.yaml").read_text())
-    assert list(report["motions"]) == ["optimised", "abb_same_plane", "abb_horizontal"]
+    assert list(report["motions"]) == ["optimised", "abb_same_plane",
+                                       "abb_horizontal_least_energy"]
     for motion in report["motions"].values():
         assert motion["rms_tcp_error_mm"] <= 1.0
         assert motion["laps_completed"] == 1
@@ -170,32 +177,71 @@ def test_simulate_writes_execution(simulated):
         assert motion["torque_bound_exceeded"] is False
 
 
+# A placement that keeps every circle_r15 limit (conftest.REFERENCE_PLACEMENT),
+# as a cell's current one; and flat at the same centre, which the arm cannot make.
+CURRENT = "alpha_deg=37.24,beta_deg=0,gamma_deg=0,x_c_m=0.65,y_c_m=0,z_c_m=0.42"
+
+
 def test_compare_table(simulated):
     _, out, task = simulated
-    done = run("compare.py", "--task", task, "--result", out)
+    done = run("compare.py", "--task", task, "--result", out, "--current", CURRENT,
+               "--robustness", 2, "--jobs", 2)
     assert done.returncode == 0, done.stderr
     table = yaml.safe_load((out / "comparison.yaml").read_text())
     rows = table["motions"]
-    # SPEC 4.3 by hand: 300 kWh a day at 0.305 NOK/kWh is 33 397.50 NOK a year.
-    assert rows["abb_horizontal"]["executed"]["yearly_cost_NOK"] == pytest.approx(33397.5)
-    assert rows["abb_horizontal"]["planned"]["co2_t_per_year"] == pytest.approx(77.0)
     result = yaml.safe_load((out / "result.yaml").read_text())
+    # Only motions the arm can make, each with its placement and lap time.
+    assert list(rows) == ["optimised", "abb_same_plane", "abb_horizontal_least_energy",
+                          "current_cell"]
+    assert rows["optimised"]["placement"] == pytest.approx(result["placement"])
+    assert rows["current_cell"]["placement"]["x_c_m"] == pytest.approx(0.65)
+    flat = rows["abb_horizontal_least_energy"]["placement"]
+    assert flat["alpha_deg"] == 0.0 and flat["gamma_deg"] == 0.0
+    broken = table["infeasible_baselines"]["abb_horizontal"]
+    assert {"joint_range", "reach"} <= set(broken["breaks"])
+    assert broken["placement"]["alpha_deg"] == 0.0
+    assert broken["placement"]["x_c_m"] == pytest.approx(result["placement"]["x_c_m"])
+    settings = yaml.safe_load((ROOT / "irb_drake" / "execution" / "execution.yaml").read_text())
+    eco = settings["economics"]
     for kind in ("planned", "executed"):
         opt = rows["optimised"][kind]
         # The baselines run at the plan's own lap time (the default setting).
-        for base in ("abb_same_plane", "abb_horizontal"):
-            assert rows[base]["planned"]["lap_time_s"] == pytest.approx(result["lap_time_s"])
+        for base in ("abb_same_plane", "abb_horizontal_least_energy", "current_cell"):
+            assert rows[base]["lap_time_s"] == pytest.approx(result["lap_time_s"])
             saving = table["savings_percent"][f"vs_{base}"]
             assert saving[f"{kind}_per_lap"] == pytest.approx(
                 100 * (1 - opt["energy_J"] / rows[base][kind]["energy_J"]))
             assert saving[f"{kind}_per_second"] == pytest.approx(
                 100 * (1 - opt["power_W"] / rows[base][kind]["power_W"]))
-        # Cost and CO2 scale by mean power (energy per second), not per lap.
+        assert "vs_abb_horizontal" not in table["savings_percent"]
+        # Yearly figures from the motion's own mean power: W x h / 1000 = kWh.
         assert opt["power_W"] == pytest.approx(opt["energy_J"] / opt["lap_time_s"])
-        assert opt["yearly_cost_NOK"] == pytest.approx(
-            33397.5 * opt["power_W"] / rows["abb_horizontal"][kind]["power_W"])
+        kwh = opt["power_W"] * eco["operating_hours_per_year"] / 1000
+        assert opt["yearly_energy_kWh"] == pytest.approx(kwh)
+        assert opt["yearly_cost_NOK"] == pytest.approx(kwh * eco["price_nok_per_kwh"])
+        assert opt["yearly_co2_kg"] == pytest.approx(kwh * eco["co2_kg_per_kwh"])
+        # The waterfall: flat -> placement -> profile, each step a motion above,
+        # the steps adding up to the saving against the flat baseline.
+        fall = table["waterfall"][kind]
+        assert [r["motion"] for r in fall["steps"]] == [
+            "abb_horizontal_least_energy", "abb_same_plane", "optimised"]
+        assert sum(r["saving_J"] for r in fall["steps"][1:]) == pytest.approx(
+            fall["total"]["saving_J"])
+        assert sum(r["saving_percent_per_lap"] for r in fall["steps"][1:]) == pytest.approx(
+            table["savings_percent"]["vs_abb_horizontal_least_energy"][f"{kind}_per_lap"])
+        assert sum(r["saving_percent_per_second"] for r in fall["steps"][1:]) == pytest.approx(
+            table["savings_percent"]["vs_abb_horizontal_least_energy"][f"{kind}_per_second"])
+    # The Monte Carlo of the compared motions: each saving's spread.
+    rob = table["robustness"]
+    assert rob["samples"] == 2
+    assert set(rob["savings_percent"]) == {
+        f"vs_{b}_{q}" for b in ("abb_same_plane", "abb_horizontal_least_energy", "current_cell")
+        for q in ("energy_per_lap", "energy_per_second")}
+    for row in rob["savings_percent"].values():
+        assert row["p5"] <= row["mean"] <= row["p95"]
     assert (out / "comparison.png").is_file()
-    assert "savings vs_abb_horizontal" in done.stdout
+    assert "savings vs_abb_horizontal_least_energy" in done.stdout
+    assert "abb_horizontal: not a motion the arm can make" in done.stdout
 
 
 def test_export_rapid_writes_module_and_joint_table(optimised):
@@ -206,6 +252,10 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
     done = run("export_rapid.py", "--task", task_file, "--result", out)
     assert done.returncode == 0, done.stderr
     text = (out / "baseline.mod").read_text()
+    # A procedure per baseline the arm can make; none for flat at the centre.
+    assert re.findall(r"^\s*PROC (\w+)", text, re.M) == ["abb_same_plane",
+                                                         "abb_horizontal_least_energy"]
+    assert "abb_horizontal: not a motion the arm can make" in done.stdout
     assert len(re.findall(r"^\s+MoveC ", text, re.M)) == 4 and text.startswith("MODULE ")
     with open(out / "optimised_joint_table.csv") as f:
         rows = list(csv.DictReader(f))

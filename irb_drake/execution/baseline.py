@@ -1,4 +1,4 @@
-"""The ABB baseline (SPEC 4.2): a model of the controller's own motion.
+"""The ABB baseline (docs/method.md §5.2): a model of the controller's own motion.
 
 ABB's planner is closed. A RAPID programmer writes the task's shape as
 MoveC (a circle, a polygon's corners) and MoveL (a polygon's edges, the
@@ -6,9 +6,8 @@ points of a spline or contour), each move with its share of the lap time
 (output/rapid.py): constant TCP speed. As theta is normalised arc length
 for every path kind, that is the constant path speed 2 pi / T, optionally
 with smooth ramps from and to rest around the laps, driving the same
-controller and plant as the optimised motion. Two baselines per task: in the
-optimised plane and position, and in the horizontal plane (alpha = gamma = 0,
-the in-plane turn beta kept) around the same centre.
+controller and plant as the optimised motion. Which baselines a plan is
+compared with, and whether the arm can make them, is motions.py's.
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ import dataclasses
 import numpy as np
 
 from irb_drake.execution.controller import PathPoint, PathReference
-from irb_drake.planning.paths import Placement
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,14 +80,3 @@ class BaselineSource(PathReference):
 
     def timing(self, context) -> np.ndarray:
         return self.law(context.get_time() + self._lead)
-
-
-SAME_PLANE = "abb_same_plane"     # the baseline in the optimised plane
-HORIZONTAL = "abb_horizontal"     # the baseline in the horizontal plane
-
-
-def baseline_placements(placement: Placement) -> dict:
-    """The two baselines' placements by name: the optimised plane, and
-    horizontal (alpha = gamma = 0, beta kept) around the same centre."""
-    return {SAME_PLANE: placement,
-            HORIZONTAL: dataclasses.replace(placement, alpha=0.0, gamma=0.0)}

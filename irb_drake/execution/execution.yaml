@@ -1,4 +1,4 @@
-# Execution settings (SPEC 4): controller, plant model error, ABB baseline,
+# Execution settings (docs/method.md §4): controller, plant model error, ABB baseline,
 # simulation, RAPID export and the yearly-cost figures of the report.
 controller:
   period_s: 0.004032          # IRC5 controller sample time (SPEC 4.1)
@@ -64,10 +64,22 @@ rapid:
   # this close to the path (a glue bead's tolerance is about 0.5-1 mm).
   chord_tolerance_mm: 0.5
 economics:
-  # SPEC 4.3: a robot using 300 kWh a day at 0.305 NOK/kWh costs 33 397.50 NOK a
-  # year and emits about 77 t CO2 (US EPA calculator): the horizontal baseline.
-  # The other motions are scaled by their mean power (energy per second), so
-  # that motions of different lap times compare per unit of working time.
-  reference_kwh_per_day: 300.0
+  # The comparison's yearly energy, cost and CO2. They are of the mechanical
+  # energy at the joints (the model's sum |tau_j q_dot_j|): drive, motor and
+  # controller losses and the cabinet's standby power are not in it.
+  # "own_power": each motion's own mean power x operating_hours_per_year.
+  # "thesis_reference": the thesis's reference (docs/method.md §5.3: a robot
+  # using 300 kWh a day, 77 t CO2 a year) given to the flat baseline, the
+  # other motions scaled by their mean power -- a figure of the thesis, not of
+  # these motions.
+  basis: own_power
+  # CHOICE: two 8-hour shifts on 250 working days a year; set your cell's.
+  operating_hours_per_year: 4000.0
+  # The thesis's electricity price.
   price_nok_per_kwh: 0.305
+  # The thesis's emission factor: 77 t CO2 a year for 300 kWh a day (109 500
+  # kWh) by the US EPA calculator, i.e. a US grid mix; set your grid's.
+  co2_kg_per_kwh: 0.703
+  # thesis_reference only: the reference robot's energy a day and CO2 a year.
+  reference_kwh_per_day: 300.0
   reference_co2_t_per_year: 77.0

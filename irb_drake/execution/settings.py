@@ -22,6 +22,13 @@ class FrictionVelocity(enum.Enum):
     REFERENCE = "reference"   # phi' theta_dot of the reference: a feed-forward
 
 
+class EconomicsBasis(enum.Enum):
+    """How the comparison's yearly energy, cost and CO2 are computed."""
+    OWN_POWER = "own_power"                # each motion's own mean power x operating hours
+    THESIS_REFERENCE = "thesis_reference"  # the thesis's 300 kWh a day given to the flat
+                                           # baseline, the others scaled by mean power
+
+
 class BaselineLapTime(enum.Enum):
     PLAN = "plan"     # the optimised plan's own lap time
     FIXED = "fixed"   # baseline.lap_time_s
@@ -71,8 +78,11 @@ class RapidData:
 
 @dataclasses.dataclass
 class EconomicsData:
-    reference_kwh_per_day: float = 0.0
+    basis: str = "own_power"
+    operating_hours_per_year: float = 0.0
     price_nok_per_kwh: float = 0.0
+    co2_kg_per_kwh: float = 0.0
+    reference_kwh_per_day: float = 0.0
     reference_co2_t_per_year: float = 0.0
 
 
@@ -96,6 +106,10 @@ class ExecutionData:
     @property
     def friction_velocity(self) -> FrictionVelocity:
         return FrictionVelocity(self.controller.friction_velocity)
+
+    @property
+    def economics_basis(self) -> EconomicsBasis:
+        return EconomicsBasis(self.economics.basis)
 
     @property
     def delay(self) -> float:
@@ -140,6 +154,9 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
         if not getattr(r, name).isidentifier():
             check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
     e = data.economics
+    check.one_of("economics.basis", e.basis, EconomicsBasis)
+    check.within("economics.operating_hours_per_year", e.operating_hours_per_year, 0.0, 8784.0)
+    check.non_negative("economics.co2_kg_per_kwh", e.co2_kg_per_kwh)
     check.positive("economics.reference_kwh_per_day", e.reference_kwh_per_day)
     check.positive("economics.price_nok_per_kwh", e.price_nok_per_kwh)
     check.positive("economics.reference_co2_t_per_year", e.reference_co2_t_per_year)

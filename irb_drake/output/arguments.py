@@ -4,14 +4,21 @@ groups), and their exit codes: 0 done, 1 a run that failed, 2 bad input,
 
 import argparse
 import contextlib
+import dataclasses
 import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from irb_drake.planning.paths import Placement
 from irb_drake.planning.sweep import Backend
-from irb_drake.planning.task import DEFAULT_TASK, Task
+from irb_drake.planning.task import (
+    DEFAULT_TASK,
+    PlacementValuesData,
+    Task,
+    placement_from_record,
+)
 
 RESULTS = Path("results")   # where the scripts write, unless told: RESULTS / <task name>
 
@@ -58,6 +65,30 @@ def positive_grid_range(text: str) -> np.ndarray:
     if values[0] <= 0:
         raise argparse.ArgumentTypeError(f"need 0 < A < B and N >= 2, got {text!r}")
     return values
+
+
+def placement_values(text: str) -> Placement:
+    """KEY=VALUE,... with each of result.yaml's placement keys once (alpha_deg,
+    beta_deg, gamma_deg in degrees; x_c_m, y_c_m, z_c_m in metres)."""
+    keys = [f.name for f in dataclasses.fields(PlacementValuesData)]
+    values = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in keys or key in values:
+            raise argparse.ArgumentTypeError(
+                f"expected each of {', '.join(keys)} once as KEY=VALUE, got {item!r}")
+        try:
+            values[key] = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{key}: expected a number, got {value!r}") \
+                from None
+        if not np.isfinite(values[key]):
+            raise argparse.ArgumentTypeError(f"{key}: must be finite, got {value!r}")
+    missing = [k for k in keys if k not in values]
+    if missing:
+        raise argparse.ArgumentTypeError(f"missing {', '.join(missing)}")
+    return placement_from_record(values)
 
 
 def add_task_argument(parser: argparse.ArgumentParser) -> None:

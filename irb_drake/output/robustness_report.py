@@ -11,7 +11,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from irb_drake.execution.baseline import HORIZONTAL, SAME_PLANE  # noqa: E402
 from irb_drake.execution.robustness import (  # noqa: E402
     QUANTITIES,
     Measure,
@@ -50,8 +49,8 @@ def robustness_dict(task_name: str, settings: RobustnessData, seed: int, count: 
 
 def plot_robustness(samples: list[Sample], results: list[list[Measure]], path: Path) -> None:
     """Histograms of the executed energy per lap of each motion and of the
-    saving against the same-plane baseline; the saving against the friction
-    scale of each sample."""
+    saving against the first baseline (the same-plane one); the saving
+    against each baseline over the friction scale of each sample."""
     names = [m.motion for m in results[0]]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2), layout="constrained")
     for k, name in enumerate(names):
@@ -59,15 +58,16 @@ def plot_robustness(samples: list[Sample], results: list[list[Measure]], path: P
     axes[0].set_xlabel("executed energy per lap [J]")
     axes[0].set_ylabel("samples")
     axes[0].legend(fontsize=8)
-    savings = {against: saving(results, against, "energy_per_lap")
-               for against in (SAME_PLANE, HORIZONTAL)}
-    axes[1].hist(savings[SAME_PLANE], bins=20, color="tab:green")
+    baselines = names[1:]
+    savings = {against: saving(results, against, "energy_per_lap") for against in baselines}
+    if baselines:
+        axes[1].hist(savings[baselines[0]], bins=20, color="C1")
+        axes[1].set_xlabel(f"saving vs {baselines[0]} per lap [%]")
     axes[1].axvline(0.0, color="black", lw=0.8)
-    axes[1].set_xlabel(f"saving vs {SAME_PLANE} per lap [%]")
     axes[1].set_ylabel("samples")
     scale = [s.friction_scale for s in samples]
-    for against, colour in ((SAME_PLANE, "tab:green"), (HORIZONTAL, "tab:red")):
-        axes[2].plot(scale, savings[against], "o", ms=4, color=colour, label=f"vs {against}")
+    for k, against in enumerate(baselines):
+        axes[2].plot(scale, savings[against], "o", ms=4, color=f"C{k + 1}", label=f"vs {against}")
     axes[2].set_xlabel("friction scale of the sample")
     axes[2].set_ylabel("saving per lap [%]")
     axes[2].set_yscale("symlog", linthresh=1.0)

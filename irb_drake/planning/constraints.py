@@ -74,6 +74,10 @@ class Constraint(abc.ABC):
     #: the values come from the collision model's clearances (the lap's
     #: ``clearance``): the program computes them only while it has this limit
     uses_clearance: bool = False
+    #: a limit of the arm itself (its joints, reach, drives and bodies), which
+    #: any motion it makes keeps -- a baseline is judged by these; False: the
+    #: planner's own (smoothing bounds, the task's jerk bounds and lap window)
+    physical: bool = False
 
     def applies(self, task: Task) -> bool:
         """Whether the task has this limit at all."""
@@ -100,7 +104,7 @@ class Constraint(abc.ABC):
 
 
 class JointRange(Constraint):
-    name, unit, geometric = "joint_range", "rad", True
+    name, unit, geometric, physical = "joint_range", "rad", True, True
 
     def bounds(self, task, num_points):
         n = task.robot.num_positioning_joints
@@ -112,7 +116,7 @@ class JointRange(Constraint):
 
 class JointSpeed(Constraint):
     """|q_dot| <= min(datasheet speed, the planner's cap) (SPEC 2.2)."""
-    name, unit = "joint_speed", "rad/s"
+    name, unit, physical = "joint_speed", "rad/s", True
 
     def bounds(self, task, num_points):
         cap = task.robot.speed_limit
@@ -149,7 +153,7 @@ class JointJerk(Constraint):
 
 class JointTorque(Constraint):
     """The torque bounds of SPEC 2.2 (5.1)-(5.2), the exact form of (5.3)-(5.4)."""
-    name, unit = "joint_torque", "N m"
+    name, unit, physical = "joint_torque", "N m", True
 
     def bounds(self, task, num_points):
         return _per_joint(task.robot.torque_min, task.robot.torque_max, num_points)
@@ -185,7 +189,7 @@ class PathSpeed(Constraint):
 
 class Reach(Constraint):
     """Shoulder (joint 2) to TCP distance of every path point (4.28)-(4.31)."""
-    name, unit, geometric = "reach", "m", True
+    name, unit, geometric, physical = "reach", "m", True, True
 
     def bounds(self, task, num_points):
         return Bounds(np.full(num_points, task.reach_min), np.full(num_points, task.reach_max))
@@ -197,7 +201,7 @@ class Reach(Constraint):
 class Plinth(Constraint):
     """max(x - x_min, z) >= 0: below z = 0 the TCP is in front of the plinth
     (4.32)-(4.33)."""
-    name, unit, geometric = "plinth", "m", True
+    name, unit, geometric, physical = "plinth", "m", True, True
 
     def bounds(self, task, num_points):
         return Bounds(np.zeros(num_points), np.full(num_points, np.inf))
@@ -210,7 +214,7 @@ class Plinth(Constraint):
 
 class Floor(Constraint):
     """The TCP never goes below the floor, z >= -plinth height."""
-    name, unit, geometric = "floor", "m", True
+    name, unit, geometric, physical = "floor", "m", True, True
 
     def bounds(self, task, num_points):
         return Bounds(np.full(num_points, -task.robot.plinth_height),
@@ -225,6 +229,7 @@ class Collision(Constraint):
     every point: the tool against the bodies it is not mounted on, the plinth
     and the floor; non-adjacent links against each other and the plinth."""
     name, unit, screened, geometric, uses_clearance = "collision", "m", False, True, True
+    physical = True
 
     def bounds(self, task, num_points):
         size = num_points * len(PAIRS)
@@ -254,6 +259,8 @@ REGISTRY: tuple[Constraint, ...] = (
     LapTime(), PathSpeed(), Reach(), Plinth(), Floor(), Collision())
 
 UNITS = {c.name: c.unit for c in REGISTRY}
+#: the limits of the arm itself (Constraint.physical)
+PHYSICAL = frozenset(c.name for c in REGISTRY if c.physical)
 
 
 def active_constraints(task: Task) -> list[Constraint]:

@@ -85,7 +85,7 @@ class Cost:
 def search_cost(task: Task) -> Cost:
     """The cost of the search and its refinement: the lap time, or the
     energy with the low-velocity-penalised friction and the task's
-    ``power.smoothing_W`` (docs/method.md §3.7)."""
+    ``power.smoothing_W`` (docs/method.md §4.3)."""
     if task.objective is Objective.TIME:
         return Cost(Objective.TIME, "smooth")
     return Cost(Objective.ENERGY, "penalised", task.power_smoothing)

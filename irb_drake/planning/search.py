@@ -462,7 +462,7 @@ def plan(task: Task, sweeper: Sweeper | None = None,
 def deliver(task: Task, plants: GridPlants, optimum: Plan,
             progress: ProgressCallback | None = None) -> Plan:
     """The energy plan delivered from the search's (penalised) ``optimum``
-    (docs/method.md §3.7): the least true energy among the candidates that
+    (docs/method.md §4.3): the least true energy among the candidates that
     keep every limit on the dense grid, all at the optimum's placement --
 
     * the penalised optimum itself;

@@ -38,7 +38,7 @@ class Objective(enum.Enum):
 
 
 class OptimiserFriction(enum.Enum):
-    """The friction model an energy plan is optimised with (docs/method.md §3.7).
+    """The friction model an energy plan is optimised with (docs/method.md §4.3).
 
     Both search the placement with the low-velocity-penalised friction; the
     default then re-optimises the profile at that placement for the true
@@ -138,6 +138,17 @@ class PlacementData:
 
 
 @dataclasses.dataclass
+class PlacementValuesData:
+    """One placement in result.yaml's keys and units (degrees, metres)."""
+    alpha_deg: float = 0.0
+    beta_deg: float = 0.0
+    gamma_deg: float = 0.0
+    x_c_m: float = 0.0
+    y_c_m: float = 0.0
+    z_c_m: float = 0.0
+
+
+@dataclasses.dataclass
 class LimitsData:
     min_path_speed_rad_s: float = 0.0
     jerk_bound_rad_s3: list[float] = dataclasses.field(default_factory=list)
@@ -188,6 +199,9 @@ class TaskData:
     profile: ProfileData = dataclasses.field(default_factory=ProfileData)
     power: PowerData = dataclasses.field(default_factory=PowerData)
     placement: PlacementData = dataclasses.field(default_factory=PlacementData)
+    # Where the cell holds the part today, if the user says so: a third
+    # baseline for compare.py ("what my cell does today").
+    current_placement: Optional[PlacementValuesData] = None
     limits: LimitsData = dataclasses.field(default_factory=LimitsData)
     collision: CollisionData = dataclasses.field(default_factory=CollisionData)
     solver: SolverData = dataclasses.field(default_factory=SolverData)
@@ -227,6 +241,7 @@ class Task:
     power_smoothing: float
     true_energy_smoothing: float   # [W], the true-energy stage's |.| smoothing
     placement: tuple           # PlacementVariable, in paths.PLACEMENT_NAMES order
+    current_placement: Placement | None   # the cell's placement today, if given
     min_path_speed: float
     jerk_bound: np.ndarray | None
     reach_min: float
@@ -327,6 +342,9 @@ def _validate(data: TaskData, check: Checker) -> None:
             check.within(f"{f}.start_upper", v.start_upper, v.lower, v.upper)
         else:
             check.within(f"{f}.value", v.value, v.lower, v.upper)
+    if data.current_placement is not None:
+        for f in dataclasses.fields(PlacementValuesData):
+            check.finite(f"current_placement.{f.name}", getattr(data.current_placement, f.name))
     check.finite("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3)
     if limits.jerk_bound_rad_s3:
         check.length("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3, 3)
@@ -387,6 +405,8 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
                                if data.power.true_energy_smoothing_W is None
                                else data.power.true_energy_smoothing_W),
         placement=tuple(placement),
+        current_placement=(None if data.current_placement is None else
+                           placement_from_record(dataclasses.asdict(data.current_placement))),
         min_path_speed=data.limits.min_path_speed_rad_s,
         jerk_bound=np.array(jerk) if jerk else None,
         reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
