@@ -39,6 +39,13 @@ def task():
     return load_task("circle_r15")
 
 
+@pytest.fixture(scope="session")
+def circle_r15_plan(task):
+    """circle_r15 planned with the shipped settings, once for the session."""
+    from irb_drake.planning.search import plan
+    return plan(task)
+
+
 # A placement and constant-speed lap that satisfy every circle_r15 constraint
 # (checked in test_program.py); the constraint tests violate it on purpose.
 REFERENCE_PLACEMENT = dict(alpha=0.65, x_c=0.65, z_c=0.42)

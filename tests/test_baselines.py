@@ -20,8 +20,14 @@ from irb_drake.execution.motions import (
     least_energy_flat,
 )
 from irb_drake.execution.settings import load_execution
-from irb_drake.planning.constraints import PHYSICAL
-from irb_drake.planning.evaluation import Delivered, GridPlants, evaluate_plan
+from irb_drake.planning.constraints import PHYSICAL, check_trajectory
+from irb_drake.planning.evaluation import (
+    Delivered,
+    GridPlants,
+    dense_trajectory,
+    evaluate_plan,
+    sample_plan,
+)
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.search import plan
 from irb_drake.planning.sweep import Backend, Sweeper
@@ -68,7 +74,24 @@ def test_flat_at_the_optimum_centre_is_no_motion_the_arm_can_make(task, flat_at_
                                                             abs=1e-5)
 
 
-def test_the_flat_fallback_is_a_motion_the_arm_can_make(task, plants, flat_at_centre):
+def _plan_job(name: str):
+    """A sweep job: the shipped task ``name`` and its plan."""
+    task = load_task(name)
+    return task, plan(task)
+
+
+@pytest.fixture(scope="module")
+def shipped_plans(task, circle_r15_plan):
+    """Every shipped task planned (circle_r15 by the session's fixture), the
+    others shared out over two processes."""
+    others = [n for n in shipped_tasks() if n != task.name]
+    with Sweeper(Backend(jobs=2)) as sweeper:
+        planned = dict(zip(others, sweeper.map(_plan_job, [(n,) for n in others])))
+    return planned | {task.name: (task, circle_r15_plan)}
+
+
+def test_the_flat_fallback_is_a_motion_the_arm_can_make(task, plants, flat_at_centre,
+                                                         shipped_plans):
     """Where flat at the centre cannot be made, the least-energy flat
     placement that can: flat, every physical limit kept by an independent
     dense check, and no dearer than constant speed at the flat optimum that
@@ -80,45 +103,36 @@ def test_the_flat_fallback_is_a_motion_the_arm_can_make(task, plants, flat_at_ce
     again = evaluate_plan(task, fallback.placement, steady)
     assert all(again.checks[n].max_violation <= 1e-6 for n in PHYSICAL)
     assert again.energy == pytest.approx(fallback.energy, rel=1e-9)
-    flat_optimum = plan(load_task("circle_r15_horizontal")).placement
+    flat_optimum = shipped_plans["circle_r15_horizontal"][1].placement
     assert fallback.energy <= evaluate_plan(task, flat_optimum, steady).energy * (1 + 1e-3)
     # So the flat saving of circle_r15 is what the issue measured, not 60 %.
     optimum = evaluate_plan(task, OPTIMUM, steady).energy
     assert 100 * (1 - optimum / fallback.energy) <= 35.5
 
 
-def _plan_job(name: str):
-    """A sweep job: the shipped task ``name`` and its plan."""
-    task = load_task(name)
-    return task, plan(task)
-
-
-@pytest.fixture(scope="module")
-def shipped_plans():
-    """Every shipped task planned, the tasks shared out over two processes."""
-    with Sweeper(Backend(jobs=2)) as sweeper:
-        return dict(zip(shipped_tasks(), sweeper.map(_plan_job,
-                                                      [(n,) for n in shipped_tasks()])))
-
-
 @pytest.mark.parametrize("name", shipped_tasks())
-def test_no_shipped_plan_is_beaten_by_constant_speed(shipped_plans, name):
+def test_no_shipped_plan_is_beaten_by_constant_speed(shipped_plans, plants, name):
     """At nine lap times across the window, no constant-speed lap at the
-    plan's placement that keeps every limit (checked by evaluate_plan, the
-    plant called anew) spends less true energy than the delivered plan."""
+    plan's placement that keeps every limit spends less true energy than the
+    delivered plan: each lap's energy through the plant on the report grid
+    (not the closed form the delivery uses), its limits on the dense grid."""
     task, delivered = shipped_plans[name]
     assert delivered.feasible
     for lap_time in np.linspace(task.t_min, task.t_max, 9):
-        steady = evaluate_plan(task, delivered.placement, task.profile.constant(lap_time))
-        if steady.feasible:
-            assert delivered.energy <= steady.energy + 1e-9, (task.name, lap_time)
+        steady = task.profile.constant(lap_time)
+        checks = check_trajectory(task, dense_trajectory(task, delivered.placement, steady,
+                                                         plants))
+        if all(c.max_violation <= 1e-6 for c in checks.values()):
+            energy = sample_plan(task, delivered.placement, steady,
+                                 task.solver.report_grid_points, plants.refine)
+            assert delivered.energy <= float(energy.energy(task.power)) + 1e-9, (name, lap_time)
 
 
-def test_the_thesis_penalised_plan_stays_an_option(task):
+def test_the_thesis_penalised_plan_stays_an_option(task, shipped_plans):
     """optimiser_friction: penalised delivers the penalised optimum as it is;
     the default delivers no more true energy than that optimum."""
     thesis = plan(dataclasses.replace(task, optimiser_friction=OptimiserFriction.PENALISED))
-    default = plan(task)
+    default = shipped_plans["circle_r15"][1]
     assert thesis.delivered is Delivered.PENALISED_OPTIMUM and not thesis.true_energy_rounds
     assert default.delivered is not Delivered.PENALISED_OPTIMUM
     assert default.energy < thesis.energy

@@ -23,7 +23,6 @@ from irb_drake.planning.placement_map import (
     map_row,
 )
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.search import plan
 from irb_drake.planning.task import fixed_at
 from irb_drake.robot.kinematics import UnreachableError
 
@@ -37,8 +36,8 @@ def plants(task):
 
 
 @pytest.fixture(scope="module")
-def optimum(task):
-    return plan(task)
+def optimum(circle_r15_plan):
+    return circle_r15_plan
 
 
 def test_constant_cell_energy_equals_a_finer_independent_grid(task, plants, grid_dynamics):

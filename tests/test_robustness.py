@@ -22,7 +22,6 @@ from irb_drake.execution.robustness import (
 )
 from irb_drake.execution.settings import load_execution
 from irb_drake.planning.evaluation import GridPlants
-from irb_drake.planning.search import plan
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import dh_frames, tcp_position
@@ -32,8 +31,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="module")
-def planned(task):
-    optimum = plan(task)
+def planned(task, circle_r15_plan):
+    optimum = circle_r15_plan
     execution = load_execution()
     record = PlanRecord(optimum.placement, optimum.coefficients, optimum.lap_time,
                         optimum.energy)

@@ -185,7 +185,7 @@ CURRENT = "alpha_deg=37.24,beta_deg=0,gamma_deg=0,x_c_m=0.65,y_c_m=0,z_c_m=0.42"
 def test_compare_table(simulated):
     _, out, task = simulated
     done = run("compare.py", "--task", task, "--result", out, "--current", CURRENT,
-               "--robustness", 2, "--jobs", 2)
+               "--robustness", 2, "--jobs", 1)
     assert done.returncode == 0, done.stderr
     table = yaml.safe_load((out / "comparison.yaml").read_text())
     rows = table["motions"]

@@ -31,6 +31,7 @@ from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.task import (
     Objective,
+    OptimiserFriction,
     Task,
     TaskError,
     placement_from_record,
@@ -145,8 +146,10 @@ def flat_task(task: Task, lap_time: float) -> Task:
         if v.name in ("x_c", "z_c") and not v.free:
             return dataclasses.replace(v, free=True, start_lower=v.lower, start_upper=v.upper)
         return v
+    # One coefficient, held by the lap time: no profile for a true-energy stage to improve.
     flat = dataclasses.replace(task, placement=tuple(variable(v) for v in task.placement),
-                               t_min=lap_time, t_max=lap_time, objective=Objective.ENERGY)
+                               t_min=lap_time, t_max=lap_time, objective=Objective.ENERGY,
+                               optimiser_friction=OptimiserFriction.PENALISED)
     return with_profile(flat, Profile(ProfileKind.FOURIER, 1))
 
 

@@ -8,7 +8,8 @@ through it). Per cell, one of (:class:`MapProfile`):
 * ``OPTIMISED``: the energy-optimal profile at that placement, the task's
   lap window kept -- the refinement of search.py on the refinement grid
   with the dense check and its back-off (up to MAP_BACK_OFF_ROUNDS), the
-  placement fixed (program.py
+  placement fixed, minimising the true energy as the delivered plan's
+  true-energy stage does (:func:`cell_cost`; program.py
   then computes the joint path, its torque coefficients and clearances
   once, and leaves the geometric limits out of the program);
 * ``CONSTANT``: constant path speed at one given lap time.
@@ -37,10 +38,10 @@ import numpy as np
 from irb_drake.planning.constraints import REGISTRY, check_trajectory
 from irb_drake.planning.evaluation import GridPlants, dense_trajectory
 from irb_drake.planning.paths import Placement
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE, Cost, true_energy_cost
 from irb_drake.planning.search import refine
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
-from irb_drake.planning.task import Task, fixed_at, with_overrides
+from irb_drake.planning.task import OptimiserFriction, Task, fixed_at, with_overrides
 from irb_drake.robot.kinematics import UnreachableError
 
 
@@ -144,10 +145,20 @@ def _constant_cell(task: Task, plants: GridPlants, placement: Placement,
                 float(lap.lap_time), (), a)
 
 
+def cell_cost(task: Task) -> Cost | None:
+    """What a cell's profile minimises: the true energy, as the delivered plan's
+    true-energy stage does with the placement held (docs/method.md §4.3),
+    unless the task asks for the penalised friction (None: the search's cost)."""
+    if task.optimiser_friction is OptimiserFriction.TRUE_ENERGY:
+        return true_energy_cost(task)
+    return None
+
+
 def _optimised_cell(task: Task, plants: GridPlants, placement: Placement,
                     start: np.ndarray | None) -> Cell:
     """The energy-optimal profile at ``placement`` within the task's lap
-    window, from ``start`` (default: constant speed at t_max, the search's)."""
+    window (:func:`cell_cost`), from ``start`` (default: constant speed at
+    t_max, the search's)."""
     held = with_overrides(fixed_at(task, placement),
                           back_off_rounds=max(task.solver.back_off_rounds, MAP_BACK_OFF_ROUNDS))
     z0 = held.profile.constant(task.t_max) if start is None else start
@@ -158,7 +169,7 @@ def _optimised_cell(task: Task, plants: GridPlants, placement: Placement,
     geometric = _violated(check_trajectory(held, lap), _GEOMETRIC)
     if geometric:       # no profile changes these: no solve
         return _masked(placement, geometric)
-    rounds, z, checks, lap = refine(held, plants, z0, solve_first=True)
+    rounds, z, checks, lap = refine(held, plants, z0, solve_first=True, cost=cell_cost(task))
     if checks is None:   # a round failed: what the dense check finds where it stopped
         try:
             found = _violated(check_trajectory(held, dense_trajectory(held, placement, z,

@@ -472,18 +472,20 @@ def deliver(task: Task, plants: GridPlants, optimum: Plan,
       refined and checked like the refinement; and constant path speed at
       the best of :data:`CONSTANT_SPEED_LAPS` lap times across the window.
 
-    So a delivered plan never spends more true energy than constant speed
-    at its placement anywhere in the window. With ``penalised`` the
+    So a delivered plan never spends more true energy than any of those
+    constant-speed laps that keeps every limit. With ``penalised`` the
     penalised optimum is delivered as it is (the thesis's plan), the best
     constant-speed lap reported beside it. An infeasible optimum is
     returned as it is.
     """
-    window = constant_speed_laps(task, optimum.placement,
-                                 np.linspace(task.t_min, task.t_max, CONSTANT_SPEED_LAPS),
-                                 plants)
+    # One lap time where the window is one (a curve point, a baseline search).
+    window = constant_speed_laps(
+        task, optimum.placement,
+        np.unique(np.linspace(task.t_min, task.t_max, CONSTANT_SPEED_LAPS)), plants)
     best_constant = min((c for c in window if c.feasible), key=lambda c: c.energy,
                         default=None)
-    constant = {Delivered.CONSTANT_SPEED: best_constant.energy} if best_constant else {}
+    constant = ({Delivered.CONSTANT_SPEED: best_constant.energy}
+                if best_constant is not None else {})
     optimum = dataclasses.replace(optimum, best_constant_speed=best_constant,
                                   candidates={Delivered.PENALISED_OPTIMUM: optimum.energy}
                                   | constant)
