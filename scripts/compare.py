@@ -16,8 +16,10 @@ physical limits; one that breaks them is named in one line and listed, never
 the base of a saving. Executes the rest (the baselines at the plan's lap time
 unless the settings fix it), prints the table and the waterfall, and with
 --robustness N the Monte Carlo of N drawn robots; writes DIR/comparison.yaml
-and DIR/comparison.png, each atomically. Exit 0 done; 1 planning failed;
-2 bad input; 130 interrupted (nothing written).
+and DIR/comparison.png, each atomically (a Monte Carlo sample whose
+simulation stalls is left out of the statistics and counted). Exit 0 done;
+1 planning failed or a simulation stalled; 2 bad input; 130 interrupted
+(nothing written).
 """
 
 import argparse
@@ -27,12 +29,11 @@ import time
 import yaml
 
 from irb_drake.execution.comparison import comparison
-from irb_drake.execution.diagram import execute
+from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.motions import (
     OPTIMISED,
     PROFILE_AT_BASELINE,
     choose_baselines,
-    infeasible_line,
     load_plan_record,
     motions,
     profile_at_baseline,
@@ -55,7 +56,11 @@ from irb_drake.output.arguments import (
     positive_int,
     result_folder,
 )
-from irb_drake.output.comparison_report import comparison_table, plot_comparison
+from irb_drake.output.comparison_report import (
+    comparison_table,
+    infeasible_lines,
+    plot_comparison,
+)
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
@@ -83,7 +88,8 @@ def main() -> int:
     add_backend_arguments(parser, "Monte Carlo samples")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
-                    failed=(PlanningError, SweepError), interrupted="no comparison written"):
+                    failed=(PlanningError, SweepError, SimulationStalled),
+                    interrupted="no comparison written"):
         task = load_task(args.task)
         settings = load_execution(args.execution)
         spread = load_robustness(DEFAULT_ROBUSTNESS_FILE) if args.robustness else None
@@ -93,9 +99,8 @@ def main() -> int:
             plan_unless_present(task, result_dir, folder, sweeper)
             record = load_plan_record(result_dir)
             baselines = choose_baselines(task, settings, record, args.current)
-            for b in baselines:
-                if not b.feasible:
-                    print(infeasible_line(b))
+            for line in infeasible_lines(baselines):
+                print(line)
             compared = motions(task, settings, record, 1, baselines)
             step = profile_at_baseline(task, settings, record, 1)
             executions = [execute(task, settings, m, 1)
@@ -114,9 +119,11 @@ def main() -> int:
                                       motions(task, settings, record, spread.laps, baselines),
                                       drawn, spread.laps, sweeper,
                                       ProgressLine("Monte Carlo", "samples"))
+                stats = summary(results)
                 table["robustness"] = {
                     "samples": len(drawn), "seed": spread.seed, "laps": spread.laps,
-                    "savings_percent": summary(results)["savings_percent"],
+                    "savings_percent": stats["savings_percent"],
+                    "stalled": {n: m["stalled"] for n, m in stats["motions"].items()},
                     "wall_time_s": round(time.perf_counter() - start, 1)}
     print(comparison_table(table))
     folder.claim()

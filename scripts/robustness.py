@@ -27,7 +27,6 @@ import yaml
 
 from irb_drake.execution.motions import (
     choose_baselines,
-    infeasible_line,
     load_plan_record,
     motions,
 )
@@ -47,6 +46,7 @@ from irb_drake.output.arguments import (
     positive_int,
     result_folder,
 )
+from irb_drake.output.comparison_report import infeasible_lines
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
@@ -91,9 +91,8 @@ def main() -> int:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
             record = load_plan_record(result_dir)
             baselines = choose_baselines(task, execution, record)
-            for b in baselines:
-                if not b.feasible:
-                    print(infeasible_line(b))
+            for line in infeasible_lines(baselines):
+                print(line)
             planned = motions(task, execution, record, settings.laps, baselines)
             samples = draw_samples(settings, args.samples, seed)
             start = time.perf_counter()
@@ -109,7 +108,8 @@ def main() -> int:
         err, excess = row["rms_tcp_error_m"], row["torque_excess_Nm"]
         print(f"  {name:15s} energy/lap {e['mean']:8.3f} J (p5-p95 {e['p5']:.2f}-{e['p95']:.2f})"
               f"  {p['mean']:7.3f} W  lap {lap['mean']:.3f} s  RMS TCP error "
-              f"{1e3 * err['mean']:.3f} mm  torque excess max {excess['max']:.2f} N m")
+              f"{1e3 * err['mean']:.3f} mm  torque excess max {excess['max']:.2f} N m"
+              + (f"  ({row['stalled']} stalled, left out)" if row["stalled"] else ""))
     for key, row in table["savings_percent"].items():
         print(f"  saving {key}: mean {row['mean']:+.2f} % (p5 {row['p5']:+.2f}, p95 "
               f"{row['p95']:+.2f}); optimised better in {100 * row['beats_fraction']:.0f} %")

@@ -10,17 +10,17 @@ and writes DIR/execution/: execution.yaml, log_<motion>.csv, execution.png
 (and animation.html with --html), each file atomically and nothing else. A
 baseline the arm cannot make (docs/method.md §5.2) is named in one line with
 the limits it breaks and not executed.
-Exit 0 done; 2 bad input; 130 interrupted (nothing written).
+Exit 0 done; 1 a simulation stalled (its step below simulation.min_step_s);
+2 bad input; 130 interrupted (nothing written).
 """
 
 import argparse
 import dataclasses
 import sys
 
-from irb_drake.execution.diagram import execute
+from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.motions import (
     choose_baselines,
-    infeasible_line,
     load_plan_record,
     motions,
 )
@@ -38,6 +38,7 @@ from irb_drake.output.arguments import (
     result_folder,
 )
 from irb_drake.output.execution_report import write_execution
+from irb_drake.output.comparison_report import infeasible_lines
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
@@ -81,11 +82,10 @@ def main() -> int:
         plan = load_plan_record(result_dir)
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
-    with exit_codes(bad_input=()):
+    with exit_codes(bad_input=(), failed=(SimulationStalled,)):
         baselines = choose_baselines(task, settings, plan)
-        for b in baselines:
-            if not b.feasible:
-                print(infeasible_line(b))
+        for line in infeasible_lines(baselines):
+            print(line)
         executions = []
         print(f"{'motion':16s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "

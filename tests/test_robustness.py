@@ -10,18 +10,29 @@ import numpy as np
 import pytest
 import yaml
 
-from irb_drake.execution.diagram import execute
-from irb_drake.execution.motions import SAME_PLANE, PlanRecord, assess_baseline, motions
+from conftest import REFERENCE_PLACEMENT
+
+from irb_drake.execution.baseline import TimeLaw
+from irb_drake.execution.diagram import Motion, SimulationStalled, execute
+from irb_drake.execution.motions import (
+    OPTIMISED,
+    SAME_PLANE,
+    PlanRecord,
+    assess_baseline,
+    motions,
+)
 from irb_drake.execution.robustness import (
     Sample,
     draw_samples,
     load_robustness,
     monte_carlo,
     perturbed,
+    run_sample,
     summary,
 )
 from irb_drake.execution.settings import load_execution
 from irb_drake.planning.evaluation import GridPlants
+from irb_drake.planning.paths import Placement
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import dh_frames, tcp_position
@@ -117,3 +128,32 @@ def test_robustness_script_writes_its_files(tmp_path):
     bad = subprocess.run([sys.executable, str(ROOT / "scripts" / "robustness.py"), "--result",
                           result, "--samples", "0"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "must be >= 1" in bad.stderr
+
+
+def test_a_stalling_simulation_is_one_error_and_a_counted_sample(task):
+    """The least-energy flat circle_r15 baseline keeps joint 2 near zero speed
+    all lap; on drawn robot 6 (friction 0.91 of the controller's model) the
+    simulation's step collapses (measured: 1e-4 -> 1.6e-6 s within half a
+    simulated second, then hours). It stops with one error naming the
+    setting, and the Monte Carlo counts the sample as stalled, its measures
+    left out, the other motions measured as usual."""
+    execution = load_execution()
+    flat = Placement(beta=0.83735, x_c=0.62216, z_c=-0.16895)
+    law = TimeLaw(10.0, 1)
+    motion = Motion("abb_horizontal_least_energy", flat, 80.31, 10.0, law=law)
+    robot = draw_samples(load_robustness(), 7)[6]
+    with pytest.raises(SimulationStalled, match="simulation.min_step_s = 1e-06 s"):
+        execute(task, execution, motion, robot_model=perturbed(task.robot, robot))
+    nominal = execute(task, execution, motion)
+    assert nominal.energy_per_lap[0] == pytest.approx(80.3, rel=0.01)
+    # A constant-speed lap at the reference placement stands in for the plan.
+    plan = Motion(OPTIMISED, Placement(**REFERENCE_PLACEMENT), 52.4, 10.0, law=law)
+    measures = run_sample(task, execution, [plan, motion], robot, 1)
+    assert [m.stalled for m in measures] == [False, True]
+    assert np.isfinite(measures[0].energy_per_lap) and np.isnan(measures[1].energy_per_lap)
+    stats = summary([measures])
+    assert stats["motions"]["abb_horizontal_least_energy"]["stalled"] == 1
+    assert stats["motions"]["abb_horizontal_least_energy"]["energy_per_lap_J"]["count"] == 0
+    assert stats["motions"][OPTIMISED]["stalled"] == 0
+    assert stats["savings_percent"]["vs_abb_horizontal_least_energy_energy_per_lap"][
+        "count"] == 0

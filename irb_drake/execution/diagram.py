@@ -64,6 +64,17 @@ LAP_TIME_LIMIT = 1.5
 LAP_END_TOLERANCE = 1e-6   # [rad]: a lap that ends at the last log still counts
 
 
+# Drake's integrator says this when error control wants a step below the
+# requested minimum (IntegratorBase::set_requested_minimum_step_size).
+_MIN_STEP_MESSAGE = "smaller than minimum allowed"
+
+
+class SimulationStalled(RuntimeError):
+    """The simulated arm makes no progress: the integrator's error control
+    wants steps below ``simulation.min_step_s`` (one line naming the motion,
+    the time and the setting)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class Motion:
     """What to execute: the optimised profile (``coefficients``) or a
@@ -223,12 +234,26 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     integrator = simulator.get_mutable_integrator()
     integrator.set_target_accuracy(settings.simulation.accuracy)
     integrator.set_maximum_step_size(settings.simulation.max_step_s)
+    # A step collapsing below this is a stall (a joint chattering in
+    # stick-slip), not a motion: it ends the run with one line instead of
+    # running on for hours.
+    integrator.set_requested_minimum_step_size(settings.simulation.min_step_s)
+    integrator.set_throw_on_minimum_step_size_violation(True)
     start = time.perf_counter()
-    if motion.coefficients is None:
-        simulator.AdvanceTo(motion.law.duration)
-    else:
-        _advance_laps(simulator, hold_context, laps, motion.planned_lap_time,
-                      settings.controller.period_s)
+    try:
+        if motion.coefficients is None:
+            simulator.AdvanceTo(motion.law.duration)
+        else:
+            _advance_laps(simulator, hold_context, laps, motion.planned_lap_time,
+                          settings.controller.period_s)
+    except RuntimeError as e:
+        if _MIN_STEP_MESSAGE not in str(e):
+            raise
+        raise SimulationStalled(
+            f"{motion.name}: the simulation stalled at t = {root.get_time():.3f} s: the "
+            f"integrator needs steps below simulation.min_step_s = "
+            f"{settings.simulation.min_step_s:g} s (the arm chatters, e.g. a joint in "
+            f"stick-slip near zero speed)") from None
     wall = time.perf_counter() - start
     return _measure(task, motion, laps, point, logs, root, wall, root.get_time())
 

@@ -46,6 +46,13 @@ simulation:
   # sample period would leave a step of one rounding error (1e-16 s) before
   # many samples (381 of 2444 on a circle_r15 lap), three derivatives each.
   max_step_s: 0.01
+  # Error control that wants a step below this stops the run (the simulation
+  # stalls: a joint chattering in stick-slip). Measured on circle_r15: the
+  # smallest step of a normal lap is 1e-4 s; on drawn robots of the Monte
+  # Carlo whose friction is below the controller's model, the least-energy
+  # flat baseline (joint 2 dwelling near zero speed) went 1e-4 -> 1.6e-6 s
+  # within half a simulated second and then crawled on for hours.
+  min_step_s: 1.0e-6
   log_period_s: 0.004032
   # An executed lap counts as inside the task's lap window within this much:
   # a dozen controller samples. A plan at the window's edge executes within

@@ -202,12 +202,6 @@ def choose_baselines(task: Task, settings: ExecutionData, record: PlanRecord,
     return baselines
 
 
-def infeasible_line(baseline: Baseline) -> str:
-    """One line saying that ``baseline`` is no motion the arm can make."""
-    return (f"{baseline.name}: not a motion the arm can make ({baseline.breaks()}); "
-            f"not executed, no saving against it")
-
-
 # ------------------------------------------------------------------ motions
 
 

@@ -14,11 +14,12 @@ commanded torque exceeds its bounds.
 """
 
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution.diagram import Motion, execute
+from irb_drake.execution.diagram import Motion, SimulationStalled, execute
 from irb_drake.execution.identification import JOINTS, PARAMETERS
 from irb_drake.execution.motions import OPTIMISED
 from irb_drake.execution.settings import ExecutionData
@@ -138,6 +139,7 @@ class Measure:
     rms_tcp_error: float
     max_tcp_error: float
     torque_excess: float            # the largest over joints 1-3 [N m]
+    stalled: bool = False           # the simulation stalled (diagram.SimulationStalled)
 
 
 def run_sample(task: Task, settings: ExecutionData, motions: list[Motion], sample: Sample,
@@ -146,7 +148,12 @@ def run_sample(task: Task, settings: ExecutionData, motions: list[Motion], sampl
     robot = perturbed(task.robot, sample)
     out = []
     for motion in motions:
-        done = execute(task, settings, motion, laps, robot_model=robot)
+        try:
+            done = execute(task, settings, motion, laps, robot_model=robot)
+        except SimulationStalled:
+            # No measure: left out of the statistics, counted as stalled.
+            out.append(Measure(motion.name, *[math.nan] * len(QUANTITIES), stalled=True))
+            continue
         out.append(Measure(motion.name, done.mean_energy_per_lap, done.energy_per_second,
                            done.mean_lap_time, done.rms_tcp_error, done.max_tcp_error,
                            float(np.max(done.torque_excess))))
@@ -192,7 +199,7 @@ def summary(results: list[list[Measure]]) -> dict:
         out["motions"][name] = {
             f"{q}_{UNITS[q].replace(' ', '')}": _stats(np.array([getattr(r[k], q)
                                                                  for r in results]))
-            for q in QUANTITIES}
+            for q in QUANTITIES} | {"stalled": sum(r[k].stalled for r in results)}
     for against in names[1:]:
         for quantity in ("energy_per_lap", "energy_per_second"):
             values = saving(results, against, quantity)

@@ -63,6 +63,7 @@ class SimulationData:
     stiction_velocity_rad_s: float = 0.0
     accuracy: float = 0.0
     max_step_s: float = 0.0
+    min_step_s: float = 0.0
     log_period_s: float = 0.0
     lap_window_tolerance_s: float = 0.0
 
@@ -145,6 +146,10 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
     check.positive("simulation.stiction_velocity_rad_s", s.stiction_velocity_rad_s)
     check.positive("simulation.accuracy", s.accuracy)
     check.positive("simulation.max_step_s", s.max_step_s)
+    check.positive("simulation.min_step_s", s.min_step_s)
+    if not s.min_step_s < s.max_step_s:
+        check.fail("simulation.min_step_s", f"must be < simulation.max_step_s = "
+                   f"{s.max_step_s:g}, got {s.min_step_s:g}")
     check.positive("simulation.log_period_s", s.log_period_s)
     check.non_negative("simulation.lap_window_tolerance_s", s.lap_window_tolerance_s)
     r = data.rapid

@@ -12,6 +12,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from irb_drake.execution.comparison import KINDS  # noqa: E402
+from irb_drake.execution.motions import Baseline  # noqa: E402
+
+
+def infeasible_lines(baselines: list[Baseline]) -> list[str]:
+    """One line per baseline that is no motion the arm can make, with what it breaks."""
+    return [f"{b.name}: not a motion the arm can make ({b.breaks()}); not executed, no "
+            f"saving against it" for b in baselines if not b.feasible]
 
 
 def _plot_energies(ax, table: dict) -> None:
@@ -117,8 +124,10 @@ def comparison_table(table: dict) -> str:
                  f"CO2/kWh")
     if table.get("robustness"):
         rob = table["robustness"]
+        stalled = ", ".join(f"{n} {k}" for n, k in rob["stalled"].items() if k)
         lines.append(f"Monte Carlo, {rob['samples']} robots (seed {rob['seed']}): executed "
-                     f"saving, mean and p5-p95")
+                     f"saving, mean and p5-p95"
+                     + (f"; simulations stalled, left out: {stalled}" if stalled else ""))
         for key, row in rob["savings_percent"].items():
             lines.append(f"  {key:50s} {row['mean']:+7.2f} % ({row['p5']:+.2f} to "
                          f"{row['p95']:+.2f}); better in {100 * row['beats_fraction']:.0f} %")
