@@ -53,6 +53,7 @@ def test_optimize_writes_consistent_results(optimised):
         (line,) = [x for x in lines if x.startswith(f"start {k}/2")]
         assert "optimiser cost" in line and "penalised friction" in line
     assert any(x.startswith("refinement") and "optimiser cost" in x for x in lines)
+    assert any(x.startswith("true energy") and "true friction" in x for x in lines)
     assert any(x.startswith("dense check") for x in lines)
     assert sorted(p.name for p in out.iterdir()) == sorted(
         [".irb_drake", "result.yaml", "trajectory.csv", "path_3d.png", "joints.png",
@@ -61,6 +62,13 @@ def test_optimize_writes_consistent_results(optimised):
     assert result["feasible"] is True
     assert result["power_model"]["name"] == "abs_per_joint"
     assert len(result["solver"]["starts"]) == 2
+    # The delivered plan is the least true energy of its candidates, none
+    # above the best constant-speed lap of the window.
+    assert result["optimiser_friction"] == "true_energy"
+    candidates = result["candidates_J"]
+    assert result["energy_J"] == pytest.approx(candidates[result["delivered"]], rel=1e-12)
+    assert result["energy_J"] == pytest.approx(min(candidates.values()), rel=1e-12)
+    assert result["energy_J"] <= result["best_constant_speed"]["energy_J"]
     # The energy of result.yaml (report grid) against the table (check grid):
     # integral of sum |tau_j q_dot_j| dt from trajectory.csv, t periodic.
     with open(out / "trajectory.csv") as f:

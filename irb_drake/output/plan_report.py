@@ -67,7 +67,7 @@ def result_dict(plan: Plan) -> dict:
         "energy_per_joint_J": [float(e) for e in plan.energy_per_joint],
         "energy_penalised_J": float(plan.energy_penalised),
         "optimiser_friction": task.optimiser_friction.value,
-        "delivered": plan.delivered.value,
+        "delivered": plan.delivered.value if plan.delivered else None,
         "candidates_J": {k.value: float(e) for k, e in plan.candidates.items()},
         "energy_constant_speed_J": float(plan.energy_constant_speed),
         "constant_speed_violates": list(plan.constant_speed_violates),
@@ -356,9 +356,9 @@ def summary(plan: Plan) -> str:
         f"energy (true)      {plan.energy:.3f} J per lap   per joint "
         + ", ".join(f"{e:.3f}" for e in plan.energy_per_joint) + " J",
         f"energy (penalised) {plan.energy_penalised:.3f} J",
-        f"optimised with     {plan.task.optimiser_friction.value} friction; delivered: "
-        f"{plan.delivered.value.replace('_', ' ')}",
-        _best_constant_line(plan),
+        *([f"optimised with     {plan.task.optimiser_friction.value} friction; delivered: "
+           f"{plan.delivered.value.replace('_', ' ')}", _best_constant_line(plan)]
+          if plan.delivered else []),
         f"constant speed     {plan.energy_constant_speed:.3f} J at the same placement and "
         f"lap time "
         f"({100 * (1 - plan.energy / plan.energy_constant_speed):.2f} % saved; "

@@ -99,7 +99,9 @@ class Plan:
     refinements: list               # LocalResult per refinement round
     trajectory: Trajectory          # dense grid, exact friction
     search_time: float = 0.0        # from the loaded task to this plan [s]
-    delivered: Delivered = Delivered.PENALISED_OPTIMUM
+    # Which candidate search.deliver chose; None where it did not run (the
+    # lap-time objective, a given plan).
+    delivered: Delivered | None = None
     # The least-energy constant-speed lap across the window that keeps every
     # limit at this placement (None: none does, or not an energy plan).
     best_constant_speed: ConstantLap | None = None

@@ -486,7 +486,8 @@ def deliver(task: Task, plants: GridPlants, optimum: Plan,
                         default=None)
     constant = ({Delivered.CONSTANT_SPEED: best_constant.energy}
                 if best_constant is not None else {})
-    optimum = dataclasses.replace(optimum, best_constant_speed=best_constant,
+    optimum = dataclasses.replace(optimum, delivered=Delivered.PENALISED_OPTIMUM,
+                                  best_constant_speed=best_constant,
                                   candidates={Delivered.PENALISED_OPTIMUM: optimum.energy}
                                   | constant)
     if not optimum.feasible or task.optimiser_friction is OptimiserFriction.PENALISED:
