@@ -1,72 +1,9 @@
-"""Simulates the friction experiment: constant-speed runs of joints 1-3 on a
-robot whose friction differs from the data file's, logged like an IRC5.
+"""``irb-drake friction-experiment`` from the checkout: ``python scripts/friction_experiment.py [options]``
+runs it with the same options; what it does is irb_drake/commands/friction_experiment.py's."""
 
-    python scripts/friction_experiment.py [--settings FILE] [--robot FILE] [--out DIR]
-
-The experiment plan, the simulated robot's friction and the log's sample
-time and torque noise are in the settings (default: the package's
-friction.yaml); the rest of the robot is the data file's (default: the
-package's). Writes DIR/joint1.csv, joint2.csv, joint3.csv (columns t, q1..q3,
-q_dot1..q_dot3, tau1..tau3; SI) and DIR/experiment.yaml (the simulated
-friction and the plan), each atomically (default DIR:
-results/friction_experiment). Exit 0 done; 2 bad input.
-"""
-
-import argparse
 import sys
-from pathlib import Path
 
-import yaml
-
-from irb_drake.execution.friction_experiment import (
-    DEFAULT_FRICTION_FILE,
-    load_friction_settings,
-    run_experiment,
-)
-from irb_drake.execution.identification import write_log
-from irb_drake.output.arguments import RESULTS, exit_codes
-from irb_drake.output.files import OutputError, ResultFolder
-from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
-from irb_drake.robot.typed_yaml import ConfigError
-
-
-def main() -> int:
-    parser = argparse.ArgumentParser(
-        description="Simulates the friction experiment: constant-speed runs of joints 1-3, "
-                    "logged like an IRC5.")
-    parser.add_argument("--settings", default=str(DEFAULT_FRICTION_FILE),
-                        help="friction settings: the simulated robot's friction, the plan, "
-                             "the log (default: the package's friction.yaml)")
-    parser.add_argument("--robot", default=str(DEFAULT_ROBOT_FILE),
-                        help="robot data file of everything but the friction (default: the "
-                             "package's)")
-    parser.add_argument("--out", type=Path, default=RESULTS / "friction_experiment",
-                        help="output folder (default results/friction_experiment)")
-    args = parser.parse_args()
-    with exit_codes(bad_input=(ConfigError, OutputError)):
-        settings = load_friction_settings(args.settings).experiment
-        model = load_robot(args.robot)
-        folder = ResultFolder(args.out).check()
-    logs = run_experiment(model, settings)
-    folder.claim()
-    for log in logs:
-        folder.write_with(f"{log.name}.csv", lambda path, log=log: write_log(log, path))
-        runs = 2 * len(settings.speeds)
-        print(f"{log.name}.csv: {len(log.t)} samples, {log.t[-1]:.1f} s, {runs} runs")
-    record = {"robot_file": str(Path(args.robot).resolve()),
-              "settings_file": str(Path(args.settings).resolve()),
-              "robot_friction": [dict(vars(f)) for f in settings.robot_friction],
-              "speeds_rad_s": [float(v) for v in settings.speeds],
-              "pose_deg": [float(v) for v in settings.pose_deg],
-              "log_period_s": settings.log_period_s,
-              "torque_noise_Nm": settings.torque_noise_Nm, "seed": settings.seed}
-    folder.write_text("experiment.yaml", yaml.safe_dump(record, sort_keys=False))
-    print(f"wrote {folder.path}/ (simulated friction: "
-          + "; ".join(f"joint {j + 1} Fs {f.Fs_Nm:g} Fc {f.Fc_Nm:g} Fv {f.Fv_Nm_s_rad:g} "
-                      f"ws {f.ws_rad_s:g}" for j, f in enumerate(settings.robot_friction))
-          + ")")
-    return 0
-
+from irb_drake.commands.friction_experiment import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -1,5 +1,5 @@
 """A regular (non-editable) install: the wheel carries the robot files, the
-shipped tasks and settings, and plans from any folder."""
+shipped tasks and settings, and its irb-drake command plans from any folder."""
 
 import os
 import subprocess
@@ -44,7 +44,10 @@ def test_installed_wheel_evaluates_a_plan_outside_the_repository(wheel, tmp_path
                           text=True, timeout=120)
     package, robot_file = done.stdout.split()
     assert Path(package).is_relative_to(site) and Path(robot_file).is_relative_to(site)
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "evaluate.py"), "--task",
+    # The install's own command, no checkout involved.
+    command = site / "bin" / "irb-drake"
+    assert command.is_file()
+    done = subprocess.run([str(command), "evaluate", "--task",
                            "circle_r15", "--alpha-deg", "37.8", "--x-c", "0.63", "--z-c", "0.43",
                            "--coefficients", "1.4,0,-0.29,0.06,0.03"],
                           cwd=work, env=env, capture_output=True, text=True, timeout=300)

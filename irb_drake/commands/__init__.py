@@ -1,0 +1,51 @@
+"""The command line: ``irb-drake <command> [options]`` (the console script a
+pip install gives) and ``python -m irb_drake <command> [options]``.
+
+Each command is a module here with a ``main() -> int`` that parses its own
+options (scripts/<module>.py runs the same ``main`` from a checkout). This
+is the top layer: it may use every other subpackage, and none uses it.
+"""
+
+import importlib
+import sys
+
+# command -> its module in this package
+COMMANDS = {
+    "optimize": "optimize",
+    "evaluate": "evaluate",
+    "simulate": "simulate",
+    "compare": "compare",
+    "export-rapid": "export_rapid",
+    "pareto": "pareto",
+    "placement-map": "placement_map",
+    "friction-experiment": "friction_experiment",
+    "identify-friction": "identify_friction",
+    "robustness": "robustness",
+    "plot-paths": "plot_paths",
+}
+PROGRAM = "irb-drake"
+
+
+def usage() -> str:
+    return (f"usage: {PROGRAM} <command> [options]   ({PROGRAM} <command> --help for its "
+            f"options)\ncommands: {', '.join(COMMANDS)}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the command named first in ``argv`` (default the process's
+    arguments) with the rest as its options; its exit code. No command or
+    ``--help``: the usage (exit 0 for --help, 2 otherwise); an unknown
+    command: one error line, exit 2."""
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage(), file=sys.stdout if argv else sys.stderr)
+        return 0 if argv else 2
+    name, options = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"error: unknown command {name!r}; one of {', '.join(COMMANDS)}",
+              file=sys.stderr)
+        return 2
+    command = importlib.import_module(f"{__name__}.{COMMANDS[name]}")
+    # Each command's argparse reads its options and its name from sys.argv.
+    sys.argv = [f"{PROGRAM} {name}", *options]
+    return command.main()

@@ -1,0 +1,132 @@
+"""The report a plan ends with: the optimised motion against the ABB baselines
+the arm can make -- energy per lap and per second, savings, where they come
+from, yearly energy, cost and CO2.
+
+    python scripts/compare.py [--task NAME|FILE] [--result DIR] [--execution FILE]
+                              [--current KEY=VALUE,...] [--robustness N]
+                              [--jobs J] [--scheduler tcp://HOST:PORT]
+
+Plans the task first if DIR/result.yaml does not exist (default DIR
+results/<task>). The baselines (docs/method.md §5.2) -- the optimised
+placement at constant speed, the horizontal plane around the plan's centre
+(or, where the arm cannot make that, the least-energy flat placement it can),
+and the cell's current placement if given (--current, else the task's
+current_placement) -- are checked on the dense grid against the arm's
+physical limits; one that breaks them is named in one line and listed, never
+the base of a saving. Executes the rest (the baselines at the plan's lap time
+unless the settings fix it), prints the table and the waterfall, and with
+--robustness N the Monte Carlo of N drawn robots; writes DIR/comparison.yaml
+and DIR/comparison.png, each atomically (a Monte Carlo sample whose
+simulation stalls is left out of the statistics and counted). Exit 0 done;
+1 planning failed or a simulation stalled; 2 bad input; 130 interrupted
+(nothing written).
+"""
+
+import argparse
+import time
+
+import yaml
+
+from irb_drake.execution.comparison import comparison
+from irb_drake.execution.diagram import SimulationStalled, execute
+from irb_drake.execution.motions import (
+    OPTIMISED,
+    PROFILE_AT_BASELINE,
+    choose_baselines,
+    load_plan_record,
+    motions,
+    profile_at_baseline,
+)
+from irb_drake.execution.robustness import (
+    DEFAULT_ROBUSTNESS_FILE,
+    draw_samples,
+    load_robustness,
+    monte_carlo,
+    summary,
+)
+from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.output.arguments import (
+    add_backend_arguments,
+    add_result_argument,
+    add_task_argument,
+    backend,
+    exit_codes,
+    placement_values,
+    positive_int,
+    result_folder,
+)
+from irb_drake.output.comparison_report import (
+    comparison_table,
+    infeasible_lines,
+    plot_comparison,
+)
+from irb_drake.output.files import OutputError
+from irb_drake.output.plan_report import plan_folder, plan_unless_present
+from irb_drake.output.progress import ProgressLine
+from irb_drake.planning.search import PlanningError
+from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.task import load_task
+from irb_drake.robot.typed_yaml import ConfigError
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(
+        description="The optimised motion against the ABB baselines the arm can make: "
+                    "energy, savings and where they come from, yearly energy, cost and CO2.")
+    add_task_argument(parser)
+    add_result_argument(parser, planned_first=True)
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help="execution settings file (default: the package's execution.yaml)")
+    parser.add_argument("--current", type=placement_values, metavar="KEY=VALUE,...",
+                        help="the cell's current placement, a third baseline: alpha_deg, "
+                             "beta_deg, gamma_deg, x_c_m, y_c_m, z_c_m (default: the task's "
+                             "current_placement, if any)")
+    parser.add_argument("--robustness", type=positive_int, metavar="N",
+                        help="also run the Monte Carlo of N robots drawn around the data "
+                             "file (the package's robustness.yaml) on the compared motions")
+    add_backend_arguments(parser, "Monte Carlo samples")
+    args = parser.parse_args()
+    with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
+                    failed=(PlanningError, SweepError, SimulationStalled),
+                    interrupted="no comparison written"):
+        task = load_task(args.task)
+        settings = load_execution(args.execution)
+        spread = load_robustness(DEFAULT_ROBUSTNESS_FILE) if args.robustness else None
+        result_dir = result_folder(args.result, task)
+        folder = plan_folder(result_dir, task)
+        with Sweeper(backend(args)) as sweeper:
+            plan_unless_present(task, result_dir, folder, sweeper)
+            record = load_plan_record(result_dir)
+            baselines = choose_baselines(task, settings, record, args.current)
+            for line in infeasible_lines(baselines):
+                print(line)
+            compared = motions(task, settings, record, 1, baselines)
+            step = profile_at_baseline(task, settings, record, 1)
+            executions = [execute(task, settings, m, 1)
+                          for m in compared + ([step] if step else [])]
+            roles = {OPTIMISED: "the plan" + (f" ({record.delivered.replace('_', ' ')})"
+                                              if record.delivered else ""),
+                     PROFILE_AT_BASELINE: "the optimised profile at the plan's placement at "
+                                          "the baseline's lap time (a step of the waterfall)"}
+            table = comparison(settings, compared + ([step] if step else []), executions,
+                               baselines, roles)
+            table["task"] = task.name
+            if spread is not None:
+                drawn = draw_samples(spread, args.robustness)
+                start = time.perf_counter()
+                results = monte_carlo(task, settings,
+                                      motions(task, settings, record, spread.laps, baselines),
+                                      drawn, spread.laps, sweeper,
+                                      ProgressLine("Monte Carlo", "samples"))
+                stats = summary(results)
+                table["robustness"] = {
+                    "samples": len(drawn), "seed": spread.seed, "laps": spread.laps,
+                    "savings_percent": stats["savings_percent"],
+                    "stalled": {n: m["stalled"] for n, m in stats["motions"].items()},
+                    "wall_time_s": round(time.perf_counter() - start, 1)}
+    print(comparison_table(table))
+    folder.claim()
+    folder.write_text("comparison.yaml", yaml.safe_dump(table, sort_keys=False))
+    folder.write_with("comparison.png", lambda path: plot_comparison(table, path))
+    print(f"wrote {result_dir / 'comparison.yaml'} and comparison.png")
+    return 0

@@ -1,0 +1,71 @@
+"""Writes the ABB baseline as a RAPID module and the optimised trajectory as
+a joint table (theta, q, q_dot per controller sample).
+
+    python scripts/export_rapid.py [--task NAME|FILE] [--result DIR] [--out DIR]
+                                   [--execution FILE]
+
+Reads DIR/result.yaml (default results/<task>); writes OUT/baseline.mod and
+OUT/optimised_joint_table.csv, each atomically (default OUT = the result
+folder). The module has a work object and a procedure per baseline the arm
+can make (docs/method.md §5.2; one it cannot make is named in one line and
+gets none), with the moves of one lap for the task's shape, each with its
+share of the baseline's lap time (the plan's, unless the settings fix it).
+Exit 0 done; 2 bad input.
+"""
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.execution.motions import choose_baselines, load_plan_record
+from irb_drake.execution.settings import (
+    DEFAULT_EXECUTION_FILE,
+    baseline_lap_time,
+    load_execution,
+)
+from irb_drake.output.arguments import (
+    add_result_argument,
+    add_task_argument,
+    exit_codes,
+    result_folder,
+)
+from irb_drake.output.comparison_report import infeasible_lines
+from irb_drake.output.files import OutputError, ResultFolder, table_text
+from irb_drake.output.plan_report import joint_table
+from irb_drake.output.rapid import rapid_module
+from irb_drake.planning.task import load_task
+from irb_drake.robot.kinematics import UnreachableError
+from irb_drake.robot.typed_yaml import ConfigError
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(
+        description="Writes the ABB baseline as a RAPID module and the optimised trajectory "
+                    "as a joint table.")
+    add_task_argument(parser)
+    add_result_argument(parser)
+    parser.add_argument("--out", type=Path, help="output folder (default: the result folder)")
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help="execution settings file (default: the package's execution.yaml)")
+    args = parser.parse_args()
+    with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError, ValueError)):
+        task = load_task(args.task)
+        settings = load_execution(args.execution)
+        result_dir = result_folder(args.result, task)
+        plan = load_plan_record(result_dir)
+        folder = ResultFolder(args.out or result_dir).check()
+        r = settings.rapid
+        baselines = choose_baselines(task, settings, plan)
+        for line in infeasible_lines(baselines):
+            print(line)
+        placements = {b.name: b.placement for b in baselines if b.feasible}
+        module = rapid_module(task.robot, task.path, placements,
+                              r.speed, r.zone, r.tool, baseline_lap_time(settings, plan.lap_time),
+                              np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3)
+        table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
+    folder.claim()
+    folder.write_text("baseline.mod", module)
+    folder.write_text("optimised_joint_table.csv", table_text(*table))
+    print(f"wrote {folder.path / 'baseline.mod'} and {folder.path / 'optimised_joint_table.csv'}")
+    return 0

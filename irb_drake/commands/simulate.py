@@ -1,0 +1,112 @@
+"""Executes a plan and the ABB baselines the arm can make in the Drake Diagram
+and measures them.
+
+    python scripts/simulate.py [--task NAME|FILE] [--result DIR] [--laps K] [--html]
+                               [--execution FILE] [--mass-scale S] [--friction-scale S]
+                               [--time-keeping K]
+
+Reads DIR/result.yaml (from scripts/optimize.py; default DIR results/<task>)
+and writes DIR/execution/: execution.yaml, log_<motion>.csv, execution.png
+(and animation.html with --html), each file atomically and nothing else. A
+baseline the arm cannot make (docs/method.md §5.2) is named in one line with
+the limits it breaks and not executed.
+Exit 0 done; 1 a simulation stalled (its step below simulation.min_step_s);
+2 bad input; 130 interrupted (nothing written).
+"""
+
+import argparse
+import dataclasses
+
+from irb_drake.execution.diagram import SimulationStalled, execute
+from irb_drake.execution.motions import (
+    choose_baselines,
+    load_plan_record,
+    motions,
+)
+from irb_drake.execution.settings import (
+    DEFAULT_EXECUTION_FILE,
+    load_execution,
+    with_plant_error,
+)
+from irb_drake.output.arguments import (
+    add_result_argument,
+    add_task_argument,
+    exit_codes,
+    positive_float,
+    positive_int,
+    result_folder,
+)
+from irb_drake.output.execution_report import write_execution
+from irb_drake.output.comparison_report import infeasible_lines
+from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.planning.task import load_task
+from irb_drake.robot.typed_yaml import ConfigError
+
+
+def fraction(text):
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text}")
+    return value
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(
+        description="Executes a plan and the ABB baselines the arm can make in the Drake "
+                    "Diagram and measures them.")
+    add_task_argument(parser)
+    add_result_argument(parser)
+    parser.add_argument("--laps", type=positive_int, default=1,
+                        help="laps of each motion (default 1)")
+    parser.add_argument("--html", action="store_true",
+                        help="also write animation.html, a Meshcat recording")
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help="execution settings file (default: the package's execution.yaml)")
+    parser.add_argument("--mass-scale", type=positive_float,
+                        help="the simulated robot's masses times this (model error)")
+    parser.add_argument("--friction-scale", type=positive_float,
+                        help="the simulated robot's friction times this (model error)")
+    parser.add_argument("--time-keeping", type=fraction,
+                        help="time-keeping gain of the optimised motion, 0..1 (default: "
+                             "the settings' controller.time_keeping_gain)")
+    args = parser.parse_args()
+    with exit_codes(bad_input=(ConfigError, OutputError)):
+        task = load_task(args.task)
+        settings = with_plant_error(load_execution(args.execution), args.mass_scale,
+                                    args.friction_scale)
+        if args.time_keeping is not None:
+            settings = dataclasses.replace(settings, controller=dataclasses.replace(
+                settings.controller, time_keeping_gain=args.time_keeping))
+        result_dir = result_folder(args.result, task)
+        plan = load_plan_record(result_dir)
+        folder = ResultFolder(result_dir).check()
+        ResultFolder(result_dir / "execution").check()
+    with exit_codes(bad_input=(), failed=(SimulationStalled,)):
+        baselines = choose_baselines(task, settings, plan)
+        for line in infeasible_lines(baselines):
+            print(line)
+        executions = []
+        print(f"{'motion':16s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
+              f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "
+              f"torque bounds")
+        all_motions = motions(task, settings, plan, args.laps, baselines)
+        tolerance = settings.simulation.lap_window_tolerance_s
+        for motion in all_motions:
+            e = execute(task, settings, motion, args.laps)
+            executions.append(e)
+            per_lap = ", ".join(f"{x:.3f}" for x in e.energy_per_lap) or "lap not completed"
+            bounds = ("EXCEEDED by " + ", ".join(f"{x:.1f}" for x in e.torque_excess) + " N m"
+                      if e.torque_bound_exceeded else "kept")
+            print(f"{e.name:16s} {e.planned_energy:10.3f} {per_lap:>15s} "
+                  f"{e.energy_per_second:7.3f} {e.mean_lap_time:7.3f} "
+                  f"{'inside' if e.within(task.t_min, task.t_max, tolerance) else 'OUTSIDE':>7s} "
+                  f"{e.rms_tcp_error * 1e3:8.3f} {e.max_tcp_error * 1e3:8.3f} "
+                  f"{e.real_time_factor:6.1f}  {bounds}", flush=True)
+        html = None
+        if args.html:
+            from irb_drake.output.animation import animation_html
+            html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
+    print(f"lap window of the task: {task.t_min:g}..{task.t_max:g} s")
+    out = write_execution(task, settings, executions, folder, html)
+    print(f"wrote {out}/")
+    return 0
