@@ -2,6 +2,8 @@
 RAPID export, animation."""
 
 import dataclasses
+import subprocess
+import sys
 import re
 
 import numpy as np
@@ -478,3 +480,13 @@ def test_path_point_tables_equal_the_joint_path(name, tolerance):
     table = [point.at(t) for t in theta]
     for k, (values, tol) in enumerate(zip((exact.q, exact.dq, exact.ddq), tolerance)):
         assert np.abs(np.array([row[k] for row in table]) - values).max() < tol
+
+
+def test_the_recording_prints_no_server_notice():
+    """Drake's Meshcat says where it listens; the recording's server is gone
+    when the command ends, so that line is not printed."""
+    done = subprocess.run([sys.executable, "-c", "from irb_drake.output.animation import "
+                           "_shared_meshcat; print(_shared_meshcat().port() > 0)"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "True"
+    assert "listening" not in done.stdout + done.stderr

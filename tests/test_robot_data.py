@@ -103,3 +103,21 @@ def test_loader_rejects_malformed_file(tmp_path, case):
 def test_loader_rejects_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="file not found"):
         load_robot(tmp_path / "absent.yaml")
+
+
+def test_numbers_in_exponent_form_load_as_numbers(tmp_path):
+    """YAML 1.1 reads 1.5e2 as a string; Drake's loader reads the number, and
+    so does the check before it: a radius of 1.5e2 mm is 0.15 m. An integer
+    field still takes only integers, and a word is still no number."""
+    from irb_drake.planning.task import TaskError, load_task, task_file
+    text = task_file("circle_r15").read_text()
+    exponent = tmp_path / "exponent.yaml"
+    exponent.write_text(text.replace("radius_mm: 150.0", "radius_mm: 1.5e2"))
+    assert load_task(str(exponent)).path.record() == {"kind": "circle", "radius_mm": 150.0}
+    for old, new, field in (("max_iterations: 300", "max_iterations: 3e2",
+                             "solver.max_iterations"),
+                            ("radius_mm: 150.0", "radius_mm: big", "path.radius_mm")):
+        wrong = tmp_path / "wrong.yaml"
+        wrong.write_text(text.replace(old, new))
+        with pytest.raises(TaskError, match=field):
+            load_task(str(wrong))

@@ -9,6 +9,8 @@ with the recording and the viewer's scripts inlined.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 from pydrake.geometry import (
     MeshcatVisualizer,
@@ -30,10 +32,19 @@ _meshcat = None
 
 
 def _shared_meshcat():
-    """One Meshcat server per process (it listens on a local port)."""
+    """One Meshcat server per process (it listens on a local port). It only
+    records; its "Meshcat listening ... localhost:7000" notice would point
+    the user to a server that is gone when the command ends, so Drake's
+    logger is held at warnings while it starts."""
     global _meshcat
     if _meshcat is None:
-        _meshcat = StartMeshcat()
+        drake_log = logging.getLogger("drake")
+        level = drake_log.level
+        drake_log.setLevel(logging.WARNING)
+        try:
+            _meshcat = StartMeshcat()
+        finally:
+            drake_log.setLevel(level)
     return _meshcat
 
 

@@ -87,6 +87,10 @@ def _find_problem(raw, schema, where: str) -> str | None:
                 return problem
         return None
     if schema is float:
+        if isinstance(raw, str) and _number(raw):
+            # YAML 1.1 (PyYAML) reads 1.5e2 as a string; Drake's loader reads it
+            # as the number it is (float()), and so does this check.
+            return None
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
             return f"{where}: expected a number, got {raw!r}"
         return None
@@ -103,6 +107,15 @@ def _find_problem(raw, schema, where: str) -> str | None:
             return f"{where}: expected true or false, got {raw!r}"
         return None
     return None
+
+
+def _number(text: str) -> bool:
+    """Whether ``text`` is a number float() reads (1.5e2, -3E+1, 150)."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _optional(hint) -> bool:
