@@ -168,10 +168,11 @@ def test_experiment_and_identification_scripts(tmp_path, settings):
     assert done.returncode == 0, done.stderr
     logs = sorted((tmp_path / "exp").glob("joint*.csv"))
     assert [p.name for p in logs] == ["joint1.csv", "joint2.csv", "joint3.csv"]
-    done = _script("identify_friction.py", *logs, "--out", "robot.yaml", "--report", "fit",
+    # --out in a folder that does not exist yet: it is made.
+    done = _script("identify_friction.py", *logs, "--out", "cell/robot.yaml", "--report", "fit",
                    cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    identified = load_robot(tmp_path / "robot.yaml").friction
+    identified = load_robot(tmp_path / "cell" / "robot.yaml").friction
     for j in range(3):
         true = _true(settings, j)
         assert identified.Fc[j] == pytest.approx(true["Fc"], rel=0.02)
@@ -188,3 +189,26 @@ def test_experiment_and_identification_scripts(tmp_path, settings):
         assert bad.returncode == 2 and message in bad.stderr, bad.stderr
         assert "Traceback" not in bad.stderr
     assert foreign.read_text() == "my own notes\n" and not (tmp_path / "other.yaml").exists()
+
+
+def test_robot_file_keeps_every_comment_and_names_its_logs(tmp_path, experiment):
+    """Every comment line of the data file is kept but the paragraph calling
+    the friction values assumptions, which now names the logs; identified
+    again, the file names only the newer logs."""
+    logs, result = experiment
+    shipped = DEFAULT_ROBOT_FILE.read_text().splitlines()
+    text = robot_file_text(DEFAULT_ROBOT_FILE, result, ["a.csv", "b.csv"])
+    assumptions = next(i for i, line in enumerate(shipped) if line.startswith("# ASSUMPTIONS"))
+    friction = shipped.index("friction:")
+    kept = [line.strip() for line in shipped[:assumptions] + shipped[friction:]
+            if line.strip().startswith("#")]
+    written = [line.strip() for line in text.splitlines()]
+    assert all(comment in written for comment in kept)
+    assert not any("ASSUMPTIONS" in line for line in written)
+    assert any(line.startswith("# IDENTIFIED") and "a.csv, b.csv" in line for line in written)
+    first = tmp_path / "first.yaml"
+    first.write_text(text)
+    again = robot_file_text(first, result, ["c.csv"])
+    assert "c.csv" in again and "a.csv, b.csv" not in again.split("\n", 2)[2]
+    assert load_robot(first).friction.Fs == pytest.approx([f.Fs for f in result.symmetric],
+                                                          rel=1e-5)

@@ -69,6 +69,7 @@ def main() -> int:
         direction = {0: "both", 1: "positive", -1: "negative"}[fit.direction]
         print(f"{fit.joint + 1:5d}  {direction:9s}  {fit.Fs:8.3f}  {fit.Fc:8.3f}  "
               f"{fit.Fv:14.3f}  {fit.ws:10.5f}  {fit.rms:9.4f}  {fit.runs:4d}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)   # a new --out folder is made
     ResultFolder(args.out.parent).write_text(args.out.name, text)
     try:
         load_robot(args.out)          # the file written must load as it is meant to

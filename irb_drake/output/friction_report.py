@@ -29,10 +29,17 @@ HEADER = "# Written by irb_drake scripts/identify_friction.py"
 HEADER_LINES = 2
 # The friction block's joint lines of a data file written like the shipped
 # one: "friction:", "  joints:", then one flow mapping per joint (comment
-# lines among them are replaced with them).
+# lines between them are replaced with them; a comment after the last one
+# belongs to what follows and stays).
 _JOINT_LINES = re.compile(r"(^friction:[ \t]*\n(?:[ \t]*#.*\n)*[ \t]+joints:[ \t]*\n)"
-                          r"((?:[ \t]+(?:- \{[^\n]*\}[ \t]*(?:#[^\n]*)?|#[^\n]*)\n)+)",
+                          r"((?:[ \t]+- \{[^\n]*\}[ \t]*(?:#[^\n]*)?\n"
+                          r"|[ \t]+#[^\n]*\n(?=(?:[ \t]+#[^\n]*\n)*[ \t]+- \{))+)",
                           re.M)
+# The comment paragraph above "friction:" that says what its values are: the
+# data file's assumptions, or an earlier identification's logs. An
+# identification replaces it with the logs it was made from.
+_PROVENANCE = re.compile(r"^# (?:ASSUMPTIONS:|IDENTIFIED by scripts/identify_friction\.py)"
+                         r".*\n(?:#.*\n)*?(?=friction:)", re.M)
 
 
 def _row(Fs: float, Fc: float, Fv: float, ws: float) -> dict:
@@ -51,10 +58,14 @@ def _joint_line(fit: JointFit, indent: str) -> str:
 
 
 def check_robot_target(path: Path) -> None:
-    """Raises OutputError unless ``path`` is new (in an existing folder) or a
-    file this module wrote."""
-    if not path.parent.is_dir():
-        raise OutputError(f"{path}: its folder {path.parent} does not exist")
+    """Raises OutputError unless ``path`` is new or a file this module wrote,
+    in a folder that exists or can be made (its nearest existing ancestor a
+    folder)."""
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise OutputError(f"{path}: {ancestor} is not a folder")
     if path.exists():
         first = path.read_text().splitlines()[:1] if path.is_file() else []
         if not first or not first[0].startswith(HEADER):
@@ -72,6 +83,10 @@ def robot_file_text(base: Path, identification: Identification, logs: list[str])
     header = (f"{HEADER} from {len(logs)} log(s): {', '.join(logs)}\n"
               f"# (friction.joints identified; everything else copied from "
               f"{Path(base).resolve()})\n")
+    names = ", ".join(logs)
+    text = _PROVENANCE.sub(f"# IDENTIFIED by scripts/identify_friction.py from {names}: the "
+                            f"values\n# below are of those logs' robot, not assumptions.\n",
+                            text, count=1)
     match = _JOINT_LINES.search(text)
     if match and len([line for line in match.group(2).splitlines()
                       if line.strip().startswith("-")]) == JOINTS:
