@@ -121,7 +121,8 @@ def test_robustness_script_writes_its_files(tmp_path):
     rows = np.loadtxt(out / "samples.csv", delimiter=",", skiprows=1)
     assert rows.shape[0] == 2
     header = (out / "samples.csv").read_text().splitlines()[0].split(",")
-    energy = rows[:, header.index("optimised_energy_per_lap")]
+    energy = rows[:, header.index("optimised_energy_per_lap_J")]
+    assert "abb_same_plane_rms_tcp_error_m" in header
     assert table["motions"]["optimised"]["energy_per_lap_J"]["mean"] == pytest.approx(
         energy.mean())
     assert (out / "robustness.png").is_file()

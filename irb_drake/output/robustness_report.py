@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 
 from irb_drake.execution.robustness import (  # noqa: E402
     QUANTITIES,
+    UNITS,
     Measure,
     RobustnessData,
     Sample,
@@ -23,13 +24,16 @@ from irb_drake.output.files import table_text  # noqa: E402
 
 
 def samples_table(samples: list[Sample], results: list[list[Measure]]) -> str:
-    """samples.csv: one row per sample, its draw and every motion's measures (SI)."""
+    """samples.csv: one row per sample, its draw and every motion's measures
+    (SI, each column's unit in its name; ``_stalled`` 1 where the simulation
+    stalled and the measures are nan)."""
     names = [m.motion for m in results[0]]
     header = (["sample", "friction_scale", "payload_kg"]
               + [f"mass_scale_{k + 1}" for k in range(len(samples[0].mass_scale))]
-              + [f"{name}_{q}" for name in names for q in QUANTITIES])
+              + [f"{name}_{q}_{UNITS[q].replace(' ', '')}" for name in names for q in QUANTITIES]
+              + [f"{name}_stalled" for name in names])
     rows = [[s.index, s.friction_scale, s.payload, *s.mass_scale,
-             *[getattr(m, q) for m in r for q in QUANTITIES]]
+             *[getattr(m, q) for m in r for q in QUANTITIES], *[m.stalled for m in r]]
             for s, r in zip(samples, results)]
     return table_text(header, np.array(rows, float))
 
