@@ -30,6 +30,10 @@ def _optimize(*args, umask=None, **kwargs):
     def preexec():
         if umask is not None:
             os.umask(umask)
+        # A suite started in the background (no job control) inherits
+        # Ctrl-C ignored, and Python keeps an ignored SIGINT ignored: the
+        # run under test gets the terminal's default back.
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
     return subprocess.Popen([sys.executable, str(ROOT / "scripts" / "optimize.py"),
                              *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, preexec_fn=preexec, **kwargs)
@@ -109,8 +113,7 @@ def test_a_killed_run_leaves_earlier_results_and_no_temporary_files(tmp_path):
 def test_ctrl_c_stops_the_search_with_one_line_and_exit_130(tmp_path):
     """Ctrl-C during the local solves stops them: the run ends there (no
     refinement, no summary), exit 130, one line, nothing written. How fast
-    it stops is a wall-clock figure, not asserted here (it varied 0.3-3 s
-    with the machine's load)."""
+    it stops is a wall-clock figure, not asserted here."""
     out = tmp_path / "res"
     run = _optimize("--task", _small_task(tmp_path, screen_samples=400, starts=3,
                                           grid_points=60),
