@@ -86,7 +86,7 @@ def main() -> int:
         for line in infeasible_lines(baselines):
             print(line)
         executions = []
-        print(f"{'motion':16s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
+        print(f"{'motion':28s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "
               f"torque bounds")
         all_motions = motions(task, settings, plan, args.laps, baselines)
@@ -97,7 +97,7 @@ def main() -> int:
             per_lap = ", ".join(f"{x:.3f}" for x in e.energy_per_lap) or "lap not completed"
             bounds = ("EXCEEDED by " + ", ".join(f"{x:.1f}" for x in e.torque_excess) + " N m"
                       if e.torque_bound_exceeded else "kept")
-            print(f"{e.name:16s} {e.planned_energy:10.3f} {per_lap:>15s} "
+            print(f"{e.name:28s} {e.planned_energy:10.3f} {per_lap:>15s} "
                   f"{e.energy_per_second:7.3f} {e.mean_lap_time:7.3f} "
                   f"{'inside' if e.within(task.t_min, task.t_max, tolerance) else 'OUTSIDE':>7s} "
                   f"{e.rms_tcp_error * 1e3:8.3f} {e.max_tcp_error * 1e3:8.3f} "
