@@ -189,3 +189,22 @@ def test_yearly_figures_by_hand():
     assert reference["yearly_cost_NOK"] == pytest.approx(33397.5)
     assert reference["yearly_co2_kg"] == pytest.approx(77000.0)
     assert yearly(thesis, 4.0, 8.0)["yearly_cost_NOK"] == pytest.approx(33397.5 / 2)
+
+
+def test_without_a_flat_baseline_the_report_says_so():
+    """Where no flat placement can be made there is no waterfall, and the
+    table says so rather than measuring a step against nothing."""
+    from irb_drake.execution.comparison import comparison
+    from irb_drake.execution.diagram import Motion
+    from irb_drake.output.comparison_report import comparison_table
+    placement = Placement(alpha=0.6, x_c=0.65, z_c=0.42)
+    motions = [Motion(OPTIMISED, placement, 52.2, 10.0), Motion(SAME_PLANE, placement, 52.4, 10.0)]
+    executions = [SimpleNamespace(name=m.name, **vars(_motion(m.planned_energy, 10.0)))
+                  for m in motions]
+    same = SimpleNamespace(name=SAME_PLANE, why="same", information={}, broken={},
+                           feasible=True, placement=placement, lap_time=10.0)
+    table = comparison(load_execution(), motions, executions, [same], {OPTIMISED: "the plan"})
+    assert table["waterfall"] is None
+    assert table["savings_percent"]["vs_abb_same_plane"]["planned_per_lap"] == pytest.approx(
+        100 * (1 - 52.2 / 52.4))
+    assert "no flat baseline the arm can make was found" in comparison_table(table)

@@ -100,7 +100,9 @@ def comparison_table(table: dict) -> str:
                      f"executed {s['executed_per_lap']:6.2f} %;  per second: planned "
                      f"{s['planned_per_second']:6.2f} %, "
                      f"executed {s['executed_per_second']:6.2f} %")
-    if table["waterfall"]:
+    if not table["waterfall"]:
+        lines.append("no flat baseline the arm can make was found: no waterfall")
+    else:
         lines.append("where the saving comes from (executed; each step a motion the arm can "
                      "make):")
         steps = table["waterfall"]["executed"]
