@@ -1,4 +1,4 @@
-# ABB IRB 1600-6/1.2 -- robot data (../shared/SPEC.md sections 2.1-2.4).
+# ABB IRB 1600-6/1.2 -- robot data (docs/method.md §2.1-2.4).
 #
 # Every number is kept in the unit the source gives it in; the unit is part of
 # each field's name. irb_drake/robot_data.py converts to SI once, on loading.
@@ -7,9 +7,9 @@
 name: irb1600_6_12
 gravity_m_s2: 9.81
 
-# SPEC 2.1, classic DH (3.1): A_i = Rot_z(theta_i) Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i),
-# theta_i = q_i + theta_offset_deg.  SPEC 2.2: joint range, datasheet speed and the
-# torque bounds (5.1)-(5.2).  The wrist axes 4-6 have no torque data ("--" in SPEC
+# docs/method.md §2.1, classic DH (3.1): A_i = Rot_z(theta_i) Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i),
+# theta_i = q_i + theta_offset_deg.  docs/method.md §2.2: joint range, datasheet speed and the
+# torque bounds (5.1)-(5.2).  The wrist axes 4-6 have no torque data ("--" in the source
 # 2.2); their torque fields are null and their URDF effort comes from wrist_placeholders.
 joints:
   - {name: joint_1, theta_offset_deg: 0.0, d_mm: 486.5, a_mm: 150.0, alpha_deg: -90.0,
@@ -31,14 +31,14 @@ joints:
      lower_deg: -400.0, upper_deg: 400.0, max_speed_deg_s: 480.0,
      torque_max_Nm: null, torque_min_Nm: null}
 
-# SPEC 2.2: the planner's own, stricter limits for the three positioning joints.
+# docs/method.md §2.2: the planner's own, stricter limits for the three positioning joints.
 planning_limits:
   speed_cap_rad_s: 1.0                      # friction was identified only up to here
   accel_bound_rad_s2: [0.25, 0.10, 0.25]    # smoothing bounds (5.7)-(5.9)
 
-# SPEC 2.3, Table 3.4 and (3.54)-(3.56): links 1-3 with the wrist locked at q4..q6 = 0
+# docs/method.md §2.3, Table 3.4 and (3.54)-(3.56): links 1-3 with the wrist locked at q4..q6 = 0
 # (the wrist's mass is contained in link 3).
-# READING ADOPTED (SPEC 2.3; the source does not state it):
+# READING ADOPTED (docs/method.md §2.3; the source does not state it):
 #   com_mm       vector FROM JOINT i (the origin of DH frame i-1) to the c.o.m.,
 #                expressed in the axes of DH frame i;
 #   inertia      about the c.o.m., in the axes of DH frame i, in the unit of
@@ -94,7 +94,7 @@ wrist_placeholders:
     inertia: [[10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]]
     effort_Nm: 50.0
 
-# SPEC 2.4, per-joint static friction for joints 1-3:
+# docs/method.md §2.4, per-joint static friction for joints 1-3:
 #   tau_f = (Fc + (Fs - Fc) exp(-(q_dot/ws)^2)) sign(q_dot) + Fv q_dot
 # ASSUMPTIONS: values of a published identification of an ABB IRB 2400, of the same
 # class; replace them with an identification of your own robot.
@@ -116,12 +116,12 @@ friction:
     speed_rad_s: 0.1
     torque_Nm: [7.26, 9.36, 5.07]
 
-# Payload at the TCP (flange), SPEC 2.3: configuration, default none.
+# Payload at the TCP (flange), docs/method.md §2.3: configuration, default none.
 payload:
   mass_kg: 0.0
   com_mm: [0.0, 0.0, 0.0]       # from the flange, in the flange frame
 
-# The cell: the robot stands on a plinth (SPEC 3.4), drawn in the URDF as a visual.
+# The cell: the robot stands on a plinth (docs/method.md §3.4), drawn in the URDF as a visual.
 plinth:
   height_mm: 500.0
   width_mm: 600.0                # square footprint, centred on joint 1

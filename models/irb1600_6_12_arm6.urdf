@@ -11,7 +11,7 @@
     <collision name="box_0_of_link_0"><origin xyz="-0.052 0 0.0855" rpy="0 0 0"/><geometry><box size="0.66 0.484 0.171"/></geometry></collision>
   </link>
   <link name="link_1">
-    <!-- link_1: SPEC 2.3 data turned from DH frame 1 axes into L_1 -->
+    <!-- link_1: docs/method.md §2.3 data turned from DH frame 1 axes into L_1 -->
     <inertial>
       <origin xyz="0.05198 -0.01192 0.34326" rpy="0 0 0"/>
       <mass value="104.39343"/>
@@ -35,7 +35,7 @@
     <actuator name="motor_1"><mechanicalReduction>1</mechanicalReduction></actuator>
   </transmission>
   <link name="link_2">
-    <!-- link_2: SPEC 2.3 data turned from DH frame 2 axes into L_2 -->
+    <!-- link_2: docs/method.md §2.3 data turned from DH frame 2 axes into L_2 -->
     <inertial>
       <origin xyz="0.20193 -0.00015 -0.1828" rpy="0 0 0"/>
       <mass value="20.45212"/>
@@ -58,7 +58,7 @@
     <actuator name="motor_2"><mechanicalReduction>1</mechanicalReduction></actuator>
   </transmission>
   <link name="link_3">
-    <!-- link_3: SPEC 2.3 data turned from DH frame 3 axes into L_3 -->
+    <!-- link_3: docs/method.md §2.3 data turned from DH frame 3 axes into L_3 -->
     <inertial>
       <origin xyz="-0.01112 0.09681 -0.01528" rpy="0 0 0"/>
       <mass value="50.5887"/>
@@ -80,7 +80,7 @@
     <actuator name="motor_3"><mechanicalReduction>1</mechanicalReduction></actuator>
   </transmission>
   <link name="link_4">
-    <!-- link_4: SPEC 2.3 data turned from DH frame 4 axes into L_4 -->
+    <!-- link_4: docs/method.md §2.3 data turned from DH frame 4 axes into L_4 -->
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.1"/>
@@ -103,7 +103,7 @@
     <actuator name="motor_4"><mechanicalReduction>1</mechanicalReduction></actuator>
   </transmission>
   <link name="link_5">
-    <!-- link_5: SPEC 2.3 data turned from DH frame 5 axes into L_5 -->
+    <!-- link_5: docs/method.md §2.3 data turned from DH frame 5 axes into L_5 -->
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.1"/>
@@ -125,7 +125,7 @@
     <actuator name="motor_5"><mechanicalReduction>1</mechanicalReduction></actuator>
   </transmission>
   <link name="link_6">
-    <!-- link_6: SPEC 2.3 data turned from DH frame 6 axes into L_6 -->
+    <!-- link_6: docs/method.md §2.3 data turned from DH frame 6 axes into L_6 -->
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.1"/>

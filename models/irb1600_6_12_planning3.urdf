@@ -11,7 +11,7 @@
     <collision name="box_0_of_link_0"><origin xyz="-0.052 0 0.0855" rpy="0 0 0"/><geometry><box size="0.66 0.484 0.171"/></geometry></collision>
   </link>
   <link name="link_1">
-    <!-- link_1: SPEC 2.3 data turned from DH frame 1 axes into L_1 -->
+    <!-- link_1: docs/method.md §2.3 data turned from DH frame 1 axes into L_1 -->
     <inertial>
       <origin xyz="0.05198 -0.01192 0.34326" rpy="0 0 0"/>
       <mass value="104.39343"/>
@@ -35,7 +35,7 @@
     <actuator name="motor_1"><mechanicalReduction>1</mechanicalReduction></actuator>
   </transmission>
   <link name="link_2">
-    <!-- link_2: SPEC 2.3 data turned from DH frame 2 axes into L_2 -->
+    <!-- link_2: docs/method.md §2.3 data turned from DH frame 2 axes into L_2 -->
     <inertial>
       <origin xyz="0.20193 -0.00015 -0.1828" rpy="0 0 0"/>
       <mass value="20.45212"/>
@@ -58,7 +58,7 @@
     <actuator name="motor_2"><mechanicalReduction>1</mechanicalReduction></actuator>
   </transmission>
   <link name="link_3">
-    <!-- link_3: SPEC 2.3 data turned from DH frame 3 axes into L_3 -->
+    <!-- link_3: docs/method.md §2.3 data turned from DH frame 3 axes into L_3 -->
     <inertial>
       <origin xyz="-0.01112 0.09681 -0.01528" rpy="0 0 0"/>
       <mass value="50.5887"/>

@@ -7,7 +7,7 @@ a robot data file with it.
 Each LOG is a CSV of t, q1..q3, q_dot1..q_dot3, tau1..tau3 (SI: s, rad,
 rad/s, N m; extra columns ignored). Gravity and the other rigid-body terms
 are removed through the plant of the robot data file (default: the
-package's); the steady runs are fitted to the SPEC 2.4 model by least
+package's); the steady runs are fitted to the docs/method.md §2.4 model by least
 squares (both directions together, and each direction alone where it has
 enough runs). Writes ROBOT.yaml -- the data file with friction.joints
 replaced, its comments kept -- only if it is new or was written by this

@@ -1,4 +1,4 @@
-"""The path-parameterised inverse-dynamics controller (SPEC 4.1, (3.61)-(3.66), (5.10)).
+"""The path-parameterised inverse-dynamics controller (docs/method.md §5.1, (3.61)-(3.66), (5.10)).
 
 Every controller sample it computes, for the time its torque will act (now +
 delay d),
@@ -32,7 +32,7 @@ samples before it reaches the joints. Two parts:
   PID holds an integral state, so every integrator stage would evaluate the
   reference.)
 
-CHOICE (the SPEC writes y with the measured q): the measured state is first
+CHOICE (the method writes y with the measured q): the measured state is first
 predicted over the same delay, q + q_dot d + a d^2 / 2 and q_dot + a d, so that
 y and w compare state and reference at the same instant, and the inverse
 dynamics is evaluated at that predicted state. With the measured q the
@@ -287,7 +287,7 @@ def feedback_gain(kp: np.ndarray, kd: np.ndarray, delay: float) -> np.ndarray:
 
 
 class PathController(Diagram):
-    """The SPEC 4.1 inverse-dynamics controller with its output delay.
+    """The docs/method.md §5.1 inverse-dynamics controller with its output delay.
 
     Ports: input ``state`` (q, q_dot of the plant), input ``joint_reference``
     (q_ref, v_ref, a_ref at the time the torque acts: a PathReference's);

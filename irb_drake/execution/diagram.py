@@ -1,4 +1,4 @@
-"""Execution in a Drake Diagram: what a motion really costs (SPEC 4).
+"""Execution in a Drake Diagram: what a motion really costs (docs/method.md §5).
 
 The diagram: the robot's continuous MultibodyPlant; a friction system that
 applies the friction (possibly scaled: model error) through the plant's
@@ -9,7 +9,7 @@ plant's velocity per joint; loggers. Only the reference is Python, once a
 controller sample; everything between samples runs in C++. The controller's
 torque also enters the applied-generalized-force port, not the actuation
 port, because the plant clips actuation to the URDF effort limits without a
-word; a torque beyond the SPEC 2.2 bounds is reported instead
+word; a torque beyond the docs/method.md §2.2 bounds is reported instead
 (:class:`Execution`).
 """
 
@@ -49,8 +49,8 @@ from irb_drake.robot.plant import make_robot
 
 def energy_meter(n: int) -> SymbolicVectorSystem:
     """Input (tau, q, q_dot): the commanded torque and the plant state;
-    state and output E_i = integral |tau_i q_dot_i| dt per joint [J] (SPEC
-    4.1, as the thesis logged trqRefFlt and velRaw)."""
+    state and output E_i = integral |tau_i q_dot_i| dt per joint [J] (docs/method.md
+    §5.1, as the thesis logged trqRefFlt and velRaw)."""
     u = MakeVectorVariable(3 * n, "u")
     E = MakeVectorVariable(n, "E")
     tau, v = u[:n], u[2 * n:]

@@ -1,7 +1,7 @@
 # Execution settings (docs/method.md §4): controller, plant model error, ABB baseline,
 # simulation, RAPID export and the yearly-cost figures of the report.
 controller:
-  period_s: 0.004032          # IRC5 controller sample time (SPEC 4.1)
+  period_s: 0.004032          # IRC5 controller sample time (docs/method.md §5.1)
   delay_samples: 3            # input-output delay, 3 samples = 0.012096 s
   # Gains of the error dynamics y'' + Kd y' + Kp y = 0: omega_n = 40 rad/s,
   # critically damped. Measured on circle_r15: Kp 400 / Kd 40 keeps 0.14 mm RMS
@@ -10,7 +10,7 @@ controller:
   kp_1_s2: [1600.0, 1600.0, 1600.0]   # position gain per joint [1/s^2]
   kd_1_s: [80.0, 80.0, 80.0]          # velocity gain per joint [1/s]
   # Velocity at which the controller evaluates its friction model tau_f:
-  # "measured" (the SPEC's tau_f(q_dot), predicted over the delay) or
+  # "measured" (the method's tau_f(q_dot), predicted over the delay) or
   # "reference" (phi' theta_dot, a feed-forward).
   friction_velocity: measured
   # Time keeping of the optimised motion's reference, 0..1 (0: off, the pure
@@ -33,7 +33,7 @@ baseline:
   ramps: false                # smooth start from / stop to rest around the laps
   ramp_time_s: 1.0
 simulation:
-  # The simulated friction is the SPEC 2.4 model with sign(q_dot) regularised
+  # The simulated friction is the docs/method.md §2.4 model with sign(q_dot) regularised
   # as tanh(q_dot / stiction_velocity) -- a continuous-time integrator cannot
   # integrate the jump of sign() (it stalls in stick-slip chatter). 0.01 rad/s
   # is the smallest round value at which the friction curve of every joint is

@@ -2,7 +2,7 @@
 # experiment that produces its logs (scripts/friction_experiment.py).
 experiment:
   # The simulated robot: the data file's, with this friction instead -- on
-  # purpose not the data file's (SPEC 2.4 model per joint 1-3), so that an
+  # purpose not the data file's (docs/method.md §2.4 model per joint 1-3), so that an
   # identification shows it finds the robot's friction, not the file's.
   robot_friction:
     - {Fs_Nm: 41.0, Fc_Nm: 27.5, Fv_Nm_s_rad: 10.2, ws_rad_s: 0.0110}

@@ -187,7 +187,7 @@ def run_joint(model: RobotModel, settings: ExperimentData, joint: int,
     The robot follows the plan exactly (an ideal joint controller), so the
     torque it logs is what the simulated robot needs for that motion: the
     rigid-body torque of its Drake plant at (q, q_dot, q_ddot) plus its
-    friction (SPEC 2.4, exact sign). CHOICE: a closed-loop simulation of the
+    friction (docs/method.md §2.4, exact sign). CHOICE: a closed-loop simulation of the
     unregularised Stribeck curve is stiff (measured: 0.7x real time with
     sign regularised at 1e-4 rad/s); regularised as execution regularises it
     (0.01 rad/s) it would erase the very curve the logs are for.

@@ -1,4 +1,4 @@
-"""The SPEC 2.4 joint friction as a Drake system, evaluated in C++.
+"""The docs/method.md §2.4 joint friction as a Drake system, evaluated in C++.
 
 The plant's friction (the force the joints feel, -tau_f) and the
 controller's feed-forward (+tau_f, the torque that overcomes it) are the

@@ -1,4 +1,4 @@
-"""Friction identification from constant-speed logs (SPEC 2.4 model).
+"""Friction identification from constant-speed logs (docs/method.md §2.4 model).
 
 A log holds, per controller sample, t [s] and per joint 1-3 q [rad], q_dot
 [rad/s] and the commanded torque tau [N m] (:data:`LOG_COLUMNS`; what an
@@ -162,7 +162,7 @@ def steady_runs(dynamics: GridDynamics, log: JointLog, settings) -> list[Run]:
 
 @dataclasses.dataclass(frozen=True)
 class JointFit:
-    """The fitted SPEC 2.4 parameters of one joint and direction (+1, -1;
+    """The fitted docs/method.md §2.4 parameters of one joint and direction (+1, -1;
     0: both mirrored together), SI; the fit's residual RMS over its runs."""
     joint: int
     direction: int

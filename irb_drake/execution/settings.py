@@ -18,7 +18,7 @@ DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "execution.yaml"
 
 class FrictionVelocity(enum.Enum):
     """The velocity at which the controller evaluates its friction model."""
-    MEASURED = "measured"     # the measured q_dot, predicted over the delay (the SPEC's)
+    MEASURED = "measured"     # the measured q_dot, predicted over the delay (the method's)
     REFERENCE = "reference"   # phi' theta_dot of the reference: a feed-forward
 
 

@@ -1,4 +1,4 @@
-"""RAPID export (SPEC 4.2): the baseline as a RAPID programmer writes it for
+"""RAPID export (docs/method.md §5.2): the baseline as a RAPID programmer writes it for
 the task's shape, and the optimised trajectory as a joint table an external
 controller replays.
 

@@ -4,7 +4,7 @@ Besides timing the project's own local solves and search, this holds the
 seed-style baseline the search is measured against: SLSQP (scipy) with
 forward-difference gradients of a float-only evaluation of the same problem
 (the same grid, cost and constraints, vectorised over the grid), from
-seeded random starts by the rules of SPEC 3.5. scipy is an optional
+seeded random starts by the rules of docs/method.md §4. scipy is an optional
 dependency (the ``bench`` extra), imported only here, only when used.
 """
 
@@ -34,7 +34,7 @@ class SolveTiming:
 
 
 def seed_style_starts(program: GridProgram, seed: int, count: int) -> list[np.ndarray]:
-    """SPEC 3.5 random starts: a0 for a lap time drawn in the window, other
+    """docs/method.md §4 random starts: a0 for a lap time drawn in the window, other
     a_i = 0, the placement uniform in the start box; only reachable ones."""
     task = program.task
     rng = np.random.default_rng(seed)

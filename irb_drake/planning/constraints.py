@@ -1,4 +1,4 @@
-"""The limits of SPEC 3.4 as constraint objects, in one registry.
+"""The limits of docs/method.md §3.4 as constraint objects, in one registry.
 
 Each :class:`Constraint` says, once, its name, unit, bounds on a grid and
 its values on a sampled lap (a :class:`~irb_drake.planning.energy.Trajectory`):
@@ -115,7 +115,7 @@ class JointRange(Constraint):
 
 
 class JointSpeed(Constraint):
-    """|q_dot| <= min(datasheet speed, the planner's cap) (SPEC 2.2)."""
+    """|q_dot| <= min(datasheet speed, the planner's cap) (docs/method.md §2.2)."""
     name, unit, physical = "joint_speed", "rad/s", True
 
     def bounds(self, task, num_points):
@@ -152,7 +152,7 @@ class JointJerk(Constraint):
 
 
 class JointTorque(Constraint):
-    """The torque bounds of SPEC 2.2 (5.1)-(5.2), the exact form of (5.3)-(5.4)."""
+    """The torque bounds of docs/method.md §2.2 (5.1)-(5.2), the exact form of (5.3)-(5.4)."""
     name, unit, physical = "joint_torque", "N m", True
 
     def bounds(self, task, num_points):

@@ -5,7 +5,7 @@
 
 with the joint motion (4.13)-(4.15) of the profile along the joint path.
 
-Power models (SPEC 3.3), with p_j = tau_j q_dot_j the power of joint j
+Power models (docs/method.md §3.3), with p_j = tau_j q_dot_j the power of joint j
 (:class:`PowerModel`):
 
 * ``ABS_PER_JOINT`` (default, the thesis's): P = sum_j |p_j|; no energy flows back.

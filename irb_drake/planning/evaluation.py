@@ -1,5 +1,5 @@
 """A plan and its evaluation: the lap of a placement and profile on any
-grid, the dense-grid check, and the true energy (SPEC 3.3, 3.5).
+grid, the dense-grid check, and the true energy (docs/method.md §3.3, §4).
 
 The optimiser works with the penalised friction and a smoothed |.| on a
 coarse grid; what a plan reports is re-evaluated here with the exact

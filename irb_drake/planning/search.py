@@ -1,4 +1,4 @@
-"""The global search for the energy-optimal plan (SPEC 3.5).
+"""The global search for the energy-optimal plan (docs/method.md §4).
 
 The problem is non-convex, so local solves start from many places; but a
 local solve costs about as much as screening a thousand placements, so the
@@ -12,7 +12,7 @@ search spends them only where they can win:
 2. **Starts.** The ``starts`` best screened placements that are pairwise
    apart (:data:`SEPARATION`), feasible ones first by energy, then the
    least infeasible; each starts a local solve (IPOPT or SNOPT) on the
-   search grid, with a0 for that lap time and a_i = 0 (SPEC 3.5), in
+   search grid, with a0 for that lap time and a_i = 0 (docs/method.md §4), in
    parallel on the sweep's backend (sweep.py: local processes or Dask).
 3. **Refinement** from the best start on the finer refinement grid; then
    the check of every limit on a grid ``check_factor`` times denser, with

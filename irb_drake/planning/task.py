@@ -1,7 +1,7 @@
 """A planning task as a YAML file: schema, validation, conversion to SI.
 
-The shipped tasks (irb_drake/planning/tasks/*.yaml) are the reference cases of SPEC
-3.6; ``load_task`` takes a shipped name or a file path. Every field of the
+The shipped tasks (irb_drake/planning/tasks/*.yaml) are the reference cases of
+docs/method.md §4.4; ``load_task`` takes a shipped name or a file path. Every field of the
 schema must be present, so that a task file says everything it means.
 """
 

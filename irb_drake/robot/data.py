@@ -1,6 +1,6 @@
 """The robot data file (models/irb1600_6_12.yaml): schema, loading, SI model.
 
-The file keeps the source's numbers in the source's units (SPEC 2.1-2.4);
+The file keeps the source's numbers in the source's units (docs/method.md §2.1-2.4);
 :func:`load_robot` validates them and converts to SI exactly once, into a
 :class:`RobotModel` that every other module reads.
 """
@@ -143,7 +143,7 @@ class RobotData:
 
 @dataclasses.dataclass(frozen=True)
 class Inertial:
-    """One body in the SPEC 2.3 reading, SI.
+    """One body in the docs/method.md §2.3 reading, SI.
 
     ``com`` [m] is the vector from joint i (origin of DH frame i-1) to the
     c.o.m., in the axes of DH frame i; ``inertia`` [kg m^2] is about the c.o.m.
@@ -157,7 +157,7 @@ class Inertial:
 
 @dataclasses.dataclass(frozen=True)
 class Friction:
-    """SPEC 2.4 per-joint friction parameters, SI (arrays over joints 1-3)."""
+    """docs/method.md §2.4 per-joint friction parameters, SI (arrays over joints 1-3)."""
     Fs: np.ndarray          # static (breakaway) torque [N m]
     Fc: np.ndarray          # Coulomb torque [N m]
     Fv: np.ndarray          # viscous coefficient [N m s/rad]

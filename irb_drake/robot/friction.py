@@ -1,4 +1,4 @@
-"""Joint friction, SPEC 2.4: Coulomb + viscous + Stribeck, three variants.
+"""Joint friction, docs/method.md §2.4: Coulomb + viscous + Stribeck, three variants.
 
     tau_f = (Fc + (Fs - Fc) exp(-(q_dot/ws)^2)) sign(q_dot) + Fv q_dot      (3.57)
 

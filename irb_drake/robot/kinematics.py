@@ -1,4 +1,4 @@
-"""Closed-form kinematics of the IRB 1600 (SPEC 2.1, thesis chapter 3).
+"""Closed-form kinematics of the IRB 1600 (docs/method.md §2.1, thesis chapter 3).
 
 Every function is written with numpy operations only, so it works for float
 arrays and for :class:`~irb_drake.robot.dual.Dual` arrays (the planner

@@ -59,7 +59,7 @@ def _add_arm(plant: MultibodyPlant, parser: Parser, model: RobotModel, source: t
                      RigidTransform())
     mass = model.payload_mass if payload_kg is None else payload_kg
     if mass > 0:
-        # A point mass at payload_com from the flange, in flange axes (SPEC 2.3).
+        # A point mass at payload_com from the flange, in flange axes (docs/method.md §2.3).
         inertia = SpatialInertia(mass, model.payload_com, UnitInertia(0.0, 0.0, 0.0))
         body = plant.AddRigidBody(PAYLOAD_BODY, instance, inertia)
         plant.WeldFrames(plant.GetFrameByName(TCP_FRAME, instance), body.body_frame(),

@@ -3,12 +3,12 @@
 Link frames: the URDF frame of link i (L_i) is DH frame i-1 turned by
 theta_i about z_{i-1}; so joint i turns about L_i's z axis, its origin sits at
 joint i, and DH frame i = L_i Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i) (3.1).
-The SPEC 2.3 inertial data, given in the axes of DH frame i from joint i, is
+The docs/method.md §2.3 inertial data, given in the axes of DH frame i from joint i, is
 turned into L_i axes by Rot_x(alpha_i): c = R c_i, I = R I_i R^T.
 
 Two variants (``VARIANTS``):
   * ``arm6``: all six joints; links 4-6 carry the stated placeholders.
-  * ``planning3``: joints 1-3 only, the three bodies of SPEC 2.3, with the TCP
+  * ``planning3``: joints 1-3 only, the three bodies of docs/method.md §2.3, with the TCP
     frame at the flange for q4 = q5 = q6 = 0 (3.3).
 Both carry a ``tcp`` frame (Drake's URDF ``<frame>`` extension) and a massless
 ``base_link`` holding the base and plinth visuals, welded to the world.
@@ -187,7 +187,7 @@ def _link(model: RobotModel, i: int, inertial, ends: list, collisions: list[str]
     radius = model.link_radius[i - 1]
     lines = [
         f'  <link name="{link_name(i)}">',
-        f'    <!-- {inertial.name}: SPEC 2.3 data turned from DH frame {i} axes into L_{i} -->',
+        f'    <!-- {inertial.name}: docs/method.md §2.3 data turned from DH frame {i} axes into L_{i} -->',
         "    <inertial>",
         f'      <origin xyz="{_vec(com)}" rpy="0 0 0"/>',
         f'      <mass value="{_num(inertial.mass)}"/>',

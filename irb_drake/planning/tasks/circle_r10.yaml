@@ -1,4 +1,4 @@
-# SPEC 3.6 reference case 2: r = 0.10 m, lap 5-6 s,
+# docs/method.md §4.4 reference case 2: r = 0.10 m, lap 5-6 s,
 # alpha, x_c, z_c free (gamma = 0, y_c = 0 fixed).
 name: circle_r10
 description: "Circle r = 0.10 m, lap 5-6 s, tilt and position free"
@@ -9,7 +9,7 @@ objective: energy              # or time: the shortest lap within every limit
 profile: {kind: fourier, order: 5}   # n of (4.16): a_0 .. a_4; or {kind: spline, order: N knots}
 power: {model: abs_per_joint, regenerative_efficiency: 0.0, smoothing_W: 0.1}   # |x| ~ sqrt(x^2 + 0.1^2) in the optimiser
 # Each variable: fixed at value, or free in [lower, upper] with random starts
-# drawn in [start_lower, start_upper] (SPEC 3.5: x_c > 0, z_c <= 0.6 m).
+# drawn in [start_lower, start_upper] (docs/method.md §4: x_c > 0, z_c <= 0.6 m).
 placement:
   alpha_deg: {free: true, value: 0.0, lower: 0.0, upper: 90.0, start_lower: 0.0, start_upper: 90.0}
   beta_deg: {free: false, value: 0.0, lower: -180.0, upper: 180.0, start_lower: 0.0, start_upper: 0.0}
