@@ -17,6 +17,7 @@ import numpy as np
 
 from irb_drake.planning.constraints import check_trajectory
 from irb_drake.planning.energy import (
+    FixedPath,
     Trajectory,
     fix_path,
     sample_trajectories,
@@ -146,20 +147,19 @@ def dense_trajectory(task: Task, placement: Placement, a: np.ndarray,
 
 def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
                 starts: list[LocalResult], best_start: int, refinements: list[LocalResult],
-                trajectory: Trajectory, plants: GridPlants) -> Plan:
-    """The true-energy re-evaluation of a plan on the report grid."""
+                trajectory: Trajectory, plants: GridPlants,
+                steady: "ConstantSpeed | None" = None) -> Plan:
+    """The true-energy re-evaluation of a plan on the report grid, with
+    constant path speed at its own lap time beside it (``steady``: the
+    placement's :class:`ConstantSpeed`, made here when not given)."""
+    steady = steady or constant_speed(task, placement, plants, trajectory.clearance)
     # One joint path on the report grid serves the plan (exact and penalised
     # friction, one dynamics call) and constant path speed at the plan's own
     # lap time: what the plan saves by its profile alone.
-    theta = periodic_grid(task.solver.report_grid_points)
-    path = _joint_path(task, placement, theta)
-    basis = task.profile.basis(theta)
-    friction = task.robot.friction
-    laps = sample_trajectories(plants.refine, friction, path, sample(basis, a),
-                               ("exact", "penalised"))
+    laps = sample_trajectories(plants.refine, task.robot.friction, steady.report.path,
+                               sample(steady.report_basis, a), ("exact", "penalised"))
     true, penalised = laps["exact"], laps["penalised"]
-    constant, = constant_speed_laps(task, placement, [float(true.lap_time)], plants,
-                                    report=path, clearance=trajectory.clearance)
+    constant, = steady.laps([float(true.lap_time)])
     return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
                 lap_time=float(true.lap_time), energy=float(true.energy(task.power)),
                 energy_per_joint=true.energy_per_joint(),
@@ -170,43 +170,54 @@ def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
                 refinements=refinements, trajectory=trajectory)
 
 
-def constant_speed_laps(task: Task, placement: Placement, lap_times, plants: GridPlants,
-                        report: JointPath | None = None, clearance: np.ndarray | None = None
-                        ) -> list[ConstantLap]:
-    """Constant path speed 2 pi / T at ``placement`` for each T of
-    ``lap_times`` [s]: the true energy on the report grid and the limits
-    broken on the dense grid.
+@dataclasses.dataclass(frozen=True)
+class ConstantSpeed:
+    """Constant path speed at one placement: the report and dense grids'
+    joint paths fixed once with their torque coefficients (and the dense
+    grid's clearances, energy.py's FixedPath), so that each lap time is
+    closed-form arithmetic. Every candidate of a plan shares one."""
+    task: Task
+    dynamics: GridDynamics
+    report: FixedPath
+    report_basis: np.ndarray
+    dense: FixedPath
+    dense_basis: np.ndarray
 
-    Each grid's joint path is fixed once with its torque coefficients
-    (energy.py's FixedPath), so each lap time is closed-form arithmetic.
-    ``report`` (the report grid's joint path) and ``clearance`` (the dense
-    grid's, (N, P) [m]) are reused where a caller has them.
+    def laps(self, lap_times) -> list[ConstantLap]:
+        """Constant path speed 2 pi / T for each T of ``lap_times`` [s]: the
+        true energy on the report grid and the limits broken on the dense grid."""
+        task, friction = self.task, self.task.robot.friction
+        laps = []
+        for T in lap_times:
+            steady = task.profile.constant(float(T))
+            energy = sample_trajectory(self.dynamics, friction, self.report,
+                                       sample(self.report_basis, steady)).energy(task.power)
+            dense = sample_trajectory(self.dynamics, friction, self.dense,
+                                      sample(self.dense_basis, steady))
+            violates = tuple(name for name, c in check_trajectory(task, dense).items()
+                             if c.max_violation > FEASIBILITY_TOLERANCE)
+            laps.append(ConstantLap(float(T), float(energy), violates))
+        return laps
+
+
+def constant_speed(task: Task, placement: Placement, plants: GridPlants,
+                   clearance: np.ndarray | None = None) -> ConstantSpeed:
+    """The :class:`ConstantSpeed` of ``placement``; ``clearance``, the dense
+    grid's (N, P) [m], is reused where a caller has it.
 
     Raises:
         UnreachableError: a path point is out of reach.
     """
-    friction = task.robot.friction
-    grids = []
-    for points, path in ((task.solver.report_grid_points, report),
-                         (check_grid_points(task), None)):
+    fixed = []
+    for points in (task.solver.report_grid_points, check_grid_points(task)):
         theta = periodic_grid(points)
-        path = path if path is not None else _joint_path(task, placement, theta)
-        grids.append((fix_path(plants.refine, path), task.profile.basis(theta)))
-    (report_path, report_basis), (dense_path, dense_basis) = grids
+        fixed.append((fix_path(plants.refine, _joint_path(task, placement, theta)),
+                      task.profile.basis(theta)))
+    (report, report_basis), (dense, dense_basis) = fixed
     if clearance is None:
-        clearance = plants.collision.clearances(dense_path.path.q)
-    dense_path = dataclasses.replace(dense_path, clearance=clearance)
-    laps = []
-    for T in lap_times:
-        steady = task.profile.constant(float(T))
-        energy = sample_trajectory(plants.refine, friction, report_path,
-                                   sample(report_basis, steady)).energy(task.power)
-        dense = sample_trajectory(plants.refine, friction, dense_path,
-                                  sample(dense_basis, steady))
-        violates = tuple(name for name, c in check_trajectory(task, dense).items()
-                         if c.max_violation > FEASIBILITY_TOLERANCE)
-        laps.append(ConstantLap(float(T), float(energy), violates))
-    return laps
+        clearance = plants.collision.clearances(dense.path.q)
+    return ConstantSpeed(task, plants.refine, report, report_basis,
+                         dataclasses.replace(dense, clearance=clearance), dense_basis)
 
 
 def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:

@@ -34,11 +34,12 @@ import numpy as np
 from irb_drake.planning.constraints import UNITS, bound_width, check_trajectory, per_point
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
+    ConstantSpeed,
     Delivered,
     GridPlants,
     Plan,
     check_grid_points,
-    constant_speed_laps,
+    constant_speed,
     dense_trajectory,
     finish_plan,
 )
@@ -452,15 +453,18 @@ def plan(task: Task, sweeper: Sweeper | None = None,
         trajectory = dense_trajectory(task, program.placement(z), a, plants)
         checks = check_trajectory(task, trajectory)
     a, _ = program.split(z)
-    result = finish_plan(task, program.placement(z), a, checks, results, best.index, rounds,
-                         trajectory, plants)
+    placement = program.placement(z)
+    steady = constant_speed(task, placement, plants, trajectory.clearance)
+    result = finish_plan(task, placement, a, checks, results, best.index, rounds, trajectory,
+                         plants, steady)
     if task.objective is Objective.ENERGY:
-        result = deliver(task, plants, result, progress)
+        result = deliver(task, plants, result, progress, steady)
     return dataclasses.replace(result, search_time=time.perf_counter() - start)
 
 
 def deliver(task: Task, plants: GridPlants, optimum: Plan,
-            progress: ProgressCallback | None = None) -> Plan:
+            progress: ProgressCallback | None = None,
+            steady: ConstantSpeed | None = None) -> Plan:
     """The energy plan delivered from the search's (penalised) ``optimum``
     (docs/method.md §4.3): the least true energy among the candidates that
     keep every limit on the dense grid, all at the optimum's placement --
@@ -476,12 +480,13 @@ def deliver(task: Task, plants: GridPlants, optimum: Plan,
     constant-speed laps that keeps every limit. With ``penalised`` the
     penalised optimum is delivered as it is (the thesis's plan), the best
     constant-speed lap reported beside it. An infeasible optimum is
-    returned as it is.
+    returned as it is. ``steady`` is the optimum placement's
+    :class:`ConstantSpeed` where the caller has it: every candidate shares it.
     """
+    steady = steady or constant_speed(task, optimum.placement, plants,
+                                      optimum.trajectory.clearance)
     # One lap time where the window is one (a curve point, a baseline search).
-    window = constant_speed_laps(
-        task, optimum.placement,
-        np.unique(np.linspace(task.t_min, task.t_max, CONSTANT_SPEED_LAPS)), plants)
+    window = steady.laps(np.unique(np.linspace(task.t_min, task.t_max, CONSTANT_SPEED_LAPS)))
     best_constant = min((c for c in window if c.feasible), key=lambda c: c.energy,
                         default=None)
     constant = ({Delivered.CONSTANT_SPEED: best_constant.energy}
@@ -499,16 +504,17 @@ def deliver(task: Task, plants: GridPlants, optimum: Plan,
                                            stage=Stage.TRUE_ENERGY)
     if checks is not None:
         stage = finish_plan(task, optimum.placement, a, checks, optimum.starts,
-                            optimum.best_start, optimum.refinements, trajectory, plants)
+                            optimum.best_start, optimum.refinements, trajectory, plants, steady)
         if stage.feasible:
             candidates.append(dataclasses.replace(stage, delivered=Delivered.TRUE_ENERGY_STAGE))
     best = min(candidates, key=lambda p: p.energy)
     if best_constant is not None and best_constant.energy < best.energy:
-        steady = task.profile.constant(best_constant.lap_time)
-        dense = dense_trajectory(task, optimum.placement, steady, plants)
+        a = task.profile.constant(best_constant.lap_time)
+        dense = dense_trajectory(task, optimum.placement, a, plants)
         best = dataclasses.replace(
-            finish_plan(task, optimum.placement, steady, check_trajectory(task, dense),
-                        optimum.starts, optimum.best_start, optimum.refinements, dense, plants),
+            finish_plan(task, optimum.placement, a, check_trajectory(task, dense),
+                        optimum.starts, optimum.best_start, optimum.refinements, dense, plants,
+                        steady),
             delivered=Delivered.CONSTANT_SPEED)
     chosen = dataclasses.replace(
         best, best_constant_speed=best_constant, true_energy_rounds=rounds,
