@@ -32,7 +32,6 @@ from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.motions import (
     OPTIMISED,
     PROFILE_AT_BASELINE,
-    choose_baselines,
     load_plan_record,
     motions,
     profile_at_baseline,
@@ -56,8 +55,8 @@ from irb_drake.output.arguments import (
     result_folder,
 )
 from irb_drake.output.comparison_report import (
+    chosen_baselines,
     comparison_table,
-    infeasible_lines,
     plot_comparison,
 )
 from irb_drake.output.files import OutputError
@@ -97,9 +96,7 @@ def main() -> int:
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, folder, sweeper)
             record = load_plan_record(result_dir)
-            baselines = choose_baselines(task, settings, record, args.current)
-            for line in infeasible_lines(baselines):
-                print(line)
+            baselines = chosen_baselines(task, settings, record, args.current)
             compared = motions(task, settings, record, 1, baselines)
             step = profile_at_baseline(task, settings, record, 1)
             executions = [execute(task, settings, m, 1)

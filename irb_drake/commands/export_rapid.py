@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution.motions import choose_baselines, load_plan_record
+from irb_drake.execution.motions import load_plan_record
 from irb_drake.execution.settings import (
     DEFAULT_EXECUTION_FILE,
     baseline_lap_time,
@@ -30,7 +30,7 @@ from irb_drake.output.arguments import (
     exit_codes,
     result_folder,
 )
-from irb_drake.output.comparison_report import infeasible_lines
+from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import rapid_module
@@ -56,9 +56,7 @@ def main() -> int:
         plan = load_plan_record(result_dir)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
-        baselines = choose_baselines(task, settings, plan)
-        for line in infeasible_lines(baselines):
-            print(line)
+        baselines = chosen_baselines(task, settings, plan)
         placements = {b.name: b.placement for b in baselines if b.feasible}
         module = rapid_module(task.robot, task.path, placements,
                               r.speed, r.zone, r.tool, baseline_lap_time(settings, plan.lap_time),

@@ -24,11 +24,7 @@ from pathlib import Path
 
 import yaml
 
-from irb_drake.execution.motions import (
-    choose_baselines,
-    load_plan_record,
-    motions,
-)
+from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.robustness import (
     DEFAULT_ROBUSTNESS_FILE,
     draw_samples,
@@ -45,7 +41,7 @@ from irb_drake.output.arguments import (
     positive_int,
     result_folder,
 )
-from irb_drake.output.comparison_report import infeasible_lines
+from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
@@ -89,9 +85,7 @@ def main() -> int:
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
             record = load_plan_record(result_dir)
-            baselines = choose_baselines(task, execution, record)
-            for line in infeasible_lines(baselines):
-                print(line)
+            baselines = chosen_baselines(task, execution, record)
             planned = motions(task, execution, record, settings.laps, baselines)
             samples = draw_samples(settings, args.samples, seed)
             start = time.perf_counter()

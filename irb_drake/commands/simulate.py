@@ -18,11 +18,7 @@ import argparse
 import dataclasses
 
 from irb_drake.execution.diagram import SimulationStalled, execute
-from irb_drake.execution.motions import (
-    choose_baselines,
-    load_plan_record,
-    motions,
-)
+from irb_drake.execution.motions import load_plan_record, motions
 from irb_drake.execution.settings import (
     DEFAULT_EXECUTION_FILE,
     load_execution,
@@ -37,7 +33,7 @@ from irb_drake.output.arguments import (
     result_folder,
 )
 from irb_drake.output.execution_report import write_execution
-from irb_drake.output.comparison_report import infeasible_lines
+from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
@@ -82,9 +78,7 @@ def main() -> int:
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
-        baselines = choose_baselines(task, settings, plan)
-        for line in infeasible_lines(baselines):
-            print(line)
+        baselines = chosen_baselines(task, settings, plan)
         executions = []
         print(f"{'motion':28s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "

@@ -14,6 +14,7 @@ from irb_drake.robot.data import Friction
 from irb_drake.robot.typed_yaml import Checker, load_typed
 
 DEFAULT_EXECUTION_FILE = Path(__file__).resolve().parent / "execution.yaml"
+HOURS_IN_A_LEAP_YEAR = 366 * 24   # the most operating hours a year can have
 
 
 class FrictionVelocity(enum.Enum):
@@ -160,7 +161,8 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
             check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
     e = data.economics
     check.one_of("economics.basis", e.basis, EconomicsBasis)
-    check.within("economics.operating_hours_per_year", e.operating_hours_per_year, 0.0, 8784.0)
+    check.within("economics.operating_hours_per_year", e.operating_hours_per_year, 0.0,
+                 HOURS_IN_A_LEAP_YEAR)
     check.non_negative("economics.co2_kg_per_kwh", e.co2_kg_per_kwh)
     check.positive("economics.reference_kwh_per_day", e.reference_kwh_per_day)
     check.positive("economics.price_nok_per_kwh", e.price_nok_per_kwh)

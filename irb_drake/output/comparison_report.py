@@ -12,13 +12,26 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from irb_drake.execution.comparison import KINDS  # noqa: E402
-from irb_drake.execution.motions import Baseline  # noqa: E402
+from irb_drake.execution.motions import (  # noqa: E402
+    Baseline,
+    PlanRecord,
+    choose_baselines,
+)
+from irb_drake.execution.settings import EconomicsBasis, ExecutionData  # noqa: E402
+from irb_drake.planning.paths import Placement  # noqa: E402
+from irb_drake.planning.task import Task  # noqa: E402
 
 
-def infeasible_lines(baselines: list[Baseline]) -> list[str]:
-    """One line per baseline that is no motion the arm can make, with what it breaks."""
-    return [f"{b.name}: not a motion the arm can make ({b.breaks()}); not executed, no "
-            f"saving against it" for b in baselines if not b.feasible]
+def chosen_baselines(task: Task, settings: ExecutionData, record: PlanRecord,
+                     current: Placement | None = None) -> list[Baseline]:
+    """motions.choose_baselines, printing one line for each baseline that is
+    no motion the arm can make, with what it breaks."""
+    baselines = choose_baselines(task, settings, record, current)
+    for b in baselines:
+        if not b.feasible:
+            print(f"{b.name}: not a motion the arm can make ({b.breaks()}); not executed, "
+                  f"no saving against it")
+    return baselines
 
 
 def _plot_energies(ax, table: dict) -> None:
@@ -89,12 +102,6 @@ def comparison_table(table: dict) -> str:
     for name, row in table["motions"].items():
         if row["what"]:
             lines.append(f"  {name}: {row['what']}")
-    for name, row in table["infeasible_baselines"].items():
-        breaks = "; ".join(f"{n}: {b['where']}" if "where" in b else
-                           f"{n} by {b['value']:.4g} {b['unit']}"
-                           for n, b in row["breaks"].items())
-        lines.append(f"  {name}: not a motion the arm can make ({breaks}); no saving "
-                     f"against it")
     for name, s in table["savings_percent"].items():
         lines.append(f"savings {name:34s} per lap: planned {s['planned_per_lap']:6.2f} %, "
                      f"executed {s['executed_per_lap']:6.2f} %;  per second: planned "
@@ -119,7 +126,7 @@ def comparison_table(table: dict) -> str:
                      f"{t['saving_percent_per_second']:6.2f} % per second")
     lines.append(f"yearly figures ({eco['basis']}): {eco['energy_is']}; "
                  + (f"{eco['operating_hours_per_year']:g} h a year, "
-                    if eco["basis"] == "own_power" else
+                    if eco["basis"] == EconomicsBasis.OWN_POWER.value else
                     f"the thesis's {eco['reference_kwh_per_day']:g} kWh a day given to "
                     f"{eco['scaled_from']}, ")
                  + f"{eco['price_nok_per_kwh']:g} NOK/kWh, {eco['co2_kg_per_kwh']:g} kg "
