@@ -5,6 +5,7 @@ import pytest
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
 from irb_drake.robot.dual import Dual
+from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import dh_frames
 
 
@@ -165,17 +166,17 @@ def test_autodiff_inverse_dynamics_gradient(model, dynamics):
     q, v, a = _random_q(model, rng), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
     x = np.concatenate([q, v, a])
     x_ad = InitializeAutoDiff(x).ravel()
-    tau_ad = dynamics.inverse_dynamics(x_ad[:3], x_ad[3:6], x_ad[6:], friction="smooth")
+    tau_ad = dynamics.inverse_dynamics(x_ad[:3], x_ad[3:6], x_ad[6:], friction=FrictionModel.SMOOTH)
     J = ExtractGradient(tau_ad)
     h = 1e-6
     for j in range(9):
         e = np.zeros(9)
         e[j] = h
-        fp = dynamics.inverse_dynamics((x + e)[:3], (x + e)[3:6], (x + e)[6:], "smooth")
-        fm = dynamics.inverse_dynamics((x - e)[:3], (x - e)[3:6], (x - e)[6:], "smooth")
+        fp = dynamics.inverse_dynamics((x + e)[:3], (x + e)[3:6], (x + e)[6:], FrictionModel.SMOOTH)
+        fm = dynamics.inverse_dynamics((x - e)[:3], (x - e)[3:6], (x - e)[6:], FrictionModel.SMOOTH)
         assert J[:, j] == pytest.approx((fp - fm) / (2 * h), rel=1e-5, abs=1e-5)
     assert ExtractValue(tau_ad).ravel() == pytest.approx(
-        dynamics.inverse_dynamics(q, v, a, "smooth"), rel=1e-12)
+        dynamics.inverse_dynamics(q, v, a, FrictionModel.SMOOTH), rel=1e-12)
 
 
 def test_path_torque_equals_the_plant_at_any_path_motion(model, grid_dynamics):

@@ -23,6 +23,7 @@ from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import Profile, ProfileKind, sample
 from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import flange_pose
 from irb_drake.robot.plant import make_robot
 
@@ -166,7 +167,7 @@ def test_controller_command_is_the_law_at_the_predicted_state(task, settings):
         q_p = x[:3] + x[3:] * d + 0.5 * a_ref * d ** 2
         v_p = x[3:] + a_ref * d
         vdot = a_ref - kp * (q_p - q_ref) - kd * (v_p - v_ref)
-        expected = dynamics.inverse_dynamics(q_p, v_p, vdot, friction="smooth")
+        expected = dynamics.inverse_dynamics(q_p, v_p, vdot, friction=FrictionModel.SMOOTH)
         assert _command(controller, x, reference) == pytest.approx(expected, rel=1e-10, abs=1e-9)
 
 
@@ -389,8 +390,8 @@ def test_friction_velocity_setting(task, settings):
     d = settings.delay
     a_ref = ddq * 0.6 ** 2 + dq * 0.05
     v_measured = x[3:] + a_ref * d
-    expected = (dynamics.friction_torque(dq * 0.6, "smooth")
-                - dynamics.friction_torque(v_measured, "smooth"))
+    expected = (dynamics.friction_torque(dq * 0.6, FrictionModel.SMOOTH)
+                - dynamics.friction_torque(v_measured, FrictionModel.SMOOTH))
     difference = _command(by_reference, x, reference) - _command(measured, x, reference)
     assert difference == pytest.approx(expected, rel=1e-9, abs=1e-9)
     assert np.abs(expected).max() > 0.1

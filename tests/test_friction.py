@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from irb_drake.robot.friction import friction_derivative, friction_torque
+from irb_drake.robot.friction import FrictionModel, friction_derivative, friction_torque
 
 
 def test_exact_by_hand(model):
@@ -24,21 +24,22 @@ def test_smooth_converges_to_exact_away_from_zero(model):
     v = np.array([0.002, -0.005, 0.01])
     errors = []
     for eps in (1e-2, 3e-3, 1e-3, 3e-4):
-        smooth = friction_torque(dataclasses.replace(fr, smoothing=eps), v, "smooth")
+        smooth = friction_torque(dataclasses.replace(fr, smoothing=eps), v, FrictionModel.SMOOTH)
         errors.append(np.abs(smooth - friction_torque(fr, v)).max())
     assert all(a > b for a, b in zip(errors, errors[1:]))
     # With the file's smoothing, |v| >= 0.02 rad/s is already exact to 1e-12.
     v = np.array([0.02, -0.05, 0.3])
-    assert friction_torque(fr, v, "smooth") == pytest.approx(friction_torque(fr, v), abs=1e-12)
+    assert friction_torque(fr, v, FrictionModel.SMOOTH) == pytest.approx(
+        friction_torque(fr, v), abs=1e-12)
 
 
-@pytest.mark.parametrize("variant", ["exact", "smooth", "penalised"])
+@pytest.mark.parametrize("variant", list(FrictionModel))
 def test_derivative_equals_finite_differences(model, variant):
     fr = model.friction
     rng = np.random.default_rng(11)
     for _ in range(50):
         v = rng.uniform(-0.3, 0.3, size=3)
-        if variant == "exact":
+        if variant is FrictionModel.EXACT:
             v = np.where(np.abs(v) < 1e-3, 0.01, v)
         h = 1e-7
         fd = (friction_torque(fr, v + h, variant) - friction_torque(fr, v - h, variant)) / (2 * h)
@@ -48,10 +49,11 @@ def test_derivative_equals_finite_differences(model, variant):
 def test_penalty_only_below_its_speed(model):
     fr = model.friction
     fast = np.array([0.1, -0.2, 0.5])
-    assert friction_torque(fr, fast, "penalised") == pytest.approx(
-        friction_torque(fr, fast, "smooth"))
+    assert friction_torque(fr, fast, FrictionModel.PENALISED) == pytest.approx(
+        friction_torque(fr, fast, FrictionModel.SMOOTH))
     slow = np.array([0.05, -0.02, 0.01])
     u = slow / fr.penalty_speed
     extra = fr.penalty_torque * (1 - u ** 2) ** 2 * np.tanh(slow / fr.smoothing)
-    assert friction_torque(fr, slow, "penalised") - friction_torque(fr, slow, "smooth") == \
+    assert friction_torque(fr, slow, FrictionModel.PENALISED) \
+        - friction_torque(fr, slow, FrictionModel.SMOOTH) == \
         pytest.approx(extra, rel=1e-9)

@@ -17,6 +17,7 @@ from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.program import GridProgram
 from irb_drake.robot.collision import CollisionModel
+from irb_drake.robot.friction import FrictionModel
 
 A_TEST = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
 
@@ -73,14 +74,15 @@ def test_program_values_equal_float_lap_values(program, grid_dynamics):
     task = program.task
     placement = Placement(**REFERENCE_PLACEMENT)
     e = program.evaluate(program.join(A_TEST, placement))
-    lap = sample_plan(task, placement, A_TEST, program.num_points, grid_dynamics, "smooth",
+    lap = sample_plan(task, placement, A_TEST, program.num_points, grid_dynamics,
+                      FrictionModel.SMOOTH,
                       program.collision)
     for c in program.constraints:
         expected = np.reshape(c.values(task, lap), -1)
         assert program.constraint_values(e, c.name) == pytest.approx(
             expected, rel=1e-12, abs=1e-12), c.name
     penalised = sample_plan(task, placement, A_TEST, program.num_points, grid_dynamics,
-                            "penalised")
+                            FrictionModel.PENALISED)
     assert e.cost == pytest.approx(penalised.energy(task.power, task.power_smoothing),
                                    rel=1e-12)
 
@@ -230,7 +232,7 @@ def test_a_collision_the_reduced_solve_runs_into_is_solved_again_with_it(task):
     whole = GridProgram(tight, plants.search, tight.solver.grid_points,
                         plants.collision)._solve(z0, 0, None, None, scale)
     assert lazy.success and not program.violated(lazy.z, program.rows_of(idle))
-    clearance = program.laps(lazy.z, ("smooth",))["smooth"].clearance
+    clearance = program.laps(lazy.z, (FrictionModel.SMOOTH,))[FrictionModel.SMOOTH].clearance
     assert np.min(clearance) == pytest.approx(0.12, abs=1e-6)
     assert lazy.cost == pytest.approx(whole.cost, rel=1e-8)
     assert lazy.evaluations > reduced.evaluations

@@ -26,7 +26,7 @@ from irb_drake.robot.data import (
     check_joint_friction,
     joint_friction,
 )
-from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.friction import FrictionModel, friction_torque
 from irb_drake.robot.typed_yaml import Checker, load_typed
 
 DEFAULT_FRICTION_FILE = Path(__file__).resolve().parent / "friction.yaml"
@@ -202,7 +202,8 @@ def run_joint(model: RobotModel, settings: ExperimentData, joint: int,
     q_dot, q_ddot = np.zeros_like(q), np.zeros_like(q)
     q[:, joint], q_dot[:, joint], q_ddot[:, joint] = motion.T
     tau = grid_dynamics(true_robot, LOG_BLOCK).inverse_dynamics(q, q_dot, q_ddot)
-    tau[:, :n] += friction_torque(true_robot.friction, q_dot[:, :n], "exact", direction=q_ddot)
+    tau[:, :n] += friction_torque(true_robot.friction, q_dot[:, :n], FrictionModel.EXACT,
+                                  direction=q_ddot)
     tau = tau + rng.normal(0.0, settings.torque_noise_Nm, tau.shape)
     return JointLog(name=f"joint{joint + 1}", t=t, q=q, q_dot=q_dot, tau=tau)
 

@@ -16,7 +16,7 @@ from pydrake.symbolic import MakeVectorVariable
 from pydrake.systems.primitives import SymbolicVectorSystem
 
 from irb_drake.robot.data import Friction
-from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.friction import FrictionModel, friction_torque
 
 
 class FrictionSign(enum.Enum):
@@ -36,7 +36,7 @@ def friction_system(friction: Friction, n: int, input_size: int, velocity_start:
     # numpy raises spurious floating-point flags when its ufuncs build symbolic
     # expressions (object arrays); no number is computed here.
     with np.errstate(all="ignore"):
-        force = np.concatenate([sign.value * friction_torque(friction, v, "smooth"),
+        force = np.concatenate([sign.value * friction_torque(friction, v, FrictionModel.SMOOTH),
                                 np.zeros(n - nf)])
     # One constant dummy state: Drake 1.51's SymbolicVectorSystem without state
     # fails an assertion in DoCalcTimeDerivatives inside a continuous diagram.

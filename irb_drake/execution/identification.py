@@ -34,7 +34,7 @@ from pydrake.symbolic import exp
 from irb_drake.planning.program import grid_dynamics
 from irb_drake.robot.data import Friction, RobotModel
 from irb_drake.robot.dynamics import GridDynamics
-from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.friction import FrictionModel, friction_torque
 from irb_drake.robot.typed_yaml import ConfigError
 
 JOINTS = 3
@@ -179,7 +179,7 @@ class JointFit:
         joint = Friction(Fs=np.array([self.Fs]), Fc=np.array([self.Fc]),
                          Fv=np.array([self.Fv]), ws=np.array([self.ws]), smoothing=0.0,
                          penalty_speed=0.0, penalty_torque=np.zeros(1))
-        return friction_torque(joint, np.asarray(v, float)[..., None], "exact")[..., 0]
+        return friction_torque(joint, np.asarray(v, float)[..., None], FrictionModel.EXACT)[..., 0]
 
 
 def _initial_guess(speed: np.ndarray, torque: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from irb_drake.execution.identification import (  # noqa: E402
 )
 from irb_drake.output.files import OutputError  # noqa: E402
 from irb_drake.robot.data import Friction, JointFrictionData  # noqa: E402
-from irb_drake.robot.friction import friction_torque  # noqa: E402
+from irb_drake.robot.friction import FrictionModel, friction_torque  # noqa: E402
 
 #: the first line of every robot file this module writes: only such a file
 #: is ever replaced by a later identification
@@ -132,7 +132,7 @@ def plot_fit(identification: Identification, before: Friction, path: Path) -> No
         speeds = np.geomspace(min(abs(r.speed) for r in runs) / 2,
                               max(abs(r.speed) for r in runs) * 1.2, 300)
         ax.plot(speeds, fit.torque(speeds), "k-", label="fit")
-        old = friction_torque(before, np.outer(speeds, np.ones(JOINTS)), "exact")[:, j]
+        old = friction_torque(before, np.outer(speeds, np.ones(JOINTS)), FrictionModel.EXACT)[:, j]
         ax.plot(speeds, old, "k--", lw=0.8, label="data file before")
         ax.set_xscale("log")
         ax.set_title(f"joint {j + 1}: Fs {fit.Fs:.2f}, Fc {fit.Fc:.2f} N m, Fv {fit.Fv:.2f} "

@@ -20,6 +20,7 @@ from irb_drake.planning.evaluation import GridPlants, evaluate_plan
 from irb_drake.planning.program import GridProgram
 from irb_drake.planning.search import screen, select_starts, solve_start, start_points
 from irb_drake.planning.task import Task, with_overrides
+from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import UnreachableError
 
 
@@ -44,7 +45,7 @@ def seed_style_starts(program: GridProgram, seed: int, count: int) -> list[np.nd
         p = np.array([rng.uniform(v.start_lower, v.start_upper) for v in program.free])
         z = np.concatenate([a, p])
         try:
-            program.laps(z, ("smooth",))
+            program.laps(z, (FrictionModel.SMOOTH,))
         except (UnreachableError, ValueError):
             continue
         starts.append(z)
@@ -85,8 +86,8 @@ def slsqp_solve(program: GridProgram, z0: np.ndarray, max_iterations: int = 300
             laps = program.laps(z)
         except (UnreachableError, ValueError):
             return np.nan, None
-        cost = float(laps["penalised"].energy(task.power, task.power_smoothing))
-        return cost, program.stacked(laps["smooth"])
+        cost = float(laps[FrictionModel.PENALISED].energy(task.power, task.power_smoothing))
+        return cost, program.stacked(laps[FrictionModel.SMOOTH])
 
     def cost(z):
         return evaluate(z)[0]

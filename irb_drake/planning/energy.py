@@ -36,7 +36,7 @@ from irb_drake.robot import dual
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.data import Friction
 from irb_drake.robot.dynamics import GridDynamics, PathTorque
-from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.friction import FrictionModel, friction_torque
 
 
 class PowerModelName(enum.Enum):
@@ -141,7 +141,7 @@ def fix_path(dynamics: GridDynamics, path: JointPath,
 
 def sample_trajectories(dynamics: GridDynamics, friction: Friction,
                         path: JointPath | FixedPath, profile: ProfileSample,
-                        variants: tuple[str, ...],
+                        variants: tuple[FrictionModel, ...],
                         collision: CollisionModel | None = None) -> dict:
     """The lap of ``profile`` along ``path``, one Trajectory per friction
     variant (robot/friction.py), sharing one rigid-body dynamics call; with
@@ -182,7 +182,7 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction,
 
 
 def sample_trajectory(dynamics: GridDynamics, friction: Friction, path: JointPath | FixedPath,
-                      profile: ProfileSample, variant: str = "exact",
+                      profile: ProfileSample, variant: FrictionModel = FrictionModel.EXACT,
                       collision: CollisionModel | None = None) -> Trajectory:
     """The lap of ``profile`` along ``path`` with one friction variant."""
     return sample_trajectories(dynamics, friction, path, profile, (variant,),

@@ -35,6 +35,7 @@ from irb_drake.planning.program import (
 from irb_drake.planning.task import Task
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
+from irb_drake.robot.friction import FrictionModel
 
 
 @dataclasses.dataclass
@@ -119,7 +120,7 @@ def _joint_path(task: Task, placement: Placement, theta: np.ndarray) -> JointPat
 
 
 def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
-                dynamics: GridDynamics, friction: str = "exact",
+                dynamics: GridDynamics, friction: FrictionModel = FrictionModel.EXACT,
                 collision: CollisionModel | None = None) -> Trajectory:
     """The lap of (placement, a) on a periodic grid of ``num_points`` (float).
 
@@ -157,8 +158,9 @@ def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
     # friction, one dynamics call) and constant path speed at the plan's own
     # lap time: what the plan saves by its profile alone.
     laps = sample_trajectories(plants.refine, task.robot.friction, steady.report.path,
-                               sample(steady.report_basis, a), ("exact", "penalised"))
-    true, penalised = laps["exact"], laps["penalised"]
+                               sample(steady.report_basis, a),
+                               (FrictionModel.EXACT, FrictionModel.PENALISED))
+    true, penalised = laps[FrictionModel.EXACT], laps[FrictionModel.PENALISED]
     constant, = steady.laps([float(true.lap_time)])
     return Plan(task=task, placement=placement, coefficients=np.asarray(a, float),
                 lap_time=float(true.lap_time), energy=float(true.energy(task.power)),

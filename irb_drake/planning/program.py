@@ -53,6 +53,7 @@ from irb_drake.robot import dual
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
+from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import UnreachableError
 
 FEASIBILITY_TOLERANCE = 1e-6   # every violation <= this, in the constraint's own unit
@@ -66,7 +67,7 @@ class Cost:
     the friction variant ``friction`` (robot/friction.py) and |.| smoothed
     by ``smoothing`` [W] (energy.py)."""
     objective: Objective
-    friction: str
+    friction: FrictionModel
     smoothing: float = 0.0
 
     @property
@@ -78,7 +79,8 @@ class Cost:
         """What the cost is, for a progress line."""
         if self.objective is Objective.TIME:
             return "lap time"
-        friction = "penalised friction" if self.friction == "penalised" else "true friction"
+        friction = ("penalised friction" if self.friction is FrictionModel.PENALISED
+                    else "true friction")
         return f"{friction}, |.| smoothed {self.smoothing:g} W"
 
 
@@ -87,15 +89,15 @@ def search_cost(task: Task) -> Cost:
     energy with the low-velocity-penalised friction and the task's
     ``power.smoothing_W`` (docs/method.md §4.3)."""
     if task.objective is Objective.TIME:
-        return Cost(Objective.TIME, "smooth")
-    return Cost(Objective.ENERGY, "penalised", task.power_smoothing)
+        return Cost(Objective.TIME, FrictionModel.SMOOTH)
+    return Cost(Objective.ENERGY, FrictionModel.PENALISED, task.power_smoothing)
 
 
 def true_energy_cost(task: Task) -> Cost:
     """The cost of the true-energy stage: the friction the report uses
     (sign() smoothed at the data file's smoothing_rad_s) and |.| smoothed by
     the task's ``power.true_energy_smoothing_W``."""
-    return Cost(Objective.ENERGY, "smooth", task.true_energy_smoothing)
+    return Cost(Objective.ENERGY, FrictionModel.SMOOTH, task.true_energy_smoothing)
 
 
 def grid_dynamics(model: RobotModel, instances: int) -> GridDynamics:
@@ -202,7 +204,7 @@ class GridProgram:
 
     # ---------------------------------------------------------- evaluation
 
-    def laps(self, z, variants: tuple[str, ...] | None = None,
+    def laps(self, z, variants: tuple[FrictionModel, ...] | None = None,
              path: FixedPath | None = None, clearances: bool = True) -> dict:
         """The lap of z on the grid per friction variant (floats or Duals as z;
         default the constraints' smooth one and the cost's),
@@ -214,7 +216,7 @@ class GridProgram:
         """
         a, _ = self.split(z)
         if variants is None:
-            variants = tuple(dict.fromkeys(("smooth", self.cost.friction)))
+            variants = tuple(dict.fromkeys((FrictionModel.SMOOTH, self.cost.friction)))
         return sample_trajectories(self.dynamics, self.task.robot.friction,
                                    path if path is not None else self._path(z),
                                    sample(self.basis, a), variants,
@@ -269,7 +271,7 @@ class GridProgram:
             result = self._unreachable()
         else:
             cost = self.objective(laps)
-            values, jacobian = self.stacked(laps["smooth"])
+            values, jacobian = self.stacked(laps[FrictionModel.SMOOTH])
             result = Evaluation(float(cost.value), cost.grad, values, jacobian)
         self._cache_key, self._cache = key, result
         return result
@@ -393,7 +395,7 @@ class GridProgram:
     def _float_lap(self, z: np.ndarray) -> Trajectory | None:
         """The smooth-friction lap at z in float; None where z cannot be evaluated."""
         try:
-            return self.laps(np.asarray(z, float), ("smooth",))["smooth"]
+            return self.laps(np.asarray(z, float), (FrictionModel.SMOOTH,))[FrictionModel.SMOOTH]
         except (UnreachableError, ValueError):
             return None
 

@@ -55,6 +55,7 @@ from irb_drake.planning.program import (
 )
 from irb_drake.planning.sweep import Sweeper
 from irb_drake.planning.task import Objective, OptimiserFriction, Task, TaskError, fixed_at
+from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import (
     UnreachableError,
     reachable_distances,
@@ -279,7 +280,7 @@ def _late_violation(task: Task, program: GridProgram, lap_time: float
     late = [c for c in program.constraints if not c.screened]
 
     def violation(p: np.ndarray) -> float:
-        lap = program.laps(np.concatenate([a, p]), ("exact",))["exact"]
+        lap = program.laps(np.concatenate([a, p]), (FrictionModel.EXACT,))[FrictionModel.EXACT]
         return max((-float(np.min(program.bounds[c.name].margin(c.values(task, lap))))
                     for c in late), default=0.0)
     return violation

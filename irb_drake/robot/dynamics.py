@@ -25,7 +25,7 @@ from pydrake.multibody.tree import MultibodyForces, MultibodyForces_
 
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
-from irb_drake.robot.friction import friction_torque
+from irb_drake.robot.friction import FrictionModel, friction_torque
 from irb_drake.robot.plant import Robot, make_grid_plant
 
 
@@ -74,7 +74,7 @@ class Dynamics:
         _, plant, context = self._set(q, np.zeros(self.n))
         return -plant.CalcGravityGeneralizedForces(context)
 
-    def friction_torque(self, v, variant: str | None = "exact") -> np.ndarray:
+    def friction_torque(self, v, variant: FrictionModel | None = FrictionModel.EXACT) -> np.ndarray:
         """tau_f(q_dot) [N m] over all n joints (joints without data: 0);
         ``v`` is (n,) or (N, n)."""
         v = np.asarray(v)
@@ -84,7 +84,7 @@ class Dynamics:
             tau[..., :nf] = friction_torque(self.friction, v[..., :nf], variant)
         return tau
 
-    def inverse_dynamics(self, q, v, vdot, friction: str | None = "exact"
+    def inverse_dynamics(self, q, v, vdot, friction: FrictionModel | None = FrictionModel.EXACT
                          ) -> np.ndarray:
         """tau (3.57) [N m]; ``friction`` is a friction variant or None."""
         T, plant, context = self._set(q, v)

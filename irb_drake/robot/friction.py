@@ -17,15 +17,24 @@ chained by :func:`friction_derivative`).
 
 from __future__ import annotations
 
+import enum
+
 import numpy as np
 
 from irb_drake.robot import dual
 from irb_drake.robot.data import Friction
 
-VARIANTS = ("exact", "smooth", "penalised")
 
 
-def friction_torque(fr: Friction, v, variant: str = "exact", direction=None):
+class FrictionModel(enum.Enum):
+    """Which of the three friction variants (module docstring) a torque uses."""
+    EXACT = "exact"
+    SMOOTH = "smooth"
+    PENALISED = "penalised"
+
+
+def friction_torque(fr: Friction, v, variant: FrictionModel = FrictionModel.EXACT,
+                    direction=None):
     """tau_f(q_dot) [N m] of ``variant`` (see the module docstring).
 
     ``direction`` (shaped like v, e.g. q_ddot) gives sign() at q_dot = 0 for
@@ -33,42 +42,40 @@ def friction_torque(fr: Friction, v, variant: str = "exact", direction=None):
     starts moving at a sample point pulls its Coulomb friction against that
     motion rather than jumping through 0.
     """
-    _check_variant(variant)
     if isinstance(v, dual.Dual):
         return dual.apply(v, friction_torque(fr, v.value, variant, dual.value(direction)
                                              if direction is not None else None),
                           friction_derivative(fr, v.value, variant))
     v = np.asarray(v)
     stribeck = fr.Fc + (fr.Fs - fr.Fc) * np.exp(-(v / fr.ws) ** 2)
-    if variant == "exact":
+    if variant is FrictionModel.EXACT:
         sign = np.sign(v)
         if direction is not None:
             sign = np.where(v == 0, np.sign(direction), sign)
         return stribeck * sign + fr.Fv * v
     sign = _smooth_sign(fr, v)
     tau = stribeck * sign + fr.Fv * v
-    if variant == "penalised":
+    if variant is FrictionModel.PENALISED:
         tau = tau + _penalty_shape(fr, v) * fr.penalty_torque * sign
     return tau
 
 
-def friction_derivative(fr: Friction, v, variant: str = "smooth"):
+def friction_derivative(fr: Friction, v, variant: FrictionModel = FrictionModel.SMOOTH):
     """d tau_f / d q_dot [N m s/rad], per joint, of ``variant``.
 
     For ``exact`` this is the derivative away from q_dot = 0 (the jump of
     sign() at 0 has none).
     """
-    _check_variant(variant)
     v = np.asarray(v)
     gauss = np.exp(-(v / fr.ws) ** 2)
     stribeck = fr.Fc + (fr.Fs - fr.Fc) * gauss
     d_stribeck = (fr.Fs - fr.Fc) * gauss * (-2.0 * v / fr.ws ** 2)
-    if variant == "exact":
+    if variant is FrictionModel.EXACT:
         return d_stribeck * np.sign(v) + fr.Fv
     sign = _smooth_sign(fr, v)
     d_sign = (1.0 - sign ** 2) / fr.smoothing
     d_tau = d_stribeck * sign + stribeck * d_sign + fr.Fv
-    if variant == "penalised":
+    if variant is FrictionModel.PENALISED:
         shape = _penalty_shape(fr, v)
         u = v / fr.penalty_speed
         d_shape = np.where(np.abs(u) < 1.0,
@@ -88,8 +95,3 @@ def _penalty_shape(fr: Friction, v):
     """(1 - (v/vp)^2)^2 inside |v| < vp, 0 outside (C1 at |v| = vp)."""
     u = v / fr.penalty_speed
     return np.where(np.abs(u) < 1.0, (1.0 - u ** 2) ** 2, 0.0)
-
-
-def _check_variant(variant: str) -> None:
-    if variant not in VARIANTS:
-        raise ValueError(f"unknown friction variant {variant!r}; use one of {VARIANTS}")
