@@ -367,13 +367,15 @@ def test_simulate_without_html_keeps_an_earlier_recording(optimised, tmp_path):
 
 def test_a_failed_start_prints_its_reason_not_an_energy():
     from irb_drake.output.plan_report import progress_line
-    from irb_drake.planning.program import LocalResult
     from irb_drake.planning.search import Progress, Stage
-    failed = LocalResult(index=0, solver="snopt", status="kIterationLimit", success=False,
-                         iterations=300, evaluations=310, wall_time=1.5, cost=53.2,
-                         z0=np.zeros(8), z=np.zeros(8))
+    from irb_drake.planning.solver import LocalResult, SolveStatus
+    failed = LocalResult(index=0, solver="snopt", status=SolveStatus.SOLVER_FAILED,
+                         detail="kIterationLimit", iterations=300, evaluations=310,
+                         wall_time=1.5, cost=53.2, z0=np.zeros(8), z=np.zeros(8))
+    assert not failed.success
     line = progress_line(Progress(Stage.START, 1, 2, failed))
-    assert "FAILED: kIterationLimit" in line and " J" not in line and "53.2" not in line
+    assert "FAILED: solver_failed (kIterationLimit)" in line and " J" not in line \
+        and "53.2" not in line
 
 
 def test_evaluate_takes_the_in_plane_turn():

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.execution.identification import JOINTS, LOG_BLOCK, JointLog
-from irb_drake.planning.program import grid_dynamics
+from irb_drake.robot.cache import grid_dynamics
 from irb_drake.robot.data import (
     Friction,
     JointFrictionData,

@@ -31,7 +31,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, Solve
 from pydrake.symbolic import exp
 
-from irb_drake.planning.program import grid_dynamics
+from irb_drake.robot.cache import grid_dynamics
 from irb_drake.robot.data import Friction, RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel, friction_torque

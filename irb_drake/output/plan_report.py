@@ -23,10 +23,11 @@ from irb_drake.planning.evaluation import ConstantLap, Plan, check_grid_points  
 from irb_drake.planning.joint_path import joint_path  # noqa: E402
 from irb_drake.planning.paths import Placement  # noqa: E402
 from irb_drake.planning.profiles import sample, time_law  # noqa: E402
-from irb_drake.planning.program import LocalResult, collision_model  # noqa: E402
+from irb_drake.planning.solver import LocalResult  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.sweep import Sweeper  # noqa: E402
 from irb_drake.planning.task import Task, file_value, placement_record  # noqa: E402
+from irb_drake.robot.cache import collision_model  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
@@ -36,8 +37,8 @@ _BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8)
 
 
 def _local(r: LocalResult) -> dict:
-    return {"index": r.index + 1, "solver": r.solver, "status": r.status,
-            "success": bool(r.success), "iterations": r.iterations,
+    return {"index": r.index + 1, "solver": r.solver, "status": r.status.value,
+            "detail": r.detail, "success": bool(r.success), "iterations": r.iterations,
             "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
             "cost": float(r.cost), "cost_unit": r.minimised.unit if r.minimised else None,
             "cost_is": r.minimised.label if r.minimised else None}
@@ -336,7 +337,7 @@ def progress_line(event: Progress) -> str:
     if r is None:
         return f"{stage:18s} {event.detail}"
     if not r.success:
-        return f"{stage:18s} FAILED: {r.status}  ({r.wall_time:.2f} s)"
+        return f"{stage:18s} FAILED: {r.reason()}  ({r.wall_time:.2f} s)"
     return (f"{stage:18s} optimiser cost {r.cost:9.3f} {r.minimised.unit} "
             f"({r.minimised.label})  "
             f"{r.iterations} iterations  {r.wall_time:.2f} s")

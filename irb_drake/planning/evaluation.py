@@ -26,13 +26,10 @@ from irb_drake.planning.energy import (
 from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.paths import Placement
 from irb_drake.planning.profiles import periodic_grid, sample
-from irb_drake.planning.program import (
-    FEASIBILITY_TOLERANCE,
-    LocalResult,
-    collision_model,
-    grid_dynamics,
-)
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE
+from irb_drake.planning.solver import LocalResult
 from irb_drake.planning.task import Task
+from irb_drake.robot.cache import collision_model, grid_dynamics
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
@@ -54,8 +51,8 @@ class GridPlants:
     def for_task(task: Task, search: bool = True) -> "GridPlants":
         """The plants of ``task``; without the search grid's when only evaluating.
 
-        Each plant is built once per process (program.grid_dynamics,
-        program.collision_model): the many plans of a sweep share them.
+        Each plant is built once per process (robot/cache.py): the many
+        plans of a sweep share them: the many plans of a sweep share them.
         """
         s = task.solver
         return GridPlants(grid_dynamics(task.robot, s.grid_points) if search else None,

@@ -1,4 +1,6 @@
-"""The energy (or lap-time) problem on a theta grid as a Drake MathematicalProgram.
+"""The energy (or lap-time) problem on a theta grid: its variables, evaluation,
+cost and constraints (planning/solver.py builds it as a Drake
+MathematicalProgram and solves it).
 
 Decision vector z = [a_0 .. a_{n-1}, free placement variables] (rad/s, rad,
 m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
@@ -20,38 +22,26 @@ m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
    constraint of the registry (constraints.py), stacked into one vector
    with its Jacobian.
 
-The program binds that as one cost and one vector constraint, both served
-from the same cached evaluation; the placement's range is a bounding box.
+The solver layer binds that as one cost and one vector constraint, both
+served from the same cached evaluation; the placement's range is a bounding
+box.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
-import re
-import tempfile
-import time
 
 import numpy as np
-from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
-from pydrake.solvers import (
-    CommonSolverOption,
-    IpoptSolver,
-    MathematicalProgram,
-    SnoptSolver,
-    SolverOptions,
-)
 
 from irb_drake.planning.constraints import Bounds, Constraint, active_constraints
 from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
 from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.paths import Placement, place
 from irb_drake.planning.profiles import periodic_grid, sample
-from irb_drake.planning.sweep import cached, digest
-from irb_drake.planning.task import Objective, SolverName, Task
+from irb_drake.planning.task import Objective, Task
 from irb_drake.robot import dual
+from irb_drake.robot.cache import collision_model
 from irb_drake.robot.collision import CollisionModel
-from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import UnreachableError
@@ -100,20 +90,6 @@ def true_energy_cost(task: Task) -> Cost:
     return Cost(Objective.ENERGY, FrictionModel.SMOOTH, task.true_energy_smoothing)
 
 
-def grid_dynamics(model: RobotModel, instances: int) -> GridDynamics:
-    """The grid plant of ``instances`` arms of ``model``, built once per
-    process (sweep.cached): every plan, map cell and report shares it."""
-    return cached(digest("grid dynamics", model, instances),
-                  lambda: GridDynamics(model, instances))
-
-
-def collision_model(model: RobotModel, tool_radius: float) -> CollisionModel:
-    """The collision model of ``model`` with a tool of ``tool_radius`` [m],
-    built once per process (sweep.cached)."""
-    return cached(digest("collision model", model, tool_radius),
-                  lambda: CollisionModel(model, tool_radius))
-
-
 @dataclasses.dataclass
 class Evaluation:
     """Cost and stacked constraints at one z, with gradient and Jacobian over z."""
@@ -124,31 +100,13 @@ class Evaluation:
     reachable: bool = True
 
 
-@dataclasses.dataclass
-class LocalResult:
-    """One local solve."""
-    index: int
-    solver: str
-    status: str
-    success: bool
-    iterations: int | None
-    evaluations: int
-    wall_time: float
-    cost: float                  # the optimiser's cost at the end [J, or s for the lap time]
-    z0: np.ndarray
-    z: np.ndarray
-    scale: np.ndarray | None = None   # the variable scale the solve used
-    grid_points: int = 0              # theta grid of the solve
-    minimised: Cost | None = None     # what ``cost`` is (None: the solve never ran)
-
-
 class GridProgram:
     """The planning problem of ``task`` on a periodic grid of ``num_points`` thetas."""
 
     def __init__(self, task: Task, dynamics: GridDynamics, num_points: int,
                  collision: CollisionModel | None = None, omit: frozenset[str] = frozenset(),
                  cost: Cost | None = None):
-        """``omit``: names of active constraints to leave out (:meth:`solve`);
+        """``omit``: names of active constraints to leave out (:meth:`without`);
         ``cost``: what it minimises (default :func:`search_cost`)."""
         self.task = task
         self.cost = cost or search_cost(task)
@@ -180,9 +138,9 @@ class GridProgram:
         self._cache_key = None
         self._cache = None
         self._fixed: FixedPath | None = None
-        self._reduced: dict[frozenset[str], GridProgram] = {}   # by omitted names (solve)
+        self._reduced: dict[frozenset[str], GridProgram] = {}   # by omitted names (without)
         # The constraints that can be idle (those that override Constraint.idle).
-        self._lazy = [c for c in self.constraints if type(c).idle is not Constraint.idle]
+        self.lazy = [c for c in self.constraints if type(c).idle is not Constraint.idle]
         self.evaluations = 0   # distinct points evaluated (for the benchmark)
 
     # ------------------------------------------------------------ z vector
@@ -218,11 +176,11 @@ class GridProgram:
         if variants is None:
             variants = tuple(dict.fromkeys((FrictionModel.SMOOTH, self.cost.friction)))
         return sample_trajectories(self.dynamics, self.task.robot.friction,
-                                   path if path is not None else self._path(z),
+                                   path if path is not None else self.joint_path_at(z),
                                    sample(self.basis, a), variants,
                                    self._clearances if clearances else None)
 
-    def _path(self, z) -> JointPath | FixedPath:
+    def joint_path_at(self, z) -> JointPath | FixedPath:
         """The joint path of z's placement (floats or Duals as z); the fixed
         one when no placement variable is free.
 
@@ -306,48 +264,6 @@ class GridProgram:
 
     # ------------------------------------------------------------- program
 
-    def build(self, margins: dict | None = None, scale: np.ndarray | None = None,
-              rows: np.ndarray | None = None):
-        """The MathematicalProgram and its decision variables.
-
-        ``margins`` (constraint name -> amount) tightens bounds (the back-off).
-        The program's variables are zeta = z / ``scale`` (default 1): a scale
-        that evens out the cost's curvature across the variables lets the
-        solver's quasi-Newton model converge in fewer iterations. ``rows``
-        (a mask of the stacked constraint vector, default all) selects the
-        rows the program holds.
-        """
-        rows = np.ones(self.num_constraints, bool) if rows is None else rows
-        scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
-        prog = MathematicalProgram()
-        zeta = prog.NewContinuousVariables(self.nz, "zeta")
-
-        # Drake calls these with AutoDiffXd whose derivatives are dzeta/d(decision
-        # variables), or with floats (values only); either way the numbers come
-        # from the cached evaluation at z = scale * zeta.
-        def cost(x):
-            if x.dtype != object:
-                return self.evaluate(scale * x).cost
-            e = self.evaluate(scale * ExtractValue(x).ravel())
-            gradient = (e.cost_gradient * scale)[None, :]
-            return InitializeAutoDiff(np.array([e.cost]), gradient @ ExtractGradient(x))[0, 0]
-
-        def constraints(x):
-            if x.dtype != object:
-                return self.evaluate(scale * x).values[rows]
-            e = self.evaluate(scale * ExtractValue(x).ravel())
-            jacobian = e.jacobian[rows] * scale[None, :]
-            return InitializeAutoDiff(e.values[rows], jacobian @ ExtractGradient(x)).ravel()
-
-        prog.AddCost(cost, vars=zeta)
-        b = self.stacked_bounds(margins)
-        prog.AddConstraint(constraints, b.lower[rows], b.upper[rows], zeta,
-                           description="planning limits")
-        for i, v in enumerate(self.free):
-            j = self.n_a + i
-            prog.AddBoundingBoxConstraint(v.lower / scale[j], v.upper / scale[j], zeta[j])
-        return prog, zeta
-
     def float_cost(self, z: np.ndarray, path: FixedPath | None = None) -> float:
         """The cost at z in double precision (no derivatives, no clearances:
         only constraints read them), along ``path`` (the fixed joint path of
@@ -359,68 +275,36 @@ class GridProgram:
             return float("nan")
         return float(self.objective(laps))
 
-    def curvature_scale(self, z: np.ndarray, step: float = 1e-4) -> np.ndarray:
-        """1 / sqrt(|d^2 cost / dz_i^2|) at z, for :meth:`build`.
-
-        Only a preconditioner (the solver's derivatives are exact): the
-        diagonal of the cost's Hessian by central second differences of the
-        double-precision cost, two cheap evaluations per variable. A profile
-        coefficient leaves the joint path where it is, so its differences
-        run along z's path fixed once (energy.py's FixedPath: no plant
-        call). Ones where z cannot be evaluated.
-        """
-        z = np.asarray(z, float)
-        try:
-            path = self._path(z)
-            fixed = path if isinstance(path, FixedPath) else fix_path(self.dynamics, path)
-        except (UnreachableError, ValueError):
-            return np.ones(self.nz)
-        # Each difference with its own centre: the closed form and the plant
-        # call agree only to rounding, which a second difference magnifies.
-        along_fixed = self.float_cost(z, fixed)
-        along_plant = self.float_cost(z) if self.free else along_fixed
-        diagonal = np.empty(self.nz)
-        for i in range(self.nz):
-            along, centre = (fixed, along_fixed) if i < self.n_a else (None, along_plant)
-            e = np.zeros(self.nz)
-            e[i] = step
-            diagonal[i] = (self.float_cost(z + e, along) - 2 * centre
-                           + self.float_cost(z - e, along)) / step ** 2
-        if not np.all(np.isfinite(diagonal)):
-            return np.ones(self.nz)
-        curvature = np.abs(diagonal)
-        # A flat direction (zero curvature) keeps a scale near the others'.
-        return 1.0 / np.sqrt(np.maximum(curvature, 1e-6 * curvature.max()))
-
-    def _float_lap(self, z: np.ndarray) -> Trajectory | None:
+    def float_lap(self, z: np.ndarray) -> Trajectory | None:
         """The smooth-friction lap at z in float; None where z cannot be evaluated."""
         try:
-            return self.laps(np.asarray(z, float), (FrictionModel.SMOOTH,))[FrictionModel.SMOOTH]
+            laps = self.laps(np.asarray(z, float), (FrictionModel.SMOOTH,))
+            return laps[FrictionModel.SMOOTH]
         except (UnreachableError, ValueError):
             return None
 
-    def _idle(self, lap: Trajectory | None) -> frozenset[str]:
+    def idle_on(self, lap: Trajectory | None) -> frozenset[str]:
         """Names of the constraints idle on ``lap`` (none where it is None)."""
         if lap is None:
             return frozenset()
-        return frozenset(c.name for c in self._lazy
+        return frozenset(c.name for c in self.lazy
                          if c.idle(np.reshape(c.values(self.task, lap), -1)))
 
     def idle_constraints(self, z: np.ndarray) -> frozenset[str]:
         """Names of this program's constraints that tell a solver nothing at z
         (``Constraint.idle``: saturated values, zero derivatives), from one
         float evaluation; none where z cannot be evaluated."""
-        return self._idle(self._float_lap(z)) if self._lazy else frozenset()
+        return self.idle_on(self.float_lap(z)) if self.lazy else frozenset()
 
-    def _margins(self, lap: Trajectory | None, margins: dict | None) -> np.ndarray | None:
+    def margins_on(self, lap: Trajectory | None, margins: dict | None) -> np.ndarray | None:
         """Each stacked row's margin inside its bounds (tightened by
         ``margins``) on ``lap``; None where it is None."""
         return None if lap is None else self.stacked_bounds(margins).margin(self.stacked(lap))
 
-    def _near(self, lap: Trajectory | None, near: float,
-              margins: dict | None) -> np.ndarray | None:
+    def near_on(self, lap: Trajectory | None, near: float,
+                margins: dict | None) -> np.ndarray | None:
         """:meth:`near_rows` on ``lap``."""
-        margin = self._margins(lap, margins)
+        margin = self.margins_on(lap, margins)
         if margin is None:
             return None
         b = self.stacked_bounds(margins)
@@ -433,7 +317,7 @@ class GridProgram:
         vector): every row of a one-sided limit, and the rows of a two-sided
         one within ``near`` times its range of a bound at z; None (all)
         where z cannot be evaluated."""
-        return self._near(self._float_lap(z), near, margins)
+        return self.near_on(self.float_lap(z), near, margins)
 
     def rows_of(self, names) -> np.ndarray:
         """The stacked rows of the constraints ``names``."""
@@ -442,116 +326,11 @@ class GridProgram:
             mask[self.rows[name]] = True
         return mask
 
-    def violated(self, z: np.ndarray, rows: np.ndarray, margins: dict | None = None) -> bool:
-        """Whether z violates any of the stacked ``rows`` (a mask; bounds
-        tightened by ``margins``) by more than the solver's feasibility
-        tolerance; True where z cannot be evaluated."""
-        margin = self._margins(self._float_lap(z), margins)
-        return margin is None or bool(np.any(margin[rows] < -SOLVER_FEASIBILITY))
-
-    def solve(self, z0: np.ndarray, index: int = 0, solver: SolverName | None = None,
-              margins: dict | None = None, scale: np.ndarray | None = None,
-              tolerance: float | None = None, near: float | None = None) -> LocalResult:
-        """One local solve from z0 (variables scaled by ``scale``, see :meth:`build`)
-        to the optimality ``tolerance`` (default the task's ``solver.tolerance``).
-
-        Rows that cannot matter at z0 are left out of the program, which makes
-        each evaluation cheaper: the constraints idle at z0
-        (:meth:`idle_constraints`: every pair of the collision model beyond
-        its query distance) and, for a warm start (``near`` given, e.g. from
-        the optimum of a coarser grid), the rows of two-sided limits far from
-        their bounds (:meth:`near_rows`) -- not when minimising the lap time,
-        where the speed and acceleration rows are what holds the cost and
-        without the far ones the solve runs off. They are checked where the
-        solve ends: kept there, they are inactive at that point, so it is a
-        solution of the whole problem too (their multipliers are zero);
-        violated, the whole program is solved again from there. A solve
-        that fails with fewer rows is solved again with all of them, from
-        z0 (without a row the cost may run off where that row holds it).
-        """
-        if self.cost.objective is not Objective.ENERGY:
-            near = None
-        lap = self._float_lap(z0) if self._lazy or near is not None else None
-        idle = self._idle(lap)
-        kept = self._near(lap, near, margins) if near is not None else None
-        if not idle and kept is None:
-            return self._solve(z0, index, solver, margins, scale, tolerance)
-        omitted = self.rows_of(idle)
-        left_out = omitted if kept is None else omitted | ~kept
-        reduced = self
-        if idle:
-            if idle not in self._reduced:
-                self._reduced[idle] = GridProgram(self.task, self.dynamics, self.num_points,
-                                                  self.collision, idle, self.cost)
-            reduced = self._reduced[idle]
-        rows = None if kept is None else kept[~omitted]
-        first = reduced._solve(z0, index, solver, margins, scale, tolerance, rows)
-        if first.success and not self.violated(first.z, left_out, margins):
-            return first
-        second = self._solve(first.z if first.success else z0, index, solver, margins, scale,
-                             tolerance)
-        return dataclasses.replace(
-            second, z0=first.z0, wall_time=first.wall_time + second.wall_time,
-            evaluations=first.evaluations + second.evaluations,
-            iterations=None if None in (first.iterations, second.iterations)
-            else first.iterations + second.iterations)
-
-    def _solve(self, z0: np.ndarray, index: int, solver: SolverName | None,
-               margins: dict | None, scale: np.ndarray | None,
-               tolerance: float | None = None, rows: np.ndarray | None = None) -> LocalResult:
-        """One solver run of this program (its ``rows``, default all) from z0."""
-        solver = solver or self.task.solver_name
-        scale = np.ones(self.nz) if scale is None else np.asarray(scale, float)
-        prog, zeta = self.build(margins, scale, rows)
-        before = self.evaluations
-        with tempfile.TemporaryDirectory() as tmp:
-            log = os.path.join(tmp, "solver.log")
-            drake_solver, options = _solver_options(
-                solver, self.task, log, tolerance or self.task.solver.tolerance)
-            start = time.perf_counter()
-            result = drake_solver.Solve(prog, np.asarray(z0, float) / scale, options)
-            wall = time.perf_counter() - start
-            iterations = _iterations(solver, log)
-        z_opt = scale * result.GetSolution(zeta)
-        evaluation = self.evaluate(z_opt)
-        return LocalResult(
-            index=index, solver=solver.value, status=result.get_solution_result().name,
-            success=bool(result.is_success()) and np.isfinite(evaluation.cost),
-            iterations=iterations, evaluations=self.evaluations - before, wall_time=wall,
-            cost=float(evaluation.cost), z0=np.asarray(z0, float), z=z_opt, scale=scale,
-            grid_points=self.num_points, minimised=self.cost)
-
-
-def _solver_options(solver: SolverName, task: Task, log_file: str, tolerance: float) -> tuple:
-    options = SolverOptions()
-    s = task.solver
-    if solver is SolverName.IPOPT:
-        drake_solver = IpoptSolver()
-        sid = drake_solver.solver_id()
-        options.SetOption(sid, "max_iter", s.max_iterations)
-        options.SetOption(sid, "tol", tolerance)
-        options.SetOption(sid, "constr_viol_tol", SOLVER_FEASIBILITY)
-        options.SetOption(sid, "print_level", 0)
-        options.SetOption(sid, "file_print_level", 3)
-        options.SetOption(sid, "limited_memory_max_history", s.lbfgs_history)
-    else:
-        drake_solver = SnoptSolver()
-        sid = drake_solver.solver_id()
-        options.SetOption(sid, "Major iterations limit", s.max_iterations)
-        options.SetOption(sid, "Major optimality tolerance", tolerance)
-        options.SetOption(sid, "Major feasibility tolerance", SOLVER_FEASIBILITY)
-    options.SetOption(CommonSolverOption.kPrintFileName, log_file)
-    return drake_solver, options
-
-
-_ITERATIONS = {SolverName.IPOPT: re.compile(r"Number of Iterations\.*:\s*(\d+)"),
-               SolverName.SNOPT: re.compile(r"No\. of major iterations\s+(\d+)")}
-
-
-def _iterations(solver: SolverName, log_file: str) -> int | None:
-    """The iteration count from the solver's log (neither reports it otherwise)."""
-    if not os.path.exists(log_file):
-        return None
-    with open(log_file) as f:
-        match = _ITERATIONS[solver].search(f.read())
-    return int(match.group(1)) if match else None
+    def without(self, names: frozenset[str]) -> "GridProgram":
+        """This program without the constraints ``names`` (built once per set)."""
+        if not names:
+            return self
+        if names not in self._reduced:
+            self._reduced[names] = GridProgram(self.task, self.dynamics, self.num_points,
+                                               self.collision, names, self.cost)
+        return self._reduced[names]

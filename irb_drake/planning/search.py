@@ -50,9 +50,9 @@ from irb_drake.planning.program import (
     FEASIBILITY_TOLERANCE,
     Cost,
     GridProgram,
-    LocalResult,
     true_energy_cost,
 )
+from irb_drake.planning.solver import LocalResult, crashed, curvature_scale, solve
 from irb_drake.planning.sweep import Sweeper
 from irb_drake.planning.task import Objective, OptimiserFriction, Task, TaskError, fixed_at
 from irb_drake.robot.friction import FrictionModel
@@ -294,13 +294,14 @@ def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalRe
     curvature at z0, to the task's ``solver.start_tolerance`` (it only ranks
     the starts: the refinement solves to ``solver.tolerance``)."""
     try:
-        return program.solve(z0, index, scale=program.curvature_scale(z0),
-                             tolerance=program.task.solver.tolerance_of_starts())
-    except Exception as e:  # a crashed start is a failed start, with its reason
-        return LocalResult(index=index, solver=program.task.solver.name,
-                           status=f"error: {type(e).__name__}: {e}", success=False,
-                           iterations=None, evaluations=0, wall_time=0.0,
-                           cost=float("nan"), z0=z0, z=z0, minimised=program.cost)
+        return solve(program, z0, index, scale=curvature_scale(program, z0),
+                     tolerance=program.task.solver.tolerance_of_starts())
+    # A crashed start is a failed start, with its reason: Drake's solvers raise
+    # RuntimeError (an evaluation that throws in C++, a solver that cannot
+    # start); an evaluation outside the cached one raises ValueError (a point
+    # out of reach, a singular spline system) or ArithmeticError (an overflow).
+    except (RuntimeError, ValueError, ArithmeticError) as e:
+        return crashed(program, z0, index, e)
 
 
 def _solve_job(task: Task, index: int, z0: np.ndarray) -> LocalResult:
@@ -351,21 +352,21 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     points = s.refine_grid_points
     fine = GridProgram(task, plants.refine, points, plants.collision, cost=cost)
     if scale is None:
-        scale = fine.curvature_scale(z0)
+        scale = curvature_scale(fine, z0)
     rounds, margins, z = [], {}, z0
-    solve = solve_first or points != s.grid_points or s.tolerance_of_starts() > s.tolerance
+    solve_now = solve_first or points != s.grid_points or s.tolerance_of_starts() > s.tolerance
     total = s.back_off_rounds + 1
     for round_index in range(total):
-        if solve:
-            result = fine.solve(z, index=round_index, margins=margins, scale=scale,
-                                near=WARM_START_ROWS)
+        if solve_now:
+            result = solve(fine, z, index=round_index, margins=margins, scale=scale,
+                           near=WARM_START_ROWS)
             rounds.append(result)
             if progress:
                 progress(Progress(stage, round_index + 1, total, result))
             if not result.success:
                 return rounds, z, None, None
             z = result.z
-        solve = True
+        solve_now = True
         a, _ = fine.split(z)
         trajectory = dense_trajectory(task, fine.placement(z), a, plants)
         checks = check_trajectory(task, trajectory)
@@ -440,7 +441,7 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     results = local_solves(task, starts, sweeper or Sweeper(), progress)
     good = [r for r in results if r.success]
     if not good:
-        reasons = "; ".join(f"start {r.index + 1}: {r.status}" for r in results)
+        reasons = "; ".join(f"start {r.index + 1}: {r.reason()}" for r in results)
         raise PlanningError(f"every start failed: {reasons}"
                             + _violations_at(task, program, plants, results[0].z))
     best = min(good, key=lambda r: r.cost)

@@ -19,7 +19,7 @@ dead worker breaks a ``ProcessPoolExecutor``), by resubmission for Dask
 (whose scheduler also reschedules a lost worker's tasks by itself).
 
 Workers keep what is costly to build and the same for many jobs (a task's
-plants) in :func:`cached`, per process and thread; a forked worker inherits
+plants) in robot/cache.py's ``cached``, per process and thread; a forked worker inherits
 what the parent cached before the pool started.
 """
 
@@ -27,11 +27,8 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
-import hashlib
 import multiprocessing
-import pickle
 import signal
-import threading
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Sequence
 
@@ -193,28 +190,3 @@ def _connect(address: str):
     except (OSError, ValueError, TypeError) as e:
         raise BackendError(f"--scheduler {address}: no Dask scheduler answers there "
                          f"({type(e).__name__}: {e})") from None
-
-
-# ------------------------------------------------------------ worker cache
-
-_LOCAL = threading.local()
-
-
-def _store() -> dict:
-    if not hasattr(_LOCAL, "store"):
-        _LOCAL.store = {}
-    return _LOCAL.store
-
-
-def digest(*parts) -> str:
-    """A key for :func:`cached`: the hash of the pickled ``parts`` (a task
-    pickles to the same bytes in every process)."""
-    return hashlib.sha1(pickle.dumps(parts)).hexdigest()
-
-
-def cached(key: str, build: Callable[[], Any]) -> Any:
-    """This process's (and thread's) object under ``key``, built on first use."""
-    store = _store()
-    if key not in store:
-        store[key] = build()
-    return store[key]
