@@ -78,7 +78,7 @@ def test_program_values_equal_float_lap_values(program, grid_dynamics):
                       FrictionModel.SMOOTH,
                       program.collision)
     for c in program.constraints:
-        expected = np.reshape(c.values(task, lap), -1)
+        expected = np.reshape(c.values(lap), -1)
         assert program.constraint_values(e, c.name) == pytest.approx(
             expected, rel=1e-12, abs=1e-12), c.name
     penalised = sample_plan(task, placement, A_TEST, program.num_points, grid_dynamics,
@@ -184,6 +184,6 @@ def test_collision_idle_only_while_every_pair_reads_the_query_distance():
     from irb_drake.planning.constraints import Collision
     from irb_drake.robot.collision import QUERY_DISTANCE
     far = np.full(12, QUERY_DISTANCE)
-    assert Collision().idle(far)
+    assert Collision(clearance=0.0).idle(far)
     far[5] = QUERY_DISTANCE - 1e-6
-    assert not Collision().idle(far)
+    assert not Collision(clearance=0.0).idle(far)

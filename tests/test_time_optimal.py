@@ -98,8 +98,8 @@ def test_time_optimal_lap_keeps_every_limit_and_leans_on_one(task):
     for c in active_constraints(timed):
         if not c.per_point:
             continue
-        b = c.bounds(timed, len(lap.theta))
-        margin = np.reshape(b.margin(np.reshape(c.values(timed, lap), -1)), (len(lap.theta), -1))
+        b = c.bounds(len(lap.theta))
+        margin = np.reshape(b.margin(np.reshape(c.values(lap), -1)), (len(lap.theta), -1))
         closest = np.minimum(closest, np.min(margin, axis=1))
     assert np.mean(closest < 1e-4) > 0.5
 

@@ -260,7 +260,7 @@ def _limit_lines(ax, lower, upper, color):
 def joints_figure(plan: Plan):
     """q, q_dot, q_ddot, jerk of each joint against t, with every limit dashed."""
     task, tr = plan.task, plan.trajectory
-    bounds = {c.name: c.bounds(task, 1) for c in active_constraints(task)}
+    bounds = {c.name: c.bounds(1) for c in active_constraints(task)}
     n = tr.q.shape[1]
     rows = (("q [rad]", tr.q, "joint_range"), ("q_dot [rad/s]", tr.q_dot, "joint_speed"),
             ("q_ddot [rad/s^2]", tr.q_ddot, "joint_acceleration"),

@@ -1,7 +1,9 @@
 """The limits of docs/method.md §3.4 as constraint objects, in one registry.
 
-Each :class:`Constraint` says, once, its name, unit, bounds on a grid and
-its values on a sampled lap (a :class:`~irb_drake.planning.energy.Trajectory`):
+Each :class:`Constraint` says, once, its name and unit; built from a task
+(:meth:`Constraint.of`, as TOPP-RA's constraints are built with their
+limits) it holds its own bounds, and gives them on a grid and its values on
+a sampled lap (a :class:`~irb_drake.planning.energy.Trajectory`):
 a flat vector g with lower <= g <= upper, in its own unit. The values are
 written in numpy arithmetic, so the same method gives
 
@@ -24,6 +26,7 @@ from irb_drake.planning.energy import Trajectory
 from irb_drake.planning.task import Objective, Task
 from irb_drake.robot import dual
 from irb_drake.robot.collision import PAIRS, QUERY_DISTANCE
+from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import shoulder_distance
 
 
@@ -54,12 +57,9 @@ def _flat(x):
     return x.reshape(-1) if isinstance(x, dual.Dual) else np.reshape(x, -1)
 
 
-def _per_joint(lower, upper, num_points: int) -> Bounds:
-    return Bounds(np.tile(lower, num_points), np.tile(upper, num_points))
-
-
 class Constraint(abc.ABC):
-    """One limit: name, unit, bounds and values on a lap."""
+    """One limit, built from a task with its own bounds (:meth:`of`): name,
+    unit, bounds on a grid and values on a lap."""
 
     name: str
     unit: str
@@ -79,19 +79,20 @@ class Constraint(abc.ABC):
     #: planner's own (smoothing bounds, the task's jerk bounds and lap window)
     physical: bool = False
 
-    def applies(self, task: Task) -> bool:
-        """Whether the task has this limit at all."""
-        return True
+    @classmethod
+    @abc.abstractmethod
+    def of(cls, task: Task) -> "Constraint | None":
+        """The limit of ``task`` with its bounds; None where the task has none."""
 
     @abc.abstractmethod
-    def bounds(self, task: Task, num_points: int) -> Bounds:
+    def bounds(self, num_points: int) -> Bounds:
         """Bounds of :meth:`values` on a grid of ``num_points``."""
 
     @abc.abstractmethod
-    def values(self, task: Task, lap: Trajectory):
+    def values(self, lap: Trajectory):
         """The constrained quantity on ``lap``, flat (float or Dual)."""
 
-    def detail(self, task: Task, lap: Trajectory, index: int) -> str:
+    def detail(self, lap: Trajectory, index: int) -> str:
         """What entry ``index`` of :meth:`values` is, for a report ('' if plain)."""
         return ""
 
@@ -99,148 +100,190 @@ class Constraint(abc.ABC):
         """Whether float ``values`` of this limit tell a solver nothing: each
         one constant near this point (zero derivative) and inside the
         bounds. A local solve then leaves the limit out and checks it at
-        its end (program.py). Only a limit whose values saturate can be."""
+        its end (solver.py). Only a limit whose values saturate can be."""
         return False
 
 
-class JointRange(Constraint):
+@dataclasses.dataclass(frozen=True, eq=False)
+class _PerJoint(Constraint):
+    """lower <= x <= upper for each positioning joint at each point."""
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def bounds(self, num_points):
+        return Bounds(np.tile(self.lower, num_points), np.tile(self.upper, num_points))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _PerPoint(Constraint):
+    """lower <= x <= upper at each point (an infinite side: one-sided)."""
+    lower: float
+    upper: float
+
+    def bounds(self, num_points):
+        return Bounds(np.full(num_points, self.lower), np.full(num_points, self.upper))
+
+
+class JointRange(_PerJoint):
     name, unit, geometric, physical = "joint_range", "rad", True, True
 
-    def bounds(self, task, num_points):
+    @classmethod
+    def of(cls, task):
         n = task.robot.num_positioning_joints
-        return _per_joint(task.robot.q_lower[:n], task.robot.q_upper[:n], num_points)
+        return cls(task.robot.q_lower[:n], task.robot.q_upper[:n])
 
-    def values(self, task, lap):
+    def values(self, lap):
         return _flat(lap.q)
 
 
-class JointSpeed(Constraint):
+class JointSpeed(_PerJoint):
     """|q_dot| <= min(datasheet speed, the planner's cap) (docs/method.md §2.2)."""
     name, unit, physical = "joint_speed", "rad/s", True
 
-    def bounds(self, task, num_points):
-        cap = task.robot.speed_limit
-        return _per_joint(-cap, cap, num_points)
+    @classmethod
+    def of(cls, task):
+        return cls(-task.robot.speed_limit, task.robot.speed_limit)
 
-    def values(self, task, lap):
+    def values(self, lap):
         return _flat(lap.q_dot)
 
 
-class JointAcceleration(Constraint):
+class JointAcceleration(_PerJoint):
     """The smoothing bounds on q_ddot (5.7)-(5.9)."""
     name, unit = "joint_acceleration", "rad/s^2"
 
-    def bounds(self, task, num_points):
-        return _per_joint(-task.robot.accel_bound, task.robot.accel_bound, num_points)
+    @classmethod
+    def of(cls, task):
+        return cls(-task.robot.accel_bound, task.robot.accel_bound)
 
-    def values(self, task, lap):
+    def values(self, lap):
         return _flat(lap.q_ddot)
 
 
-class JointJerk(Constraint):
+class JointJerk(_PerJoint):
     """Optional jerk bounds (4.15): only when the task gives them."""
     name, unit = "joint_jerk", "rad/s^3"
 
-    def applies(self, task):
-        return task.jerk_bound is not None
+    @classmethod
+    def of(cls, task):
+        return None if task.jerk_bound is None else cls(-task.jerk_bound, task.jerk_bound)
 
-    def bounds(self, task, num_points):
-        return _per_joint(-task.jerk_bound, task.jerk_bound, num_points)
-
-    def values(self, task, lap):
+    def values(self, lap):
         return _flat(lap.q_dddot)
 
 
-class JointTorque(Constraint):
+class JointTorque(_PerJoint):
     """The torque bounds of docs/method.md §2.2 (5.1)-(5.2), the exact form of (5.3)-(5.4)."""
     name, unit, physical = "joint_torque", "N m", True
 
-    def bounds(self, task, num_points):
-        return _per_joint(task.robot.torque_min, task.robot.torque_max, num_points)
+    @classmethod
+    def of(cls, task):
+        return cls(task.robot.torque_min, task.robot.torque_max)
 
-    def values(self, task, lap):
+    def values(self, lap):
         return _flat(lap.tau)
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
 class LapTime(Constraint):
+    """The lap window [t_min, t_max] [s]: one value a lap."""
+    t_min: float
+    t_max: float
     name, unit, per_point = "lap_time", "s", False
 
-    def applies(self, task):
+    @classmethod
+    def of(cls, task):
         # Minimising the lap time, the window is what the plan answers, not a limit.
-        return task.objective is Objective.ENERGY
+        if task.objective is not Objective.ENERGY:
+            return None
+        return cls(task.t_min, task.t_max)
 
-    def bounds(self, task, num_points):
-        return Bounds(np.array([task.t_min]), np.array([task.t_max]))
+    def bounds(self, num_points):
+        return Bounds(np.array([self.t_min]), np.array([self.t_max]))
 
-    def values(self, task, lap):
+    def values(self, lap):
         return _flat(lap.lap_time)
 
 
-class PathSpeed(Constraint):
+class PathSpeed(_PerPoint):
     """theta_dot >= the task's minimum: never stop, never reverse."""
     name, unit = "path_speed", "rad/s"
 
-    def bounds(self, task, num_points):
-        return Bounds(np.full(num_points, task.min_path_speed), np.full(num_points, np.inf))
+    @classmethod
+    def of(cls, task):
+        return cls(task.min_path_speed, np.inf)
 
-    def values(self, task, lap):
+    def values(self, lap):
         return lap.h
 
 
-class Reach(Constraint):
+@dataclasses.dataclass(frozen=True, eq=False)
+class Reach(_PerPoint):
     """Shoulder (joint 2) to TCP distance of every path point (4.28)-(4.31)."""
+    robot: RobotModel
     name, unit, geometric, physical = "reach", "m", True, True
 
-    def bounds(self, task, num_points):
-        return Bounds(np.full(num_points, task.reach_min), np.full(num_points, task.reach_max))
+    @classmethod
+    def of(cls, task):
+        return cls(task.reach_min, task.reach_max, task.robot)
 
-    def values(self, task, lap):
-        return shoulder_distance(task.robot, lap.tcp)
+    def values(self, lap):
+        return shoulder_distance(self.robot, lap.tcp)
 
 
-class Plinth(Constraint):
+@dataclasses.dataclass(frozen=True, eq=False)
+class Plinth(_PerPoint):
     """max(x - x_min, z) >= 0: below z = 0 the TCP is in front of the plinth
-    (4.32)-(4.33)."""
+    (4.32)-(4.33); x_min is the robot's plinth front clearance [m]."""
+    x_min: float
     name, unit, geometric, physical = "plinth", "m", True, True
 
-    def bounds(self, task, num_points):
-        return Bounds(np.zeros(num_points), np.full(num_points, np.inf))
+    @classmethod
+    def of(cls, task):
+        return cls(0.0, np.inf, task.robot.plinth_front_clearance)
 
-    def values(self, task, lap):
-        ahead = lap.tcp[:, 0] - task.robot.plinth_front_clearance
+    def values(self, lap):
+        ahead = lap.tcp[:, 0] - self.x_min
         height = lap.tcp[:, 2]
         return dual.where(dual.value(ahead) >= dual.value(height), ahead, height)
 
 
-class Floor(Constraint):
+class Floor(_PerPoint):
     """The TCP never goes below the floor, z >= -plinth height."""
     name, unit, geometric, physical = "floor", "m", True, True
 
-    def bounds(self, task, num_points):
-        return Bounds(np.full(num_points, -task.robot.plinth_height),
-                      np.full(num_points, np.inf))
+    @classmethod
+    def of(cls, task):
+        return cls(-task.robot.plinth_height, np.inf)
 
-    def values(self, task, lap):
+    def values(self, lap):
         return lap.tcp[:, 2]
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
 class Collision(Constraint):
-    """Clearance of every watched pair (robot/collision.py) >= the task's, at
-    every point: the tool against the bodies it is not mounted on, the plinth
-    and the floor; non-adjacent links against each other and the plinth."""
+    """Clearance of every watched pair (robot/collision.py) >= ``clearance``
+    [m], at every point: the tool against the bodies it is not mounted on,
+    the plinth and the floor; non-adjacent links against each other and the
+    plinth."""
+    clearance: float
     name, unit, screened, geometric, uses_clearance = "collision", "m", False, True, True
     physical = True
 
-    def bounds(self, task, num_points):
-        size = num_points * len(PAIRS)
-        return Bounds(np.full(size, task.clearance), np.full(size, np.inf))
+    @classmethod
+    def of(cls, task):
+        return cls(task.clearance)
 
-    def values(self, task, lap):
+    def bounds(self, num_points):
+        size = num_points * len(PAIRS)
+        return Bounds(np.full(size, self.clearance), np.full(size, np.inf))
+
+    def values(self, lap):
         if lap.clearance is None:
             raise ValueError("the lap was sampled without the collision model")
         return _flat(lap.clearance)
 
-    def detail(self, task, lap, index):
+    def detail(self, lap, index):
         distance = float(np.reshape(dual.value(lap.clearance), -1)[index])
         if distance >= QUERY_DISTANCE:
             return f"every pair {QUERY_DISTANCE * 1e3:.0f} mm or more apart"
@@ -254,9 +297,9 @@ class Collision(Constraint):
 
 
 #: every limit, in the order the program stacks them
-REGISTRY: tuple[Constraint, ...] = (
-    JointRange(), JointSpeed(), JointAcceleration(), JointJerk(), JointTorque(),
-    LapTime(), PathSpeed(), Reach(), Plinth(), Floor(), Collision())
+REGISTRY: tuple[type[Constraint], ...] = (
+    JointRange, JointSpeed, JointAcceleration, JointJerk, JointTorque,
+    LapTime, PathSpeed, Reach, Plinth, Floor, Collision)
 
 UNITS = {c.name: c.unit for c in REGISTRY}
 #: the limits of the arm itself (Constraint.physical)
@@ -264,8 +307,9 @@ PHYSICAL = frozenset(c.name for c in REGISTRY if c.physical)
 
 
 def active_constraints(task: Task) -> list[Constraint]:
-    """The registry's constraints that ``task`` has."""
-    return [c for c in REGISTRY if c.applies(task)]
+    """The limits ``task`` has, each built with its bounds, in registry order."""
+    built = (kind.of(task) for kind in REGISTRY)
+    return [c for c in built if c is not None]
 
 
 def per_point(name: str) -> bool:
@@ -274,10 +318,10 @@ def per_point(name: str) -> bool:
 
 
 def bound_width(task: Task, name: str, num_points: int) -> float:
-    """The narrowest range upper - lower of constraint ``name`` on a grid of
-    ``num_points`` (inf for a one-sided limit)."""
-    c = next(c for c in REGISTRY if c.name == name)
-    b = c.bounds(task, num_points)
+    """The narrowest range upper - lower of constraint ``name`` of ``task`` on
+    a grid of ``num_points`` (inf for a one-sided limit)."""
+    c = next(c for c in active_constraints(task) if c.name == name)
+    b = c.bounds(num_points)
     return float(np.min(np.asarray(b.upper) - np.asarray(b.lower)))
 
 
@@ -285,10 +329,10 @@ def check_trajectory(task: Task, lap: Trajectory) -> dict:
     """name -> :class:`Check` of every active constraint on the float lap ``lap``."""
     checks = {}
     for c in active_constraints(task):
-        b = c.bounds(task, len(lap.theta))
-        margins = b.margin(dual.value(c.values(task, lap)))
+        b = c.bounds(len(lap.theta))
+        margins = b.margin(dual.value(c.values(lap)))
         k = int(np.argmin(margins))
         worst = float(margins[k])
         checks[c.name] = Check(worst_margin=worst, max_violation=max(0.0, -worst),
-                               detail=c.detail(task, lap, k))
+                               detail=c.detail(lap, k))
     return checks

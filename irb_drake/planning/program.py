@@ -127,7 +127,7 @@ class GridProgram:
         # while a constraint reads them.
         self._clearances = self.collision if any(c.uses_clearance for c in self.constraints) \
             else None
-        self.bounds = {c.name: c.bounds(task, num_points) for c in self.constraints}
+        self.bounds = {c.name: c.bounds(num_points) for c in self.constraints}
         self.rows = {}   # constraint name -> its slice of the stacked vector
         start = 0
         for c in self.constraints:
@@ -208,7 +208,7 @@ class GridProgram:
 
     def stacked(self, lap: Trajectory):
         """Every active constraint's values on ``lap``, one flat vector."""
-        parts = [c.values(self.task, lap) for c in self.constraints]
+        parts = [c.values(lap) for c in self.constraints]
         if not isinstance(lap.h, dual.Dual):
             return np.concatenate([np.reshape(p, -1) for p in parts])
         return (np.concatenate([dual.value(p).reshape(-1) for p in parts]),
@@ -288,7 +288,7 @@ class GridProgram:
         if lap is None:
             return frozenset()
         return frozenset(c.name for c in self.lazy
-                         if c.idle(np.reshape(c.values(self.task, lap), -1)))
+                         if c.idle(np.reshape(c.values(lap), -1)))
 
     def idle_constraints(self, z: np.ndarray) -> frozenset[str]:
         """Names of this program's constraints that tell a solver nothing at z

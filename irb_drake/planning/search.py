@@ -166,8 +166,8 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     for c in program.constraints:
         if not (c.per_point and c.screened):
             continue
-        g = np.reshape(c.values(task, lap), (len(kept), -1))
-        worst = np.maximum(worst, -np.min(c.bounds(task, N).margin(g), axis=1))
+        g = np.reshape(c.values(lap), (len(kept), -1))
+        worst = np.maximum(worst, -np.min(c.bounds(N).margin(g), axis=1))
     # The stacked lap is M laps end to end: each point's dt is of its own lap's grid.
     watts = np.reshape(power(lap.p_joint, task.power), (len(kept), N))
     energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / speed
@@ -281,7 +281,7 @@ def _late_violation(task: Task, program: GridProgram, lap_time: float
 
     def violation(p: np.ndarray) -> float:
         lap = program.laps(np.concatenate([a, p]), (FrictionModel.EXACT,))[FrictionModel.EXACT]
-        return max((-float(np.min(program.bounds[c.name].margin(c.values(task, lap))))
+        return max((-float(np.min(program.bounds[c.name].margin(c.values(lap))))
                     for c in late), default=0.0)
     return violation
 
