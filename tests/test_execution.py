@@ -14,7 +14,7 @@ from pydrake.systems.analysis import Simulator
 from irb_drake.execution.baseline import BaselineSource, TimeLaw
 from irb_drake.execution.motions import HORIZONTAL, SAME_PLANE, horizontal
 from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
-from irb_drake.execution.diagram import Motion, _scale_masses, execute
+from irb_drake.execution.diagram import ProfileMotion, TimedMotion, _scale_masses, execute
 from irb_drake.execution.settings import execution_friction, load_execution, with_plant_error
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation
@@ -36,8 +36,8 @@ def settings():
 def _profile_motion(task, grid_dynamics, a, name="optimised"):
     placement = Placement(**REFERENCE_PLACEMENT)
     planned = sample_plan(task, placement, a, 2001, grid_dynamics)
-    return Motion(name, placement, planned.energy(PowerModel()), planned.lap_time,
-                  coefficients=np.asarray(a, float))
+    return ProfileMotion(name, placement, planned.energy(PowerModel()), planned.lap_time,
+                         coefficients=np.asarray(a, float))
 
 
 A_PROFILE = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
@@ -362,7 +362,8 @@ def test_animation_html_is_self_contained_with_recording(task, grid_dynamics, se
 def test_baseline_with_ramps_starts_and_ends_at_rest(task, settings):
     law = TimeLaw(lap_time=4.0, laps=1, ramps=True, ramp_time=0.5)
     placement = Placement(**REFERENCE_PLACEMENT)
-    e = execute(task, settings, Motion("abb_same_plane", placement, 1.0, 4.0, law=law), laps=1)
+    motion = TimedMotion("abb_same_plane", placement, 1.0, 4.0, law=law)
+    e = execute(task, settings, motion, laps=1)
     assert np.abs(e.q_dot[0]).max() == 0.0
     assert np.abs(e.q_dot[-1]).max() < 0.02 * np.abs(e.q_dot).max()   # near rest
     assert e.simulated_time == pytest.approx(law.duration)
@@ -449,8 +450,8 @@ def test_figure_eight_estimate_stays_on_its_branch_through_the_crossing(grid_dyn
     placement = Placement(alpha=0.81, x_c=0.627, z_c=0.49)
     a = np.array([4 * np.pi / 10.0, 0.0, 0.0, 0.0, 0.0])     # constant speed, 10 s a lap
     planned = sample_plan(task, placement, a, 801, grid_dynamics)
-    motion = Motion("optimised", placement, planned.energy(PowerModel()), planned.lap_time,
-                    coefficients=a)
+    motion = ProfileMotion("optimised", placement, planned.energy(PowerModel()),
+                           planned.lap_time, coefficients=a)
     e = execute(task, settings, motion, laps=1)
     assert planned.lap_time == pytest.approx(10.0)
     assert e.lap_times == pytest.approx([10.0], rel=2e-3)

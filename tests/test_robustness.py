@@ -13,7 +13,7 @@ import yaml
 from conftest import REFERENCE_PLACEMENT
 
 from irb_drake.execution.baseline import TimeLaw
-from irb_drake.execution.diagram import Motion, SimulationStalled, execute
+from irb_drake.execution.diagram import SimulationStalled, TimedMotion, execute
 from irb_drake.execution.motions import (
     OPTIMISED,
     SAME_PLANE,
@@ -141,14 +141,14 @@ def test_a_stalling_simulation_is_one_error_and_a_counted_sample(task):
     execution = load_execution()
     flat = Placement(beta=0.83735, x_c=0.62216, z_c=-0.16895)
     law = TimeLaw(10.0, 1)
-    motion = Motion("abb_horizontal_least_energy", flat, 80.31, 10.0, law=law)
+    motion = TimedMotion("abb_horizontal_least_energy", flat, 80.31, 10.0, law=law)
     robot = draw_samples(load_robustness(), 7)[6]
     with pytest.raises(SimulationStalled, match="simulation.min_step_s = 1e-06 s"):
         execute(task, execution, motion, robot_model=perturbed(task.robot, robot))
     nominal = execute(task, execution, motion)
     assert nominal.energy_per_lap[0] == pytest.approx(80.3, rel=0.01)
     # A constant-speed lap at the reference placement stands in for the plan.
-    plan = Motion(OPTIMISED, Placement(**REFERENCE_PLACEMENT), 52.4, 10.0, law=law)
+    plan = TimedMotion(OPTIMISED, Placement(**REFERENCE_PLACEMENT), 52.4, 10.0, law=law)
     measures = run_sample(task, execution, [plan, motion], robot, 1)
     assert [m.stalled for m in measures] == [False, True]
     assert np.isfinite(measures[0].energy_per_lap) and np.isnan(measures[1].energy_per_lap)

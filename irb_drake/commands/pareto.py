@@ -26,6 +26,7 @@ import time
 import numpy as np
 import yaml
 
+from irb_drake.execution.diagram import ProfileMotion, TimedMotion
 from irb_drake.execution.motions import choose_baselines, load_plan_record, motions
 from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.output.arguments import (
@@ -122,8 +123,9 @@ def main() -> int:
         # The baselines the arm can make (motions.choose_baselines) at their lap time.
         planned = motions(task, settings, record, 1, choose_baselines(task, settings, record))
         baselines = {m.name: (m.planned_lap_time, m.planned_energy)
-                     for m in planned if m.law is not None}
-        planned_energy = next(m.planned_energy for m in planned if m.law is None)
+                     for m in planned if isinstance(m, TimedMotion)}
+        planned_energy = next(m.planned_energy for m in planned
+                              if isinstance(m, ProfileMotion))
     for mode in modes:
         print(f"placement {mode.value} ({timings[f'curve_{mode.value}']:.1f} s)")
         gaps = profile_gap(points, mode, fourier, spline)

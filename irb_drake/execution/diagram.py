@@ -77,14 +77,25 @@ class SimulationStalled(RuntimeError):
 
 @dataclasses.dataclass(frozen=True)
 class Motion:
-    """What to execute: the optimised profile (``coefficients``) or a
-    baseline time law (``law``), along the task's path at ``placement``."""
+    """What to execute along the task's path at ``placement``: one of
+    :class:`ProfileMotion` and :class:`TimedMotion`."""
     name: str
     placement: Placement
-    planned_energy: float
-    planned_lap_time: float
-    coefficients: np.ndarray | None = None
-    law: TimeLaw | None = None
+    planned_energy: float      # [J] a lap
+    planned_lap_time: float    # [s]
+
+
+@dataclasses.dataclass(frozen=True)
+class ProfileMotion(Motion):
+    """The optimised velocity profile (its ``coefficients``), timed from the
+    measured TCP (controller.py's ProfileReference)."""
+    coefficients: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class TimedMotion(Motion):
+    """A time law theta(t) run by the clock (baseline.py): an ABB baseline."""
+    law: TimeLaw
 
 
 @dataclasses.dataclass
@@ -187,15 +198,8 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     point = PathPoint(model, path, motion.placement, task.elbow)
     controller = builder.AddNamedSystem("controller", PathController(
         make_robot(model), execution_friction(model.friction, settings), settings))
-    if motion.coefficients is not None:
-        reference = ProfileReference(model, point, task.profile, motion.coefficients,
-                                     settings.delay, settings.controller.time_keeping_gain)
-        joint_reference, hold = add_profile_reference(
-            builder, reference, plant.get_state_output_port(), settings.controller.period_s)
-    else:
-        reference = builder.AddNamedSystem("reference", BaselineSource(
-            motion.law, settings.delay, point))
-        joint_reference = reference.GetOutputPort("joint_reference")
+    run = (_ProfileRun if isinstance(motion, ProfileMotion) else _TimedRun)(
+        motion, task, settings, point, builder, plant.get_state_output_port())
     friction = builder.AddNamedSystem("friction", friction_system(
         execution_friction(simulated.friction, settings, settings.plant.friction_scale),
         n, 2 * n, n, FrictionSign.RESISTING))
@@ -205,7 +209,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     state = plant.get_state_output_port()
     torque = controller.GetOutputPort("torque")
     builder.Connect(state, controller.GetInputPort("state"))
-    builder.Connect(joint_reference, controller.GetInputPort("joint_reference"))
+    builder.Connect(run.joint_reference, controller.GetInputPort("joint_reference"))
     builder.Connect(state, friction.get_input_port(0))
     builder.Connect(torque, forces.get_input_port(0))
     builder.Connect(friction.get_output_port(0), forces.get_input_port(1))
@@ -222,12 +226,9 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(root)
     _scale_masses(robot, plant_context, settings.plant.mass_scale)
-    x0 = _initial_state(motion, point, reference)
+    x0 = run.initial_state()
     plant.SetPositionsAndVelocities(plant_context, x0)
-    if motion.coefficients is not None:
-        # The start: the nearest point of the whole path.
-        hold_context = hold.GetMyMutableContextFromRoot(root)
-        hold_context.SetDiscreteState([reference.estimate(x0[:n])])
+    run.start(root, x0)
     # The delay starts full of the first command (the arm was already moving).
     controller.fill(root, controller.GetOutputPort("command").Eval(
         controller.GetMyContextFromRoot(root)))
@@ -241,11 +242,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     integrator.set_throw_on_minimum_step_size_violation(True)
     start = time.perf_counter()
     try:
-        if motion.coefficients is None:
-            simulator.AdvanceTo(motion.law.duration)
-        else:
-            _advance_laps(simulator, hold_context, laps, motion.planned_lap_time,
-                          settings.controller.period_s)
+        run.advance(simulator, laps)
     except RuntimeError as e:
         if _MIN_STEP_MESSAGE not in str(e):
             raise
@@ -255,34 +252,83 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
             f"{settings.simulation.min_step_s:g} s (the arm chatters, e.g. a joint in "
             f"stick-slip near zero speed)") from None
     wall = time.perf_counter() - start
-    return _measure(task, motion, laps, point, logs, root, wall, root.get_time())
+    return _measure(task, motion, run, laps, point, logs, root, wall, root.get_time())
 
 
-def _advance_laps(simulator: Simulator, hold_context, laps: int, lap_time: float,
-                  period: float) -> None:
-    """Simulates the optimised motion until its estimate of theta (the hold's
-    state, unwrapped) has covered ``laps`` laps: to the plan's end, then
-    sample by sample, at most LAP_TIME_LIMIT times the plan's duration. A
-    faster arm runs on to the plan's end; the laps are measured from the
-    logs (``_measure``), not from where the simulation stopped."""
-    start = hold_context.get_discrete_state_vector().GetAtIndex(0)
-    simulator.AdvanceTo(laps * lap_time)
-    end = laps * lap_time * LAP_TIME_LIMIT
-    context = simulator.get_context()
-    while (hold_context.get_discrete_state_vector().GetAtIndex(0) - start
-           < 2 * np.pi * laps) and context.get_time() < end:
-        simulator.AdvanceTo(min(context.get_time() + period, end))
+class _ProfileRun:
+    """A :class:`ProfileMotion` in the diagram: its reference follows the
+    measured TCP; the run ends when its theta estimate has covered the laps."""
 
+    def __init__(self, motion: ProfileMotion, task: Task, settings: ExecutionData,
+                 point: PathPoint, builder: DiagramBuilder, state):
+        self.point = point
+        self.reference = ProfileReference(task.robot, point, task.profile, motion.coefficients,
+                                          settings.delay, settings.controller.time_keeping_gain)
+        self.joint_reference, self.hold = add_profile_reference(
+            builder, self.reference, state, settings.controller.period_s)
+        self.lap_time = motion.planned_lap_time
+        self.period = settings.controller.period_s
 
-def _initial_state(motion: Motion, point: PathPoint, reference) -> np.ndarray:
-    """On the path at theta = 0 (or the law's start), at the motion's speed."""
-    if motion.coefficients is not None:
-        h = reference.profile_at(0.0)[0]
-        q, dq, _ = point.at(0.0)
+    def initial_state(self) -> np.ndarray:
+        """On the path at theta = 0, at the profile's speed there."""
+        h = self.reference.profile_at(0.0)[0]
+        q, dq, _ = self.point.at(0.0)
         return np.concatenate([q, dq * h])
-    theta, theta_dot, _ = motion.law(0.0)
-    q, dq, _ = point.at(theta)
-    return np.concatenate([q, dq * theta_dot])
+
+    def start(self, root, x0: np.ndarray) -> None:
+        """The hold starts at the nearest point of the whole path to x0."""
+        self.hold_context = self.hold.GetMyMutableContextFromRoot(root)
+        n = len(x0) // 2
+        self.hold_context.SetDiscreteState([self.reference.estimate(x0[:n])])
+
+    def advance(self, simulator: Simulator, laps: int) -> None:
+        """Simulates until the estimate of theta (the hold's state, unwrapped)
+        has covered ``laps`` laps: to the plan's end, then sample by sample,
+        at most LAP_TIME_LIMIT times the plan's duration. A faster arm runs
+        on to the plan's end; the laps are measured from the logs
+        (``_measure``), not from where the simulation stopped."""
+        state = self.hold_context.get_discrete_state_vector()
+        start = state.GetAtIndex(0)
+        simulator.AdvanceTo(laps * self.lap_time)
+        end = laps * self.lap_time * LAP_TIME_LIMIT
+        context = simulator.get_context()
+        while state.GetAtIndex(0) - start < 2 * np.pi * laps and context.get_time() < end:
+            simulator.AdvanceTo(min(context.get_time() + self.period, end))
+
+    def lap_bounds(self, theta: np.ndarray, t: np.ndarray, laps: int) -> tuple:
+        """(starts, ends) [s] of the completed laps: where the measured theta
+        crosses each multiple of 2 pi."""
+        ends = np.array([np.interp(2 * np.pi * k, theta, t) for k in range(1, laps + 1)
+                         if theta[-1] >= 2 * np.pi * k - LAP_END_TOLERANCE])
+        return np.concatenate([[0.0], ends[:-1]]), ends
+
+
+class _TimedRun:
+    """A :class:`TimedMotion` in the diagram: its reference runs by the clock."""
+
+    def __init__(self, motion: TimedMotion, task: Task, settings: ExecutionData,
+                 point: PathPoint, builder: DiagramBuilder, state):
+        self.point, self.law = point, motion.law
+        reference = builder.AddNamedSystem("reference", BaselineSource(
+            motion.law, settings.delay, point))
+        self.joint_reference = reference.GetOutputPort("joint_reference")
+
+    def initial_state(self) -> np.ndarray:
+        """On the path at the law's start, at its speed there."""
+        theta, theta_dot, _ = self.law(0.0)
+        q, dq, _ = self.point.at(theta)
+        return np.concatenate([q, dq * theta_dot])
+
+    def start(self, root, x0: np.ndarray) -> None:
+        """Nothing to set: the law is a function of the clock."""
+
+    def advance(self, simulator: Simulator, laps: int) -> None:
+        simulator.AdvanceTo(self.law.duration)
+
+    def lap_bounds(self, theta: np.ndarray, t: np.ndarray, laps: int) -> tuple:
+        """(starts, ends) [s] of the laps: the law's own."""
+        starts = self.law.lap_start + self.law.lap_time * np.arange(laps)
+        return starts, starts + self.law.lap_time
 
 
 def _projections(path, placement, tcp: np.ndarray) -> list[float]:
@@ -294,7 +340,7 @@ def _projections(path, placement, tcp: np.ndarray) -> list[float]:
     return theta
 
 
-def _measure(task: Task, motion: Motion, laps: int,
+def _measure(task: Task, motion: Motion, run: _ProfileRun | _TimedRun, laps: int,
              point: PathPoint, logs: dict, root, wall: float, duration: float) -> Execution:
     state = logs["state"].FindLog(root)
     # The logs, and the state where the simulation stopped (the end of the last lap).
@@ -313,13 +359,7 @@ def _measure(task: Task, motion: Motion, laps: int,
     on_path = path.tcp(np.mod(theta, 2 * np.pi), motion.placement)
     tcp_error = np.linalg.norm(tcp - on_path.p, axis=1)
     joint_error = q - joint_path(model, on_path, point.branch).q
-    if motion.law is None:
-        ends = np.array([np.interp(2 * np.pi * k, theta, t) for k in range(1, laps + 1)
-                         if theta[-1] >= 2 * np.pi * k - LAP_END_TOLERANCE])
-        starts = np.concatenate([[0.0], ends[:-1]])
-    else:
-        starts = motion.law.lap_start + motion.law.lap_time * np.arange(laps)
-        ends = starts + motion.law.lap_time
+    starts, ends = run.lap_bounds(theta, t, laps)
     per_joint = np.array([[np.interp(te, t, energy[:, j]) - np.interp(ts, t, energy[:, j])
                            for j in range(n)] for ts, te in zip(starts, ends)])
     excess = np.maximum(np.max(torque - model.torque_max, axis=0),

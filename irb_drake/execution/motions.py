@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 
 from irb_drake.execution.baseline import TimeLaw
-from irb_drake.execution.diagram import Motion
+from irb_drake.execution.diagram import Motion, ProfileMotion, TimedMotion
 from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.constraints import PHYSICAL, Check, check_trajectory
 from irb_drake.planning.energy import PowerModel
@@ -223,8 +223,8 @@ def profile_at_baseline(task: Task, settings: ExecutionData, record: PlanRecord,
     energy = sample_plan(task, record.placement, found.coefficients,
                          task.solver.report_grid_points,
                          GridPlants.for_task(task, search=False).refine).energy(EXECUTED_POWER)
-    return Motion(PROFILE_AT_BASELINE, record.placement, float(energy), float(found.lap_time),
-                  coefficients=found.coefficients)
+    return ProfileMotion(PROFILE_AT_BASELINE, record.placement, float(energy),
+                         float(found.lap_time), coefficients=found.coefficients)
 
 
 
@@ -235,12 +235,13 @@ def motions(task: Task, settings: ExecutionData, record: PlanRecord, laps: int,
     dynamics = GridPlants.for_task(task, search=False).refine
     n = task.solver.report_grid_points
     planned = sample_plan(task, record.placement, record.coefficients, n, dynamics)
-    result = [Motion(OPTIMISED, record.placement, planned.energy(EXECUTED_POWER),
-                     planned.lap_time, coefficients=record.coefficients)]
+    result: list[Motion] = [ProfileMotion(OPTIMISED, record.placement,
+                                          planned.energy(EXECUTED_POWER), planned.lap_time,
+                                          coefficients=record.coefficients)]
     b = settings.baseline
     for baseline in baselines:
         if baseline.feasible:
             law = TimeLaw(baseline.lap_time, laps, b.ramps, b.ramp_time_s)
-            result.append(Motion(baseline.name, baseline.placement, baseline.energy,
-                                 baseline.lap_time, law=law))
+            result.append(TimedMotion(baseline.name, baseline.placement, baseline.energy,
+                                      baseline.lap_time, law=law))
     return result

@@ -111,9 +111,6 @@ class Placement:
     y_c: object = 0.0
     z_c: object = 0.0
 
-    def as_array(self) -> np.ndarray:
-        return np.array([getattr(self, name) for name in PLACEMENT_NAMES])
-
     @staticmethod
     def from_array(values) -> "Placement":
         return Placement(**dict(zip(PLACEMENT_NAMES, values)))

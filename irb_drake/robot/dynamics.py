@@ -2,9 +2,11 @@
 
     tau = M(q) q_ddot + C(q, q_dot) q_dot + G(q) + tau_f(q_dot)             (3.57)
 
-Two forms: :class:`Dynamics`, one arm and one point per call (the
-controller's, every sample); :class:`GridDynamics`, a whole grid of path
-points per call, on a plant that holds one arm per point (the planner's).
+Two forms: :class:`GridDynamics`, a whole grid of path points per call, on
+a plant that holds one arm per point (the planner's and every report's);
+:class:`Dynamics`, one arm and one point per call, the plain reference the
+tests and scripts/bench_dynamics.py hold the grid form and the controller
+(Drake's InverseDynamics system, execution/controller.py) against.
 
 Pitfall handled here (measured with Drake 1.51): ``CalcInverseDynamics`` omits gravity
 unless the forces object was first filled by ``CalcForceElementsContribution``.
