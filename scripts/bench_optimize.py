@@ -20,6 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_task_argument,
 )
@@ -27,7 +28,7 @@ from irb_drake.planning import benchmark as bench
 from irb_drake.planning.evaluation import GridPlants
 from irb_drake.planning.program import GridProgram
 from irb_drake.planning.search import plan
-from irb_drake.planning.task import load_task, with_overrides
+from irb_drake.planning.task import with_overrides
 
 BASELINE_STARTS = 8
 

@@ -21,12 +21,13 @@ import time
 
 import numpy as np
 
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import add_backend_arguments, backend
 from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import plan
 from irb_drake.planning.sweep import Sweeper
-from irb_drake.planning.task import Objective, load_task
+from irb_drake.planning.task import Objective
 from irb_drake.planning.time_optimal import time_optimal_plan, toppra_lap
 
 

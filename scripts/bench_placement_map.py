@@ -18,6 +18,7 @@ import os
 
 import numpy as np
 
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_task_argument,
 )
@@ -25,7 +26,6 @@ from irb_drake.output.map_report import NEAR_OPTIMUM, near_region
 from irb_drake.planning.placement_map import MapProfile, PlacementMap, placement_map
 from irb_drake.planning.search import plan
 from irb_drake.planning.sweep import Backend, Sweeper
-from irb_drake.planning.task import load_task
 
 
 def _range(text: str) -> np.ndarray:

@@ -15,9 +15,12 @@ import sys
 import time
 
 from irb_drake.execution.diagram import execute
-from irb_drake.execution.motions import choose_baselines, load_plan_record, motions
-from irb_drake.execution.robustness import draw_samples, load_robustness, monte_carlo
-from irb_drake.execution.settings import load_execution, with_plant_error
+from irb_drake.execution.motions import choose_baselines, motions
+from irb_drake.execution.robustness import draw_samples, monte_carlo
+from irb_drake.execution.settings import with_plant_error
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import load_execution, load_robustness
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_backend_arguments,
     add_result_argument,
@@ -29,7 +32,6 @@ from irb_drake.output.arguments import (
     result_folder,
 )
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -48,7 +50,7 @@ def main() -> int:
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError,)):
         task = load_task(args.task)
-        record = load_plan_record(result_folder(args.result, task))
+        record = read_plan(result_folder(args.result, task))
     nominal = load_execution()
     baselines = choose_baselines(task, nominal, record)
     for label, settings in (("nominal", nominal),

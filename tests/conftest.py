@@ -2,7 +2,7 @@
 
 import pytest
 
-from irb_drake.robot.data import load_robot
+from irb_drake.formats.robot_file import load_robot
 from irb_drake.robot.dynamics import Dynamics, GridDynamics
 from irb_drake.robot.plant import make_robot
 
@@ -35,7 +35,7 @@ def grid_dynamics(model):
 
 @pytest.fixture(scope="session")
 def task():
-    from irb_drake.planning.task import load_task
+    from irb_drake.formats.task_file import load_task
     return load_task("circle_r15")
 
 

@@ -19,7 +19,8 @@ from irb_drake.execution.motions import (
     horizontal,
     least_energy_flat,
 )
-from irb_drake.execution.settings import load_execution
+from irb_drake.formats.settings_files import load_execution
+from irb_drake.formats.task_file import load_task, shipped_tasks
 from irb_drake.planning.constraints import PHYSICAL, check_trajectory
 from irb_drake.planning.evaluation import (
     Delivered,
@@ -28,10 +29,10 @@ from irb_drake.planning.evaluation import (
     evaluate_plan,
     sample_plan,
 )
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.search import plan
 from irb_drake.planning.sweep import Backend, Sweeper
-from irb_drake.planning.task import OptimiserFriction, load_task, shipped_tasks
+from irb_drake.planning.task import OptimiserFriction
 from irb_drake.robot.kinematics import tcp_ik
 
 # circle_r15's optimum, as the search finds it (alpha 37.776 deg).
@@ -118,7 +119,7 @@ def test_no_shipped_plan_is_beaten_by_constant_speed(shipped_plans, plants, name
     (not the closed form the delivery uses), its limits on the dense grid."""
     task, delivered = shipped_plans[name]
     assert delivered.feasible
-    for lap_time in np.linspace(task.t_min, task.t_max, 9):
+    for lap_time in np.linspace(task.lap_window.min, task.lap_window.max, 9):
         steady = task.profile.constant(lap_time)
         checks = check_trajectory(task, dense_trajectory(task, delivered.placement, steady,
                                                          plants))

@@ -12,9 +12,9 @@ import pytest
 from pydrake.geometry import Role
 from pydrake.math import RigidTransform
 
+from irb_drake.formats.task_file import load_task
 from irb_drake.planning.evaluation import evaluate_plan
-from irb_drake.planning.paths import Placement
-from irb_drake.planning.task import load_task
+from irb_drake.planning.placement import Placement
 from irb_drake.robot.collision import PAIRS, CollisionModel
 from irb_drake.robot.kinematics import tcp_ik, tcp_position
 
@@ -127,7 +127,7 @@ def test_a_plan_through_the_base_is_rejected_naming_the_pair(task):
 def test_optimize_with_the_placement_fixed_through_the_base_names_the_pair(tmp_path):
     import yaml
 
-    from irb_drake.planning.task import TASKS_DIR
+    from irb_drake.formats.task_file import TASKS_DIR
     raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
     for field in ("alpha_deg", "x_c_m", "z_c_m"):
         raw["placement"][field].update(free=False, value=0.0)

@@ -3,9 +3,8 @@
 import re
 from pathlib import Path
 
+from irb_drake.formats.task_file import PATH_READERS, TASKS_DIR
 from irb_drake.planning.constraints import REGISTRY
-from irb_drake.planning.paths import PATH_KINDS
-from irb_drake.planning.task import TASKS_DIR
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
@@ -37,7 +36,7 @@ def test_readme_and_docs_point_nowhere_outside_the_repository():
 def test_method_documents_every_constraint_and_path_kind():
     for constraint in REGISTRY:
         assert f"`{constraint.name}`" in METHOD, constraint.name
-    for kind in PATH_KINDS:
+    for kind in PATH_READERS:
         assert kind in METHOD
 
 

@@ -6,7 +6,7 @@ import pytest
 from irb_drake.planning.energy import PowerModel, power
 from irb_drake.planning.evaluation import sample_plan
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.robot.dual import Dual
 
 

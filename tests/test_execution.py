@@ -2,30 +2,33 @@
 RAPID export, animation."""
 
 import dataclasses
+import re
 import subprocess
 import sys
-import re
 
 import numpy as np
 import pytest
-from conftest import REFERENCE_PLACEMENT
 from pydrake.systems.analysis import Simulator
 
 from irb_drake.execution.baseline import BaselineSource, TimeLaw
-from irb_drake.execution.motions import HORIZONTAL, SAME_PLANE, horizontal
 from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
 from irb_drake.execution.diagram import ProfileMotion, TimedMotion, _scale_masses, execute
-from irb_drake.execution.settings import execution_friction, load_execution, with_plant_error
+from irb_drake.execution.motions import HORIZONTAL, SAME_PLANE, horizontal
+from irb_drake.execution.settings import execution_friction, with_plant_error
+from irb_drake.formats.settings_files import load_execution
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.evaluation import sample_plan
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, ProfileKind, sample
+from irb_drake.planning.task import LapWindow
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import flange_pose
 from irb_drake.robot.plant import make_robot
+
+from conftest import REFERENCE_PLACEMENT
 
 
 @pytest.fixture(scope="module")
@@ -268,8 +271,8 @@ def test_rapid_module_targets_and_moves(settings, task_name):
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
 
+    from irb_drake.formats.task_file import load_task
     from irb_drake.output.rapid import baseline_targets, target_thetas
-    from irb_drake.planning.task import load_task
     task = load_task(task_name)
     path = task.path
     placement = (Placement(**REFERENCE_PLACEMENT) if task_name == "circle_r15" else
@@ -416,8 +419,8 @@ def test_time_keeping_holds_the_lap_time_under_model_error(task, grid_dynamics, 
     assert len(off.lap_times) == 0 or off.lap_times[0] > 1.05 * motion.planned_lap_time
     assert on.lap_times[0] == pytest.approx(motion.planned_lap_time, rel=0.01)
     assert on.rms_tcp_error <= 3e-3
-    window = dataclasses.replace(task, t_min=motion.planned_lap_time - 0.5,
-                                 t_max=motion.planned_lap_time + 0.5)
+    window = dataclasses.replace(task, lap_window=LapWindow(motion.planned_lap_time - 0.5,
+                                                            motion.planned_lap_time + 0.5))
     assert execution_dict(window, s_off, [off])["motions"]["optimised"][
         "within_lap_window"] is False
     report = execution_dict(window, s_on, [on])["motions"]["optimised"]
@@ -445,7 +448,7 @@ def test_figure_eight_estimate_stays_on_its_branch_through_the_crossing(grid_dyn
     """A lap of a path that crosses itself: the controller's estimate of theta,
     each projection near the last sample's, runs through the crossing without
     jumping to the other branch, and the lap completes on time."""
-    from irb_drake.planning.task import load_task
+    from irb_drake.formats.task_file import load_task
     task = load_task("figure_eight")
     placement = Placement(alpha=0.81, x_c=0.627, z_c=0.49)
     a = np.array([4 * np.pi / 10.0, 0.0, 0.0, 0.0, 0.0])     # constant speed, 10 s a lap
@@ -471,8 +474,8 @@ def test_path_point_tables_equal_the_joint_path(name, tolerance):
     """The controller's splines of the joint path at thetas off their knots
     equal the closed-form joint path there (phi, phi', phi''); the rounded
     rectangle is C2 only, so phi'' is least accurate where its blends meet."""
+    from irb_drake.formats.task_file import load_task
     from irb_drake.planning.joint_path import joint_path
-    from irb_drake.planning.task import load_task
     task = load_task(name)
     placement = (Placement(alpha=0.66, x_c=0.63, z_c=0.43) if name == "circle_r15"
                  else Placement(alpha=0.4, beta=1.5, x_c=0.75, z_c=0.3))

@@ -14,8 +14,6 @@ import yaml
 
 from irb_drake.execution.diagram import execute
 from irb_drake.execution.friction_experiment import (
-    experiment_friction,
-    load_friction_settings,
     plan_pieces,
     run_experiment,
 )
@@ -28,10 +26,9 @@ from irb_drake.execution.identification import (
     write_log,
 )
 from irb_drake.execution.motions import PlanRecord, motions
-from irb_drake.execution.settings import load_execution
-from irb_drake.output.friction_report import robot_file_text
+from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot, robot_file_text
+from irb_drake.formats.settings_files import load_execution, load_friction_study
 from irb_drake.planning.search import plan
-from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.robot.dynamics import GridDynamics
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,7 +37,7 @@ TOLERANCE = {"Fs": 0.02, "Fc": 0.02, "Fv": 0.02, "ws": 0.05}   # the issue's
 
 @pytest.fixture(scope="module")
 def settings():
-    return load_friction_settings()
+    return load_friction_study()
 
 
 @pytest.fixture(scope="module")
@@ -50,8 +47,8 @@ def experiment(model, settings):
 
 
 def _true(settings, joint):
-    f = settings.experiment.robot_friction[joint]
-    return {"Fs": f.Fs_Nm, "Fc": f.Fc_Nm, "Fv": f.Fv_Nm_s_rad, "ws": f.ws_rad_s}
+    e = settings.experiment
+    return {"Fs": e.Fs[joint], "Fc": e.Fc[joint], "Fv": e.Fv[joint], "ws": e.ws[joint]}
 
 
 def test_identification_recovers_the_simulated_robots_friction(model, settings, experiment):
@@ -107,8 +104,7 @@ def test_plan_with_the_identified_file_executes_as_planned(task, model, settings
     path = tmp_path / "identified.yaml"
     path.write_text(robot_file_text(DEFAULT_ROBOT_FILE, result, [log.name for log in logs]))
     identified = load_robot(path)
-    robot = dataclasses.replace(model, friction=experiment_friction(settings.experiment,
-                                                                    model.friction))
+    robot = dataclasses.replace(model, friction=settings.experiment.friction(model.friction))
     execution = load_execution()
     for planning_model, within in ((identified, True), (model, False)):
         planning_task = dataclasses.replace(task, robot=planning_model)

@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from irb_drake.formats.task_file import TASKS_DIR
 from irb_drake.output.files import MARKER, OutputError, ResultFolder
-from irb_drake.planning.task import TASKS_DIR
 
 ROOT = Path(__file__).resolve().parent.parent
 

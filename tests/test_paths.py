@@ -10,17 +10,11 @@ import numpy as np
 import pytest
 import yaml
 
+from irb_drake.formats.task_file import PATH_READERS, TASKS_DIR, load_task, read_path
 from irb_drake.planning import splines
-from irb_drake.planning.paths import (
-    NEAR_WINDOW,
-    PATH_KINDS,
-    ContourCsv,
-    Placement,
-    RoundedPolygon,
-    make_path,
-    place,
-)
-from irb_drake.planning.task import TASKS_DIR, TaskError, load_task
+from irb_drake.planning.paths import NEAR_WINDOW, Contour, RoundedPolygon, place
+from irb_drake.planning.placement import Placement
+from irb_drake.planning.task import TaskError
 
 PLACEMENTS = [Placement(alpha=0.4, x_c=0.8, z_c=0.3),
               Placement(alpha=1.1, beta=0.7, gamma=0.3, x_c=0.7, y_c=-0.1, z_c=0.1)]
@@ -45,8 +39,8 @@ def _write_csv(folder, points, close=True) -> str:
 @pytest.fixture(scope="module")
 def contour(tmp_path_factory):
     folder = tmp_path_factory.mktemp("contour")
-    return make_path("contour_csv", {"file": _write_csv(folder, _ellipse(240, noise=0.05)),
-                                     "tolerance_mm": 0.2}, folder)
+    return read_path("contour_csv", {"file": _write_csv(folder, _ellipse(240, noise=0.05)),
+                                     "tolerance_mm": 0.2}, folder)[0]
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +49,7 @@ def paths(contour):
     shipped = {name: load_task(name).path for name in
                ("circle_r15", "rectangle_glue", "contour_spline", "figure_eight")}
     out = dict(shipped, contour_csv=contour)
-    assert {type(p) for p in out.values()} == set(PATH_KINDS.values())
+    assert {p.kind for p in out.values()} == set(PATH_READERS)
     return out
 
 
@@ -140,8 +134,8 @@ def test_rectangle_is_its_edges_and_blends():
     ([[0, 0], [300, 0], [120, 80], [60, 250]], 15.0),   # sharp and obtuse corners
 ])
 def test_corner_blends_are_curvature_continuous(vertices, radius):
-    path = make_path("rounded_polygon", {"vertices_mm": vertices, "corner_radius_mm": radius},
-                     None)
+    path, _ = read_path("rounded_polygon", {"vertices_mm": vertices,
+                                            "corner_radius_mm": radius}, None)
     joints = path.curve.piece_starts[:-1] / path.length() * 2 * np.pi
     eps = 1e-7
     before, after = path.local(joints - eps), path.local(joints + eps)
@@ -193,9 +187,12 @@ def test_periodic_quintic_reproduces_a_periodic_polynomial_loop():
     assert errors[1] < 5e-4
 
 
-def test_contour_fit_is_within_tolerance_and_near_the_true_edge(contour):
+def test_contour_fit_is_within_tolerance_and_near_the_true_edge(contour, tmp_path):
     assert 0.0 < contour.fit_deviation <= 0.2e-3
-    assert contour.record()["fit_deviation_mm"] == pytest.approx(contour.fit_deviation * 1e3)
+    _, record = read_path("contour_csv", {"file": _write_csv(tmp_path, _ellipse(240, noise=0.05)),
+                                          "tolerance_mm": 0.2}, tmp_path)
+    assert record["fit_deviation_mm"] == pytest.approx(contour.fit_deviation * 1e3)
+    assert record["points"] == 240
     true = _ellipse(20000) * 1e-3
     fitted = contour.local(np.linspace(0, 2 * np.pi, 500, endpoint=False)).p
     distance = max(np.min(np.linalg.norm(true - p, axis=1)) for p in fitted)
@@ -207,8 +204,8 @@ def test_contour_fit_is_within_tolerance_and_near_the_true_edge(contour):
 def test_a_tighter_tolerance_follows_the_points_more_closely(tmp_path):
     points = _ellipse(120, noise=0.1, seed=4)
     file = _write_csv(tmp_path, points)
-    loose = make_path("contour_csv", {"file": file, "tolerance_mm": 0.5}, tmp_path)
-    tight = make_path("contour_csv", {"file": file, "tolerance_mm": 0.05}, tmp_path)
+    loose, _ = read_path("contour_csv", {"file": file, "tolerance_mm": 0.5}, tmp_path)
+    tight, _ = read_path("contour_csv", {"file": file, "tolerance_mm": 0.05}, tmp_path)
     assert tight.fit_deviation <= 0.05e-3 < loose.fit_deviation <= 0.5e-3
 
 
@@ -382,14 +379,14 @@ def test_bad_contour_files(tmp_path):
     with pytest.raises(TaskError, match=r"path\.tolerance_mm: must be"):
         load(_write_csv(tmp_path, points), tolerance=0.0)
     # A relative file name is read from the task file's folder.
-    assert isinstance(load(_write_csv(tmp_path, points)).path, ContourCsv)
-    assert isinstance(load("edge.csv").path, ContourCsv)
+    assert isinstance(load(_write_csv(tmp_path, points)).path, Contour)
+    assert isinstance(load("edge.csv").path, Contour)
 
 
 def test_every_shipped_path_record_reloads_to_the_same_path(tmp_path):
     for name in ("circle_r15", "rectangle_glue", "contour_spline", "figure_eight"):
         task = load_task(name)
-        record = task.path.record()
+        record = task.path_record
         again = load_task(_task_with_path(tmp_path, record)).path
         theta = np.linspace(0, 2 * np.pi, 37)
         assert again.local(theta).p == pytest.approx(task.path.local(theta).p, abs=1e-12)

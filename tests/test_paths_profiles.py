@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Circle, Placement
+from irb_drake.planning.paths import Circle
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, ProfileKind, lap_time, periodic_grid, sample
 from irb_drake.robot.dual import Dual
 from irb_drake.robot.kinematics import tcp_position

@@ -13,7 +13,7 @@ import yaml
 
 from irb_drake.planning.constraints import check_trajectory
 from irb_drake.planning.evaluation import GridPlants, evaluate_plan, sample_plan
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.placement_map import (
     REASON_ORDER,
     UNREACHABLE,
@@ -23,7 +23,7 @@ from irb_drake.planning.placement_map import (
     map_row,
 )
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.task import fixed_at
+from irb_drake.planning.task import LapWindow, fixed_at
 from irb_drake.robot.kinematics import UnreachableError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -70,10 +70,10 @@ def test_optimised_cell_is_feasible_and_no_worse_than_its_constant_start(task, p
     held = fixed_at(task, placement)
     again = evaluate_plan(held, placement, cell.coefficients)
     assert again.feasible
-    start = evaluate_plan(held, placement, task.profile.constant(task.t_max))
+    start = evaluate_plan(held, placement, task.profile.constant(task.lap_window.max))
     assert start.feasible
     assert again.energy_penalised < start.energy_penalised
-    assert task.t_min - 1e-9 <= cell.lap_time <= task.t_max + 1e-9
+    assert task.lap_window.min - 1e-9 <= cell.lap_time <= task.lap_window.max + 1e-9
 
 
 def test_masked_cells_name_the_limit_an_independent_check_finds(task, plants):
@@ -84,7 +84,7 @@ def test_masked_cells_name_the_limit_an_independent_check_finds(task, plants):
     near = Placement(alpha=ALPHA, x_c=0.4, z_c=0.33)
     cell = _optimised_cell(task, plants, near, None)
     held = fixed_at(task, near)
-    checks = evaluate_plan(held, near, task.profile.constant(task.t_max)).checks
+    checks = evaluate_plan(held, near, task.profile.constant(task.lap_window.max)).checks
     broken = {n for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
     assert not cell.feasible and set(cell.reasons) <= broken
     assert cell.reason == next(r for r in REASON_ORDER if r in broken)
@@ -98,7 +98,7 @@ def test_constant_map_masks_what_constant_speed_breaks(task, plants, grid_dynami
     cells = map_row(task, MapProfile.CONSTANT, 9.0, placements)
     held_checks = []
     for p in placements:
-        held = dataclasses.replace(fixed_at(task, p), t_min=9.0, t_max=9.0)
+        held = dataclasses.replace(fixed_at(task, p), lap_window=LapWindow.at(9.0))
         try:
             lap = sample_plan(held, p, task.profile.constant(9.0), 600, grid_dynamics,
                               collision=plants.collision)

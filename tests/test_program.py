@@ -6,7 +6,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
 
 from irb_drake.planning.constraints import (
     REGISTRY,
@@ -14,10 +13,13 @@ from irb_drake.planning.constraints import (
     check_trajectory,
 )
 from irb_drake.planning.evaluation import sample_plan
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.program import GridProgram
+from irb_drake.planning.task import LapWindow
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.friction import FrictionModel
+
+from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
 
 A_TEST = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
 
@@ -114,7 +116,7 @@ VIOLATIONS = {
     "joint_acceleration": lambda t: _robot(t, accel_bound=np.full(3, 0.01)),
     "joint_jerk": lambda t: dataclasses.replace(t, jerk_bound=np.full(3, 0.001)),
     "joint_torque": lambda t: _robot(t, torque_max=np.full(3, 10.0)),
-    "lap_time": lambda t: dataclasses.replace(t, t_max=5.0),
+    "lap_time": lambda t: dataclasses.replace(t, lap_window=LapWindow(t.lap_window.min, 5.0)),
     "path_speed": lambda t: dataclasses.replace(t, min_path_speed=1.0),
     "reach": lambda t: dataclasses.replace(t, reach_max=0.55),
 }

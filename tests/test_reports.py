@@ -4,13 +4,14 @@ column order."""
 
 import numpy as np
 import pytest
-from conftest import REFERENCE_PLACEMENT
 
 from irb_drake.output import animation
 from irb_drake.output.plan_report import joints_figure, torque_figure, trajectory_table
 from irb_drake.planning.evaluation import evaluate_plan
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid
+
+from conftest import REFERENCE_PLACEMENT
 
 A_TEST = np.array([1.35, 0.05, -0.1, 0.02, 0.01])
 

@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 import yaml
-from conftest import delete_field, set_field
 
-from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.robot.kinematics import dh_frames
 from irb_drake.robot.typed_yaml import ConfigError
+
+from conftest import delete_field, set_field
 
 
 def test_si_conversion_by_hand(model):
@@ -109,11 +110,12 @@ def test_numbers_in_exponent_form_load_as_numbers(tmp_path):
     """YAML 1.1 reads 1.5e2 as a string; Drake's loader reads the number, and
     so does the check before it: a radius of 1.5e2 mm is 0.15 m. An integer
     field still takes only integers, and a word is still no number."""
-    from irb_drake.planning.task import TaskError, load_task, task_file
+    from irb_drake.formats.task_file import load_task, task_file
+    from irb_drake.planning.task import TaskError
     text = task_file("circle_r15").read_text()
     exponent = tmp_path / "exponent.yaml"
     exponent.write_text(text.replace("radius_mm: 150.0", "radius_mm: 1.5e2"))
-    assert load_task(str(exponent)).path.record() == {"kind": "circle", "radius_mm": 150.0}
+    assert load_task(str(exponent)).path_record == {"kind": "circle", "radius_mm": 150.0}
     for old, new, field in (("max_iterations: 300", "max_iterations: 3e2",
                              "solver.max_iterations"),
                             ("radius_mm: 150.0", "radius_mm: big", "path.radius_mm")):

@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import REFERENCE_PLACEMENT
-
 from irb_drake.execution.baseline import TimeLaw
 from irb_drake.execution.diagram import SimulationStalled, TimedMotion, execute
 from irb_drake.execution.motions import (
@@ -24,19 +22,20 @@ from irb_drake.execution.motions import (
 from irb_drake.execution.robustness import (
     Sample,
     draw_samples,
-    load_robustness,
     monte_carlo,
     perturbed,
     run_sample,
     summary,
 )
-from irb_drake.execution.settings import load_execution
+from irb_drake.formats.settings_files import load_execution, load_robustness
 from irb_drake.planning.evaluation import GridPlants
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import dh_frames, tcp_position
 from irb_drake.robot.plant import make_robot
+
+from conftest import REFERENCE_PLACEMENT
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import set_field
 
-from irb_drake.planning.task import TASKS_DIR
+from irb_drake.formats.task_file import TASKS_DIR
+
+from conftest import set_field
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -253,8 +254,8 @@ def test_compare_table(simulated):
 
 
 def test_export_rapid_writes_module_and_joint_table(optimised):
-    from irb_drake.execution.motions import load_plan_record
-    from irb_drake.planning.task import load_task
+    from irb_drake.formats.result_file import read_plan
+    from irb_drake.formats.task_file import load_task
     from irb_drake.robot.kinematics import tcp_ik
     _, out, task_file = optimised
     done = run("export_rapid.py", "--task", task_file, "--result", out)
@@ -269,7 +270,7 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t_s"]) for r in rows])
     assert np.diff(t) == pytest.approx(np.full(len(t) - 1, 0.004032))
-    task, plan = load_task(str(task_file)), load_plan_record(out)
+    task, plan = load_task(str(task_file)), read_plan(out)
     assert t[-1] <= plan.lap_time < t[-1] + 0.004032 + 1e-9
     # Each row lies on the path: q is the IK of the circle point at its theta.
     for r in rows[::200]:
@@ -322,9 +323,9 @@ def test_a_constant_speed_plan_saves_nothing_against_constant_speed(optimised):
     constant = dict(result, coefficients=[4 * np.pi / 9.7, 0.0, 0.0, 0.0, 0.0])
     done = run("evaluate.py", "--task", task, *_evaluate_args(constant))
     assert done.returncode == 0, done.stdout + done.stderr
+    from irb_drake.formats.task_file import load_task
     from irb_drake.planning.evaluation import evaluate_plan
-    from irb_drake.planning.paths import Placement
-    from irb_drake.planning.task import load_task
+    from irb_drake.planning.placement import Placement
     p = result["placement"]
     plan = evaluate_plan(load_task(str(task)),
                          Placement(alpha=np.radians(p["alpha_deg"]), x_c=p["x_c_m"],
@@ -383,9 +384,9 @@ def test_evaluate_takes_the_in_plane_turn():
     constant speed is the same lap started elsewhere, so the same energy."""
     import math
 
+    from irb_drake.formats.task_file import load_task
     from irb_drake.planning.evaluation import evaluate_plan
-    from irb_drake.planning.paths import Placement
-    from irb_drake.planning.task import load_task
+    from irb_drake.planning.placement import Placement
     steady = f"{4 * math.pi / 24:.12f},0,0,0,0"
     energies = {}
     for beta in ("89.6", "0"):

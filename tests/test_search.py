@@ -79,7 +79,7 @@ def test_short_optimisation_is_feasible_and_better_than_its_start(task, short_pl
     start = evaluate_plan(short, program.placement(best.z0), program.split(best.z0)[0])
     assert short_plan.energy < start.energy
     assert short_plan.energy < short_plan.energy_constant_speed
-    assert short.t_min - 1e-6 <= short_plan.lap_time <= short.t_max + 1e-6
+    assert short.lap_window.min - 1e-6 <= short_plan.lap_time <= short.lap_window.max + 1e-6
     assert short_plan.search_time > 0
 
 
@@ -118,7 +118,7 @@ def test_loosely_solved_starts_plan_what_tightly_solved_ones_do(task, refine_gri
 def test_a_task_file_without_start_tolerance_solves_its_starts_to_its_tolerance(tmp_path):
     import yaml
 
-    from irb_drake.planning.task import TASKS_DIR, load_task
+    from irb_drake.formats.task_file import TASKS_DIR, load_task
     raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
     del raw["solver"]["start_tolerance"]
     (tmp_path / "older.yaml").write_text(yaml.safe_dump(raw))
@@ -148,7 +148,7 @@ def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):
     beats its start, and its laps run along the rounded rectangle."""
     import yaml
 
-    from irb_drake.planning.task import TASKS_DIR, load_task
+    from irb_drake.formats.task_file import TASKS_DIR, load_task
     raw = yaml.safe_load((TASKS_DIR / "rectangle_glue.yaml").read_text())
     raw["path"] = {"kind": "rounded_polygon", "corner_radius_mm": 25.0,
                    "vertices_mm": [[-80.0, -60.0], [80.0, -60.0], [80.0, 60.0], [-80.0, 60.0]]}
@@ -165,7 +165,7 @@ def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):
     program = GridProgram(small, GridPlants.for_task(small).search, small.solver.grid_points)
     start = evaluate_plan(small, program.placement(best.z0), program.split(best.z0)[0])
     assert result.energy < start.energy
-    assert small.t_min - 1e-6 <= result.lap_time <= small.t_max + 1e-6
+    assert small.lap_window.min - 1e-6 <= result.lap_time <= small.lap_window.max + 1e-6
     # The TCP of the dense lap lies on the rounded rectangle: inside the
     # 160 x 120 mm box, on its straight edges away from the corners.
     P0 = result.placement.centre()

@@ -15,7 +15,7 @@ import pytest
 from distributed import LocalCluster
 
 from irb_drake.output.progress import ProgressLine
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.placement_map import MapProfile, placement_map
 from irb_drake.planning.sweep import RETRIES, Backend, BackendError, Sweeper, SweepError
 

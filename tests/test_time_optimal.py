@@ -5,15 +5,16 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import REFERENCE_PLACEMENT
 
 from irb_drake.planning.constraints import active_constraints
 from irb_drake.planning.evaluation import GridPlants, dense_trajectory, evaluate_plan
 from irb_drake.planning.pareto import PlacementMode, from_plan, plan_point
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.task import Objective
 from irb_drake.planning.time_optimal import time_optimal_plan, toppra_lap
+
+from conftest import REFERENCE_PLACEMENT
 
 PLACEMENT = Placement(**REFERENCE_PLACEMENT)
 SPLINE = Profile(ProfileKind.SPLINE, 24)
@@ -79,7 +80,7 @@ def test_time_optimal_laps_against_toppra(task, fastest, toppra):
     assert spline.lap_time <= fourier.lap_time
     assert spline.lap_time <= 1.005 * toppra.lap_time
     # Much faster than the task's window: time is what the plan minimised.
-    assert fourier.lap_time < 0.8 * task.t_min
+    assert fourier.lap_time < 0.8 * task.lap_window.min
 
 
 def test_time_optimal_lap_keeps_every_limit_and_leans_on_one(task):

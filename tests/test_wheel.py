@@ -38,7 +38,7 @@ def test_installed_wheel_evaluates_a_plan_outside_the_repository(wheel, tmp_path
     work = tmp_path / "elsewhere"
     work.mkdir()
     env = dict(os.environ, PYTHONPATH=str(site))
-    probe = ("import irb_drake, sys; from irb_drake.robot.data import DEFAULT_ROBOT_FILE; "
+    probe = ("import irb_drake, sys; from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE; "
              "print(irb_drake.__file__); print(DEFAULT_ROBOT_FILE)")
     done = subprocess.run([sys.executable, "-c", probe], cwd=work, env=env, capture_output=True,
                           text=True, timeout=120)

@@ -32,18 +32,18 @@ from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.motions import (
     OPTIMISED,
     PROFILE_AT_BASELINE,
-    load_plan_record,
     motions,
     profile_at_baseline,
 )
-from irb_drake.execution.robustness import (
+from irb_drake.execution.robustness import draw_samples, monte_carlo, summary
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import (
+    DEFAULT_EXECUTION_FILE,
     DEFAULT_ROBUSTNESS_FILE,
-    draw_samples,
+    load_execution,
     load_robustness,
-    monte_carlo,
-    summary,
 )
-from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_backend_arguments,
     add_result_argument,
@@ -64,7 +64,6 @@ from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -95,13 +94,13 @@ def main() -> int:
         folder = plan_folder(result_dir, task)
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, folder, sweeper)
-            record = load_plan_record(result_dir)
+            record = read_plan(result_dir)
             baselines = chosen_baselines(task, settings, record, args.current)
             compared = motions(task, settings, record, 1, baselines)
             step = profile_at_baseline(task, settings, record, 1)
             executions = [execute(task, settings, m, 1)
                           for m in compared + ([step] if step else [])]
-            roles = {OPTIMISED: "the plan" + (f" ({record.delivered.replace('_', ' ')})"
+            roles = {OPTIMISED: "the plan" + (f" ({record.delivered.value.replace('_', ' ')})"
                                               if record.delivered else ""),
                      PROFILE_AT_BASELINE: "the optimised profile at the plan's placement at "
                                           "the baseline's lap time (a step of the waterfall)"}

@@ -12,15 +12,16 @@ and a verdict. Exit 0: feasible; 1: some constraint violated; 2: bad input.
 import argparse
 import math
 
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_task_argument,
     exit_codes,
 )
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.evaluation import check_grid_points, evaluate_plan
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.task import TaskError, load_task
+from irb_drake.planning.task import TaskError
 from irb_drake.robot.kinematics import UnreachableError
 
 

@@ -18,12 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution.motions import load_plan_record
-from irb_drake.execution.settings import (
-    DEFAULT_EXECUTION_FILE,
-    baseline_lap_time,
-    load_execution,
-)
+from irb_drake.execution.settings import baseline_lap_time
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_result_argument,
     add_task_argument,
@@ -34,7 +32,6 @@ from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import rapid_module
-from irb_drake.planning.task import load_task
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -53,7 +50,7 @@ def main() -> int:
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = result_folder(args.result, task)
-        plan = load_plan_record(result_dir)
+        plan = read_plan(result_dir)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
         baselines = chosen_baselines(task, settings, plan)

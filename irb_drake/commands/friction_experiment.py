@@ -15,17 +15,15 @@ results/friction_experiment). Exit 0 done; 2 bad input.
 import argparse
 from pathlib import Path
 
+import numpy as np
 import yaml
 
-from irb_drake.execution.friction_experiment import (
-    DEFAULT_FRICTION_FILE,
-    load_friction_settings,
-    run_experiment,
-)
+from irb_drake.execution.friction_experiment import run_experiment
 from irb_drake.execution.identification import write_log
+from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, friction_row, load_robot
+from irb_drake.formats.settings_files import DEFAULT_FRICTION_FILE, load_friction_study
 from irb_drake.output.arguments import RESULTS, exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
-from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -43,7 +41,7 @@ def main() -> int:
                         help="output folder (default results/friction_experiment)")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError)):
-        settings = load_friction_settings(args.settings).experiment
+        settings = load_friction_study(args.settings).experiment
         model = load_robot(args.robot)
         folder = ResultFolder(args.out).check()
     logs = run_experiment(model, settings)
@@ -54,14 +52,16 @@ def main() -> int:
         print(f"{log.name}.csv: {len(log.t)} samples, {log.t[-1]:.1f} s, {runs} runs")
     record = {"robot_file": str(Path(args.robot).resolve()),
               "settings_file": str(Path(args.settings).resolve()),
-              "robot_friction": [dict(vars(f)) for f in settings.robot_friction],
+              "robot_friction": [friction_row(*row) for row in zip(
+                  settings.Fs, settings.Fc, settings.Fv, settings.ws)],
               "speeds_rad_s": [float(v) for v in settings.speeds],
-              "pose_deg": [float(v) for v in settings.pose_deg],
-              "log_period_s": settings.log_period_s,
-              "torque_noise_Nm": settings.torque_noise_Nm, "seed": settings.seed}
+              "pose_deg": [float(v) for v in np.degrees(settings.pose)],
+              "log_period_s": settings.log_period,
+              "torque_noise_Nm": settings.torque_noise, "seed": settings.seed}
     folder.write_text("experiment.yaml", yaml.safe_dump(record, sort_keys=False))
     print(f"wrote {folder.path}/ (simulated friction: "
-          + "; ".join(f"joint {j + 1} Fs {f.Fs_Nm:g} Fc {f.Fc_Nm:g} Fv {f.Fv_Nm_s_rad:g} "
-                      f"ws {f.ws_rad_s:g}" for j, f in enumerate(settings.robot_friction))
+          + "; ".join(f"joint {j + 1} Fs {Fs:g} Fc {Fc:g} Fv {Fv:g} ws {ws:g}"
+                      for j, (Fs, Fc, Fv, ws) in enumerate(zip(
+                          settings.Fs, settings.Fc, settings.Fv, settings.ws)))
           + ")")
     return 0

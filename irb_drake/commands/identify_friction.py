@@ -22,17 +22,12 @@ from pathlib import Path
 
 import yaml
 
-from irb_drake.execution.friction_experiment import DEFAULT_FRICTION_FILE, load_friction_settings
 from irb_drake.execution.identification import identify, read_log
+from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot, robot_file_text
+from irb_drake.formats.settings_files import DEFAULT_FRICTION_FILE, load_friction_study
 from irb_drake.output.arguments import RESULTS, exit_codes
 from irb_drake.output.files import OutputError, ResultFolder
-from irb_drake.output.friction_report import (
-    check_robot_target,
-    fit_dict,
-    plot_fit,
-    robot_file_text,
-)
-from irb_drake.robot.data import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.output.friction_report import check_robot_target, fit_dict, plot_fit
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -54,7 +49,7 @@ def main() -> int:
                              "results/friction_fit)")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError)):  # IdentificationError is a ConfigError
-        settings = load_friction_settings(args.settings).identification
+        settings = load_friction_study(args.settings).identification
         model = load_robot(args.robot)
         check_robot_target(args.out)
         report = ResultFolder(args.report).check()

@@ -17,6 +17,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from irb_drake.formats.task_file import OBJECTIVES, PROFILE_KINDS, SOLVERS, load_task
 from irb_drake.output.arguments import (
     RESULTS,
     add_backend_arguments,
@@ -35,16 +36,7 @@ from irb_drake.output.plan_report import (
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import (
-    OBJECTIVES,
-    PROFILE_KINDS,
-    SOLVERS,
-    Objective,
-    TaskError,
-    load_task,
-    with_overrides,
-    with_profile,
-)
+from irb_drake.planning.task import Objective, TaskError, with_overrides, with_profile
 from irb_drake.planning.time_optimal import ToppraError, toppra_lap
 
 

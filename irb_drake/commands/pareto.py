@@ -27,8 +27,10 @@ import numpy as np
 import yaml
 
 from irb_drake.execution.diagram import ProfileMotion, TimedMotion
-from irb_drake.execution.motions import choose_baselines, load_plan_record, motions
-from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.execution.motions import choose_baselines, motions
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_backend_arguments,
     add_result_argument,
@@ -52,7 +54,7 @@ from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import TaskError, load_task, with_profile
+from irb_drake.planning.task import TaskError, with_profile
 from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -98,7 +100,7 @@ def main() -> int:
             result_dir = result_folder(args.result, task)
             folder = plan_folder(result_dir, task)
             plan_unless_present(task, result_dir, folder, sweeper)
-            record = load_plan_record(result_dir)
+            record = read_plan(result_dir)
             start = time.perf_counter()
             quickest = {p: time_optimal_plan(task, record.placement, p)
                         for p in (fourier, timed_spline)}

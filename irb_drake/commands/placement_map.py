@@ -28,7 +28,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from irb_drake.execution.motions import horizontal, load_plan_record
+from irb_drake.execution.motions import horizontal
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_backend_arguments,
     add_result_argument,
@@ -46,7 +48,6 @@ from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.placement_map import MapProfile, placement_map
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 ALPHA_Z_POINTS = 19       # 5 deg steps over 0-90 deg
@@ -67,10 +68,10 @@ def alpha_list(text: str) -> np.ndarray:
 
 def _within(task, option: str, name: str, values: np.ndarray, unit: str, scale: float) -> None:
     """Raises ConfigError when ``values`` (SI) leave the task's range of ``name``."""
-    v = next(p for p in task.placement if p.name == name)
+    v = task.placement[name]
     if values.min() < v.lower - 1e-12 or values.max() > v.upper + 1e-12:
         raise ConfigError(f"{option}: {values.min() / scale:g} to {values.max() / scale:g} "
-                          f"{unit} leaves the task's {v.file_field} range "
+                          f"{unit} leaves the task's placement.{v.coordinate.key} range "
                           f"[{v.lower / scale:g}, {v.upper / scale:g}]")
 
 
@@ -117,7 +118,7 @@ def main() -> int:
         out = ResultFolder(args.out or result_dir / f"map_{profile.value}").check()
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
-            record = load_plan_record(result_dir)
+            record = read_plan(result_dir)
             free = record.placement
             alphas = (np.radians(args.alpha_deg) if args.alpha_deg is not None
                       else np.unique([0.0, free.alpha]))
@@ -127,7 +128,7 @@ def main() -> int:
             best = xz.best()
             alpha_z = None
             if best is not None and args.alpha_z_map:
-                alpha = next(p for p in task.placement if p.name == "alpha")
+                alpha = task.placement["alpha"]
                 alpha_z = placement_map(
                     task, profile, free, np.linspace(alpha.lower, alpha.upper, args.alpha_z_map),
                     np.array([best.x_c]), args.z_c, sweeper, lap_time,

@@ -24,14 +24,16 @@ from pathlib import Path
 
 import yaml
 
-from irb_drake.execution.motions import load_plan_record, motions
-from irb_drake.execution.robustness import (
+from irb_drake.execution.motions import motions
+from irb_drake.execution.robustness import draw_samples, monte_carlo
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import (
+    DEFAULT_EXECUTION_FILE,
     DEFAULT_ROBUSTNESS_FILE,
-    draw_samples,
+    load_execution,
     load_robustness,
-    monte_carlo,
 )
-from irb_drake.execution.settings import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_backend_arguments,
     add_result_argument,
@@ -52,7 +54,6 @@ from irb_drake.output.robustness_report import (
 )
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 SAMPLES = 200
@@ -84,7 +85,7 @@ def main() -> int:
         seed = settings.seed if args.seed is None else args.seed
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
-            record = load_plan_record(result_dir)
+            record = read_plan(result_dir)
             baselines = chosen_baselines(task, execution, record)
             planned = motions(task, execution, record, settings.laps, baselines)
             samples = draw_samples(settings, args.samples, seed)

@@ -18,12 +18,11 @@ import argparse
 import dataclasses
 
 from irb_drake.execution.diagram import SimulationStalled, execute
-from irb_drake.execution.motions import load_plan_record, motions
-from irb_drake.execution.settings import (
-    DEFAULT_EXECUTION_FILE,
-    load_execution,
-    with_plant_error,
-)
+from irb_drake.execution.motions import motions
+from irb_drake.execution.settings import with_plant_error
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_result_argument,
     add_task_argument,
@@ -32,10 +31,9 @@ from irb_drake.output.arguments import (
     positive_int,
     result_folder,
 )
-from irb_drake.output.execution_report import write_execution
 from irb_drake.output.comparison_report import chosen_baselines
+from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
-from irb_drake.planning.task import load_task
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -74,7 +72,7 @@ def main() -> int:
             settings = dataclasses.replace(settings, controller=dataclasses.replace(
                 settings.controller, time_keeping_gain=args.time_keeping))
         result_dir = result_folder(args.result, task)
-        plan = load_plan_record(result_dir)
+        plan = read_plan(result_dir)
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
@@ -93,14 +91,14 @@ def main() -> int:
                       if e.torque_bound_exceeded else "kept")
             print(f"{e.name:28s} {e.planned_energy:10.3f} {per_lap:>15s} "
                   f"{e.energy_per_second:7.3f} {e.mean_lap_time:7.3f} "
-                  f"{'inside' if e.within(task.t_min, task.t_max, tolerance) else 'OUTSIDE':>7s} "
+                  f"{'inside' if e.within(task.lap_window, tolerance) else 'OUTSIDE':>7s} "
                   f"{e.rms_tcp_error * 1e3:8.3f} {e.max_tcp_error * 1e3:8.3f} "
                   f"{e.real_time_factor:6.1f}  {bounds}", flush=True)
         html = None
         if args.html:
             from irb_drake.output.animation import animation_html
             html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
-    print(f"lap window of the task: {task.t_min:g}..{task.t_max:g} s")
+    print(f"lap window of the task: {task.lap_window.min:g}..{task.lap_window.max:g} s")
     out = write_execution(task, settings, executions, folder, html)
     print(f"wrote {out}/")
     return 0

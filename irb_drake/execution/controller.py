@@ -68,7 +68,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, FrictionVelocity
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, periodic_grid, sample, time_law
 from irb_drake.robot.data import Friction, RobotModel
 from irb_drake.robot.kinematics import tcp_point

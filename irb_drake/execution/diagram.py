@@ -40,8 +40,8 @@ from irb_drake.execution.controller import (
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, execution_friction
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Placement
-from irb_drake.planning.task import Task
+from irb_drake.planning.placement import Placement
+from irb_drake.planning.task import LapWindow, Task
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import tcp_position
 from irb_drake.robot.plant import make_robot
@@ -133,12 +133,11 @@ class Execution:
     def mean_energy_per_lap(self) -> float:
         return float(np.mean(self.energy_per_lap)) if len(self.energy_per_lap) else float("nan")
 
-    def within(self, t_min: float, t_max: float, tolerance: float) -> bool:
-        """Whether laps were completed and each took between t_min and t_max
-        [s], give or take ``tolerance`` [s]."""
+    def within(self, window: LapWindow, tolerance: float) -> bool:
+        """Whether laps were completed and each took a time in ``window``,
+        give or take ``tolerance`` [s]."""
         laps = self.lap_times
-        return bool(len(laps)) and bool(np.all((laps >= t_min - tolerance)
-                                               & (laps <= t_max + tolerance)))
+        return bool(len(laps)) and all(window.contains(float(t), tolerance) for t in laps)
 
     @property
     def energy_per_second(self) -> float:

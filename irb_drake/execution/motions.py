@@ -1,7 +1,7 @@
 """The motions of a task: the optimised plan and the ABB baselines the arm
 can make (docs/method.md §5.2-5.3).
 
-Reads a plan's result.yaml; assesses each baseline on the dense grid
+Assesses each baseline on the dense grid
 against the arm's physical limits (constraints.PHYSICAL) -- a baseline
 that breaks one is no motion the arm can make, so no saving is measured
 against it, and it is listed with what it breaks; builds the motions
@@ -13,32 +13,29 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
-import yaml
 
 from irb_drake.execution.baseline import TimeLaw
 from irb_drake.execution.diagram import Motion, ProfileMotion, TimedMotion
 from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.constraints import PHYSICAL, Check, check_trajectory
 from irb_drake.planning.energy import PowerModel
-from irb_drake.planning.evaluation import GridPlants, dense_trajectory, sample_plan
+from irb_drake.planning.evaluation import Delivered, GridPlants, dense_trajectory, sample_plan
 from irb_drake.planning.pareto import PlacementMode, point_task
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.search import PlanningError, plan, violated
 from irb_drake.planning.task import (
+    LapWindow,
     Objective,
     OptimiserFriction,
     Task,
     TaskError,
-    placement_from_record,
     with_profile,
 )
 from irb_drake.robot.kinematics import UnreachableError
-from irb_drake.robot.typed_yaml import ConfigError
 
 OPTIMISED = "optimised"
 SAME_PLANE = "abb_same_plane"              # the optimised placement at constant speed
@@ -54,33 +51,13 @@ EXECUTED_POWER = PowerModel("abs_per_joint")
 
 @dataclasses.dataclass(frozen=True)
 class PlanRecord:
-    """What execution needs of a result.yaml."""
+    """What execution needs of a plan (formats/result_file.py reads it from
+    result.yaml)."""
     placement: Placement
     coefficients: np.ndarray
     lap_time: float                  # [s]
     energy: float                    # true energy per lap [J]
-    delivered: str = ""              # which candidate the plan is (evaluation.Delivered)
-
-
-def load_plan_record(result_dir: Path) -> PlanRecord:
-    """The plan of ``result_dir``/result.yaml.
-
-    Raises:
-        ConfigError: the file is missing or lacks a field.
-    """
-    path = Path(result_dir) / "result.yaml"
-    if not path.is_file():
-        raise ConfigError(f"{path}: file not found (run scripts/optimize.py first)")
-    try:
-        raw = yaml.safe_load(path.read_text())
-        return PlanRecord(
-            placement=placement_from_record(raw["placement"]),
-            coefficients=np.array(raw["coefficients"], float),
-            lap_time=float(raw["lap_time_s"]),
-            energy=float(raw["energy_J"]),
-            delivered=str(raw.get("delivered", "")))
-    except (KeyError, TypeError, ValueError, yaml.YAMLError) as e:
-        raise ConfigError(f"{path}: not a result of scripts/optimize.py ({e})") from None
+    delivered: Delivered | None = None   # which candidate the plan is
 
 
 # ---------------------------------------------------------------- baselines
@@ -148,7 +125,7 @@ def flat_task(task: Task, lap_time: float) -> Task:
         return v
     # One coefficient, held by the lap time: no profile for a true-energy stage to improve.
     flat = dataclasses.replace(task, placement=tuple(variable(v) for v in task.placement),
-                               t_min=lap_time, t_max=lap_time, objective=Objective.ENERGY,
+                               lap_window=LapWindow.at(lap_time), objective=Objective.ENERGY,
                                optimiser_friction=OptimiserFriction.PENALISED)
     return with_profile(flat, Profile(ProfileKind.FOURIER, 1))
 

@@ -1,7 +1,7 @@
 """Monte Carlo robustness: the plan and both baselines executed on robots
 that differ from the data file the plan was made with.
 
-Settings (irb_drake/execution/robustness.yaml, :func:`load_robustness`):
+Settings (irb_drake/execution/robustness.yaml, read by formats/settings_files.py):
 per sample, each link's mass (with its inertia) and centre of mass, the
 friction of joints 1-3 (a common log-normal factor times a factor per
 parameter) and a payload at the TCP are drawn. All samples are drawn up
@@ -15,7 +15,6 @@ commanded torque exceeds its bounds.
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -26,9 +25,7 @@ from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
 from irb_drake.planning.task import Task
 from irb_drake.robot.data import RobotModel
-from irb_drake.robot.typed_yaml import Checker, load_typed
 
-DEFAULT_ROBUSTNESS_FILE = Path(__file__).resolve().parent / "robustness.yaml"
 QUANTITIES = ("energy_per_lap", "energy_per_second", "lap_time", "rms_tcp_error",
               "max_tcp_error", "torque_excess")
 UNITS = {"energy_per_lap": "J", "energy_per_second": "W", "lap_time": "s",
@@ -65,25 +62,6 @@ class RobustnessData:
     payload: PayloadSpreadData = dataclasses.field(default_factory=PayloadSpreadData)
     laps: int = 0
     seed: int = 0
-
-
-def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> RobustnessData:
-    """Reads and validates the Monte Carlo settings.
-
-    Raises:
-        ConfigError: one line naming the file and field.
-    """
-    data = load_typed(RobustnessData, filename)
-    check = Checker(filename)
-    check.non_negative("masses.relative_std", data.masses.relative_std)
-    check.non_negative("com.std_mm", data.com.std_mm)
-    check.non_negative("friction.scale_log_std", data.friction.scale_log_std)
-    check.non_negative("friction.parameter_relative_std", data.friction.parameter_relative_std)
-    check.non_negative("payload.min_kg", data.payload.min_kg)
-    check.ordered("payload.min_kg", data.payload.min_kg, "payload.max_kg", data.payload.max_kg)
-    if data.laps < 1:
-        check.fail("laps", f"must be >= 1, got {data.laps}")
-    return data
 
 
 @dataclasses.dataclass(frozen=True)

@@ -11,14 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.planning.paths import Placement
+from irb_drake.formats.task_file import DEFAULT_TASK, PlacementValuesData
+from irb_drake.planning.placement import Placement, placement_from_record
 from irb_drake.planning.sweep import Backend
-from irb_drake.planning.task import (
-    DEFAULT_TASK,
-    PlacementValuesData,
-    Task,
-    placement_from_record,
-)
+from irb_drake.planning.task import Task
 
 RESULTS = Path("results")   # where the scripts write, unless told: RESULTS / <task name>
 

@@ -18,7 +18,7 @@ from irb_drake.execution.motions import (  # noqa: E402
     choose_baselines,
 )
 from irb_drake.execution.settings import EconomicsBasis, ExecutionData  # noqa: E402
-from irb_drake.planning.paths import Placement  # noqa: E402
+from irb_drake.planning.placement import Placement  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
 
 

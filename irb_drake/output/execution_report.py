@@ -15,7 +15,8 @@ import yaml  # noqa: E402
 from irb_drake.execution.diagram import Execution  # noqa: E402
 from irb_drake.execution.motions import EXECUTED_POWER  # noqa: E402
 from irb_drake.execution.settings import ExecutionData  # noqa: E402
-from irb_drake.output.files import ResultFolder, table_text, versions  # noqa: E402
+from irb_drake.formats.result_file import versions  # noqa: E402
+from irb_drake.output.files import ResultFolder, table_text  # noqa: E402
 from irb_drake.output.plan_report import label_joint_grid  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
 
@@ -44,7 +45,7 @@ def execution_dict(task: Task, settings: ExecutionData, executions: list[Executi
     out = {"plant": {"mass_scale": settings.plant.mass_scale,
                      "friction_scale": settings.plant.friction_scale},
            "time_keeping_gain": c.time_keeping_gain,
-           "lap_window_s": [task.t_min, task.t_max],
+           "lap_time_s": task.lap_window.record(),
            "power_model": EXECUTED_POWER.name, "motions": {}, "versions": versions()}
     for e in executions:
         per_lap = [float(x) for x in e.energy_per_lap]
@@ -61,7 +62,7 @@ def execution_dict(task: Task, settings: ExecutionData, executions: list[Executi
             "lap_end_times_s": [float(x) for x in e.lap_ends],
             "executed_lap_times_s": laps,
             "lap_time_shift_percent": float(100 * (e.mean_lap_time / e.planned_lap_time - 1)),
-            "within_lap_window": e.within(task.t_min, task.t_max,
+            "within_lap_window": e.within(task.lap_window,
                                           settings.simulation.lap_window_tolerance_s),
             "rms_tcp_error_mm": e.rms_tcp_error * 1e3,
             "max_tcp_error_mm": e.max_tcp_error * 1e3,

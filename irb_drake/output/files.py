@@ -19,9 +19,7 @@ Rules (every script follows them through :class:`ResultFolder`):
 from __future__ import annotations
 
 import contextlib
-import importlib.metadata
 import os
-import platform
 import tempfile
 from pathlib import Path
 
@@ -113,13 +111,3 @@ def table_text(header: list[str], rows: np.ndarray) -> str:
     lines = [",".join(header)]
     lines += [",".join(f"{x:.9g}" for x in row) for row in np.atleast_2d(rows)]
     return "\n".join(lines) + "\n"
-
-
-def versions() -> dict:
-    def version(package):
-        try:
-            return importlib.metadata.version(package)
-        except importlib.metadata.PackageNotFoundError:
-            return "unknown"
-    return {"irb_drake": version("irb_drake"), "drake": version("drake"),
-            "numpy": version("numpy"), "python": platform.python_version()}

@@ -1,10 +1,9 @@
-"""A friction identification's files: the robot data file with the identified
-friction, friction_fit.yaml and friction_fit.png (execution/identification.py)."""
+"""A friction identification's report: friction_fit.yaml and friction_fit.png
+(execution/identification.py); the robot file with the identified friction
+is formats/robot_file.py's."""
 
 from __future__ import annotations
 
-import dataclasses
-import re
 from pathlib import Path
 
 import matplotlib
@@ -12,49 +11,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 
 from irb_drake.execution.identification import (  # noqa: E402
     JOINTS,
     Identification,
     JointFit,
 )
+from irb_drake.formats.robot_file import HEADER, fit_row, friction_row  # noqa: E402
 from irb_drake.output.files import OutputError  # noqa: E402
-from irb_drake.robot.data import Friction, JointFrictionData  # noqa: E402
+from irb_drake.robot.data import Friction  # noqa: E402
 from irb_drake.robot.friction import FrictionModel, friction_torque  # noqa: E402
-
-#: the first line of every robot file this module writes: only such a file
-#: is ever replaced by a later identification
-HEADER = "# Written by irb_drake scripts/identify_friction.py"
-HEADER_LINES = 2
-# The friction block's joint lines of a data file written like the shipped
-# one: "friction:", "  joints:", then one flow mapping per joint (comment
-# lines between them are replaced with them; a comment after the last one
-# belongs to what follows and stays).
-_JOINT_LINES = re.compile(r"(^friction:[ \t]*\n(?:[ \t]*#.*\n)*[ \t]+joints:[ \t]*\n)"
-                          r"((?:[ \t]+- \{[^\n]*\}[ \t]*(?:#[^\n]*)?\n"
-                          r"|[ \t]+#[^\n]*\n(?=(?:[ \t]+#[^\n]*\n)*[ \t]+- \{))+)",
-                          re.M)
-# The comment paragraph above "friction:" that says what its values are: the
-# data file's assumptions, or an earlier identification's logs. An
-# identification replaces it with the logs it was made from.
-_PROVENANCE = re.compile(r"^# (?:ASSUMPTIONS:|IDENTIFIED by scripts/identify_friction\.py)"
-                         r".*\n(?:#.*\n)*?(?=friction:)", re.M)
-
-
-def _row(Fs: float, Fc: float, Fv: float, ws: float) -> dict:
-    """One joint's friction (SI) as the robot file writes it: JointFrictionData's fields."""
-    return dataclasses.asdict(JointFrictionData(Fs_Nm=float(Fs), Fc_Nm=float(Fc),
-                                                Fv_Nm_s_rad=float(Fv), ws_rad_s=float(ws)))
-
-
-def _fit_row(fit: JointFit) -> dict:
-    return _row(fit.Fs, fit.Fc, fit.Fv, fit.ws)
-
-
-def _joint_line(fit: JointFit, indent: str) -> str:
-    fields = ", ".join(f"{name}: {value:.6g}" for name, value in _fit_row(fit).items())
-    return f"{indent}- {{{fields}}}\n"
 
 
 def check_robot_target(path: Path) -> None:
@@ -73,34 +39,8 @@ def check_robot_target(path: Path) -> None:
                               f"refusing to replace it (choose another --out)")
 
 
-def robot_file_text(base: Path, identification: Identification, logs: list[str]) -> str:
-    """The data file ``base`` with its friction joints replaced by the
-    symmetric fits: its comments kept where the block is written like the
-    shipped file's, else the whole file re-written by the YAML dumper."""
-    text = base.read_text()
-    if text.startswith(HEADER):      # an earlier identification's: its header goes
-        text = text.split("\n", HEADER_LINES)[HEADER_LINES]
-    header = (f"{HEADER} from {len(logs)} log(s): {', '.join(logs)}\n"
-              f"# (friction.joints identified; everything else copied from "
-              f"{Path(base).resolve()})\n")
-    names = ", ".join(logs)
-    text = _PROVENANCE.sub(f"# IDENTIFIED by scripts/identify_friction.py from {names}: the "
-                            f"values\n# below are of those logs' robot, not assumptions.\n",
-                            text, count=1)
-    match = _JOINT_LINES.search(text)
-    if match and len([line for line in match.group(2).splitlines()
-                      if line.strip().startswith("-")]) == JOINTS:
-        indent = re.match(r"[ \t]*", match.group(2)).group(0)
-        lines = (f"{indent}# identified from the logs named at the top of this file\n"
-                 + "".join(_joint_line(f, indent) for f in identification.symmetric))
-        return header + text[:match.start(2)] + lines + text[match.end(2):]
-    raw = yaml.safe_load(text)
-    raw["friction"]["joints"] = [_fit_row(f) for f in identification.symmetric]
-    return header + yaml.safe_dump(raw, sort_keys=False)
-
-
 def _fit_record(f: JointFit) -> dict:
-    return {**_fit_row(f), "residual_rms_Nm": f.rms, "runs": f.runs}
+    return {**fit_row(f), "residual_rms_Nm": f.rms, "runs": f.runs}
 
 
 def fit_dict(identification: Identification, before: Friction, logs: list[str],
@@ -113,7 +53,8 @@ def fit_dict(identification: Identification, before: Friction, logs: list[str],
         per_joint.append({
             "joint": j + 1, "fit": _fit_record(fit),
             "per_direction": directions or "too few runs in each direction alone",
-            "data_file_before": _row(before.Fs[j], before.Fc[j], before.Fv[j], before.ws[j])})
+            "data_file_before": friction_row(before.Fs[j], before.Fc[j], before.Fv[j],
+                                             before.ws[j])})
     return {"logs": logs, "robot_file": str(robot_file), "joints": per_joint,
             "runs": [{"joint": r.joint + 1, "speed_rad_s": r.speed, "friction_Nm": r.friction,
                       "samples": r.samples, "log": r.log} for r in identification.runs]}

@@ -11,14 +11,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from irb_drake.planning.paths import Placement  # noqa: E402
+from irb_drake.planning.placement import Placement  # noqa: E402
+from irb_drake.planning.placement import placement_record  # noqa: E402
 from irb_drake.planning.placement_map import (  # noqa: E402
     REASON_ORDER,
     Cell,
     MapProfile,
     PlacementMap,
 )
-from irb_drake.planning.task import Task, placement_record  # noqa: E402
+from irb_drake.planning.task import Task  # noqa: E402
 
 #: the region "near the optimum": cells within this of the free optimum's energy
 NEAR_OPTIMUM = 0.02
@@ -100,7 +101,7 @@ def map_dict(task: Task, xz: PlacementMap, alpha_z: PlacementMap | None,
         "task_file": str(Path(task.source).resolve()),
         "profile": xz.profile.value,
         **({"constant_lap_time_s": float(xz.lap_time)} if xz.lap_time is not None
-           else {"lap_window_s": [float(task.t_min), float(task.t_max)]}),
+           else {"lap_time_s": task.lap_window.record()}),
         "held": {k: record[k] for k in _HELD},
         "free_optimum": {"placement": placement_record(free), "energy_J": float(free_energy),
                          "lap_time_s": float(free_lap_time)},

@@ -11,9 +11,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from irb_drake.planning.pareto import CurvePoint, PlacementMode  # noqa: E402
-from irb_drake.planning.paths import Placement  # noqa: E402
+from irb_drake.planning.placement import Placement  # noqa: E402
+from irb_drake.planning.placement import placement_record  # noqa: E402
 from irb_drake.planning.profiles import Profile  # noqa: E402
-from irb_drake.planning.task import Task, placement_record  # noqa: E402
+from irb_drake.planning.task import Task  # noqa: E402
 
 
 def curve_of(points: list[CurvePoint], mode: PlacementMode, profile: Profile) -> list[CurvePoint]:
@@ -51,7 +52,7 @@ def pareto_dict(task: Task, placement: Placement, plan_lap_time: float, plan_ene
     fourier, spline = profiles[0], profiles[-1]
     return {
         "task": task.name,
-        "lap_window_s": [float(task.t_min), float(task.t_max)],
+        "lap_time_s": task.lap_window.record(),
         "plan": {"placement": placement_record(placement), "lap_time_s": float(plan_lap_time),
                  "energy_J": float(plan_energy)},
         "time_optimal_s": {k: float(v) for k, v in time_optimal.items()},
@@ -81,7 +82,7 @@ def plot_pareto(task: Task, time_optimal: dict, baselines: dict, points: list[Cu
             axes[1].plot(T, [p.mean_power for p in c], styles[mode], marker=markers[profile],
                          ms=4)
     for ax in axes:
-        ax.axvspan(task.t_min, task.t_max, color="0.85", label="lap window")
+        ax.axvspan(task.lap_window.min, task.lap_window.max, color="0.85", label="lap window")
         for k, (name, value) in enumerate(time_optimal.items()):
             ax.axvline(value, color=f"C{4 + k}", lw=1, ls=":", label=f"time-optimal, {name}")
         ax.grid(alpha=0.3)

@@ -33,7 +33,7 @@ def plot_paths(tasks: list[Task], filename: Path) -> None:
         ax.plot(*start, "o", color="C3", ms=5, label="theta = 0")
         ax.annotate("", xy=start + 40 * direction, xytext=start,
                     arrowprops=dict(arrowstyle="->", color="C3"))
-        record = path.record()
+        record = task.path_record
         for key in ("vertices_mm", "waypoints_mm"):
             if key in record:
                 marks = np.array(record[key])

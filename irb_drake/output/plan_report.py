@@ -1,4 +1,5 @@
-"""What a plan reports: result.yaml, trajectory.csv and plots, each written atomically.
+"""What a plan reports: result.yaml (formats/result_file.py), trajectory.csv
+and plots, each written atomically.
 
 Units at this edge: angles of the placement in degrees, lengths in m,
 energies in J, times in s; the trajectory table is SI (rad, rad/s, N m, W).
@@ -13,20 +14,23 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 
-from irb_drake.output.files import OutputError, ResultFolder, table_text, versions  # noqa: E402
+from irb_drake.formats.result_file import (  # noqa: E402
+    RESULT_FILE,
+    recorded_task_file,
+    result_text,
+)
+from irb_drake.output.files import OutputError, ResultFolder, table_text  # noqa: E402
 from irb_drake.planning import search  # noqa: E402
 from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
-from irb_drake.planning.evaluation import ConstantLap, Plan, check_grid_points  # noqa: E402
+from irb_drake.planning.evaluation import Plan  # noqa: E402
 from irb_drake.planning.joint_path import joint_path  # noqa: E402
-from irb_drake.planning.paths import Placement  # noqa: E402
+from irb_drake.planning.placement import Placement  # noqa: E402
 from irb_drake.planning.profiles import sample, time_law  # noqa: E402
-from irb_drake.planning.solver import LocalResult  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.sweep import Sweeper  # noqa: E402
-from irb_drake.planning.task import Task, file_value, placement_record  # noqa: E402
+from irb_drake.planning.task import Task  # noqa: E402
 from irb_drake.robot.cache import collision_model  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
@@ -34,64 +38,6 @@ PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
 # Corner pairs of a box's 12 edges (corners indexed by their sign bits x, y, z).
 _BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8)
               if bin(i ^ j).count("1") == 1]
-
-
-def _local(r: LocalResult) -> dict:
-    return {"index": r.index + 1, "solver": r.solver, "status": r.status.value,
-            "detail": r.detail, "success": bool(r.success), "iterations": r.iterations,
-            "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
-            "cost": float(r.cost), "cost_unit": r.minimised.unit if r.minimised else None,
-            "cost_is": r.minimised.label if r.minimised else None}
-
-
-def _constant_lap(lap: ConstantLap | None) -> dict | None:
-    """The best constant-speed lap in the window, or None (none keeps every limit)."""
-    if lap is None:
-        return None
-    return {"lap_time_s": lap.lap_time, "energy_J": lap.energy}
-
-
-def result_dict(plan: Plan) -> dict:
-    """The content of result.yaml (plain types)."""
-    task, p = plan.task, plan.placement
-    s = task.solver
-    return {
-        "task": task.name,
-        "task_file": str(Path(task.source).resolve()),
-        "task_as_loaded": task_record(task),
-        "power_model": {"name": task.power.name, "efficiency": float(task.power.efficiency)},
-        "placement": placement_record(p),
-        "free_placement": list(task.free_names),
-        "coefficients": [float(a) for a in plan.coefficients],
-        "lap_time_s": float(plan.lap_time),
-        "energy_J": float(plan.energy),
-        "energy_per_joint_J": [float(e) for e in plan.energy_per_joint],
-        "energy_penalised_J": float(plan.energy_penalised),
-        "optimiser_friction": task.optimiser_friction.value,
-        "delivered": plan.delivered.value if plan.delivered else None,
-        "candidates_J": {k.value: float(e) for k, e in plan.candidates.items()},
-        "energy_constant_speed_J": float(plan.energy_constant_speed),
-        "constant_speed_violates": list(plan.constant_speed_violates),
-        "best_constant_speed": _constant_lap(plan.best_constant_speed),
-        "feasible": bool(plan.feasible),
-        "max_violation": {n: {"value": float(c.max_violation), "unit": UNITS[n]}
-                          for n, c in plan.checks.items()},
-        "worst_margin": {n: {"value": float(c.worst_margin), "unit": UNITS[n],
-                             **({"where": c.detail} if c.detail else {})}
-                         for n, c in plan.checks.items()},
-        "grids": {"search": s.grid_points,
-                  "refinement": (plan.refinements[-1].grid_points if plan.refinements
-                                 else s.refine_grid_points),
-                  "check": check_grid_points(task), "report": s.report_grid_points},
-        "solver": {
-            "name": s.name, "seed": s.seed,
-            "best_start": plan.best_start + 1 if plan.best_start >= 0 else None,
-            "starts": [_local(r) for r in plan.starts],
-            "refinement": [_local(r) for r in plan.refinements],
-            "true_energy_stage": [_local(r) for r in plan.true_energy_rounds],
-        },
-        "versions": versions(),
-    }
 
 
 def trajectory_table(plan: Plan) -> tuple[list[str], np.ndarray]:
@@ -108,50 +54,6 @@ def trajectory_table(plan: Plan) -> tuple[list[str], np.ndarray]:
     return header, np.hstack(columns)
 
 
-def task_record(task: Task) -> dict:
-    """The task as it was loaded, in the task file's units: what a result is a
-    result of (path, lap window, profile, power, placement, limits, robot)."""
-    model = task.robot
-    n = model.num_positioning_joints
-    deg = np.degrees
-
-    def variable(v):
-        return {"free": bool(v.free), "value": file_value(v, v.value),
-                "lower": file_value(v, v.lower), "upper": file_value(v, v.upper)}
-
-    return {
-        "path": task.path.record(),
-        "lap_time_s": {"min_s": float(task.t_min), "max_s": float(task.t_max)},
-        "objective": task.objective.value,
-        "optimiser_friction": task.optimiser_friction.value,
-        "profile": task.profile.record(),
-        "power": {"model": task.power.name, "efficiency": float(task.power.efficiency),
-                  "smoothing_W": float(task.power_smoothing),
-                  "true_energy_smoothing_W": float(task.true_energy_smoothing)},
-        "placement": {v.file_field.split(".", 1)[1]: variable(v) for v in task.placement},
-        "limits": {
-            "min_path_speed_rad_s": float(task.min_path_speed),
-            "jerk_bound_rad_s3": ([] if task.jerk_bound is None
-                                  else [float(x) for x in task.jerk_bound]),
-            "reach_m": [float(task.reach_min), float(task.reach_max)],
-            "elbow": task.elbow,
-        },
-        "collision": {"tool_radius_mm": float(task.tool_radius * 1e3),
-                      "clearance_mm": float(task.clearance * 1e3)},
-        "robot": {
-            "file": str(Path(task.robot_file).resolve()),
-            "name": model.name,
-            "joint_range_deg": [[float(a), float(b)] for a, b in
-                                zip(deg(model.q_lower[:n]), deg(model.q_upper[:n]))],
-            "speed_limit_rad_s": [float(x) for x in model.speed_limit],
-            "acceleration_bound_rad_s2": [float(x) for x in model.accel_bound],
-            "torque_bounds_Nm": [[float(a), float(b)] for a, b in
-                                 zip(model.torque_min, model.torque_max)],
-            "payload_kg": float(model.payload_mass),
-        },
-    }
-
-
 def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
     """The result folder for ``task``, checked (not yet created).
 
@@ -161,15 +63,10 @@ def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
             not share a folder silently).
     """
     folder = ResultFolder(out_dir).check()
-    existing = Path(out_dir) / "result.yaml"
-    if existing.is_file():
-        try:
-            recorded = yaml.safe_load(existing.read_text()).get("task_file")
-        except (yaml.YAMLError, AttributeError):
-            recorded = None
-        if recorded and Path(recorded).resolve() != Path(task.source).resolve():
-            raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
-                              f"{task.source} (both named {task.name!r}); choose another --out")
+    recorded = recorded_task_file(out_dir)
+    if recorded and Path(recorded).resolve() != Path(task.source).resolve():
+        raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
+                          f"{task.source} (both named {task.name!r}); choose another --out")
     return folder
 
 
@@ -182,7 +79,7 @@ def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
         TaskError, PlanningError: as planning.search.plan; PlanningError too
             when the new plan is infeasible (then nothing is written).
     """
-    if (Path(result_dir) / "result.yaml").is_file():
+    if (Path(result_dir) / RESULT_FILE).is_file():
         return
     print(f"no plan in {result_dir}: planning {task.name} first")
     planned = search.plan(task, sweeper,
@@ -207,7 +104,7 @@ def label_joint_grid(axes: np.ndarray, row_labels: list[str]) -> None:
 def write_results(plan: Plan, folder: ResultFolder) -> None:
     """result.yaml, trajectory.csv and the plots into ``folder``, each atomically."""
     folder.claim()
-    folder.write_text("result.yaml", yaml.safe_dump(result_dict(plan), sort_keys=False))
+    folder.write_text(RESULT_FILE, result_text(plan))
     folder.write_text("trajectory.csv", table_text(*trajectory_table(plan)))
     for name, plot in zip(PLOTS, (_plot_path, _plot_joints, _plot_torque, _plot_power)):
         folder.write_with(name, lambda path, plot=plot: plot(plan, path))

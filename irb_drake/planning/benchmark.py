@@ -41,7 +41,7 @@ def seed_style_starts(program: GridProgram, seed: int, count: int) -> list[np.nd
     rng = np.random.default_rng(seed)
     starts = []
     while len(starts) < count:
-        a = task.profile.constant(rng.uniform(task.t_min, task.t_max))
+        a = task.profile.constant(rng.uniform(task.lap_window.min, task.lap_window.max))
         p = np.array([rng.uniform(v.start_lower, v.start_upper) for v in program.free])
         z = np.concatenate([a, p])
         try:

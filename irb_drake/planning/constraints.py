@@ -196,7 +196,7 @@ class LapTime(Constraint):
         # Minimising the lap time, the window is what the plan answers, not a limit.
         if task.objective is not Objective.ENERGY:
             return None
-        return cls(task.t_min, task.t_max)
+        return cls(task.lap_window.min, task.lap_window.max)
 
     def bounds(self, num_points):
         return Bounds(np.array([self.t_min]), np.array([self.t_max]))

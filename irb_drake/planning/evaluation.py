@@ -24,7 +24,7 @@ from irb_drake.planning.energy import (
     sample_trajectory,
 )
 from irb_drake.planning.joint_path import JointPath, joint_path
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, sample
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.solver import LocalResult

@@ -1,7 +1,7 @@
 """Cycle time against energy: the energy-optimal lap at each fixed lap time.
 
 A point of the curve is the task planned for the least energy with its lap
-window shrunk to one lap time T (t_min = t_max = T), with the placement held
+window shrunk to one lap time T, with the placement held
 at a given one (``PlacementMode.FIXED``) or re-optimised at that T
 (``FREE``), for a profile kind (Fourier or the free-form spline). The
 points are independent plans, so they run in parallel on a sweep backend
@@ -17,11 +17,18 @@ import time
 import numpy as np
 
 from irb_drake.planning.evaluation import Plan
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile
 from irb_drake.planning.search import PlanningError, plan
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
-from irb_drake.planning.task import Objective, Task, fixed_at, with_overrides, with_profile
+from irb_drake.planning.task import (
+    LapWindow,
+    Objective,
+    Task,
+    fixed_at,
+    with_overrides,
+    with_profile,
+)
 from irb_drake.robot.kinematics import UnreachableError
 
 
@@ -51,7 +58,8 @@ class CurvePoint:
 
 def at_lap_time(task: Task, lap_time: float) -> Task:
     """The task planned for energy at exactly ``lap_time`` [s]."""
-    return dataclasses.replace(task, t_min=lap_time, t_max=lap_time, objective=Objective.ENERGY)
+    return dataclasses.replace(task, lap_window=LapWindow.at(lap_time),
+                               objective=Objective.ENERGY)
 
 
 def point_task(task: Task, lap_time: float, mode: PlacementMode, profile: Profile,

@@ -3,17 +3,17 @@
 The path protocol (:class:`Path`) is what every part of irb_drake asks of a
 path. A path kind gives its shape in its own frame -- the point and its first
 three derivatives in the path parameter theta, :meth:`Path.local` -- whether
-it is closed, its length, and the parameter of the shape point nearest to a
-point in its frame (:meth:`Path.project_local`). The placement then puts the
-path frame into the robot's base frame (4.1)-(4.4), (7.1):
+it is closed, its length, the parameter of the shape point nearest to a
+point in its frame (:meth:`Path.project_local`), and one lap as a robot
+programmer's moves (:meth:`Path.moves`). The placement (placement.py) then
+puts the path frame into the robot's base frame (4.1)-(4.4), (7.1):
 
     P(theta) = P0 + R_x(gamma) R_y(-alpha) R_z(beta) s(theta),   P0 = (x_c, y_c, z_c)
 
-:meth:`Path.tcp` and :meth:`Path.project` do that for every kind. A new
-kind is one subclass of :class:`Path` plus one entry in :data:`PATH_KINDS`.
-
-A :class:`Placement` holds floats, or :class:`~irb_drake.robot.dual.Dual`
-values when the planner differentiates with respect to it.
+:meth:`Path.tcp` and :meth:`Path.project` do that for every kind. Every
+kind takes SI values (points and lengths in metres); a task file's ``path``
+section is read into one by formats/task_file.py. A new kind is one
+subclass of :class:`Path` plus its reader there.
 
 The kinds:
 
@@ -24,26 +24,21 @@ The kinds:
   (planning/splines.py) parameterised by normalised arc length,
   theta = 2 pi s / L, so that the periodic Fourier profile applies to every
   kind unchanged and a constant theta_dot is a constant TCP speed.
-
-CHOICE: gamma turns the tilted plane about the world x axis through P0,
-after alpha; beta turns the shape in its own plane first, about its normal.
 """
 
 from __future__ import annotations
 
 import abc
-import csv
 import dataclasses
 import enum
 import math
-from pathlib import Path as FilePath
 
 import numpy as np
 
 from irb_drake.planning import splines
+from irb_drake.planning.placement import Placement
 from irb_drake.robot import dual
 
-PLACEMENT_NAMES = ("alpha", "beta", "gamma", "x_c", "y_c", "z_c")
 TWO_PI = 2 * np.pi
 #: a projection kept continuous looks this far [rad] either side of its last theta
 NEAR_WINDOW = np.pi / 8
@@ -52,93 +47,14 @@ SAME_POINT = 1e-6
 
 
 class PathError(ValueError):
-    """A path's data is wrong: ``field`` names it within the task's ``path`` section."""
+    """A path's data is wrong: ``parameter`` names the constructor argument,
+    with an index where one entry is wrong (``vertices[2]``); the task file's
+    reader names its field."""
 
-    def __init__(self, field: str, message: str):
-        super().__init__(f"{field}: {message}")
-        self.field = field
-
-
-def _matrix(rows: list) -> np.ndarray:
-    """A (..., 3, 3) array from a 3 x 3 nest of entries of one shape (...)."""
-    m = np.array(rows, float)
-    return m if m.ndim == 2 else np.moveaxis(m, (0, 1), (-2, -1))
-
-
-def _rot_x(t, derivative: int = 0) -> np.ndarray:
-    """R_x(t) (..., 3, 3) for an angle or an array of angles t (...), or its
-    derivative in t when ``derivative`` is 1."""
-    c, s = np.cos(t), np.sin(t)
-    o = 0.0 * c     # 0 and 1 of the angles' shape
-    i = o + 1.0
-    if derivative:
-        return _matrix([[o, o, o], [o, -s, -c], [o, c, -s]])
-    return _matrix([[i, o, o], [o, c, -s], [o, s, c]])
-
-
-def _rot_y(t, derivative: int = 0) -> np.ndarray:
-    """R_y(t) (..., 3, 3), or its derivative in t when ``derivative`` is 1."""
-    c, s = np.cos(t), np.sin(t)
-    o = 0.0 * c
-    i = o + 1.0
-    if derivative:
-        return _matrix([[-s, o, c], [o, o, o], [-c, o, -s]])
-    return _matrix([[c, o, s], [o, i, o], [-s, o, c]])
-
-
-def _rot_z(t, derivative: int = 0) -> np.ndarray:
-    """R_z(t) (..., 3, 3), or its derivative in t when ``derivative`` is 1."""
-    c, s = np.cos(t), np.sin(t)
-    o = 0.0 * c
-    i = o + 1.0
-    if derivative:
-        return _matrix([[-s, -c, o], [c, -s, o], [o, o, o]])
-    return _matrix([[c, -s, o], [s, c, o], [o, o, i]])
-
-
-@dataclasses.dataclass(frozen=True)
-class Placement:
-    """Where the task sits: tilts and in-plane turn [rad], centre [m].
-
-    Each field a float or a Dual; or, for a batch of M placements (floats
-    only, e.g. the search's screening), some fields arrays (M,) and the
-    others floats shared by all.
-    """
-    alpha: object = 0.0
-    beta: object = 0.0
-    gamma: object = 0.0
-    x_c: object = 0.0
-    y_c: object = 0.0
-    z_c: object = 0.0
-
-    @staticmethod
-    def from_array(values) -> "Placement":
-        return Placement(**dict(zip(PLACEMENT_NAMES, values)))
-
-    def rotation(self):
-        """R_x(gamma) R_y(-alpha) R_z(beta): the path-frame axes in the base
-        frame, 3x3 ((M, 3, 3) for a batch); a Dual when an angle is, its
-        gradient from the three matrices' own derivatives (what the planner
-        asks every evaluation)."""
-        angles = (self.alpha, self.beta, self.gamma)
-        alpha, beta, gamma = np.broadcast_arrays(*(dual.value(x) for x in angles))
-        Rx, Ry, Rz = _rot_x(gamma), _rot_y(-alpha), _rot_z(beta)
-        R = Rx @ Ry @ Rz
-        duals = [x for x in angles if isinstance(x, dual.Dual)]
-        if not duals:
-            return R
-        # d/d alpha R_y(-alpha) = -R_y'(-alpha).
-        partials = (-Rx @ _rot_y(-alpha, 1) @ Rz, Rx @ Ry @ _rot_z(beta, 1),
-                    _rot_x(gamma, 1) @ Ry @ Rz)
-        k = duals[0].size
-        return dual.Dual(R, sum(P[..., None] * dual.gradient(x, k)
-                                for P, x in zip(partials, angles)))
-
-    def centre(self):
-        """(x_c, y_c, z_c) [m], (3,) ((M, 3) for a batch)."""
-        if any(isinstance(x, dual.Dual) for x in (self.x_c, self.y_c, self.z_c)):
-            return dual.stack([self.x_c, self.y_c, self.z_c])
-        return np.stack(np.broadcast_arrays(self.x_c, self.y_c, self.z_c), axis=-1)
+    def __init__(self, parameter: str, message: str):
+        super().__init__(f"{parameter}: {message}")
+        self.parameter = parameter
+        self.message = message
 
 
 class MoveKind(enum.Enum):
@@ -192,14 +108,8 @@ class Path(abc.ABC):
 
     #: a closed path: theta runs over [0, 2 pi) and the lap repeats
     closed: bool = True
-    #: the kind's fields in a task file's ``path`` section
-    FIELDS: tuple = ()
-
-    @classmethod
-    @abc.abstractmethod
-    def from_fields(cls, fields: dict, folder: FilePath) -> "Path":
-        """The path from its FIELDS as the file gives them (mm); a relative
-        file name is read from ``folder``. Raises PathError naming the field."""
+    #: the kind's name, as a task file's ``path.kind`` gives it
+    kind: str
 
     @abc.abstractmethod
     def local(self, theta: np.ndarray) -> TcpJet:
@@ -208,11 +118,6 @@ class Path(abc.ABC):
     @abc.abstractmethod
     def length(self) -> float:
         """Length of the path over one lap [m]."""
-
-    @abc.abstractmethod
-    def record(self) -> dict:
-        """The path as a task file gives it (kind and its fields), for result.yaml;
-        a kind may add what it derived from them (a contour's fit)."""
 
     @abc.abstractmethod
     def project_local(self, point: np.ndarray, near: float | None = None) -> float:
@@ -246,15 +151,11 @@ class Path(abc.ABC):
 class Circle(Path):
     """The circle of radius ``radius`` [m] about the path-frame origin (4.1)."""
 
-    FIELDS = ("radius_mm",)
-
-    @classmethod
-    def from_fields(cls, fields: dict, folder: FilePath) -> "Circle":
-        return cls(fields["radius_mm"] * 1e-3)
+    kind = "circle"
 
     def __init__(self, radius: float):
         if not (np.isfinite(radius) and radius > 0):
-            raise PathError("radius_mm", f"must be finite and > 0, got {radius * 1e3:g}")
+            raise PathError("radius", f"must be finite and > 0, got {radius * 1e3:g} mm")
         self.radius = radius
 
     def local(self, theta: np.ndarray) -> TcpJet:
@@ -270,9 +171,6 @@ class Circle(Path):
 
     def length(self) -> float:
         return TWO_PI * self.radius
-
-    def record(self) -> dict:
-        return {"kind": "circle", "radius_mm": float(self.radius * 1e3)}
 
     def moves(self, tolerance: float) -> list[Move]:
         """Two MoveC, through 90 to 180 deg and through 270 to 360 deg (exact)."""
@@ -347,25 +245,19 @@ class ArcLengthPath(Path):
 # ---------------------------------------------------------------- input checks
 
 
-def _points(field: str, values, dims: tuple, scale: float = 1e-3) -> np.ndarray:
-    """A list of points [mm] as an (n, 3) array [m] (2-D points get z = 0)."""
-    rows = []
-    for i, v in enumerate(values):
-        if len(v) not in dims:
-            raise PathError(f"{field}[{i}]", f"needs {' or '.join(map(str, dims))} "
-                            f"coordinates, got {len(v)}")
-        if not np.all(np.isfinite(v)):
-            raise PathError(f"{field}[{i}]", f"must be finite, got {list(v)}")
-        rows.append(list(v) + [0.0] * (3 - len(v)))
-    if len(rows) < 3:
-        raise PathError(field, f"needs at least 3 points, got {len(rows)}")
-    points = np.array(rows, float) * scale
+def check_loop(parameter: str, points: np.ndarray) -> None:
+    """A closed loop of points (n, 3) [m]: at least 3, each listed once.
+
+    Raises:
+        PathError: naming ``parameter``.
+    """
+    if len(points) < 3:
+        raise PathError(parameter, f"needs at least 3 points, got {len(points)}")
     gaps = splines.chord_lengths(points)
     if np.any(gaps < SAME_POINT):
         i = int(np.argmax(gaps < SAME_POINT))
-        raise PathError(field, f"points {i} and {(i + 1) % len(points)} are the same point "
-                        f"(a closed loop lists each point once)")
-    return points
+        raise PathError(parameter, f"points {i} and {(i + 1) % len(points)} are the same "
+                        f"point (a closed loop lists each point once)")
 
 
 def _segments_cross(a, b, c, d) -> bool:
@@ -401,14 +293,11 @@ class RoundedPolygon(ArcLengthPath):
     the first vertex's corner, the start of the edge to the second.
     """
 
-    FIELDS = ("vertices_mm", "corner_radius_mm")
-
-    @classmethod
-    def from_fields(cls, fields: dict, folder: FilePath) -> "RoundedPolygon":
-        return cls(_points("vertices_mm", fields["vertices_mm"], (2,)),
-                   fields["corner_radius_mm"] * 1e-3)
+    kind = "rounded_polygon"
 
     def __init__(self, vertices: np.ndarray, corner_radius: float):
+        """``vertices`` (n, 3) [m] in the path plane (z = 0), ``corner_radius`` [m]."""
+        check_loop("vertices", vertices)
         self.vertices = vertices
         self.corner_radius = corner_radius
         n = len(vertices)
@@ -418,10 +307,10 @@ class RoundedPolygon(ArcLengthPath):
                     continue   # adjacent through the closing edge
                 if _segments_cross(vertices[i], vertices[(i + 1) % n], vertices[j],
                                    vertices[(j + 1) % n]):
-                    raise PathError("vertices_mm", f"the polygon crosses itself (edges "
+                    raise PathError("vertices", f"the polygon crosses itself (edges "
                                     f"{i}-{(i + 1) % n} and {j}-{(j + 1) % n})")
         if not (np.isfinite(corner_radius) and corner_radius > 0):
-            raise PathError("corner_radius_mm", f"must be > 0 (a sharp corner has infinite "
+            raise PathError("corner_radius", f"must be > 0 (a sharp corner has infinite "
                             f"curvature), got {corner_radius * 1e3:g}")
         edges = np.roll(vertices, -1, axis=0) - vertices     # edge i: vertex i -> i + 1
         edge_length = np.linalg.norm(edges, axis=1)
@@ -431,12 +320,12 @@ class RoundedPolygon(ArcLengthPath):
             t_in, t_out = direction[i - 1], direction[i]
             turn = np.arccos(np.clip(t_in @ t_out, -1.0, 1.0))
             if turn < 1e-9:
-                raise PathError(f"vertices_mm[{i}]", "lies on the line through its neighbours")
+                raise PathError(f"vertices[{i}]", "lies on the line through its neighbours")
             d = corner_radius * np.tan(turn / 2)
             shorter = min(edge_length[i - 1], edge_length[i])
             if corner_radius > shorter / 2 or d > shorter / 2:
-                raise PathError("corner_radius_mm", f"{corner_radius * 1e3:g} mm at vertices_mm"
-                                f"[{i}] needs {d * 1e3:.1f} mm of each adjacent edge, more "
+                raise PathError("corner_radius", f"{corner_radius * 1e3:g} mm at vertex "
+                                f"{i} needs {d * 1e3:.1f} mm of each adjacent edge, more "
                                 f"than half the shorter one ({shorter * 1e3 / 2:.1f} mm)")
             tangent.append(d)
             turns.append(turn)
@@ -481,13 +370,8 @@ class RoundedPolygon(ArcLengthPath):
         blend = self.local(np.linspace(start, end, 65)).p
         return float(np.max(np.abs(np.linalg.norm(blend - centre, axis=1) - radius)))
 
-    def record(self) -> dict:
-        return {"kind": "rounded_polygon",
-                "vertices_mm": (self.vertices[:, :2] * 1e3).tolist(),
-                "corner_radius_mm": float(self.corner_radius * 1e3)}
 
-
-def _check_regular(path: ArcLengthPath, field: str) -> None:
+def _check_regular(path: ArcLengthPath, parameter: str) -> None:
     """A spline whose points bunch up can turn back on itself (a cusp): refuse it."""
     C = path.curve
     pieces = np.repeat(np.arange(C.pieces), 64)
@@ -496,7 +380,7 @@ def _check_regular(path: ArcLengthPath, field: str) -> None:
     typical = C.length / C.pieces
     if np.min(speed) < 1e-3 * typical:
         k = int(pieces[np.argmin(speed)])
-        raise PathError(field, f"the spline nearly stops between points {k} and "
+        raise PathError(parameter, f"the spline nearly stops between points {k} and "
                         f"{k + 1} (a cusp): space the points more evenly")
 
 
@@ -504,106 +388,28 @@ class Spline(ArcLengthPath):
     """The periodic quintic spline (C4) through ``waypoints`` (n, 3) [m], knots
     at chord lengths; theta = 0 at the first waypoint."""
 
-    FIELDS = ("waypoints_mm",)
-
-    @classmethod
-    def from_fields(cls, fields: dict, folder: FilePath) -> "Spline":
-        return cls(_points("waypoints_mm", fields["waypoints_mm"], (2, 3)))
+    kind = "spline"
 
     def __init__(self, waypoints: np.ndarray):
+        check_loop("waypoints", waypoints)
         self.waypoints = waypoints
         knots = splines.PeriodicQuintic.on_knots(splines.chord_lengths(waypoints))
         super().__init__(splines.PolyCurve(knots.coefficients(waypoints)))
-        _check_regular(self, "waypoints_mm")
-
-    def record(self) -> dict:
-        return {"kind": "spline", "waypoints_mm": (self.waypoints * 1e3).tolist()}
+        _check_regular(self, "waypoints")
 
 
-class ContourCsv(ArcLengthPath):
+class Contour(ArcLengthPath):
     """A measured closed loop: the periodic smoothing spline of ``points``
     (n, 3) [m] within ``tolerance`` [m] (splines.smoothed_knots); its largest
-    deviation from the points is ``fit_deviation`` [m]. ``file`` is read
-    relative to the task file's folder unless absolute."""
+    deviation from the points is ``fit_deviation`` [m]."""
 
-    FIELDS = ("file", "tolerance_mm")
+    kind = "contour_csv"
 
-    @classmethod
-    def from_fields(cls, fields: dict, folder: FilePath) -> "ContourCsv":
-        tolerance = fields["tolerance_mm"] * 1e-3
+    def __init__(self, points: np.ndarray, tolerance: float):
         if not (np.isfinite(tolerance) and tolerance > 0):
-            raise PathError("tolerance_mm", f"must be > 0, got {fields['tolerance_mm']}")
-        file = FilePath(fields["file"])
-        return cls(read_contour(file if file.is_absolute() else folder / file, tolerance),
-                   tolerance, fields["file"])
-
-    def __init__(self, points: np.ndarray, tolerance: float, file: str):
-        self.points, self.tolerance, self.file = points, tolerance, file
+            raise PathError("tolerance", f"must be > 0, got {tolerance * 1e3:g} mm")
+        check_loop("points", points)
+        self.points, self.tolerance = points, tolerance
         knots, spline, self.fit_deviation = splines.smoothed_knots(points, tolerance)
         super().__init__(splines.PolyCurve(spline.coefficients(knots)))
-        _check_regular(self, "file")
-
-    def record(self) -> dict:
-        return {"kind": "contour_csv", "file": self.file,
-                "tolerance_mm": float(self.tolerance * 1e3),
-                "points": len(self.points), "fit_deviation_mm": float(self.fit_deviation * 1e3)}
-
-
-def read_contour(file: FilePath, tolerance: float) -> np.ndarray:
-    """The loop of a contour CSV (rows x, y, z [mm]; '#' comment lines and a
-    header before the data allowed) in metres, its closing row (within
-    ``tolerance`` [m] of the first) dropped."""
-    if not file.is_file():
-        raise PathError("file", f"{file}: file not found")
-    rows = []
-    with open(file, newline="") as f:
-        for number, row in enumerate(csv.reader(f), start=1):
-            if not row or all(not cell.strip() for cell in row) or \
-                    row[0].lstrip().startswith("#"):
-                continue
-            try:
-                values = [float(cell) for cell in row]
-            except ValueError:
-                if rows:
-                    raise PathError("file", f"{file}: row {number} is not three numbers: "
-                                    f"{','.join(row)}") from None
-                continue   # a header
-            if len(values) != 3 or not np.all(np.isfinite(values)):
-                raise PathError("file", f"{file}: row {number} must be three finite numbers "
-                                f"x, y, z [mm], got {','.join(row)}")
-            rows.append(values)
-    if len(rows) < 4:
-        raise PathError("file", f"{file}: needs at least 3 points and the closing row, "
-                        f"got {len(rows)} rows")
-    gap = np.linalg.norm(np.subtract(rows[-1], rows[0])) * 1e-3     # rows are in mm
-    if gap > tolerance:
-        raise PathError("file", f"{file}: the loop does not close: the last row is "
-                        f"{gap * 1e3:.3f} mm from the first (tolerance {tolerance * 1e3:g} mm)")
-    try:
-        return _points("file", rows[:-1], (3,))
-    except PathError as e:
-        raise PathError("file", f"{file}: {str(e).split(': ', 1)[1]}") from None
-
-
-#: path.kind in a task file -> the class that implements it
-PATH_KINDS = {"circle": Circle, "rounded_polygon": RoundedPolygon, "spline": Spline,
-              "contour_csv": ContourCsv}
-
-
-def make_path(kind: str, fields: dict, folder: FilePath) -> Path:
-    """The path of a task's ``path`` section: ``fields`` as the file gives them
-    (mm; every one of the kind's FIELDS, no other), ``folder`` the task file's.
-
-    Raises:
-        PathError: naming the field.
-    """
-    if kind not in PATH_KINDS:
-        raise PathError("kind", f"must be one of {tuple(PATH_KINDS)}, got {kind!r}")
-    wanted = PATH_KINDS[kind].FIELDS
-    for name, value in fields.items():
-        if value is None and name in wanted:
-            raise PathError(name, f"missing: a {kind} needs {', '.join(wanted)}")
-        if value is not None and name not in wanted:
-            raise PathError(name, f"not a field of kind {kind} (which takes "
-                            f"{', '.join(wanted)})")
-    return PATH_KINDS[kind].from_fields(fields, folder)
+        _check_regular(self, "points")

@@ -37,11 +37,11 @@ import numpy as np
 
 from irb_drake.planning.constraints import REGISTRY, check_trajectory
 from irb_drake.planning.evaluation import GridPlants, dense_trajectory
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, Cost, true_energy_cost
 from irb_drake.planning.search import refine
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
-from irb_drake.planning.task import OptimiserFriction, Task, fixed_at, with_overrides
+from irb_drake.planning.task import LapWindow, OptimiserFriction, Task, fixed_at, with_overrides
 from irb_drake.robot.kinematics import UnreachableError
 
 
@@ -132,7 +132,7 @@ def _masked(placement: Placement, reasons) -> Cell:
 def _constant_cell(task: Task, plants: GridPlants, placement: Placement,
                    lap_time: float) -> Cell:
     """Constant path speed 2 pi / lap_time at ``placement``, on the dense grid."""
-    held = dataclasses.replace(fixed_at(task, placement), t_min=lap_time, t_max=lap_time)
+    held = dataclasses.replace(fixed_at(task, placement), lap_window=LapWindow.at(lap_time))
     a = held.profile.constant(lap_time)
     try:
         lap = dense_trajectory(held, placement, a, plants)
@@ -161,9 +161,9 @@ def _optimised_cell(task: Task, plants: GridPlants, placement: Placement,
     t_max, the search's)."""
     held = with_overrides(fixed_at(task, placement),
                           back_off_rounds=max(task.solver.back_off_rounds, MAP_BACK_OFF_ROUNDS))
-    z0 = held.profile.constant(task.t_max) if start is None else start
+    z0 = held.profile.constant(task.lap_window.max) if start is None else start
     try:
-        lap = dense_trajectory(held, placement, held.profile.constant(task.t_max), plants)
+        lap = dense_trajectory(held, placement, held.profile.constant(task.lap_window.max), plants)
     except UnreachableError:
         return _masked(placement, (UNREACHABLE,))
     geometric = _violated(check_trajectory(held, lap), _GEOMETRIC)

@@ -36,7 +36,8 @@ import numpy as np
 from irb_drake.planning.constraints import Bounds, Constraint, active_constraints
 from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
 from irb_drake.planning.joint_path import JointPath, joint_path
-from irb_drake.planning.paths import Placement, place
+from irb_drake.planning.paths import place
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, sample
 from irb_drake.planning.task import Objective, Task
 from irb_drake.robot import dual

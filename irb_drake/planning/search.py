@@ -44,7 +44,8 @@ from irb_drake.planning.evaluation import (
     finish_plan,
 )
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Placement, TcpJet, place
+from irb_drake.planning.paths import TcpJet, place
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import ProfileSample
 from irb_drake.planning.program import (
     FEASIBILITY_TOLERANCE,
@@ -148,7 +149,8 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     fastest = np.full(M, np.nan)
     violation = np.full(M, np.inf)
     if not ok.any():
-        fixed = ", ".join(f"{v.file_field} = {v.value:g}" for v in task.placement
+        fixed = ", ".join(f"placement.{v.coordinate.key} = {v.coordinate.to_file(v.value):g}"
+                          for v in task.placement
                           if not v.free) or "none"
         raise TaskError(f"{task.source}: placement: no placement of {M} screened in the "
                         f"start box reaches the whole path (fixed: {fixed})")
@@ -158,7 +160,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     path = joint_path(task.robot, stacked, task.elbow)
     if task.objective is Objective.ENERGY:
         _check_lap_window(task, path.dq.reshape(len(kept), N, -1))
-    speed = 2 * np.pi / task.t_max
+    speed = 2 * np.pi / task.lap_window.max
     h = np.full(len(kept) * N, speed)
     lap = sample_trajectory(plants.refine, task.robot.friction, path,
                             ProfileSample(h, np.zeros_like(h), np.zeros_like(h)))
@@ -173,7 +175,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / speed
     fastest[kept] = _fastest_constant_lap(task, path, len(kept))
     violation[kept] = np.maximum(worst, 0.0)
-    return Screened(P, energy, fastest, violation, task.t_max, time.perf_counter() - start)
+    return Screened(P, energy, fastest, violation, task.lap_window.max, time.perf_counter() - start)
 
 
 def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
@@ -213,9 +215,10 @@ def _check_lap_window(task: Task, dq: np.ndarray) -> None:
     """
     limit = task.robot.speed_limit
     fastest = float(np.min(np.max(np.abs(dq) / limit, axis=-1).mean(axis=-1) * 2 * np.pi))
-    if fastest > task.t_max:
+    if fastest > task.lap_window.max:
         raise TaskError(
-            f"{task.source}: lap_time_s: the window [{task.t_min:g}, {task.t_max:g}] s cannot "
+            f"{task.source}: lap_time_s: the window [{task.lap_window.min:g}, "
+            f"{task.lap_window.max:g}] s cannot "
             f"be met: the joint speed limits (joint_speed) allow no lap faster than "
             f"{fastest:.2f} s at any of the {len(dq)} placements screened")
 
@@ -488,7 +491,8 @@ def deliver(task: Task, plants: GridPlants, optimum: Plan,
     steady = steady or constant_speed(task, optimum.placement, plants,
                                       optimum.trajectory.clearance)
     # One lap time where the window is one (a curve point, a baseline search).
-    window = steady.laps(np.unique(np.linspace(task.t_min, task.t_max, CONSTANT_SPEED_LAPS)))
+    window = steady.laps(np.unique(np.linspace(task.lap_window.min, task.lap_window.max,
+                                               CONSTANT_SPEED_LAPS)))
     best_constant = min((c for c in window if c.feasible), key=lambda c: c.energy,
                         default=None)
     constant = ({Delivered.CONSTANT_SPEED: best_constant.energy}

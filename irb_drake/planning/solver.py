@@ -69,7 +69,8 @@ class LocalResult:
 
 def crashed(program: GridProgram, z0: np.ndarray, index: int, error: Exception) -> LocalResult:
     """The result of a start whose solve raised ``error``."""
-    return LocalResult(index=index, solver=program.task.solver.name, status=SolveStatus.CRASHED,
+    return LocalResult(index=index, solver=program.task.solver.name.value,
+                       status=SolveStatus.CRASHED,
                        detail=f"{type(error).__name__}: {error}", iterations=None,
                        evaluations=0, wall_time=0.0, cost=float("nan"), z0=z0, z=z0,
                        minimised=program.cost)
@@ -211,7 +212,7 @@ def solve_once(program: GridProgram, z0: np.ndarray, index: int = 0,
                scale: np.ndarray | None = None, tolerance: float | None = None,
                rows: np.ndarray | None = None) -> LocalResult:
     """One solver run of ``program`` (its ``rows``, default all) from z0."""
-    solver = solver or program.task.solver_name
+    solver = solver or program.task.solver.name
     scale = np.ones(program.nz) if scale is None else np.asarray(scale, float)
     prog, zeta = build(program, margins, scale, rows)
     before = program.evaluations

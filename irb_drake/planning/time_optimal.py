@@ -40,7 +40,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.planning.evaluation import Plan
 from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Placement
+from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile
 from irb_drake.planning.search import plan
 from irb_drake.planning.task import Objective, Task, fixed_at, with_overrides, with_profile

@@ -25,7 +25,6 @@ from irb_drake.robot import dual
 from irb_drake.robot.data import Friction
 
 
-
 class FrictionModel(enum.Enum):
     """Which of the three friction variants (module docstring) a torque uses."""
     EXACT = "exact"

@@ -1,9 +1,11 @@
 """Typed YAML configuration: Drake's ``yaml_load_typed`` plus clear error lines.
 
 Every configuration file of the project (robot data, tasks, execution
-settings) is a dataclass schema read by :func:`load_typed`. Schema modules
-must not use ``from __future__ import annotations``: Drake's loader reads the
-field types. Anything wrong with a file raises :class:`ConfigError` whose
+settings) is a dataclass schema read by :func:`load_checked`: Drake's loader
+(:func:`load_typed`), then the file's own range checks on a
+:class:`Checker`. Schema modules must not use ``from __future__ import
+annotations``: Drake's loader reads the field types. Anything wrong with a
+file raises :class:`ConfigError` (or the file's subclass of it) whose
 message is one line naming the file and the field.
 """
 
@@ -14,6 +16,7 @@ import enum
 import math
 import typing
 from pathlib import Path
+from typing import Callable
 
 import yaml
 from pydrake.common.yaml import yaml_load_typed
@@ -126,14 +129,31 @@ def _join(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
 
 
-class Checker:
-    """Collects range checks on a loaded configuration; raises on the first."""
+def load_checked(schema: type, filename: str | Path,
+                 validate: Callable[[object, "Checker"], None],
+                 error: type[ConfigError] = ConfigError):
+    """``filename`` loaded into ``schema`` (:func:`load_typed`) and checked by
+    ``validate(data, checker)``; every failure raises ``error``, one line
+    naming the file and the field."""
+    try:
+        data = load_typed(schema, filename)
+    except ConfigError as e:
+        if error is ConfigError:
+            raise
+        raise error(str(e)) from None
+    validate(data, Checker(filename, error))
+    return data
 
-    def __init__(self, filename: str | Path):
+
+class Checker:
+    """Range checks on a loaded configuration; raises ``error`` on the first."""
+
+    def __init__(self, filename: str | Path, error: type[ConfigError] = ConfigError):
         self.filename = str(filename)
+        self.error = error
 
     def fail(self, field: str, message: str) -> typing.NoReturn:
-        raise ConfigError(f"{self.filename}: {field}: {message}")
+        raise self.error(f"{self.filename}: {field}: {message}")
 
     def finite(self, field: str, value) -> None:
         """Every number in ``value`` (a number or nested list) is finite."""

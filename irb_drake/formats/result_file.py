@@ -1,0 +1,180 @@
+"""result.yaml: a plan's record -- its one writer (:func:`result_text`) and
+its one reader (:func:`read_plan`).
+
+Units at this edge: the placement's angles in degrees and its centre in
+metres (placement.COORDINATES), lengths of the task echo in millimetres,
+energies in J, times in s.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import platform
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from irb_drake.execution.motions import PlanRecord
+from irb_drake.formats.task_file import MM
+from irb_drake.planning.constraints import UNITS
+from irb_drake.planning.evaluation import ConstantLap, Delivered, Plan, check_grid_points
+from irb_drake.planning.placement import PlacementVariable, placement_from_record, placement_record
+from irb_drake.planning.solver import LocalResult
+from irb_drake.planning.task import Task
+from irb_drake.robot.typed_yaml import ConfigError
+
+RESULT_FILE = "result.yaml"
+
+
+def versions() -> dict:
+    """The versions a file was written with: irb_drake, drake, numpy, python."""
+    def version(package):
+        try:
+            return importlib.metadata.version(package)
+        except importlib.metadata.PackageNotFoundError:
+            return "unknown"
+    return {"irb_drake": version("irb_drake"), "drake": version("drake"),
+            "numpy": version("numpy"), "python": platform.python_version()}
+
+
+def _local(r: LocalResult) -> dict:
+    return {"index": r.index + 1, "solver": r.solver, "status": r.status.value,
+            "detail": r.detail, "success": bool(r.success), "iterations": r.iterations,
+            "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
+            "cost": float(r.cost), "cost_unit": r.minimised.unit if r.minimised else None,
+            "cost_is": r.minimised.label if r.minimised else None}
+
+
+def _constant_lap(lap: ConstantLap | None) -> dict | None:
+    """The best constant-speed lap in the window, or None (none keeps every limit)."""
+    if lap is None:
+        return None
+    return {"lap_time_s": lap.lap_time, "energy_J": lap.energy}
+
+
+def result_dict(plan: Plan) -> dict:
+    """The content of result.yaml (plain types)."""
+    task, p = plan.task, plan.placement
+    s = task.solver
+    return {
+        "task": task.name,
+        "task_file": str(Path(task.source).resolve()),
+        "task_as_loaded": task_record(task),
+        "power_model": {"name": task.power.name, "efficiency": float(task.power.efficiency)},
+        "placement": placement_record(p),
+        "free_placement": list(task.free_names),
+        "coefficients": [float(a) for a in plan.coefficients],
+        "lap_time_s": float(plan.lap_time),
+        "energy_J": float(plan.energy),
+        "energy_per_joint_J": [float(e) for e in plan.energy_per_joint],
+        "energy_penalised_J": float(plan.energy_penalised),
+        "optimiser_friction": task.optimiser_friction.value,
+        "delivered": plan.delivered.value if plan.delivered else None,
+        "candidates_J": {k.value: float(e) for k, e in plan.candidates.items()},
+        "energy_constant_speed_J": float(plan.energy_constant_speed),
+        "constant_speed_violates": list(plan.constant_speed_violates),
+        "best_constant_speed": _constant_lap(plan.best_constant_speed),
+        "feasible": bool(plan.feasible),
+        "max_violation": {n: {"value": float(c.max_violation), "unit": UNITS[n]}
+                          for n, c in plan.checks.items()},
+        "worst_margin": {n: {"value": float(c.worst_margin), "unit": UNITS[n],
+                             **({"where": c.detail} if c.detail else {})}
+                         for n, c in plan.checks.items()},
+        "grids": {"search": s.grid_points,
+                  "refinement": (plan.refinements[-1].grid_points if plan.refinements
+                                 else s.refine_grid_points),
+                  "check": check_grid_points(task), "report": s.report_grid_points},
+        "solver": {
+            "name": s.name.value, "seed": s.seed,
+            "best_start": plan.best_start + 1 if plan.best_start >= 0 else None,
+            "starts": [_local(r) for r in plan.starts],
+            "refinement": [_local(r) for r in plan.refinements],
+            "true_energy_stage": [_local(r) for r in plan.true_energy_rounds],
+        },
+        "versions": versions(),
+    }
+
+
+def task_record(task: Task) -> dict:
+    """The task as it was loaded, in the task file's units: what a result is a
+    result of (path, lap window, profile, power, placement, limits, robot)."""
+    model = task.robot
+    n = model.num_positioning_joints
+    deg = np.degrees
+
+    def variable(v: PlacementVariable) -> dict:
+        c = v.coordinate
+        return {"free": bool(v.free), "value": c.to_file(v.value),
+                "lower": c.to_file(v.lower), "upper": c.to_file(v.upper)}
+
+    return {
+        "path": task.path_record,
+        "lap_time_s": task.lap_window.record(),
+        "objective": task.objective.value,
+        "optimiser_friction": task.optimiser_friction.value,
+        "profile": task.profile.record(),
+        "power": {"model": task.power.name, "efficiency": float(task.power.efficiency),
+                  "smoothing_W": float(task.power_smoothing),
+                  "true_energy_smoothing_W": float(task.true_energy_smoothing)},
+        "placement": {v.coordinate.key: variable(v) for v in task.placement},
+        "limits": {
+            "min_path_speed_rad_s": float(task.min_path_speed),
+            "jerk_bound_rad_s3": ([] if task.jerk_bound is None
+                                  else [float(x) for x in task.jerk_bound]),
+            "reach_m": [float(task.reach_min), float(task.reach_max)],
+            "elbow": task.elbow,
+        },
+        "collision": {"tool_radius_mm": float(task.tool_radius / MM),
+                      "clearance_mm": float(task.clearance / MM)},
+        "robot": {
+            "file": str(Path(task.robot_file).resolve()),
+            "name": model.name,
+            "joint_range_deg": [[float(a), float(b)] for a, b in
+                                zip(deg(model.q_lower[:n]), deg(model.q_upper[:n]))],
+            "speed_limit_rad_s": [float(x) for x in model.speed_limit],
+            "acceleration_bound_rad_s2": [float(x) for x in model.accel_bound],
+            "torque_bounds_Nm": [[float(a), float(b)] for a, b in
+                                 zip(model.torque_min, model.torque_max)],
+            "payload_kg": float(model.payload_mass),
+        },
+    }
+
+
+def result_text(plan: Plan) -> str:
+    """The text of result.yaml."""
+    return yaml.safe_dump(result_dict(plan), sort_keys=False)
+
+
+def read_plan(result_dir: Path) -> PlanRecord:
+    """The plan of ``result_dir``/result.yaml.
+
+    Raises:
+        ConfigError: the file is missing or lacks a field.
+    """
+    path = Path(result_dir) / RESULT_FILE
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found (run irb-drake optimize first)")
+    try:
+        raw = yaml.safe_load(path.read_text())
+        delivered = raw.get("delivered")
+        return PlanRecord(
+            placement=placement_from_record(raw["placement"]),
+            coefficients=np.array(raw["coefficients"], float),
+            lap_time=float(raw["lap_time_s"]),
+            energy=float(raw["energy_J"]),
+            delivered=None if delivered is None else Delivered(delivered))
+    except (KeyError, TypeError, ValueError, AttributeError, yaml.YAMLError) as e:
+        raise ConfigError(f"{path}: not a result of irb-drake optimize ({e})") from None
+
+
+def recorded_task_file(result_dir: Path) -> str | None:
+    """The task file result.yaml in ``result_dir`` says it is a plan of, or
+    None (no result.yaml, or one that does not say)."""
+    path = Path(result_dir) / RESULT_FILE
+    if not path.is_file():
+        return None
+    try:
+        return yaml.safe_load(path.read_text()).get("task_file")
+    except (yaml.YAMLError, AttributeError):
+        return None

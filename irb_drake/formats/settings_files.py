@@ -1,0 +1,185 @@
+"""The execution side's settings files: execution.yaml (controller, plant
+error, baselines, simulation, RAPID, yearly figures), robustness.yaml (the
+Monte Carlo spread) and friction.yaml (the friction experiment and its
+identification) -- one reader and its checks each.
+
+The execution and Monte Carlo settings are read into the schemas their
+modules define (execution/settings.py, execution/robustness.py); the
+friction experiment is converted to SI (execution/friction_experiment.py's
+:class:`~irb_drake.execution.friction_experiment.Experiment`).
+"""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from irb_drake.execution import friction_experiment, robustness, settings
+from irb_drake.execution.friction_experiment import Experiment, IdentificationData
+from irb_drake.execution.identification import JOINTS
+from irb_drake.execution.robustness import RobustnessData
+from irb_drake.execution.settings import (
+    BaselineLapTime,
+    EconomicsBasis,
+    ExecutionData,
+    FrictionVelocity,
+)
+from irb_drake.formats.robot_file import JointFrictionData, check_joint_friction, joint_friction
+from irb_drake.robot.typed_yaml import Checker, load_checked
+
+DEFAULT_EXECUTION_FILE = Path(settings.__file__).resolve().parent / "execution.yaml"
+DEFAULT_ROBUSTNESS_FILE = Path(robustness.__file__).resolve().parent / "robustness.yaml"
+DEFAULT_FRICTION_FILE = Path(friction_experiment.__file__).resolve().parent / "friction.yaml"
+HOURS_IN_A_LEAP_YEAR = 366 * 24   # the most operating hours a year can have
+
+
+# ---------------------------------------------------------------- execution.yaml
+
+
+def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> ExecutionData:
+    """Reads and validates an execution settings file.
+
+    Raises:
+        ConfigError: one line naming the file and field.
+    """
+    return load_checked(ExecutionData, filename, _check_execution)
+
+
+def _check_execution(data: ExecutionData, check: Checker) -> None:
+    c = data.controller
+    check.positive("controller.period_s", c.period_s)
+    if c.delay_samples < 0:
+        check.fail("controller.delay_samples", f"must be >= 0, got {c.delay_samples}")
+    for name in ("kp_1_s2", "kd_1_s"):
+        values = getattr(c, name)
+        check.length(f"controller.{name}", values, 3)
+        for i, v in enumerate(values):
+            check.non_negative(f"controller.{name}[{i}]", v)
+    check.within("controller.time_keeping_gain", c.time_keeping_gain, 0.0, 1.0)
+    check.one_of("controller.friction_velocity", c.friction_velocity, FrictionVelocity)
+    check.positive("plant.mass_scale", data.plant.mass_scale)
+    check.non_negative("plant.friction_scale", data.plant.friction_scale)
+    check.one_of("baseline.lap_time", data.baseline.lap_time, BaselineLapTime)
+    check.positive("baseline.lap_time_s", data.baseline.lap_time_s)
+    check.positive("baseline.ramp_time_s", data.baseline.ramp_time_s)
+    s = data.simulation
+    check.positive("simulation.stiction_velocity_rad_s", s.stiction_velocity_rad_s)
+    check.positive("simulation.accuracy", s.accuracy)
+    check.positive("simulation.max_step_s", s.max_step_s)
+    check.positive("simulation.min_step_s", s.min_step_s)
+    if not s.min_step_s < s.max_step_s:
+        check.fail("simulation.min_step_s", f"must be < simulation.max_step_s = "
+                   f"{s.max_step_s:g}, got {s.min_step_s:g}")
+    check.positive("simulation.log_period_s", s.log_period_s)
+    check.non_negative("simulation.lap_window_tolerance_s", s.lap_window_tolerance_s)
+    r = data.rapid
+    check.within("rapid.tool_tilt_deg", r.tool_tilt_deg, 0.0, 60.0)
+    check.positive("rapid.chord_tolerance_mm", r.chord_tolerance_mm)
+    for name in ("speed", "zone", "tool"):
+        if not getattr(r, name).isidentifier():
+            check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
+    e = data.economics
+    check.one_of("economics.basis", e.basis, EconomicsBasis)
+    check.within("economics.operating_hours_per_year", e.operating_hours_per_year, 0.0,
+                 HOURS_IN_A_LEAP_YEAR)
+    check.non_negative("economics.co2_kg_per_kwh", e.co2_kg_per_kwh)
+    check.positive("economics.reference_kwh_per_day", e.reference_kwh_per_day)
+    check.positive("economics.price_nok_per_kwh", e.price_nok_per_kwh)
+    check.positive("economics.reference_co2_t_per_year", e.reference_co2_t_per_year)
+
+# ---------------------------------------------------------------- robustness.yaml
+
+
+def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> RobustnessData:
+    """Reads and validates the Monte Carlo settings.
+
+    Raises:
+        ConfigError: one line naming the file and field.
+    """
+    return load_checked(RobustnessData, filename, _check_robustness)
+
+
+def _check_robustness(data: RobustnessData, check: Checker) -> None:
+    check.non_negative("masses.relative_std", data.masses.relative_std)
+    check.non_negative("com.std_mm", data.com.std_mm)
+    check.non_negative("friction.scale_log_std", data.friction.scale_log_std)
+    check.non_negative("friction.parameter_relative_std", data.friction.parameter_relative_std)
+    check.non_negative("payload.min_kg", data.payload.min_kg)
+    check.ordered("payload.min_kg", data.payload.min_kg, "payload.max_kg", data.payload.max_kg)
+    if data.laps < 1:
+        check.fail("laps", f"must be >= 1, got {data.laps}")
+
+# ---------------------------------------------------------------- friction.yaml
+
+
+@dataclasses.dataclass
+class SpeedsData:
+    min: float = 0.0
+    max: float = 0.0
+    count: int = 0
+
+
+@dataclasses.dataclass
+class ExperimentData:
+    robot_friction: list[JointFrictionData] = dataclasses.field(default_factory=list)
+    pose_deg: list[float] = dataclasses.field(default_factory=list)
+    speeds_rad_s: SpeedsData = dataclasses.field(default_factory=SpeedsData)
+    steady_s: float = 0.0
+    travel_deg: float = 0.0
+    ramp_s: float = 0.0
+    log_period_s: float = 0.0
+    torque_noise_Nm: float = 0.0
+    seed: int = 0
+
+
+@dataclasses.dataclass
+class FrictionStudyData:
+    experiment: ExperimentData = dataclasses.field(default_factory=ExperimentData)
+    identification: IdentificationData = dataclasses.field(default_factory=IdentificationData)
+
+
+@dataclasses.dataclass(frozen=True)
+class FrictionStudy:
+    """friction.yaml read: the experiment (SI) and how its logs are identified."""
+    experiment: Experiment
+    identification: IdentificationData
+
+
+def load_friction_study(filename: "str | Path" = DEFAULT_FRICTION_FILE) -> FrictionStudy:
+    """Reads and validates the friction settings, the experiment in SI.
+
+    Raises:
+        ConfigError: one line naming the file and field.
+    """
+    data = load_checked(FrictionStudyData, filename, _check_friction_study)
+    e = data.experiment
+    s = e.speeds_rad_s
+    return FrictionStudy(
+        experiment=Experiment(
+            **joint_friction(e.robot_friction), pose=np.radians(e.pose_deg),
+            speeds=np.geomspace(s.min, s.max, s.count), steady=e.steady_s,
+            travel=np.radians(e.travel_deg), ramp=e.ramp_s, log_period=e.log_period_s,
+            torque_noise=e.torque_noise_Nm, seed=e.seed),
+        identification=data.identification)
+
+
+def _check_friction_study(data: FrictionStudyData, check: Checker) -> None:
+    e = data.experiment
+    check.length("experiment.robot_friction", e.robot_friction, JOINTS)
+    check_joint_friction(check, "experiment.robot_friction", e.robot_friction)
+    check.length("experiment.pose_deg", e.pose_deg, JOINTS)
+    check.positive("experiment.speeds_rad_s.min", e.speeds_rad_s.min)
+    check.ordered("experiment.speeds_rad_s.min", e.speeds_rad_s.min,
+                  "experiment.speeds_rad_s.max", e.speeds_rad_s.max)
+    if e.speeds_rad_s.count < 2:
+        check.fail("experiment.speeds_rad_s.count", f"must be >= 2, got {e.speeds_rad_s.count}")
+    for name in ("steady_s", "travel_deg", "ramp_s", "log_period_s"):
+        check.positive(f"experiment.{name}", getattr(e, name))
+    check.non_negative("experiment.torque_noise_Nm", e.torque_noise_Nm)
+    i = data.identification
+    for name in ("still_speed_rad_s", "steady_acceleration_rad_s2", "speed_tolerance",
+                 "min_steady_s"):
+        check.positive(f"identification.{name}", getattr(i, name))
+    if i.min_runs_per_direction < 2:
+        check.fail("identification.min_runs_per_direction",
+                   f"must be >= 2, got {i.min_runs_per_direction}")

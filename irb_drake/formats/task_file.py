@@ -1,0 +1,459 @@
+"""The task file: schema, checks, units, and its reading into a
+:class:`~irb_drake.planning.task.Task` (SI).
+
+The shipped tasks (irb_drake/planning/tasks/*.yaml) are the reference cases of
+docs/method.md §4.4; :func:`load_task` takes a shipped name or a file path.
+Every field of the schema must be present, except the Optional ones, so that
+a task file says everything it means. The ``path`` section is read by its
+kind's :class:`PathReader` (millimetres and a contour's CSV file here, SI
+points past it).
+"""
+
+import csv
+import dataclasses
+import math
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.planning.energy import POWER_MODELS, PowerModel
+from irb_drake.planning.paths import Circle, Contour
+from irb_drake.planning.paths import Path as TcpPath
+from irb_drake.planning.paths import PathError, RoundedPolygon, Spline
+from irb_drake.planning.placement import (
+    COORDINATES,
+    PlacementSpace,
+    PlacementVariable,
+    placement_from_record,
+)
+from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.planning.task import (
+    SPLINE_POINTS_PER_KNOT,
+    LapWindow,
+    Objective,
+    OptimiserFriction,
+    SolverName,
+    SolverSettings,
+    Task,
+    TaskError,
+    least_spline_points,
+    order_problem,
+)
+from irb_drake.robot.collision import QUERY_DISTANCE
+from irb_drake.robot.data import RobotModel
+from irb_drake.robot.kinematics import BRANCHES
+from irb_drake.robot.typed_yaml import Checker, ConfigError, load_checked
+
+TASKS_DIR = Path(__file__).resolve().parents[1] / "planning" / "tasks"
+DEFAULT_TASK = "circle_r15"
+
+SOLVERS = tuple(s.value for s in SolverName)
+OBJECTIVES = tuple(o.value for o in Objective)
+OPTIMISER_FRICTIONS = tuple(f.value for f in OptimiserFriction)
+PROFILE_KINDS = tuple(k.value for k in ProfileKind)
+# Unset in a task file (earlier files do not have them): these.
+DEFAULT_OPTIMISER_FRICTION = OptimiserFriction.TRUE_ENERGY
+# |.| ~ sqrt(x^2 + d^2) in the true-energy stage [W]: within d of |x| a joint,
+# so a lap of T seconds is off by at most 3 d T (0.08 J at 26 s). The search's
+# power.smoothing_W (0.1 W) adds ~d a joint for every second a joint's power
+# is near zero, which makes slow laps look dearer than they are (measured on
+# rectangle_glue: its true-energy stage ends at 24 s with 0.1 W, at 26 s, 0.3 J
+# cheaper, with 1e-3 W and with 1e-5 W alike).
+DEFAULT_TRUE_ENERGY_SMOOTHING_W = 1e-3
+#: a task file's lengths are in millimetres
+MM = 1e-3
+
+
+# ---------------------------------------------------------------- file schema
+
+
+@dataclasses.dataclass
+class PathData:
+    """``kind`` and that kind's fields (PATH_READERS[kind].fields), no others."""
+    kind: str = "circle"
+    radius_mm: Optional[float] = None
+    vertices_mm: Optional[list[list[float]]] = None
+    corner_radius_mm: Optional[float] = None
+    waypoints_mm: Optional[list[list[float]]] = None
+    file: Optional[str] = None
+    tolerance_mm: Optional[float] = None
+
+
+@dataclasses.dataclass
+class LapTimeData:
+    min_s: float = 0.0
+    max_s: float = 0.0
+
+
+@dataclasses.dataclass
+class ProfileData:
+    kind: str = "fourier"
+    order: int = 0
+
+
+@dataclasses.dataclass
+class PowerData:
+    model: str = "abs_per_joint"
+    regenerative_efficiency: float = 0.0
+    smoothing_W: float = 0.0
+    # |.| smoothing of the true-energy stage; unset: DEFAULT_TRUE_ENERGY_SMOOTHING_W.
+    true_energy_smoothing_W: Optional[float] = None
+
+
+@dataclasses.dataclass
+class PlacementVariableData:
+    free: bool = False
+    value: float = 0.0
+    lower: float = 0.0
+    upper: float = 0.0
+    start_lower: float = 0.0
+    start_upper: float = 0.0
+
+
+# One field per placement variable (placement.COORDINATES: alpha_deg .. z_c_m),
+# generated so that the variables are declared once, by Placement's fields.
+PlacementData = dataclasses.make_dataclass("PlacementData", [
+    (c.key, PlacementVariableData, dataclasses.field(default_factory=PlacementVariableData))
+    for c in COORDINATES.values()])
+PlacementData.__doc__ = "Each placement variable: free in a range, or fixed at a value."
+
+PlacementValuesData = dataclasses.make_dataclass("PlacementValuesData", [
+    (c.key, float, dataclasses.field(default=0.0)) for c in COORDINATES.values()])
+PlacementValuesData.__doc__ = "One placement in files' keys and units (degrees, metres)."
+
+
+@dataclasses.dataclass
+class LimitsData:
+    min_path_speed_rad_s: float = 0.0
+    jerk_bound_rad_s3: list[float] = dataclasses.field(default_factory=list)
+    reach_min_m: float = 0.0
+    reach_max_m: float = 0.0
+    elbow: str = "elbow_up"
+
+
+@dataclasses.dataclass
+class CollisionData:
+    tool_radius_mm: float = 0.0
+    clearance_mm: float = 0.0
+
+
+@dataclasses.dataclass
+class SolverData:
+    name: str = "ipopt"
+    screen_samples: int = 0
+    starts: int = 0
+    seed: int = 0
+    grid_points: int = 0
+    refine_grid_points: int = 0
+    check_factor: int = 0
+    report_grid_points: int = 0
+    max_iterations: int = 0
+    tolerance: float = 0.0
+    # The start solves only rank the starts (search.py): a looser tolerance
+    # may do for them; unset, they solve to ``tolerance`` too.
+    start_tolerance: Optional[float] = None
+    lbfgs_history: int = 0
+    back_off_rounds: int = 0
+
+
+@dataclasses.dataclass
+class TaskData:
+    name: str = ""
+    description: str = ""
+    robot_file: str = ""
+    path: PathData = dataclasses.field(default_factory=PathData)
+    lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
+    objective: str = "energy"
+    # true_energy or penalised (OptimiserFriction); unset: true_energy.
+    optimiser_friction: Optional[str] = None
+    profile: ProfileData = dataclasses.field(default_factory=ProfileData)
+    power: PowerData = dataclasses.field(default_factory=PowerData)
+    placement: PlacementData = dataclasses.field(default_factory=PlacementData)
+    # Where the cell holds the part today, if the user says so: a third
+    # baseline for compare.py ("what my cell does today").
+    current_placement: Optional[PlacementValuesData] = None
+    limits: LimitsData = dataclasses.field(default_factory=LimitsData)
+    collision: CollisionData = dataclasses.field(default_factory=CollisionData)
+    solver: SolverData = dataclasses.field(default_factory=SolverData)
+
+
+
+# ---------------------------------------------------------------- path section
+
+
+def _points(field: str, values, dims: tuple) -> np.ndarray:
+    """A list of points [mm] as an (n, 3) array [m] (2-D points get z = 0)."""
+    rows = []
+    for i, v in enumerate(values):
+        if len(v) not in dims:
+            raise PathError(f"{field}[{i}]", f"needs {' or '.join(map(str, dims))} "
+                            f"coordinates, got {len(v)}")
+        if not np.all(np.isfinite(v)):
+            raise PathError(f"{field}[{i}]", f"must be finite, got {list(v)}")
+        rows.append(list(v) + [0.0] * (3 - len(v)))
+    return np.array(rows, float).reshape(-1, 3) * MM
+
+
+def read_contour(file: Path, tolerance: float) -> np.ndarray:
+    """The loop of a contour CSV (rows x, y, z [mm]; '#' comment lines and a
+    header before the data allowed) in metres, its closing row (within
+    ``tolerance`` [m] of the first) dropped."""
+    if not file.is_file():
+        raise PathError("file", f"{file}: file not found")
+    rows = []
+    with open(file, newline="") as f:
+        for number, row in enumerate(csv.reader(f), start=1):
+            if not row or all(not cell.strip() for cell in row) or \
+                    row[0].lstrip().startswith("#"):
+                continue
+            try:
+                values = [float(cell) for cell in row]
+            except ValueError:
+                if rows:
+                    raise PathError("file", f"{file}: row {number} is not three numbers: "
+                                    f"{','.join(row)}") from None
+                continue   # a header
+            if len(values) != 3 or not np.all(np.isfinite(values)):
+                raise PathError("file", f"{file}: row {number} must be three finite numbers "
+                                f"x, y, z [mm], got {','.join(row)}")
+            rows.append(values)
+    if len(rows) < 4:
+        raise PathError("file", f"{file}: needs at least 3 points and the closing row, "
+                        f"got {len(rows)} rows")
+    gap = np.linalg.norm(np.subtract(rows[-1], rows[0])) * MM
+    if gap > tolerance:
+        raise PathError("file", f"{file}: the loop does not close: the last row is "
+                        f"{gap / MM:.3f} mm from the first (tolerance {tolerance / MM:g} mm)")
+    return _points("file", rows[:-1], (3,))
+
+
+@dataclasses.dataclass(frozen=True)
+class PathReader:
+    """One path kind in a task file: its ``fields``; ``read`` (fields as the
+    file gives them, the task file's folder) -> the SI path; ``parameters``:
+    the path's constructor argument -> the field it comes from (for errors);
+    ``derived``: what the record adds to the fields (a contour's fit)."""
+    fields: tuple
+    read: Callable[[dict, Path], TcpPath]
+    parameters: dict
+    derived: Callable[[TcpPath], dict] = lambda path: {}
+
+
+def _read_contour(fields: dict, folder: Path) -> Contour:
+    tolerance = fields["tolerance_mm"] * MM
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise PathError("tolerance_mm", f"must be > 0, got {fields['tolerance_mm']}")
+    file = Path(fields["file"])
+    return Contour(read_contour(file if file.is_absolute() else folder / file, tolerance),
+                   tolerance)
+
+
+#: path.kind -> its reader; a new kind is its class in planning/paths.py and one entry here
+PATH_READERS = {
+    Circle.kind: PathReader(("radius_mm",), lambda f, folder: Circle(f["radius_mm"] * MM),
+                            {"radius": "radius_mm"}),
+    RoundedPolygon.kind: PathReader(
+        ("vertices_mm", "corner_radius_mm"),
+        lambda f, folder: RoundedPolygon(_points("vertices_mm", f["vertices_mm"], (2,)),
+                                         f["corner_radius_mm"] * MM),
+        {"vertices": "vertices_mm", "corner_radius": "corner_radius_mm"}),
+    Spline.kind: PathReader(("waypoints_mm",),
+                            lambda f, folder: Spline(_points("waypoints_mm", f["waypoints_mm"],
+                                                             (2, 3))),
+                            {"waypoints": "waypoints_mm"}),
+    Contour.kind: PathReader(("file", "tolerance_mm"), _read_contour,
+                             {"points": "file", "tolerance": "tolerance_mm"},
+                             lambda path: {"points": len(path.points),
+                                           "fit_deviation_mm": float(path.fit_deviation / MM)}),
+}
+
+
+def read_path(kind: str, fields: dict, folder: Path) -> tuple[TcpPath, dict]:
+    """The path of a task's ``path`` section and its record (the kind, its
+    fields as given and what the kind derives): ``fields`` as the file gives
+    them (mm; every one of the kind's fields, no other), ``folder`` the task
+    file's.
+
+    Raises:
+        PathError: naming the field.
+    """
+    if kind not in PATH_READERS:
+        raise PathError("kind", f"must be one of {tuple(PATH_READERS)}, got {kind!r}")
+    reader = PATH_READERS[kind]
+    for name, value in fields.items():
+        if value is None and name in reader.fields:
+            raise PathError(name, f"missing: a {kind} needs {', '.join(reader.fields)}")
+        if value is not None and name not in reader.fields:
+            raise PathError(name, f"not a field of kind {kind} (which takes "
+                            f"{', '.join(reader.fields)})")
+    try:
+        path = reader.read(fields, folder)
+    except PathError as e:
+        # A parameter of the path ("vertices", "vertices[2]") -> its field.
+        base, bracket, index = e.parameter.partition("[")
+        field = reader.parameters.get(base, base) + bracket + index
+        if e.parameter == "points" and field == "file":   # name the CSV file
+            raise PathError(field, f"{fields['file']}: {e.message}") from None
+        raise PathError(field, e.message) from None
+    given = {name: fields[name] for name in reader.fields}
+    return path, {"kind": kind, **given, **reader.derived(path)}
+
+
+# ---------------------------------------------------------------- reading
+
+
+def task_file(name_or_file: str) -> Path:
+    """The shipped task called ``name_or_file``, or that path."""
+    shipped = TASKS_DIR / f"{name_or_file}.yaml"
+    return shipped if shipped.is_file() else Path(name_or_file)
+
+
+def shipped_tasks() -> list[str]:
+    return sorted(p.stem for p in TASKS_DIR.glob("*.yaml"))
+
+
+def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
+    """Reads and validates a task (a shipped name or a YAML path).
+
+    Raises:
+        TaskError: one line naming the file and the field.
+    """
+    path = task_file(name_or_file)
+    if not path.is_file():
+        raise TaskError(f"{name_or_file}: no such task file, and not a shipped task "
+                        f"({', '.join(shipped_tasks())})")
+    data = load_checked(TaskData, path, _validate, TaskError)
+    robot_file = Path(data.robot_file) if data.robot_file else DEFAULT_ROBOT_FILE
+    if data.robot_file and not robot_file.is_absolute():
+        robot_file = path.parent / robot_file
+    try:
+        robot = load_robot(robot_file)
+    except ConfigError as e:
+        raise TaskError(f"{path}: robot_file: {e}") from None
+    try:
+        tcp_path, path_record = read_path(data.path.kind, {
+            f.name: getattr(data.path, f.name) for f in dataclasses.fields(PathData)
+            if f.name != "kind"}, path.parent)
+    except PathError as e:
+        raise TaskError(f"{path}: path.{e}") from None
+    return _to_si(data, path, robot, robot_file, tcp_path, path_record)
+
+
+def _validate(data: TaskData, check: Checker) -> None:
+    lap = data.lap_time_s
+    check.positive("lap_time_s.min_s", lap.min_s)
+    check.ordered("lap_time_s.min_s", lap.min_s, "lap_time_s.max_s", lap.max_s)
+    limits = data.limits
+    check.positive("limits.min_path_speed_rad_s", limits.min_path_speed_rad_s)
+    slowest = 2 * math.pi / limits.min_path_speed_rad_s
+    if lap.min_s >= slowest:
+        check.fail("lap_time_s", f"window [{lap.min_s}, {lap.max_s}] s is empty: with "
+                   f"theta_dot >= {limits.min_path_speed_rad_s} rad/s a lap takes "
+                   f"less than {slowest:.2f} s")
+    check.one_of("objective", data.objective, OBJECTIVES)
+    if data.optimiser_friction is not None:
+        check.one_of("optimiser_friction", data.optimiser_friction, OPTIMISER_FRICTIONS)
+    check.one_of("profile.kind", data.profile.kind, PROFILE_KINDS)
+    problem = order_problem(Profile(ProfileKind(data.profile.kind), data.profile.order))
+    if problem:
+        check.fail("profile.order", problem)
+    check.one_of("power.model", data.power.model, POWER_MODELS)
+    check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
+    check.positive("power.smoothing_W", data.power.smoothing_W)
+    if data.power.true_energy_smoothing_W is not None:
+        check.positive("power.true_energy_smoothing_W", data.power.true_energy_smoothing_W)
+    for c in COORDINATES.values():
+        v = getattr(data.placement, c.key)
+        f = f"placement.{c.key}"
+        for name in ("value", "lower", "upper", "start_lower", "start_upper"):
+            check.finite(f"{f}.{name}", getattr(v, name))
+        check.ordered(f"{f}.lower", v.lower, f"{f}.upper", v.upper)
+        if v.free:
+            check.ordered(f"{f}.start_lower", v.start_lower, f"{f}.start_upper", v.start_upper)
+            check.within(f"{f}.start_lower", v.start_lower, v.lower, v.upper)
+            check.within(f"{f}.start_upper", v.start_upper, v.lower, v.upper)
+        else:
+            check.within(f"{f}.value", v.value, v.lower, v.upper)
+    if data.current_placement is not None:
+        for f in dataclasses.fields(PlacementValuesData):
+            check.finite(f"current_placement.{f.name}", getattr(data.current_placement, f.name))
+    check.finite("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3)
+    if limits.jerk_bound_rad_s3:
+        check.length("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3, 3)
+        for i, j in enumerate(limits.jerk_bound_rad_s3):
+            check.positive(f"limits.jerk_bound_rad_s3[{i}]", j)
+    check.non_negative("limits.reach_min_m", limits.reach_min_m)
+    check.ordered("limits.reach_min_m", limits.reach_min_m, "limits.reach_max_m",
+                  limits.reach_max_m)
+    check.one_of("limits.elbow", limits.elbow, BRANCHES)
+    check.positive("collision.tool_radius_mm", data.collision.tool_radius_mm)
+    check.non_negative("collision.clearance_mm", data.collision.clearance_mm)
+    # The clearance query reads every pair farther apart than this as that far.
+    if data.collision.clearance_mm >= QUERY_DISTANCE * 1e3:
+        check.fail("collision.clearance_mm", f"must be < {QUERY_DISTANCE * 1e3:g} (the "
+                   f"collision model's query distance), got {data.collision.clearance_mm:g}")
+    s = data.solver
+    check.one_of("solver.name", s.name, SOLVERS)
+    for name, low in (("screen_samples", 1), ("starts", 1), ("grid_points", 8),
+                      ("refine_grid_points", 8),
+                      ("check_factor", 1), ("report_grid_points", 8),
+                      ("max_iterations", 1), ("lbfgs_history", 1), ("back_off_rounds", 0)):
+        if getattr(s, name) < low:
+            check.fail(f"solver.{name}", f"must be >= {low}, got {getattr(s, name)}")
+    check.positive("solver.tolerance", s.tolerance)
+    if s.start_tolerance is not None:
+        check.positive("solver.start_tolerance", s.start_tolerance)
+    if data.profile.kind == ProfileKind.SPLINE.value:
+        least = least_spline_points(data.profile.order)
+        for name in ("grid_points", "refine_grid_points"):
+            if getattr(s, name) < least:
+                check.fail(f"solver.{name}", f"must be >= {least} for a spline profile of "
+                           f"{data.profile.order} knots ({SPLINE_POINTS_PER_KNOT:g} a knot), "
+                           f"got {getattr(s, name)}")
+
+
+def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
+           tcp_path: TcpPath, path_record: dict) -> Task:
+    placement = []
+    for name, c in COORDINATES.items():
+        v = getattr(data.placement, c.key)
+        placement.append(PlacementVariable(
+            name=name, free=v.free, value=c.to_si(v.value), lower=c.to_si(v.lower),
+            upper=c.to_si(v.upper), start_lower=c.to_si(v.start_lower),
+            start_upper=c.to_si(v.start_upper)))
+    jerk = data.limits.jerk_bound_rad_s3
+    s = data.solver
+    return Task(
+        name=data.name, description=data.description, source=str(path), robot=robot,
+        robot_file=str(robot_file),
+        path=tcp_path, path_record=path_record,
+        lap_window=LapWindow(data.lap_time_s.min_s, data.lap_time_s.max_s),
+        objective=Objective(data.objective),
+        optimiser_friction=(DEFAULT_OPTIMISER_FRICTION if data.optimiser_friction is None
+                            else OptimiserFriction(data.optimiser_friction)),
+        profile=Profile(ProfileKind(data.profile.kind), data.profile.order),
+        power=PowerModel(data.power.model, data.power.regenerative_efficiency),
+        power_smoothing=data.power.smoothing_W,
+        true_energy_smoothing=(DEFAULT_TRUE_ENERGY_SMOOTHING_W
+                               if data.power.true_energy_smoothing_W is None
+                               else data.power.true_energy_smoothing_W),
+        placement=PlacementSpace(tuple(placement)),
+        current_placement=(None if data.current_placement is None else
+                           placement_from_record(dataclasses.asdict(data.current_placement))),
+        min_path_speed=data.limits.min_path_speed_rad_s,
+        jerk_bound=np.array(jerk) if jerk else None,
+        reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
+        elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * MM,
+        clearance=data.collision.clearance_mm * MM,
+        solver=SolverSettings(
+            name=SolverName(s.name), screen_samples=s.screen_samples, starts=s.starts,
+            seed=s.seed, grid_points=s.grid_points, refine_grid_points=s.refine_grid_points,
+            check_factor=s.check_factor, report_grid_points=s.report_grid_points,
+            max_iterations=s.max_iterations, tolerance=s.tolerance,
+            start_tolerance=s.start_tolerance, lbfgs_history=s.lbfgs_history,
+            back_off_rounds=s.back_off_rounds))
+
+
+
