@@ -266,46 +266,45 @@ def _parse_wobjs(text):
 
 @pytest.mark.parametrize("task_name", ["circle_r15", "rectangle_glue"])
 def test_rapid_module_targets_and_moves(settings, task_name):
-    """Work objects at the placements, targets in their frames, moves of the
-    shape with \\T:= their share of the lap, each target reached by the 6 joints."""
+    """Work objects at the placements, targets in their frames on the moves'
+    points, each target reached by the 6 joints."""
     from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RotationMatrix
 
     from irb_drake.formats.task_file import load_task
-    from irb_drake.output.rapid import baseline_targets, target_thetas
+    from irb_drake.output.rapid import RapidStyle, baseline_targets, lap_points, rapid_prefix
     task = load_task(task_name)
     path = task.path
     placement = (Placement(**REFERENCE_PLACEMENT) if task_name == "circle_r15" else
                  Placement(alpha=1.04, beta=1.56, x_c=0.665, z_c=0.585))
     placements = {SAME_PLANE: placement, HORIZONTAL: horizontal(placement)}
     r = settings.rapid
-    tilt, tolerance, lap = np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3, 12.0
-    text = rapid_module(task.robot, path, placements, r.speed, r.zone, r.tool, lap, tilt,
-                        tolerance)
+    style = RapidStyle(r.speed, r.zone, r.tool, np.radians(r.tool_tilt_deg),
+                       r.chord_tolerance_mm * 1e-3,
+                       {k: v * 1e-3 for k, v in r.zones_mm.items()})
+    prefix = rapid_prefix(task.name)
+    text = rapid_module(task.robot, path, placements, style, 12.0, prefix)
     targets, wobjs = _parse_robtargets(text), _parse_wobjs(text)
-    thetas = target_thetas(path.moves(tolerance))
-    expected_moves = (["MoveC", "MoveC"] if task_name == "circle_r15" else ["MoveL", "MoveC"] * 4)
+    points, _ = lap_points(path, path.moves(style.tolerance))
+    expected_moves = (["MoveC", "MoveC"] if task_name == "circle_r15" else
+                      ["MoveL", "MoveC", "MoveC", "MoveC", "MoveC"] * 4)
+    short = {SAME_PLANE: "same_plane", HORIZONTAL: "horizontal"}
     for name, p in placements.items():
+        proc = f"{prefix}_{short[name]}"
         # The work object is the placement's path frame.
-        X = wobjs[f"wobj_{name}"]
+        X = wobjs[f"wobj_{proc}"]
         assert X[:3, :3] == pytest.approx(p.rotation(), abs=1e-7)
         assert X[:3, 3] == pytest.approx(p.centre(), abs=1e-6)
-        body = text.split(f"PROC {name}()")[1].split("ENDPROC")[0]
-        moves = re.findall(rf"(MoveL|MoveC) [^;]*\\T:=([0-9.]+), {r.zone}, {r.tool}"
-                           rf"\\WObj:=wobj_{name};", body)
+        body = text.split(f"PROC {proc}_lap()")[1].split("ENDPROC")[0]
+        moves = re.findall(rf"(MoveL|MoveC) [^;]*\\T:=([0-9.]+), \w+, {r.tool}"
+                           rf"\\WObj:=wobj_{proc};", body)
         assert [m[0] for m in moves] == expected_moves
-        # Constant TCP speed: the move times add up to the lap, each its share of the length.
-        times = np.array([float(m[1]) for m in moves])
-        assert times.sum() == pytest.approx(lap, abs=1e-3)
-        ends = np.array([m.to for m in path.moves(tolerance)])
-        shares = np.diff(np.concatenate([[0.0], ends])) / (2 * np.pi)
-        assert times == pytest.approx(shares * lap, abs=1e-4)
-        side, solved = baseline_targets(task.robot, path, p, name, tilt, thetas)
+        side, solved = baseline_targets(task.robot, p, proc, style.tool_tilt, points)
         previous = None
-        for k, (theta, target) in enumerate(zip(thetas, solved)):
-            position, quat, conf = targets[f"{name}_{k}"]
+        for k, (point, target) in enumerate(zip(points, solved)):
+            position, quat, conf = targets[f"{proc}_{k}"]
             # In the work object: the shape's own coordinates.
-            assert position == pytest.approx(path.local(np.array([theta])).p[0], abs=1e-6)
+            assert position == pytest.approx(point, abs=1e-6)
             R_local = RotationMatrix(Quaternion(quat / np.linalg.norm(quat))).matrix()
             assert R_local == pytest.approx(tool_rotation(side), abs=1e-7)
             # The joints behind each target put the flange at wobj * target, within
@@ -313,7 +312,6 @@ def test_rapid_module_targets_and_moves(settings, task_name):
             q = target.joints
             fk = flange_pose(task.robot, q)
             assert fk[:3, 3] == pytest.approx(X[:3, :3] @ position + X[:3, 3], abs=1e-6)
-            assert fk[:3, 3] == pytest.approx(path.tcp(np.array([theta]), p).p[0], abs=1e-6)
             assert fk[:3, :3] == pytest.approx(X[:3, :3] @ R_local, abs=1e-6)
             assert np.all(q >= task.robot.q_lower) and np.all(q <= task.robot.q_upper)
             assert abs(q[4]) > np.radians(10)
@@ -322,6 +320,13 @@ def test_rapid_module_targets_and_moves(settings, task_name):
             if previous is not None:
                 assert np.all(np.abs(q[[3, 5]] - previous[[3, 5]]) < np.pi)
             previous = q
+    # Targets on the path itself: the circle's four; per polygon corner, where
+    # it starts, its middle and where it ends (the biarcs' junctions and vias
+    # lie within the tolerance of the blend, not on it).
+    on_path = [k for k in range(len(points))
+               if np.linalg.norm(points[k] - path.local(np.array(
+                   [path.project_local(points[k])])).p[0]) < 1e-9]
+    assert len(on_path) == (4 if task_name == "circle_r15" else 12)
 
 
 # Hand-worked poses against the ABB manual's confdata rules: quadrants

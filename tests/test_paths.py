@@ -291,19 +291,34 @@ def test_beta_turns_the_shape_in_its_plane():
         spun @ base.rotation().T + base.centre(), abs=1e-14)
 
 
-def test_polygon_moves_are_edges_and_corner_arcs_within_tolerance():
+def test_polygon_moves_are_edges_and_corner_biarcs_within_tolerance():
+    """rectangle_glue at 0.5 mm: each corner two biarcs (four MoveC), every arc
+    within 0.5 mm of the blend, and each biarc tangent to the blend at both
+    ends (a tighter tolerance takes more biarcs, and tighter still, chords)."""
+    from irb_drake.planning.paths import MoveKind, circle_through
     path = load_task("rectangle_glue").path
     moves = path.moves(0.5e-3)
-    assert [m.kind.value for m in moves] == ["MoveL", "MoveC"] * 4
-    assert moves[-1].to == 2 * np.pi
-    # Each MoveC's circle (through the blend's ends and middle) is within 0.5 mm of it.
-    strict = path.moves(0.05e-3)
+    assert [m.kind.value for m in moves] == ["MoveL", "MoveC", "MoveC", "MoveC", "MoveC"] * 4
+    assert moves[-1].to == pytest.approx(path.local(np.array([0.0])).p[0], abs=1e-12)
+    dense = path.local(np.linspace(0, 2 * np.pi, 200001)).p
+    start = moves[-1].to
+    for move in moves:
+        if move.kind is MoveKind.CIRCULAR:
+            centre, radius, normal = circle_through(start, move.via, move.to)
+            for t in np.linspace(0.0, 1.0, 9):   # points of the arc: near the path
+                u = (1 - t) * (start - centre) + t * (move.to - centre)
+                point = centre + radius * u / np.linalg.norm(u)
+                assert np.min(np.linalg.norm(dense - point, axis=1)) <= 0.5e-3 + 1e-5
+        start = move.to
+    finer = path.moves(0.05e-3)
+    assert sum(m.kind is MoveKind.CIRCULAR for m in finer) > 16
+    strict = path.moves(1e-7)
     assert all(m.kind.value == "MoveL" for m in strict)
     # A spline: MoveL chords whose middles stay within the tolerance of the path.
     spline = load_task("figure_eight").path
     chords = spline.moves(0.5e-3)
     assert {m.kind.value for m in chords} == {"MoveL"}
-    ends = np.array([0.0] + [m.to for m in chords])
+    ends = np.array([0.0] + [m.theta for m in chords])
     points = spline.local(ends).p
     middles = spline.local(0.5 * (ends[:-1] + ends[1:])).p
     sagitta = np.linalg.norm(middles - 0.5 * (points[:-1] + points[1:]), axis=1)

@@ -262,8 +262,10 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
     assert done.returncode == 0, done.stderr
     text = (out / "baseline.mod").read_text()
     # A procedure per baseline the arm can make; none for flat at the centre.
-    assert re.findall(r"^\s*PROC (\w+)", text, re.M) == ["abb_same_plane",
-                                                         "abb_horizontal_least_energy"]
+    prefix = "circle_r15"   # the task file's name
+    assert re.findall(r"^\s*PROC (\w+)", text, re.M) == [
+        f"{prefix}_same_plane_lap", f"{prefix}_same_plane", f"{prefix}_flat_least_lap",
+        f"{prefix}_flat_least", "main"]
     assert "abb_horizontal: not a motion the arm can make" in done.stdout
     assert len(re.findall(r"^\s+MoveC ", text, re.M)) == 4 and text.startswith("MODULE ")
     with open(out / "optimised_joint_table.csv") as f:

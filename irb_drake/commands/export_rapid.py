@@ -2,15 +2,19 @@
 a joint table (theta, q, q_dot per controller sample).
 
     python scripts/export_rapid.py [--task NAME|FILE] [--result DIR] [--out DIR]
-                                   [--execution FILE]
+                                   [--execution FILE] [--name PREFIX] [--no-main]
 
 Reads DIR/result.yaml (default results/<task>); writes OUT/baseline.mod and
 OUT/optimised_joint_table.csv, each atomically (default OUT = the result
-folder). The module has a work object and a procedure per baseline the arm
-can make (docs/method.md §5.2; one it cannot make is named in one line and
-gets none), with the moves of one lap for the task's shape, each with its
-share of the baseline's lap time (the plan's, unless the settings fix it).
-Exit 0 done; 2 bad input.
+folder). The module has a work object, targets and two procedures per
+baseline the arm can make (docs/method.md §5.2; one it cannot make is named
+in one line and gets none): ``<prefix>_<baseline>_lap``, the moves of one lap
+for the task's shape, each with its share of the baseline's lap time (the
+plan's, unless the settings fix it), and ``<prefix>_<baseline>``, which goes
+to the start once and runs laps without stopping; ``main`` runs the first.
+Every name the module declares starts with the prefix (default: the task's
+name), so that modules of two tasks load into one controller task; leave
+out ``main`` (--no-main) of all but one of them. Exit 0 done; 2 bad input.
 """
 
 import argparse
@@ -31,7 +35,7 @@ from irb_drake.output.arguments import (
 from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
-from irb_drake.output.rapid import rapid_module
+from irb_drake.output.rapid import RapidStyle, rapid_module, rapid_prefix
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -45,6 +49,11 @@ def main() -> int:
     parser.add_argument("--out", type=Path, help="output folder (default: the result folder)")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
                         help="execution settings file (default: the package's execution.yaml)")
+    parser.add_argument("--name", help="the prefix of every name the module declares "
+                        "(default: the task's name, made a RAPID identifier)")
+    parser.add_argument("--no-main", action="store_true",
+                        help="no main procedure (a controller task has one main: keep the "
+                             "one of one module)")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError, ValueError)):
         task = load_task(args.task)
@@ -53,11 +62,16 @@ def main() -> int:
         plan = read_plan(result_dir)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
+        style = RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,
+                           tool_tilt=np.radians(r.tool_tilt_deg),
+                           tolerance=r.chord_tolerance_mm * 1e-3,
+                           zones={name: radius * 1e-3 for name, radius in r.zones_mm.items()})
+        prefix = args.name if args.name is not None else rapid_prefix(task.name)
         baselines = chosen_baselines(task, settings, plan)
         placements = {b.name: b.placement for b in baselines if b.feasible}
-        module = rapid_module(task.robot, task.path, placements,
-                              r.speed, r.zone, r.tool, baseline_lap_time(settings, plan.lap_time),
-                              np.radians(r.tool_tilt_deg), r.chord_tolerance_mm * 1e-3)
+        module = rapid_module(task.robot, task.path, placements, style,
+                              baseline_lap_time(settings, plan.lap_time), prefix,
+                              with_main=not args.no_main)
         table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
     folder.claim()
     folder.write_text("baseline.mod", module)

@@ -70,6 +70,13 @@ rapid:
   # MoveL chords of a spline or contour, and a polygon corner's MoveC, stay
   # this close to the path (a glue bead's tolerance is about 0.5-1 mm).
   chord_tolerance_mm: 0.5
+  # The controller's predefined zonedata, name: TCP zone radius (pzone_tcp) in
+  # mm (ABB's Technical reference manual, RAPID Instructions, Functions and
+  # Data types: zonedata). A move's zone is `zone`, or the largest of these
+  # within half of the shorter move it joins, or fine.
+  zones_mm: {z0: 0.3, z1: 1.0, z5: 5.0, z10: 10.0, z15: 15.0, z20: 20.0, z30: 30.0,
+             z40: 40.0, z50: 50.0, z60: 60.0, z80: 80.0, z100: 100.0, z150: 150.0,
+             z200: 200.0}
 economics:
   # The comparison's yearly energy, cost and CO2. They are of the mechanical
   # energy at the joints (the model's sum |tau_j q_dot_j|): drive, motor and

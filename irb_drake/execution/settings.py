@@ -72,6 +72,8 @@ class RapidData:
     tool: str = ""
     tool_tilt_deg: float = 0.0
     chord_tolerance_mm: float = 0.0
+    # The controller's predefined zones: name -> TCP zone radius [mm].
+    zones_mm: dict[str, float] = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass

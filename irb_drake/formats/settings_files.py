@@ -78,6 +78,13 @@ def _check_execution(data: ExecutionData, check: Checker) -> None:
     for name in ("speed", "zone", "tool"):
         if not getattr(r, name).isidentifier():
             check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
+    if not r.zones_mm:
+        check.fail("rapid.zones_mm", "must name at least one zone")
+    for name, radius in r.zones_mm.items():
+        if not name.isidentifier():
+            check.fail(f"rapid.zones_mm.{name}", "must be a RAPID identifier")
+        check.positive(f"rapid.zones_mm.{name}", radius)
+    check.one_of("rapid.zone", r.zone, tuple(r.zones_mm))
     e = data.economics
     check.one_of("economics.basis", e.basis, EconomicsBasis)
     check.within("economics.operating_hours_per_year", e.operating_hours_per_year, 0.0,

@@ -2,19 +2,29 @@
 the task's shape, and the optimised trajectory as a joint table an external
 controller replays.
 
-Every plan gets a ``wobjdata`` work object per baseline placement:
-``wobj_abb_same_plane`` is the optimised placement (its user frame the path
-frame: origin the centre, axes R_x(gamma) R_y(-alpha) R_z(beta)), and
-``wobj_abb_horizontal`` the horizontal one around the same centre. The
-robtargets are written in the work object's frame, so their positions are
-the shape's own coordinates: a user's existing MoveL/MoveC program for the
-part runs in the optimised plane by naming ``\\WObj:=wobj_abb_same_plane``.
+The module (:func:`rapid_module`) holds, per baseline placement the arm can
+make, a ``wobjdata`` work object (``wobj_<prefix>_same_plane`` is the
+optimised placement: its user frame the path frame, origin the centre, axes
+R_x(gamma) R_y(-alpha) R_z(beta); ``..._horizontal`` and the others their
+own), its robtargets in the work object's frame -- their positions are the
+shape's own coordinates, so a user's existing MoveL/MoveC program for the
+part runs in the optimised plane by naming its work object -- and two
+procedures: ``<prefix>_<baseline>_lap``, the moves of one lap, and
+``<prefix>_<baseline>``, which goes to the start once (MoveJ ... fine) and
+runs laps in a WHILE loop, each lap flowing into the next through its
+zones. ``main`` runs the first baseline. Every declared name starts with the
+prefix (the task's name by default), so modules of several tasks can share
+a controller task (one of them with ``main``).
 
-The moves of one lap are the path's own (Path.moves): two MoveC for a circle;
-MoveL along each edge and a MoveC per corner for a rounded polygon; MoveL
-through points within ``chord_tolerance_mm`` for a spline or a contour. Each
-move gets ``\\T:=`` its share of the lap time, the share of the path length
-it covers: constant TCP speed at the baseline's lap time.
+The moves of one lap are the path's own (Path.moves): two MoveC for a
+circle; for a rounded polygon, MoveL along each edge and biarcs (MoveC
+pairs) over each corner, tangent to the edges and to each other, within
+the chord tolerance of the blend; MoveL through points within the chord
+tolerance for a spline or a contour. Each move gets ``\\T:=`` its share of
+the lap time, the share of the lap's length it covers (constant TCP speed
+at the baseline's lap time), rounded so that the values add up to the lap
+to 0.1 ms; each move's zone is the settings' zone, or the largest of the
+controller's zones within half of the shorter move it joins.
 
 CHOICE (the method names no orientation): the tool is held constant in the
 work object, its z axis into the workpiece along the plane's normal, tilted
@@ -32,18 +42,19 @@ near 0, where axis 4 spins). Every target is checked by the 6-joint IK
 Axes 4 and 6 are followed continuously from target to target (the wrist
 branch and the turn of each chosen closest to the previous target within
 the joint ranges), never wrapped into (-180, 180]. The confdata is each
-placement's own, so the two procedures have their own targets (the same
-positions).
+placement's own, so each baseline has its own targets (the same positions).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
+import re
 
 import numpy as np
 from pydrake.math import RotationMatrix
 
+from irb_drake.execution.motions import CURRENT, FLAT_LEAST_ENERGY, HORIZONTAL, SAME_PLANE
 from irb_drake.planning.paths import Move, MoveKind, Path
 from irb_drake.planning.placement import Placement
 from irb_drake.robot import dual
@@ -104,22 +115,12 @@ def _wrist_options(model: RobotModel, X: np.ndarray):
                 yield q, solution.singular
 
 
-def target_thetas(moves: list[Move]) -> list[float]:
-    """theta [rad] of every target of one lap of ``moves``: the start, then each
-    move's via (circular moves) and end; the last end (2 pi) is the start again."""
-    thetas = [0.0]
-    for move in moves:
-        if move.via is not None:
-            thetas.append(move.via)
-        thetas.append(move.to)
-    return thetas[:-1]
-
-
-def robtargets(model: RobotModel, path: Path, placement: Placement, prefix: str,
-               tilt: float, thetas: list[float]) -> list[RobTarget]:
-    """The robtargets at ``thetas`` in the work object of ``placement``, the
-    wrist followed continuously from the first (which takes the solution
-    nearest q4 = q6 = 0).
+def robtargets(model: RobotModel, placement: Placement, prefix: str, tilt: float,
+               points: np.ndarray) -> list[RobTarget]:
+    """The robtargets at ``points`` (path frame [m], (n, 3)) in the work
+    object of ``placement``, named ``<prefix>_<k>``, the wrist followed
+    continuously from the first (which takes the solution nearest
+    q4 = q6 = 0).
 
     Raises:
         UnreachableError: a target the 6-joint arm cannot reach.
@@ -128,8 +129,8 @@ def robtargets(model: RobotModel, path: Path, placement: Placement, prefix: str,
     local = tool_rotation(tilt)
     R = dual.value(placement.rotation()) @ local
     quaternion = _quaternion(local)
-    shape = path.local(np.asarray(thetas, float)).p
-    world = path.tcp(np.asarray(thetas, float), placement).p
+    shape = np.asarray(points, float)
+    world = shape @ dual.value(placement.rotation()).T + dual.value(placement.centre())
     previous = np.zeros(6)
     targets = []
     for k, (s, p) in enumerate(zip(shape, world)):
@@ -146,8 +147,8 @@ def robtargets(model: RobotModel, path: Path, placement: Placement, prefix: str,
     return targets
 
 
-def baseline_targets(model: RobotModel, path: Path, placement: Placement, prefix: str,
-                     tilt: float, thetas: list[float]) -> tuple[float, list[RobTarget]]:
+def baseline_targets(model: RobotModel, placement: Placement, prefix: str, tilt: float,
+                     points: np.ndarray) -> tuple[float, list[RobTarget]]:
     """The robtargets (:func:`robtargets`) of the tool tilted +tilt or -tilt
     [rad], whichever keeps the smallest |q5| over the targets largest (a side
     with a target out of the joint ranges loses); (that tilt, its targets).
@@ -158,7 +159,7 @@ def baseline_targets(model: RobotModel, path: Path, placement: Placement, prefix
     sides = []
     for side in (tilt, -tilt):
         try:
-            targets = robtargets(model, path, placement, prefix, side, thetas)
+            targets = robtargets(model, placement, prefix, side, points)
         except ValueError:   # a target out of the joint ranges on this side
             continue
         sides.append((min(abs(target.joints[4]) for target in targets), side, targets))
@@ -167,6 +168,82 @@ def baseline_targets(model: RobotModel, path: Path, placement: Placement, prefix
                          f"target within the joint ranges")
     _, side, targets = max(sides, key=lambda entry: entry[0])
     return side, targets
+
+
+# ------------------------------------------------------------------- module
+
+
+@dataclasses.dataclass(frozen=True)
+class RapidStyle:
+    """How the module is written (execution.yaml's ``rapid``, in SI): speed,
+    zone and tool data names, the tool's tilt [rad], the chord tolerance [m],
+    and the controller's zones: name -> radius [m] (``zone`` one of them)."""
+    speed: str
+    zone: str
+    tool: str
+    tool_tilt: float
+    tolerance: float
+    zones: dict
+
+
+#: a RAPID identifier: a letter, then letters, digits and underscores, at most 32
+IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
+#: the longest prefix that keeps every name the module declares a RAPID identifier
+PREFIX_LENGTH = 16
+#: each baseline's part of the names the module declares
+BASELINE_NAMES = {SAME_PLANE: "same_plane", HORIZONTAL: "horizontal",
+                  FLAT_LEAST_ENERGY: "flat_least", CURRENT: "current"}
+
+
+def rapid_prefix(task_name: str) -> str:
+    """The prefix of every name a task's module declares: the task's name
+    with every other character an underscore, a leading 'T' before a
+    digit, at most PREFIX_LENGTH characters."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", task_name) or "task"
+    if not name[0].isalpha():
+        name = "T" + name
+    return name[:PREFIX_LENGTH]
+
+
+def lap_points(path: Path, moves: list[Move]) -> tuple[np.ndarray, list[tuple]]:
+    """The targets of one lap of ``moves`` -- the start (``path.local(0)``),
+    then each move's via (circular moves) and end, the last end (the start
+    again) dropped -- and each move's (via index or None, end index)."""
+    start = path.local(np.array([0.0])).p[0]
+    points, indices = [start], []
+    for k, move in enumerate(moves):
+        via = None
+        if move.via is not None:
+            points.append(move.via)
+            via = len(points) - 1
+        if k == len(moves) - 1:     # the lap closes where it started
+            indices.append((via, 0))
+        else:
+            points.append(move.to)
+            indices.append((via, len(points) - 1))
+    return np.array(points), indices
+
+
+def move_times(lengths: np.ndarray, lap_time: float) -> np.ndarray:
+    """Each move's \\T [s] at constant TCP speed: its share of the lap's length,
+    rounded to 0.1 ms so that the rounded values add up to the lap (the
+    cumulative times are rounded, not each share)."""
+    ends = np.round(np.cumsum(lengths) / np.sum(lengths) * lap_time, 4)
+    ends[-1] = round(lap_time, 4)
+    return np.diff(np.concatenate([[0.0], ends]))
+
+
+def move_zones(lengths: np.ndarray, style: RapidStyle) -> list[str]:
+    """The zone of each move's end: the style's zone, or the largest of the
+    controller's zones within half of the shorter of the moves it joins
+    (this one and the next; the last joins the next lap's first); ``fine``
+    where none is."""
+    out = []
+    for k, length in enumerate(lengths):
+        limit = min(style.zones[style.zone], 0.5 * min(length, lengths[(k + 1) % len(lengths)]))
+        fitting = [(radius, name) for name, radius in style.zones.items() if radius <= limit]
+        out.append(max(fitting)[1] if fitting else "fine")
+    return out
 
 
 def _wobj_line(name: str, placement: Placement) -> str:
@@ -183,47 +260,72 @@ def _robtarget_line(t: RobTarget) -> str:
     return f"    CONST robtarget {t.name}:=[[{pos}],[{quat}],[{conf}],{_EXTAX}];"
 
 
-def rapid_module(model: RobotModel, path: Path, placements: dict, speed: str, zone: str,
-                 tool: str, lap_time: float, tool_tilt: float, tolerance: float,
-                 module_name: str = "IrbDrakeBaseline") -> str:
-    """The RAPID module text: a work object and one procedure per baseline
-    placement, ``lap_time`` [s] a lap, ``tool_tilt`` [rad] as in
-    :func:`tool_rotation` (its side chosen per placement), MoveL chords within
-    ``tolerance`` [m] of the path."""
-    moves = path.moves(tolerance)
-    thetas = target_thetas(moves)
-    index = {theta: k for k, theta in enumerate(thetas)}
-    index[2 * np.pi] = 0        # the lap ends where it started
-    kind = path.kind
-    lines = [f"MODULE {module_name}",
-             "    ! Generated by irb_drake scripts/export_rapid.py: the ABB baseline of a "
-             f"{kind} path,",
+def _check_names(names: list[str]) -> None:
+    """Raises ValueError naming the first name that is no RAPID identifier."""
+    for name in names:
+        if not IDENTIFIER.fullmatch(name):
+            raise ValueError(f"{name!r} is no RAPID identifier (a letter, then letters, "
+                             f"digits and _, at most 32): choose a shorter --name")
+
+
+def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidStyle,
+                 lap_time: float, prefix: str, with_main: bool = True) -> str:
+    """The RAPID module text (module docstring): a work object, the targets
+    and two procedures per baseline placement (``placements``: baseline name
+    -> placement), ``lap_time`` [s] a lap, every declared name starting with
+    ``prefix``; with a ``main`` that runs the first baseline's laps unless
+    ``with_main`` is False.
+
+    Raises:
+        ValueError: a declared name is no RAPID identifier, or a target has
+            no solution within the joint ranges.
+        UnreachableError: a target the arm cannot reach.
+    """
+    moves = path.moves(style.tolerance)
+    points, indices = lap_points(path, moves)
+    starts = [points[0]] + [m.to for m in moves[:-1]]
+    lengths = np.array([m.length(a) for m, a in zip(moves, starts)])
+    times, zones = move_times(lengths, lap_time), move_zones(lengths, style)
+    module = f"{prefix}_baseline"
+    procedures = {name: f"{prefix}_{BASELINE_NAMES[name]}" for name in placements}
+    _check_names([module, *(f"wobj_{p}" for p in procedures.values()),
+                  *(f"{p}_lap" for p in procedures.values()),
+                  *(f"{p}_{len(points) - 1}" for p in procedures.values())])
+    lines = [f"MODULE {module}",
+             "    ! Generated by irb_drake (irb-drake export-rapid): the ABB baseline of a "
+             f"{path.kind} path,",
              f"    ! {path.length() * 1e3:.1f} mm a lap in {lap_time:g} s "
              f"({path.length() * 1e3 / lap_time:.2f} mm/s), {len(moves)} moves; tool tilted "
-             f"{np.degrees(tool_tilt):g} deg from the plane's normal.",
-             "    ! wobj_abb_same_plane is the optimised placement: a program of the part "
-             "runs there with \\WObj:=wobj_abb_same_plane."]
-    procs = []
+             f"{np.degrees(style.tool_tilt):g} deg from the plane's normal.",
+             "    ! Each baseline: PROC <name> goes to its start once and runs laps of "
+             "PROC <name>_lap without stopping."]
+    body = []
     for name, placement in placements.items():
-        wobj = f"wobj_{name}"
+        proc, wobj = procedures[name], f"wobj_{procedures[name]}"
+        lines.append(f"    ! {proc}: {name}")
         lines.append(_wobj_line(wobj, placement))
-        _, targets = baseline_targets(model, path, placement, name, tool_tilt, thetas)
+        _, targets = baseline_targets(model, placement, proc, style.tool_tilt, points)
         for t in targets:
             lines.append(_robtarget_line(t))
             if t.singular:
                 lines.append(f"    ! {t.name}: wrist singular (q5 = 0)")
-        procs += [f"    PROC {name}()",
-                  f"        MoveJ {targets[0].name}, {speed}, fine, {tool}\\WObj:={wobj};"]
-        start = 0.0
-        for move in moves:
-            time = f"{speed} \\T:={(move.to - start) / (2 * np.pi) * lap_time:.4f}"
-            to = targets[index[move.to]].name
+        tool = f"{style.tool}\\WObj:={wobj}"
+        body += [f"    PROC {proc}_lap()"]
+        for move, (via, to), time, zone in zip(moves, indices, times, zones):
+            speed = f"{style.speed} \\T:={time:.4f}"
             if move.kind is MoveKind.CIRCULAR:
-                via = targets[index[move.via]].name
-                procs.append(f"        MoveC {via}, {to}, {time}, {zone}, {tool}\\WObj:={wobj};")
+                body.append(f"        MoveC {targets[via].name}, {targets[to].name}, {speed}, "
+                            f"{zone}, {tool};")
             else:
-                procs.append(f"        MoveL {to}, {time}, {zone}, {tool}\\WObj:={wobj};")
-            start = move.to
-        procs.append("    ENDPROC")
-    lines += procs + ["ENDMODULE", ""]
-    return "\n".join(lines)
+                body.append(f"        MoveL {targets[to].name}, {speed}, {zone}, {tool};")
+        body += ["    ENDPROC",
+                 f"    PROC {proc}()",
+                 f"        MoveJ {targets[0].name}, {style.speed}, fine, {tool};",
+                 "        WHILE TRUE DO",
+                 f"            {proc}_lap;",
+                 "        ENDWHILE",
+                 "    ENDPROC"]
+    if with_main and placements:
+        body += ["    PROC main()", f"        {procedures[next(iter(placements))]};",
+                 "    ENDPROC"]
+    return "\n".join(lines + body + ["ENDMODULE", ""])

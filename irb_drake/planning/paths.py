@@ -65,11 +65,87 @@ class MoveKind(enum.Enum):
 
 @dataclasses.dataclass(frozen=True)
 class Move:
-    """One move of a lap as a robot programmer writes it: to theta ``to``
-    [rad] (<= 2 pi), through ``via`` for a circular move."""
+    """One move of a lap as a robot programmer writes it: to the point ``to``
+    (path frame [m]), through ``via`` on its circle for a circular move.
+    ``theta`` [rad] is the path parameter ``to`` stands for (the point of
+    the path there, or the nearest, for a point a biarc adds)."""
     kind: MoveKind
-    to: float
-    via: float | None = None
+    to: np.ndarray
+    theta: float
+    via: np.ndarray | None = None
+
+    def length(self, start: np.ndarray) -> float:
+        """The length [m] of the move from ``start``: the line's, or the arc's
+        through ``via``."""
+        if self.kind is MoveKind.LINEAR:
+            return float(np.linalg.norm(self.to - start))
+        centre, radius, normal = circle_through(start, self.via, self.to)
+        a, b = start - centre, self.to - centre
+        # The arc runs from start through via: the angle from a to b that way.
+        turn = math.atan2(np.cross(a, b) @ normal, a @ b) % TWO_PI
+        return float(radius * turn)
+
+
+def circle_through(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> tuple:
+    """The circle through a, m and b (in that order): (centre, radius, unit
+    normal of its plane, oriented so that a -> m -> b turns positively)."""
+    u, v = m - a, b - a
+    w = np.cross(u, v)
+    centre = a + (np.cross(w, u) * (v @ v) + np.cross(v, w) * (u @ u)) / (2 * (w @ w))
+    return centre, float(np.linalg.norm(a - centre)), w / np.linalg.norm(w)
+
+
+def _arc_points(a: np.ndarray, m: np.ndarray, b: np.ndarray, count: int) -> np.ndarray:
+    """``count`` points of the arc from a through m to b, a and b included."""
+    centre, radius, normal = circle_through(a, m, b)
+    r = a - centre
+    turn = Move(MoveKind.CIRCULAR, to=b, theta=0.0, via=m).length(a) / radius
+    angles = np.linspace(0.0, turn, count)
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    return centre + c * r + s * np.cross(normal, r)
+
+
+def _distance_to(points: np.ndarray, curve: np.ndarray) -> float:
+    """The largest distance [m] of ``points`` from the densely sampled ``curve``."""
+    d2 = np.sum((points[:, None, :] - curve[None, :, :]) ** 2, axis=-1)
+    return float(np.sqrt(np.max(np.min(d2, axis=1))))
+
+
+def _arc_middle(p: np.ndarray, tangent: np.ndarray, q: np.ndarray,
+                normal: np.ndarray) -> np.ndarray:
+    """The middle point of the circular arc that leaves p along the unit
+    ``tangent`` (in the plane of ``normal``) and ends at q."""
+    inward = np.cross(normal, tangent)          # toward the centre of a left turn
+    chord = q - p
+    curvature = 2.0 * (inward @ chord) / (chord @ chord)   # signed: < 0 turns right
+    if abs(curvature) * np.linalg.norm(chord) < 1e-9:      # a straight arc
+        return 0.5 * (p + q)
+    centre = p + inward / curvature
+    # The arc turns by twice the angle between the tangent and the chord.
+    half_turn = math.atan2(np.cross(tangent, chord) @ normal, tangent @ chord)
+    c, s = math.cos(half_turn), math.sin(half_turn)
+    r = p - centre
+    return centre + c * r + s * np.cross(normal, r) + (1 - c) * (normal @ r) * normal
+
+
+def biarc(p0: np.ndarray, t0: np.ndarray, p1: np.ndarray, t1: np.ndarray,
+          normal: np.ndarray) -> tuple:
+    """The equal-arm biarc from p0 (unit direction t0) to p1 (t1) in the
+    plane of ``normal``: two circular arcs, tangent to t0 at p0, to each
+    other at their junction j and to t1 at p1 (arms d t0 and d t1 of equal
+    length d from either end; the junction tangent runs from the end of one
+    arm to the other's). (j, the middle of the first arc, that of the second.)"""
+    v = p1 - p0
+    t = t0 + t1
+    c = 1.0 - t0 @ t1
+    if c < 1e-12:   # parallel tangents
+        d = (v @ v) / (4.0 * (v @ t0))
+    else:
+        d = (-(v @ t) + math.sqrt((v @ t) ** 2 + 2.0 * c * (v @ v))) / (2.0 * c)
+    a, b = p0 + d * t0, p1 - d * t1
+    j = 0.5 * (a + b)
+    tj = (b - a) / np.linalg.norm(b - a)
+    return j, _arc_middle(p0, t0, j, normal), _arc_middle(j, tj, p1, normal)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -127,8 +203,10 @@ class Path(abc.ABC):
 
     @abc.abstractmethod
     def moves(self, tolerance: float) -> list[Move]:
-        """One lap from theta = 0 as MoveL/MoveC moves, each within ``tolerance``
-        [m] of the path where the move is not exact."""
+        """One lap from theta = 0 (the start, ``local(0)``) as MoveL/MoveC
+        moves, each within ``tolerance`` [m] of the path where the move is
+        not exact; a MoveC is tangent to its neighbours (MoveL chords of a
+        curve meet at an angle: the controller's zones round those)."""
 
     def tcp(self, theta: np.ndarray, placement: Placement) -> TcpJet:
         """P(theta) and its derivatives in the base frame [m] (4.1)-(4.4)."""
@@ -174,8 +252,9 @@ class Circle(Path):
 
     def moves(self, tolerance: float) -> list[Move]:
         """Two MoveC, through 90 to 180 deg and through 270 to 360 deg (exact)."""
-        return [Move(MoveKind.CIRCULAR, via=np.pi / 2, to=np.pi),
-                Move(MoveKind.CIRCULAR, via=3 * np.pi / 2, to=TWO_PI)]
+        p = self.local(np.array([np.pi / 2, np.pi, 3 * np.pi / 2, 0.0])).p
+        return [Move(MoveKind.CIRCULAR, to=p[1], theta=np.pi, via=p[0]),
+                Move(MoveKind.CIRCULAR, to=p[3], theta=TWO_PI, via=p[2])]
 
     def project_local(self, point: np.ndarray, near: float | None = None) -> float:
         # Exact and unique (a circle does not cross itself): ``near`` is not needed.
@@ -213,7 +292,12 @@ class ArcLengthPath(Path):
         """MoveL through points at equal arc length, as many as keep each chord
         within ``tolerance`` of the curve (sagitta kappa h^2 / 8 at the largest
         curvature kappa), at least 8."""
-        return [Move(MoveKind.LINEAR, to=theta) for theta in self._chords(0.0, TWO_PI, tolerance)]
+        return self._lines(self._chords(0.0, TWO_PI, tolerance))
+
+    def _lines(self, thetas: np.ndarray) -> list[Move]:
+        """MoveL to the path's point at each of ``thetas``."""
+        points = self.local(np.mod(thetas, TWO_PI)).p
+        return [Move(MoveKind.LINEAR, to=p, theta=float(t)) for p, t in zip(points, thetas)]
 
     def _chords(self, start: float, end: float, tolerance: float) -> np.ndarray:
         """The ends of the equal chords from theta ``start`` to ``end`` (rule above)."""
@@ -344,31 +428,53 @@ class RoundedPolygon(ArcLengthPath):
         self._corner = corner
         super().__init__(splines.PolyCurve(np.array(pieces)))
 
+    #: the most biarcs a corner is split into before it gets MoveL chords instead
+    MAX_CORNER_BIARCS = 8
+    #: points a corner's arcs and blend are sampled at to measure their distance
+    ARC_SAMPLES, BLEND_SAMPLES = 24, 2000
+
     def moves(self, tolerance: float) -> list[Move]:
-        """MoveL along each edge; each corner one MoveC through its blend's middle,
-        or MoveL chords if that circle strays further than ``tolerance``."""
+        """MoveL along each edge; each corner as few biarcs (two MoveC each,
+        :func:`biarc`) as keep every arc within ``tolerance`` of the blend.
+        A biarc is tangent to the blend where it starts and ends and to
+        itself at its junction, so the moves meet the edges and each other
+        tangentially. (One circle through a blend's ends and middle leaves
+        the straight edge at an angle, 4.4 deg at rectangle_glue's corners;
+        the fillet circle tangent to both edges strays 1.3 mm from the
+        blend.) Where MAX_CORNER_BIARCS do not do, MoveL chords."""
         breaks = self.curve.piece_starts / self.curve.length * TWO_PI
         out = []
         for k, is_corner in enumerate(self._corner):
             start, end = breaks[k], breaks[k + 1]
             if not is_corner:
-                out.append(Move(MoveKind.LINEAR, to=float(end)))
-            elif self._arc_deviation(start, end) <= tolerance:
-                out.append(Move(MoveKind.CIRCULAR, via=float(0.5 * (start + end)), to=float(end)))
-            else:
-                out += [Move(MoveKind.LINEAR, to=float(t))
-                        for t in self._chords(start, end, tolerance)]
+                out += self._lines(np.array([end]))
+                continue
+            arcs = self._corner_biarcs(start, end, tolerance)
+            out += arcs if arcs is not None else self._lines(self._chords(start, end, tolerance))
         return out
 
-    def _arc_deviation(self, start: float, end: float) -> float:
-        """Largest distance [m] of the blend from the circle through its ends and middle."""
-        a, m, b = self.local(np.array([start, 0.5 * (start + end), end])).p
-        u, v = m - a, b - a
-        w = np.cross(u, v)
-        centre = a + (np.cross(w, u) * (v @ v) + np.cross(v, w) * (u @ u)) / (2 * (w @ w))
-        radius = np.linalg.norm(a - centre)
-        blend = self.local(np.linspace(start, end, 65)).p
-        return float(np.max(np.abs(np.linalg.norm(blend - centre, axis=1) - radius)))
+    def _corner_biarcs(self, start: float, end: float, tolerance: float) -> list[Move] | None:
+        """The MoveC pairs of the fewest equal biarcs over the blend [start,
+        end] each within ``tolerance`` of it, or None."""
+        blend = self.local(np.linspace(start, end, self.BLEND_SAMPLES)).p
+        normal = np.array([0.0, 0.0, 1.0])     # the polygon's plane
+        for count in range(1, self.MAX_CORNER_BIARCS + 1):
+            ends = np.linspace(start, end, count + 1)
+            jet = self.local(ends)
+            tangents = jet.dp / np.linalg.norm(jet.dp, axis=1)[:, None]
+            moves, worst = [], 0.0
+            for i in range(count):
+                p0, p1 = jet.p[i], jet.p[i + 1]
+                j, m0, m1 = biarc(p0, tangents[i], p1, tangents[i + 1], normal)
+                for a, m, b in ((p0, m0, j), (j, m1, p1)):
+                    worst = max(worst, _distance_to(_arc_points(a, m, b, self.ARC_SAMPLES),
+                                                    blend))
+                moves += [Move(MoveKind.CIRCULAR, to=j, via=m0,
+                               theta=self.project_local(j, near=float(ends[i]))),
+                          Move(MoveKind.CIRCULAR, to=p1, via=m1, theta=float(ends[i + 1]))]
+            if worst <= tolerance:
+                return moves
+        return None
 
 
 def _check_regular(path: ArcLengthPath, parameter: str) -> None:
