@@ -125,13 +125,13 @@ def test_bad_logs_are_one_clear_error(tmp_path, experiment):
     text = good.read_text().splitlines()
     cases = {
         "missing.csv": None,
-        "nocolumn.csv": "\n".join([text[0].replace(",tau3", "")]
+        "nocolumn.csv": "\n".join([text[0].replace(",tau3_Nm", "")]
                                   + [r.rsplit(",", 1)[0] for r in text[1:]]),
         "word.csv": "\n".join(text[:5] + ["1,a,2,3,4,5,6,7,8,9"]),
         "backwards.csv": "\n".join([text[0], text[2], text[1]] + text[3:]),
     }
-    messages = {"missing.csv": "file not found", "nocolumn.csv": "missing column(s) tau3",
-                "word.csv": "not numeric", "backwards.csv": "t must increase"}
+    messages = {"missing.csv": "file not found", "nocolumn.csv": "missing column(s) tau3_Nm",
+                "word.csv": "not numeric", "backwards.csv": "t_s must increase"}
     for name, content in cases.items():
         if content is not None:
             (tmp_path / name).write_text(content + "\n")

@@ -6,9 +6,9 @@ robot whose friction differs from the data file's, logged like an IRC5.
 The experiment plan, the simulated robot's friction and the log's sample
 time and torque noise are in the settings (default: the package's
 friction.yaml); the rest of the robot is the data file's (default: the
-package's). Writes DIR/joint1.csv, joint2.csv, joint3.csv (columns t, q1..q3,
-q_dot1..q_dot3, tau1..tau3; SI) and DIR/experiment.yaml (the simulated
-friction and the plan), each atomically (default DIR:
+package's). Writes DIR/joint1.csv, joint2.csv, joint3.csv (columns t_s,
+q1_rad..q3_rad, q_dot1_rad_s..q_dot3_rad_s, tau1_Nm..tau3_Nm) and
+DIR/experiment.yaml (the simulated friction and the plan), each atomically (default DIR:
 results/friction_experiment). Exit 0 done; 2 bad input.
 """
 

@@ -4,8 +4,8 @@ a robot data file with it.
     python scripts/identify_friction.py LOG [LOG ...] --out ROBOT.yaml [--robot FILE]
                                         [--settings FILE] [--report DIR]
 
-Each LOG is a CSV of t, q1..q3, q_dot1..q_dot3, tau1..tau3 (SI: s, rad,
-rad/s, N m; extra columns ignored). Gravity and the other rigid-body terms
+Each LOG is a CSV of t_s, q1_rad..q3_rad, q_dot1_rad_s..q_dot3_rad_s,
+tau1_Nm..tau3_Nm (extra columns ignored). Gravity and the other rigid-body terms
 are removed through the plant of the robot data file (default: the
 package's); the steady runs are fitted to the docs/method.md §2.4 model by least
 squares (both directions together, and each direction alone where it has
@@ -36,7 +36,7 @@ def main() -> int:
         description="Identifies the friction of joints 1-3 from constant-speed logs and "
                     "writes a robot data file with it.")
     parser.add_argument("logs", nargs="+", type=Path, metavar="LOG",
-                        help="CSV logs: t, q1..q3, q_dot1..q_dot3, tau1..tau3 (SI)")
+                        help="CSV logs: t_s, q1_rad.., q_dot1_rad_s.., tau1_Nm..")
     parser.add_argument("--out", type=Path, required=True,
                         help="the robot data file to write (new, or written by this script)")
     parser.add_argument("--robot", type=Path, default=DEFAULT_ROBOT_FILE,

@@ -38,9 +38,10 @@ from irb_drake.robot.friction import FrictionModel, friction_torque
 from irb_drake.robot.typed_yaml import ConfigError
 
 JOINTS = 3
-LOG_COLUMNS = (("t",) + tuple(f"q{j}" for j in range(1, JOINTS + 1))
-               + tuple(f"q_dot{j}" for j in range(1, JOINTS + 1))
-               + tuple(f"tau{j}" for j in range(1, JOINTS + 1)))
+# A log's columns, each named with its unit (as trajectory.csv's).
+LOG_COLUMNS = (("t_s",) + tuple(f"q{j}_rad" for j in range(1, JOINTS + 1))
+               + tuple(f"q_dot{j}_rad_s" for j in range(1, JOINTS + 1))
+               + tuple(f"tau{j}_Nm" for j in range(1, JOINTS + 1)))
 PARAMETERS = ("Fs", "Fc", "Fv", "ws")
 LOG_BLOCK = 256     # log samples per inverse-dynamics call of the grid plant
 # The fit's range of u = ws / (the slowest run's speed): from a twentieth of
@@ -102,7 +103,7 @@ def read_log(path: "str | Path") -> JointLog:
     if len(data) < 3 or not np.all(np.isfinite(data)):
         raise IdentificationError(f"{path}: needs at least 3 finite rows")
     if np.any(np.diff(data[:, 0]) <= 0):
-        raise IdentificationError(f"{path}: column t must increase")
+        raise IdentificationError(f"{path}: column {LOG_COLUMNS[0]} must increase")
     n = JOINTS
     return JointLog(path.stem, data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n],
                     data[:, 1 + 2 * n:])
