@@ -91,6 +91,7 @@ def shipped_plans(task, circle_r15_plan):
     return planned | {task.name: (task, circle_r15_plan)}
 
 
+@pytest.mark.slow
 def test_the_flat_fallback_is_a_motion_the_arm_can_make(task, plants, flat_at_centre,
                                                          shipped_plans):
     """Where flat at the centre cannot be made, the least-energy flat

@@ -159,6 +159,7 @@ def _script(name, *args, cwd):
                           capture_output=True, text=True, cwd=cwd, timeout=600)
 
 
+@pytest.mark.slow
 def test_experiment_and_identification_scripts(tmp_path, settings):
     done = _script("friction_experiment.py", "--out", "exp", cwd=tmp_path)
     assert done.returncode == 0, done.stderr

@@ -56,6 +56,7 @@ def test_a_foreign_folder_with_content_is_refused(tmp_path):
     assert (w / "notes.txt").read_text() == "x\n"
 
 
+@pytest.mark.slow
 def test_an_empty_folder_is_adopted_and_modes_follow_the_umask(tmp_path):
     w = tmp_path / "w"
     w.mkdir(mode=0o700)
@@ -71,6 +72,7 @@ def test_an_empty_folder_is_adopted_and_modes_follow_the_umask(tmp_path):
     assert (fresh / "result.yaml").stat().st_mode & 0o777 == 0o644
 
 
+@pytest.mark.slow
 def test_optimize_replaces_only_its_own_files(tmp_path):
     out = tmp_path / "res"
     task = _small_task(tmp_path)
@@ -89,6 +91,7 @@ def test_optimize_replaces_only_its_own_files(tmp_path):
     assert (out / "result.yaml").stat().st_mtime_ns > before
 
 
+@pytest.mark.slow
 def test_a_killed_run_leaves_earlier_results_and_no_temporary_files(tmp_path):
     out = tmp_path / "res"
     task = _small_task(tmp_path)

@@ -127,6 +127,7 @@ def _run(*args):
                            *map(str, args)], capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 def test_placement_map_script_writes_map_and_rejects_bad_input(tmp_path):
     result = tmp_path / "circle"
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--out",

@@ -102,6 +102,7 @@ def test_statistics_are_the_same_on_every_backend(task, planned):
     assert here[2][1].energy_per_lap == again.mean_energy_per_lap
 
 
+@pytest.mark.slow
 def test_robustness_script_writes_its_files(tmp_path):
     result = tmp_path / "circle"
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--out",

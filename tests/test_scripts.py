@@ -191,6 +191,7 @@ def test_simulate_writes_execution(simulated):
 CURRENT = "alpha_deg=37.24,beta_deg=0,gamma_deg=0,x_c_m=0.65,y_c_m=0,z_c_m=0.42"
 
 
+@pytest.mark.slow
 def test_compare_table(simulated):
     _, out, task = simulated
     done = run("compare.py", "--task", task, "--result", out, "--current", CURRENT,
@@ -404,6 +405,7 @@ def test_evaluate_takes_the_in_plane_turn():
     assert turned.energy == pytest.approx(base.energy, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_time_objective_and_pareto_curve(tmp_path):
     """optimize.py --objective time writes a faster plan than the window; pareto.py
     draws a short curve at the placement of a plan, both profile kinds."""

@@ -15,6 +15,7 @@ import pytest
 from distributed import LocalCluster
 
 from irb_drake.output.progress import ProgressLine
+from irb_drake.planning import sweep
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.placement_map import MapProfile, placement_map
 from irb_drake.planning.sweep import RETRIES, Backend, BackendError, Sweeper, SweepError
@@ -103,7 +104,9 @@ def test_a_job_whose_worker_always_dies_fails_after_the_retries(tmp_path):
             sweeper.map(_always_dies, [(str(tmp_path), 0)])
 
 
-def test_no_scheduler_at_the_address_is_one_clear_error():
+def test_no_scheduler_at_the_address_is_one_clear_error(monkeypatch):
+    # The client gives up after CONNECT_TIMEOUT_S; a second is as clear here.
+    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT_S", 1.0)
     with pytest.raises(BackendError, match="no Dask scheduler answers"):
         Sweeper(Backend(scheduler="tcp://127.0.0.1:9"))
 

@@ -23,7 +23,7 @@ import dataclasses
 import numpy as np
 
 from irb_drake.planning.energy import Trajectory
-from irb_drake.planning.task import Objective, Task
+from irb_drake.planning.task import LapWindow, Objective, Task
 from irb_drake.robot import dual
 from irb_drake.robot.collision import PAIRS, QUERY_DISTANCE
 from irb_drake.robot.data import RobotModel
@@ -186,9 +186,8 @@ class JointTorque(_PerJoint):
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class LapTime(Constraint):
-    """The lap window [t_min, t_max] [s]: one value a lap."""
-    t_min: float
-    t_max: float
+    """The task's lap window: one value a lap."""
+    window: LapWindow
     name, unit, per_point = "lap_time", "s", False
 
     @classmethod
@@ -196,10 +195,10 @@ class LapTime(Constraint):
         # Minimising the lap time, the window is what the plan answers, not a limit.
         if task.objective is not Objective.ENERGY:
             return None
-        return cls(task.lap_window.min, task.lap_window.max)
+        return cls(task.lap_window)
 
     def bounds(self, num_points):
-        return Bounds(np.array([self.t_min]), np.array([self.t_max]))
+        return Bounds(np.array([self.window.min]), np.array([self.window.max]))
 
     def values(self, lap):
         return _flat(lap.lap_time)

@@ -158,7 +158,7 @@ def _optimised_cell(task: Task, plants: GridPlants, placement: Placement,
                     start: np.ndarray | None) -> Cell:
     """The energy-optimal profile at ``placement`` within the task's lap
     window (:func:`cell_cost`), from ``start`` (default: constant speed at
-    t_max, the search's)."""
+    the window's longest, the search's)."""
     held = with_overrides(fixed_at(task, placement),
                           back_off_rounds=max(task.solver.back_off_rounds, MAP_BACK_OFF_ROUNDS))
     z0 = held.profile.constant(task.lap_window.max) if start is None else start

@@ -123,7 +123,7 @@ class Screened:
 
 
 def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
-    """Every sampled placement at constant speed, T = t_max, on the search grid.
+    """Every sampled placement at constant speed, T = the window's longest, on the search grid.
 
     Raises:
         TaskError: no sampled placement reaches the whole path.
@@ -195,7 +195,7 @@ def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
 
 def _start_lap_time(task: Task, screened: Screened, index: int) -> float:
     """The constant-speed lap a local solve starts from [s]: the screened one
-    (t_max); for the lap-time objective, TIME_START_SLACK times the fastest
+    (the window's longest); for the lap-time objective, TIME_START_SLACK times the fastest
     constant lap the placement's speed, acceleration and jerk limits allow,
     a start that keeps them and leaves the solver only the lap to shorten."""
     if task.objective is Objective.ENERGY:
@@ -211,7 +211,7 @@ def _check_lap_window(task: Task, dq: np.ndarray) -> None:
     whatever the profile. ``dq`` is phi' of each placement, (M, N, n).
 
     Raises:
-        TaskError: even the fastest placement's bound exceeds t_max.
+        TaskError: even the fastest placement's bound exceeds the window's longest lap.
     """
     limit = task.robot.speed_limit
     fastest = float(np.min(np.max(np.abs(dq) / limit, axis=-1).mean(axis=-1) * 2 * np.pi))
