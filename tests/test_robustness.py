@@ -61,7 +61,7 @@ def test_draws_repeat_from_the_seed_and_differ_across_seeds():
     assert not np.array_equal(a[0].mass_scale, other[0].mass_scale)
     # The spread asked for: 400 draws of the common friction factor.
     scales = np.log([s.friction_scale for s in draw_samples(settings, 400)])
-    assert np.std(scales) == pytest.approx(settings.friction.scale_log_std, rel=0.15)
+    assert np.std(scales) == pytest.approx(settings.friction_scale_log_std, rel=0.15)
 
 
 def test_perturbed_robot_is_the_drawn_one(model, dynamics):

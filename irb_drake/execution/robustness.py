@@ -32,36 +32,17 @@ UNITS = {"energy_per_lap": "J", "energy_per_second": "W", "lap_time": "s",
          "rms_tcp_error": "m", "max_tcp_error": "m", "torque_excess": "N m"}
 
 
-@dataclasses.dataclass
-class MassesData:
-    relative_std: float = 0.0
-
-
-@dataclasses.dataclass
-class ComData:
-    std_mm: float = 0.0
-
-
-@dataclasses.dataclass
-class FrictionSpreadData:
-    scale_log_std: float = 0.0
-    parameter_relative_std: float = 0.0
-
-
-@dataclasses.dataclass
-class PayloadSpreadData:
-    min_kg: float = 0.0
-    max_kg: float = 0.0
-
-
-@dataclasses.dataclass
-class RobustnessData:
-    masses: MassesData = dataclasses.field(default_factory=MassesData)
-    com: ComData = dataclasses.field(default_factory=ComData)
-    friction: FrictionSpreadData = dataclasses.field(default_factory=FrictionSpreadData)
-    payload: PayloadSpreadData = dataclasses.field(default_factory=PayloadSpreadData)
-    laps: int = 0
-    seed: int = 0
+@dataclasses.dataclass(frozen=True)
+class Spread:
+    """How the Monte Carlo draws robots around the data file's (SI)."""
+    mass_relative_std: float            # each link's mass (and inertia), relative
+    com_std: float                      # each link's centre of mass, per axis [m]
+    friction_scale_log_std: float       # the common friction factor's log
+    friction_parameter_relative_std: float   # each joint's Fs, Fc, Fv, ws, relative
+    payload_min: float                  # [kg], uniform in [min, max]
+    payload_max: float                  # [kg]
+    laps: int                           # laps each motion executes
+    seed: int
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,20 +56,20 @@ class Sample:
     payload: float                  # [kg]
 
 
-def draw_samples(settings: RobustnessData, count: int, seed: int | None = None) -> list[Sample]:
+def draw_samples(settings: Spread, count: int, seed: int | None = None) -> list[Sample]:
     """``count`` samples from ``seed`` (default the settings')."""
     rng = np.random.default_rng(settings.seed if seed is None else seed)
     samples = []
     for k in range(count):
         samples.append(Sample(
             index=k,
-            mass_scale=1 + settings.masses.relative_std * rng.standard_normal(JOINTS),
-            com_offset=1e-3 * settings.com.std_mm * rng.standard_normal((JOINTS, 3)),
-            friction_scale=float(np.exp(settings.friction.scale_log_std
+            mass_scale=1 + settings.mass_relative_std * rng.standard_normal(JOINTS),
+            com_offset=settings.com_std * rng.standard_normal((JOINTS, 3)),
+            friction_scale=float(np.exp(settings.friction_scale_log_std
                                         * rng.standard_normal())),
-            friction_factors=1 + settings.friction.parameter_relative_std
+            friction_factors=1 + settings.friction_parameter_relative_std
             * rng.standard_normal((JOINTS, len(PARAMETERS))),
-            payload=float(rng.uniform(settings.payload.min_kg, settings.payload.max_kg))))
+            payload=float(rng.uniform(settings.payload_min, settings.payload_max))))
     return samples
 
 

@@ -17,7 +17,7 @@ import numpy as np
 from irb_drake.execution import friction_experiment, robustness, settings
 from irb_drake.execution.friction_experiment import Experiment, IdentificationData
 from irb_drake.execution.identification import JOINTS
-from irb_drake.execution.robustness import RobustnessData
+from irb_drake.execution.robustness import Spread
 from irb_drake.execution.settings import (
     BaselineLapTime,
     EconomicsBasis,
@@ -97,13 +97,50 @@ def _check_execution(data: ExecutionData, check: Checker) -> None:
 # ---------------------------------------------------------------- robustness.yaml
 
 
-def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> RobustnessData:
+@dataclasses.dataclass
+class MassesData:
+    relative_std: float = 0.0
+
+
+@dataclasses.dataclass
+class ComData:
+    std_mm: float = 0.0
+
+
+@dataclasses.dataclass
+class FrictionSpreadData:
+    scale_log_std: float = 0.0
+    parameter_relative_std: float = 0.0
+
+
+@dataclasses.dataclass
+class PayloadSpreadData:
+    min_kg: float = 0.0
+    max_kg: float = 0.0
+
+
+@dataclasses.dataclass
+class RobustnessData:
+    masses: MassesData = dataclasses.field(default_factory=MassesData)
+    com: ComData = dataclasses.field(default_factory=ComData)
+    friction: FrictionSpreadData = dataclasses.field(default_factory=FrictionSpreadData)
+    payload: PayloadSpreadData = dataclasses.field(default_factory=PayloadSpreadData)
+    laps: int = 0
+    seed: int = 0
+
+
+def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> Spread:
     """Reads and validates the Monte Carlo settings.
 
     Raises:
         ConfigError: one line naming the file and field.
     """
-    return load_checked(RobustnessData, filename, _check_robustness)
+    data = load_checked(RobustnessData, filename, _check_robustness)
+    return Spread(mass_relative_std=data.masses.relative_std, com_std=data.com.std_mm * 1e-3,
+                  friction_scale_log_std=data.friction.scale_log_std,
+                  friction_parameter_relative_std=data.friction.parameter_relative_std,
+                  payload_min=data.payload.min_kg, payload_max=data.payload.max_kg,
+                  laps=data.laps, seed=data.seed)
 
 
 def _check_robustness(data: RobustnessData, check: Checker) -> None:

@@ -15,7 +15,7 @@ from irb_drake.execution.robustness import (  # noqa: E402
     QUANTITIES,
     UNITS,
     Measure,
-    RobustnessData,
+    Spread,
     Sample,
     saving,
     summary,
@@ -38,16 +38,16 @@ def samples_table(samples: list[Sample], results: list[list[Measure]]) -> str:
     return table_text(header, np.array(rows, float))
 
 
-def robustness_dict(task_name: str, settings: RobustnessData, seed: int, count: int,
+def robustness_dict(task_name: str, settings: Spread, seed: int, count: int,
                     results: list[list[Measure]], wall_time: float, backend: str) -> dict:
     """The content of robustness.yaml: the settings, the sample statistics."""
     return {"task": task_name, "samples": count, "seed": seed, "laps": settings.laps,
-            "drawn": {"mass_relative_std": settings.masses.relative_std,
-                      "com_std_mm": settings.com.std_mm,
-                      "friction_scale_log_std": settings.friction.scale_log_std,
+            "drawn": {"mass_relative_std": settings.mass_relative_std,
+                      "com_std_mm": settings.com_std * 1e3,
+                      "friction_scale_log_std": settings.friction_scale_log_std,
                       "friction_parameter_relative_std":
-                          settings.friction.parameter_relative_std,
-                      "payload_kg": [settings.payload.min_kg, settings.payload.max_kg]},
+                          settings.friction_parameter_relative_std,
+                      "payload_kg": [settings.payload_min, settings.payload_max]},
             **summary(results), "wall_time_s": round(wall_time, 1), "backend": backend}
 
 
