@@ -66,19 +66,141 @@ DEFAULT_TRUE_ENERGY_SMOOTHING_W = 1e-3
 MM = 1e-3
 
 
+# ---------------------------------------------------------------- path section
+
+
+def _points(field: str, values, dims: tuple) -> np.ndarray:
+    """A list of points [mm] as an (n, 3) array [m] (2-D points get z = 0)."""
+    rows = []
+    for i, v in enumerate(values):
+        if len(v) not in dims:
+            raise PathError(f"{field}[{i}]", f"needs {' or '.join(map(str, dims))} "
+                            f"coordinates, got {len(v)}")
+        if not np.all(np.isfinite(v)):
+            raise PathError(f"{field}[{i}]", f"must be finite, got {list(v)}")
+        rows.append(list(v) + [0.0] * (3 - len(v)))
+    return np.array(rows, float).reshape(-1, 3) * MM
+
+
+def read_contour(file: Path, tolerance: float) -> np.ndarray:
+    """The loop of a contour CSV (rows x, y, z [mm]; '#' comment lines and a
+    header before the data allowed) in metres, its closing row (within
+    ``tolerance`` [m] of the first) dropped."""
+    if not file.is_file():
+        raise PathError("file", f"{file}: file not found")
+    rows = []
+    with open(file, newline="") as f:
+        for number, row in enumerate(csv.reader(f), start=1):
+            if not row or all(not cell.strip() for cell in row) or \
+                    row[0].lstrip().startswith("#"):
+                continue
+            try:
+                values = [float(cell) for cell in row]
+            except ValueError:
+                if rows:
+                    raise PathError("file", f"{file}: row {number} is not three numbers: "
+                                    f"{','.join(row)}") from None
+                continue   # a header
+            if len(values) != 3 or not np.all(np.isfinite(values)):
+                raise PathError("file", f"{file}: row {number} must be three finite numbers "
+                                f"x, y, z [mm], got {','.join(row)}")
+            rows.append(values)
+    if len(rows) < 4:
+        raise PathError("file", f"{file}: needs at least 3 points and the closing row, "
+                        f"got {len(rows)} rows")
+    gap = np.linalg.norm(np.subtract(rows[-1], rows[0])) * MM
+    if gap > tolerance:
+        raise PathError("file", f"{file}: the loop does not close: the last row is "
+                        f"{gap / MM:.3f} mm from the first (tolerance {tolerance / MM:g} mm)")
+    return _points("file", rows[:-1], (3,))
+
+
+@dataclasses.dataclass(frozen=True)
+class PathReader:
+    """One path kind in a task file: its ``fields`` (name -> type); ``read``
+    (fields as the file gives them, the task file's folder) -> the SI path;
+    ``parameters``: the path's constructor argument -> the field it comes
+    from (for errors); ``derived``: what the record adds to the fields (a
+    contour's fit)."""
+    fields: dict
+    read: Callable[[dict, Path], TcpPath]
+    parameters: dict
+    derived: Callable[[TcpPath], dict] = lambda path: {}
+
+
+def _read_contour(fields: dict, folder: Path) -> Contour:
+    tolerance = fields["tolerance_mm"] * MM
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise PathError("tolerance_mm", f"must be > 0, got {fields['tolerance_mm']}")
+    file = Path(fields["file"])
+    return Contour(read_contour(file if file.is_absolute() else folder / file, tolerance),
+                   tolerance)
+
+
+#: path.kind -> its reader; a new kind is its class in planning/paths.py and one entry here
+PATH_READERS = {
+    Circle.kind: PathReader({"radius_mm": float},
+                            lambda f, folder: Circle(f["radius_mm"] * MM),
+                            {"radius": "radius_mm"}),
+    RoundedPolygon.kind: PathReader(
+        {"vertices_mm": list[list[float]], "corner_radius_mm": float},
+        lambda f, folder: RoundedPolygon(_points("vertices_mm", f["vertices_mm"], (2,)),
+                                         f["corner_radius_mm"] * MM),
+        {"vertices": "vertices_mm", "corner_radius": "corner_radius_mm"}),
+    Spline.kind: PathReader({"waypoints_mm": list[list[float]]},
+                            lambda f, folder: Spline(_points("waypoints_mm", f["waypoints_mm"],
+                                                             (2, 3))),
+                            {"waypoints": "waypoints_mm"}),
+    Contour.kind: PathReader({"file": str, "tolerance_mm": float}, _read_contour,
+                             {"points": "file", "tolerance": "tolerance_mm"},
+                             lambda path: {"points": len(path.points),
+                                           "fit_deviation_mm": float(path.fit_deviation / MM)}),
+}
+
+
+def read_path(kind: str, fields: dict, folder: Path) -> tuple[TcpPath, dict]:
+    """The path of a task's ``path`` section and its record (the kind, its
+    fields as given and what the kind derives): ``fields`` as the file gives
+    them (mm; every one of the kind's fields, no other), ``folder`` the task
+    file's.
+
+    Raises:
+        PathError: naming the field.
+    """
+    if kind not in PATH_READERS:
+        raise PathError("kind", f"must be one of {tuple(PATH_READERS)}, got {kind!r}")
+    reader = PATH_READERS[kind]
+    for name, value in fields.items():
+        if value is None and name in reader.fields:
+            raise PathError(name, f"missing: a {kind} needs {', '.join(reader.fields)}")
+        if value is not None and name not in reader.fields:
+            raise PathError(name, f"not a field of kind {kind} (which takes "
+                            f"{', '.join(reader.fields)})")
+    try:
+        path = reader.read(fields, folder)
+    except PathError as e:
+        # A parameter of the path ("vertices", "vertices[2]") -> its field.
+        base, bracket, index = e.parameter.partition("[")
+        field = reader.parameters.get(base, base) + bracket + index
+        if e.parameter == "points" and field == "file":   # name the CSV file
+            raise PathError(field, f"{fields['file']}: {e.message}") from None
+        raise PathError(field, e.message) from None
+    given = {name: fields[name] for name in reader.fields}
+    return path, {"kind": kind, **given, **reader.derived(path)}
+
+
 # ---------------------------------------------------------------- file schema
 
 
-@dataclasses.dataclass
-class PathData:
-    """``kind`` and that kind's fields (PATH_READERS[kind].fields), no others."""
-    kind: str = "circle"
-    radius_mm: Optional[float] = None
-    vertices_mm: Optional[list[list[float]]] = None
-    corner_radius_mm: Optional[float] = None
-    waypoints_mm: Optional[list[list[float]]] = None
-    file: Optional[str] = None
-    tolerance_mm: Optional[float] = None
+# ``kind`` and every kind's fields, each Optional: a kind takes its own
+# (PATH_READERS[kind].fields), no others (read_path checks).
+_PATH_FIELDS = {name: kind for reader in PATH_READERS.values()
+                for name, kind in reader.fields.items()}
+PathData = dataclasses.make_dataclass(
+    "PathData", [("kind", str, dataclasses.field(default="circle"))]
+    + [(name, Optional[kind], dataclasses.field(default=None))
+       for name, kind in _PATH_FIELDS.items()])
+PathData.__doc__ = "A task's path section: its kind and that kind's fields."
 
 
 @dataclasses.dataclass
@@ -178,127 +300,6 @@ class TaskData:
     collision: CollisionData = dataclasses.field(default_factory=CollisionData)
     solver: SolverData = dataclasses.field(default_factory=SolverData)
 
-
-
-# ---------------------------------------------------------------- path section
-
-
-def _points(field: str, values, dims: tuple) -> np.ndarray:
-    """A list of points [mm] as an (n, 3) array [m] (2-D points get z = 0)."""
-    rows = []
-    for i, v in enumerate(values):
-        if len(v) not in dims:
-            raise PathError(f"{field}[{i}]", f"needs {' or '.join(map(str, dims))} "
-                            f"coordinates, got {len(v)}")
-        if not np.all(np.isfinite(v)):
-            raise PathError(f"{field}[{i}]", f"must be finite, got {list(v)}")
-        rows.append(list(v) + [0.0] * (3 - len(v)))
-    return np.array(rows, float).reshape(-1, 3) * MM
-
-
-def read_contour(file: Path, tolerance: float) -> np.ndarray:
-    """The loop of a contour CSV (rows x, y, z [mm]; '#' comment lines and a
-    header before the data allowed) in metres, its closing row (within
-    ``tolerance`` [m] of the first) dropped."""
-    if not file.is_file():
-        raise PathError("file", f"{file}: file not found")
-    rows = []
-    with open(file, newline="") as f:
-        for number, row in enumerate(csv.reader(f), start=1):
-            if not row or all(not cell.strip() for cell in row) or \
-                    row[0].lstrip().startswith("#"):
-                continue
-            try:
-                values = [float(cell) for cell in row]
-            except ValueError:
-                if rows:
-                    raise PathError("file", f"{file}: row {number} is not three numbers: "
-                                    f"{','.join(row)}") from None
-                continue   # a header
-            if len(values) != 3 or not np.all(np.isfinite(values)):
-                raise PathError("file", f"{file}: row {number} must be three finite numbers "
-                                f"x, y, z [mm], got {','.join(row)}")
-            rows.append(values)
-    if len(rows) < 4:
-        raise PathError("file", f"{file}: needs at least 3 points and the closing row, "
-                        f"got {len(rows)} rows")
-    gap = np.linalg.norm(np.subtract(rows[-1], rows[0])) * MM
-    if gap > tolerance:
-        raise PathError("file", f"{file}: the loop does not close: the last row is "
-                        f"{gap / MM:.3f} mm from the first (tolerance {tolerance / MM:g} mm)")
-    return _points("file", rows[:-1], (3,))
-
-
-@dataclasses.dataclass(frozen=True)
-class PathReader:
-    """One path kind in a task file: its ``fields``; ``read`` (fields as the
-    file gives them, the task file's folder) -> the SI path; ``parameters``:
-    the path's constructor argument -> the field it comes from (for errors);
-    ``derived``: what the record adds to the fields (a contour's fit)."""
-    fields: tuple
-    read: Callable[[dict, Path], TcpPath]
-    parameters: dict
-    derived: Callable[[TcpPath], dict] = lambda path: {}
-
-
-def _read_contour(fields: dict, folder: Path) -> Contour:
-    tolerance = fields["tolerance_mm"] * MM
-    if not (np.isfinite(tolerance) and tolerance > 0):
-        raise PathError("tolerance_mm", f"must be > 0, got {fields['tolerance_mm']}")
-    file = Path(fields["file"])
-    return Contour(read_contour(file if file.is_absolute() else folder / file, tolerance),
-                   tolerance)
-
-
-#: path.kind -> its reader; a new kind is its class in planning/paths.py and one entry here
-PATH_READERS = {
-    Circle.kind: PathReader(("radius_mm",), lambda f, folder: Circle(f["radius_mm"] * MM),
-                            {"radius": "radius_mm"}),
-    RoundedPolygon.kind: PathReader(
-        ("vertices_mm", "corner_radius_mm"),
-        lambda f, folder: RoundedPolygon(_points("vertices_mm", f["vertices_mm"], (2,)),
-                                         f["corner_radius_mm"] * MM),
-        {"vertices": "vertices_mm", "corner_radius": "corner_radius_mm"}),
-    Spline.kind: PathReader(("waypoints_mm",),
-                            lambda f, folder: Spline(_points("waypoints_mm", f["waypoints_mm"],
-                                                             (2, 3))),
-                            {"waypoints": "waypoints_mm"}),
-    Contour.kind: PathReader(("file", "tolerance_mm"), _read_contour,
-                             {"points": "file", "tolerance": "tolerance_mm"},
-                             lambda path: {"points": len(path.points),
-                                           "fit_deviation_mm": float(path.fit_deviation / MM)}),
-}
-
-
-def read_path(kind: str, fields: dict, folder: Path) -> tuple[TcpPath, dict]:
-    """The path of a task's ``path`` section and its record (the kind, its
-    fields as given and what the kind derives): ``fields`` as the file gives
-    them (mm; every one of the kind's fields, no other), ``folder`` the task
-    file's.
-
-    Raises:
-        PathError: naming the field.
-    """
-    if kind not in PATH_READERS:
-        raise PathError("kind", f"must be one of {tuple(PATH_READERS)}, got {kind!r}")
-    reader = PATH_READERS[kind]
-    for name, value in fields.items():
-        if value is None and name in reader.fields:
-            raise PathError(name, f"missing: a {kind} needs {', '.join(reader.fields)}")
-        if value is not None and name not in reader.fields:
-            raise PathError(name, f"not a field of kind {kind} (which takes "
-                            f"{', '.join(reader.fields)})")
-    try:
-        path = reader.read(fields, folder)
-    except PathError as e:
-        # A parameter of the path ("vertices", "vertices[2]") -> its field.
-        base, bracket, index = e.parameter.partition("[")
-        field = reader.parameters.get(base, base) + bracket + index
-        if e.parameter == "points" and field == "file":   # name the CSV file
-            raise PathError(field, f"{fields['file']}: {e.message}") from None
-        raise PathError(field, e.message) from None
-    given = {name: fields[name] for name in reader.fields}
-    return path, {"kind": kind, **given, **reader.derived(path)}
 
 
 # ---------------------------------------------------------------- reading
