@@ -1,5 +1,5 @@
 """Writing results without destroying anything: result folders, atomic
-files, CSV tables, the versions stamp.
+files, CSV tables.
 
 Rules (every script follows them through :class:`ResultFolder`):
 
