@@ -50,7 +50,7 @@ def main() -> int:
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError,)):
         task = load_task(args.task)
-        record = read_plan(result_folder(args.result, task))
+        record = read_plan(result_folder(args.result, task), task)
     nominal = load_execution()
     baselines = choose_baselines(task, nominal, record)
     for label, settings in (("nominal", nominal),

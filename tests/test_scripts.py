@@ -273,7 +273,8 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t_s"]) for r in rows])
     assert np.diff(t) == pytest.approx(np.full(len(t) - 1, 0.004032))
-    task, plan = load_task(str(task_file)), read_plan(out)
+    task = load_task(str(task_file))
+    plan = read_plan(out, task)
     assert t[-1] <= plan.lap_time < t[-1] + 0.004032 + 1e-9
     # Each row lies on the path: q is the IK of the circle point at its theta.
     for r in rows[::200]:

@@ -33,6 +33,7 @@ from irb_drake.execution.motions import (
     OPTIMISED,
     PROFILE_AT_BASELINE,
     motions,
+    plan_violations,
     profile_at_baseline,
 )
 from irb_drake.execution.robustness import draw_samples, monte_carlo, summary
@@ -64,6 +65,7 @@ from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
+from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -84,7 +86,7 @@ def main() -> int:
                              "file (the package's robustness.yaml) on the compared motions")
     add_backend_arguments(parser, "Monte Carlo samples")
     args = parser.parse_args()
-    with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
+    with exit_codes(bad_input=(ConfigError, OutputError, BackendError, UnreachableError),
                     failed=(PlanningError, SweepError, SimulationStalled),
                     interrupted="no comparison written"):
         task = load_task(args.task)
@@ -94,7 +96,10 @@ def main() -> int:
         folder = plan_folder(result_dir, task)
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, folder, sweeper)
-            record = read_plan(result_dir)
+            record = read_plan(result_dir, task)
+            broken = plan_violations(task, record)
+            if broken:
+                print(f"warning: the plan in {result_dir} breaks {broken} on the dense grid")
             baselines = chosen_baselines(task, settings, record, args.current)
             compared = motions(task, settings, record, 1, baselines)
             step = profile_at_baseline(task, settings, record, 1)

@@ -59,7 +59,7 @@ def main() -> int:
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = result_folder(args.result, task)
-        plan = read_plan(result_dir)
+        plan = read_plan(result_dir, task)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
         style = RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,

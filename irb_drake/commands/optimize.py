@@ -24,6 +24,7 @@ from irb_drake.output.arguments import (
     add_task_argument,
     backend,
     exit_codes,
+    non_negative_int,
     positive_int,
 )
 from irb_drake.output.files import OutputError
@@ -78,7 +79,7 @@ def main() -> int:
     parser.add_argument("--starts", type=positive_int,
                         help="local solves from the best screened placements (default: the "
                              "task's solver.starts)")
-    parser.add_argument("--seed", type=int,
+    parser.add_argument("--seed", type=non_negative_int,
                         help="seed of the screened placements (default: the task's)")
     parser.add_argument("--solver", choices=SOLVERS,
                         help="local solver (default: the task's solver.name)")

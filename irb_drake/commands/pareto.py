@@ -100,7 +100,7 @@ def main() -> int:
             result_dir = result_folder(args.result, task)
             folder = plan_folder(result_dir, task)
             plan_unless_present(task, result_dir, folder, sweeper)
-            record = read_plan(result_dir)
+            record = read_plan(result_dir, task)
             start = time.perf_counter()
             quickest = {p: time_optimal_plan(task, record.placement, p)
                         for p in (fourier, timed_spline)}

@@ -118,7 +118,7 @@ def main() -> int:
         out = ResultFolder(args.out or result_dir / f"map_{profile.value}").check()
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
-            record = read_plan(result_dir)
+            record = read_plan(result_dir, task)
             free = record.placement
             alphas = (np.radians(args.alpha_deg) if args.alpha_deg is not None
                       else np.unique([0.0, free.alpha]))

@@ -40,6 +40,7 @@ from irb_drake.output.arguments import (
     add_task_argument,
     backend,
     exit_codes,
+    non_negative_int,
     positive_int,
     result_folder,
 )
@@ -66,7 +67,7 @@ def main() -> int:
     add_task_argument(parser)
     parser.add_argument("--samples", type=positive_int, default=SAMPLES,
                         help=f"robots drawn (default {SAMPLES})")
-    parser.add_argument("--seed", type=int, help="seed of the draw (default: the settings')")
+    parser.add_argument("--seed", type=non_negative_int, help="seed of the draw (default: the settings')")
     parser.add_argument("--settings", default=str(DEFAULT_ROBUSTNESS_FILE),
                         help="the distributions (default: the package's robustness.yaml)")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
@@ -85,7 +86,7 @@ def main() -> int:
         seed = settings.seed if args.seed is None else args.seed
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
-            record = read_plan(result_dir)
+            record = read_plan(result_dir, task)
             baselines = chosen_baselines(task, execution, record)
             planned = motions(task, execution, record, settings.laps, baselines)
             samples = draw_samples(settings, args.samples, seed)

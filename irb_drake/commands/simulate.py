@@ -18,7 +18,7 @@ import argparse
 import dataclasses
 
 from irb_drake.execution.diagram import SimulationStalled, execute
-from irb_drake.execution.motions import motions
+from irb_drake.execution.motions import motions, plan_violations
 from irb_drake.execution.settings import with_plant_error
 from irb_drake.formats.result_file import read_plan
 from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
@@ -34,6 +34,7 @@ from irb_drake.output.arguments import (
 from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -64,7 +65,7 @@ def main() -> int:
                         help="time-keeping gain of the optimised motion, 0..1 (default: "
                              "the settings' controller.time_keeping_gain)")
     args = parser.parse_args()
-    with exit_codes(bad_input=(ConfigError, OutputError)):
+    with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError)):
         task = load_task(args.task)
         settings = with_plant_error(load_execution(args.execution), args.mass_scale,
                                     args.friction_scale)
@@ -72,7 +73,10 @@ def main() -> int:
             settings = dataclasses.replace(settings, controller=dataclasses.replace(
                 settings.controller, time_keeping_gain=args.time_keeping))
         result_dir = result_folder(args.result, task)
-        plan = read_plan(result_dir)
+        plan = read_plan(result_dir, task)
+        broken = plan_violations(task, plan)
+        if broken:
+            print(f"warning: the plan in {result_dir} breaks {broken} on the dense grid")
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):

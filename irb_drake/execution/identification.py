@@ -35,7 +35,7 @@ from irb_drake.robot.cache import grid_dynamics
 from irb_drake.robot.data import Friction, RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel, friction_torque
-from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.robot.typed_yaml import ConfigError, read_csv_rows
 
 JOINTS = 3
 # A log's columns, each named with its unit (as trajectory.csv's).
@@ -83,10 +83,10 @@ def read_log(path: "str | Path") -> JointLog:
             times that do not increase.
     """
     path = Path(path)
-    if not path.is_file():
-        raise IdentificationError(f"{path}: file not found")
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+    try:
+        rows = read_csv_rows(path)
+    except ConfigError as e:
+        raise IdentificationError(str(e)) from None
     if not rows:
         raise IdentificationError(f"{path}: empty")
     header = [h.strip() for h in rows[0]]

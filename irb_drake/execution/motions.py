@@ -60,6 +60,18 @@ class PlanRecord:
     delivered: Delivered | None = None   # which candidate the plan is
 
 
+def plan_violations(task: Task, record: PlanRecord) -> str:
+    """The limits the plan breaks on the dense grid, each by how much ('' if
+    none): a result edited by hand, or planned with other limits.
+
+    Raises:
+        UnreachableError: a point of the plan's path is out of reach.
+    """
+    plants = GridPlants.for_task(task, search=False)
+    return violated(check_trajectory(task, dense_trajectory(task, record.placement,
+                                                           record.coefficients, plants)))
+
+
 # ---------------------------------------------------------------- baselines
 
 

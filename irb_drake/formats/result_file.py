@@ -19,10 +19,15 @@ from irb_drake.execution.motions import PlanRecord
 from irb_drake.formats.task_file import MM
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.evaluation import ConstantLap, Delivered, Plan, check_grid_points
-from irb_drake.planning.placement import PlacementVariable, placement_from_record, placement_record
+from irb_drake.planning.placement import (
+    PLACEMENT_NAMES,
+    PlacementVariable,
+    placement_from_record,
+    placement_record,
+)
 from irb_drake.planning.solver import LocalResult
 from irb_drake.planning.task import Task
-from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.robot.typed_yaml import ConfigError, read_text
 
 RESULT_FILE = "result.yaml"
 
@@ -146,26 +151,41 @@ def result_text(plan: Plan) -> str:
     return yaml.safe_dump(result_dict(plan), sort_keys=False)
 
 
-def read_plan(result_dir: Path) -> PlanRecord:
-    """The plan of ``result_dir``/result.yaml.
+def read_plan(result_dir: Path, task: Task) -> PlanRecord:
+    """The plan of ``task`` in ``result_dir``/result.yaml.
 
     Raises:
-        ConfigError: the file is missing or lacks a field.
+        ConfigError: the file is missing, lacks a field, holds a number that
+            is not finite, or is the plan of another task file or of another
+            profile (a hand-edited or mixed-up result).
     """
     path = Path(result_dir) / RESULT_FILE
     if not path.is_file():
         raise ConfigError(f"{path}: file not found (run irb-drake optimize first)")
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.load(read_text(path), Loader=yaml.SafeLoader)
         delivered = raw.get("delivered")
-        return PlanRecord(
+        record = PlanRecord(
             placement=placement_from_record(raw["placement"]),
-            coefficients=np.array(raw["coefficients"], float),
+            coefficients=np.array(raw["coefficients"], float).reshape(-1),
             lap_time=float(raw["lap_time_s"]),
             energy=float(raw["energy_J"]),
             delivered=None if delivered is None else Delivered(delivered))
+        recorded = raw.get("task_file")
     except (KeyError, TypeError, ValueError, AttributeError, yaml.YAMLError) as e:
         raise ConfigError(f"{path}: not a result of irb-drake optimize ({e})") from None
+    if recorded and Path(recorded).resolve() != Path(task.source).resolve():
+        raise ConfigError(f"{path}: the plan of {recorded}, not of {task.source} (give the "
+                          f"--task it was planned for, or plan this one)")
+    values = [*record.coefficients, record.lap_time, record.energy,
+              *(getattr(record.placement, name) for name in PLACEMENT_NAMES)]
+    if not np.all(np.isfinite(values)) or record.lap_time <= 0:
+        raise ConfigError(f"{path}: coefficients, lap_time_s, energy_J and placement must be "
+                          f"finite, the lap time > 0")
+    if len(record.coefficients) != task.profile.order:
+        raise ConfigError(f"{path}: {len(record.coefficients)} coefficients, but the task's "
+                          f"profile has {task.profile.order}")
+    return record
 
 
 def recorded_task_file(result_dir: Path) -> str | None:

@@ -24,9 +24,15 @@ from irb_drake.robot.data import (
     Inertial,
     RobotModel,
 )
+from irb_drake.robot.collision import PAIRS
+from irb_drake.robot.kinematics import tcp_position
+from irb_drake.robot.plant import make_robot
 from irb_drake.robot.typed_yaml import Checker, load_checked
 
 DEFAULT_ROBOT_FILE = MODELS_DIR / "irb1600_6_12.yaml"
+#: the links whose clearances are watched: each needs a collision box
+WATCHED_LINKS = tuple(link for link in COLLISION_LINKS
+                      if any(link in (pair.a, pair.b) for pair in PAIRS))
 
 _INERTIA_UNITS_TO_KG_M2 = {"kg_mm2": 1e-6, "g_mm2": 1e-9, "kg_m2": 1.0}
 
@@ -147,7 +153,38 @@ def load_robot(filename: "str | Path" = DEFAULT_ROBOT_FILE) -> RobotModel:
         ConfigError: one line naming the file and field, for any missing,
             mistyped or physically invalid entry.
     """
-    return _to_si(load_checked(RobotData, filename, _validate))
+    model = _to_si(load_checked(RobotData, filename, _validate))
+    _check_kinematics(model, Checker(filename))
+    return model
+
+
+# The closed-form kinematics (robot/kinematics.py) assume the IRB 1600's
+# structure (parallel axes 2 and 3, a spherical wrist); a DH table outside it
+# would be planned with the wrong geometry. At these poses the closed form
+# must put the TCP where the plant built from the same table does.
+KINEMATICS_POSES = 8
+KINEMATICS_SEED = 0
+KINEMATICS_TOLERANCE = 5e-6   # [m]
+
+
+def _check_kinematics(model: RobotModel, check: Checker) -> None:
+    """Refuses a DH table whose plant and closed-form FK disagree (naming
+    the worst pose), at KINEMATICS_POSES poses drawn within the joint ranges."""
+    robot = make_robot(model)
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    n = model.num_positioning_joints
+    rng = np.random.default_rng(KINEMATICS_SEED)
+    for _ in range(KINEMATICS_POSES):
+        q = rng.uniform(model.q_lower[:n], model.q_upper[:n])
+        plant.SetPositions(context, q)
+        gap = np.linalg.norm(robot.tcp.CalcPoseInWorld(context).translation()
+                             - tcp_position(model, q))
+        if gap > KINEMATICS_TOLERANCE:
+            check.fail("joints", f"the DH table is not of the arm the closed-form kinematics "
+                       f"solve (parallel axes 2 and 3, a spherical wrist): at q = "
+                       f"{np.degrees(q).round(1).tolist()} deg the TCP is {gap * 1e3:.3f} mm "
+                       f"from the plant's")
 
 
 def _validate(data: RobotData, check: Checker) -> None:
@@ -201,6 +238,11 @@ def _validate(data: RobotData, check: Checker) -> None:
     for i, origin in enumerate(col.link_origins_mm):
         check.length(f"collision.link_origins_mm[{i}]", origin, 3)
         check.finite(f"collision.link_origins_mm[{i}]", origin)
+    boxed = {box.link for box in col.boxes}
+    for link in WATCHED_LINKS:
+        if link not in boxed:
+            check.fail("collision.boxes", f"no box for {link}: its clearances (robot/"
+                       f"collision.py's pairs) could not be checked")
     for i, box in enumerate(col.boxes):
         f = f"collision.boxes[{i}]"
         check.one_of(f"{f}.link", box.link, COLLISION_LINKS)

@@ -9,9 +9,9 @@ kind's :class:`PathReader` (millimetres and a contour's CSV file here, SI
 points past it).
 """
 
-import csv
 import dataclasses
 import math
+import re
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -44,7 +44,7 @@ from irb_drake.planning.task import (
 from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import BRANCHES
-from irb_drake.robot.typed_yaml import Checker, ConfigError, load_checked
+from irb_drake.robot.typed_yaml import Checker, ConfigError, load_checked, read_csv_rows
 
 TASKS_DIR = Path(__file__).resolve().parents[1] / "planning" / "tasks"
 DEFAULT_TASK = "circle_r15"
@@ -64,13 +64,37 @@ DEFAULT_OPTIMISER_FRICTION = OptimiserFriction.TRUE_ENERGY
 DEFAULT_TRUE_ENERGY_SMOOTHING_W = 1e-3
 #: a task file's lengths are in millimetres
 MM = 1e-3
+#: a task's name names its results folder: a plain identifier
+TASK_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+# The most points a path section may list, so that a careless file is refused
+# at once rather than computed for minutes (measured on 2 cores: the polygon's
+# crossing check is O(n^2), 0.17 s at 200 vertices; the spline's system 0.6 s
+# at 1000 waypoints). Longer point lists are contours (contour_csv).
+MAX_VERTICES = 200
+MAX_WAYPOINTS = 1000
+# The solver section's ranges (inclusive), a real computer's: the largest grids
+# and samples are ~10x the shipped tasks' and still fit in memory and minutes.
+SOLVER_RANGES = {"screen_samples": (1, 100_000), "starts": (1, 1000), "seed": (0, 2 ** 32 - 1),
+                 "grid_points": (8, 2000), "refine_grid_points": (8, 5000),
+                 "check_factor": (1, 100), "report_grid_points": (8, 100_000),
+                 "max_iterations": (1, 100_000), "lbfgs_history": (1, 1000),
+                 "back_off_rounds": (0, 20)}
+# An optimality tolerance above this is no optimum (1e300 "plans" 53.7 J
+# against the 52.2 J one).
+MAX_SOLVER_TOLERANCE = 1e-2
+# The most profile coefficients (Fourier terms or spline knots).
+MAX_PROFILE_ORDER = 200
 
 
 # ---------------------------------------------------------------- path section
 
 
-def _points(field: str, values, dims: tuple) -> np.ndarray:
-    """A list of points [mm] as an (n, 3) array [m] (2-D points get z = 0)."""
+def _points(field: str, values, dims: tuple, most: int | None = None) -> np.ndarray:
+    """A list of points [mm] as an (n, 3) array [m] (2-D points get z = 0),
+    at most ``most`` of them."""
+    if most is not None and len(values) > most:
+        raise PathError(field, f"{len(values)} points, more than {most} (for more, give the "
+                        f"points as a contour_csv)")
     rows = []
     for i, v in enumerate(values):
         if len(v) not in dims:
@@ -86,25 +110,25 @@ def read_contour(file: Path, tolerance: float) -> np.ndarray:
     """The loop of a contour CSV (rows x, y, z [mm]; '#' comment lines and a
     header before the data allowed) in metres, its closing row (within
     ``tolerance`` [m] of the first) dropped."""
-    if not file.is_file():
-        raise PathError("file", f"{file}: file not found")
+    try:
+        lines = read_csv_rows(file)
+    except ConfigError as e:
+        raise PathError("file", str(e)) from None
     rows = []
-    with open(file, newline="") as f:
-        for number, row in enumerate(csv.reader(f), start=1):
-            if not row or all(not cell.strip() for cell in row) or \
-                    row[0].lstrip().startswith("#"):
-                continue
-            try:
-                values = [float(cell) for cell in row]
-            except ValueError:
-                if rows:
-                    raise PathError("file", f"{file}: row {number} is not three numbers: "
-                                    f"{','.join(row)}") from None
-                continue   # a header
-            if len(values) != 3 or not np.all(np.isfinite(values)):
-                raise PathError("file", f"{file}: row {number} must be three finite numbers "
-                                f"x, y, z [mm], got {','.join(row)}")
-            rows.append(values)
+    for number, row in enumerate(lines, start=1):
+        if not row or all(not cell.strip() for cell in row) or row[0].lstrip().startswith("#"):
+            continue
+        try:
+            values = [float(cell) for cell in row]
+        except ValueError:
+            if rows:
+                raise PathError("file", f"{file}: row {number} is not three numbers: "
+                                f"{','.join(row)[:80]}") from None
+            continue   # a header
+        if len(values) != 3 or not np.all(np.isfinite(values)):
+            raise PathError("file", f"{file}: row {number} must be three finite numbers "
+                            f"x, y, z [mm], got {','.join(row)[:80]}")
+        rows.append(values)
     if len(rows) < 4:
         raise PathError("file", f"{file}: needs at least 3 points and the closing row, "
                         f"got {len(rows)} rows")
@@ -144,12 +168,13 @@ PATH_READERS = {
                             {"radius": "radius_mm"}),
     RoundedPolygon.kind: PathReader(
         {"vertices_mm": list[list[float]], "corner_radius_mm": float},
-        lambda f, folder: RoundedPolygon(_points("vertices_mm", f["vertices_mm"], (2,)),
-                                         f["corner_radius_mm"] * MM),
+        lambda f, folder: RoundedPolygon(
+            _points("vertices_mm", f["vertices_mm"], (2,), MAX_VERTICES),
+            f["corner_radius_mm"] * MM),
         {"vertices": "vertices_mm", "corner_radius": "corner_radius_mm"}),
     Spline.kind: PathReader({"waypoints_mm": list[list[float]]},
                             lambda f, folder: Spline(_points("waypoints_mm", f["waypoints_mm"],
-                                                             (2, 3))),
+                                                             (2, 3), MAX_WAYPOINTS)),
                             {"waypoints": "waypoints_mm"}),
     Contour.kind: PathReader({"file": str, "tolerance_mm": float}, _read_contour,
                              {"points": "file", "tolerance": "tolerance_mm"},
@@ -343,6 +368,9 @@ def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
 
 
 def _validate(data: TaskData, check: Checker) -> None:
+    if not TASK_NAME.fullmatch(data.name):
+        check.fail("name", f"must be a plain identifier (letters, digits, _; it names the "
+                   f"results folder), got {data.name!r}")
     lap = data.lap_time_s
     check.positive("lap_time_s.min_s", lap.min_s)
     check.ordered("lap_time_s.min_s", lap.min_s, "lap_time_s.max_s", lap.max_s)
@@ -360,6 +388,8 @@ def _validate(data: TaskData, check: Checker) -> None:
     problem = order_problem(Profile(ProfileKind(data.profile.kind), data.profile.order))
     if problem:
         check.fail("profile.order", problem)
+    if data.profile.order > MAX_PROFILE_ORDER:
+        check.fail("profile.order", f"must be <= {MAX_PROFILE_ORDER}, got {data.profile.order}")
     check.one_of("power.model", data.power.model, POWER_MODELS)
     check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
     check.positive("power.smoothing_W", data.power.smoothing_W)
@@ -397,15 +427,14 @@ def _validate(data: TaskData, check: Checker) -> None:
                    f"collision model's query distance), got {data.collision.clearance_mm:g}")
     s = data.solver
     check.one_of("solver.name", s.name, SOLVERS)
-    for name, low in (("screen_samples", 1), ("starts", 1), ("grid_points", 8),
-                      ("refine_grid_points", 8),
-                      ("check_factor", 1), ("report_grid_points", 8),
-                      ("max_iterations", 1), ("lbfgs_history", 1), ("back_off_rounds", 0)):
-        if getattr(s, name) < low:
-            check.fail(f"solver.{name}", f"must be >= {low}, got {getattr(s, name)}")
+    for name, (low, high) in SOLVER_RANGES.items():
+        if not low <= getattr(s, name) <= high:
+            check.fail(f"solver.{name}", f"must be in [{low}, {high}], got {getattr(s, name)}")
     check.positive("solver.tolerance", s.tolerance)
+    check.within("solver.tolerance", s.tolerance, 0.0, MAX_SOLVER_TOLERANCE)
     if s.start_tolerance is not None:
         check.positive("solver.start_tolerance", s.start_tolerance)
+        check.within("solver.start_tolerance", s.start_tolerance, 0.0, MAX_SOLVER_TOLERANCE)
     if data.profile.kind == ProfileKind.SPLINE.value:
         least = least_spline_points(data.profile.order)
         for name in ("grid_points", "refine_grid_points"):

@@ -50,12 +50,20 @@ class ResultFolder:
         checks before it computes, and claims when it writes).
 
         Raises:
-            OutputError: the path is a file, or a folder that is not empty and
-                holds no marker.
+            OutputError: the path is a file, or lies under one; it or the
+                nearest folder it would be made in may not be written; or it
+                is a folder that is not empty and holds no marker.
         """
         p = self.path
         if p.exists() and not p.is_dir():
             raise OutputError(f"{p}: exists and is not a folder")
+        ancestor = p
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            raise OutputError(f"{p}: {ancestor} is a file, not a folder")
+        if not os.access(ancestor, os.W_OK | os.X_OK):
+            raise OutputError(f"{p}: {ancestor} may not be written (permissions)")
         if p.is_dir() and not (p / MARKER).is_file() and any(p.iterdir()):
             raise OutputError(f"{p}: a folder irb_drake did not make, and not empty; "
                               f"refusing to write into it (choose an empty or new folder)")

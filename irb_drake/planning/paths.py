@@ -477,17 +477,46 @@ class RoundedPolygon(ArcLengthPath):
         return None
 
 
-def _check_regular(path: ArcLengthPath, parameter: str) -> None:
-    """A spline whose points bunch up can turn back on itself (a cusp): refuse it."""
+#: samples a piece is checked at (:func:`_check_regular`)
+REGULARITY_SAMPLES = 64
+# Adjacent samples' tangents turning by more than this is the curve turning
+# back on itself: a regular curve through the points turns a few degrees
+# between samples (at most ~15 deg at the shipped tasks' sharpest bends).
+REVERSAL_ANGLE = np.pi / 2
+# The curve strays no further than this many times the longest gap between
+# its points from the nearest point (a loop through collinear points shoots
+# off by kilometres).
+STRAY_FACTOR = 2.0
+
+
+def _check_regular(path: ArcLengthPath, parameter: str, points: np.ndarray) -> None:
+    """Refuses a spline through ``points`` (n, 3) [m] that is no regular
+    closed curve: one that nearly stops or turns back on itself (a cusp, a
+    line walked out and back) or strays far from its points."""
     C = path.curve
-    pieces = np.repeat(np.arange(C.pieces), 64)
-    u = np.tile(np.linspace(0, 1, 64), C.pieces)
+    pieces = np.repeat(np.arange(C.pieces), REGULARITY_SAMPLES)
+    u = np.tile(np.linspace(0, 1, REGULARITY_SAMPLES), C.pieces)
     speed = C.speed(pieces, u)
     typical = C.length / C.pieces
     if np.min(speed) < 1e-3 * typical:
         k = int(pieces[np.argmin(speed)])
         raise PathError(parameter, f"the spline nearly stops between points {k} and "
                         f"{k + 1} (a cusp): space the points more evenly")
+    jet = C.jet(pieces, u)
+    tangent = jet.d1 / np.linalg.norm(jet.d1, axis=1)[:, None]
+    turn = np.arccos(np.clip(np.sum(tangent * np.roll(tangent, -1, axis=0), axis=1), -1, 1))
+    if np.max(turn) > REVERSAL_ANGLE:
+        k = int(pieces[np.argmax(turn)])
+        raise PathError(parameter, f"the spline turns back on itself between points {k} and "
+                        f"{(k + 1) % len(points)} (points on one line, or a hairpin): a "
+                        f"closed path needs points around a loop")
+    gap = np.max(splines.chord_lengths(points))
+    stray = np.min(np.linalg.norm(jet.p[:, None, :] - points[None, :, :], axis=-1), axis=1) \
+        if len(points) * len(jet.p) <= 4_000_000 else None
+    if stray is not None and np.max(stray) > STRAY_FACTOR * gap:
+        raise PathError(parameter, f"the spline strays {np.max(stray) * 1e3:.0f} mm from its "
+                        f"points (more than {STRAY_FACTOR:g} x their largest gap, "
+                        f"{gap * 1e3:.0f} mm): space the points more evenly")
 
 
 class Spline(ArcLengthPath):
@@ -501,7 +530,7 @@ class Spline(ArcLengthPath):
         self.waypoints = waypoints
         knots = splines.PeriodicQuintic.on_knots(splines.chord_lengths(waypoints))
         super().__init__(splines.PolyCurve(knots.coefficients(waypoints)))
-        _check_regular(self, "waypoints")
+        _check_regular(self, "waypoints", waypoints)
 
 
 class Contour(ArcLengthPath):
@@ -510,12 +539,24 @@ class Contour(ArcLengthPath):
     deviation from the points is ``fit_deviation`` [m]."""
 
     kind = "contour_csv"
+    #: the largest tolerance, as a fraction of the loop's size (its bounding
+    #: box's diagonal): a looser one lets the fit shrink the loop (1e6 mm
+    #: turned an 800 mm contour into a 55 mm one)
+    MAX_TOLERANCE_FRACTION = 0.01
 
     def __init__(self, points: np.ndarray, tolerance: float):
         if not (np.isfinite(tolerance) and tolerance > 0):
             raise PathError("tolerance", f"must be > 0, got {tolerance * 1e3:g} mm")
         check_loop("points", points)
+        size = float(np.linalg.norm(np.ptp(points, axis=0)))
+        if tolerance > self.MAX_TOLERANCE_FRACTION * size:
+            raise PathError("tolerance", f"{tolerance * 1e3:g} mm is more than "
+                            f"{self.MAX_TOLERANCE_FRACTION:.0%} of the contour's size "
+                            f"({size * 1e3:.0f} mm): the fit could leave the points")
         self.points, self.tolerance = points, tolerance
         knots, spline, self.fit_deviation = splines.smoothed_knots(points, tolerance)
+        if self.fit_deviation > tolerance * (1 + 1e-9):
+            raise PathError("tolerance", f"the smoothest fit strays {self.fit_deviation * 1e3:.3f}"
+                            f" mm from the points, more than the tolerance")
         super().__init__(splines.PolyCurve(spline.coefficients(knots)))
-        _check_regular(self, "points")
+        _check_regular(self, "points", points)

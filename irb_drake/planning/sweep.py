@@ -73,8 +73,12 @@ class Sweeper:
     def __init__(self, backend: Backend = Backend()):
         self.backend = backend
         self._executor: concurrent.futures.Executor | None = None
+        self._workers = 0   # the local pool's processes
         self._client = None
-        if backend.scheduler:
+        if backend.scheduler is not None:
+            if "://" not in backend.scheduler:
+                raise BackendError(f"--scheduler {backend.scheduler!r}: not a scheduler's "
+                                   f"address (tcp://HOST:PORT)")
             self._client = _connect(backend.scheduler)
 
     def __enter__(self) -> "Sweeper":
@@ -87,14 +91,21 @@ class Sweeper:
     def parallel(self) -> bool:
         return self._client is not None or self.backend.jobs > 1
 
-    def _pool(self) -> concurrent.futures.Executor:
+    def _pool(self, jobs: int) -> concurrent.futures.Executor:
+        """The executor for a sweep of ``jobs`` jobs: never more local
+        processes than jobs (a pool too small for a later, larger sweep is
+        replaced)."""
+        if self._client is None and self._executor is not None and \
+                self._workers < min(self.backend.jobs, jobs):
+            self._discard_pool()
         if self._executor is None:
             if self._client is not None:
                 # pure=False: a job submitted again is run again, not looked up.
                 self._executor = self._client.get_executor(pure=False)
             else:
+                self._workers = min(self.backend.jobs, jobs)
                 self._executor = concurrent.futures.ProcessPoolExecutor(
-                    max_workers=self.backend.jobs,
+                    max_workers=self._workers,
                     mp_context=multiprocessing.get_context("fork"),
                     initializer=_ignore_interrupt)
         return self._executor
@@ -141,7 +152,7 @@ class Sweeper:
         done = 0
         try:
             while pending:
-                futures = {self._pool().submit(function, *items[k]): k for k in pending}
+                futures = {self._pool(total).submit(function, *items[k]): k for k in pending}
                 pending = []
                 for future in concurrent.futures.as_completed(futures):
                     k = futures[future]

@@ -11,8 +11,10 @@ message is one line naming the file and the field.
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import enum
+import io
 import math
 import typing
 from pathlib import Path
@@ -34,12 +36,14 @@ def load_typed(schema: type, filename: str | Path):
     failure the message names the file and the first offending field.
     """
     path = Path(filename)
-    if not path.is_file():
-        raise ConfigError(f"{path}: file not found")
+    text = read_text(path)
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.load(text, Loader=_UniqueKeyLoader)
+    except yaml.MarkedYAMLError as e:
+        where = f"line {e.problem_mark.line + 1}: " if e.problem_mark else ""
+        raise ConfigError(f"{path}: {where}not valid YAML: {e.problem}") from None
     except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}")
+        raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping of fields at the top level")
     problem = _find_problem(raw, schema, "")
@@ -47,10 +51,56 @@ def load_typed(schema: type, filename: str | Path):
         raise ConfigError(f"{path}: {problem}")
     try:
         # Missing required fields were refused above; Optional ones may be absent.
-        return yaml_load_typed(schema=schema, filename=str(path),
-                               allow_schema_with_no_yaml=True)
+        return yaml_load_typed(schema=schema, data=text, allow_schema_with_no_yaml=True)
     except (RuntimeError, ValueError, TypeError, AssertionError) as e:
         raise ConfigError(f"{path}: {' '.join(str(e).split())}")
+
+
+def read_text(path: Path) -> str:
+    """The text of a UTF-8 file (with or without a byte-order mark).
+
+    Raises:
+        ConfigError: no such file, or a byte that is not UTF-8 (naming its line).
+    """
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data[:e.start].count(b"\n") + 1
+        raise ConfigError(f"{path}: line {line}: not UTF-8 text (byte 0x{data[e.start]:02x}); "
+                          f"save the file as UTF-8") from None
+
+
+def read_csv_rows(path: Path) -> list[list[str]]:
+    """The rows of a UTF-8 CSV file (read_text's rules).
+
+    Raises:
+        ConfigError: as read_text, or a row the csv module cannot read
+            (an unclosed quote, a field longer than its limit), naming the line.
+    """
+    text = read_text(path)
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        return list(reader)
+    except csv.Error as e:
+        raise ConfigError(f"{path}: line {reader.line_num}: not a CSV row ({e})") from None
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, but a key given twice in one mapping is an
+    error (PyYAML keeps the last without a word)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
 
 def _find_problem(raw, schema, where: str) -> str | None:

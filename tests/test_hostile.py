@@ -1,0 +1,219 @@
+"""Bad input of every family: each refused at once with one line naming what
+is wrong (the field, the line, the limit), never computed on or half-written."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import set_field
+
+from irb_drake.execution.motions import plan_violations
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.formats.task_file import MAX_VERTICES, MAX_WAYPOINTS, TASKS_DIR, load_task
+from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.planning.sweep import Backend, BackendError, Sweeper
+from irb_drake.planning.task import TaskError
+from irb_drake.robot.typed_yaml import ConfigError
+
+ROOT = Path(__file__).resolve().parent.parent
+CIRCLE = (TASKS_DIR / "circle_r15.yaml").read_text()
+
+
+def _task(tmp_path, text, name="task.yaml"):
+    path = tmp_path / name
+    path.write_text(text) if isinstance(text, str) else path.write_bytes(text)
+    return str(path)
+
+
+def _refused(tmp_path, mutate, error=TaskError) -> str:
+    raw = yaml.safe_load(CIRCLE)
+    mutate(raw)
+    with pytest.raises(error) as refused:
+        load_task(_task(tmp_path, yaml.safe_dump(raw)))
+    message = str(refused.value)
+    assert "\n" not in message
+    return message
+
+
+# ---------------------------------------------------------------- text files
+
+
+def test_a_byte_order_mark_is_read_and_a_non_utf8_byte_named_by_its_line(tmp_path):
+    assert load_task(_task(tmp_path, b"\xef\xbb\xbf" + CIRCLE.encode())).name == "circle_r15"
+    ascii_only = CIRCLE.encode("ascii", errors="replace").decode("ascii").splitlines()
+    ascii_only.insert(3, "# caf\xe9")   # a Latin-1 comment on line 4
+    with pytest.raises(TaskError, match=r"latin\.yaml: line 4: not UTF-8 text"):
+        load_task(_task(tmp_path, "\n".join(ascii_only).encode("latin-1"), "latin.yaml"))
+
+def test_a_key_given_twice_is_an_error_naming_its_line(tmp_path):
+    text = CIRCLE + "\nobjective: time\n"
+    with pytest.raises(TaskError) as refused:
+        load_task(_task(tmp_path, text))
+    assert f"line {len(text.splitlines())}:" in str(refused.value)
+    assert "duplicate key 'objective'" in str(refused.value)
+
+
+def test_contour_csv_bytes_and_rows_the_csv_module_cannot_read(tmp_path):
+    raw = yaml.safe_load(CIRCLE)
+    raw["path"] = {"kind": "contour_csv", "file": "edge.csv", "tolerance_mm": 0.2}
+    task = _task(tmp_path, yaml.safe_dump(raw))
+    angles = np.linspace(0, 2 * np.pi, 60)
+    rows = [f"{150 * np.cos(t):.3f},{100 * np.sin(t):.3f},0" for t in angles]
+    (tmp_path / "edge.csv").write_bytes(("# x,y,z\n" + "\n".join(rows) + "\n").encode()
+                                        .replace(b"# x", b"# \xe9 x"))
+    with pytest.raises(TaskError, match=r"path\.file: .*line 1: not UTF-8"):
+        load_task(task)
+    (tmp_path / "edge.csv").write_text("x,y,z\n" + '"' + "1" * 200_000 + "\n")
+    with pytest.raises(TaskError, match=r"path\.file: .*line 2: not a CSV row"):
+        load_task(task)
+
+
+# ------------------------------------------------------------ ranges, meaning
+
+
+@pytest.mark.parametrize("field, value, named", [
+    (["name"], "../escaped_by_name", "name: must be a plain identifier"),
+    (["name"], "/tmp/absolute", "name: must be a plain identifier"),
+    (["solver", "screen_samples"], 10 ** 9, "solver.screen_samples: must be in [1, 100000]"),
+    (["solver", "report_grid_points"], 10 ** 8, "solver.report_grid_points: must be in"),
+    (["solver", "check_factor"], 10 ** 6, "solver.check_factor: must be in [1, 100]"),
+    (["solver", "grid_points"], 10 ** 6, "solver.grid_points: must be in [8, 2000]"),
+    (["solver", "seed"], -1, "solver.seed: must be in [0,"),
+    (["solver", "tolerance"], 1e300, "solver.tolerance: must be in [0.0, 0.01]"),
+    (["profile", "order"], 100_000, "profile.order: must be <= 200"),
+])
+def test_a_value_no_real_robot_or_computer_allows_is_refused(tmp_path, field, value, named):
+    assert named in _refused(tmp_path, set_field(field, value))
+
+
+def test_too_many_points_are_refused_before_any_work(tmp_path):
+    def polygon(raw):
+        angles = np.linspace(0, 2 * np.pi, MAX_VERTICES + 1, endpoint=False)
+        raw["path"] = {"kind": "rounded_polygon", "corner_radius_mm": 0.1,
+                       "vertices_mm": [[float(150 * np.cos(t)), float(100 * np.sin(t))]
+                                       for t in angles]}
+    assert f"more than {MAX_VERTICES}" in _refused(tmp_path, polygon)
+
+    def spline(raw):
+        angles = np.linspace(0, 2 * np.pi, MAX_WAYPOINTS + 1, endpoint=False)
+        raw["path"] = {"kind": "spline",
+                       "waypoints_mm": [[float(150 * np.cos(t)), float(100 * np.sin(t))]
+                                        for t in angles]}
+    assert f"more than {MAX_WAYPOINTS}" in _refused(tmp_path, spline)
+
+
+def test_a_spline_through_points_on_one_line_is_no_loop(tmp_path):
+    """Five collinear waypoints: the spline is a line walked out and back."""
+    def line(raw):
+        raw["path"] = {"kind": "spline",
+                       "waypoints_mm": [[-100, 0], [-50, 0], [0, 0], [50, 0], [100, 0]]}
+    assert "path.waypoints_mm: the spline turns back on itself" in _refused(tmp_path, line)
+
+
+def test_a_contour_tolerance_as_large_as_the_contour_is_refused(tmp_path):
+    angles = np.linspace(0, 2 * np.pi, 80)
+    (tmp_path / "edge.csv").write_text("\n".join(
+        f"{300 * np.cos(t):.3f},{200 * np.sin(t):.3f},0" for t in angles) + "\n")
+
+    def loose(raw):
+        raw["path"] = {"kind": "contour_csv", "file": str(tmp_path / "edge.csv"),
+                       "tolerance_mm": 1e6}
+    message = _refused(tmp_path, loose)
+    assert "path.tolerance_mm" in message and "of the contour's size (721 mm)" in message
+
+
+def _robot(tmp_path, mutate) -> str:
+    raw = yaml.safe_load(DEFAULT_ROBOT_FILE.read_text())
+    mutate(raw)
+    path = tmp_path / "robot.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return str(path)
+
+
+def test_a_dh_table_the_closed_form_does_not_solve_is_refused(tmp_path):
+    """Joint 1's alpha at 90 deg: the plant and the closed-form FK part by metres."""
+    with pytest.raises(ConfigError, match=r"joints: the DH table is not of the arm"):
+        load_robot(_robot(tmp_path, lambda raw: raw["joints"][0].update(alpha_deg=90.0)))
+
+
+def test_a_robot_without_the_watched_collision_boxes_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match=r"collision\.boxes: no box for base_link"):
+        load_robot(_robot(tmp_path, lambda raw: raw["collision"].update(boxes=[])))
+    with pytest.raises(ConfigError, match=r"collision\.boxes: no box for link_2"):
+        load_robot(_robot(tmp_path, lambda raw: raw["collision"].update(
+            boxes=[b for b in raw["collision"]["boxes"] if b["link"] != "link_2"])))
+
+
+# ------------------------------------------------------------- command line
+
+
+def test_a_negative_seed_and_an_empty_scheduler_are_bad_input(tmp_path):
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--seed", "-1",
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2 and "argument --seed: must be >= 0, got -1" in done.stderr
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(BackendError, match="not a scheduler's address"):
+        Sweeper(Backend(scheduler=""))
+
+
+def _square(x):
+    return x * x
+
+
+def test_a_sweep_never_starts_more_workers_than_jobs():
+    with Sweeper(Backend(jobs=8)) as sweeper:
+        assert sweeper.map(_square, [(3,), (4,)]) == [9, 16]
+        assert sweeper._workers == 2
+        assert sweeper.map(_square, [(k,) for k in range(5)]) == [k * k for k in range(5)]
+        assert sweeper._workers == 5   # a larger sweep gets a larger pool, never above --jobs
+
+
+# ------------------------------------------------------------------ outputs
+
+
+def test_an_output_under_a_file_is_refused_before_work(tmp_path):
+    (tmp_path / "file").write_text("mine")
+    with pytest.raises(OutputError, match="is a file, not a folder"):
+        ResultFolder(tmp_path / "file" / "plan" / "deeper").check()
+    assert (tmp_path / "file").read_text() == "mine"
+
+
+def _result(tmp_path, task, **changes) -> Path:
+    """A result.yaml of ``task`` at the reference plan, fields changed."""
+    from conftest import REFERENCE_PLACEMENT
+    from irb_drake.planning.placement import Placement, placement_record
+    record = {"task_file": str(Path(task.source).resolve()),
+              "placement": placement_record(Placement(**REFERENCE_PLACEMENT)),
+              "coefficients": [1.4, 0.0, -0.29, 0.06, 0.03], "lap_time_s": 10.0,
+              "energy_J": 52.0, **changes}
+    folder = tmp_path / "result"
+    folder.mkdir(exist_ok=True)
+    (folder / "result.yaml").write_text(yaml.safe_dump(record))
+    return folder
+
+
+def test_a_hand_edited_or_mixed_up_result_is_refused(tmp_path, task):
+    assert len(read_plan(_result(tmp_path, task), task).coefficients) == 5
+    with pytest.raises(ConfigError, match="3 coefficients, but the task's profile has 5"):
+        read_plan(_result(tmp_path, task, coefficients=[1.0, 0.0, 0.0]), task)
+    with pytest.raises(ConfigError, match="must be finite"):
+        read_plan(_result(tmp_path, task, lap_time_s=float("nan")), task)
+    rectangle = load_task("rectangle_glue")
+    with pytest.raises(ConfigError, match=r"the plan of .*circle_r15\.yaml, not of .*rectangle"):
+        read_plan(_result(tmp_path, task), rectangle)
+
+
+def test_a_result_that_breaks_a_limit_says_which(tmp_path, task):
+    """The reference plan keeps every limit; the same profile flat at its centre
+    leaves the joint range."""
+    from conftest import REFERENCE_PLACEMENT
+    from irb_drake.planning.placement import Placement, placement_record
+    assert plan_violations(task, read_plan(_result(tmp_path, task), task)) == ""
+    flat = placement_record(Placement(**dict(REFERENCE_PLACEMENT, alpha=0.0)))
+    broken = plan_violations(task, read_plan(_result(tmp_path, task, placement=flat), task))
+    assert "joint_range" in broken
