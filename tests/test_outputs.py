@@ -164,12 +164,75 @@ def test_result_folder_rules_directly(tmp_path):
     stray.write_text("x")
     with pytest.raises(OutputError, match="not a folder"):
         ResultFolder(stray).check()
-    folder = ResultFolder(tmp_path / "new").claim()
-    assert (folder.path / MARKER).is_file()
-    folder.write_text("a.txt", "one")
-    # A leftover of a killed write is removed by the next claim; nothing else is.
+    folder = ResultFolder(tmp_path / "new")
+    with folder.replacing():
+        folder.write_text("a.txt", "one")
+        assert not folder.path.exists()        # nothing there until the set is whole
+    assert (folder.path / MARKER).is_file() and (folder.path / "a.txt").read_text() == "one"
+    # A leftover of a killed write is not carried into the next set; a user's file is.
     (folder.path / ".irb_drake-partial-xyz").write_text("half")
     (folder.path / "user.txt").write_text("keep")
-    ResultFolder(folder.path).claim()
-    assert sorted(p.name for p in folder.path.iterdir()) == [MARKER, "a.txt", "user.txt"]
+    with folder.replacing():
+        folder.write_text("b.txt", "two")
+    assert sorted(p.name for p in folder.path.iterdir()) == [MARKER, "a.txt", "b.txt", "user.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "new"]   # no staging, no lock
+
+
+def _names(folder: Path) -> dict:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_an_interrupted_set_leaves_the_earlier_one_whole(tmp_path):
+    folder = ResultFolder(tmp_path / "res")
+    with folder.replacing():
+        folder.write_text("result.yaml", "old")
+        folder.sub("execution").write_text("log.csv", "old log")
+    before = _names(folder.path)
+    with pytest.raises(KeyboardInterrupt):
+        with folder.replacing():
+            folder.write_text("result.yaml", "new")
+            folder.sub("execution").write_text("log.csv", "new log")
+            raise KeyboardInterrupt
+    assert _names(folder.path) == before
+    with folder.replacing():
+        folder.write_text("result.yaml", "new")
+    after = _names(folder.path)
+    assert after["result.yaml"] == b"new" and after["execution/log.csv"] == b"old log"
+
+
+_HOLD = """
+import os, sys, time
+from irb_drake.output.files import ResultFolder
+folder = ResultFolder(sys.argv[1])
+with folder.replacing():
+    folder.write_text("result.yaml", "half of a new set")
+    print("inside", flush=True)
+    if sys.argv[2] == "kill":
+        os._exit(9)
+    time.sleep(60)
+"""
+
+
+def test_a_folder_in_use_is_refused_and_a_killed_run_leaves_the_earlier_set(tmp_path):
+    folder = ResultFolder(tmp_path / "res")
+    with folder.replacing():
+        folder.write_text("result.yaml", "old")
+    before = _names(folder.path)
+    holder = subprocess.Popen([sys.executable, "-c", _HOLD, str(folder.path), "hold"],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "inside"
+        with pytest.raises(OutputError, match=f"another irb_drake run \\(pid {holder.pid}\\)"):
+            ResultFolder(folder.path).check()
+    finally:
+        holder.kill()
+        holder.wait(timeout=30)
+    # Killed mid-set: the earlier set stands; the next run takes over the stale lock.
+    killed = subprocess.run([sys.executable, "-c", _HOLD, str(folder.path), "kill"],
+                            capture_output=True, text=True, timeout=60)
+    assert killed.returncode == 9 and _names(folder.path) == before
+    with folder.replacing():
+        folder.write_text("result.yaml", "new")
+    assert _names(folder.path)["result.yaml"] == b"new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
 

@@ -54,6 +54,7 @@ from irb_drake.output.arguments import (
     placement_values,
     positive_int,
     result_folder,
+    writing,
 )
 from irb_drake.output.comparison_report import (
     chosen_baselines,
@@ -126,8 +127,8 @@ def main() -> int:
                     "stalled": {n: m["stalled"] for n, m in stats["motions"].items()},
                     "wall_time_s": round(time.perf_counter() - start, 1)}
     print(comparison_table(table))
-    folder.claim()
-    folder.write_text("comparison.yaml", yaml.safe_dump(table, sort_keys=False))
-    folder.write_with("comparison.png", lambda path: plot_comparison(table, path))
+    with writing(folder):
+        folder.write_text("comparison.yaml", yaml.safe_dump(table, sort_keys=False))
+        folder.write_with("comparison.png", lambda path: plot_comparison(table, path))
     print(f"wrote {result_dir / 'comparison.yaml'} and comparison.png")
     return 0

@@ -31,6 +31,7 @@ from irb_drake.output.arguments import (
     add_task_argument,
     exit_codes,
     result_folder,
+    writing,
 )
 from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder, table_text
@@ -73,8 +74,8 @@ def main() -> int:
                               baseline_lap_time(settings, plan.lap_time), prefix,
                               with_main=not args.no_main)
         table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
-    folder.claim()
-    folder.write_text("baseline.mod", module)
-    folder.write_text("optimised_joint_table.csv", table_text(*table))
+    with writing(folder):
+        folder.write_text("baseline.mod", module)
+        folder.write_text("optimised_joint_table.csv", table_text(*table))
     print(f"wrote {folder.path / 'baseline.mod'} and {folder.path / 'optimised_joint_table.csv'}")
     return 0

@@ -22,7 +22,7 @@ from irb_drake.execution.friction_experiment import run_experiment
 from irb_drake.execution.identification import write_log
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, friction_row, load_robot
 from irb_drake.formats.settings_files import DEFAULT_FRICTION_FILE, load_friction_study
-from irb_drake.output.arguments import RESULTS, exit_codes
+from irb_drake.output.arguments import RESULTS, exit_codes, writing
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -45,20 +45,20 @@ def main() -> int:
         model = load_robot(args.robot)
         folder = ResultFolder(args.out).check()
     logs = run_experiment(model, settings)
-    folder.claim()
-    for log in logs:
-        folder.write_with(f"{log.name}.csv", lambda path, log=log: write_log(log, path))
-        runs = 2 * len(settings.speeds)
-        print(f"{log.name}.csv: {len(log.t)} samples, {log.t[-1]:.1f} s, {runs} runs")
-    record = {"robot_file": str(Path(args.robot).resolve()),
-              "settings_file": str(Path(args.settings).resolve()),
-              "robot_friction": [friction_row(*row) for row in zip(
-                  settings.Fs, settings.Fc, settings.Fv, settings.ws)],
-              "speeds_rad_s": [float(v) for v in settings.speeds],
-              "pose_deg": [float(v) for v in np.degrees(settings.pose)],
-              "log_period_s": settings.log_period,
-              "torque_noise_Nm": settings.torque_noise, "seed": settings.seed}
-    folder.write_text("experiment.yaml", yaml.safe_dump(record, sort_keys=False))
+    with writing(folder):
+        for log in logs:
+            folder.write_with(f"{log.name}.csv", lambda path, log=log: write_log(log, path))
+            runs = 2 * len(settings.speeds)
+            print(f"{log.name}.csv: {len(log.t)} samples, {log.t[-1]:.1f} s, {runs} runs")
+        record = {"robot_file": str(Path(args.robot).resolve()),
+                  "settings_file": str(Path(args.settings).resolve()),
+                  "robot_friction": [friction_row(*row) for row in zip(
+                      settings.Fs, settings.Fc, settings.Fv, settings.ws)],
+                  "speeds_rad_s": [float(v) for v in settings.speeds],
+                  "pose_deg": [float(v) for v in np.degrees(settings.pose)],
+                  "log_period_s": settings.log_period,
+                  "torque_noise_Nm": settings.torque_noise, "seed": settings.seed}
+        folder.write_text("experiment.yaml", yaml.safe_dump(record, sort_keys=False))
     print(f"wrote {folder.path}/ (simulated friction: "
           + "; ".join(f"joint {j + 1} Fs {Fs:g} Fc {Fc:g} Fv {Fv:g} ws {ws:g}"
                       for j, (Fs, Fc, Fv, ws) in enumerate(zip(

@@ -25,7 +25,7 @@ import yaml
 from irb_drake.execution.identification import identify, read_log
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot, robot_file_text
 from irb_drake.formats.settings_files import DEFAULT_FRICTION_FILE, load_friction_study
-from irb_drake.output.arguments import RESULTS, exit_codes
+from irb_drake.output.arguments import RESULTS, exit_codes, writing
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.friction_report import check_robot_target, fit_dict, plot_fit
 from irb_drake.robot.typed_yaml import ConfigError
@@ -71,9 +71,9 @@ def main() -> int:
     except ConfigError as e:
         print(f"error: the robot file written does not load: {e}", file=sys.stderr)
         return 1
-    report.claim()
-    report.write_text("friction_fit.yaml", yaml.safe_dump(
-        fit_dict(result, model.friction, names, args.out.resolve()), sort_keys=False))
-    report.write_with("friction_fit.png", lambda path: plot_fit(result, model.friction, path))
+    with writing(report):
+        report.write_text("friction_fit.yaml", yaml.safe_dump(
+            fit_dict(result, model.friction, names, args.out.resolve()), sort_keys=False))
+        report.write_with("friction_fit.png", lambda path: plot_fit(result, model.friction, path))
     print(f"wrote {args.out} and {report.path}/friction_fit.yaml, friction_fit.png")
     return 0

@@ -40,6 +40,7 @@ from irb_drake.output.arguments import (
     positive_grid_range,
     positive_int,
     result_folder,
+    writing,
 )
 from irb_drake.output.files import OutputError
 from irb_drake.output.pareto_report import (
@@ -137,9 +138,9 @@ def main() -> int:
                   f"  ({gap:+.2f} %)" + ("" if f.feasible and s.feasible else "  INFEASIBLE"))
     table = pareto_dict(task, record.placement, record.lap_time, planned_energy, fastest,
                         baselines, points, modes, profiles, timings)
-    folder.claim()
-    folder.write_text("pareto.yaml", yaml.safe_dump(table, sort_keys=False))
-    folder.write_with("pareto.png", lambda path: plot_pareto(task, fastest, baselines, points,
-                                                             modes, profiles, path))
+    with writing(folder):
+        folder.write_text("pareto.yaml", yaml.safe_dump(table, sort_keys=False))
+        folder.write_with("pareto.png", lambda path: plot_pareto(task, fastest, baselines, points,
+                                                                 modes, profiles, path))
     print(f"wrote {result_dir / 'pareto.yaml'} and pareto.png")
     return 0

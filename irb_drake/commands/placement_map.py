@@ -40,6 +40,7 @@ from irb_drake.output.arguments import (
     grid_range,
     non_negative_int,
     result_folder,
+    writing,
 )
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.map_report import NEAR_OPTIMUM, map_dict, near_region, plot_map
@@ -152,9 +153,9 @@ def main() -> int:
                      sweeper.backend.describe())
     print("masked: " + (", ".join(f"{r} {n}" for r, n in table["masked"].items()) or "none"))
     flat = horizontal(free)
-    out.claim()
-    out.write_text("map.yaml", yaml.safe_dump(table, sort_keys=False))
-    out.write_with("map.png", lambda path: plot_map(xz, alpha_z, free, record.energy,
-                                                    flat, path))
+    with writing(out):
+        out.write_text("map.yaml", yaml.safe_dump(table, sort_keys=False))
+        out.write_with("map.png", lambda path: plot_map(xz, alpha_z, free, record.energy,
+                                                        flat, path))
     print(f"wrote {out.path / 'map.yaml'} and map.png")
     return 0

@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.output.arguments import RESULTS, exit_codes
+from irb_drake.output.arguments import RESULTS, exit_codes, writing
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.path_figure import plot_paths
 from irb_drake.robot.typed_yaml import ConfigError
@@ -27,7 +27,7 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError)):
         tasks = [load_task(name) for name in (args.task or shipped_tasks())]
         folder = ResultFolder(args.out).check()
-    folder.claim()
-    written = folder.write_with("paths.png", lambda path: plot_paths(tasks, path))
+    with writing(folder):
+        written = folder.write_with("paths.png", lambda path: plot_paths(tasks, path))
     print(f"wrote {written}")
     return 0

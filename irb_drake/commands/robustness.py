@@ -43,6 +43,7 @@ from irb_drake.output.arguments import (
     non_negative_int,
     positive_int,
     result_folder,
+    writing,
 )
 from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder
@@ -67,7 +68,8 @@ def main() -> int:
     add_task_argument(parser)
     parser.add_argument("--samples", type=positive_int, default=SAMPLES,
                         help=f"robots drawn (default {SAMPLES})")
-    parser.add_argument("--seed", type=non_negative_int, help="seed of the draw (default: the settings')")
+    parser.add_argument("--seed", type=non_negative_int,
+                        help="seed of the draw (default: the settings')")
     parser.add_argument("--settings", default=str(DEFAULT_ROBUSTNESS_FILE),
                         help="the distributions (default: the package's robustness.yaml)")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
@@ -108,9 +110,9 @@ def main() -> int:
     for key, row in table["savings_percent"].items():
         print(f"  saving {key}: mean {row['mean']:+.2f} % (p5 {row['p5']:+.2f}, p95 "
               f"{row['p95']:+.2f}); optimised better in {100 * row['beats_fraction']:.0f} %")
-    out.claim()
-    out.write_text("robustness.yaml", yaml.safe_dump(table, sort_keys=False))
-    out.write_text("samples.csv", samples_table(samples, results))
-    out.write_with("robustness.png", lambda path: plot_robustness(samples, results, path))
+    with writing(out):
+        out.write_text("robustness.yaml", yaml.safe_dump(table, sort_keys=False))
+        out.write_text("samples.csv", samples_table(samples, results))
+        out.write_with("robustness.png", lambda path: plot_robustness(samples, results, path))
     print(f"wrote {out.path}/robustness.yaml, samples.csv and robustness.png")
     return 0

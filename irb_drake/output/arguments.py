@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.formats.task_file import DEFAULT_TASK, PlacementValuesData
+from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.planning.placement import Placement, placement_from_record
 from irb_drake.planning.sweep import Backend
 from irb_drake.planning.task import Task
@@ -140,3 +141,14 @@ def exit_codes(bad_input: tuple, failed: tuple = (), interrupted: str = "nothing
         fresh = "\n" if sys.stdout.isatty() else ""
         print(f"{fresh}interrupted: {interrupted}", file=sys.stderr)
         raise SystemExit(130) from None
+
+
+@contextlib.contextmanager
+def writing(folder: ResultFolder):
+    """A command's write phase: ``folder``'s new set of files, swapped in whole
+    at the end (ResultFolder.replacing). A folder that cannot be written is
+    one line and exit 2; Ctrl-C is one line and exit 130, the earlier results
+    as they were."""
+    with exit_codes(bad_input=(OutputError,), interrupted="the earlier results are as they were"):
+        with folder.replacing():
+            yield folder

@@ -90,14 +90,16 @@ def log_table(e: Execution) -> tuple[list[str], np.ndarray]:
 
 def write_execution(task: Task, settings: ExecutionData, executions: list[Execution],
                     folder: ResultFolder, html: str | None = None) -> Path:
-    """execution.yaml, logs and plot into ``folder``/execution, each file
-    atomically (animation.html only when given; an earlier one stays)."""
-    out = folder.claim().sub("execution")
-    out.write_text("execution.yaml",
-                   yaml.safe_dump(execution_dict(task, settings, executions), sort_keys=False))
-    for e in executions:
-        out.write_text(f"log_{e.name}.csv", table_text(*log_table(e)))
-    out.write_with("execution.png", lambda path: plot_executions(executions, path))
-    if html is not None:
-        out.write_text("animation.html", html)
+    """execution.yaml, logs and plot into ``folder``/execution: one set,
+    replacing the earlier one whole (files.py; animation.html only when
+    given, an earlier one stays)."""
+    with folder.replacing():
+        out = folder.sub("execution")
+        out.write_text("execution.yaml", yaml.safe_dump(
+            execution_dict(task, settings, executions), sort_keys=False))
+        for e in executions:
+            out.write_text(f"log_{e.name}.csv", table_text(*log_table(e)))
+        out.write_with("execution.png", lambda path: plot_executions(executions, path))
+        if html is not None:
+            out.write_text("animation.html", html)
     return out.path

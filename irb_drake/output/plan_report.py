@@ -102,12 +102,13 @@ def label_joint_grid(axes: np.ndarray, row_labels: list[str]) -> None:
 
 
 def write_results(plan: Plan, folder: ResultFolder) -> None:
-    """result.yaml, trajectory.csv and the plots into ``folder``, each atomically."""
-    folder.claim()
-    folder.write_text(RESULT_FILE, result_text(plan))
-    folder.write_text("trajectory.csv", table_text(*trajectory_table(plan)))
-    for name, plot in zip(PLOTS, (_plot_path, _plot_joints, _plot_torque, _plot_power)):
-        folder.write_with(name, lambda path, plot=plot: plot(plan, path))
+    """result.yaml, trajectory.csv and the plots into ``folder``: one set,
+    replacing the earlier one whole (files.py)."""
+    with folder.replacing():
+        folder.write_text(RESULT_FILE, result_text(plan))
+        folder.write_text("trajectory.csv", table_text(*trajectory_table(plan)))
+        for name, plot in zip(PLOTS, (_plot_path, _plot_joints, _plot_torque, _plot_power)):
+            folder.write_with(name, lambda path, plot=plot: plot(plan, path))
 
 
 # -------------------------------------------------------------------- plots
