@@ -20,6 +20,7 @@ from irb_drake.execution.friction_experiment import (
 from irb_drake.execution.identification import (
     IdentificationError,
     JointLog,
+    LOG_BLOCK,
     friction_residual,
     identify,
     read_log,
@@ -29,6 +30,7 @@ from irb_drake.execution.motions import PlanRecord, motions
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot, robot_file_text
 from irb_drake.formats.settings_files import load_execution, load_friction_study
 from irb_drake.planning.search import plan
+from irb_drake.robot.cache import grid_dynamics
 from irb_drake.robot.dynamics import GridDynamics
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -209,3 +211,30 @@ def test_robot_file_keeps_every_comment_and_names_its_logs(tmp_path, experiment)
     assert "c.csv" in again and "a.csv, b.csv" not in again.split("\n", 2)[2]
     assert load_robot(first).friction.Fs == pytest.approx([f.Fs for f in result.symmetric],
                                                           rel=1e-5)
+
+
+@pytest.mark.parametrize("case, expected", [
+    ("fast only", "the model needs runs at or below 0.02 rad/s"),
+    ("torque zero", "no Coulomb friction"),
+    ("torque negated", "no Coulomb friction"),
+])
+def test_logs_that_do_not_determine_the_model_are_refused(model, settings, experiment, case,
+                                                          expected):
+    """The simulated experiment's logs made to say too little: only the runs
+    above 0.1 rad/s, the torque zeroed, the torque negated."""
+    from irb_drake.execution.identification import UnidentifiableLogs
+    logs, _ = experiment
+    spoilt = []
+    for log in logs:
+        if case == "fast only":
+            keep = np.all(np.abs(log.q_dot) < 1e-4, axis=1) | np.any(np.abs(log.q_dot) > 0.1,
+                                                                      axis=1)
+            spoilt.append(dataclasses.replace(log, t=log.t[keep], q=log.q[keep],
+                                              q_dot=log.q_dot[keep], tau=log.tau[keep]))
+        else:
+            rigid = log.tau - friction_residual(grid_dynamics(model, LOG_BLOCK), log)
+            friction = log.tau - rigid
+            spoilt.append(dataclasses.replace(
+                log, tau=rigid + (0.0 if case == "torque zero" else -1.0) * friction))
+    with pytest.raises(UnidentifiableLogs, match=expected):
+        identify(model, spoilt, settings.identification)

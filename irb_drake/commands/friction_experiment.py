@@ -44,7 +44,8 @@ def main() -> int:
         settings = load_friction_study(args.settings).experiment
         model = load_robot(args.robot)
         folder = ResultFolder(args.out).check()
-    logs = run_experiment(model, settings)
+    with exit_codes(bad_input=(), interrupted="nothing written"):
+        logs = run_experiment(model, settings)
     with writing(folder):
         for log in logs:
             folder.write_with(f"{log.name}.csv", lambda path, log=log: write_log(log, path))

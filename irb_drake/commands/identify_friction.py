@@ -12,8 +12,12 @@ squares (both directions together, and each direction alone where it has
 enough runs). Writes ROBOT.yaml -- the data file with friction.joints
 replaced, its comments kept -- only if it is new or was written by this
 script, and DIR/friction_fit.yaml and DIR/friction_fit.png (default DIR:
-results/friction_fit), each atomically. Exit 0 done; 2 bad input (a log, a
-fit with too few runs, a file it may not replace).
+results/friction_fit), each atomically. Exit 0 done; 1 the logs do not
+determine the model (their speeds do not reach the Stribeck region and a
+decade above it, or the fit is of no joint: no Coulomb friction, static
+below Coulomb, more than the drive's torque, a residual far above the noise;
+nothing is written); 2 bad input (a log, a fit with too few runs, a file it
+may not replace).
 """
 
 import argparse
@@ -22,7 +26,7 @@ from pathlib import Path
 
 import yaml
 
-from irb_drake.execution.identification import identify, read_log
+from irb_drake.execution.identification import UnidentifiableLogs, identify, read_log
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot, robot_file_text
 from irb_drake.formats.settings_files import DEFAULT_FRICTION_FILE, load_friction_study
 from irb_drake.output.arguments import RESULTS, exit_codes, writing
@@ -48,7 +52,9 @@ def main() -> int:
                         help="folder of friction_fit.yaml and .png (default "
                              "results/friction_fit)")
     args = parser.parse_args()
-    with exit_codes(bad_input=(ConfigError, OutputError)):  # IdentificationError is a ConfigError
+    # IdentificationError is a ConfigError (exit 2); logs that do not determine
+    # the model are a run that could not finish (exit 1): no file is written.
+    with exit_codes(bad_input=(ConfigError, OutputError), failed=(UnidentifiableLogs,)):
         settings = load_friction_study(args.settings).identification
         model = load_robot(args.robot)
         check_robot_target(args.out)

@@ -30,3 +30,11 @@ identification:
   # A direction gets its own fit with at least this many runs; else the runs
   # of both directions are fitted together (the model is symmetric).
   min_runs_per_direction: 6
+  # The runs must reach into the Stribeck region (ws is 0.005-0.05 rad/s on
+  # an arm joint) and a decade above it, where Fc and Fv show; and the fit
+  # must match the runs' means to within this many times their noise (the
+  # scatter of a run's samples over the square root of their number): logs
+  # at one speed, only fast ones, zero or negated torque are refused.
+  slowest_run_at_most_rad_s: 0.02
+  fastest_run_at_least_rad_s: 0.2
+  residual_at_most_noise_times: 20.0

@@ -51,6 +51,10 @@ class IdentificationData:
     speed_tolerance: float = 0.0
     min_steady_s: float = 0.0
     min_runs_per_direction: int = 0
+    # What the runs must cover, and how well the fit must match them.
+    slowest_run_at_most_rad_s: float = 0.0
+    fastest_run_at_least_rad_s: float = 0.0
+    residual_at_most_noise_times: float = 0.0
 
 
 

@@ -52,6 +52,11 @@ STRIBECK_RATIO_LOWER = 0.05
 STRIBECK_FASTEST_FACTOR = 10.0
 
 
+class UnidentifiableLogs(RuntimeError):
+    """Logs that do not determine the friction model: too narrow a range of
+    speeds, or a fit no joint has (one line, saying what to record instead)."""
+
+
 class IdentificationError(ConfigError):
     """A log cannot be read, or holds too little to fit (one line: which, why)."""
 
@@ -112,12 +117,14 @@ def read_log(path: "str | Path") -> JointLog:
 @dataclasses.dataclass(frozen=True)
 class Run:
     """A steady run: joint (0-based), mean speed [rad/s] (signed), mean
-    friction torque [N m], its samples, the log it is from."""
+    friction torque [N m], its samples, the log it is from, the standard
+    deviation of its friction samples [N m]."""
     joint: int
     speed: float
     friction: float
     samples: int
     log: str
+    scatter: float = 0.0
 
 
 def friction_residual(dynamics: GridDynamics, log: JointLog) -> np.ndarray:
@@ -156,7 +163,7 @@ def steady_runs(dynamics: GridDynamics, log: JointLog, settings) -> list[Run]:
                 residual = friction_residual(dynamics, log)
             j = int(moving[start])
             runs.append(Run(j, float(np.mean(v[rows])), float(np.mean(residual[rows, j])),
-                            len(rows), log.name))
+                            len(rows), log.name, float(np.std(residual[rows, j]))))
         start = stop + 1
     return runs
 
@@ -239,19 +246,58 @@ class Identification:
     runs: list[Run]
 
 
+def _check_coverage(joint: int, runs: list[Run], settings) -> None:
+    """Raises UnidentifiableLogs unless the runs reach the speeds the model
+    needs (``settings``: friction.yaml's identification)."""
+    speeds = [abs(r.speed) for r in runs]
+    if min(speeds) > settings.slowest_run_at_most_rad_s or \
+            max(speeds) < settings.fastest_run_at_least_rad_s:
+        raise UnidentifiableLogs(
+            f"joint {joint + 1}: the steady runs cover {min(speeds):.3g} to {max(speeds):.3g} "
+            f"rad/s; the model needs runs at or below {settings.slowest_run_at_most_rad_s:g} "
+            f"rad/s (the Stribeck region) and at or above "
+            f"{settings.fastest_run_at_least_rad_s:g} rad/s: record runs across that range")
+
+
+def _check_fit(fit: JointFit, runs: list[Run], model: RobotModel, settings) -> None:
+    """Raises UnidentifiableLogs for a fit no joint has: no Coulomb
+    friction, a static friction below it, friction beyond the drive's torque
+    at full speed, or a residual far above the runs' noise."""
+    limit = float(model.torque_max[fit.joint])
+    noise = float(np.median([r.scatter / np.sqrt(r.samples) for r in runs]))
+    problems = []
+    if not fit.Fc > 0:
+        problems.append("no Coulomb friction (Fc = 0: is the torque logged, with its sign?)")
+    if fit.Fs < fit.Fc:
+        problems.append(f"static friction Fs {fit.Fs:.3g} below Fc {fit.Fc:.3g} N m")
+    if fit.torque(np.array([model.speed_limit[fit.joint]]))[0] > limit:
+        problems.append(f"more friction at full speed than the drive's {limit:g} N m")
+    if fit.rms > settings.residual_at_most_noise_times * max(noise, 1e-9):
+        problems.append(f"the fit misses the runs by {fit.rms:.3g} N m RMS, "
+                        f"{fit.rms / max(noise, 1e-9):.0f} times their noise ({noise:.2g} N m)")
+    if problems:
+        raise UnidentifiableLogs(f"joint {fit.joint + 1}: " + "; ".join(problems)
+                                  + ": no robot file written")
+
+
 def identify(model: RobotModel, logs: list[JointLog], settings) -> Identification:
     """The friction of joints 1-3 from ``logs`` (gravity removed through the
     plant of ``model``).
 
     Raises:
         IdentificationError: a joint has too few steady runs, or a fit failed.
+        UnidentifiableLogs: a joint's runs do not cover the model's speeds, or
+            its fit is of no joint (:func:`_check_fit`).
     """
     dynamics = grid_dynamics(model, LOG_BLOCK)
     runs = [r for log in logs for r in steady_runs(dynamics, log, settings)]
     symmetric, per_direction = [], []
     for j in range(JOINTS):
         mine = [r for r in runs if r.joint == j]
+        if mine:
+            _check_coverage(j, mine, settings)
         symmetric.append(fit_runs(j, 0, mine))
+        _check_fit(symmetric[-1], mine, model, settings)
         for direction in (1, -1):
             one_way = [r for r in mine if np.sign(r.speed) == direction]
             if len(one_way) >= max(settings.min_runs_per_direction, len(PARAMETERS) + 1):

@@ -31,6 +31,19 @@ DEFAULT_EXECUTION_FILE = Path(settings.__file__).resolve().parent / "execution.y
 DEFAULT_ROBUSTNESS_FILE = Path(robustness.__file__).resolve().parent / "robustness.yaml"
 DEFAULT_FRICTION_FILE = Path(friction_experiment.__file__).resolve().parent / "friction.yaml"
 HOURS_IN_A_LEAP_YEAR = 366 * 24   # the most operating hours a year can have
+# Ranges (inclusive) of what a controller and a simulation of it can be: an
+# arm controller samples at 1-100 ms with a delay of a few samples; gains
+# beyond these make the sampled loop diverge at any period a controller has;
+# an integrator asked for less accuracy than 1e-10 or for steps below 10 us
+# (or logging every microsecond) runs for hours without a word.
+EXECUTION_RANGES = {
+    "controller.period_s": (1e-4, 0.1), "controller.delay_samples": (0, 50),
+    "controller.kp_1_s2": (0.0, 1e6), "controller.kd_1_s": (0.0, 1e4),
+    "baseline.lap_time_s": (1e-2, 3600.0), "baseline.ramp_time_s": (1e-3, 60.0),
+    "simulation.stiction_velocity_rad_s": (1e-6, 1.0), "simulation.accuracy": (1e-10, 0.1),
+    "simulation.max_step_s": (1e-5, 1.0), "simulation.min_step_s": (1e-12, 1e-2),
+    "simulation.log_period_s": (1e-4, 1.0), "simulation.lap_window_tolerance_s": (0.0, 10.0),
+}
 
 
 # ---------------------------------------------------------------- execution.yaml
@@ -46,6 +59,11 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
 
 
 def _check_execution(data: ExecutionData, check: Checker) -> None:
+    for field, (low, high) in EXECUTION_RANGES.items():
+        section, name = field.split(".")
+        value = getattr(getattr(data, section), name)
+        for i, v in enumerate(value if isinstance(value, list) else [value]):
+            check.within(field + (f"[{i}]" if isinstance(value, list) else ""), v, low, high)
     c = data.controller
     check.positive("controller.period_s", c.period_s)
     if c.delay_samples < 0:
@@ -222,7 +240,8 @@ def _check_friction_study(data: FrictionStudyData, check: Checker) -> None:
     check.non_negative("experiment.torque_noise_Nm", e.torque_noise_Nm)
     i = data.identification
     for name in ("still_speed_rad_s", "steady_acceleration_rad_s2", "speed_tolerance",
-                 "min_steady_s"):
+                 "min_steady_s", "slowest_run_at_most_rad_s", "fastest_run_at_least_rad_s",
+                 "residual_at_most_noise_times"):
         check.positive(f"identification.{name}", getattr(i, name))
     if i.min_runs_per_direction < 2:
         check.fail("identification.min_runs_per_direction",

@@ -459,7 +459,10 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         name=data.name, description=data.description, source=str(path), robot=robot,
         robot_file=str(robot_file),
         path=tcp_path, path_record=path_record,
-        lap_window=LapWindow(data.lap_time_s.min_s, data.lap_time_s.max_s),
+        # No lap is slower than one at the least path speed (limits.min_path_speed_rad_s):
+        # the window ends there (a window to 1e6 s is one to 62.8 s at 0.1 rad/s).
+        lap_window=LapWindow(data.lap_time_s.min_s, min(
+            data.lap_time_s.max_s, 2 * math.pi / data.limits.min_path_speed_rad_s)),
         objective=Objective(data.objective),
         optimiser_friction=(DEFAULT_OPTIMISER_FRICTION if data.optimiser_friction is None
                             else OptimiserFriction(data.optimiser_friction)),
