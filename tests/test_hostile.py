@@ -217,3 +217,28 @@ def test_a_result_that_breaks_a_limit_says_which(tmp_path, task):
     flat = placement_record(Placement(**dict(REFERENCE_PLACEMENT, alpha=0.0)))
     broken = plan_violations(task, read_plan(_result(tmp_path, task, placement=flat), task))
     assert "joint_range" in broken
+
+
+# ---------------------------------------------------------------- big data
+
+
+def test_a_dense_scan_is_fitted_to_its_averages_and_held_to_every_point():
+    """20 000 noisy points (0.02 mm) around a 300 x 200 mm ellipse within
+    0.2 mm: the fit has MAX_FIT_POINTS pieces, and every point -- checked
+    here against the curve sampled every 5 um -- lies within the tolerance."""
+    from irb_drake.planning.paths import Contour
+    count = 20_000
+    theta = np.linspace(0, 2 * np.pi, count, endpoint=False)
+    rng = np.random.default_rng(5)
+    points = np.column_stack([0.15 * np.cos(theta), 0.1 * np.sin(theta), 0 * theta])
+    points[:, :2] += rng.normal(0.0, 2e-5, (count, 2))
+    contour = Contour(points, 2e-4)
+    assert contour.curve.pieces == Contour.MAX_FIT_POINTS
+    dense = contour.local(np.linspace(0, 2 * np.pi, int(contour.length() / 5e-6),
+                                      endpoint=False)).p
+    check = points[rng.choice(count, 500, replace=False)]
+    nearest = np.array([np.min(np.linalg.norm(dense - p, axis=1)) for p in check])
+    assert nearest.max() <= 2e-4 + 1e-6
+    assert nearest.max() <= contour.fit_deviation + 1e-6
+    # The fit follows the shape, not the noise: its length is the ellipse's.
+    assert contour.length() == pytest.approx(0.7933, rel=2e-3)

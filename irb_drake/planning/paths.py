@@ -489,6 +489,17 @@ REVERSAL_ANGLE = np.pi / 2
 STRAY_FACTOR = 2.0
 
 
+def _averaged(points: np.ndarray, most: int) -> tuple[np.ndarray, np.ndarray | None]:
+    """``points`` (n, 3) as at most ``most`` points: themselves (and None),
+    or the means of ``most`` runs of consecutive points and the runs' edges
+    (indices, most + 1)."""
+    if len(points) <= most:
+        return points, None
+    edges = np.linspace(0, len(points), most + 1).astype(int)
+    sums = np.add.reduceat(points, edges[:-1], axis=0)
+    return sums / np.diff(edges)[:, None], edges
+
+
 def _check_regular(path: ArcLengthPath, parameter: str, points: np.ndarray) -> None:
     """Refuses a spline through ``points`` (n, 3) [m] that is no regular
     closed curve: one that nearly stops or turns back on itself (a cusp, a
@@ -543,20 +554,67 @@ class Contour(ArcLengthPath):
     #: box's diagonal): a looser one lets the fit shrink the loop (1e6 mm
     #: turned an 800 mm contour into a 55 mm one)
     MAX_TOLERANCE_FRACTION = 0.01
+    #: at most this many points are fitted: a fit of n points costs O(n^3)
+    #: (2.3 s at 1000 on 2 cores, measured); a longer contour (a laser scan) is
+    #: averaged into this many runs of consecutive points first, and the fit
+    #: is then held to the tolerance against every point
+    MAX_FIT_POINTS = 800
+    #: refits of the averages, each tighter by what the points stray beyond it
+    REFITS = 4
+    #: samples of each piece for a point's distance (:meth:`_deviation`)
+    DEVIATION_SAMPLES = 16
 
     def __init__(self, points: np.ndarray, tolerance: float):
         if not (np.isfinite(tolerance) and tolerance > 0):
             raise PathError("tolerance", f"must be > 0, got {tolerance * 1e3:g} mm")
-        check_loop("points", points)
+        if len(points) < 3:
+            raise PathError("points", f"needs at least 3 points, got {len(points)}")
         size = float(np.linalg.norm(np.ptp(points, axis=0)))
         if tolerance > self.MAX_TOLERANCE_FRACTION * size:
             raise PathError("tolerance", f"{tolerance * 1e3:g} mm is more than "
                             f"{self.MAX_TOLERANCE_FRACTION:.0%} of the contour's size "
                             f"({size * 1e3:.0f} mm): the fit could leave the points")
         self.points, self.tolerance = points, tolerance
-        knots, spline, self.fit_deviation = splines.smoothed_knots(points, tolerance)
+        fitted, edges = _averaged(points, self.MAX_FIT_POINTS)
+        # A dense scan's neighbours may coincide; its averages may not.
+        check_loop("points", fitted)
+        goal, last = tolerance, np.inf
+        for _ in range(self.REFITS):
+            knots, spline, deviation = splines.smoothed_knots(fitted, goal)
+            super().__init__(splines.PolyCurve(spline.coefficients(knots)))
+            self.fit_deviation = deviation if edges is None else self._deviation(points, edges)
+            excess = self.fit_deviation - tolerance
+            # Done, or a tighter fit of the averages no longer brings the points in
+            # (they scatter about as much as the tolerance).
+            if excess <= 1e-9 * tolerance or goal - 1.1 * excess <= 0 or excess > 0.5 * last:
+                break
+            goal, last = goal - 1.1 * excess, excess   # tighter by what the points stray
         if self.fit_deviation > tolerance * (1 + 1e-9):
             raise PathError("tolerance", f"the smoothest fit strays {self.fit_deviation * 1e3:.3f}"
-                            f" mm from the points, more than the tolerance")
-        super().__init__(splines.PolyCurve(spline.coefficients(knots)))
-        _check_regular(self, "points", points)
+                            f" mm from the points, more than the tolerance (the points scatter "
+                            f"more than it)")
+        _check_regular(self, "points", fitted)
+
+    def _deviation(self, points: np.ndarray, edges: np.ndarray) -> float:
+        """The largest distance [m] of ``points`` from the curve fitted to their
+        averages over the runs ``edges`` (:func:`_averaged`): each point of
+        run b against the two pieces around average b (from average b - 1 to
+        b + 1), sampled finely enough that the chords between samples lie
+        within a micrometre of the curve."""
+        runs = np.repeat(np.arange(len(edges) - 1), np.diff(edges))
+        u = np.linspace(0.0, 1.0, self.DEVIATION_SAMPLES)
+        # Piece k runs from average k to k + 1: pieces b - 1 and b, end to end.
+        pieces = np.concatenate([np.full(len(u), -1), np.zeros(len(u), int)])
+        along = np.concatenate([u, u])
+        worst = 0.0
+        for chunk in np.array_split(np.arange(len(points)), max(1, len(points) // 20000)):
+            piece = (runs[chunk, None] + pieces[None, :]) % self.curve.pieces
+            curve = self.curve.point(piece, np.broadcast_to(along, piece.shape))   # (m, k, 3)
+            a, b = curve[:, :-1], curve[:, 1:]
+            d = b - a
+            p = points[chunk, None, :]
+            t = np.clip(np.sum((p - a) * d, axis=-1) / np.maximum(np.sum(d * d, axis=-1), 1e-300),
+                        0.0, 1.0)
+            gap = np.linalg.norm(p - (a + t[..., None] * d), axis=-1).min(axis=1)
+            worst = max(worst, float(gap.max()))
+        return worst

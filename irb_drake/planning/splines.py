@@ -86,6 +86,11 @@ class PolyCurve:
         values = [np.einsum("nj,njd->nd", powers, C[piece]) for C in self._C]
         return Jet(*values)
 
+    def point(self, piece: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """c of ``piece`` at ``u`` (each of any one shape), (..., 3)."""
+        powers = u[..., None] ** np.arange(DEGREE + 1)
+        return np.einsum("...j,...jd->...d", powers, self._C[0][piece])
+
     def speed(self, piece: np.ndarray, u: np.ndarray) -> np.ndarray:
         """|c'(u)| of ``piece`` at ``u``."""
         powers = u[..., None] ** np.arange(DEGREE + 1)
@@ -269,6 +274,8 @@ def smoothed_knots(points: np.ndarray, tolerance: float,
     (the smoothing spline for a third-derivative penalty is a quintic spline
     with knots at the data), with the largest lambda whose largest deviation
     max |y_i - p_i| stays within the tolerance (bisection in log lambda).
+    R = V diag(mu) V^T is decomposed once, so each lambda costs two
+    matrix-vector products: y = V diag(1 / (1 + lambda mu)) V^T p.
 
     Returns (knot values y, the spline's knots, the largest deviation [m]).
     """
@@ -277,8 +284,11 @@ def smoothed_knots(points: np.ndarray, tolerance: float,
     n = len(points)
     unit = np.trace(R) / n                # lambda in units where R is O(1)
 
+    mu, V = np.linalg.eigh(R)
+    projected = V.T @ points
+
     def fit(log_lambda):
-        y = np.linalg.solve(np.eye(n) + 10.0 ** log_lambda / unit * R, points)
+        y = V @ (projected / (1.0 + 10.0 ** log_lambda / unit * mu)[:, None])
         return y, float(np.linalg.norm(y - points, axis=1).max())
 
     low, high = -12.0, 12.0
