@@ -22,6 +22,7 @@ may not replace).
 
 import argparse
 import sys
+import tempfile
 from pathlib import Path
 
 import yaml
@@ -70,13 +71,18 @@ def main() -> int:
         direction = {0: "both", 1: "positive", -1: "negative"}[fit.direction]
         print(f"{fit.joint + 1:5d}  {direction:9s}  {fit.Fs:8.3f}  {fit.Fc:8.3f}  "
               f"{fit.Fv:14.3f}  {fit.ws:10.5f}  {fit.rms:9.4f}  {fit.runs:4d}")
-    args.out.parent.mkdir(parents=True, exist_ok=True)   # a new --out folder is made
-    ResultFolder(args.out.parent).write_text(args.out.name, text)
-    try:
-        load_robot(args.out)          # the file written must load as it is meant to
-    except ConfigError as e:
-        print(f"error: the robot file written does not load: {e}", file=sys.stderr)
-        return 1
+    with tempfile.TemporaryDirectory() as scratch:   # the file must load before it is written
+        trial = Path(scratch) / args.out.name
+        trial.write_text(text)
+        try:
+            load_robot(trial)
+        except ConfigError as e:
+            print(f"error: the identified robot file does not load, nothing written: {e}",
+                  file=sys.stderr)
+            return 1
+    with exit_codes(bad_input=(OutputError,), interrupted="nothing written"):
+        args.out.parent.mkdir(parents=True, exist_ok=True)   # a new --out folder is made
+        ResultFolder(args.out.parent).write_text(args.out.name, text)
     with writing(report):
         report.write_text("friction_fit.yaml", yaml.safe_dump(
             fit_dict(result, model.friction, names, args.out.resolve()), sort_keys=False))
