@@ -35,7 +35,8 @@ def _loop(count: int, seed: int = 0) -> np.ndarray:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description="Times a dense contour's fit and plan.")
-    parser.add_argument("--points", type=int, default=100_000)
+    parser.add_argument("--points", type=int, default=100_000,
+                        help="points of the scan (default 100 000)")
     parser.add_argument("--no-plan", action="store_true", help="only read and fit")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as scratch:

@@ -32,10 +32,10 @@ DEFAULT_ROBUSTNESS_FILE = Path(robustness.__file__).resolve().parent / "robustne
 DEFAULT_FRICTION_FILE = Path(friction_experiment.__file__).resolve().parent / "friction.yaml"
 HOURS_IN_A_LEAP_YEAR = 366 * 24   # the most operating hours a year can have
 # Ranges (inclusive) of what a controller and a simulation of it can be: an
-# arm controller samples at 1-100 ms with a delay of a few samples; gains
-# beyond these make the sampled loop diverge at any period a controller has;
-# an integrator asked for less accuracy than 1e-10 or for steps below 10 us
-# (or logging every microsecond) runs for hours without a word.
+# arm controller samples every 0.1-100 ms with a delay of a few samples;
+# gains beyond these make the sampled loop diverge at any period a controller
+# has; an integrator asked for an accuracy finer than 1e-10 or for steps below
+# 10 us (or logging every microsecond) runs for hours without a word.
 EXECUTION_RANGES = {
     "controller.period_s": (1e-4, 0.1), "controller.delay_samples": (0, 50),
     "controller.kp_1_s2": (0.0, 1e6), "controller.kd_1_s": (0.0, 1e4),
