@@ -9,9 +9,16 @@ import sys
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from irb_drake.execution.baseline import BaselineSource, TimeLaw
-from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
+from irb_drake.execution.controller import (
+    PathController,
+    PathPoint,
+    ProfileReference,
+    loop_spectral_radius,
+)
 from irb_drake.execution.diagram import ProfileMotion, TimedMotion, _scale_masses, execute
 from irb_drake.execution.motions import HORIZONTAL, SAME_PLANE, horizontal
 from irb_drake.execution.settings import execution_friction, with_plant_error
@@ -154,7 +161,7 @@ def test_output_delay_is_exactly_three_samples(task, settings):
 
 def test_controller_command_is_the_law_at_the_predicted_state(task, settings):
     """The controller's command (Drake systems: the feedback matrix, the
-    inverse dynamics, the friction feed-forward) equals the SPEC 4.1 law
+    inverse dynamics, the friction feed-forward) equals the docs/method.md §5.1 law
     computed here by the plant's CalcInverseDynamics, term by term."""
     model = dataclasses.replace(task.robot,
                                 friction=execution_friction(task.robot.friction, settings))
@@ -172,6 +179,54 @@ def test_controller_command_is_the_law_at_the_predicted_state(task, settings):
         vdot = a_ref - kp * (q_p - q_ref) - kd * (v_p - v_ref)
         expected = dynamics.inverse_dynamics(q_p, v_p, vdot, friction=FrictionModel.SMOOTH)
         assert _command(controller, x, reference) == pytest.approx(expected, rel=1e-10, abs=1e-9)
+
+
+def _held_pose_error_growth(task, settings, kd: float) -> float:
+    """The controller holding a pose on the friction-free nominal plant, from
+    a 0.1 mrad offset: the growth rate [1/s] of the largest joint error, from
+    its peak over 0.5-1.5 s to its peak over 2.5-3.5 s (the loop's faster
+    modes have died out by then)."""
+    gains = dataclasses.replace(settings.controller, kd_1_s=[kd] * 3)
+    held = dataclasses.replace(settings, controller=gains)
+    no_friction = dataclasses.replace(task.robot.friction, Fs=np.zeros(3), Fc=np.zeros(3),
+                                      Fv=np.zeros(3))
+    model = dataclasses.replace(task.robot, friction=no_friction)
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(make_robot(model).plant)
+    controller = builder.AddSystem(PathController(make_robot(model),
+                                                  execution_friction(no_friction, held), held))
+    q0 = np.array([0.3, 0.4, 0.2])
+    reference = builder.AddSystem(ConstantVectorSource(np.concatenate([q0, np.zeros(6)])))
+    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
+    builder.Connect(reference.get_output_port(), controller.GetInputPort("joint_reference"))
+    builder.Connect(controller.GetOutputPort("torque"),
+                    plant.get_applied_generalized_force_input_port())
+    log = LogVectorOutput(plant.get_state_output_port(), builder, 0.001)
+    simulator = Simulator(builder.Build())
+    context = simulator.get_mutable_context()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0 + 1e-4)
+    controller.fill(context, controller.GetOutputPort("command").Eval(
+        controller.GetMyContextFromRoot(context)))
+    simulator.get_mutable_integrator().set_maximum_step_size(1e-3)
+    simulator.AdvanceTo(3.5)
+    t = log.FindLog(context).sample_times()
+    error = np.abs(log.FindLog(context).data()[:3] - q0[:, None]).max(axis=0)
+    early, late = (error[(t > a) & (t < a + 1.0)].max() for a in (0.5, 2.5))
+    return float(np.log(late / early) / 2.0)
+
+
+@pytest.mark.parametrize("kd", [80.0, 60.0])
+def test_the_loop_radius_predicts_how_a_held_error_grows_or_dies(task, settings, kd):
+    """loop_spectral_radius (a linear map per sample) against Drake's
+    simulation of the plant and the controller: the error's growth rate is
+    ln(radius) / period. Kd 80 grows (radius 1.0022, the gains that used to
+    ship), Kd 60 dies out (0.968)."""
+    c = settings.controller
+    radius = loop_spectral_radius(c.kp_1_s2[0], kd, c.period_s, c.delay_samples)
+    predicted = np.log(radius) / c.period_s
+    measured = _held_pose_error_growth(task, settings, kd)
+    assert np.sign(measured) == np.sign(predicted) == (1 if kd == 80.0 else -1)
+    assert measured == pytest.approx(predicted, rel=0.2)
 
 
 def test_baseline_lap_time_and_constant_speed(task):

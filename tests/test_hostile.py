@@ -13,8 +13,10 @@ from conftest import set_field
 from irb_drake.execution.motions import plan_violations
 from irb_drake.formats.result_file import read_plan
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.formats.task_file import MAX_VERTICES, MAX_WAYPOINTS, TASKS_DIR, load_task
 from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.planning.paths import PathError, Spline, _check_regular
 from irb_drake.planning.sweep import Backend, BackendError, Sweeper
 from irb_drake.planning.task import TaskError
 from irb_drake.robot.typed_yaml import ConfigError
@@ -90,6 +92,41 @@ def test_a_value_no_real_robot_or_computer_allows_is_refused(tmp_path, field, va
     assert named in _refused(tmp_path, set_field(field, value))
 
 
+@pytest.mark.parametrize("field, value, named", [
+    (["controller", "kp_1_s2"], [1e12] * 3, "controller.kp_1_s2[0]: must be in [0.0, 1000000.0]"),
+    (["controller", "period_s"], 100.0, "controller.period_s: must be in [0.0001, 0.1]"),
+    (["controller", "delay_samples"], 100_000, "controller.delay_samples: must be in [0, 50]"),
+    (["simulation", "log_period_s"], 1e-9, "simulation.log_period_s: must be in [0.0001, 1.0]"),
+    (["baseline", "ramp_time_s"], 1e6, "baseline.ramp_time_s: must be in [0.001, 60.0]"),
+    (["simulation", "accuracy"], 1e-300, "simulation.accuracy: must be in [1e-10, 0.1]"),
+    (["simulation", "max_step_s"], 1e-12, "simulation.max_step_s: must be in [1e-05, 1.0]"),
+])
+def test_execution_settings_no_controller_or_computer_has_are_refused(tmp_path, field, value,
+                                                                      named):
+    raw = yaml.safe_load(DEFAULT_EXECUTION_FILE.read_text())
+    set_field(field, value)(raw)
+    (tmp_path / "execution.yaml").write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError) as refused:
+        load_execution(tmp_path / "execution.yaml")
+    assert named in str(refused.value) and "\n" not in str(refused.value)
+
+
+def test_gains_that_make_the_delayed_loop_unstable_are_refused_with_a_kd_that_is_not(tmp_path):
+    raw = yaml.safe_load(DEFAULT_EXECUTION_FILE.read_text())
+    raw["controller"]["kd_1_s"] = [40.0, 80.0, 40.0]   # critically damped without the delay
+    (tmp_path / "execution.yaml").write_text(yaml.safe_dump(raw))
+    with pytest.raises(ConfigError) as refused:
+        load_execution(tmp_path / "execution.yaml")
+    message = str(refused.value)
+    assert "controller.kd_1_s[1]: kp_1_s2 1600 and kd_1_s 80" in message
+    assert "unstable (spectral radius 1.0022 > 0.99)" in message
+    # The Kd it names is accepted.
+    hinted = float(message.split("kd_1_s[1] = ")[1].split()[0])
+    raw["controller"]["kd_1_s"][1] = hinted
+    (tmp_path / "execution.yaml").write_text(yaml.safe_dump(raw))
+    assert load_execution(tmp_path / "execution.yaml").controller.kd_1_s[1] == hinted
+
+
 def test_too_many_points_are_refused_before_any_work(tmp_path):
     def polygon(raw):
         angles = np.linspace(0, 2 * np.pi, MAX_VERTICES + 1, endpoint=False)
@@ -112,6 +149,20 @@ def test_a_spline_through_points_on_one_line_is_no_loop(tmp_path):
         raw["path"] = {"kind": "spline",
                        "waypoints_mm": [[-100, 0], [-50, 0], [0, 0], [50, 0], [100, 0]]}
     assert "path.waypoints_mm: the spline turns back on itself" in _refused(tmp_path, line)
+
+
+def test_a_curve_far_from_the_points_it_joins_is_refused():
+    """The stray check, against points the curve does not pass: a 150 x 100 mm
+    ellipse's spline held to the same points 1 m above it (their largest gap
+    is 110 mm, the curve 1 m or more from them everywhere); held to its own
+    points, it passes."""
+    angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    points = np.c_[0.15 * np.cos(angles), 0.1 * np.sin(angles), np.zeros(8)]
+    spline = Spline(points)
+    _check_regular(spline, "waypoints", points)
+    with pytest.raises(PathError, match=r"strays 100\d mm from points \d and \d \(more "
+                       r"than 2 x the points' largest gap, 110 mm\)"):
+        _check_regular(spline, "waypoints", points + [0.0, 0.0, 1.0])
 
 
 def test_a_contour_tolerance_as_large_as_the_contour_is_refused(tmp_path):

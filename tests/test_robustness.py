@@ -132,29 +132,32 @@ def test_robustness_script_writes_its_files(tmp_path):
 
 
 def test_a_stalling_simulation_is_one_error_and_a_counted_sample(task):
-    """The least-energy flat circle_r15 baseline keeps joint 2 near zero speed
-    all lap; on drawn robot 6 (friction 0.91 of the controller's model) the
-    simulation's step collapses (measured: 1e-4 -> 1.6e-6 s within half a
-    simulated second, then hours). It stops with one error naming the
-    setting, and the Monte Carlo counts the sample as stalled, its measures
-    left out, the other motions measured as usual."""
-    execution = load_execution()
-    flat = Placement(beta=0.83735, x_c=0.62216, z_c=-0.16895)
-    law = TimeLaw(10.0, 1)
-    motion = TimedMotion("abb_horizontal_least_energy", flat, 80.31, 10.0, law=law)
+    """A simulation whose error control wants steps below
+    simulation.min_step_s stops with one error naming the setting, and the
+    Monte Carlo counts its sample as stalled, its measures left out, the
+    other motions measured as usual. Constant-speed circle_r15 laps at the
+    reference placement: the smallest step a lap needs falls with its lap
+    time (measured on the nominal robot: 0.5 s lap 7.7e-5 s, 10 s 2.3e-4 s,
+    30 s 3.5e-4 s), so with min_step_s = 1.6e-4 s the 0.5 s lap stalls and
+    the 30 s lap does not."""
+    shipped = load_execution()
+    execution = dataclasses.replace(shipped, simulation=dataclasses.replace(
+        shipped.simulation, min_step_s=1.6e-4))
+    reference = Placement(**REFERENCE_PLACEMENT)
+    fast = TimedMotion("fast", reference, 0.0, 0.5, law=TimeLaw(0.5, 1))
     robot = draw_samples(load_robustness(), 7)[6]
-    with pytest.raises(SimulationStalled, match="simulation.min_step_s = 1e-06 s"):
-        execute(task, execution, motion, robot_model=perturbed(task.robot, robot))
-    nominal = execute(task, execution, motion)
-    assert nominal.energy_per_lap[0] == pytest.approx(80.3, rel=0.01)
-    # A constant-speed lap at the reference placement stands in for the plan.
-    plan = TimedMotion(OPTIMISED, Placement(**REFERENCE_PLACEMENT), 52.4, 10.0, law=law)
-    measures = run_sample(task, execution, [plan, motion], robot, 1)
+    with pytest.raises(SimulationStalled, match="simulation.min_step_s = 0.00016 s"):
+        execute(task, execution, fast, robot_model=perturbed(task.robot, robot))
+    assert execute(task, shipped, fast, robot_model=perturbed(task.robot, robot)).lap_times[0] \
+        == pytest.approx(0.5, rel=0.01)
+    # A slow constant-speed lap stands in for the plan.
+    plan = TimedMotion(OPTIMISED, reference, 0.0, 30.0, law=TimeLaw(30.0, 1))
+    measures = run_sample(task, execution, [plan, fast], robot, 1)
     assert [m.stalled for m in measures] == [False, True]
     assert np.isfinite(measures[0].energy_per_lap) and np.isnan(measures[1].energy_per_lap)
     stats = summary([measures])
-    assert stats["motions"]["abb_horizontal_least_energy"]["stalled"] == 1
-    assert stats["motions"]["abb_horizontal_least_energy"]["energy_per_lap_J"]["count"] == 0
+    assert stats["motions"]["fast"]["stalled"] == 1
+    assert stats["motions"]["fast"]["energy_per_lap_J"]["count"] == 0
     assert stats["motions"][OPTIMISED]["stalled"] == 0
-    assert stats["savings_percent"]["vs_abb_horizontal_least_energy_energy_per_lap"][
+    assert stats["savings_percent"]["vs_fast_energy_per_lap"][
         "count"] == 0

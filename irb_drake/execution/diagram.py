@@ -234,6 +234,9 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     integrator = simulator.get_mutable_integrator()
     integrator.set_target_accuracy(settings.simulation.accuracy)
     integrator.set_maximum_step_size(settings.simulation.max_step_s)
+    # The first step tried is the largest (Drake's own first guess may be
+    # below a min_step_s the file allows, and is refused).
+    integrator.request_initial_step_size_target(settings.simulation.max_step_s)
     # A step collapsing below this is a stall (a joint chattering in
     # stick-slip), not a motion: it ends the run with one line instead of
     # running on for hours.

@@ -3,12 +3,17 @@
 controller:
   period_s: 0.004032          # IRC5 controller sample time (docs/method.md §5.1)
   delay_samples: 3            # input-output delay, 3 samples = 0.012096 s
-  # Gains of the error dynamics y'' + Kd y' + Kp y = 0: omega_n = 40 rad/s,
-  # critically damped. Measured on circle_r15: Kp 400 / Kd 40 keeps 0.14 mm RMS
-  # nominally but 6 mm with the +10 % mass / +20 % friction plant; 2500 / 100
-  # makes the sampled loop chatter in the friction's low-velocity band.
+  # Gains of the error dynamics y'' + (Kd + Kp D) y' + Kp y = 0 (the prediction
+  # over the delay D adds Kp D to the damping): omega_n = 40 rad/s, damping
+  # ratio 0.74. The sampled loop with its delay must let an error die out: its
+  # spectral radius (execution/controller.py, loop_spectral_radius) is 0.944
+  # here, and a file above 0.99 is refused. Kp 1600 / Kd 80, critically damped
+  # without the delay, gives 1.0022: holding a pose, a 1 mrad error grew to
+  # 0.18 rad in 10 s (2500 / 100, 1.062, chatters at once). Measured on the
+  # circle_r15 plan (10.000 s lap): 0.056 mm RMS nominally, 2.2 mm with the
+  # +10 % mass / +20 % friction plant; Kp 400 / Kd 40: 0.12 and 7.9 mm.
   kp_1_s2: [1600.0, 1600.0, 1600.0]   # position gain per joint [1/s^2]
-  kd_1_s: [80.0, 80.0, 80.0]          # velocity gain per joint [1/s]
+  kd_1_s: [40.0, 40.0, 40.0]          # velocity gain per joint [1/s]
   # Velocity at which the controller evaluates its friction model tau_f:
   # "measured" (the method's tau_f(q_dot), predicted over the delay) or
   # "reference" (phi' theta_dot, a feed-forward).
@@ -17,8 +22,9 @@ controller:
   # path-parameterised controller of the method): theta is pulled toward the
   # plan's theta(t) by this fraction of the lag. CHOICE: on by default, as a
   # production cell keeps its cycle time. Measured on circle_r15 with the
-  # +10 % mass / +20 % friction plant: off, the 9.850 s lap takes 14.18 s;
-  # 0.2: 9.903 s; 0.5: 9.862 s; 1.0: 9.854 s; RMS TCP error 2.2 mm throughout.
+  # +10 % mass / +20 % friction plant: off, the 10.000 s lap is not done
+  # within 1.5 times its time; 0.2: 10.040 s; 0.5: 10.010 s; 1.0: 10.004 s;
+  # RMS TCP error 2.2 mm throughout.
   time_keeping_gain: 0.5
 plant:
   # The simulated robot may differ from the controller's model (model error).
@@ -46,12 +52,12 @@ simulation:
   # sample period would leave a step of one rounding error (1e-16 s) before
   # many samples (381 of 2444 on a circle_r15 lap), three derivatives each.
   max_step_s: 0.01
-  # Error control that wants a step below this stops the run (the simulation
-  # stalls: a joint chattering in stick-slip). Measured on circle_r15: the
-  # smallest step of a normal lap is 1e-4 s; on drawn robots of the Monte
-  # Carlo whose friction is below the controller's model, the least-energy
-  # flat baseline (joint 2 dwelling near zero speed) went 1e-4 -> 1.6e-6 s
-  # within half a simulated second and then crawled on for hours.
+  # Error control that wants a step below this stops the run with one line
+  # (the simulation stalls) instead of crawling on for hours. Measured on
+  # circle_r15 constant-speed laps: the smallest step a lap needs is 7.7e-5 s
+  # at a 0.5 s lap, 2.3e-4 s at 10 s. With the unstable gains Kd 80 (see
+  # controller), the least-energy flat baseline on some Monte Carlo robots
+  # went 1e-4 -> 1.6e-6 s within half a simulated second and then crawled on.
   min_step_s: 1.0e-6
   log_period_s: 0.004032
   # An executed lap counts as inside the task's lap window within this much:

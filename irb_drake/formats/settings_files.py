@@ -16,6 +16,7 @@ import numpy as np
 
 from irb_drake.execution import friction_experiment, robustness, settings
 from irb_drake.execution.friction_experiment import Experiment, IdentificationData
+from irb_drake.execution.controller import loop_spectral_radius
 from irb_drake.execution.identification import JOINTS
 from irb_drake.execution.robustness import Spread
 from irb_drake.execution.settings import (
@@ -44,6 +45,10 @@ EXECUTION_RANGES = {
     "simulation.max_step_s": (1e-5, 1.0), "simulation.min_step_s": (1e-12, 1e-2),
     "simulation.log_period_s": (1e-4, 1.0), "simulation.lap_window_tolerance_s": (0.0, 10.0),
 }
+# The largest spectral radius of a joint's sampled error loop the controller
+# may have (execution/controller.py, loop_spectral_radius): an error shrinks
+# by at least 1 % a sample, i.e. halves within 69 samples (0.28 s at 4 ms).
+MAX_LOOP_RADIUS = 0.99
 
 
 # ---------------------------------------------------------------- execution.yaml
@@ -56,6 +61,25 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
         ConfigError: one line naming the file and field.
     """
     return load_checked(ExecutionData, filename, _check_execution)
+
+
+def _check_loop(c: settings.ControllerData, check: Checker) -> None:
+    """Each joint's gains, with the period and the delay, make an error die
+    out (MAX_LOOP_RADIUS); the error names the damping gain that would."""
+    for i, (kp, kd) in enumerate(zip(c.kp_1_s2, c.kd_1_s)):
+        radius = loop_spectral_radius(kp, kd, c.period_s, c.delay_samples)
+        if radius <= MAX_LOOP_RADIUS:
+            continue
+        # The best damping at this kp: scanned up to twice the critical 2 sqrt(kp).
+        kds = np.linspace(0.0, 4.0 * np.sqrt(kp) + 1.0, 801)
+        radii = [loop_spectral_radius(kp, k, c.period_s, c.delay_samples) for k in kds]
+        best = int(np.argmin(radii))
+        hint = (f"at this kp, kd_1_s[{i}] = {kds[best]:.1f} gives {radii[best]:.4f}"
+                if radii[best] <= MAX_LOOP_RADIUS else "lower kp_1_s2 or the delay")
+        check.fail(f"controller.kd_1_s[{i}]",
+                   f"kp_1_s2 {kp:g} and kd_1_s {kd:g} with period_s {c.period_s:g} and "
+                   f"delay_samples {c.delay_samples} make the sampled loop unstable (spectral "
+                   f"radius {radius:.4f} > {MAX_LOOP_RADIUS}): {hint}")
 
 
 def _check_execution(data: ExecutionData, check: Checker) -> None:
@@ -73,6 +97,7 @@ def _check_execution(data: ExecutionData, check: Checker) -> None:
         check.length(f"controller.{name}", values, 3)
         for i, v in enumerate(values):
             check.non_negative(f"controller.{name}[{i}]", v)
+    _check_loop(c, check)
     check.within("controller.time_keeping_gain", c.time_keeping_gain, 0.0, 1.0)
     check.one_of("controller.friction_velocity", c.friction_velocity, FrictionVelocity)
     check.positive("plant.mass_scale", data.plant.mass_scale)
