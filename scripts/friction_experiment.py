@@ -3,7 +3,7 @@ runs it with the same options; what it does is irb_drake/commands/friction_exper
 
 import sys
 
-from irb_drake.commands.friction_experiment import main
+from irb_drake.commands import run
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run("friction-experiment"))

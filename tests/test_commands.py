@@ -24,7 +24,7 @@ def test_every_command_has_its_script_and_each_script_its_command():
     for name, module in COMMANDS.items():
         assert name == module.replace("_", "-")
         text = (ROOT / "scripts" / f"{module}.py").read_text()
-        assert f"from irb_drake.commands.{module} import main" in text
+        assert f"sys.exit(run(\"{name}\"))" in text
 
 
 def test_no_or_unknown_command_is_the_usage_or_one_error_line():

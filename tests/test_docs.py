@@ -15,9 +15,9 @@ def test_readme_and_docs_point_nowhere_outside_the_repository():
     for text in (README, METHOD):
         assert "../shared" not in text and "SPEC.md" not in text
     # The package, its data and scripts cite docs/method.md, which a clone has.
-    for folder in ("irb_drake", "scripts", "models"):
+    for folder in ("irb_drake", "scripts", "models", "tests"):
         for path in (ROOT / folder).rglob("*"):
-            if path.suffix in (".py", ".yaml", ".urdf"):
+            if path.suffix in (".py", ".yaml", ".urdf") and path.name != "test_docs.py":
                 text = path.read_text()
                 assert "SPEC" not in text and "../shared" not in text, path
     # Every local link or figure the README names exists in the repository

@@ -48,7 +48,7 @@ def test_coriolis_matrix_and_skew_symmetry(model, dynamics):
 
 
 def _rotation_and_com(model, q):
-    """Independent of Drake: each link's rotation and c.o.m. from DH + SPEC 2.3."""
+    """Independent of Drake: each link's rotation and c.o.m. from DH + docs/method.md §2.3."""
     frames = dh_frames(model, q)
     out = []
     for i, link in enumerate(model.links, start=1):
@@ -102,7 +102,7 @@ def test_power_balance_along_smooth_trajectories(model, dynamics):
 
 
 def test_gravity_torques_by_hand_at_zero_pose(model, dynamics):
-    """q = 0: lower arm vertical, forearm horizontal forward (SPEC 2.1).
+    """q = 0: lower arm vertical, forearm horizontal forward (docs/method.md §2.1).
 
     There the axes of DH frame 2 are (up, forward, +y) and of DH frame 3
     (up, -y, forward), so the horizontal lever about joints 2 and 3 (both
@@ -118,7 +118,7 @@ def test_gravity_torques_by_hand_at_zero_pose(model, dynamics):
     assert G[1] == pytest.approx(-g * (m2 * x2 + m3 * x3), rel=1e-12)
     assert G[2] == pytest.approx(-g * m3 * x3, rel=1e-12)
     assert G[0] == pytest.approx(0.0, abs=1e-12)
-    # Same by numbers typed from SPEC 2.3: 20.45212 kg at -0.15 mm, 50.5887 kg at 96.81 mm.
+    # Same by numbers typed from docs/method.md §2.3: 20.45212 kg at -0.15 mm, 50.5887 kg at 96.81 mm.
     assert G[1] == pytest.approx(-9.81 * (20.45212 * -0.00015 + 50.5887 * 0.09681), rel=1e-12)
 
 

@@ -1,4 +1,4 @@
-"""Friction (SPEC 2.4): hand values, smooth -> exact, derivatives by FD."""
+"""Friction (docs/method.md §2.4): hand values, smooth -> exact, derivatives by FD."""
 
 import dataclasses
 

@@ -6,7 +6,7 @@ import pytest
 from irb_drake.robot import kinematics as kin
 from irb_drake.robot.plant import tcp_position as drake_tcp_position
 
-ZERO_POSE_FLANGE = np.array([0.815, 0.0, 0.9615])  # SPEC 2.1, by hand
+ZERO_POSE_FLANGE = np.array([0.815, 0.0, 0.9615])  # docs/method.md §2.1, by hand
 
 
 def _random_q(model, n, rng, count):

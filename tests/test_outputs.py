@@ -113,6 +113,36 @@ def test_a_killed_run_leaves_earlier_results_and_no_temporary_files(tmp_path):
         assert [p.name for p in out.iterdir() if p.name.startswith(".irb_drake-")] == []
 
 
+@pytest.mark.slow
+def test_a_kill_or_ctrl_c_while_writing_leaves_the_earlier_set_whole(tmp_path):
+    """SIGKILL and Ctrl-C just after the summary -- in the write phase, which
+    renders five plots (about a second) -- leave the earlier set byte for
+    byte; Ctrl-C says so in one line, exit 130. The next run then replaces
+    the set whole, leaving no staging copy or lock beside it."""
+    out = tmp_path / "res"
+    task = _small_task(tmp_path)
+    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    before = _snapshot(out)
+    unbuffered = dict(os.environ, PYTHONUNBUFFERED="1")   # the summary is seen when printed
+    for seed, sig in ((11, signal.SIGKILL), (12, signal.SIGINT)):
+        run = _optimize("--task", task, "--out", out, "--seed", seed, env=unbuffered)
+        for line in run.stdout:
+            if line.startswith("search time"):   # the summary's last line
+                break
+        run.send_signal(sig)
+        _, err = run.communicate(timeout=60)
+        assert run.returncode == (-signal.SIGKILL if sig == signal.SIGKILL else 130)
+        if sig == signal.SIGINT:
+            assert err.strip().splitlines() == ["interrupted: nothing written"]
+        assert _snapshot(out) == before
+    run = _optimize("--task", task, "--out", out, "--seed", 13)
+    assert run.wait(timeout=300) == 0
+    after = _snapshot(out)
+    assert set(after) == set(before) and after[Path("result.yaml")] != before[Path("result.yaml")]
+    assert "seed: 13" in after[Path("result.yaml")].decode()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["res", "task.yaml"]
+
+
 def test_ctrl_c_stops_the_search_with_one_line_and_exit_130(tmp_path):
     """Ctrl-C during the local solves stops them: the run ends there (no
     refinement, no summary), exit 130, one line, nothing written. How fast
@@ -130,6 +160,23 @@ def test_ctrl_c_stops_the_search_with_one_line_and_exit_130(tmp_path):
     assert run.returncode == 130
     assert err.strip().splitlines() == ["interrupted: nothing written"]
     assert not out.exists()
+
+
+def test_ctrl_c_while_the_package_loads_is_one_line_and_exit_130(tmp_path):
+    """Ctrl-C half a second in -- Drake and the command still loading, before
+    any of the command's own phases -- is the same one line and exit 130."""
+    for script in ("optimize", "simulate", "export_rapid"):
+        run = subprocess.Popen([sys.executable, str(ROOT / "scripts" / f"{script}.py"),
+                                "--task", "circle_r15", "--result" if script != "optimize"
+                                else "--out", str(tmp_path / script)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        time.sleep(0.5)
+        run.send_signal(signal.SIGINT)
+        _, err = run.communicate(timeout=60)
+        assert run.returncode == 130, (script, err)
+        assert err.strip().splitlines() == ["interrupted: nothing written"], script
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_result_records_the_task_as_loaded(tmp_path):

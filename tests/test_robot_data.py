@@ -1,4 +1,4 @@
-"""The robot data file: SI conversion, the SPEC 2.3 reading, loader errors."""
+"""The robot data file: SI conversion, the docs/method.md §2.3 reading, loader errors."""
 
 import numpy as np
 import pytest
@@ -12,7 +12,7 @@ from conftest import delete_field, set_field
 
 
 def test_si_conversion_by_hand(model):
-    # Hand conversions of SPEC 2.2/2.3 numbers.
+    # Hand conversions of docs/method.md §2.2-2.3 numbers.
     assert model.links[0].mass == pytest.approx(104.39343)
     assert model.links[1].com == pytest.approx([0.20193, -0.00015, -0.1828])
     assert model.links[0].inertia[0, 0] == pytest.approx(1.0778159)   # kg mm^2
@@ -31,7 +31,7 @@ def _com_in_world(planning_robot, i):
 
 
 def test_com_reading(model, planning_robot):
-    """SPEC 2.3: where each c.o.m. sits at q = 0, through the Drake plant."""
+    """docs/method.md §2.3: where each c.o.m. sits at q = 0, through the Drake plant."""
     frames = dh_frames(model, np.zeros(3))
     shoulder, elbow = frames[1][:3, 3], frames[2][:3, 3]
     c1, c2, c3 = (_com_in_world(planning_robot, i) for i in (1, 2, 3))

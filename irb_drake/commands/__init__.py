@@ -45,7 +45,20 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: unknown command {name!r}; one of {', '.join(COMMANDS)}",
               file=sys.stderr)
         return 2
-    command = importlib.import_module(f"{__name__}.{COMMANDS[name]}")
     # Each command's argparse reads its options and its name from sys.argv.
     sys.argv = [f"{PROGRAM} {name}", *options]
-    return command.main()
+    return run(name)
+
+
+def run(name: str) -> int:
+    """Imports command ``name`` (a key of COMMANDS) and runs its ``main``.
+    Ctrl-C anywhere -- while Drake loads, between a command's phases -- ends
+    with one line and exit 130, as it does inside them
+    (output/arguments.py, exit_codes)."""
+    try:
+        return importlib.import_module(f"{__name__}.{COMMANDS[name]}").main()
+    except KeyboardInterrupt:
+        # Imported here: Ctrl-C may have come while the package was loading.
+        from irb_drake.output.files import interrupted_line
+        print(interrupted_line(), file=sys.stderr)
+        return 130

@@ -88,8 +88,7 @@ def main() -> int:
     add_backend_arguments(parser, "Monte Carlo samples")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError, UnreachableError),
-                    failed=(PlanningError, SweepError, SimulationStalled),
-                    interrupted="no comparison written"):
+                    failed=(PlanningError, SweepError, SimulationStalled)):
         task = load_task(args.task)
         settings = load_execution(args.execution)
         spread = load_robustness(DEFAULT_ROBUSTNESS_FILE) if args.robustness else None

@@ -44,7 +44,7 @@ def main() -> int:
         settings = load_friction_study(args.settings).experiment
         model = load_robot(args.robot)
         folder = ResultFolder(args.out).check()
-    with exit_codes(bad_input=(), interrupted="nothing written"):
+    with exit_codes(bad_input=()):
         logs = run_experiment(model, settings)
     with writing(folder):
         for log in logs:

@@ -80,7 +80,7 @@ def main() -> int:
             print(f"error: the identified robot file does not load, nothing written: {e}",
                   file=sys.stderr)
             return 1
-    with exit_codes(bad_input=(OutputError,), interrupted="nothing written"):
+    with exit_codes(bad_input=(OutputError,)):
         args.out.parent.mkdir(parents=True, exist_ok=True)   # a new --out folder is made
         ResultFolder(args.out.parent).write_text(args.out.name, text)
     with writing(report):

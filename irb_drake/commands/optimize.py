@@ -105,8 +105,7 @@ def main() -> int:
         print(f"error: the plan violates {violated(result.checks)} on the dense grid; "
               f"nothing written to {folder.path}", file=sys.stderr)
         return 1
-    with exit_codes(bad_input=(OutputError,),
-                    interrupted="the earlier results are as they were"):
+    with exit_codes(bad_input=(OutputError,)):
         write_results(result, folder)
     print(f"wrote {folder.path}/")
     return 0

@@ -103,8 +103,7 @@ def main() -> int:
             from irb_drake.output.animation import animation_html
             html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
     print(f"lap window of the task: {task.lap_window.min:g}..{task.lap_window.max:g} s")
-    with exit_codes(bad_input=(OutputError,),
-                    interrupted="the earlier results are as they were"):
+    with exit_codes(bad_input=(OutputError,)):
         out = write_execution(task, settings, executions, folder, html)
     print(f"wrote {out}/")
     return 0

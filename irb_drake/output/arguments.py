@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.formats.task_file import DEFAULT_TASK, PlacementValuesData
-from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.output.files import OutputError, ResultFolder, interrupted_line
 from irb_drake.planning.placement import Placement, placement_from_record
 from irb_drake.planning.sweep import Backend
 from irb_drake.planning.task import Task
@@ -123,11 +123,11 @@ def backend(args: argparse.Namespace) -> Backend:
 
 
 @contextlib.contextmanager
-def exit_codes(bad_input: tuple, failed: tuple = (), interrupted: str = "nothing written"):
+def exit_codes(bad_input: tuple, failed: tuple = ()):
     """Around a script's run: an error of ``bad_input`` types ends it with one
     line ``error: ...`` on stderr and exit code 2, one of ``failed`` types
-    (the run could not finish) with 1, Ctrl-C with ``interrupted: ...`` and
-    130 -- by SystemExit, no traceback."""
+    (the run could not finish) with 1, Ctrl-C with ``interrupted: ...``
+    (output/files.py, interrupted_line) and 130 -- by SystemExit, no traceback."""
     try:
         yield
     except bad_input as e:
@@ -139,7 +139,7 @@ def exit_codes(bad_input: tuple, failed: tuple = (), interrupted: str = "nothing
     except KeyboardInterrupt:
         # A progress line on a terminal may be mid-line (output/progress.py).
         fresh = "\n" if sys.stdout.isatty() else ""
-        print(f"{fresh}interrupted: {interrupted}", file=sys.stderr)
+        print(f"{fresh}{interrupted_line()}", file=sys.stderr)
         raise SystemExit(130) from None
 
 
@@ -147,8 +147,8 @@ def exit_codes(bad_input: tuple, failed: tuple = (), interrupted: str = "nothing
 def writing(folder: ResultFolder):
     """A command's write phase: ``folder``'s new set of files, swapped in whole
     at the end (ResultFolder.replacing). A folder that cannot be written is
-    one line and exit 2; Ctrl-C is one line and exit 130, the earlier results
-    as they were."""
-    with exit_codes(bad_input=(OutputError,), interrupted="the earlier results are as they were"):
+    one line and exit 2; Ctrl-C is one line and exit 130, the earlier set
+    as it was (or, once swapped in, the new one whole)."""
+    with exit_codes(bad_input=(OutputError,)):
         with folder.replacing():
             yield folder

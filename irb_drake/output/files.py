@@ -41,10 +41,21 @@ _STAGING = ".irb_drake-staging-"   # + folder name + "-" + pid, beside the folde
 _LOCK = ".irb_drake-lock-"         # + folder name, beside the folder
 _RENAME_EXCHANGE = 2               # linux/fs.h
 _AT_FDCWD = -100
+# What this process has put in place, in order: result sets swapped in and
+# single files renamed in outside a set (what an interrupted run reports).
+_PUT_IN_PLACE: list[Path] = []
 
 
 class OutputError(ValueError):
     """A result folder that may not be written (one line: which and why)."""
+
+
+def interrupted_line() -> str:
+    """What an interrupted run says: what it had put in place, if anything
+    (a result set is only ever replaced whole)."""
+    if not _PUT_IN_PLACE:
+        return "interrupted: nothing written"
+    return f"interrupted: wrote {', '.join(map(str, _PUT_IN_PLACE))}, nothing else"
 
 
 def _umask() -> int:
@@ -194,12 +205,12 @@ class ResultFolder:
             yield self
             if self.path.is_dir():
                 _exchange(staging, self.path)
-                shutil.rmtree(staging, ignore_errors=True)   # the earlier set
             else:
                 os.rename(staging, self.path)
+            _PUT_IN_PLACE.append(self.path)
         finally:
             self._staging = None
-            shutil.rmtree(staging, ignore_errors=True)
+            shutil.rmtree(staging, ignore_errors=True)   # the earlier set, or the unfinished one
             with contextlib.suppress(OSError):
                 self._lock.unlink()
 
@@ -233,6 +244,8 @@ class ResultFolder:
             writer(Path(tmp))
             os.chmod(tmp, 0o666 & ~_umask())
             os.replace(tmp, folder / name)
+            if self._staging is None:
+                _PUT_IN_PLACE.append(self.path / name)
         except BaseException:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)

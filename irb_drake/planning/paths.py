@@ -521,13 +521,17 @@ def _check_regular(path: ArcLengthPath, parameter: str, points: np.ndarray) -> N
         raise PathError(parameter, f"the spline turns back on itself between points {k} and "
                         f"{(k + 1) % len(points)} (points on one line, or a hairpin): a "
                         f"closed path needs points around a loop")
+    # Each sample against the two points its piece joins (the nearest of all
+    # points is no further, so this is the stricter test, and O(n)).
     gap = np.max(splines.chord_lengths(points))
-    stray = np.min(np.linalg.norm(jet.p[:, None, :] - points[None, :, :], axis=-1), axis=1) \
-        if len(points) * len(jet.p) <= 4_000_000 else None
-    if stray is not None and np.max(stray) > STRAY_FACTOR * gap:
-        raise PathError(parameter, f"the spline strays {np.max(stray) * 1e3:.0f} mm from its "
-                        f"points (more than {STRAY_FACTOR:g} x their largest gap, "
-                        f"{gap * 1e3:.0f} mm): space the points more evenly")
+    ends = np.stack([points[pieces], points[(pieces + 1) % len(points)]])
+    stray = np.min(np.linalg.norm(jet.p[None, :, :] - ends, axis=-1), axis=0)
+    if np.max(stray) > STRAY_FACTOR * gap:
+        k = int(pieces[np.argmax(stray)])
+        raise PathError(parameter, f"the spline strays {np.max(stray) * 1e3:.0f} mm from "
+                        f"points {k} and {(k + 1) % len(points)} (more than {STRAY_FACTOR:g} "
+                        f"x the points' largest gap, {gap * 1e3:.0f} mm): space the points "
+                        f"more evenly")
 
 
 class Spline(ArcLengthPath):
