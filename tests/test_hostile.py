@@ -202,7 +202,7 @@ def test_a_robot_without_the_watched_collision_boxes_is_refused(tmp_path):
 # ------------------------------------------------------------- command line
 
 
-def test_a_negative_seed_and_an_empty_scheduler_are_bad_input(tmp_path):
+def test_a_negative_seed_an_empty_scheduler_and_endless_laps_are_bad_input(tmp_path):
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--seed", "-1",
                            "--out", str(tmp_path / "out")], capture_output=True, text=True,
                           timeout=120)
@@ -210,6 +210,11 @@ def test_a_negative_seed_and_an_empty_scheduler_are_bad_input(tmp_path):
     assert not (tmp_path / "out").exists()
     with pytest.raises(BackendError, match="not a scheduler's address"):
         Sweeper(Backend(scheduler=""))
+    # Laps by the hundred thousand would simulate for days without a word.
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "simulate.py"), "--laps",
+                           "100000", "--result", str(tmp_path / "none")], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 2 and "argument --laps: must be <= 100, got 100000" in done.stderr
 
 
 def _square(x):

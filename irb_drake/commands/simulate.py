@@ -26,9 +26,9 @@ from irb_drake.formats.task_file import load_task
 from irb_drake.output.arguments import (
     add_result_argument,
     add_task_argument,
+    count_up_to,
     exit_codes,
     positive_float,
-    positive_int,
     result_folder,
 )
 from irb_drake.output.comparison_report import chosen_baselines
@@ -37,6 +37,9 @@ from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
+# The most laps a run simulates: about a minute of wall time per motion
+# (a lap of circle_r15 runs about 20 times faster than real time).
+MAX_LAPS = 100
 
 def fraction(text):
     value = float(text)
@@ -51,8 +54,8 @@ def main() -> int:
                     "Diagram and measures them.")
     add_task_argument(parser)
     add_result_argument(parser)
-    parser.add_argument("--laps", type=positive_int, default=1,
-                        help="laps of each motion (default 1)")
+    parser.add_argument("--laps", type=count_up_to(MAX_LAPS), default=1,
+                        help=f"laps of each motion, at most {MAX_LAPS} (default 1)")
     parser.add_argument("--html", action="store_true",
                         help="also write animation.html, a Meshcat recording")
     parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),

@@ -28,6 +28,17 @@ def positive_int(text: str) -> int:
     return value
 
 
+def count_up_to(most: int):
+    """An argparse type: an integer in 1..most (a count with a bound that keeps
+    a run within minutes)."""
+    def count(text: str) -> int:
+        value = positive_int(text)
+        if value > most:
+            raise argparse.ArgumentTypeError(f"must be <= {most}, got {value}")
+        return value
+    return count
+
+
 def positive_float(text: str) -> float:
     """A finite number > 0 (a scale, a time)."""
     value = float(text)
