@@ -132,6 +132,9 @@ def test_rectangle_is_its_edges_and_blends():
 @pytest.mark.parametrize("vertices, radius", [
     ([[-200, -150], [200, -150], [200, 150], [-200, 150]], 40.0),
     ([[0, 0], [300, 0], [120, 80], [60, 250]], 15.0),   # sharp and obtuse corners
+    # A D: gentle corners, whose blends take 11 mm of 67 mm edges at r = 35 mm.
+    ([[-175, -125], [87.5, -108.3], [151.6, -62.5], [175, 0], [151.6, 62.5], [87.5, 108.3],
+      [-175, 125]], 35.0),
 ])
 def test_corner_blends_are_curvature_continuous(vertices, radius):
     path, _ = read_path("rounded_polygon", {"vertices_mm": vertices,

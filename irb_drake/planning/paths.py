@@ -405,9 +405,11 @@ class RoundedPolygon(ArcLengthPath):
             turn = np.arccos(np.clip(t_in @ t_out, -1.0, 1.0))
             if turn < 1e-9:
                 raise PathError(f"vertices[{i}]", "lies on the line through its neighbours")
+            # The blend takes d of each adjacent edge: the two blends of an edge
+            # must not overlap (a gentle turn takes little, whatever the radius).
             d = corner_radius * np.tan(turn / 2)
             shorter = min(edge_length[i - 1], edge_length[i])
-            if corner_radius > shorter / 2 or d > shorter / 2:
+            if d > shorter / 2:
                 raise PathError("corner_radius", f"{corner_radius * 1e3:g} mm at vertex "
                                 f"{i} needs {d * 1e3:.1f} mm of each adjacent edge, more "
                                 f"than half the shorter one ({shorter * 1e3 / 2:.1f} mm)")
