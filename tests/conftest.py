@@ -53,11 +53,12 @@ REFERENCE_LAP_TIME = 9.5
 
 
 def set_field(path, value):
-    """A mutation of raw YAML data: the field at ``path`` (keys/indices) := value."""
+    """A mutation of raw YAML data: the field at ``path`` (keys/indices) := value
+    (a section a short task file leaves out is added with that field alone)."""
     def mutate(raw):
         node = raw
         for key in path[:-1]:
-            node = node[key]
+            node = node.setdefault(key, {}) if isinstance(key, str) else node[key]
         node[path[-1]] = value
     return mutate
 

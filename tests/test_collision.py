@@ -130,7 +130,7 @@ def test_optimize_with_the_placement_fixed_through_the_base_names_the_pair(tmp_p
     from irb_drake.formats.task_file import TASKS_DIR
     raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
     for field in ("alpha_deg", "x_c_m", "z_c_m"):
-        raw["placement"][field].update(free=False, value=0.0)
+        raw.setdefault("placement", {})[field] = {"free": False, "value": 0.0}
     task_file = tmp_path / "through_base.yaml"
     task_file.write_text(yaml.safe_dump(raw))
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--task",

@@ -52,11 +52,11 @@ def test_a_byte_order_mark_is_read_and_a_non_utf8_byte_named_by_its_line(tmp_pat
         load_task(_task(tmp_path, "\n".join(ascii_only).encode("latin-1"), "latin.yaml"))
 
 def test_a_key_given_twice_is_an_error_naming_its_line(tmp_path):
-    text = CIRCLE + "\nobjective: time\n"
+    text = CIRCLE + "\nlap_time_s: {min_s: 8.0, max_s: 9.0}\n"
     with pytest.raises(TaskError) as refused:
         load_task(_task(tmp_path, text))
     assert f"line {len(text.splitlines())}:" in str(refused.value)
-    assert "duplicate key 'objective'" in str(refused.value)
+    assert "duplicate key 'lap_time_s'" in str(refused.value)
 
 
 def test_contour_csv_bytes_and_rows_the_csv_module_cannot_read(tmp_path):

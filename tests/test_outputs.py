@@ -163,19 +163,21 @@ def test_ctrl_c_stops_the_search_with_one_line_and_exit_130(tmp_path):
 
 
 def test_ctrl_c_while_the_package_loads_is_one_line_and_exit_130(tmp_path):
-    """Ctrl-C half a second in -- Drake and the command still loading, before
-    any of the command's own phases -- is the same one line and exit 130."""
-    for script in ("optimize", "simulate", "export_rapid"):
-        run = subprocess.Popen([sys.executable, str(ROOT / "scripts" / f"{script}.py"),
-                                "--task", "circle_r15", "--result" if script != "optimize"
-                                else "--out", str(tmp_path / script)],
+    """Ctrl-C half a second in -- Drake and the command still loading (its
+    import alone takes longer), before any of the command's own phases -- is
+    the same one line and exit 130, from the script and from ``python -m``.
+    (optimize: a command that fails fast on a missing result file, as
+    simulate does, may be done before the signal comes.)"""
+    for command in ([str(ROOT / "scripts" / "optimize.py")], ["-m", "irb_drake", "optimize"]):
+        run = subprocess.Popen([sys.executable, *command, "--task", "circle_r15", "--out",
+                                str(tmp_path / "out")],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         time.sleep(0.5)
         run.send_signal(signal.SIGINT)
         _, err = run.communicate(timeout=60)
-        assert run.returncode == 130, (script, err)
-        assert err.strip().splitlines() == ["interrupted: nothing written"], script
+        assert run.returncode == 130, (command, err)
+        assert err.strip().splitlines() == ["interrupted: nothing written"], command
     assert list(tmp_path.iterdir()) == []
 
 
@@ -191,6 +193,12 @@ def test_result_records_the_task_as_loaded(tmp_path):
     assert loaded["placement"]["alpha_deg"]["free"] is True
     assert loaded["limits"]["reach_m"] == [0.345, 1.075]
     assert loaded["robot"]["acceleration_bound_rad_s2"] == [0.25, 0.1, 0.25]
+    # What the file left out, filled in from formats/task_defaults.yaml: the
+    # start box of x_c, and the solver settings it did not give.
+    assert loaded["placement"]["x_c_m"]["start_lower"] == 0.4
+    assert loaded["placement"]["x_c_m"]["start_upper"] == 1.0
+    assert loaded["solver"]["seed"] == 1 and loaded["solver"]["back_off_rounds"] == 3
+    assert loaded["solver"]["grid_points"] == 20 and loaded["solver"]["name"] == "snopt"
 
 
 def test_two_task_files_of_one_name_do_not_share_a_folder(tmp_path):

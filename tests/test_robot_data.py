@@ -116,8 +116,8 @@ def test_numbers_in_exponent_form_load_as_numbers(tmp_path):
     exponent = tmp_path / "exponent.yaml"
     exponent.write_text(text.replace("radius_mm: 150.0", "radius_mm: 1.5e2"))
     assert load_task(str(exponent)).path_record == {"kind": "circle", "radius_mm": 150.0}
-    for old, new, field in (("max_iterations: 300", "max_iterations: 3e2",
-                             "solver.max_iterations"),
+    for old, new, field in ((" grid_points: 30", " grid_points: 3e1",
+                             "solver.grid_points"),
                             ("radius_mm: 150.0", "radius_mm: big", "path.radius_mm")):
         wrong = tmp_path / "wrong.yaml"
         wrong.write_text(text.replace(old, new))

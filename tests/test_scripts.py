@@ -115,7 +115,8 @@ BAD_TASKS = {
         "path.vertices_mm: the polygon crosses itself"),
     "t_min above t_max": (set_field(["lap_time_s", "min_s"], 11.0), "lap_time_s.min_s"),
     "fixed placement out of reach": (
-        lambda raw: raw["placement"]["x_c_m"].update(free=False, value=1.45), "placement.x_c_m"),
+        lambda raw: raw.setdefault("placement", {}).update(x_c_m={"free": False, "value": 1.45}),
+        "placement.x_c_m"),
     "NaN": (set_field(["placement", "alpha_deg", "upper"], float("nan")),
             "placement.alpha_deg.upper"),
     "empty window": (lambda raw: raw.update(lap_time_s={"min_s": 70.0, "max_s": 80.0}),

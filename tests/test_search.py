@@ -115,12 +115,12 @@ def test_loosely_solved_starts_plan_what_tightly_solved_ones_do(task, refine_gri
         assert loose.refinements
 
 
-def test_a_task_file_without_start_tolerance_solves_its_starts_to_its_tolerance(tmp_path):
+def test_a_start_tolerance_of_null_solves_the_starts_to_the_tolerance(tmp_path):
     import yaml
 
     from irb_drake.formats.task_file import TASKS_DIR, load_task
     raw = yaml.safe_load((TASKS_DIR / "circle_r15.yaml").read_text())
-    del raw["solver"]["start_tolerance"]
+    raw["solver"]["start_tolerance"] = None
     (tmp_path / "older.yaml").write_text(yaml.safe_dump(raw))
     older = load_task(str(tmp_path / "older.yaml"))
     assert older.solver.start_tolerance is None

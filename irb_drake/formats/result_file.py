@@ -8,6 +8,7 @@ energies in J, times in s.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
 import platform
 from pathlib import Path
@@ -102,8 +103,9 @@ def result_dict(plan: Plan) -> dict:
 
 
 def task_record(task: Task) -> dict:
-    """The task as it was loaded, in the task file's units: what a result is a
-    result of (path, lap window, profile, power, placement, limits, robot)."""
+    """The task as it was loaded, every default filled in, in the task file's
+    units: what a result is a result of (path, lap window, profile, power,
+    placement, limits, collision, solver, robot)."""
     model = task.robot
     n = model.num_positioning_joints
     deg = np.degrees
@@ -111,7 +113,8 @@ def task_record(task: Task) -> dict:
     def variable(v: PlacementVariable) -> dict:
         c = v.coordinate
         return {"free": bool(v.free), "value": c.to_file(v.value),
-                "lower": c.to_file(v.lower), "upper": c.to_file(v.upper)}
+                "lower": c.to_file(v.lower), "upper": c.to_file(v.upper),
+                "start_lower": c.to_file(v.start_lower), "start_upper": c.to_file(v.start_upper)}
 
     return {
         "path": task.path_record,
@@ -132,6 +135,7 @@ def task_record(task: Task) -> dict:
         },
         "collision": {"tool_radius_mm": float(task.tool_radius / MM),
                       "clearance_mm": float(task.clearance / MM)},
+        "solver": dataclasses.asdict(task.solver) | {"name": task.solver.name.value},
         "robot": {
             "file": str(Path(task.robot_file).resolve()),
             "name": model.name,

@@ -3,13 +3,15 @@
 
 The shipped tasks (irb_drake/planning/tasks/*.yaml) are the reference cases of
 docs/method.md §4.4; :func:`load_task` takes a shipped name or a file path.
-Every field of the schema must be present, except the Optional ones, so that
-a task file says everything it means. The ``path`` section is read by its
+A task file gives its name, path and lap window, and any other field it
+wants otherwise than DEFAULTS_FILE (task_defaults.yaml) says. The ``path`` section is read by its
 kind's :class:`PathReader` (millimetres and a contour's CSV file here, SI
 points past it).
 """
 
+import copy
 import dataclasses
+import functools
 import math
 import re
 from pathlib import Path
@@ -44,24 +46,23 @@ from irb_drake.planning.task import (
 from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import BRANCHES
-from irb_drake.robot.typed_yaml import Checker, ConfigError, load_checked, read_csv_rows
+from irb_drake.robot.typed_yaml import (
+    Checker,
+    ConfigError,
+    load_checked,
+    load_typed,
+    read_csv_rows,
+)
 
 TASKS_DIR = Path(__file__).resolve().parents[1] / "planning" / "tasks"
+#: every field a task file may leave out, and its value then
+DEFAULTS_FILE = Path(__file__).resolve().parent / "task_defaults.yaml"
 DEFAULT_TASK = "circle_r15"
 
 SOLVERS = tuple(s.value for s in SolverName)
 OBJECTIVES = tuple(o.value for o in Objective)
 OPTIMISER_FRICTIONS = tuple(f.value for f in OptimiserFriction)
 PROFILE_KINDS = tuple(k.value for k in ProfileKind)
-# Unset in a task file (earlier files do not have them): these.
-DEFAULT_OPTIMISER_FRICTION = OptimiserFriction.TRUE_ENERGY
-# |.| ~ sqrt(x^2 + d^2) in the true-energy stage [W]: within d of |x| a joint,
-# so a lap of T seconds is off by at most 3 d T (0.08 J at 26 s). The search's
-# power.smoothing_W (0.1 W) adds ~d a joint for every second a joint's power
-# is near zero, which makes slow laps look dearer than they are (measured on
-# rectangle_glue: its true-energy stage ends at 24 s with 0.1 W, at 26 s, 0.3 J
-# cheaper, with 1e-3 W and with 1e-5 W alike).
-DEFAULT_TRUE_ENERGY_SMOOTHING_W = 1e-3
 #: a task file's lengths are in millimetres
 MM = 1e-3
 #: a task's name names its results folder: a plain identifier
@@ -226,10 +227,12 @@ PathData = dataclasses.make_dataclass(
     + [(name, Optional[kind], dataclasses.field(default=None))
        for name, kind in _PATH_FIELDS.items()])
 PathData.__doc__ = "A task's path section: its kind and that kind's fields."
+PathData.REQUIRED = ("kind",)
 
 
 @dataclasses.dataclass
 class LapTimeData:
+    REQUIRED = ("min_s", "max_s")   # of a task file (the defaults have no window)
     min_s: float = 0.0
     max_s: float = 0.0
 
@@ -245,13 +248,13 @@ class PowerData:
     model: str = "abs_per_joint"
     regenerative_efficiency: float = 0.0
     smoothing_W: float = 0.0
-    # |.| smoothing of the true-energy stage; unset: DEFAULT_TRUE_ENERGY_SMOOTHING_W.
-    true_energy_smoothing_W: Optional[float] = None
+    true_energy_smoothing_W: float = 0.0   # |.| smoothing of the true-energy stage
 
 
 @dataclasses.dataclass
 class PlacementVariableData:
-    free: bool = False
+    # None: free unless the path is a circle (_free_by_default).
+    free: Optional[bool] = None
     value: float = 0.0
     lower: float = 0.0
     upper: float = 0.0
@@ -307,14 +310,16 @@ class SolverData:
 
 @dataclasses.dataclass
 class TaskData:
+    """A task file: its own name, path and lap window; everything else as
+    DEFAULTS_FILE says, unless it says otherwise (typed_yaml.load_typed)."""
+    REQUIRED = ("name", "path", "lap_time_s")
     name: str = ""
     description: str = ""
     robot_file: str = ""
     path: PathData = dataclasses.field(default_factory=PathData)
     lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
     objective: str = "energy"
-    # true_energy or penalised (OptimiserFriction); unset: true_energy.
-    optimiser_friction: Optional[str] = None
+    optimiser_friction: str = "true_energy"   # or penalised (OptimiserFriction)
     profile: ProfileData = dataclasses.field(default_factory=ProfileData)
     power: PowerData = dataclasses.field(default_factory=PowerData)
     placement: PlacementData = dataclasses.field(default_factory=PlacementData)
@@ -340,6 +345,26 @@ def shipped_tasks() -> list[str]:
     return sorted(p.stem for p in TASKS_DIR.glob("*.yaml"))
 
 
+@functools.cache
+def _defaults() -> TaskData:
+    try:
+        return load_typed(TaskData, DEFAULTS_FILE, defaults=TaskData(), required=False)
+    except ConfigError as e:
+        raise TaskError(str(e)) from None
+
+
+def task_defaults() -> TaskData:
+    """What a task file leaves out (DEFAULTS_FILE), a fresh copy each call."""
+    return copy.deepcopy(_defaults())
+
+
+def _free_by_default(kind: str) -> bool:
+    """Whether a placement variable given as free: null is free on a path of
+    ``kind``: always, but the in-plane turn of a circle (the only
+    null in DEFAULTS_FILE) -- a turn in its plane moves no point off it."""
+    return kind != Circle.kind
+
+
 def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
     """Reads and validates a task (a shipped name or a YAML path).
 
@@ -350,7 +375,7 @@ def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
     if not path.is_file():
         raise TaskError(f"{name_or_file}: no such task file, and not a shipped task "
                         f"({', '.join(shipped_tasks())})")
-    data = load_checked(TaskData, path, _validate, TaskError)
+    data = load_checked(TaskData, path, _validate, TaskError, defaults=task_defaults())
     robot_file = Path(data.robot_file) if data.robot_file else DEFAULT_ROBOT_FILE
     if data.robot_file and not robot_file.is_absolute():
         robot_file = path.parent / robot_file
@@ -382,8 +407,7 @@ def _validate(data: TaskData, check: Checker) -> None:
                    f"theta_dot >= {limits.min_path_speed_rad_s} rad/s a lap takes "
                    f"less than {slowest:.2f} s")
     check.one_of("objective", data.objective, OBJECTIVES)
-    if data.optimiser_friction is not None:
-        check.one_of("optimiser_friction", data.optimiser_friction, OPTIMISER_FRICTIONS)
+    check.one_of("optimiser_friction", data.optimiser_friction, OPTIMISER_FRICTIONS)
     check.one_of("profile.kind", data.profile.kind, PROFILE_KINDS)
     problem = order_problem(Profile(ProfileKind(data.profile.kind), data.profile.order))
     if problem:
@@ -393,15 +417,14 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.one_of("power.model", data.power.model, POWER_MODELS)
     check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
     check.positive("power.smoothing_W", data.power.smoothing_W)
-    if data.power.true_energy_smoothing_W is not None:
-        check.positive("power.true_energy_smoothing_W", data.power.true_energy_smoothing_W)
+    check.positive("power.true_energy_smoothing_W", data.power.true_energy_smoothing_W)
     for c in COORDINATES.values():
         v = getattr(data.placement, c.key)
         f = f"placement.{c.key}"
         for name in ("value", "lower", "upper", "start_lower", "start_upper"):
             check.finite(f"{f}.{name}", getattr(v, name))
         check.ordered(f"{f}.lower", v.lower, f"{f}.upper", v.upper)
-        if v.free:
+        if _is_free(v, data.path.kind):
             check.ordered(f"{f}.start_lower", v.start_lower, f"{f}.start_upper", v.start_upper)
             check.within(f"{f}.start_lower", v.start_lower, v.lower, v.upper)
             check.within(f"{f}.start_upper", v.start_upper, v.lower, v.upper)
@@ -444,13 +467,17 @@ def _validate(data: TaskData, check: Checker) -> None:
                            f"got {getattr(s, name)}")
 
 
+def _is_free(v: PlacementVariableData, kind: str) -> bool:
+    return _free_by_default(kind) if v.free is None else v.free
+
+
 def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
            tcp_path: TcpPath, path_record: dict) -> Task:
     placement = []
     for name, c in COORDINATES.items():
         v = getattr(data.placement, c.key)
         placement.append(PlacementVariable(
-            name=name, free=v.free, value=c.to_si(v.value), lower=c.to_si(v.lower),
+            name=name, free=_is_free(v, data.path.kind), value=c.to_si(v.value), lower=c.to_si(v.lower),
             upper=c.to_si(v.upper), start_lower=c.to_si(v.start_lower),
             start_upper=c.to_si(v.start_upper)))
     jerk = data.limits.jerk_bound_rad_s3
@@ -464,14 +491,11 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         lap_window=LapWindow(data.lap_time_s.min_s, min(
             data.lap_time_s.max_s, 2 * math.pi / data.limits.min_path_speed_rad_s)),
         objective=Objective(data.objective),
-        optimiser_friction=(DEFAULT_OPTIMISER_FRICTION if data.optimiser_friction is None
-                            else OptimiserFriction(data.optimiser_friction)),
+        optimiser_friction=OptimiserFriction(data.optimiser_friction),
         profile=Profile(ProfileKind(data.profile.kind), data.profile.order),
         power=PowerModel(data.power.model, data.power.regenerative_efficiency),
         power_smoothing=data.power.smoothing_W,
-        true_energy_smoothing=(DEFAULT_TRUE_ENERGY_SMOOTHING_W
-                               if data.power.true_energy_smoothing_W is None
-                               else data.power.true_energy_smoothing_W),
+        true_energy_smoothing=data.power.true_energy_smoothing_W,
         placement=PlacementSpace(tuple(placement)),
         current_placement=(None if data.current_placement is None else
                            placement_from_record(dataclasses.asdict(data.current_placement))),

@@ -28,12 +28,16 @@ class ConfigError(ValueError):
     """A configuration file is missing, malformed or out of range (one line)."""
 
 
-def load_typed(schema: type, filename: str | Path):
+def load_typed(schema: type, filename: str | Path, defaults=None, required: bool = True):
     """Loads ``filename`` into the dataclass ``schema``.
 
-    Every field must be present and known, except an ``Optional`` one, which
-    may be left out (it is then None); types are Drake's yaml rules. On
-    failure the message names the file and the first offending field.
+    Without ``defaults`` every field must be present and known, except an
+    ``Optional`` one, which may be left out (it is then None). With
+    ``defaults`` (a ``schema`` instance) a file gives only what it changes:
+    a field it leaves out, at any depth, keeps its value in ``defaults``,
+    except the fields a dataclass lists in its ``REQUIRED`` (unless not
+    ``required``: a file of defaults). Types are Drake's yaml rules. On failure the message names the file and
+    the first offending field.
     """
     path = Path(filename)
     text = read_text(path)
@@ -46,12 +50,13 @@ def load_typed(schema: type, filename: str | Path):
         raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping of fields at the top level")
-    problem = _find_problem(raw, schema, "")
+    problem = _find_problem(raw, schema, "", defaults is not None, required)
     if problem:
         raise ConfigError(f"{path}: {problem}")
     try:
-        # Missing required fields were refused above; Optional ones may be absent.
-        return yaml_load_typed(schema=schema, data=text, allow_schema_with_no_yaml=True)
+        # Missing required fields were refused above; the others keep their defaults.
+        return yaml_load_typed(schema=schema, data=text, defaults=defaults,
+                               allow_schema_with_no_yaml=True)
     except (RuntimeError, ValueError, TypeError, AssertionError) as e:
         raise ConfigError(f"{path}: {' '.join(str(e).split())}")
 
@@ -103,8 +108,11 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-def _find_problem(raw, schema, where: str) -> str | None:
-    """The first mismatch between ``raw`` YAML data and ``schema``, or None.
+def _find_problem(raw, schema, where: str, partial: bool = False,
+                  required: bool = True) -> str | None:
+    """The first mismatch between ``raw`` YAML data and ``schema``, or None;
+    ``partial``: only the fields of each dataclass's ``REQUIRED`` must be
+    there (load_typed with defaults), and not even those unless ``required``.
 
     Only a diagnosis for the error message (Drake's own loader does the
     loading); it names the field path, e.g. ``links[1].mass_g``.
@@ -114,20 +122,24 @@ def _find_problem(raw, schema, where: str) -> str | None:
     if origin is typing.Union:  # Optional[X]
         if raw is None:
             return None
-        return _find_problem(raw, next(a for a in args if a is not type(None)), where)
+        return _find_problem(raw, next(a for a in args if a is not type(None)), where, partial,
+                             required)
     if dataclasses.is_dataclass(schema):
         if not isinstance(raw, dict):
             return f"{where or 'top level'}: expected a mapping, got {raw!r}"
         hints = typing.get_type_hints(schema)
+        names = [f.name for f in dataclasses.fields(schema)]
         for key in raw:
-            if key not in hints:
+            if key not in names:
                 return f"{_join(where, key)}: unknown field"
-        for name, hint in hints.items():
+        needed = getattr(schema, "REQUIRED", ()) if required else ()
+        for name in names:
             if name not in raw:
-                if _optional(hint):
+                if _optional(hints[name]) or (partial and name not in needed):
                     continue
                 return f"{_join(where, name)}: missing field"
-            problem = _find_problem(raw[name], hint, _join(where, name))
+            problem = _find_problem(raw[name], hints[name], _join(where, name), partial,
+                                    required)
             if problem:
                 return problem
         return None
@@ -135,7 +147,7 @@ def _find_problem(raw, schema, where: str) -> str | None:
         if not isinstance(raw, list):
             return f"{where}: expected a list, got {raw!r}"
         for i, item in enumerate(raw):
-            problem = _find_problem(item, args[0], f"{where}[{i}]")
+            problem = _find_problem(item, args[0], f"{where}[{i}]", partial, required)
             if problem:
                 return problem
         return None
@@ -181,12 +193,12 @@ def _join(where: str, key: str) -> str:
 
 def load_checked(schema: type, filename: str | Path,
                  validate: Callable[[object, "Checker"], None],
-                 error: type[ConfigError] = ConfigError):
-    """``filename`` loaded into ``schema`` (:func:`load_typed`) and checked by
-    ``validate(data, checker)``; every failure raises ``error``, one line
-    naming the file and the field."""
+                 error: type[ConfigError] = ConfigError, defaults=None):
+    """``filename`` loaded into ``schema`` (:func:`load_typed`, over
+    ``defaults`` if given) and checked by ``validate(data, checker)``; every
+    failure raises ``error``, one line naming the file and the field."""
     try:
-        data = load_typed(schema, filename)
+        data = load_typed(schema, filename, defaults)
     except ConfigError as e:
         if error is ConfigError:
             raise

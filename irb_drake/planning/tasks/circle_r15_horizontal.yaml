@@ -2,41 +2,10 @@
 # alpha fixed at 0, x_c and z_c free (gamma = 0, y_c = 0 fixed).
 name: circle_r15_horizontal
 description: "Circle r = 0.15 m, lap 9-10 s, horizontal (alpha = 0), position free"
-robot_file: ""                 # empty: the package's models/irb1600_6_12.yaml
 path: {kind: circle, radius_mm: 150.0}
 lap_time_s: {min_s: 9.0, max_s: 10.0}
-objective: energy              # or time: the shortest lap within every limit
-profile: {kind: fourier, order: 5}   # n of (4.16): a_0 .. a_4; or {kind: spline, order: N knots}
-power: {model: abs_per_joint, regenerative_efficiency: 0.0, smoothing_W: 0.1}   # |x| ~ sqrt(x^2 + 0.1^2) in the optimiser
-# Each variable: fixed at value, or free in [lower, upper] with random starts
-# drawn in [start_lower, start_upper] (docs/method.md §4: x_c > 0, z_c <= 0.6 m).
 placement:
-  alpha_deg: {free: false, value: 0.0, lower: 0.0, upper: 90.0, start_lower: 0.0, start_upper: 90.0}
-  beta_deg: {free: false, value: 0.0, lower: -180.0, upper: 180.0, start_lower: 0.0, start_upper: 0.0}
-  gamma_deg: {free: false, value: 0.0, lower: -90.0, upper: 90.0, start_lower: 0.0, start_upper: 0.0}
-  x_c_m: {free: true, value: 0.0, lower: 0.0, upper: 1.5, start_lower: 0.4, start_upper: 1.0}
-  y_c_m: {free: false, value: 0.0, lower: -1.0, upper: 1.0, start_lower: 0.0, start_upper: 0.0}
-  z_c_m: {free: true, value: 0.0, lower: -0.5, upper: 1.5, start_lower: -0.3, start_upper: 0.6}
-limits:
-  min_path_speed_rad_s: 0.1    # theta_dot >= this: never stop, never reverse
-  jerk_bound_rad_s3: []        # empty: no jerk bounds; else one per joint 1-3
-  reach_min_m: 0.345           # shoulder distance of every path point (4.28)-(4.31)
-  reach_max_m: 1.075
-  elbow: elbow_up
-collision:
-  tool_radius_mm: 30.0         # the tool: a sphere of this radius at the TCP
-  clearance_mm: 10.0           # every watched pair at least this far apart (robot/collision.py)
-solver:
-  name: snopt                  # or ipopt (SNOPT measured 2-3x faster on these problems)
-  screen_samples: 400          # placements screened at constant speed before any local solve
-  starts: 1                    # local solves on the search grid, from the best distinct screened placements
-  seed: 1
-  grid_points: 30              # theta grid of the multi-start search
-  refine_grid_points: 60       # theta grid of the refinement from the best start
-  check_factor: 10             # constraints re-checked on a grid this much denser than that
-  report_grid_points: 3001     # reported energy: a grid independent of the optimiser's
-  max_iterations: 300
-  tolerance: 1.0e-7            # optimality tolerance of the refinement (the plan)
-  start_tolerance: 1.0e-3      # of the search-grid solves: they only rank the starts
-  lbfgs_history: 20            # IPOPT limited_memory_max_history (quasi-Newton memory)
-  back_off_rounds: 3           # re-solves with bounds tightened by a dense-grid violation
+  alpha_deg: {free: false}   # held at its value, 0: the horizontal plane
+# The reference circles' own: one start on shorter grids (the defaults' six
+# starts are for shapes, whose in-plane turn is free too).
+solver: {starts: 1, grid_points: 30, refine_grid_points: 60}

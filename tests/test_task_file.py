@@ -1,0 +1,124 @@
+"""Short task files: a name, a path and a lap window; every other field from
+the shipped defaults (formats/task_defaults.yaml), a section giving only
+what it changes."""
+
+import dataclasses
+import typing
+
+import numpy as np
+import pytest
+import yaml
+
+from irb_drake.formats.result_file import task_record
+from irb_drake.formats.task_file import DEFAULTS_FILE, TASKS_DIR, TaskData, load_task
+from irb_drake.planning.search import plan
+from irb_drake.planning.task import TaskError
+
+MINIMAL = """name: my_circle
+path: {kind: circle, radius_mm: 150.0}
+lap_time_s: {min_s: 9.0, max_s: 10.0}
+"""
+
+
+def _write(tmp_path, text: str, name: str = "task.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _missing(schema, raw, where="") -> list[str]:
+    """The fields of ``schema`` that ``raw`` leaves out, at any depth (an
+    Optional one, whose absence means none, aside)."""
+    out = []
+    hints = typing.get_type_hints(schema)
+    for f in dataclasses.fields(schema):
+        key = f"{where}{f.name}"
+        optional = type(None) in typing.get_args(hints[f.name])
+        if f.name not in raw and not optional:
+            out.append(key)
+        elif dataclasses.is_dataclass(hints[f.name]) and isinstance(raw[f.name], dict):
+            out += _missing(hints[f.name], raw[f.name], key + ".")
+    return out
+
+
+def test_the_defaults_file_gives_every_field_but_a_tasks_own():
+    """Nothing a task leaves out comes from a placeholder in the code."""
+    raw = yaml.safe_load(DEFAULTS_FILE.read_text())
+    assert sorted(_missing(TaskData, raw)) == sorted(TaskData.REQUIRED)
+
+
+def test_a_minimal_task_is_the_full_file_it_stands_for(tmp_path):
+    """The three-line file and the file that writes out every default load to
+    the same task: the same record (every setting) and the same placement
+    space, start boxes included (the circle's in-plane turn fixed)."""
+    full = yaml.safe_load(DEFAULTS_FILE.read_text()) | yaml.safe_load(MINIMAL)
+    full["placement"]["beta_deg"]["free"] = False
+    short = load_task(str(_write(tmp_path, MINIMAL)))
+    written = load_task(str(_write(tmp_path, yaml.safe_dump(full), "full.yaml")))
+    assert task_record(short) == task_record(written)
+    assert short.placement == written.placement
+    assert [v.name for v in short.placement if v.free] == ["alpha", "x_c", "z_c"]
+    shape = load_task(str(_write(tmp_path, MINIMAL.replace(
+        "{kind: circle, radius_mm: 150.0}", "{kind: spline, waypoints_mm: [[150, 0], [0, 100], "
+        "[-150, 0], [0, -100]]}"), "shape.yaml")))
+    assert [v.name for v in shape.placement if v.free] == ["alpha", "beta", "x_c", "z_c"]
+
+
+def test_a_partial_section_keeps_the_defaults_it_leaves_out(tmp_path):
+    task = load_task(str(_write(tmp_path, MINIMAL + "placement: {alpha_deg: {free: false, "
+                                "value: 30}}\nsolver: {starts: 2}\n")))
+    alpha = task.placement["alpha"]
+    assert not alpha.free and alpha.value == pytest.approx(np.radians(30))
+    assert (alpha.lower, alpha.upper) == pytest.approx((0.0, np.radians(90)))
+    defaults = load_task(str(_write(tmp_path, MINIMAL, "plain.yaml")))
+    assert task.solver == dataclasses.replace(defaults.solver, starts=2)
+    assert [v for v in task.placement if v.name != "alpha"] == \
+        [v for v in defaults.placement if v.name != "alpha"]
+
+
+@pytest.mark.parametrize("text, named", [
+    (MINIMAL + "solver: {stars: 2}\n", "solver.stars: unknown field"),
+    (MINIMAL.replace("lap_time_s: {min_s: 9.0, max_s: 10.0}\n", ""), "lap_time_s: missing field"),
+    (MINIMAL.replace(", max_s: 10.0", ""), "lap_time_s.max_s: missing field"),
+    (MINIMAL.replace("kind: circle, ", ""), "path.kind: missing field"),
+    (MINIMAL.replace("name: my_circle\n", ""), "name: missing field"),
+    (MINIMAL + "power: {true_energy_smoothing_W: null}\n",
+     "power.true_energy_smoothing_W: expected a number"),
+])
+def test_what_a_short_file_may_not_leave_out_or_add(tmp_path, text, named):
+    with pytest.raises(TaskError) as refused:
+        load_task(str(_write(tmp_path, text)))
+    assert named in str(refused.value) and "\n" not in str(refused.value)
+
+
+def test_every_shipped_task_is_short():
+    """The shipped tasks give what is theirs: no field equal to its default."""
+    defaults = yaml.safe_load(DEFAULTS_FILE.read_text())
+
+    def same(raw, base, where=""):
+        for key, value in raw.items():
+            if isinstance(value, dict) and isinstance(base.get(key), dict):
+                yield from same(value, base[key], f"{where}{key}.")
+            elif key in base and base[key] == value:
+                yield where + key
+    for path in TASKS_DIR.glob("*.yaml"):
+        assert list(same(yaml.safe_load(path.read_text()), defaults)) == [], path.name
+
+
+@pytest.mark.slow
+def test_a_d_shape_of_our_own_plans_with_the_defaults(tmp_path):
+    """A D of seven vertices (350 x 250 mm, 35 mm corners, its curved side's
+    corners gentle), written as three lines, plans feasibly with every
+    default, and the delivered plan spends no more true energy than the best
+    constant-speed lap at its placement."""
+    text = """name: d_shape
+path:
+  kind: rounded_polygon
+  corner_radius_mm: 35.0
+  vertices_mm: [[-175, -125], [87.5, -108.3], [151.6, -62.5], [175, 0], [151.6, 62.5],
+                [87.5, 108.3], [-175, 125]]
+lap_time_s: {min_s: 16.0, max_s: 18.0}
+"""
+    result = plan(load_task(str(_write(tmp_path, text))))
+    assert result.feasible
+    assert result.energy <= result.best_constant_speed.energy + 1e-9
