@@ -1,6 +1,7 @@
 """Benchmarks the planner on a task (default circle_r15) and prints its figures.
 
     python scripts/bench_optimize.py [--task NAME|FILE] [--repeats K] [--no-baseline]
+    python scripts/bench_optimize.py --table [NAME|FILE ...] [--jobs J] [--repeats K]
 
 Prints: one local solve on the search grid (median, from the search's own
 screened starts and from 8 seed-style random starts); the whole search
@@ -11,6 +12,11 @@ seed-style baseline -- SLSQP with forward-difference gradients of a float-only
 vectorised evaluation of the same problem, 8 seeded starts -- with the ratio
 of its 8-start time to the whole search. The baseline needs scipy
 (``pip install -e ".[bench]"``).
+
+With ``--table``: one line per task (default every shipped task, circles
+and shapes side by side): the search time with the local solves on
+``--jobs`` processes and the full default run's wall time, each the median
+of ``--repeats``, and the plan's true energy.
 """
 
 import argparse
@@ -20,14 +26,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from irb_drake.formats.task_file import load_task
+from irb_drake.formats.task_file import load_task, shipped_tasks
 from irb_drake.output.arguments import (
     add_task_argument,
+    positive_int,
 )
 from irb_drake.planning import benchmark as bench
 from irb_drake.planning.evaluation import GridPlants
 from irb_drake.planning.program import GridProgram
 from irb_drake.planning.search import plan
+from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.planning.task import with_overrides
 
 BASELINE_STARTS = 8
@@ -41,6 +49,31 @@ def _solve_line(label: str, timings: list) -> str:
             f"{bench.median(t.iterations or 0 for t in timings):.0f}")
 
 
+def _full_run(task: str, *options: str) -> float:
+    """Wall time of ``scripts/optimize.py --task task`` in a fresh process [s]
+    (process start, imports, search, plots and files)."""
+    script = Path(__file__).resolve().parent / "optimize.py"
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, str(script), "--task", task, "--out",
+                        str(Path(tmp) / "out"), *options], check=True, capture_output=True)
+        return time.perf_counter() - start
+
+
+def _table(tasks: list[str], jobs: int, repeats: int) -> None:
+    """The search and full-run times of each task, local solves on ``jobs`` processes."""
+    print(f"{'task':24s} {'search [s]':>11s} {'full run [s]':>13s} {'energy [J]':>11s}  feasible"
+          f"   (median of {repeats}, --jobs {jobs})")
+    with Sweeper(Backend(jobs=jobs)) as sweeper:
+        for name in tasks:
+            task = load_task(name)
+            plans = [plan(task, sweeper) for _ in range(repeats)]
+            walls = [_full_run(name, "--jobs", str(jobs)) for _ in range(repeats)]
+            print(f"{task.name:24s} {bench.median(p.search_time for p in plans):11.2f} "
+                  f"{bench.median(walls):13.2f} {plans[0].energy:11.3f}  {plans[0].feasible}",
+                  flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description="Benchmarks the planner on a task and prints its figures.")
@@ -49,7 +82,15 @@ def main() -> None:
                         help="runs of the whole search and of the full run (default 3)")
     parser.add_argument("--no-baseline", action="store_true",
                         help="skip the SLSQP baseline (which needs scipy)")
+    parser.add_argument("--table", nargs="*", metavar="NAME|FILE",
+                        help="only the search and full-run times of these tasks "
+                             "(none named: every shipped task)")
+    parser.add_argument("--jobs", type=positive_int, default=2,
+                        help="local processes for the local solves of --table (default 2)")
     args = parser.parse_args()
+    if args.table is not None:
+        _table(args.table or shipped_tasks(), args.jobs, args.repeats)
+        return
     task = load_task(args.task)
     s = task.solver
     print(f"task {task.name}, solver {s.name}, search grid {s.grid_points}, refinement grid "
@@ -69,14 +110,7 @@ def main() -> None:
           f"{min(p.search_time for p in plans):.3f}); energy "
           f"{plans[0].energy:.6f} J per lap (true model), feasible {plans[0].feasible}")
 
-    walls = []
-    script = Path(__file__).resolve().parent / "optimize.py"
-    with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(args.repeats):
-            start = time.perf_counter()
-            subprocess.run([sys.executable, str(script), "--task", args.task, "--out",
-                            str(Path(tmp) / "out")], check=True, capture_output=True)
-            walls.append(time.perf_counter() - start)
+    walls = [_full_run(args.task) for _ in range(args.repeats)]
     print(f"full default run: median {bench.median(walls):.2f} s over {args.repeats} "
           f"(min {min(walls):.2f}; process start, imports, search, plots and files)")
 

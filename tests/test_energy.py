@@ -62,5 +62,5 @@ def test_trajectory_lap_time_and_time_grid(task, grid_dynamics):
     a = np.array([1.3, -0.1, 0.1, 0.0, 0.02])
     tr = sample_plan(task, placement, a, 400, grid_dynamics)
     # The integrated time of the last point plus the last step closes the lap.
-    assert tr.t[-1] + tr.step / tr.h[-1] == pytest.approx(tr.lap_time, rel=1e-3)
+    assert tr.t[-1] + tr.weights[-1] / tr.h[-1] == pytest.approx(tr.lap_time, rel=1e-3)
     assert np.all(np.diff(tr.t) > 0)

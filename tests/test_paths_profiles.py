@@ -148,3 +148,68 @@ def test_lap_time_against_independent_quadrature():
 def test_lap_time_rejects_stopping_profile():
     with pytest.raises(ValueError, match="stops or reverses"):
         lap_time(Profile(ProfileKind.FOURIER, 2), np.array([0.2, 0.3]))
+
+
+def _rectangle(corner_radius: float):
+    """A 400 x 300 mm rounded rectangle (rectangle_glue's) [m]."""
+    from irb_drake.planning.paths import RoundedPolygon
+    return RoundedPolygon(np.array([[-0.2, -0.15, 0.0], [0.2, -0.15, 0.0], [0.2, 0.15, 0.0],
+                                    [-0.2, 0.15, 0.0]]), corner_radius)
+
+
+def test_the_bend_grid_is_uniform_on_a_circle_and_spaced_by_the_turning_elsewhere():
+    """Density 1 + w kappa / mean(kappa) (Path.bend_grid). A circle's kappa is
+    constant: the uniform grid. A convex closed curve turns 2 pi over its
+    length L, so mean(kappa) = 2 pi / L in arc-length theta: on a rounded
+    rectangle's straights (kappa 0) the spacing is 2 pi (1 + w) / N, and at
+    a corner at most that / (1 + w L / (2 pi r)) (a curvature-continuous
+    blend peaks above the fillet's 1 / r)."""
+    np.testing.assert_allclose(Circle(0.15).bend_grid(50, 1.0), periodic_grid(50), atol=1e-9)
+    r, w, n = 0.04, 1.0, 80
+    rectangle = _rectangle(r)
+    grid = rectangle.bend_grid(n, w)
+    assert grid[0] == 0.0 and np.all(np.diff(grid) > 0) and grid[-1] < 2 * np.pi
+    spacing = np.diff(np.append(grid, 2 * np.pi))
+    straight = 2 * np.pi * (1 + w) / n
+    assert np.max(spacing) == pytest.approx(straight, rel=1e-3)
+    # The longest edge's middle: its spacing is the straights'.
+    middle = rectangle.project_local(np.array([0.0, -0.15, 0.0]))
+    k = np.searchsorted(grid, middle) % n
+    assert spacing[k] == pytest.approx(straight, rel=1e-3)
+    assert np.min(spacing) < straight / (1 + w * rectangle.length() / (2 * np.pi * r))
+
+
+def test_the_periodic_trapezoid_weights_integrate_on_an_uneven_grid():
+    """On the rounded rectangle's bend grid, sum w_k f(theta_k) is integral
+    exp(cos theta) d theta = 2 pi I0(1) (I0(1) = 1.2660658777520082) to the
+    trapezoid rule's second order; and a constant-speed lap on it takes
+    2 pi / h, its clock t_k = theta_k / h."""
+    from irb_drake.planning.energy import Trajectory
+    from irb_drake.planning.profiles import periodic_weights
+    rectangle = _rectangle(0.04)
+    exact = 2 * np.pi * 1.2660658777520082
+    errors = []
+    for n in (100, 200):
+        grid = rectangle.bend_grid(n, 1.0)
+        errors.append(abs(periodic_weights(grid) @ np.exp(np.cos(grid)) - exact))
+    assert errors[1] < 1e-3 and errors[1] < errors[0] / 3
+    grid = rectangle.bend_grid(60, 1.0)
+    h = np.full(60, 0.7)
+    lap = Trajectory(theta=grid, h=h, q=None, q_dot=None, q_ddot=None, q_dddot=None,
+                     tau=None, p_joint=None, tcp=None, lap_time=None)
+    np.testing.assert_allclose(lap.t, grid / 0.7, atol=1e-12)
+    assert lap.dt().sum() == pytest.approx(2 * np.pi / 0.7, rel=1e-12)
+
+
+@pytest.mark.parametrize("kind, order", [(ProfileKind.FOURIER, 5), (ProfileKind.SPLINE, 12)])
+def test_a_profiles_lap_time_does_not_depend_on_where_its_grid_points_lie(kind, order):
+    """The lap time is a quadrature of the profile itself (uniform nodes for
+    the Fourier profile, Gauss nodes for the spline): the same on a bend grid
+    as on the uniform grid of as many points."""
+    rectangle = _rectangle(0.04)
+    profile = Profile(kind, order)
+    a = profile.constant(10.0) + 0.05 * np.cos(np.arange(order))
+    uneven = sample(profile.basis(rectangle.bend_grid(64, 1.0)), a).lap_time
+    even = sample(profile.basis(periodic_grid(64)), a).lap_time
+    assert uneven == pytest.approx(even, rel=1e-12)
+    assert even == pytest.approx(lap_time(profile, a), rel=1e-6)

@@ -158,9 +158,12 @@ def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):
                            grid_points=24, refine_grid_points=40, report_grid_points=801)
     result = plan(small)
     assert result.feasible and "beta" in small.free_names
-    # 40 points put about three on each 35 mm corner: the acceleration peaks
-    # between them are too high to back off, so the refinement grid doubled.
-    assert result.refinements[-1].grid_points == 80
+    # The bend grid puts the 40 points where the corners need them: never doubled.
+    assert {r.grid_points for r in result.refinements} == {40}
+    # 40 uniform points put about three on each 35 mm corner: the acceleration
+    # peaks between them are too high to back off, so the grid doubled.
+    uniform = plan(with_overrides(small, bend_weight=0.0))
+    assert uniform.feasible and uniform.refinements[-1].grid_points == 80
     best = result.starts[result.best_start]
     program = GridProgram(small, GridPlants.for_task(small).search, small.solver.grid_points)
     start = evaluate_plan(small, program.placement(best.z0), program.split(best.z0)[0])
@@ -199,3 +202,98 @@ def test_fastest_constant_lap_is_where_speed_or_acceleration_binds(task):
                                   for n in ("joint_speed", "joint_acceleration"))
         assert abs(margins[1.0]) < 1e-9
         assert margins[0.99] < -1e-6
+
+
+TRIANGLE = """name: triangle
+path:
+  kind: rounded_polygon
+  corner_radius_mm: 25.0
+  vertices_mm: [[-156, -90], [156, -90], [0, 180.2]]
+lap_time_s: {min_s: 12.0, max_s: 14.0}
+"""
+
+
+def test_the_refinement_grid_sees_the_corner_peaks_a_uniform_grid_misses(tmp_path):
+    """A tight triangle (25 mm corners) at constant speed, turned three ways
+    in its plane: the joint accelerations peak in its corners. The 40-point
+    bend grid (bend_weight 1) sees every joint's peak on the dense grid to
+    3 %; the uniform grid of as many points misses one by more than 5 %."""
+    from irb_drake.formats.task_file import load_task
+    (tmp_path / "triangle.yaml").write_text(TRIANGLE)
+    task = load_task(str(tmp_path / "triangle.yaml"))
+    plants = GridPlants.for_task(task)
+    for beta in (0.0, 0.3, 1.0):
+        z = np.concatenate([task.profile.constant(13.0), [np.radians(30.0), beta, 0.8, 0.3]])
+
+        def peaks(grid):
+            lap = GridProgram(task, plants.refine, grid).float_lap(z)
+            return np.max(np.abs(lap.q_ddot), axis=0)
+        dense = peaks(800)
+        assert np.all(peaks(task.path.bend_grid(40, 1.0)) >= 0.97 * dense), beta
+        assert np.any(peaks(40) < 0.95 * dense), beta
+
+
+@pytest.mark.slow
+def test_a_back_off_round_that_fails_to_solve_is_solved_again(monkeypatch):
+    """rectangle_glue's refinement needs a back-off round; made to fail, the
+    refinement solves again from the last checked solution with half the
+    tightening, and the plan is still feasible (and no dearer than constant
+    speed at its placement)."""
+    from irb_drake.formats.task_file import load_task
+    from irb_drake.planning import search
+    from irb_drake.planning.solver import SolveStatus
+    real, failed = search.solve, []
+
+    def solve(program, z0, index=0, margins=None, **options):
+        result = real(program, z0, index, margins=margins, **options)
+        if margins and not failed:   # the refinement's first back-off round
+            failed.append(result)
+            return dataclasses.replace(result, status=SolveStatus.SOLVER_FAILED,
+                                       detail="made to fail")
+        return result
+    monkeypatch.setattr(search, "solve", solve)
+    result = plan(load_task("rectangle_glue"))
+    rounds = result.refinements
+    statuses = [r.success for r in rounds]
+    assert failed and False in statuses and statuses[-1]
+    after = statuses.index(False) + 1
+    # Solved again from where the round before it ended (the last checked solution).
+    np.testing.assert_array_equal(rounds[after].z0, rounds[after - 2].z)
+    assert result.feasible
+    assert result.energy <= result.best_constant_speed.energy + 1e-9
+
+
+def test_screening_draws_more_placements_while_too_few_keep_every_limit():
+    """rectangle_glue screened 20 at a time: one start's worth keeps every
+    limit in the first 20; a hundred starts' worth never does, so the
+    screening stops at SCREEN_GROWTH batches -- the first of them the same
+    placements (one seeded stream)."""
+    from irb_drake.formats.task_file import load_task
+    from irb_drake.planning.search import SCREEN_GROWTH
+    base = with_overrides(load_task("rectangle_glue"), screen_samples=20, grid_points=20)
+    plants = GridPlants.for_task(base)
+    program = GridProgram(base, plants.search, base.solver.grid_points)
+    one = screen(with_overrides(base, starts=1), plants, program)
+    many = screen(with_overrides(base, starts=100), plants, program)
+    assert len(one.placements) == 20 and np.sum(one.violation <= FEASIBILITY_TOLERANCE) >= 1
+    assert len(many.placements) == 20 * SCREEN_GROWTH
+    assert np.sum(many.violation <= FEASIBILITY_TOLERANCE) < 100
+    np.testing.assert_array_equal(many.placements[:20], one.placements)
+    np.testing.assert_array_equal(many.energy[:20], one.energy)
+
+
+def test_the_least_infeasible_start_is_least_relative_to_each_limits_range(task):
+    """Bounds.scale: a two-sided range's width, a one-sided bound's size, or 1
+    where that is 0. With no placement feasible, the one whose violation is
+    the smaller part of its limit's range starts first, whatever the units."""
+    from irb_drake.planning.constraints import Bounds
+    from irb_drake.planning.search import Screened
+    scale = Bounds(np.array([-1.0, 0.1, -np.inf]), np.array([3.0, np.inf, 0.0])).scale()
+    np.testing.assert_array_equal(scale, [4.0, 0.1, 1.0])
+    placements = np.array([[0.0, 0.5, 0.0], [1.0, 0.9, 0.5]])
+    # The first: 2 N m over a 400 N m torque range; the second: 0.05 rad/s^2
+    # over a 0.2 rad/s^2 acceleration range.
+    screened = Screened(placements, energy=np.array([50.0, 60.0]), fastest=np.full(2, 9.0),
+                        violation=np.array([2.0, 0.05]), relative=np.array([0.005, 0.25]),
+                        lap_time=10.0, wall_time=0.0)
+    assert select_starts(task, screened, 2) == [0, 1]

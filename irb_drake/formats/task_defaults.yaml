@@ -57,3 +57,4 @@ solver:
   start_tolerance: 1.0e-3      # of the search-grid solves: they only rank the starts (null: tolerance)
   lbfgs_history: 20            # IPOPT limited_memory_max_history (quasi-Newton memory)
   back_off_rounds: 3           # re-solves with bounds tightened by a dense-grid violation
+  bend_weight: 1.0             # refinement grid 1 + this x curvature / mean curvature denser (0: uniform)

@@ -80,6 +80,10 @@ SOLVER_RANGES = {"screen_samples": (1, 100_000), "starts": (1, 1000), "seed": (0
                  "check_factor": (1, 100), "report_grid_points": (8, 100_000),
                  "max_iterations": (1, 100_000), "lbfgs_history": (1, 1000),
                  "back_off_rounds": (0, 20)}
+# The refinement grid's bend weight: at most this many times denser at the
+# tightest bend than the mean curvature asks (Path.bend_grid); beyond, the
+# straights are left with too few points to see their own peaks.
+MAX_BEND_WEIGHT = 10.0
 # An optimality tolerance above this is no optimum (1e300 "plans" 53.7 J
 # against the 52.2 J one).
 MAX_SOLVER_TOLERANCE = 1e-2
@@ -306,6 +310,7 @@ class SolverData:
     start_tolerance: Optional[float] = None
     lbfgs_history: int = 0
     back_off_rounds: int = 0
+    bend_weight: float = 0.0
 
 
 @dataclasses.dataclass
@@ -453,6 +458,7 @@ def _validate(data: TaskData, check: Checker) -> None:
     for name, (low, high) in SOLVER_RANGES.items():
         if not low <= getattr(s, name) <= high:
             check.fail(f"solver.{name}", f"must be in [{low}, {high}], got {getattr(s, name)}")
+    check.within("solver.bend_weight", s.bend_weight, 0.0, MAX_BEND_WEIGHT)
     check.positive("solver.tolerance", s.tolerance)
     check.within("solver.tolerance", s.tolerance, 0.0, MAX_SOLVER_TOLERANCE)
     if s.start_tolerance is not None:
@@ -504,13 +510,8 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
         elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * MM,
         clearance=data.collision.clearance_mm * MM,
-        solver=SolverSettings(
-            name=SolverName(s.name), screen_samples=s.screen_samples, starts=s.starts,
-            seed=s.seed, grid_points=s.grid_points, refine_grid_points=s.refine_grid_points,
-            check_factor=s.check_factor, report_grid_points=s.report_grid_points,
-            max_iterations=s.max_iterations, tolerance=s.tolerance,
-            start_tolerance=s.start_tolerance, lbfgs_history=s.lbfgs_history,
-            back_off_rounds=s.back_off_rounds))
+        # The solver section's fields are SolverSettings', its name an enum there.
+        solver=SolverSettings(**(dataclasses.asdict(s) | {"name": SolverName(s.name)})))
 
 
 

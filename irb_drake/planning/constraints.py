@@ -43,6 +43,18 @@ class Bounds:
         """Elementwise distance of float values g inside the bounds (< 0: outside)."""
         return np.minimum(g - self.lower, self.upper - g)
 
+    def scale(self) -> np.ndarray:
+        """Elementwise size of the bounds, to compare violations of limits
+        in different units: the range upper - lower; for a one-sided
+        bound, the finite bound's magnitude, or 1 (in the limit's unit)
+        where it is 0."""
+        lower, upper = np.broadcast_arrays(np.asarray(self.lower, float),
+                                           np.asarray(self.upper, float))
+        width = upper - lower
+        side = np.where(np.isfinite(lower), np.abs(lower), np.abs(upper))
+        one_sided = np.where(side > 0, side, 1.0)
+        return np.where(np.isfinite(width), width, one_sided)
+
 
 @dataclasses.dataclass(frozen=True)
 class Check:

@@ -31,7 +31,7 @@ import enum
 import numpy as np
 
 from irb_drake.planning.joint_path import JointPath
-from irb_drake.planning.profiles import ProfileSample, lap_times
+from irb_drake.planning.profiles import ProfileSample, lap_times, periodic_grid, periodic_weights
 from irb_drake.robot import dual
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.data import Friction
@@ -82,10 +82,11 @@ def power(p_joint, model: PowerModel, smoothing: float = 0.0):
 
 @dataclasses.dataclass(frozen=True)
 class Trajectory:
-    """A lap sampled on a uniform periodic theta grid of N points (SI units).
+    """A lap sampled on a periodic theta grid of N points (SI units): uniform,
+    or denser where the path bends (the refinement's, Path.bend_grid).
 
-    Per-point arrays are (N,) or (N, n), floats or Duals; ``step`` is the
-    theta spacing [rad].
+    Per-point arrays are (N,) or (N, n), floats or Duals; ``weights`` are
+    the grid's trapezoid weights [rad].
     """
     theta: np.ndarray
     h: object
@@ -100,17 +101,17 @@ class Trajectory:
     clearance: object = None     # (N, P) [m] of the watched pairs (robot/collision.py)
 
     @property
-    def step(self) -> float:
-        return 2 * np.pi / len(self.theta)
+    def weights(self) -> np.ndarray:
+        return periodic_weights(self.theta)
 
     @property
     def t(self) -> np.ndarray:
         """Time at each grid point [s] (float)."""
-        return lap_times(dual.value(self.h))
+        return lap_times(dual.value(self.h), self.theta)
 
     def dt(self):
-        """dt = d theta / h at each point [s] (rectangle = periodic trapezoid)."""
-        return self.step / self.h
+        """dt = w_k / h at each point [s]: the periodic trapezoid rule."""
+        return self.weights / self.h
 
     def energy(self, model: PowerModel, smoothing: float = 0.0):
         """E (4.20) [J] under ``model``; exact |.| unless ``smoothing`` > 0."""
@@ -164,9 +165,10 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction,
                + path.dq * profile.theta_dddot[:, None])
     rigid = (fixed.torque.at(h, tdd) if fixed
              else dynamics.inverse_dynamics(path.q, q_dot, q_ddot))
-    theta = 2 * np.pi * np.arange(len(dual.value(profile.h))) / len(dual.value(profile.h))
+    theta = (profile.theta if profile.theta is not None
+             else periodic_grid(len(dual.value(profile.h))))
     lap_time = (profile.lap_time if profile.lap_time is not None
-                else (2 * np.pi / len(theta) / profile.h).sum())
+                else (periodic_weights(theta) / profile.h).sum())
     if fixed:
         clearance = fixed.clearance
     else:

@@ -42,6 +42,8 @@ from irb_drake.robot import dual
 TWO_PI = 2 * np.pi
 #: a projection kept continuous looks this far [rad] either side of its last theta
 NEAR_WINDOW = np.pi / 8
+#: points a lap at which Path.bend_grid samples the curvature it follows
+BEND_SAMPLES = 4096
 #: points closer than this [m] are "the same point"
 SAME_POINT = 1e-6
 
@@ -207,6 +209,31 @@ class Path(abc.ABC):
         moves, each within ``tolerance`` [m] of the path where the move is
         not exact; a MoveC is tangent to its neighbours (MoveL chords of a
         curve meet at an angle: the controller's zones round those)."""
+
+    def curvature(self, theta: np.ndarray) -> np.ndarray:
+        """kappa = |s' x s''| / |s'|^3 at each theta [1/m] (any parameterisation)."""
+        jet = self.local(np.atleast_1d(np.asarray(theta, float)))
+        return (np.linalg.norm(np.cross(jet.dp, jet.ddp), axis=1)
+                / np.linalg.norm(jet.dp, axis=1) ** 3)
+
+    def bend_grid(self, num_points: int, bend_weight: float) -> np.ndarray:
+        """A periodic grid of ``num_points`` thetas from 0 [rad] whose density
+        follows 1 + bend_weight kappa / mean(kappa): uniform where the path's
+        curvature kappa is (a circle; bend_weight 0), up to 1 + bend_weight
+        kappa / mean(kappa) times denser at corners and tight bends, where
+        the joint accelerations and jerks peak (docs/method.md §4, refinement).
+
+        theta_k = F^{-1}(k / N), F the density's normalised integral, taken on
+        BEND_SAMPLES points a lap.
+        """
+        fine = np.linspace(0.0, TWO_PI, BEND_SAMPLES + 1)
+        kappa = self.curvature(fine[:-1])
+        mean = float(np.mean(kappa))
+        density = 1.0 + (bend_weight * kappa / mean if mean > 0 else 0.0)
+        density = np.append(density, density[0])
+        cumulative = np.concatenate([[0.0], np.cumsum(
+            0.5 * (density[1:] + density[:-1]) * np.diff(fine))])
+        return np.interp(cumulative[-1] * np.arange(num_points) / num_points, cumulative, fine)
 
     def tcp(self, theta: np.ndarray, placement: Placement) -> TcpJet:
         """P(theta) and its derivatives in the base frame [m] (4.1)-(4.4)."""

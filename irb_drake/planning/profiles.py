@@ -30,6 +30,16 @@ def periodic_grid(num_points: int) -> np.ndarray:
     return 2 * np.pi * np.arange(num_points) / num_points
 
 
+def periodic_weights(theta: np.ndarray) -> np.ndarray:
+    """The periodic trapezoid rule's weights on an increasing grid of one lap,
+    theta in [0, 2 pi) [rad]: w_k = (theta_{k+1} - theta_{k-1}) / 2, the
+    neighbours taken around the lap; 2 pi / N each on a uniform grid."""
+    theta = np.asarray(theta, float)
+    ahead = np.append(theta[1:], theta[0] + 2 * np.pi)
+    behind = np.insert(theta[:-1], 0, theta[-1] - 2 * np.pi)
+    return 0.5 * (ahead - behind)
+
+
 @dataclasses.dataclass(frozen=True)
 class ProfileBasis:
     """h = H0 a, h' = H1 a, h'' = H2 a on a theta grid; each (N, n). The lap
@@ -77,9 +87,13 @@ class Profile:
             sin = np.sin(np.outer(theta, i))
             H0 = cos.copy()
             H0[:, 0] = 0.5
-            # A smooth periodic integrand: the grid's own trapezoid rule converges
-            # geometrically.
-            return ProfileBasis(theta=theta, H0=H0, H1=-sin * i, H2=-cos * i ** 2, Q0=H0,
+            # 1/h is smooth and periodic: the trapezoid rule on a uniform grid
+            # converges geometrically, so the lap time is taken on the uniform
+            # grid of as many points (the grid itself, where it is uniform).
+            nodes = periodic_grid(len(theta))
+            Q0 = np.cos(np.outer(nodes, i))
+            Q0[:, 0] = 0.5
+            return ProfileBasis(theta=theta, H0=H0, H1=-sin * i, H2=-cos * i ** 2, Q0=Q0,
                                 weights=np.full(len(theta), 2 * np.pi / max(len(theta), 1)))
         b, db, ddb = self._splines(theta)
         step = 2 * np.pi / self.order
@@ -129,6 +143,7 @@ class ProfileSample:
     dh: object
     ddh: object
     lap_time: object = None    # integral d theta / h [s] by the basis's quadrature (inf: stops)
+    theta: np.ndarray | None = None   # the grid [rad] (None: uniform, as many points as h)
 
     @property
     def theta_dot(self) -> np.ndarray:
@@ -150,7 +165,8 @@ def sample(basis: ProfileBasis, a: np.ndarray) -> ProfileSample:
     nodes = basis.Q0 @ a
     # A profile that stops or reverses at a quadrature node has no lap time.
     lap = (basis.weights / nodes).sum() if np.all(dual.value(nodes) > 0) else float("inf")
-    return ProfileSample(h=basis.H0 @ a, dh=basis.H1 @ a, ddh=basis.H2 @ a, lap_time=lap)
+    return ProfileSample(h=basis.H0 @ a, dh=basis.H1 @ a, ddh=basis.H2 @ a, lap_time=lap,
+                         theta=basis.theta)
 
 
 def time_law(profile: Profile, a: np.ndarray, num_points: int = 2048
@@ -180,12 +196,14 @@ def lap_time(profile: Profile, a: np.ndarray, num_points: int = 2048) -> float:
     return float(time_law(profile, a, num_points)[1][-1])
 
 
-def lap_times(h: np.ndarray) -> np.ndarray:
-    """Time at each point of a uniform periodic grid from the values h [s].
+def lap_times(h: np.ndarray, theta: np.ndarray | None = None) -> np.ndarray:
+    """Time at each point of a periodic grid ``theta`` (default uniform) from
+    the values h there [s], from t_0 = 0 at theta_0.
 
-    t_k = integral_0^{theta_k} d theta / h by the trapezoid rule; the lap
-    time is ``lap_times(h)[-1] + (2 pi / N) (1/h_{N-1} + 1/h_0) / 2``.
+    t_k = integral_{theta_0}^{theta_k} d theta / h by the trapezoid rule; on
+    the uniform grid the lap time is ``lap_times(h)[-1] + (2 pi / N)
+    (1/h_{N-1} + 1/h_0) / 2``.
     """
-    step = 2 * np.pi / len(h)
+    step = np.diff(theta) if theta is not None else 2 * np.pi / len(h)
     inv = 1.0 / h
     return np.concatenate([[0.0], np.cumsum(0.5 * step * (inv[:-1] + inv[1:]))])

@@ -102,19 +102,23 @@ class Evaluation:
 
 
 class GridProgram:
-    """The planning problem of ``task`` on a periodic grid of ``num_points`` thetas."""
+    """The planning problem of ``task`` on a periodic theta grid."""
 
-    def __init__(self, task: Task, dynamics: GridDynamics, num_points: int,
+    def __init__(self, task: Task, dynamics: GridDynamics, grid: int | np.ndarray,
                  collision: CollisionModel | None = None, omit: frozenset[str] = frozenset(),
                  cost: Cost | None = None):
-        """``omit``: names of active constraints to leave out (:meth:`without`);
-        ``cost``: what it minimises (default :func:`search_cost`)."""
+        """``grid``: a number of uniform points, or the grid's thetas in [0,
+        2 pi), increasing [rad] (the refinement's, denser where the path
+        bends: Path.bend_grid); ``omit``: names of active constraints to
+        leave out (:meth:`without`); ``cost``: what it minimises (default
+        :func:`search_cost`)."""
         self.task = task
         self.cost = cost or search_cost(task)
         self.dynamics = dynamics
         self.collision = collision or collision_model(task.robot, task.tool_radius)
-        self.num_points = num_points
-        self.theta = periodic_grid(num_points)
+        self.theta = (periodic_grid(grid) if isinstance(grid, (int, np.integer))
+                      else np.asarray(grid, float))
+        self.num_points = num_points = len(self.theta)
         self._shape = task.path.local(self.theta)   # the path-frame jet: fixed per grid
         self.basis = task.profile.basis(self.theta)
         self.free = [v for v in task.placement if v.free]
@@ -332,6 +336,6 @@ class GridProgram:
         if not names:
             return self
         if names not in self._reduced:
-            self._reduced[names] = GridProgram(self.task, self.dynamics, self.num_points,
+            self._reduced[names] = GridProgram(self.task, self.dynamics, self.theta,
                                                self.collision, names, self.cost)
         return self._reduced[names]

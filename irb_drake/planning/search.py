@@ -64,6 +64,9 @@ from irb_drake.robot.kinematics import (
 )
 
 BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
+# A back-off round that fails to solve is solved again with half its
+# tightening, at most this many times in a row (then on a doubled grid).
+HALVINGS = 2
 # A refinement round starts at an optimum (of the search grid, or of the round
 # before a back-off): the rows of a two-sided limit farther than this fraction
 # of its range from a bound there are left out of its program and checked
@@ -79,6 +82,11 @@ TIME_START_SLACK = 1.05  # lap-time objective: start 5 % slower than the fastest
 # Two screened placements closer than this fraction of the start box, in
 # every free variable, lie in one basin: only the better one starts a solve.
 SEPARATION = 0.1
+# Screening draws screen_samples more placements while fewer than ``starts``
+# keep every limit, up to this many times as many in all (a batch of 400
+# costs 0.06 s on 2 cores: the tight triangle of docs/method.md §4 keeps 6 of
+# 400 at its slowest constant-speed lap).
+SCREEN_GROWTH = 4
 
 
 class PlanningError(RuntimeError):
@@ -115,6 +123,8 @@ class Screened:
     fastest: np.ndarray         # (M,) shortest constant-speed lap the speed, acceleration
                                 # and jerk limits allow [s]; nan where unreachable
     violation: np.ndarray       # (M,) worst violation of any per-point limit; inf unreachable
+    relative: np.ndarray        # (M,) the same, each limit's relative to its range
+                                # (Bounds.scale): the ranking of the infeasible
     lap_time: float             # of the constant-speed lap screened [s]
     wall_time: float
 
@@ -123,18 +133,51 @@ class Screened:
 
 
 def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
-    """Every sampled placement at constant speed, T = the window's longest, on the search grid.
+    """Sampled placements at constant speed, T = the window's longest, on
+    the search grid: ``screen_samples`` of them, and as many again while
+    fewer than ``starts`` keep every limit (a tight shape), up to
+    :data:`SCREEN_GROWTH` times as many (one seeded stream of samples).
 
     Raises:
-        TaskError: no sampled placement reaches the whole path.
+        TaskError: no sampled placement reaches the whole path, or even the
+            fastest one's joint speed limits cannot make the lap window.
     """
     start = time.perf_counter()
-    free = program.free
     rng = np.random.default_rng(task.solver.seed)
-    lower = np.array([v.start_lower for v in free])
-    upper = np.array([v.start_upper for v in free])
-    M, N = task.solver.screen_samples, program.num_points
-    P = lower + (upper - lower) * rng.random((M, len(free)))
+    lower = np.array([v.start_lower for v in program.free])
+    upper = np.array([v.start_upper for v in program.free])
+    batches = []
+    for _ in range(SCREEN_GROWTH):
+        P = lower + (upper - lower) * rng.random((task.solver.screen_samples, len(lower)))
+        batches.append(_screen_batch(task, plants, program, P))
+        feasible = sum(int(np.sum(b[3] <= FEASIBILITY_TOLERANCE)) for b in batches)
+        if feasible >= task.solver.starts:
+            break
+    P, speed_bound, energy, violation, relative, fastest = (
+        np.concatenate(parts) for parts in zip(*batches))
+    if not np.isfinite(violation).any():
+        fixed = ", ".join(f"placement.{v.coordinate.key} = {v.coordinate.to_file(v.value):g}"
+                          for v in task.placement
+                          if not v.free) or "none"
+        raise TaskError(f"{task.source}: placement: no placement of {len(P)} screened in the "
+                        f"start box reaches the whole path (fixed: {fixed})")
+    if task.objective is Objective.ENERGY:
+        _check_lap_window(task, speed_bound)
+    return Screened(P, energy, fastest, violation, relative, task.lap_window.max,
+                    time.perf_counter() - start)
+
+
+def _screen_batch(task: Task, plants: GridPlants, program: GridProgram, P: np.ndarray
+                  ) -> tuple[np.ndarray, ...]:
+    """Placements P (M, k) of the free variables at constant speed, T = the
+    window's longest, all at once (one batched joint path, one plant call
+    per block of points). Per placement: P, the joint speed limits' bound
+    on the lap time [s] (:func:`_check_lap_window`), the true energy [J],
+    the worst violation of any per-point screened limit (in its unit) and
+    relative to that limit's range, and the fastest constant-speed lap [s];
+    nan (violations inf) where a point is out of reach."""
+    free = program.free
+    M, N = len(P), program.num_points
     batch = Placement(**({v.name: v.value for v in task.placement}
                          | {v.name: P[:, i] for i, v in enumerate(free)}))
     placed = place(task.path.local(program.theta), batch)
@@ -144,38 +187,34 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     # The closed-form IK reaches exactly the shoulder distances in this range.
     near, far = reachable_distances(task.robot)
     reach = shoulder_distance(task.robot, jets.p)
-    ok = np.all((reach >= near) & (reach <= far), axis=1)
-    energy = np.full(M, np.nan)
-    fastest = np.full(M, np.nan)
-    violation = np.full(M, np.inf)
-    if not ok.any():
-        fixed = ", ".join(f"placement.{v.coordinate.key} = {v.coordinate.to_file(v.value):g}"
-                          for v in task.placement
-                          if not v.free) or "none"
-        raise TaskError(f"{task.source}: placement: no placement of {M} screened in the "
-                        f"start box reaches the whole path (fixed: {fixed})")
-    kept = np.flatnonzero(ok)
+    kept = np.flatnonzero(np.all((reach >= near) & (reach <= far), axis=1))
+    speed_bound, energy, fastest = (np.full(M, np.nan) for _ in range(3))
+    violation, relative = np.full(M, np.inf), np.full(M, np.inf)
+    if not len(kept):
+        return P, speed_bound, energy, violation, relative, fastest
     stacked = TcpJet(*(getattr(jets, f.name)[kept].reshape(-1, 3)
                        for f in dataclasses.fields(TcpJet)))
     path = joint_path(task.robot, stacked, task.elbow)
-    if task.objective is Objective.ENERGY:
-        _check_lap_window(task, path.dq.reshape(len(kept), N, -1))
+    speed_bound[kept] = _speed_bound(task, path.dq.reshape(len(kept), N, -1))
     speed = 2 * np.pi / task.lap_window.max
     h = np.full(len(kept) * N, speed)
     lap = sample_trajectory(plants.refine, task.robot.friction, path,
                             ProfileSample(h, np.zeros_like(h), np.zeros_like(h)))
-    worst = np.zeros(len(kept))
+    worst, worst_relative = np.zeros(len(kept)), np.zeros(len(kept))
     for c in program.constraints:
         if not (c.per_point and c.screened):
             continue
-        g = np.reshape(c.values(lap), (len(kept), -1))
-        worst = np.maximum(worst, -np.min(c.bounds(N).margin(g), axis=1))
+        bounds = c.bounds(N)
+        over = -bounds.margin(np.reshape(c.values(lap), (len(kept), -1)))
+        worst = np.maximum(worst, np.max(over, axis=1))
+        worst_relative = np.maximum(worst_relative, np.max(over / bounds.scale(), axis=1))
     # The stacked lap is M laps end to end: each point's dt is of its own lap's grid.
     watts = np.reshape(power(lap.p_joint, task.power), (len(kept), N))
     energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / speed
     fastest[kept] = _fastest_constant_lap(task, path, len(kept))
     violation[kept] = np.maximum(worst, 0.0)
-    return Screened(P, energy, fastest, violation, task.lap_window.max, time.perf_counter() - start)
+    relative[kept] = np.maximum(worst_relative, 0.0)
+    return P, speed_bound, energy, violation, relative, fastest
 
 
 def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
@@ -203,24 +242,30 @@ def _start_lap_time(task: Task, screened: Screened, index: int) -> float:
     return TIME_START_SLACK * float(screened.fastest[index])
 
 
-def _check_lap_window(task: Task, dq: np.ndarray) -> None:
-    """Fails fast when no screened placement can make the lap window.
+def _speed_bound(task: Task, dq: np.ndarray) -> np.ndarray:
+    """Per placement, the joint speed limits' bound on the lap time [s]:
+    theta_dot <= min_j v_j / |phi'_j(theta)|, so T >= integral max_j
+    |phi'_j| / v_j d theta, whatever the profile. ``dq`` is phi' of each
+    placement on the search grid, (M, N, n)."""
+    return np.max(np.abs(dq) / task.robot.speed_limit, axis=-1).mean(axis=-1) * 2 * np.pi
 
-    The joint speed limits alone bound the lap time from below: theta_dot <=
-    min_j v_j / |phi'_j(theta)|, so T >= integral max_j |phi'_j| / v_j d theta,
-    whatever the profile. ``dq`` is phi' of each placement, (M, N, n).
+
+def _check_lap_window(task: Task, speed_bound: np.ndarray) -> None:
+    """Fails fast when no screened placement can make the lap window: each
+    one's joint speed limits (:func:`_speed_bound`, nan where out of reach)
+    allow no lap as short as the window's longest.
 
     Raises:
         TaskError: even the fastest placement's bound exceeds the window's longest lap.
     """
-    limit = task.robot.speed_limit
-    fastest = float(np.min(np.max(np.abs(dq) / limit, axis=-1).mean(axis=-1) * 2 * np.pi))
+    fastest = float(np.nanmin(speed_bound))
     if fastest > task.lap_window.max:
         raise TaskError(
             f"{task.source}: lap_time_s: the window [{task.lap_window.min:g}, "
             f"{task.lap_window.max:g}] s cannot "
             f"be met: the joint speed limits (joint_speed) allow no lap faster than "
-            f"{fastest:.2f} s at any of the {len(dq)} placements screened")
+            f"{fastest:.2f} s at any of the {np.sum(np.isfinite(speed_bound))} placements "
+            f"screened")
 
 
 def select_starts(task: Task, screened: Screened, count: int,
@@ -238,7 +283,7 @@ def select_starts(task: Task, screened: Screened, count: int,
     """
     feasible = screened.violation <= FEASIBILITY_TOLERANCE
     score = screened.fastest if task.objective is Objective.TIME else screened.energy
-    order = np.lexsort((np.where(feasible, score, screened.violation), ~feasible))
+    order = np.lexsort((np.where(feasible, score, screened.relative), ~feasible))
     order = [i for i in order if np.isfinite(screened.violation[i])]
     span = np.ptp(np.vstack([screened.placements.min(axis=0),
                              screened.placements.max(axis=0)]), axis=0)
@@ -329,15 +374,21 @@ def local_solves(task: Task, starts: list[np.ndarray], sweeper: Sweeper,
 # -------------------------------------------------------------- refinement
 
 
+def refinement_grid(task: Task, points: int) -> np.ndarray:
+    """The refinement's theta grid of ``points`` [rad]: denser where the path
+    bends, by the task's ``solver.bend_weight`` (Path.bend_grid)."""
+    return task.path.bend_grid(points, task.solver.bend_weight)
+
+
 def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | None = None,
            progress: ProgressCallback | None = None, solve_first: bool = False,
            cost: Cost | None = None, stage: Stage | None = None
            ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
-    """Refinement from z0 on the refinement grid, checked on the dense grid,
-    with back-off of violated limits; the variables scaled by ``scale``
-    (default: the cost's curvature at z0 on the refinement grid). Returns the
-    rounds, the final z, and its dense checks and trajectory (None, None if a
-    round failed).
+    """Refinement from z0 on the refinement grid (:func:`refinement_grid`),
+    checked on the dense grid, with back-off of violated limits; the
+    variables scaled by ``scale`` (default: the cost's curvature at z0 on the
+    refinement grid). Returns the rounds, the final z, and its dense checks
+    and trajectory (None, None if the first round failed).
 
     When the refinement grid is the search grid and the starts were solved
     to the task's tolerance, z0 is already that grid's optimum: the first
@@ -347,32 +398,68 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     grid points): the grid is doubled instead (up to half the check grid),
     and the margins reset.
 
+    A round that fails to solve does not end the refinement while a checked
+    solution stands: it is solved again from the last checked solution with
+    half the tightening that round added (at most :data:`HALVINGS` times in
+    a row), then on the doubled grid with the margins reset (while the grid
+    may double); else the last checked solution is the refinement's, its
+    checks saying what it keeps.
+
     ``cost`` is what each round minimises (default the search's); ``stage``
     names its rounds in the progress (default :attr:`Stage.REFINEMENT`).
     """
     s = task.solver
     stage = stage or Stage.REFINEMENT
     points = s.refine_grid_points
-    fine = GridProgram(task, plants.refine, points, plants.collision, cost=cost)
+    fine = GridProgram(task, plants.refine, refinement_grid(task, points), plants.collision,
+                       cost=cost)
     if scale is None:
         scale = curvature_scale(fine, z0)
-    rounds, margins, z = [], {}, z0
+    rounds, margins, added, z = [], {}, {}, z0
+    kept = None          # (checks, trajectory) of z, the last checked solution
+    halvings = 0
     solve_now = solve_first or points != s.grid_points or s.tolerance_of_starts() > s.tolerance
     total = s.back_off_rounds + 1
-    for round_index in range(total):
+    checked = 0
+
+    def say(detail: str) -> None:
+        if progress:
+            progress(Progress(stage, len(rounds), total, detail=detail))
+
+    while checked < total:
         if solve_now:
-            result = solve(fine, z, index=round_index, margins=margins, scale=scale,
+            result = solve(fine, z, index=len(rounds), margins=margins, scale=scale,
                            near=WARM_START_ROWS)
             rounds.append(result)
             if progress:
-                progress(Progress(stage, round_index + 1, total, result))
+                progress(Progress(stage, len(rounds), total, result))
             if not result.success:
-                return rounds, z, None, None
+                if kept is None:
+                    return rounds, z, None, None
+                if added and halvings < HALVINGS:
+                    halvings += 1
+                    added = {n: 0.5 * m for n, m in added.items()}
+                    margins = {n: m - added.get(n, 0.0) for n, m in margins.items()}
+                    say("solving again from the last checked solution with half the "
+                        "tightening")
+                    continue
+                if 2 * points <= check_grid_points(task) // 2:
+                    points *= 2
+                    fine = GridProgram(task, plants.refine, refinement_grid(task, points),
+                                       plants.collision, cost=cost)
+                    margins, added, halvings = {}, {}, 0
+                    say(f"solving again from the last checked solution on {points} points")
+                    continue
+                say("the last checked solution stands")
+                break
             z = result.z
+            halvings = 0
         solve_now = True
         a, _ = fine.split(z)
         trajectory = dense_trajectory(task, fine.placement(z), a, plants)
         checks = check_trajectory(task, trajectory)
+        kept = (checks, trajectory)
+        checked += 1
         violated = {n: c.max_violation for n, c in checks.items()
                     if c.max_violation > FEASIBILITY_TOLERANCE}
         unseen = [n for n, v in violated.items() if per_point(n) and margins.get(n, 0.0)
@@ -387,17 +474,19 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
             else:
                 detail = "violated, tightening: " + ", ".join(
                     f"{n} by {v:.2e} {UNITS[n]}" for n, v in violated.items())
-            progress(Progress(Stage.CHECK, round_index + 1, total, detail=detail))
+            progress(Progress(Stage.CHECK, checked, total, detail=detail))
         if not violated or (unseen and not finer):
             break      # kept; or a peak no grid up to half the check grid can see
         if finer:
             points *= 2
-            fine = GridProgram(task, plants.refine, points, plants.collision, cost=cost)
-            margins = {}
+            fine = GridProgram(task, plants.refine, refinement_grid(task, points),
+                               plants.collision, cost=cost)
+            margins, added = {}, {}
             continue
-        for n, violation in violated.items():
-            margins[n] = margins.get(n, 0.0) + BACK_OFF_FACTOR * violation
-    return rounds, z, checks, trajectory
+        added = {n: BACK_OFF_FACTOR * v for n, v in violated.items()}
+        for n, step in added.items():
+            margins[n] = margins.get(n, 0.0) + step
+    return rounds, z, *kept
 
 
 # ------------------------------------------------------------------- plan

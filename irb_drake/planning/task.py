@@ -96,6 +96,9 @@ class SolverSettings:
     start_tolerance: float | None
     lbfgs_history: int
     back_off_rounds: int
+    # The refinement grid's density: 1 + bend_weight kappa / mean(kappa)
+    # along the path (Path.bend_grid); 0: uniform.
+    bend_weight: float
 
     def tolerance_of_starts(self) -> float:
         """The optimality tolerance of the start solves."""
