@@ -181,6 +181,31 @@ def test_ctrl_c_while_the_package_loads_is_one_line_and_exit_130(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_ctrl_c_inside_a_compiled_module_s_import_is_an_interrupt(monkeypatch, capsys):
+    """Ctrl-C while a pybind11 module initialises surfaces as ImportError
+    ("initialization failed") raised from the KeyboardInterrupt (seen about
+    0.9 s into optimize on a loaded machine): one line, exit 130. An
+    ImportError of another cause is not swallowed."""
+    import importlib
+
+    from irb_drake import commands
+
+    def interrupted_import(name):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as interrupt:
+            raise ImportError("initialization failed") from interrupt
+    monkeypatch.setattr(importlib, "import_module", interrupted_import)
+    assert commands.run("optimize") == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["interrupted: nothing written"]
+
+    def missing_import(name):
+        raise ImportError("no module named pydrake")
+    monkeypatch.setattr(importlib, "import_module", missing_import)
+    with pytest.raises(ImportError, match="pydrake"):
+        commands.run("optimize")
+
+
 def test_result_records_the_task_as_loaded(tmp_path):
     out = tmp_path / "res"
     task = _small_task(tmp_path)

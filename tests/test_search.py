@@ -263,25 +263,6 @@ def test_a_back_off_round_that_fails_to_solve_is_solved_again(monkeypatch):
     assert result.energy <= result.best_constant_speed.energy + 1e-9
 
 
-def test_screening_draws_more_placements_while_too_few_keep_every_limit():
-    """rectangle_glue screened 20 at a time: one start's worth keeps every
-    limit in the first 20; a hundred starts' worth never does, so the
-    screening stops at SCREEN_GROWTH batches -- the first of them the same
-    placements (one seeded stream)."""
-    from irb_drake.formats.task_file import load_task
-    from irb_drake.planning.search import SCREEN_GROWTH
-    base = with_overrides(load_task("rectangle_glue"), screen_samples=20, grid_points=20)
-    plants = GridPlants.for_task(base)
-    program = GridProgram(base, plants.search, base.solver.grid_points)
-    one = screen(with_overrides(base, starts=1), plants, program)
-    many = screen(with_overrides(base, starts=100), plants, program)
-    assert len(one.placements) == 20 and np.sum(one.violation <= FEASIBILITY_TOLERANCE) >= 1
-    assert len(many.placements) == 20 * SCREEN_GROWTH
-    assert np.sum(many.violation <= FEASIBILITY_TOLERANCE) < 100
-    np.testing.assert_array_equal(many.placements[:20], one.placements)
-    np.testing.assert_array_equal(many.energy[:20], one.energy)
-
-
 def test_the_least_infeasible_start_is_least_relative_to_each_limits_range(task):
     """Bounds.scale: a two-sided range's width, a one-sided bound's size, or 1
     where that is 0. With no placement feasible, the one whose violation is

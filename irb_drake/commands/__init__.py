@@ -58,7 +58,27 @@ def run(name: str) -> int:
     try:
         return importlib.import_module(f"{__name__}.{COMMANDS[name]}").main()
     except KeyboardInterrupt:
-        # Imported here: Ctrl-C may have come while the package was loading.
-        from irb_drake.output.files import interrupted_line
-        print(interrupted_line(), file=sys.stderr)
-        return 130
+        return _interrupted()
+    except ImportError as error:
+        # Ctrl-C while a compiled (pybind11) module initialises reaches us as
+        # ImportError("initialization failed") raised from the interrupt.
+        if not _caused_by_interrupt(error):
+            raise
+        return _interrupted()
+
+
+def _caused_by_interrupt(error: BaseException) -> bool:
+    """Whether a KeyboardInterrupt lies in ``error``'s chain of causes."""
+    while error is not None:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        error = error.__cause__ or error.__context__
+    return False
+
+
+def _interrupted() -> int:
+    """The interrupted line on stderr; exit code 130."""
+    # Imported here: Ctrl-C may have come while the package was loading.
+    from irb_drake.output.files import interrupted_line
+    print(interrupted_line(), file=sys.stderr)
+    return 130

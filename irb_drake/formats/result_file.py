@@ -88,8 +88,9 @@ def result_dict(plan: Plan) -> dict:
                              **({"where": c.detail} if c.detail else {})}
                          for n, c in plan.checks.items()},
         "grids": {"search": s.grid_points,
-                  "refinement": (plan.refinements[-1].grid_points if plan.refinements
-                                 else s.refine_grid_points),
+                  # the grid of the last round that solved (the plan's)
+                  "refinement": next((r.grid_points for r in reversed(plan.refinements)
+                                      if r.success), s.refine_grid_points),
                   "check": check_grid_points(task), "report": s.report_grid_points},
         "solver": {
             "name": s.name.value, "seed": s.seed,

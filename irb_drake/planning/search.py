@@ -82,11 +82,6 @@ TIME_START_SLACK = 1.05  # lap-time objective: start 5 % slower than the fastest
 # Two screened placements closer than this fraction of the start box, in
 # every free variable, lie in one basin: only the better one starts a solve.
 SEPARATION = 0.1
-# Screening draws screen_samples more placements while fewer than ``starts``
-# keep every limit, up to this many times as many in all (a batch of 400
-# costs 0.06 s on 2 cores: the tight triangle of docs/method.md §4 keeps 6 of
-# 400 at its slowest constant-speed lap).
-SCREEN_GROWTH = 4
 
 
 class PlanningError(RuntimeError):
@@ -133,10 +128,8 @@ class Screened:
 
 
 def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
-    """Sampled placements at constant speed, T = the window's longest, on
-    the search grid: ``screen_samples`` of them, and as many again while
-    fewer than ``starts`` keep every limit (a tight shape), up to
-    :data:`SCREEN_GROWTH` times as many (one seeded stream of samples).
+    """``screen_samples`` placements drawn (seeded) from the start box, at
+    constant speed, T = the window's longest, on the search grid.
 
     Raises:
         TaskError: no sampled placement reaches the whole path, or even the
@@ -146,15 +139,8 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
     rng = np.random.default_rng(task.solver.seed)
     lower = np.array([v.start_lower for v in program.free])
     upper = np.array([v.start_upper for v in program.free])
-    batches = []
-    for _ in range(SCREEN_GROWTH):
-        P = lower + (upper - lower) * rng.random((task.solver.screen_samples, len(lower)))
-        batches.append(_screen_batch(task, plants, program, P))
-        feasible = sum(int(np.sum(b[3] <= FEASIBILITY_TOLERANCE)) for b in batches)
-        if feasible >= task.solver.starts:
-            break
-    P, speed_bound, energy, violation, relative, fastest = (
-        np.concatenate(parts) for parts in zip(*batches))
+    P = lower + (upper - lower) * rng.random((task.solver.screen_samples, len(lower)))
+    speed_bound, energy, violation, relative, fastest = _screen_placements(task, plants, program, P)
     if not np.isfinite(violation).any():
         fixed = ", ".join(f"placement.{v.coordinate.key} = {v.coordinate.to_file(v.value):g}"
                           for v in task.placement
@@ -167,11 +153,11 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
                     time.perf_counter() - start)
 
 
-def _screen_batch(task: Task, plants: GridPlants, program: GridProgram, P: np.ndarray
-                  ) -> tuple[np.ndarray, ...]:
+def _screen_placements(task: Task, plants: GridPlants, program: GridProgram,
+                       P: np.ndarray) -> tuple[np.ndarray, ...]:
     """Placements P (M, k) of the free variables at constant speed, T = the
     window's longest, all at once (one batched joint path, one plant call
-    per block of points). Per placement: P, the joint speed limits' bound
+    per block of points). Per placement: the joint speed limits' bound
     on the lap time [s] (:func:`_check_lap_window`), the true energy [J],
     the worst violation of any per-point screened limit (in its unit) and
     relative to that limit's range, and the fastest constant-speed lap [s];
@@ -191,7 +177,7 @@ def _screen_batch(task: Task, plants: GridPlants, program: GridProgram, P: np.nd
     speed_bound, energy, fastest = (np.full(M, np.nan) for _ in range(3))
     violation, relative = np.full(M, np.inf), np.full(M, np.inf)
     if not len(kept):
-        return P, speed_bound, energy, violation, relative, fastest
+        return speed_bound, energy, violation, relative, fastest
     stacked = TcpJet(*(getattr(jets, f.name)[kept].reshape(-1, 3)
                        for f in dataclasses.fields(TcpJet)))
     path = joint_path(task.robot, stacked, task.elbow)
@@ -214,7 +200,7 @@ def _screen_batch(task: Task, plants: GridPlants, program: GridProgram, P: np.nd
     fastest[kept] = _fastest_constant_lap(task, path, len(kept))
     violation[kept] = np.maximum(worst, 0.0)
     relative[kept] = np.maximum(worst_relative, 0.0)
-    return P, speed_bound, energy, violation, relative, fastest
+    return speed_bound, energy, violation, relative, fastest
 
 
 def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
