@@ -1,5 +1,12 @@
 """Shared fixtures: the robot data, plants and dynamics are built once."""
 
+import contextlib
+import io
+import runpy
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from irb_drake.formats.robot_file import load_robot
@@ -46,6 +53,24 @@ def circle_r15_plan(task):
     return plan(task)
 
 
+@pytest.fixture(scope="session")
+def circle_r15_folder(tmp_path_factory, circle_r15_plan):
+    """The result set ``optimize`` writes for circle_r15 with the shipped
+    settings (the session's plan, written once); copy it before writing
+    into it (:func:`copy_results`)."""
+    from irb_drake.output.plan_report import plan_folder, write_results
+    out = tmp_path_factory.mktemp("circle_r15") / "circle"
+    write_results(circle_r15_plan, plan_folder(out, circle_r15_plan.task))
+    return out
+
+
+def copy_results(folder, to):
+    """A copy of the result set ``folder`` at ``to`` (marker included)."""
+    import shutil
+    shutil.copytree(folder, to)
+    return to
+
+
 # A placement and constant-speed lap that satisfy every circle_r15 constraint
 # (checked in test_program.py); the constraint tests violate it on purpose.
 REFERENCE_PLACEMENT = dict(alpha=0.65, x_c=0.65, z_c=0.42)
@@ -71,3 +96,29 @@ def delete_field(path):
             node = node[key]
         del node[path[-1]]
     return mutate
+
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+
+
+def run_in_process(script, *args):
+    """scripts/<script> with ``args``, run in this process as ``__main__``
+    (runpy): its exit code and what it printed, as subprocess.run gives
+    them. For runs that end early -- --help, bad input -- where a fresh
+    process would spend a second and a half importing Drake again; a run
+    that plans, is signalled or killed goes through a real process."""
+    out, err, argv = io.StringIO(), io.StringIO(), sys.argv
+    sys.argv = [str(SCRIPTS / script), *map(str, args)]
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            runpy.run_path(str(SCRIPTS / script), run_name="__main__")
+        code = 0
+    except SystemExit as done:
+        code = done.code if isinstance(done.code, int) else (0 if done.code is None else 1)
+    finally:
+        sys.argv = argv
+        # What a run put in place is a process's record (its interrupted
+        # line); this process's next command starts with none.
+        from irb_drake.output import files
+        files._PUT_IN_PLACE.clear()
+    return subprocess.CompletedProcess(sys.argv, code, out.getvalue(), err.getvalue())

@@ -3,10 +3,6 @@ them, clearances against independent geometry, derivatives against finite
 differences, the shipped optima clear, and a plan through the base rejected
 naming the pair."""
 
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 from pydrake.geometry import Role
@@ -18,7 +14,7 @@ from irb_drake.planning.placement import Placement
 from irb_drake.robot.collision import PAIRS, CollisionModel
 from irb_drake.robot.kinematics import tcp_ik, tcp_position
 
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import run_in_process
 
 
 @pytest.fixture(scope="module")
@@ -114,10 +110,8 @@ def test_shipped_optima_keep_their_clearance(name):
 
 
 def test_a_plan_through_the_base_is_rejected_naming_the_pair(task):
-    done = subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "evaluate.py"), "--task", "circle_r15",
-         "--alpha-deg", "0", "--x-c", "0", "--z-c", "0", "--coefficients", "1.3,0,0,0,0"],
-        capture_output=True, text=True, timeout=300)
+    done = run_in_process("evaluate.py", "--task", "circle_r15", "--alpha-deg", "0", "--x-c", "0",
+                          "--z-c", "0", "--coefficients", "1.3,0,0,0,0")
     assert done.returncode == 1
     verdict = done.stdout.strip().splitlines()[-1]
     assert verdict.startswith("verdict: INFEASIBLE") and "collision: " in verdict
@@ -133,9 +127,7 @@ def test_optimize_with_the_placement_fixed_through_the_base_names_the_pair(tmp_p
         raw.setdefault("placement", {})[field] = {"free": False, "value": 0.0}
     task_file = tmp_path / "through_base.yaml"
     task_file.write_text(yaml.safe_dump(raw))
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--task",
-                           str(task_file), "--out", str(tmp_path / "out")],
-                          capture_output=True, text=True, timeout=300)
+    done = run_in_process("optimize.py", "--task", task_file, "--out", tmp_path / "out")
     assert done.returncode == 1
     (line,) = done.stderr.strip().splitlines()
     assert line.startswith("error: ") and "collision: " in line and " mm" in line

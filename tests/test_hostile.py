@@ -1,14 +1,11 @@
 """Bad input of every family: each refused at once with one line naming what
 is wrong (the field, the line, the limit), never computed on or half-written."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from conftest import set_field
 
 from irb_drake.execution.motions import plan_violations
 from irb_drake.formats.result_file import read_plan
@@ -21,7 +18,8 @@ from irb_drake.planning.sweep import Backend, BackendError, Sweeper
 from irb_drake.planning.task import TaskError
 from irb_drake.robot.typed_yaml import ConfigError
 
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import run_in_process, set_field
+
 CIRCLE = (TASKS_DIR / "circle_r15.yaml").read_text()
 
 
@@ -203,17 +201,13 @@ def test_a_robot_without_the_watched_collision_boxes_is_refused(tmp_path):
 
 
 def test_a_negative_seed_an_empty_scheduler_and_endless_laps_are_bad_input(tmp_path):
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--seed", "-1",
-                           "--out", str(tmp_path / "out")], capture_output=True, text=True,
-                          timeout=120)
+    done = run_in_process("optimize.py", "--seed", "-1", "--out", tmp_path / "out")
     assert done.returncode == 2 and "argument --seed: must be >= 0, got -1" in done.stderr
     assert not (tmp_path / "out").exists()
     with pytest.raises(BackendError, match="not a scheduler's address"):
         Sweeper(Backend(scheduler=""))
     # Laps by the hundred thousand would simulate for days without a word.
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "simulate.py"), "--laps",
-                           "100000", "--result", str(tmp_path / "none")], capture_output=True,
-                          text=True, timeout=120)
+    done = run_in_process("simulate.py", "--laps", "100000", "--result", tmp_path / "none")
     assert done.returncode == 2 and "argument --laps: must be <= 100, got 100000" in done.stderr
 
 

@@ -14,6 +14,8 @@ import yaml
 from irb_drake.formats.task_file import TASKS_DIR
 from irb_drake.output.files import MARKER, OutputError, ResultFolder
 
+from conftest import run_in_process
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -47,10 +49,9 @@ def test_a_foreign_folder_with_content_is_refused(tmp_path):
     w = tmp_path / "w"
     w.mkdir()
     (w / "notes.txt").write_text("x\n")
-    done = _optimize("--task", _small_task(tmp_path), "--out", w)
-    out, err = done.communicate(timeout=300)
+    done = run_in_process("optimize.py", "--task", _small_task(tmp_path), "--out", w)
     assert done.returncode == 2
-    lines = err.strip().splitlines()
+    lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "did not make" in lines[0] and str(w) in lines[0]
     assert sorted(p.name for p in w.iterdir()) == ["notes.txt"]
     assert (w / "notes.txt").read_text() == "x\n"
@@ -76,7 +77,7 @@ def test_an_empty_folder_is_adopted_and_modes_follow_the_umask(tmp_path):
 def test_optimize_replaces_only_its_own_files(tmp_path):
     out = tmp_path / "res"
     task = _small_task(tmp_path)
-    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    assert run_in_process("optimize.py", "--task", task, "--out", out).returncode == 0
     # What the other scripts (and the user) put there stays, byte for byte.
     (out / "execution").mkdir()
     (out / "execution" / "animation.html").write_text("<html>earlier</html>")
@@ -85,7 +86,7 @@ def test_optimize_replaces_only_its_own_files(tmp_path):
     others = {k: v for k, v in _snapshot(out).items()
               if k.name not in ("result.yaml", "trajectory.csv") and k.suffix != ".png"}
     before = (out / "result.yaml").stat().st_mtime_ns
-    assert _optimize("--task", task, "--out", out, "--seed", 5).wait(timeout=300) == 0
+    assert run_in_process("optimize.py", "--task", task, "--out", out, "--seed", 5).returncode == 0
     after = _snapshot(out)
     assert all(after[k] == v for k, v in others.items())
     assert (out / "result.yaml").stat().st_mtime_ns > before
@@ -95,7 +96,7 @@ def test_optimize_replaces_only_its_own_files(tmp_path):
 def test_a_killed_run_leaves_earlier_results_and_no_temporary_files(tmp_path):
     out = tmp_path / "res"
     task = _small_task(tmp_path)
-    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    assert run_in_process("optimize.py", "--task", task, "--out", out).returncode == 0
     before = _snapshot(out)
     # The same task file, now with a search that takes several seconds.
     _small_task(tmp_path, screen_samples=400, starts=10, grid_points=60)
@@ -121,7 +122,7 @@ def test_a_kill_or_ctrl_c_while_writing_leaves_the_earlier_set_whole(tmp_path):
     the set whole, leaving no staging copy or lock beside it."""
     out = tmp_path / "res"
     task = _small_task(tmp_path)
-    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    assert run_in_process("optimize.py", "--task", task, "--out", out).returncode == 0
     before = _snapshot(out)
     unbuffered = dict(os.environ, PYTHONUNBUFFERED="1")   # the summary is seen when printed
     for seed, sig in ((11, signal.SIGKILL), (12, signal.SIGINT)):
@@ -135,8 +136,7 @@ def test_a_kill_or_ctrl_c_while_writing_leaves_the_earlier_set_whole(tmp_path):
         if sig == signal.SIGINT:
             assert err.strip().splitlines() == ["interrupted: nothing written"]
         assert _snapshot(out) == before
-    run = _optimize("--task", task, "--out", out, "--seed", 13)
-    assert run.wait(timeout=300) == 0
+    assert run_in_process("optimize.py", "--task", task, "--out", out, "--seed", 13).returncode == 0
     after = _snapshot(out)
     assert set(after) == set(before) and after[Path("result.yaml")] != before[Path("result.yaml")]
     assert "seed: 13" in after[Path("result.yaml")].decode()
@@ -209,7 +209,7 @@ def test_ctrl_c_inside_a_compiled_module_s_import_is_an_interrupt(monkeypatch, c
 def test_result_records_the_task_as_loaded(tmp_path):
     out = tmp_path / "res"
     task = _small_task(tmp_path)
-    assert _optimize("--task", task, "--out", out).wait(timeout=300) == 0
+    assert run_in_process("optimize.py", "--task", task, "--out", out).returncode == 0
     result = yaml.safe_load((out / "result.yaml").read_text())
     assert result["task_file"] == str(task.resolve())
     loaded = result["task_as_loaded"]
@@ -230,12 +230,11 @@ def test_two_task_files_of_one_name_do_not_share_a_folder(tmp_path):
     out = tmp_path / "res"
     first = _small_task(tmp_path, "a.yaml")
     second = _small_task(tmp_path, "b.yaml")   # also named circle_r15
-    assert _optimize("--task", first, "--out", out).wait(timeout=300) == 0
+    assert run_in_process("optimize.py", "--task", first, "--out", out).returncode == 0
     before = _snapshot(out)
-    run = _optimize("--task", second, "--out", out)
-    _, err = run.communicate(timeout=300)
+    run = run_in_process("optimize.py", "--task", second, "--out", out)
     assert run.returncode == 2
-    assert "holds the result of" in err and str(first.resolve()) in err
+    assert "holds the result of" in run.stderr and str(first.resolve()) in run.stderr
     assert _snapshot(out) == before
 
 

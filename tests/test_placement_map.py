@@ -26,6 +26,8 @@ from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.task import LapWindow, fixed_at
 from irb_drake.robot.kinematics import UnreachableError
 
+from conftest import copy_results, run_in_process
+
 ROOT = Path(__file__).resolve().parent.parent
 ALPHA = np.radians(38.0)
 
@@ -128,11 +130,8 @@ def _run(*args):
 
 
 @pytest.mark.slow
-def test_placement_map_script_writes_map_and_rejects_bad_input(tmp_path):
-    result = tmp_path / "circle"
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--out",
-                           result], capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
+def test_placement_map_script_writes_map_and_rejects_bad_input(tmp_path, circle_r15_folder):
+    result = copy_results(circle_r15_folder, tmp_path / "circle")
     free = yaml.safe_load((result / "result.yaml").read_text())
     done = _run("--result", result, "--x-c", "0.55:0.75:3", "--z-c", "0.3:0.5:3",
                 "--profile", "constant", "--alpha-z-map", "3", "--jobs", "2")
@@ -163,7 +162,8 @@ def test_placement_map_script_writes_map_and_rejects_bad_input(tmp_path):
                           (("--alpha-deg", "95"), "--alpha-deg: 95 to 95 deg leaves")):
         full = {"--x-c": "0.55:0.75:3", "--z-c": "0.3:0.5:3",
                 **dict(zip(args[::2], args[1::2]))}
-        bad = _run("--result", result, *[x for kv in full.items() for x in kv])
+        bad = run_in_process("placement_map.py", "--result", result,
+                             *[x for kv in full.items() for x in kv])
         assert bad.returncode == 2, bad.stdout + bad.stderr
         assert message in bad.stderr and "Traceback" not in bad.stderr
         # One error line (argparse's usage lines before it are not errors).

@@ -35,7 +35,7 @@ from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import dh_frames, tcp_position
 from irb_drake.robot.plant import make_robot
 
-from conftest import REFERENCE_PLACEMENT
+from conftest import REFERENCE_PLACEMENT, copy_results, run_in_process
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -103,11 +103,8 @@ def test_statistics_are_the_same_on_every_backend(task, planned):
 
 
 @pytest.mark.slow
-def test_robustness_script_writes_its_files(tmp_path):
-    result = tmp_path / "circle"
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize.py"), "--out",
-                           result], capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
+def test_robustness_script_writes_its_files(tmp_path, circle_r15_folder):
+    result = copy_results(circle_r15_folder, tmp_path / "circle")
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "robustness.py"), "--result",
                            result, "--samples", "2", "--jobs", "2"], capture_output=True,
                           text=True, timeout=600)
@@ -126,8 +123,7 @@ def test_robustness_script_writes_its_files(tmp_path):
     assert table["motions"]["optimised"]["energy_per_lap_J"]["mean"] == pytest.approx(
         energy.mean())
     assert (out / "robustness.png").is_file()
-    bad = subprocess.run([sys.executable, str(ROOT / "scripts" / "robustness.py"), "--result",
-                          result, "--samples", "0"], capture_output=True, text=True, timeout=60)
+    bad = run_in_process("robustness.py", "--result", result, "--samples", "0")
     assert bad.returncode == 2 and "must be >= 1" in bad.stderr
 
 

@@ -4,7 +4,6 @@ import csv
 import re
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +12,7 @@ import yaml
 
 from irb_drake.formats.task_file import TASKS_DIR
 
-from conftest import set_field
+from conftest import copy_results, run_in_process, set_field
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -91,16 +90,16 @@ def _evaluate_args(result):
 def test_evaluate_exit_codes(optimised):
     _, out, task = optimised
     result = yaml.safe_load((out / "result.yaml").read_text())
-    ok = run("evaluate.py", "--task", task, *_evaluate_args(result))
+    ok = run_in_process("evaluate.py", "--task", task, *_evaluate_args(result))
     assert ok.returncode == 0, ok.stdout + ok.stderr
     energy = float(ok.stdout.split("energy (true)")[1].split()[0])
     assert energy == pytest.approx(result["energy_J"], rel=1e-3)
     # Twice as fast: the lap time window is missed.
     fast = dict(result, coefficients=[2 * a for a in result["coefficients"]])
-    slow = run("evaluate.py", "--task", task, *_evaluate_args(fast))
+    slow = run_in_process("evaluate.py", "--task", task, *_evaluate_args(fast))
     assert slow.returncode == 1 and "lap_time" in slow.stdout and "VIOLATED" in slow.stdout
     far = dict(result, placement=dict(result["placement"], x_c_m=2.0))
-    unreachable = run("evaluate.py", "--task", task, *_evaluate_args(far))
+    unreachable = run_in_process("evaluate.py", "--task", task, *_evaluate_args(far))
     assert unreachable.returncode == 2
     assert "out of reach" in unreachable.stderr and "Traceback" not in unreachable.stderr
 
@@ -146,7 +145,7 @@ def test_bad_task_exits_2_naming_the_field_and_leaves_results(tmp_path, case):
     else:
         mutate, field = BAD_TASKS[case]
         task = _task_file(tmp_path, mutate)
-    done = run("optimize.py", "--task", task, "--out", results, "--starts", 1)
+    done = run_in_process("optimize.py", "--task", task, "--out", results, "--starts", 1)
     assert done.returncode == 2, done.stdout + done.stderr
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and field in lines[0]
@@ -195,8 +194,8 @@ CURRENT = "alpha_deg=37.24,beta_deg=0,gamma_deg=0,x_c_m=0.65,y_c_m=0,z_c_m=0.42"
 @pytest.mark.slow
 def test_compare_table(simulated):
     _, out, task = simulated
-    done = run("compare.py", "--task", task, "--result", out, "--current", CURRENT,
-               "--robustness", 2, "--jobs", 1)
+    done = run_in_process("compare.py", "--task", task, "--result", out, "--current", CURRENT,
+                          "--robustness", 2, "--jobs", 1)
     assert done.returncode == 0, done.stderr
     table = yaml.safe_load((out / "comparison.yaml").read_text())
     rows = table["motions"]
@@ -260,7 +259,7 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
     from irb_drake.formats.task_file import load_task
     from irb_drake.robot.kinematics import tcp_ik
     _, out, task_file = optimised
-    done = run("export_rapid.py", "--task", task_file, "--result", out)
+    done = run_in_process("export_rapid.py", "--task", task_file, "--result", out)
     assert done.returncode == 0, done.stderr
     text = (out / "baseline.mod").read_text()
     # A procedure per baseline the arm can make; none for flat at the centre.
@@ -286,7 +285,7 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
 
 
 def test_simulate_without_result_exits_2(tmp_path):
-    done = run("simulate.py", "--result", tmp_path / "nothing")
+    done = run_in_process("simulate.py", "--result", tmp_path / "nothing")
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "result.yaml" in lines[0] and "file not found" in lines[0]
@@ -294,10 +293,10 @@ def test_simulate_without_result_exits_2(tmp_path):
 
 def test_infeasible_lap_window_fails_fast_naming_the_limit(tmp_path):
     task = _task_file(tmp_path, lambda raw: raw.update(lap_time_s={"min_s": 0.5, "max_s": 0.6}))
-    start = time.perf_counter()
-    done = run("optimize.py", "--task", task, "--out", tmp_path / "out")
-    assert time.perf_counter() - start < 15
+    done = run_in_process("optimize.py", "--task", task, "--out", tmp_path / "out")
     assert done.returncode == 2
+    # Failed at the screening, before any local solve.
+    assert not [x for x in done.stdout.splitlines() if x.startswith("start ")]
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "lap_time_s" in lines[0] and "joint_speed" in lines[0]
     assert not (tmp_path / "out").exists()
@@ -306,15 +305,15 @@ def test_infeasible_lap_window_fails_fast_naming_the_limit(tmp_path):
 def test_evaluate_verdict_and_coefficient_count(optimised):
     _, out, task = optimised
     result = yaml.safe_load((out / "result.yaml").read_text())
-    ok = run("evaluate.py", "--task", task, *_evaluate_args(result))
+    ok = run_in_process("evaluate.py", "--task", task, *_evaluate_args(result))
     assert ok.stdout.strip().splitlines()[-1].startswith("verdict: feasible")
     assert "tolerance 1e-06" in ok.stdout
     fast = dict(result, coefficients=[2 * a for a in result["coefficients"]])
-    bad = run("evaluate.py", "--task", task, *_evaluate_args(fast))
+    bad = run_in_process("evaluate.py", "--task", task, *_evaluate_args(fast))
     verdict = bad.stdout.strip().splitlines()[-1]
     assert verdict.startswith("verdict: INFEASIBLE") and "lap_time by" in verdict
     short = dict(result, coefficients=result["coefficients"][:3])
-    wrong = run("evaluate.py", "--task", task, *_evaluate_args(short))
+    wrong = run_in_process("evaluate.py", "--task", task, *_evaluate_args(short))
     assert wrong.returncode == 2
     assert wrong.stderr.strip().splitlines() == [
         "error: --coefficients: 3 given, but the task's fourier profile has 5"]
@@ -326,7 +325,7 @@ def test_a_constant_speed_plan_saves_nothing_against_constant_speed(optimised):
     _, out, task = optimised
     result = yaml.safe_load((out / "result.yaml").read_text())
     constant = dict(result, coefficients=[4 * np.pi / 9.7, 0.0, 0.0, 0.0, 0.0])
-    done = run("evaluate.py", "--task", task, *_evaluate_args(constant))
+    done = run_in_process("evaluate.py", "--task", task, *_evaluate_args(constant))
     assert done.returncode == 0, done.stdout + done.stderr
     from irb_drake.formats.task_file import load_task
     from irb_drake.planning.evaluation import evaluate_plan
@@ -341,7 +340,7 @@ def test_a_constant_speed_plan_saves_nothing_against_constant_speed(optimised):
 
 @pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")))
 def test_every_help_is_complete(script):
-    done = run(script, "--help")
+    done = run_in_process(script, "--help")
     assert done.returncode == 0, done.stderr
     text = done.stdout
     description = text.split("\n\n")[1].strip()
@@ -364,7 +363,7 @@ def test_simulate_without_html_keeps_an_earlier_recording(optimised, tmp_path):
     (copy / "execution").mkdir()
     (copy / "execution" / ".irb_drake").write_text("an earlier run's folder\n")
     (copy / "execution" / "animation.html").write_text("<html>earlier recording</html>")
-    done = run("simulate.py", "--task", task, "--result", copy)
+    done = run_in_process("simulate.py", "--task", task, "--result", copy)
     assert done.returncode == 0, done.stderr
     assert (copy / "execution" / "animation.html").read_text() == \
         "<html>earlier recording</html>"
@@ -395,8 +394,9 @@ def test_evaluate_takes_the_in_plane_turn():
     steady = f"{4 * math.pi / 24:.12f},0,0,0,0"
     energies = {}
     for beta in ("89.6", "0"):
-        done = run("evaluate.py", "--task", "rectangle_glue", "--alpha-deg", "59.4", "--beta-deg",
-                   beta, "--x-c", "0.664", "--z-c", "0.583", "--coefficients", steady)
+        done = run_in_process("evaluate.py", "--task", "rectangle_glue", "--alpha-deg", "59.4",
+                              "--beta-deg", beta, "--x-c", "0.664", "--z-c", "0.583",
+                              "--coefficients", steady)
         assert done.returncode in (0, 1), done.stderr
         energies[beta] = float(done.stdout.split("energy (true)")[1].split()[0])
     assert abs(energies["89.6"] - energies["0"]) > 1.0
@@ -408,14 +408,12 @@ def test_evaluate_takes_the_in_plane_turn():
 
 
 @pytest.mark.slow
-def test_time_objective_and_pareto_curve(tmp_path):
+def test_time_objective_and_pareto_curve(tmp_path, circle_r15_folder):
     """optimize.py --objective time writes a faster plan than the window; pareto.py
     draws a short curve at the placement of a plan, both profile kinds."""
-    out = tmp_path / "circle"
-    done = run("optimize.py", "--out", out)
-    assert done.returncode == 0, done.stderr
+    out = copy_results(circle_r15_folder, tmp_path / "circle")
     timed = tmp_path / "circle_time"
-    done = run("optimize.py", "--objective", "time", "--out", timed)
+    done = run_in_process("optimize.py", "--objective", "time", "--out", timed)
     assert done.returncode == 0, done.stderr
     fast = yaml.safe_load((timed / "result.yaml").read_text())
     # Toppra on the plan's joint path, printed beside it, is faster, but not by much.
@@ -425,18 +423,18 @@ def test_time_objective_and_pareto_curve(tmp_path):
     assert fast["lap_time_s"] < 9.0 and "lap_time" not in fast["max_violation"]
     assert fast["solver"]["starts"][0]["cost_unit"] == "s"
     # The shortest lap with a 16-knot spline instead of the task's five cosines.
-    done = run("optimize.py", "--objective", "time", "--profile", "spline:16", "--out",
-               tmp_path / "spline_time")
+    done = run_in_process("optimize.py", "--objective", "time", "--profile", "spline:16",
+                          "--out", tmp_path / "spline_time")
     assert done.returncode == 0, done.stderr
     free_form = yaml.safe_load((tmp_path / "spline_time" / "result.yaml").read_text())
     assert free_form["task_as_loaded"]["profile"] == {"kind": "spline", "order": 16}
     assert len(free_form["coefficients"]) == 16
     assert free_form["grids"]["search"] >= 40
     assert free_form["lap_time_s"] < fast["lap_time_s"]
-    bad = run("optimize.py", "--profile", "spline:3", "--out", tmp_path / "never")
+    bad = run_in_process("optimize.py", "--profile", "spline:3", "--out", tmp_path / "never")
     assert bad.returncode == 2 and "order >= 4" in bad.stderr and not (tmp_path / "never").exists()
-    done = run("pareto.py", "--result", out, "--lap-times", "7:9:2", "--placement", "fixed",
-               "--spline-order", "8", "--time-spline-order", "8")
+    done = run_in_process("pareto.py", "--result", out, "--lap-times", "7:9:2", "--placement",
+                          "fixed", "--spline-order", "8", "--time-spline-order", "8")
     assert done.returncode == 0, done.stdout + done.stderr
     table = yaml.safe_load((out / "pareto.yaml").read_text())
     fastest = table["time_optimal_s"]
