@@ -29,14 +29,15 @@ from pathlib import Path
 from irb_drake.formats.task_file import load_task, shipped_tasks
 from irb_drake.output.arguments import (
     add_task_argument,
+    exit_codes,
     positive_int,
 )
 from irb_drake.planning import benchmark as bench
-from irb_drake.planning.evaluation import GridPlants
+from irb_drake.planning.evaluation import Delivered, GridPlants
 from irb_drake.planning.program import GridProgram
-from irb_drake.planning.search import plan
+from irb_drake.planning.search import PlanningError, plan
 from irb_drake.planning.sweep import Backend, Sweeper
-from irb_drake.planning.task import with_overrides
+from irb_drake.planning.task import TaskError, with_overrides
 
 BASELINE_STARTS = 8
 
@@ -61,35 +62,45 @@ def _full_run(task: str, *options: str) -> float:
 
 
 def _table(tasks: list[str], jobs: int, repeats: int) -> None:
-    """The search and full-run times of each task, local solves on ``jobs`` processes."""
-    print(f"{'task':24s} {'search [s]':>11s} {'full run [s]':>13s} {'energy [J]':>11s}  feasible"
+    """Per task, local solves on ``jobs`` processes: the search and full-run
+    times, and the delivered plan against its candidates (the README's
+    shipped-task table)."""
+    loaded = [load_task(name) for name in tasks]   # a bad file fails before any run
+    print(f"{'task':22s} {'search [s]':>10s} {'full run [s]':>12s}  {'delivered':>19s}  "
+          f"{'as':18s} {'penalised [J]':>13s}  {'best constant speed':>22s}  feasible"
           f"   (median of {repeats}, --jobs {jobs})")
     with Sweeper(Backend(jobs=jobs)) as sweeper:
-        for name in tasks:
-            task = load_task(name)
+        for name, task in zip(tasks, loaded):
             plans = [plan(task, sweeper) for _ in range(repeats)]
             walls = [_full_run(name, "--jobs", str(jobs)) for _ in range(repeats)]
-            print(f"{task.name:24s} {bench.median(p.search_time for p in plans):11.2f} "
-                  f"{bench.median(walls):13.2f} {plans[0].energy:11.3f}  {plans[0].feasible}",
-                  flush=True)
+            p = plans[0]
+            best = p.best_constant_speed
+            constant = (f"{best.energy:.3f} J at {best.lap_time:.2f} s" if best
+                        else "none keeps every limit")
+            penalised = p.candidates.get(Delivered.PENALISED_OPTIMUM, float("nan"))
+            print(f"{task.name:22s} {bench.median(q.search_time for q in plans):10.2f} "
+                  f"{bench.median(walls):12.2f}  {p.energy:9.3f} J at {p.lap_time:5.2f} s  "
+                  f"{p.delivered.value if p.delivered else '-':18s} {penalised:13.3f}  "
+                  f"{constant:>22s}  {p.feasible}", flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(
         description="Benchmarks the planner on a task and prints its figures.")
     add_task_argument(parser)
-    parser.add_argument("--repeats", type=int, default=3,
+    parser.add_argument("--repeats", type=positive_int, default=3,
                         help="runs of the whole search and of the full run (default 3)")
     parser.add_argument("--no-baseline", action="store_true",
                         help="skip the SLSQP baseline (which needs scipy)")
     parser.add_argument("--table", nargs="*", metavar="NAME|FILE",
-                        help="only the search and full-run times of these tasks "
-                             "(none named: every shipped task)")
+                        help="only the search and full-run times of these tasks and their "
+                             "delivered plans (none named: every shipped task)")
     parser.add_argument("--jobs", type=positive_int, default=2,
                         help="local processes for the local solves of --table (default 2)")
     args = parser.parse_args()
     if args.table is not None:
-        _table(args.table or shipped_tasks(), args.jobs, args.repeats)
+        with exit_codes(bad_input=(TaskError,), failed=(PlanningError,)):
+            _table(args.table or shipped_tasks(), args.jobs, args.repeats)
         return
     task = load_task(args.task)
     s = task.solver
