@@ -197,3 +197,54 @@ def arm_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
         q4 = np.arctan2(-R36[1, 2] / s5, -R36[0, 2] / s5)
         q6 = np.arctan2(R36[2, 1] / s5, -R36[2, 0] / s5)
     return ArmIkSolution(q=np.array([*q123, q4, q5, q6]), singular=bool(singular))
+
+
+class WristError(ValueError):
+    """A six-axis joint path the wrist cannot hold through a lap (one line:
+    the point and the joint)."""
+
+
+def arm_path_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
+                wrist_flip: bool = False, q5_margin: float = 0.0) -> np.ndarray:
+    """All six joints (N, 6) [rad] at the flange poses ``X_flange`` (N, 4, 4)
+    of one closed lap, sampled in order, with the arm's configuration held
+    through it (docs/method.md §6.3): one elbow ``branch``, one wrist branch
+    (q5 > 0, or q5 < 0 with ``wrist_flip``) at least ``q5_margin`` [rad] from
+    the q5 = 0 singularity, and every axis followed continuously from point
+    to point (never wrapped), each lap starting where the last ended. Of
+    each axis's whole turns, the one within its range whose largest |q| is
+    least is taken.
+
+    Raises:
+        UnreachableError: a pose out of the arm's reach.
+        WristError: q5 within the margin of 0 at a point; an axis that turns
+            a full turn a lap (repeated laps would wind it up, e.g. axis 6
+            under a tool that turns with the path) or that leaves its range.
+    """
+    X_flange = np.asarray(X_flange, float)
+    q = np.array([arm_ik(model, X, branch, wrist_flip).q for X in X_flange])
+    near_zero = np.flatnonzero(np.abs(q[:, 4]) < q5_margin)
+    if near_zero.size:
+        k = int(near_zero[np.argmin(np.abs(q[near_zero, 4]))])
+        raise WristError(f"point {k} of {len(q)}: q5 = {math.degrees(q[k, 4]):.2f} deg is within "
+                         f"the margin of {math.degrees(q5_margin):g} deg of the wrist "
+                         f"singularity q5 = 0")
+    for j in range(q.shape[1]):
+        turned = np.unwrap(q[:, j])
+        # The step from the last point back to the first closes the lap.
+        closing = turned[0] - turned[-1]
+        if abs(closing - np.angle(np.exp(1j * closing))) > np.pi:   # a whole turn off
+            raise WristError(f"axis {j + 1} turns {math.degrees(turned[-1] - turned[0]):.0f} deg "
+                             f"over the lap and does not come back: repeated laps would wind it up")
+        # Of the whole turns, the one within the range whose largest |q| is least.
+        shifts = [turned - 2 * np.pi * k for k in range(-2, 3)]
+        over = [max(model.q_lower[j] - x.min(), x.max() - model.q_upper[j]) for x in shifts]
+        inside = [x for x, o in zip(shifts, over) if o <= 1e-9]
+        if not inside:
+            x = shifts[int(np.argmin(over))]
+            k = int(np.argmax(np.maximum(model.q_lower[j] - x, x - model.q_upper[j])))
+            raise WristError(f"point {k} of {len(q)}: axis {j + 1} at {math.degrees(x[k]):.1f} "
+                             f"deg leaves its range [{math.degrees(model.q_lower[j]):g}, "
+                             f"{math.degrees(model.q_upper[j]):g}] deg")
+        q[:, j] = min(inside, key=lambda x: float(np.abs(x).max()))
+    return q

@@ -1,0 +1,60 @@
+"""The tool file (models/glue_gun_1_5kg.yaml): schema, checks, and its
+reading into the SI :class:`~irb_drake.robot.tool.Tool` (docs/method.md §6.1).
+
+The file spells RAPID's tooldata in millimetres and degrees: ``tcp_mm`` and
+``rpy_deg`` the TCP frame in the flange frame (Drake's roll-pitch-yaw: about
+the flange's x, then y, then z axis), ``mass_kg`` and ``com_mm``.
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from irb_drake.robot.data import MODELS_DIR
+from irb_drake.robot.tool import Tool
+from irb_drake.robot.typed_yaml import Checker, load_checked
+
+DEFAULT_TOOL_FILE = MODELS_DIR / "glue_gun_1_5kg.yaml"
+# The schema's sanity range: a TCP or centre of mass farther than this from
+# the flange is a typo (metres for millimetres), not a hand-held process tool.
+MAX_OFFSET_MM = 1000.0
+
+
+@dataclasses.dataclass
+class ToolData:
+    """A tool file as written (module docstring)."""
+    name: str = ""
+    tcp_mm: list[float] = dataclasses.field(default_factory=list)
+    rpy_deg: list[float] = dataclasses.field(default_factory=list)
+    mass_kg: float = 0.0
+    com_mm: list[float] = dataclasses.field(default_factory=list)
+
+
+def _validate(data: ToolData, check: Checker) -> None:
+    if not data.name.strip():
+        check.fail("name", "must not be empty")
+    for field in ("tcp_mm", "rpy_deg", "com_mm"):
+        check.length(field, getattr(data, field), 3)
+        check.finite(field, getattr(data, field))
+    for field in ("tcp_mm", "com_mm"):
+        distance = float(np.linalg.norm(getattr(data, field)))
+        if distance > MAX_OFFSET_MM:
+            check.fail(field, f"is {distance:g} mm from the flange; at most {MAX_OFFSET_MM:g} "
+                              f"(millimetres, not metres?)")
+    check.positive("mass_kg", data.mass_kg)
+
+
+def load_tool(filename: "str | Path" = DEFAULT_TOOL_FILE) -> Tool:
+    """Reads, validates and converts a tool file to a :class:`Tool` (SI).
+
+    Raises:
+        ConfigError: one line naming the file and field.
+    """
+    data = load_checked(ToolData, filename, _validate)
+    rpy = RollPitchYaw(*(math.radians(a) for a in data.rpy_deg))
+    return Tool(name=data.name,
+                X_flange_tcp=RigidTransform(rpy, np.array(data.tcp_mm) * 1e-3),
+                mass=float(data.mass_kg), com=np.array(data.com_mm) * 1e-3)

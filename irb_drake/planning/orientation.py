@@ -1,0 +1,58 @@
+"""The tool's orientation along the path (docs/method.md §6.2).
+
+The TCP frame at each path point: its z axis (the tool axis, from the
+tool into the work) along the placed plane's normal, pointing into the
+workpiece, tilted by the ``lead`` angle toward the direction of travel; its
+x axis the work object's direction at angle ``spin`` about the normal from
+the path frame's x axis, made normal to the tool axis. The workpiece lies on
+the path frame's -z side: the tool works from +z, as the RAPID baselines'
+tool does (output/rapid.py).
+
+A positive lead pushes (the tip points ahead of the tool's body along the
+path), a negative one drags. The spin is held in the work object, so with
+no lead the tool's orientation is constant through the lap; a spin left
+free is a value the optimiser may choose, one for the whole lap.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from irb_drake.planning.paths import Path
+from irb_drake.planning.placement import Placement
+from irb_drake.robot import dual
+
+
+@dataclasses.dataclass(frozen=True)
+class ToolOrientation:
+    """The orientation rule (module docstring): ``lead`` and ``spin`` [rad]."""
+    lead: float = 0.0
+    spin: float = 0.0
+
+    def __post_init__(self):
+        if not abs(self.lead) < math.pi / 2:
+            raise ValueError(f"lead: {math.degrees(self.lead):g} deg; a tool axis must point "
+                             f"into the workpiece (|lead| < 90 deg)")
+
+
+def tcp_poses(path: Path, placement: Placement, theta: np.ndarray,
+              orientation: ToolOrientation) -> np.ndarray:
+    """The TCP frames (N, 4, 4) in the base frame at path parameters
+    ``theta`` (N,) [rad] of ``path`` at ``placement`` (floats), under
+    ``orientation`` (module docstring)."""
+    jet = path.tcp(theta, placement)
+    R = np.asarray(dual.value(placement.rotation()), float)
+    normal = R[:, 2]
+    tangent = jet.dp / np.linalg.norm(jet.dp, axis=1, keepdims=True)
+    z = (-math.cos(orientation.lead) * normal[None, :]
+         + math.sin(orientation.lead) * tangent)
+    reference = R @ np.array([math.cos(orientation.spin), math.sin(orientation.spin), 0.0])
+    # |x| >= cos(lead) > 0: the reference lies in the plane, z leans out of it by lead.
+    x = reference[None, :] - np.sum(reference * z, axis=1, keepdims=True) * z
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    X = np.tile(np.eye(4), (len(z), 1, 1))
+    X[:, :3, 0], X[:, :3, 1], X[:, :3, 2], X[:, :3, 3] = x, np.cross(z, x), z, jet.p
+    return X

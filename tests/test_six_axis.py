@@ -1,0 +1,145 @@
+"""The six-axis cell's kinematics (docs/method.md §6): FK of all six joints
+against ROS-Industrial's abb_irb1600 description, the tool file, the
+orientation rule around whole laps, and a joint path that holds the arm's
+configuration."""
+
+import math
+
+import numpy as np
+import pytest
+
+from irb_drake.formats.task_file import load_task
+from irb_drake.formats.tool_file import load_tool
+from irb_drake.output.rapid import confdata
+from irb_drake.planning.orientation import ToolOrientation, tcp_poses
+from irb_drake.planning.placement import Placement
+from irb_drake.robot import kinematics as kin
+from irb_drake.robot.typed_yaml import ConfigError
+
+# ROS-Industrial's abb_irb1600_support/urdf/irb1600_6_12_macro.xacro
+# (github.com/ros-industrial/abb): each joint's origin in its parent link
+# [m] and its axis; tool0 is link_6 turned by rpy (0, pi/2, 0). An
+# independent description: URDF joint frames, not a DH table.
+ROS_I_JOINTS = [((0.0, 0.0, 0.0), (0, 0, 1)), ((0.15, 0.0, 0.4865), (0, 1, 0)),
+                ((0.0, 0.0, 0.475), (0, 1, 0)), ((0.300, 0.0, 0.0), (1, 0, 0)),
+                ((0.300, 0.0, 0.0), (0, 1, 0)), ((0.065, 0.0, 0.0), (1, 0, 0))]
+
+# A placement at which every shipped shape's lap keeps the 150 mm glue gun
+# normal to the plane with the wrist well away from q5 = 0 (found by hand).
+PLACEMENT = Placement(alpha=math.radians(-20), beta=0.5, gamma=0.2, x_c=0.7, y_c=0.1, z_c=0.3)
+MARGIN = math.radians(5)
+
+
+def _axis_angle(axis, angle) -> np.ndarray:
+    """Rodrigues' rotation about a unit axis."""
+    k = np.asarray(axis, float)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
+
+
+def _ros_i_chain(q):
+    """Each joint's (point, axis) in the base frame and tool0's pose (4x4)."""
+    R, p, axes = np.eye(3), np.zeros(3), []
+    for (origin, axis), qi in zip(ROS_I_JOINTS, q):
+        p = p + R @ np.array(origin)
+        axes.append((p.copy(), R @ np.array(axis, float)))
+        R = R @ _axis_angle(axis, qi)
+    X = np.eye(4)
+    X[:3, :3], X[:3, 3] = R @ _axis_angle((0, 1, 0), math.pi / 2), p
+    return axes, X
+
+
+def test_fk_of_all_six_joints_matches_ros_industrial(model):
+    """At random joints in range: every joint's axis is the same line as the
+    DH table's (z of frame i-1, same direction: the same sign convention),
+    and the flange is ROS-I's tool0, to 1e-12."""
+    rng = np.random.default_rng(7)
+    for q in rng.uniform(model.q_lower, model.q_upper, size=(20, 6)):
+        axes, tool0 = _ros_i_chain(q)
+        frames = kin.dh_frames(model, q)
+        for i, (point, axis) in enumerate(axes):
+            z, origin = frames[i][:3, 2], frames[i][:3, 3]
+            assert z == pytest.approx(axis, abs=1e-12), i
+            offset = point - origin
+            assert np.linalg.norm(offset - (offset @ z) * z) == pytest.approx(0.0, abs=1e-12), i
+        assert frames[6] == pytest.approx(tool0, abs=1e-12)
+
+
+def test_the_shipped_tool_and_a_turned_one(tmp_path):
+    """The shipped gun: 150 mm out along the flange axis, 1.5 kg. A file with
+    its TCP turned by roll 90 deg puts the TCP's y axis on the flange's z (by
+    hand: R_x(90) y = z); millimetres and a missing or unphysical field are
+    one line naming the field."""
+    gun = load_tool()
+    assert gun.X_flange_tcp.translation() == pytest.approx([0.0, 0.0, 0.150], abs=1e-15)
+    assert gun.mass == 1.5 and gun.com == pytest.approx([0.0, 0.0, 0.060])
+    text = ("name: bent\ntcp_mm: [10, 20, 30]\nrpy_deg: [90, 0, 0]\nmass_kg: 2.0\n"
+            "com_mm: [0, 0, 50]\n")
+    (tmp_path / "bent.yaml").write_text(text)
+    bent = load_tool(tmp_path / "bent.yaml")
+    R = bent.X_flange_tcp.rotation().matrix()
+    assert R[:, 1] == pytest.approx([0.0, 0.0, 1.0], abs=1e-15)
+    assert bent.X_flange_tcp.translation() == pytest.approx([0.010, 0.020, 0.030])
+    for wrong, field in ((text.replace("mass_kg: 2.0", "mass_kg: 0"), "mass_kg: must be > 0"),
+                         (text.replace("[10, 20, 30]", "[0, 0, 1500]"), "tcp_mm: is 1500 mm"),
+                         (text.replace("com_mm: [0, 0, 50]\n", ""), "com_mm")):
+        (tmp_path / "wrong.yaml").write_text(wrong)
+        with pytest.raises(ConfigError, match=field):
+            load_tool(tmp_path / "wrong.yaml")
+
+
+@pytest.mark.parametrize("name", ["circle_r15", "rectangle_glue", "figure_eight"])
+@pytest.mark.parametrize("lead_deg", [0.0, 15.0, -10.0])
+def test_the_tool_stays_normal_at_its_lead_and_the_configuration_holds(name, lead_deg):
+    """Around a whole lap, by the plant-free FK of the six joints the path IK
+    returns, with the tool: the TCP is on the path, its axis on the plane's
+    inward normal tilted by the lead toward the travel (to 1e-9), its x axis
+    fixed in the work object where there is no lead; the ABB configuration
+    (confdata's cfx), q5's side and its margin hold, and no joint jumps,
+    the step back to the first point included."""
+    task = load_task(name)
+    theta = np.linspace(0.0, 2 * np.pi, 240, endpoint=False)
+    lead = math.radians(lead_deg)
+    orientation = ToolOrientation(lead=lead, spin=0.3)
+    tool = load_tool()
+    q = kin.arm_path_ik(task.robot, tool.flange_pose(tcp_poses(task.path, PLACEMENT, theta,
+                                                               orientation)),
+                        q5_margin=MARGIN)
+    jet = task.path.tcp(theta, PLACEMENT)
+    R = PLACEMENT.rotation()
+    normal = R[:, 2]
+    tangent = jet.dp / np.linalg.norm(jet.dp, axis=1, keepdims=True)
+    X_flange_tcp = tool.X_flange_tcp.GetAsMatrix4()
+    for k in range(len(theta)):
+        X = kin.dh_frames(task.robot, q[k])[6] @ X_flange_tcp
+        axis = X[:3, 2]
+        assert X[:3, 3] == pytest.approx(jet.p[k], abs=1e-9)
+        assert axis @ -normal == pytest.approx(math.cos(lead), abs=1e-9)
+        assert axis @ tangent[k] == pytest.approx(math.sin(lead), abs=1e-9)
+        assert axis @ np.cross(normal, tangent[k]) == pytest.approx(0.0, abs=1e-9)
+        if lead == 0.0:
+            spin = R @ np.array([math.cos(0.3), math.sin(0.3), 0.0])
+            assert X[:3, 0] == pytest.approx(spin, abs=1e-9)
+    assert len({confdata(task.robot, qk)[3] for qk in q}) == 1
+    assert np.all(q[:, 4] >= MARGIN)
+    steps = np.abs(np.diff(np.vstack([q, q[:1]]), axis=0))
+    assert steps.max() < math.radians(10)
+
+
+def test_a_wrist_near_its_singularity_or_winding_up_is_refused(task):
+    """Tilted 30 deg toward the robot, the tool's axis lines up with the
+    forearm: q5 passes within 5 deg of 0, named with the point; with a lead,
+    the lean's direction turns once around the normal a lap and axis 4
+    follows it a whole turn: refused, as repeated laps would wind it up."""
+    theta = np.linspace(0.0, 2 * np.pi, 200, endpoint=False)
+    facing = Placement(alpha=math.radians(30), x_c=0.75, z_c=0.35)
+    tool = load_tool()
+    straight = tool.flange_pose(tcp_poses(task.path, facing, theta, ToolOrientation()))
+    with pytest.raises(kin.WristError, match=r"point \d+ of 200: q5 = .* within the margin"):
+        kin.arm_path_ik(task.robot, straight, q5_margin=MARGIN)
+    leaning = tool.flange_pose(tcp_poses(task.path, facing, theta,
+                                         ToolOrientation(lead=math.radians(15))))
+    with pytest.raises(kin.WristError, match="axis 4 turns .* wind it up"):
+        kin.arm_path_ik(task.robot, leaning, q5_margin=MARGIN)
+    with pytest.raises(ValueError, match="lead"):
+        ToolOrientation(lead=math.radians(90))
