@@ -143,3 +143,30 @@ def test_a_wrist_near_its_singularity_or_winding_up_is_refused(task):
         kin.arm_path_ik(task.robot, leaning, q5_margin=MARGIN)
     with pytest.raises(ValueError, match="lead"):
         ToolOrientation(lead=math.radians(90))
+
+
+def test_the_tool_replaces_the_payload_in_the_six_joint_plant(model):
+    """The arm6 plant with the glue gun: its TCP frame is the DH flange times
+    the tool's tframe; against the same plant without a payload, gravity's
+    generalized force changes by exactly the gun's point mass at its centre
+    of mass, sum over joints of (z_j x (p - o_j)) . m g by the DH frames --
+    not by a 3 kg payload the call also names, which the tool replaces."""
+    from irb_drake.robot.plant import make_robot
+    gun = load_tool()
+    with_tool = make_robot(model, "arm6", payload_kg=3.0, tool=gun)
+    bare = make_robot(model, "arm6", payload_kg=0.0)
+    contexts = [r.plant.CreateDefaultContext() for r in (with_tool, bare)]
+    gravity = np.array([0.0, 0.0, -model.gravity])
+    rng = np.random.default_rng(3)
+    for q in rng.uniform(model.q_lower, model.q_upper, size=(10, 6)):
+        for robot, context in zip((with_tool, bare), contexts):
+            robot.plant.SetPositions(context, q)
+        X = with_tool.tcp.CalcPoseInWorld(contexts[0]).GetAsMatrix4()
+        frames = kin.dh_frames(model, q)
+        assert X == pytest.approx(frames[6] @ gun.X_flange_tcp.GetAsMatrix4(), abs=1e-12)
+        p = frames[6][:3, :3] @ gun.com + frames[6][:3, 3]
+        expected = [np.cross(frames[j][:3, 2], p - frames[j][:3, 3]) @ (gun.mass * gravity)
+                    for j in range(6)]
+        change = (with_tool.plant.CalcGravityGeneralizedForces(contexts[0])
+                  - bare.plant.CalcGravityGeneralizedForces(contexts[1]))
+        assert change == pytest.approx(expected, abs=1e-9)

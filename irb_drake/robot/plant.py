@@ -10,6 +10,7 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import (
+    FixedOffsetFrame,
     Frame,
     ModelInstanceIndex,
     SpatialInertia,
@@ -18,19 +19,23 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.robot.data import RobotModel
+from irb_drake.robot.tool import Tool
 from irb_drake.robot.urdf import BASE_LINK, TCP_FRAME, make_urdf, urdf_path
 
 PAYLOAD_BODY = "payload"
+TOOL_TCP_FRAME = "tool_tcp"   # a tool's TCP, fixed to the flange
 
 
 @dataclasses.dataclass
 class Robot:
-    """A finalized plant with the handles the rest of irb_drake needs."""
+    """A finalized plant with the handles the rest of irb_drake needs:
+    ``tcp`` is the flange, or the TCP of the plant's ``tool``."""
     plant: MultibodyPlant
     instance: ModelInstanceIndex
     tcp: Frame
     model: RobotModel
     variant: str
+    tool: Tool | None = None
 
     @property
     def num_joints(self) -> int:
@@ -47,9 +52,11 @@ def _urdf_source(model: RobotModel, variant: str) -> tuple[str, str | None]:
 
 
 def _add_arm(plant: MultibodyPlant, parser: Parser, model: RobotModel, source: tuple,
-             payload_kg: float | None) -> ModelInstanceIndex:
+             payload_kg: float | None, tool: Tool | None = None) -> ModelInstanceIndex:
     """One arm from ``source`` (_urdf_source) welded to the world at the origin,
-    with its payload."""
+    with its payload -- or, given a ``tool``, with the tool in its place: its
+    mass at its centre of mass (a point mass, as the payload's: a tool file
+    gives no inertia) and its TCP frame (docs/method.md §6.1)."""
     text, filename = source
     if filename is not None:
         (instance,) = parser.AddModels(filename)
@@ -57,23 +64,30 @@ def _add_arm(plant: MultibodyPlant, parser: Parser, model: RobotModel, source: t
         (instance,) = parser.AddModelsFromString(text, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_LINK, instance),
                      RigidTransform())
-    mass = model.payload_mass if payload_kg is None else payload_kg
+    flange = plant.GetFrameByName(TCP_FRAME, instance)
+    if tool is not None:
+        plant.AddFrame(FixedOffsetFrame(TOOL_TCP_FRAME, flange, tool.X_flange_tcp))
+        mass, com = tool.mass, tool.com
+    else:
+        mass = model.payload_mass if payload_kg is None else payload_kg
+        com = model.payload_com
     if mass > 0:
-        # A point mass at payload_com from the flange, in flange axes (docs/method.md §2.3).
-        inertia = SpatialInertia(mass, model.payload_com, UnitInertia(0.0, 0.0, 0.0))
+        # A point mass at com from the flange, in flange axes (docs/method.md §2.3).
+        inertia = SpatialInertia(mass, com, UnitInertia.PointMass(com))
         body = plant.AddRigidBody(PAYLOAD_BODY, instance, inertia)
-        plant.WeldFrames(plant.GetFrameByName(TCP_FRAME, instance), body.body_frame(),
-                         RigidTransform())
+        plant.WeldFrames(flange, body.body_frame(), RigidTransform())
     return instance
 
 
 def _populate(plant: MultibodyPlant, model: RobotModel, variant: str,
-              payload_kg: float | None) -> Robot:
-    instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, variant), payload_kg)
+              payload_kg: float | None, tool: Tool | None = None) -> Robot:
+    instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, variant), payload_kg,
+                        tool)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -model.gravity])
     plant.Finalize()
-    return Robot(plant=plant, instance=instance, tcp=plant.GetFrameByName(TCP_FRAME, instance),
-                 model=model, variant=variant)
+    tcp = TOOL_TCP_FRAME if tool is not None else TCP_FRAME
+    return Robot(plant=plant, instance=instance, tcp=plant.GetFrameByName(tcp, instance),
+                 model=model, variant=variant, tool=tool)
 
 
 def make_grid_plant(model: RobotModel, instances: int) -> MultibodyPlant:
@@ -92,14 +106,16 @@ def make_grid_plant(model: RobotModel, instances: int) -> MultibodyPlant:
 
 
 def make_robot(model: RobotModel, variant: str = "planning3", time_step: float = 0.0,
-               payload_kg: float | None = None) -> Robot:
+               payload_kg: float | None = None, tool: Tool | None = None) -> Robot:
     """A finalized plant of ``variant`` ('planning3' or 'arm6').
 
     Args:
         time_step: 0 for a continuous plant (default), > 0 for a discrete one [s].
-        payload_kg: overrides the data file's payload mass (at the TCP).
+        payload_kg: overrides the data file's payload mass (at the flange).
+        tool: a tool on the flange in place of the payload; the robot's
+            ``tcp`` is then the tool's TCP.
     """
-    return _populate(MultibodyPlant(time_step), model, variant, payload_kg)
+    return _populate(MultibodyPlant(time_step), model, variant, payload_kg, tool)
 
 
 def add_robot_with_scene_graph(builder: DiagramBuilder, model: RobotModel,
