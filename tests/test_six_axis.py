@@ -170,3 +170,55 @@ def test_the_tool_replaces_the_payload_in_the_six_joint_plant(model):
         change = (with_tool.plant.CalcGravityGeneralizedForces(contexts[0])
                   - bare.plant.CalcGravityGeneralizedForces(contexts[1]))
         assert change == pytest.approx(expected, abs=1e-9)
+
+
+def test_the_six_joint_lap_with_the_wrist_locked_is_the_planning_model_s(task):
+    """With the wrist locked at 0, its placeholder links massless and nothing
+    on the flange, the six-joint plant along the splined IK of the path
+    spends what the planning model's closed-form joint path and grid plant
+    spend (report grid, exact friction), at constant speed and at a profile
+    that varies: two independent computations of (4.20)."""
+    import dataclasses
+
+    from pydrake.math import RigidTransform
+
+    from irb_drake.planning.evaluation import evaluate_plan
+    from irb_drake.planning.profiles import periodic_grid
+    from irb_drake.planning.six_axis import IK_POINTS, joint_path_spline, six_axis_lap
+    from irb_drake.robot.plant import make_robot
+    from irb_drake.robot.tool import Tool
+    from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
+    model = task.robot
+    light = dataclasses.replace(model, wrist_links=tuple(
+        dataclasses.replace(w, mass=0.0, inertia=np.zeros((3, 3))) for w in model.wrist_links))
+    nothing = Tool("flange", RigidTransform(), 0.0, np.zeros(3))
+    robot = make_robot(light, "arm6", tool=nothing)
+    placement = Placement(**REFERENCE_PLACEMENT)
+    p = task.path.tcp(periodic_grid(IK_POINTS), placement).p
+    spline = joint_path_spline(np.hstack([kin.tcp_ik(model, p), np.zeros((IK_POINTS, 3))]))
+    for a in (task.profile.constant(REFERENCE_LAP_TIME),
+              np.array([4 * np.pi / REFERENCE_LAP_TIME, 0.05, -0.03, 0.02, 0.0])):
+        lap = six_axis_lap(task, robot, spline, a)
+        reference = evaluate_plan(task, placement, a)
+        assert lap.energy == pytest.approx(reference.energy, rel=1e-9)
+        assert lap.energy_per_joint[:3] == pytest.approx(reference.energy_per_joint, rel=1e-9)
+        assert np.all(lap.energy_per_joint[3:] == 0.0)
+
+
+def test_the_rigid_arm_with_its_tool_does_no_net_work_over_a_lap(task):
+    """Friction off, the six joints' mechanical work over a closed lap is 0
+    (kinetic and potential energy come back): it holds only if q_dot and
+    q_ddot are the same motion (q_ddot's phi' h' h term included), here with
+    the glue gun pushed at a 15 deg lead around a profile that varies."""
+    from irb_drake.planning.six_axis import six_axis_joint_path, six_axis_lap, six_axis_robot
+    tool = load_tool()
+    spline = six_axis_joint_path(task, tool, PLACEMENT, ToolOrientation(lead=math.radians(15)),
+                                 MARGIN)
+    a = np.array([4 * np.pi / 9.5, 0.1, -0.05, 0.03, 0.02])
+    lap = six_axis_lap(task, six_axis_robot(task, tool), spline, a, with_friction=False)
+    # h = a0 / 2 + sum_k a_k cos(k theta): the five-cosine profile (docs/method.md §3.2).
+    dt = (2 * np.pi / len(lap.theta)) / np.array([
+        a[0] / 2 + sum(a[k] * np.cos(k * t) for k in range(1, len(a))) for t in lap.theta])
+    work = np.sum(lap.tau * lap.q_dot, axis=1) @ dt
+    assert abs(work) <= 1e-8 * (np.abs(lap.tau * lap.q_dot).sum(axis=1) @ dt)
+    assert lap.energy_per_joint[3:].sum() > 0      # the wrist moves, and costs

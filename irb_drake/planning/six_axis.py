@@ -1,0 +1,110 @@
+"""The six-axis cell's lap at a fixed placement (docs/method.md §6.4).
+
+The six joints along the path under the orientation rule (planning/
+orientation.py, robot/kinematics.arm_path_ik), interpolated by Drake's
+periodic cubic spline through :data:`IK_POINTS` IK solutions a lap, so that
+phi, phi' and phi'' come from the spline; at a velocity profile
+q_dot = phi' h and q_ddot = phi'' h^2 + phi' h' h (§3.2); the torque by the
+six-joint plant with the tool (robot/plant.make_robot(..., tool=)), its
+friction on the joints the data file has friction for; the energy (4.20)
+over all six joints. An evaluation, not yet a plan: the planner still plans
+the method's three joints.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
+
+from irb_drake.planning.energy import power
+from irb_drake.planning.orientation import ToolOrientation, tcp_poses
+from irb_drake.planning.placement import Placement
+from irb_drake.planning.profiles import periodic_grid, periodic_weights, sample
+from irb_drake.planning.task import Task
+from irb_drake.robot.dynamics import Dynamics
+from irb_drake.robot.friction import FrictionModel
+from irb_drake.robot.kinematics import arm_path_ik
+from irb_drake.robot.plant import Robot, make_robot
+from irb_drake.robot.tool import Tool
+
+# IK solutions a lap through which the joint path is splined: with 2048 a
+# lap's energy on circle_r15 is the planning model's closed form to 1e-9
+# (tests/test_six_axis.py).
+IK_POINTS = 2048
+
+
+@dataclasses.dataclass(frozen=True)
+class SixAxisLap:
+    """A lap of the six-joint arm on a periodic grid (SI): per point (N, 6)
+    arrays; energies [J] under the task's power model and per joint."""
+    theta: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    q_ddot: np.ndarray
+    tau: np.ndarray
+    lap_time: float
+    energy: float
+    energy_per_joint: np.ndarray
+
+
+def six_axis_robot(task: Task, tool: Tool) -> Robot:
+    """The six-joint plant of the task's robot with ``tool`` on its flange."""
+    return make_robot(task.robot, "arm6", tool=tool)
+
+
+def joint_path_spline(q: np.ndarray) -> PiecewisePolynomial:
+    """The periodic cubic spline (6 x 1) through joints ``q`` (K, 6) at
+    theta_k = 2 pi k / K, closed at theta = 2 pi by the first row (the lap
+    that arm_path_ik made continuous comes back to where it started)."""
+    knots = np.append(periodic_grid(len(q)), 2 * np.pi)
+    values = np.vstack([q, q[:1]]).T
+    return PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        knots, values, periodic_end_condition=True)
+
+
+def six_axis_joint_path(task: Task, tool: Tool, placement: Placement,
+                        orientation: ToolOrientation, q5_margin: float,
+                        wrist_flip: bool = False) -> PiecewisePolynomial:
+    """The six joints along the task's path at ``placement`` with the tool
+    held by ``orientation``, splined (:func:`joint_path_spline`).
+
+    Raises:
+        UnreachableError, WristError: as arm_path_ik.
+    """
+    theta = periodic_grid(IK_POINTS)
+    flange = tool.flange_pose(tcp_poses(task.path, placement, theta, orientation))
+    return joint_path_spline(arm_path_ik(task.robot, flange, task.elbow, wrist_flip, q5_margin))
+
+
+def six_axis_lap(task: Task, robot: Robot, spline: PiecewisePolynomial, a: np.ndarray,
+                 num_points: int | None = None, with_friction: bool = True) -> SixAxisLap:
+    """The lap of joint path ``spline`` at profile coefficients ``a`` on
+    ``num_points`` uniform points (default the task's report grid), through
+    ``robot``'s plant (six joints). ``with_friction`` False leaves the
+    friction out (the rigid body alone, whose work over a closed lap is 0).
+
+    Raises:
+        ValueError: the profile stops or reverses.
+    """
+    num_points = num_points or task.solver.report_grid_points
+    theta = periodic_grid(num_points)
+    profile = sample(task.profile.basis(theta), np.asarray(a, float))
+    h, dh = np.asarray(profile.h, float), np.asarray(profile.dh, float)
+    if np.any(h <= 0):
+        raise ValueError("the profile stops or reverses")
+    phi = np.array([spline.value(t).ravel() for t in theta])
+    dphi = np.array([spline.EvalDerivative(t, 1).ravel() for t in theta])
+    ddphi = np.array([spline.EvalDerivative(t, 2).ravel() for t in theta])
+    q_dot = dphi * h[:, None]
+    q_ddot = ddphi * (h ** 2)[:, None] + dphi * (dh * h)[:, None]
+    dynamics = Dynamics(robot)
+    friction = FrictionModel.EXACT if with_friction else None
+    tau = np.array([dynamics.inverse_dynamics(q, v, vdot, friction)
+                    for q, v, vdot in zip(phi, q_dot, q_ddot)])
+    p_joint = tau * q_dot
+    dt = periodic_weights(theta) / h
+    return SixAxisLap(theta=theta, q=phi, q_dot=q_dot, q_ddot=q_ddot, tau=tau,
+                      lap_time=float(dt.sum()), energy=float(power(p_joint, task.power) @ dt),
+                      energy_per_joint=np.abs(p_joint).T @ dt)
