@@ -8,7 +8,9 @@ same placement (TCP at the flange, on the path).
 
 Prints, per task: the planning model's energy, the six-axis energy and the
 wrist's share of it (joints 4-6), each joint's largest speed against its
-limit, and the time of the joint path (IK and spline) and of the lap.
+limit, the lap's closest pair among the cell's obstacles (the workpiece plate
+and the task's boxes), and the time of the joint path (IK and spline) and of
+the lap.
 """
 
 import argparse
@@ -21,6 +23,7 @@ import numpy as np
 from irb_drake.formats.task_file import load_task, shipped_tasks
 from irb_drake.formats.tool_file import DEFAULT_TOOL_FILE, load_tool
 from irb_drake.output.arguments import exit_codes
+from irb_drake.planning.cell import CellCollisionError, check_cell
 from irb_drake.planning.evaluation import evaluate_plan
 from irb_drake.planning.orientation import ToolOrientation
 from irb_drake.planning.placement import COORDINATES, Placement
@@ -67,7 +70,7 @@ def main() -> int:
     print(f"tool {tool.name}, lead {args.lead_deg:g} deg, q5 margin {args.q5_margin_deg:g} deg; "
           f"constant speed at each window's longest lap")
     print(f"{'task':22s} {'3 joints [J]':>12s} {'6 joints [J]':>12s} {'wrist':>7s}  "
-          f"{'speed / limit per joint':30s} {'path [s]':>8s} {'lap [s]':>7s}")
+          f"{'speed / limit per joint':30s} {'path [s]':>8s} {'lap [s]':>7s}  closest pair")
     for task in tasks:
         a = task.profile.constant(task.lap_window.max)
         start = time.perf_counter()
@@ -85,10 +88,16 @@ def main() -> int:
             three = f"{evaluate_plan(task, args.placement, a).energy:12.3f}"
         except UnreachableError:
             three = f"{'unreachable':>12s}"
+        try:
+            near = check_cell(task, tool, args.placement, lap.q[::10])
+            closest = f"{near.pair} {near.clearance * 1e3:.0f} mm"
+        except CellCollisionError as e:
+            closest = str(e)
         wrist = lap.energy_per_joint[3:].sum() / lap.energy_per_joint.sum()
         ratio = np.max(np.abs(lap.q_dot), axis=0) / task.robot.v_max
         print(f"{task.name:22s} {three} {lap.energy:12.3f} {100 * wrist:6.2f}%  "
-              f"{' '.join(f'{r:.2f}' for r in ratio):30s} {path_time:8.2f} {lap_time:7.2f}")
+              f"{' '.join(f'{r:.2f}' for r in ratio):30s} {path_time:8.2f} {lap_time:7.2f}  "
+              f"{closest}")
     return 0
 
 

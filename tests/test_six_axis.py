@@ -222,3 +222,89 @@ def test_the_rigid_arm_with_its_tool_does_no_net_work_over_a_lap(task):
     work = np.sum(lap.tau * lap.q_dot, axis=1) @ dt
     assert abs(work) <= 1e-8 * (np.abs(lap.tau * lap.q_dot).sum(axis=1) @ dt)
     assert lap.energy_per_joint[3:].sum() > 0      # the wrist moves, and costs
+
+
+def _lap(task, placement=PLACEMENT, points=120):
+    theta = np.linspace(0.0, 2 * np.pi, points, endpoint=False)
+    X_tcp = tcp_poses(task.path, placement, theta, ToolOrientation())
+    return X_tcp, kin.arm_path_ik(task.robot, load_tool().flange_pose(X_tcp), q5_margin=MARGIN)
+
+
+@pytest.mark.parametrize("name", ["circle_r15", "rectangle_glue", "figure_eight"])
+def test_the_workpiece_plate_lies_under_the_path_on_the_side_away_from_the_tool(name):
+    """Every path point is on the plate's top face, at least the margin in
+    from its edges, and the plate lies behind the plane (-n), the tool in
+    front of it."""
+    from irb_drake.planning.cell import workpiece_plate
+    task = load_task(name)
+    plate = workpiece_plate(task, PLACEMENT)
+    X_tcp, _ = _lap(task)
+    inverse = plate.X_world.inverse()
+    local = np.array([inverse.multiply(p) for p in X_tcp[:, :3, 3]])
+    half = plate.size / 2
+    assert local[:, 2] == pytest.approx(np.full(len(local), half[2]), abs=1e-12)
+    assert np.all(np.abs(local[:, :2]) <= half[:2] - task.cell.workpiece_margin + 1e-12)
+    normal = PLACEMENT.rotation()[:, 2]
+    assert (plate.X_world.translation() - PLACEMENT.centre()) @ normal == pytest.approx(
+        -task.cell.workpiece_thickness / 2)
+    assert np.all(X_tcp[:, :3, 2] @ normal < 0)   # the tool points into the plate
+
+
+def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_kept(task):
+    """A plate grown by a metre reaches under the robot: link 1 passes
+    through it, named with how deep. A box on the tool's axis 50 mm beyond
+    its tip, squared to it, is 50 mm from the tool (by hand: the tip's disk
+    to the box's near face) and kept; the same box at the tip is refused."""
+    import dataclasses
+
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from irb_drake.planning.cell import CellCollisionError, check_cell
+    from irb_drake.robot.cell_collision import CellCollision, Obstacle
+    X_tcp, q = _lap(task)
+    tool = load_tool()
+    assert check_cell(task, tool, PLACEMENT, q).clearance >= task.clearance
+    grown = dataclasses.replace(task, cell=dataclasses.replace(task.cell, workpiece_margin=1.0))
+    with pytest.raises(CellCollisionError, match=r"collision: link_1 vs workpiece, -\d+ mm"):
+        check_cell(grown, tool, PLACEMENT, q)
+    side = 0.04
+    R = RotationMatrix(X_tcp[0, :3, :3])
+
+    def box_at(depth):
+        return Obstacle("fixture", np.full(3, side), RigidTransform(
+            R, X_tcp[0, :3, 3] + (depth + side / 2) * X_tcp[0, :3, 2]))
+    beyond = CellCollision(task.robot, tool, task.tool_radius, (box_at(0.05),))
+    assert beyond.at(q[0])[("tool", "fixture")] == pytest.approx(0.05, abs=1e-9)
+    boxed = dataclasses.replace(task, cell=dataclasses.replace(task.cell, boxes=(box_at(-0.01),)))
+    with pytest.raises(CellCollisionError, match="tool vs fixture"):
+        check_cell(boxed, tool, PLACEMENT, q)
+
+
+def test_the_task_s_cell_section_reads_in_si_and_refuses_a_bad_box(tmp_path):
+    """A three-line task with a cell section: its box in metres and radians,
+    the plate's defaults kept, task_as_loaded giving it back in the file's
+    units; a box without size, a second 'workpiece' and a repeated name are
+    one line naming the field."""
+    from irb_drake.formats.result_file import task_record
+    from irb_drake.planning.task import TaskError
+    head = ("name: celled\npath: {kind: circle, radius_mm: 150.0}\n"
+            "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
+    table = "{name: table, size_mm: [800, 600, 40], centre_mm: [700, 0, -20], rpy_deg: [0, 0, 90]}"
+    (tmp_path / "celled.yaml").write_text(head + f"cell: {{boxes: [{table}]}}\n")
+    task = load_task(str(tmp_path / "celled.yaml"))
+    (box,) = task.cell.boxes
+    assert box.size == pytest.approx([0.8, 0.6, 0.04])
+    assert box.X_world.translation() == pytest.approx([0.7, 0.0, -0.02])
+    assert box.X_world.rotation().matrix()[:, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-15)
+    assert task.cell.workpiece_thickness == pytest.approx(0.010)
+    record = task_record(task)["cell"]
+    assert record["boxes"][0]["rpy_deg"] == pytest.approx([0.0, 0.0, 90.0])
+    assert record["boxes"][0]["centre_mm"] == pytest.approx([700.0, 0.0, -20.0])
+    for boxes, field in (("[{name: t, size_mm: [0, 1, 1], centre_mm: [0, 0, 0]}]",
+                          r"cell\.boxes\[0\]\.size_mm\[0\]: must be > 0"),
+                         ("[{name: workpiece, size_mm: [1, 1, 1], centre_mm: [0, 0, 0]}]",
+                          r"cell\.boxes\[0\]\.name"),
+                         (f"[{table}, {table}]", r"cell\.boxes\[1\]\.name")):
+        (tmp_path / "bad.yaml").write_text(head + f"cell: {{boxes: {boxes}}}\n")
+        with pytest.raises(TaskError, match=field):
+            load_task(str(tmp_path / "bad.yaml"))

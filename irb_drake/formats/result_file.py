@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from pydrake.math import RollPitchYaw
 
 from irb_drake.execution.motions import PlanRecord
 from irb_drake.formats.task_file import MM
@@ -136,6 +137,13 @@ def task_record(task: Task) -> dict:
         },
         "collision": {"tool_radius_mm": float(task.tool_radius / MM),
                       "clearance_mm": float(task.clearance / MM)},
+        "cell": {"workpiece_margin_mm": float(task.cell.workpiece_margin / MM),
+                 "workpiece_thickness_mm": float(task.cell.workpiece_thickness / MM),
+                 "boxes": [{"name": b.name, "size_mm": [float(x) for x in b.size / MM],
+                            "centre_mm": [float(x) for x in b.X_world.translation() / MM],
+                            "rpy_deg": [float(x) for x in np.degrees(
+                                RollPitchYaw(b.X_world.rotation()).vector())]}
+                           for b in task.cell.boxes]},
         "solver": dataclasses.asdict(task.solver) | {"name": task.solver.name.value},
         "robot": {
             "file": str(Path(task.robot_file).resolve()),

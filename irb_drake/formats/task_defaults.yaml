@@ -43,6 +43,10 @@ limits:
 collision:
   tool_radius_mm: 30.0         # the tool: a sphere of this radius at the TCP
   clearance_mm: 10.0           # every watched pair at least this far apart (robot/collision.py)
+cell:                          # the six-axis cell's obstacles (docs/method.md §6.5)
+  workpiece_margin_mm: 20.0    # the part: a plate under the path, its outline's bounding rectangle grown by this
+  workpiece_thickness_mm: 10.0
+  boxes: []                    # fixed boxes, base frame: [{name, size_mm, centre_mm, rpy_deg}]
 solver:
   name: snopt                  # or ipopt (SNOPT measured 2-3x faster on these problems)
   screen_samples: 400          # placements screened at constant speed before any local solve

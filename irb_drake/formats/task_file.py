@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
 
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.planning.energy import POWER_MODELS, PowerModel
@@ -33,6 +34,7 @@ from irb_drake.planning.placement import (
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.task import (
     SPLINE_POINTS_PER_KNOT,
+    Cell,
     LapWindow,
     Objective,
     OptimiserFriction,
@@ -43,6 +45,7 @@ from irb_drake.planning.task import (
     least_spline_points,
     order_problem,
 )
+from irb_drake.robot.cell_collision import WORKPIECE, Obstacle
 from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import BRANCHES
@@ -294,6 +297,23 @@ class CollisionData:
 
 
 @dataclasses.dataclass
+class BoxData:
+    """A fixed box of the cell, in the robot's base frame."""
+    name: str = ""
+    size_mm: list[float] = dataclasses.field(default_factory=list)
+    centre_mm: list[float] = dataclasses.field(default_factory=list)
+    rpy_deg: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@dataclasses.dataclass
+class CellData:
+    """The six-axis cell's obstacles (docs/method.md §6.5)."""
+    workpiece_margin_mm: float = 0.0
+    workpiece_thickness_mm: float = 0.0
+    boxes: list[BoxData] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
 class SolverData:
     name: str = "ipopt"
     screen_samples: int = 0
@@ -333,9 +353,36 @@ class TaskData:
     current_placement: Optional[PlacementValuesData] = None
     limits: LimitsData = dataclasses.field(default_factory=LimitsData)
     collision: CollisionData = dataclasses.field(default_factory=CollisionData)
+    cell: CellData = dataclasses.field(default_factory=CellData)
     solver: SolverData = dataclasses.field(default_factory=SolverData)
 
 
+
+
+def _validate_cell(cell: CellData, check: Checker) -> None:
+    check.non_negative("cell.workpiece_margin_mm", cell.workpiece_margin_mm)
+    check.positive("cell.workpiece_thickness_mm", cell.workpiece_thickness_mm)
+    names = set()
+    for i, box in enumerate(cell.boxes):
+        f = f"cell.boxes[{i}]"
+        if not box.name.strip() or box.name in names | {WORKPIECE}:
+            check.fail(f"{f}.name", f"must be a name of its own (not empty, not {WORKPIECE!r}, "
+                                    f"not another box's), got {box.name!r}")
+        names.add(box.name)
+        for field in ("size_mm", "centre_mm", "rpy_deg"):
+            check.length(f"{f}.{field}", getattr(box, field), 3)
+            check.finite(f"{f}.{field}", getattr(box, field))
+        for k, side in enumerate(box.size_mm):
+            check.positive(f"{f}.size_mm[{k}]", side)
+
+
+def _cell(cell: CellData) -> Cell:
+    """The cell section in SI."""
+    return Cell(workpiece_margin=cell.workpiece_margin_mm * MM,
+                workpiece_thickness=cell.workpiece_thickness_mm * MM,
+                boxes=tuple(Obstacle(b.name, np.array(b.size_mm) * MM, RigidTransform(
+                    RollPitchYaw(*np.radians(b.rpy_deg)), np.array(b.centre_mm) * MM))
+                    for b in cell.boxes))
 
 # ---------------------------------------------------------------- reading
 
@@ -453,6 +500,7 @@ def _validate(data: TaskData, check: Checker) -> None:
     if data.collision.clearance_mm >= QUERY_DISTANCE * 1e3:
         check.fail("collision.clearance_mm", f"must be < {QUERY_DISTANCE * 1e3:g} (the "
                    f"collision model's query distance), got {data.collision.clearance_mm:g}")
+    _validate_cell(data.cell, check)
     s = data.solver
     check.one_of("solver.name", s.name, SOLVERS)
     for name, (low, high) in SOLVER_RANGES.items():
@@ -510,6 +558,7 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
         elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * MM,
         clearance=data.collision.clearance_mm * MM,
+        cell=_cell(data.cell),
         # The solver section's fields are SolverSettings', its name an enum there.
         solver=SolverSettings(**(dataclasses.asdict(s) | {"name": SolverName(s.name)})))
 

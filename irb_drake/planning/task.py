@@ -19,6 +19,7 @@ from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.paths import Path as TcpPath
 from irb_drake.planning.placement import Placement, PlacementSpace
 from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.robot.cell_collision import Obstacle
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -106,6 +107,16 @@ class SolverSettings:
 
 
 @dataclasses.dataclass(frozen=True)
+class Cell:
+    """The six-axis cell's obstacles (docs/method.md §6.5): the workpiece
+    plate's margin around the path's outline and its thickness [m], and
+    fixed boxes in the base frame."""
+    workpiece_margin: float
+    workpiece_thickness: float
+    boxes: tuple[Obstacle, ...] = ()
+
+
+@dataclasses.dataclass(frozen=True)
 class Task:
     """A validated task in SI units."""
     name: str
@@ -131,6 +142,7 @@ class Task:
     elbow: str
     tool_radius: float           # [m]
     clearance: float             # [m]
+    cell: Cell
     solver: SolverSettings
 
     @property
