@@ -276,12 +276,18 @@ def test_export_rapid_writes_module_and_joint_table(optimised):
     task = load_task(str(task_file))
     plan = read_plan(out, task)
     assert t[-1] <= plan.lap_time < t[-1] + 0.004032 + 1e-9
-    # Each row lies on the path: q is the IK of the circle point at its theta.
+    # Each row lies on the path: q is the IK of the circle point at its theta;
+    # six axes, the wrist held at 0 as planned, each in degrees beside radians.
     for r in rows[::200]:
         theta = float(r["theta_rad"])
         p = task.path.tcp(np.array([theta]), plan.placement).p[0]
         q = np.array([float(r[f"q{j}_rad"]) for j in (1, 2, 3)])
         assert q == pytest.approx(tcp_ik(task.robot, p), abs=1e-7)
+        for j in range(1, 7):
+            assert float(r[f"q{j}_deg"]) == pytest.approx(np.degrees(float(r[f"q{j}_rad"])))
+            assert float(r[f"q_dot{j}_deg_s"]) == pytest.approx(
+                np.degrees(float(r[f"q_dot{j}_rad_s"])))
+        assert [float(r[f"q{j}_rad"]) for j in (4, 5, 6)] == [0.0, 0.0, 0.0]
 
 
 def test_simulate_without_result_exits_2(tmp_path):

@@ -1,5 +1,6 @@
 """Writes the ABB baseline as a RAPID module and the optimised trajectory as
-a joint table (theta, q, q_dot per controller sample).
+a joint table (theta and the six axes' angles and speeds, in degrees and radians, per
+controller sample).
 
     python scripts/export_rapid.py [--task NAME|FILE] [--result DIR] [--out DIR]
                                    [--execution FILE] [--name PREFIX] [--no-main]

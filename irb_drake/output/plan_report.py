@@ -291,7 +291,10 @@ def _best_constant_line(plan: Plan) -> str:
 
 def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
                 ) -> tuple[list[str], np.ndarray]:
-    """The optimised lap per controller sample: t, theta, q, q_dot (SI).
+    """The optimised lap per controller sample: t [s], theta [rad], and each
+    of the arm's six axes' angle and speed, in degrees (an ABB joint
+    target's unit) and in radians. The plan moves joints 1-3; the wrist,
+    joints 4-6, is held at 0 as the planning model holds it.
 
     theta(t) inverts t(theta) = integral d theta / h, tabulated on a fine grid
     (the task's report grid) and interpolated at t_k = k * period.
@@ -301,7 +304,13 @@ def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
     theta = np.interp(t, t_fine, theta_fine)
     path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
     h = sample(task.profile.basis(theta), a).h
+    axes = len(task.robot.dh_d)
+    q = np.zeros((len(t), axes))
+    q_dot = np.zeros((len(t), axes))
     n = path.q.shape[1]
-    header = (["t_s", "theta_rad"] + [f"q{j + 1}_rad" for j in range(n)]
-              + [f"q_dot{j + 1}_rad_s" for j in range(n)])
-    return header, np.hstack([t[:, None], theta[:, None], path.q, path.dq * h[:, None]])
+    q[:, :n], q_dot[:, :n] = path.q, path.dq * h[:, None]
+    joints = range(1, axes + 1)
+    header = (["t_s", "theta_rad"] + [f"q{j}_deg" for j in joints] + [f"q{j}_rad" for j in joints]
+              + [f"q_dot{j}_deg_s" for j in joints] + [f"q_dot{j}_rad_s" for j in joints])
+    return header, np.hstack([t[:, None], theta[:, None], np.degrees(q), q,
+                              np.degrees(q_dot), q_dot])
