@@ -357,8 +357,6 @@ class TaskData:
     solver: SolverData = dataclasses.field(default_factory=SolverData)
 
 
-
-
 def _validate_cell(cell: CellData, check: Checker) -> None:
     check.non_negative("cell.workpiece_margin_mm", cell.workpiece_margin_mm)
     check.positive("cell.workpiece_thickness_mm", cell.workpiece_thickness_mm)
@@ -383,6 +381,7 @@ def _cell(cell: CellData) -> Cell:
                 boxes=tuple(Obstacle(b.name, np.array(b.size_mm) * MM, RigidTransform(
                     RollPitchYaw(*np.radians(b.rpy_deg)), np.array(b.centre_mm) * MM))
                     for b in cell.boxes))
+
 
 # ---------------------------------------------------------------- reading
 

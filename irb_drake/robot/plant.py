@@ -29,13 +29,12 @@ TOOL_TCP_FRAME = "tool_tcp"   # a tool's TCP, fixed to the flange
 @dataclasses.dataclass
 class Robot:
     """A finalized plant with the handles the rest of irb_drake needs:
-    ``tcp`` is the flange, or the TCP of the plant's ``tool``."""
+    ``tcp`` is the flange, or the TCP of the tool the plant was built with."""
     plant: MultibodyPlant
     instance: ModelInstanceIndex
     tcp: Frame
     model: RobotModel
     variant: str
-    tool: Tool | None = None
 
     @property
     def num_joints(self) -> int:
@@ -87,7 +86,7 @@ def _populate(plant: MultibodyPlant, model: RobotModel, variant: str,
     plant.Finalize()
     tcp = TOOL_TCP_FRAME if tool is not None else TCP_FRAME
     return Robot(plant=plant, instance=instance, tcp=plant.GetFrameByName(tcp, instance),
-                 model=model, variant=variant, tool=tool)
+                 model=model, variant=variant)
 
 
 def make_grid_plant(model: RobotModel, instances: int) -> MultibodyPlant:
