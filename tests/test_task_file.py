@@ -122,3 +122,24 @@ lap_time_s: {min_s: 16.0, max_s: 18.0}
     result = plan(load_task(str(_write(tmp_path, text))))
     assert result.feasible
     assert result.energy <= result.best_constant_speed.energy + 1e-9
+
+
+@pytest.mark.slow
+def test_a_shape_the_five_cosines_cannot_plan_says_what_can(tmp_path):
+    """A 100 mm square with 5 mm corners in a 5-6 s lap: the five-cosine
+    profile cannot slow down at all four corners (the dense grid finds joint
+    acceleration over its bound), so optimize exits 1 writing nothing, and
+    its one error line points to the free-form profile (with 24 knots this
+    square plans feasibly: docs/method.md §4)."""
+    from conftest import run_in_process
+    text = """name: small_square
+path: {kind: rounded_polygon, corner_radius_mm: 5.0,
+       vertices_mm: [[-50, -50], [50, -50], [50, 50], [-50, 50]]}
+lap_time_s: {min_s: 5.0, max_s: 6.0}
+"""
+    done = run_in_process("optimize.py", "--task", _write(tmp_path, text), "--out",
+                          tmp_path / "out", "--jobs", 1)
+    assert done.returncode == 1
+    (line,) = done.stderr.strip().splitlines()
+    assert "joint_acceleration" in line and "--profile spline:24" in line
+    assert not (tmp_path / "out").exists()

@@ -35,7 +35,7 @@ from irb_drake.output.plan_report import (
     write_results,
 )
 from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.search import PlanningError, plan, violated
+from irb_drake.planning.search import PlanningError, plan, profile_hint, violated
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import Objective, TaskError, with_overrides, with_profile
 from irb_drake.planning.time_optimal import ToppraError, toppra_lap
@@ -102,7 +102,8 @@ def main() -> int:
     if task.objective is Objective.TIME:
         print(toppra_line(task, result))
     if not result.feasible:
-        print(f"error: the plan violates {violated(result.checks)} on the dense grid; "
+        print(f"error: the plan violates {violated(result.checks)} on the dense grid"
+              f"{profile_hint(task, result.checks)}; "
               f"nothing written to {folder.path}", file=sys.stderr)
         return 1
     with exit_codes(bad_input=(OutputError,)):

@@ -46,7 +46,7 @@ from irb_drake.planning.evaluation import (
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import TcpJet, place
 from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import ProfileSample
+from irb_drake.planning.profiles import ProfileKind, ProfileSample
 from irb_drake.planning.program import (
     FEASIBILITY_TOLERANCE,
     Cost,
@@ -485,6 +485,26 @@ def violated(checks: dict) -> str:
         for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE)
 
 
+# The free-form profile a failed Fourier plan is pointed to: shapes of our own
+# with 5-15 mm corners that the five cosines cannot plan in their windows (a
+# 100 mm square, a ten-pointed star, a hexagon; docs/method.md §4) each plan
+# with 24 knots (13-85 s on 2 cores).
+HINT_KNOTS = 24
+
+
+def profile_hint(task: Task, checks: dict) -> str:
+    """' (...)': what to try when a Fourier profile's plan breaks an
+    acceleration or jerk bound (it cannot slow down at each of many tight
+    corners); '' otherwise."""
+    broken = {n for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
+    if task.profile.kind is not ProfileKind.FOURIER or not broken & {"joint_acceleration",
+                                                                         "joint_jerk"}:
+        return ""
+    return (f" (a {task.profile.order}-term Fourier profile cannot slow down at each of this "
+            f"path's corners; a free-form one can: --profile spline:{HINT_KNOTS}, or a longer "
+            f"lap window or larger corners)")
+
+
 def _violations_at(task: Task, program: GridProgram, plants: GridPlants, z: np.ndarray) -> str:
     """'; where the solver stopped: <violated limits>' for an error message."""
     a, _ = program.split(z)
@@ -493,7 +513,7 @@ def _violations_at(task: Task, program: GridProgram, plants: GridPlants, z: np.n
     except (UnreachableError, ValueError) as e:
         return f"; where the solver stopped: {e}"
     found = violated(checks)
-    return f"; where the solver stopped: {found}" if found else ""
+    return f"; where the solver stopped: {found}{profile_hint(task, checks)}" if found else ""
 
 
 def plan(task: Task, sweeper: Sweeper | None = None,
