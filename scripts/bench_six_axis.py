@@ -3,8 +3,12 @@ at constant speed (the window's longest) of the six-joint arm holding the
 tool normal to the plane, against the planning model's three joints at the
 same placement (TCP at the flange, on the path).
 
-    python scripts/bench_six_axis.py [--tasks NAME ...] [--tool FILE] [--lead-deg L]
-        [--q5-margin-deg M] [--placement alpha_deg=..,beta_deg=..,...]
+    python scripts/bench_six_axis.py [--tasks NAME ...] [--lead-deg L]
+        [--placement alpha_deg=..,beta_deg=..,...]
+
+The tool, its orientation and the wrist's margin are each task's tool
+section (by default the shipped glue gun, held normal, |q5| >= 5 deg);
+--lead-deg overrides the lead.
 
 Prints, per task: the planning model's energy, the six-axis energy and the
 wrist's share of it (joints 4-6), each joint's largest speed against its
@@ -14,6 +18,7 @@ the lap.
 """
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -21,16 +26,13 @@ import time
 import numpy as np
 
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.formats.tool_file import DEFAULT_TOOL_FILE, load_tool
 from irb_drake.output.arguments import exit_codes
 from irb_drake.planning.cell import CellCollisionError, check_cell
 from irb_drake.planning.evaluation import evaluate_plan
-from irb_drake.planning.orientation import ToolOrientation
 from irb_drake.planning.placement import COORDINATES, Placement
 from irb_drake.planning.six_axis import six_axis_joint_path, six_axis_lap, six_axis_robot
 from irb_drake.planning.task import TaskError
 from irb_drake.robot.kinematics import UnreachableError, WristError
-from irb_drake.robot.typed_yaml import ConfigError
 
 # A placement at which every shipped shape's lap keeps the 150 mm glue gun
 # normal with its wrist clear of q5 = 0 (tests/test_six_axis.py's, rounded).
@@ -54,48 +56,47 @@ def main() -> int:
         description="Evaluates the six-axis cell's lap at one placement beside the planning "
                     "model's.")
     parser.add_argument("--tasks", nargs="*", help="shipped task names or files (default: all)")
-    parser.add_argument("--tool", default=str(DEFAULT_TOOL_FILE),
-                        help="tool file (default the shipped glue gun)")
-    parser.add_argument("--lead-deg", type=float, default=0.0,
-                        help="the tool's lead angle toward the travel [deg] (default 0)")
-    parser.add_argument("--q5-margin-deg", type=float, default=5.0,
-                        help="least |q5| through the lap [deg] (default 5)")
+    parser.add_argument("--lead-deg", type=float,
+                        help="the tool's lead angle toward the travel [deg] (default: each "
+                             "task's tool.lead_deg)")
     parser.add_argument("--placement", type=_placement, default=_placement(DEFAULT_PLACEMENT),
                         help=f"KEY=VALUE,... (default {DEFAULT_PLACEMENT})")
     args = parser.parse_args()
-    with exit_codes(bad_input=(TaskError, ConfigError, ValueError)):
-        tool = load_tool(args.tool)
-        orientation = ToolOrientation(lead=math.radians(args.lead_deg))
+    with exit_codes(bad_input=(TaskError, ValueError)):
         tasks = [load_task(name) for name in (args.tasks or shipped_tasks())]
-    print(f"tool {tool.name}, lead {args.lead_deg:g} deg, q5 margin {args.q5_margin_deg:g} deg; "
-          f"constant speed at each window's longest lap")
-    print(f"{'task':22s} {'3 joints [J]':>12s} {'6 joints [J]':>12s} {'wrist':>7s}  "
+        if args.lead_deg is not None:
+            tasks = [dataclasses.replace(t, tool=dataclasses.replace(t.tool, orientation=(
+                dataclasses.replace(t.tool.orientation, lead=math.radians(args.lead_deg)))))
+                for t in tasks]
+    print("constant speed at each window's longest lap; each task's tool section")
+    print(f"{'task':22s} {'tool':16s} {'lead':>5s} {'3 joints [J]':>12s} {'6 joints [J]':>12s} {'wrist':>7s}  "
           f"{'speed / limit per joint':30s} {'path [s]':>8s} {'lap [s]':>7s}  closest pair")
     for task in tasks:
         a = task.profile.constant(task.lap_window.max)
         start = time.perf_counter()
         try:
-            spline = six_axis_joint_path(task, tool, args.placement, orientation,
-                                         math.radians(args.q5_margin_deg))
+            spline = six_axis_joint_path(task, args.placement)
         except (UnreachableError, WristError) as e:
             print(f"{task.name:22s} six axes: {e}")
             continue
         path_time = time.perf_counter() - start
         start = time.perf_counter()
-        lap = six_axis_lap(task, six_axis_robot(task, tool), spline, a)
+        lap = six_axis_lap(task, six_axis_robot(task), spline, a)
         lap_time = time.perf_counter() - start
         try:
             three = f"{evaluate_plan(task, args.placement, a).energy:12.3f}"
         except UnreachableError:
             three = f"{'unreachable':>12s}"
         try:
-            near = check_cell(task, tool, args.placement, lap.q[::10])
+            near = check_cell(task, args.placement, lap.q[::10])
             closest = f"{near.pair} {near.clearance * 1e3:.0f} mm"
         except CellCollisionError as e:
             closest = str(e)
         wrist = lap.energy_per_joint[3:].sum() / lap.energy_per_joint.sum()
         ratio = np.max(np.abs(lap.q_dot), axis=0) / task.robot.v_max
-        print(f"{task.name:22s} {three} {lap.energy:12.3f} {100 * wrist:6.2f}%  "
+        setup = task.tool
+        print(f"{task.name:22s} {setup.tool.name:16s} "
+              f"{math.degrees(setup.orientation.lead):5.1f} {three} {lap.energy:12.3f} {100 * wrist:6.2f}%  "
               f"{' '.join(f'{r:.2f}' for r in ratio):30s} {path_time:8.2f} {lap_time:7.2f}  "
               f"{closest}")
     return 0

@@ -210,12 +210,14 @@ def test_the_rigid_arm_with_its_tool_does_no_net_work_over_a_lap(task):
     (kinetic and potential energy come back): it holds only if q_dot and
     q_ddot are the same motion (q_ddot's phi' h' h term included), here with
     the glue gun pushed at a 15 deg lead around a profile that varies."""
+    import dataclasses
+
     from irb_drake.planning.six_axis import six_axis_joint_path, six_axis_lap, six_axis_robot
-    tool = load_tool()
-    spline = six_axis_joint_path(task, tool, PLACEMENT, ToolOrientation(lead=math.radians(15)),
-                                 MARGIN)
+    pushed = dataclasses.replace(task, tool=dataclasses.replace(
+        task.tool, orientation=ToolOrientation(lead=math.radians(15))))
+    spline = six_axis_joint_path(pushed, PLACEMENT)
     a = np.array([4 * np.pi / 9.5, 0.1, -0.05, 0.03, 0.02])
-    lap = six_axis_lap(task, six_axis_robot(task, tool), spline, a, with_friction=False)
+    lap = six_axis_lap(pushed, six_axis_robot(pushed), spline, a, with_friction=False)
     # h = a0 / 2 + sum_k a_k cos(k theta): the five-cosine profile (docs/method.md §3.2).
     dt = (2 * np.pi / len(lap.theta)) / np.array([
         a[0] / 2 + sum(a[k] * np.cos(k * t) for k in range(1, len(a))) for t in lap.theta])
@@ -263,10 +265,10 @@ def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_ke
     from irb_drake.robot.cell_collision import CellCollision, Obstacle
     X_tcp, q = _lap(task)
     tool = load_tool()
-    assert check_cell(task, tool, PLACEMENT, q).clearance >= task.clearance
+    assert check_cell(task, PLACEMENT, q).clearance >= task.clearance
     grown = dataclasses.replace(task, cell=dataclasses.replace(task.cell, workpiece_margin=1.0))
     with pytest.raises(CellCollisionError, match=r"collision: link_1 vs workpiece, -\d+ mm"):
-        check_cell(grown, tool, PLACEMENT, q)
+        check_cell(grown, PLACEMENT, q)
     side = 0.04
     R = RotationMatrix(X_tcp[0, :3, :3])
 
@@ -277,7 +279,7 @@ def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_ke
     assert beyond.at(q[0])[("tool", "fixture")] == pytest.approx(0.05, abs=1e-9)
     boxed = dataclasses.replace(task, cell=dataclasses.replace(task.cell, boxes=(box_at(-0.01),)))
     with pytest.raises(CellCollisionError, match="tool vs fixture"):
-        check_cell(boxed, tool, PLACEMENT, q)
+        check_cell(boxed, PLACEMENT, q)
 
 
 def test_the_task_s_cell_section_reads_in_si_and_refuses_a_bad_box(tmp_path):
@@ -306,5 +308,31 @@ def test_the_task_s_cell_section_reads_in_si_and_refuses_a_bad_box(tmp_path):
                           r"cell\.boxes\[0\]\.name"),
                          (f"[{table}, {table}]", r"cell\.boxes\[1\]\.name")):
         (tmp_path / "bad.yaml").write_text(head + f"cell: {{boxes: {boxes}}}\n")
+        with pytest.raises(TaskError, match=field):
+            load_task(str(tmp_path / "bad.yaml"))
+
+
+def test_the_task_s_tool_section_names_a_tool_file_beside_it_or_shipped(tmp_path):
+    """By default the shipped glue gun, held normal with a 5 deg q5 margin; a
+    tool file beside the task is found by its name, and its lead read in
+    radians; a missing file or a lead off the workpiece is one line naming
+    the field."""
+    from irb_drake.planning.task import TaskError
+    head = ("name: tooled\npath: {kind: circle, radius_mm: 150.0}\n"
+            "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
+    (tmp_path / "plain.yaml").write_text(head)
+    plain = load_task(str(tmp_path / "plain.yaml"))
+    assert plain.tool.tool.mass == 1.5 and plain.tool.orientation.lead == 0.0
+    assert plain.tool.q5_margin == pytest.approx(math.radians(5))
+    (tmp_path / "spindle.yaml").write_text(
+        "name: spindle\ntcp_mm: [0, 0, 220]\nrpy_deg: [0, 0, 0]\nmass_kg: 3.2\ncom_mm: [0, 0, 90]\n")
+    (tmp_path / "own.yaml").write_text(head + "tool: {file: spindle.yaml, lead_deg: -12}\n")
+    own = load_task(str(tmp_path / "own.yaml"))
+    assert own.tool.tool.mass == 3.2 and own.tool.orientation.lead == pytest.approx(
+        math.radians(-12))
+    assert own.tool.tool.X_flange_tcp.translation()[2] == pytest.approx(0.220)
+    for section, field in (("{file: absent.yaml}", r"tool\.file: .*absent\.yaml: file not found"),
+                           ("{lead_deg: 75}", r"tool\.lead_deg: must be in \[-60.0, 60.0\]")):
+        (tmp_path / "bad.yaml").write_text(head + f"tool: {section}\n")
         with pytest.raises(TaskError, match=field):
             load_task(str(tmp_path / "bad.yaml"))

@@ -43,6 +43,12 @@ limits:
 collision:
   tool_radius_mm: 30.0         # the tool: a sphere of this radius at the TCP
   clearance_mm: 10.0           # every watched pair at least this far apart (robot/collision.py)
+tool:                          # the six-axis cell's tool and how it is held (docs/method.md §6)
+  file: glue_gun_1_5kg.yaml    # a tool file (RAPID's tooldata): beside the task file, or one in models/
+  lead_deg: 0.0                # the tool axis tilted from the plane's normal toward the travel (push > 0)
+  spin_deg: 0.0                # the tool's x axis in the work object, from the path frame's x, about the normal
+  q5_margin_deg: 5.0           # |q5| at least this through the lap: clear of the wrist singularity
+  wrist_flip: false            # the wrist branch: q5 > 0 (false) or q5 < 0
 cell:                          # the six-axis cell's obstacles (docs/method.md §6.5)
   workpiece_margin_mm: 20.0    # the part: a plate under the path, its outline's bounding rectangle grown by this
   workpiece_thickness_mm: 10.0

@@ -21,6 +21,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
+from irb_drake.formats.tool_file import load_tool
 from irb_drake.planning.energy import POWER_MODELS, PowerModel
 from irb_drake.planning.paths import Circle, Contour
 from irb_drake.planning.paths import Path as TcpPath
@@ -31,6 +32,7 @@ from irb_drake.planning.placement import (
     PlacementVariable,
     placement_from_record,
 )
+from irb_drake.planning.orientation import ToolOrientation
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.task import (
     SPLINE_POINTS_PER_KNOT,
@@ -42,13 +44,15 @@ from irb_drake.planning.task import (
     SolverSettings,
     Task,
     TaskError,
+    ToolSetup,
     least_spline_points,
     order_problem,
 )
 from irb_drake.robot.cell_collision import WORKPIECE, Obstacle
 from irb_drake.robot.collision import QUERY_DISTANCE
-from irb_drake.robot.data import RobotModel
+from irb_drake.robot.data import MODELS_DIR, RobotModel
 from irb_drake.robot.kinematics import BRANCHES
+from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import (
     Checker,
     ConfigError,
@@ -60,6 +64,11 @@ from irb_drake.robot.typed_yaml import (
 TASKS_DIR = Path(__file__).resolve().parents[1] / "planning" / "tasks"
 #: every field a task file may leave out, and its value then
 DEFAULTS_FILE = Path(__file__).resolve().parent / "task_defaults.yaml"
+# The tool section's ranges: a tool axis leaning 60 deg or more off the
+# normal no longer works the surface, and a q5 margin of 90 deg or more
+# leaves the wrist no room (q5 itself stays within +-115 deg).
+MAX_LEAD_DEG = 60.0
+MAX_Q5_MARGIN_DEG = 90.0
 DEFAULT_TASK = "circle_r15"
 
 SOLVERS = tuple(s.value for s in SolverName)
@@ -306,6 +315,16 @@ class BoxData:
 
 
 @dataclasses.dataclass
+class ToolSectionData:
+    """The six-axis cell's tool and how it is held (docs/method.md §6)."""
+    file: str = ""
+    lead_deg: float = 0.0
+    spin_deg: float = 0.0
+    q5_margin_deg: float = 0.0
+    wrist_flip: bool = False
+
+
+@dataclasses.dataclass
 class CellData:
     """The six-axis cell's obstacles (docs/method.md §6.5)."""
     workpiece_margin_mm: float = 0.0
@@ -353,6 +372,7 @@ class TaskData:
     current_placement: Optional[PlacementValuesData] = None
     limits: LimitsData = dataclasses.field(default_factory=LimitsData)
     collision: CollisionData = dataclasses.field(default_factory=CollisionData)
+    tool: ToolSectionData = dataclasses.field(default_factory=ToolSectionData)
     cell: CellData = dataclasses.field(default_factory=CellData)
     solver: SolverData = dataclasses.field(default_factory=SolverData)
 
@@ -434,13 +454,22 @@ def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
         robot = load_robot(robot_file)
     except ConfigError as e:
         raise TaskError(f"{path}: robot_file: {e}") from None
+    tool_file = Path(data.tool.file)
+    if not tool_file.is_absolute():
+        # Beside the task file, else one shipped in models/.
+        tool_file = next((f for f in (path.parent / tool_file, MODELS_DIR / tool_file)
+                          if f.is_file()), path.parent / tool_file)
+    try:
+        tool = load_tool(tool_file)
+    except ConfigError as e:
+        raise TaskError(f"{path}: tool.file: {e}") from None
     try:
         tcp_path, path_record = read_path(data.path.kind, {
             f.name: getattr(data.path, f.name) for f in dataclasses.fields(PathData)
             if f.name != "kind"}, path.parent)
     except PathError as e:
         raise TaskError(f"{path}: path.{e}") from None
-    return _to_si(data, path, robot, robot_file, tcp_path, path_record)
+    return _to_si(data, path, robot, robot_file, tcp_path, path_record, tool, tool_file)
 
 
 def _validate(data: TaskData, check: Checker) -> None:
@@ -499,6 +528,10 @@ def _validate(data: TaskData, check: Checker) -> None:
     if data.collision.clearance_mm >= QUERY_DISTANCE * 1e3:
         check.fail("collision.clearance_mm", f"must be < {QUERY_DISTANCE * 1e3:g} (the "
                    f"collision model's query distance), got {data.collision.clearance_mm:g}")
+    tool = data.tool
+    check.within("tool.lead_deg", tool.lead_deg, -MAX_LEAD_DEG, MAX_LEAD_DEG)
+    check.finite("tool.spin_deg", tool.spin_deg)
+    check.within("tool.q5_margin_deg", tool.q5_margin_deg, 0.0, MAX_Q5_MARGIN_DEG)
     _validate_cell(data.cell, check)
     s = data.solver
     check.one_of("solver.name", s.name, SOLVERS)
@@ -525,7 +558,7 @@ def _is_free(v: PlacementVariableData, kind: str) -> bool:
 
 
 def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
-           tcp_path: TcpPath, path_record: dict) -> Task:
+           tcp_path: TcpPath, path_record: dict, tool: Tool, tool_file: Path) -> Task:
     placement = []
     for name, c in COORDINATES.items():
         v = getattr(data.placement, c.key)
@@ -557,6 +590,11 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
         elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * MM,
         clearance=data.collision.clearance_mm * MM,
+        tool=ToolSetup(tool=tool, file=str(tool_file.resolve()),
+                       orientation=ToolOrientation(lead=math.radians(data.tool.lead_deg),
+                                                   spin=math.radians(data.tool.spin_deg)),
+                       q5_margin=math.radians(data.tool.q5_margin_deg),
+                       wrist_flip=data.tool.wrist_flip),
         cell=_cell(data.cell),
         # The solver section's fields are SolverSettings', its name an enum there.
         solver=SolverSettings(**(dataclasses.asdict(s) | {"name": SolverName(s.name)})))

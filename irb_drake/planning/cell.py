@@ -20,7 +20,6 @@ from irb_drake.planning.profiles import periodic_grid
 from irb_drake.planning.task import Task
 from irb_drake.robot import dual
 from irb_drake.robot.cell_collision import WORKPIECE, CellClearance, CellCollision, Obstacle
-from irb_drake.robot.tool import Tool
 
 
 class CellCollisionError(ValueError):
@@ -40,19 +39,19 @@ def workpiece_plate(task: Task, placement: Placement) -> Obstacle:
                     RigidTransform(RotationMatrix(R), P0 + R @ centre))
 
 
-def cell_model(task: Task, tool: Tool, placement: Placement) -> CellCollision:
-    """The six-joint arm with ``tool`` among the plate and the task's boxes."""
+def cell_model(task: Task, placement: Placement) -> CellCollision:
+    """The six-joint arm with the task's tool among the plate and the task's boxes."""
     obstacles = (workpiece_plate(task, placement), *task.cell.boxes)
-    return CellCollision(task.robot, tool, task.tool_radius, obstacles)
+    return CellCollision(task.robot, task.tool.tool, task.tool_radius, obstacles)
 
 
-def check_cell(task: Task, tool: Tool, placement: Placement, q: np.ndarray) -> CellClearance:
+def check_cell(task: Task, placement: Placement, q: np.ndarray) -> CellClearance:
     """The closest pair of the lap's joint rows ``q`` (N, 6) among the cell.
 
     Raises:
         CellCollisionError: it is closer than the task's clearance.
     """
-    closest = cell_model(task, tool, placement).closest(q)
+    closest = cell_model(task, placement).closest(q)
     if closest.clearance < task.clearance:
         raise CellCollisionError(
             f"collision: {closest.pair}, {closest.clearance * 1e3:.0f} mm at point "

@@ -19,7 +19,7 @@ import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.planning.energy import power
-from irb_drake.planning.orientation import ToolOrientation, tcp_poses
+from irb_drake.planning.orientation import tcp_poses
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, periodic_weights, sample
 from irb_drake.planning.task import Task
@@ -27,7 +27,6 @@ from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import arm_path_ik
 from irb_drake.robot.plant import Robot, make_robot
-from irb_drake.robot.tool import Tool
 
 # IK solutions a lap through which the joint path is splined: with 2048 a
 # lap's energy on circle_r15 is the planning model's closed form to 1e-9
@@ -49,9 +48,9 @@ class SixAxisLap:
     energy_per_joint: np.ndarray
 
 
-def six_axis_robot(task: Task, tool: Tool) -> Robot:
-    """The six-joint plant of the task's robot with ``tool`` on its flange."""
-    return make_robot(task.robot, "arm6", tool=tool)
+def six_axis_robot(task: Task) -> Robot:
+    """The six-joint plant of the task's robot with the task's tool on its flange."""
+    return make_robot(task.robot, "arm6", tool=task.tool.tool)
 
 
 def joint_path_spline(q: np.ndarray) -> PiecewisePolynomial:
@@ -64,18 +63,18 @@ def joint_path_spline(q: np.ndarray) -> PiecewisePolynomial:
         knots, values, periodic_end_condition=True)
 
 
-def six_axis_joint_path(task: Task, tool: Tool, placement: Placement,
-                        orientation: ToolOrientation, q5_margin: float,
-                        wrist_flip: bool = False) -> PiecewisePolynomial:
-    """The six joints along the task's path at ``placement`` with the tool
-    held by ``orientation``, splined (:func:`joint_path_spline`).
+def six_axis_joint_path(task: Task, placement: Placement) -> PiecewisePolynomial:
+    """The six joints along the task's path at ``placement``, the tool held
+    as the task's tool section says, splined (:func:`joint_path_spline`).
 
     Raises:
         UnreachableError, WristError: as arm_path_ik.
     """
+    setup = task.tool
     theta = periodic_grid(IK_POINTS)
-    flange = tool.flange_pose(tcp_poses(task.path, placement, theta, orientation))
-    return joint_path_spline(arm_path_ik(task.robot, flange, task.elbow, wrist_flip, q5_margin))
+    flange = setup.tool.flange_pose(tcp_poses(task.path, placement, theta, setup.orientation))
+    return joint_path_spline(arm_path_ik(task.robot, flange, task.elbow, setup.wrist_flip,
+                                         setup.q5_margin))
 
 
 def six_axis_lap(task: Task, robot: Robot, spline: PiecewisePolynomial, a: np.ndarray,

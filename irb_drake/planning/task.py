@@ -16,11 +16,13 @@ import math
 import numpy as np
 
 from irb_drake.planning.energy import PowerModel
+from irb_drake.planning.orientation import ToolOrientation
 from irb_drake.planning.paths import Path as TcpPath
 from irb_drake.planning.placement import Placement, PlacementSpace
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.robot.cell_collision import Obstacle
 from irb_drake.robot.data import RobotModel
+from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import ConfigError
 
 
@@ -107,6 +109,18 @@ class SolverSettings:
 
 
 @dataclasses.dataclass(frozen=True)
+class ToolSetup:
+    """The six-axis cell's tool (read from ``file``) and how the lap holds
+    it (docs/method.md §6): the orientation rule, the least |q5| [rad] and
+    the wrist branch."""
+    tool: Tool
+    file: str
+    orientation: ToolOrientation
+    q5_margin: float
+    wrist_flip: bool
+
+
+@dataclasses.dataclass(frozen=True)
 class Cell:
     """The six-axis cell's obstacles (docs/method.md §6.5): the workpiece
     plate's margin around the path's outline and its thickness [m], and
@@ -142,6 +156,7 @@ class Task:
     elbow: str
     tool_radius: float           # [m]
     clearance: float             # [m]
+    tool: ToolSetup
     cell: Cell
     solver: SolverSettings
 
