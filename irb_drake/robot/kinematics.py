@@ -199,6 +199,43 @@ def arm_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
     return ArmIkSolution(q=np.array([*q123, q4, q5, q6]), singular=bool(singular))
 
 
+def _dh_rotations(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """R_0k (N, 3, 3) of DH frame k = q.shape[1] at joint rows q (N, k):
+    the product of Rot_z(theta_i) Rot_x(alpha_i) (3.1), without the offsets."""
+    R = np.broadcast_to(np.eye(3), (len(q), 3, 3))
+    for i in range(q.shape[1]):
+        theta = q[:, i] + model.dh_theta_offset[i]
+        c, s, zero, one = np.cos(theta), np.sin(theta), np.zeros(len(q)), np.ones(len(q))
+        Rz = np.stack([np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1),
+                       np.stack([zero, zero, one], -1)], -2)
+        ca, sa = math.cos(model.dh_alpha[i]), math.sin(model.dh_alpha[i])
+        R = R @ Rz @ np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
+    return R
+
+
+def arm_ik_many(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
+                wrist_flip: bool = False, singular_tol: float = 1e-9) -> np.ndarray:
+    """:func:`arm_ik` at many flange poses (N, 4, 4) at once: joints (N, 6)
+    [rad]. A pose at the q5 = 0 singularity is solved as arm_ik solves it.
+
+    Raises:
+        UnreachableError: naming the first wrist centre out of reach.
+    """
+    R06 = X_flange[:, :3, :3]
+    p_wrist = X_flange[:, :3, 3] - model.dh_d[5] * R06[:, :, 2]
+    q123 = _arm_plane_ik(model, p_wrist, float(model.dh_d[3]), branch)
+    R36 = np.swapaxes(_dh_rotations(model, q123), 1, 2) @ R06
+    s5 = np.hypot(R36[:, 0, 2], R36[:, 1, 2]) * (-1.0 if wrist_flip else 1.0)
+    regular = np.abs(s5) >= singular_tol
+    safe = np.where(regular, s5, 1.0)
+    q = np.column_stack([q123, np.arctan2(-R36[:, 1, 2] / safe, -R36[:, 0, 2] / safe),
+                         np.arctan2(s5, R36[:, 2, 2]),
+                         np.arctan2(R36[:, 2, 1] / safe, -R36[:, 2, 0] / safe)])
+    for k in np.flatnonzero(~regular):
+        q[k] = arm_ik(model, X_flange[k], branch, wrist_flip, singular_tol).q
+    return q
+
+
 class WristError(ValueError):
     """A six-axis joint path the wrist cannot hold through a lap (one line:
     the point and the joint)."""
@@ -222,7 +259,7 @@ def arm_path_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
             under a tool that turns with the path) or that leaves its range.
     """
     X_flange = np.asarray(X_flange, float)
-    q = np.array([arm_ik(model, X, branch, wrist_flip).q for X in X_flange])
+    q = arm_ik_many(model, X_flange, branch, wrist_flip)
     near_zero = np.flatnonzero(np.abs(q[:, 4]) < q5_margin)
     if near_zero.size:
         k = int(near_zero[np.argmin(np.abs(q[near_zero, 4]))])
