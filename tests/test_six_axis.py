@@ -185,6 +185,7 @@ def test_the_six_joint_lap_with_the_wrist_locked_is_the_planning_model_s(task):
     from irb_drake.planning.evaluation import evaluate_plan
     from irb_drake.planning.profiles import periodic_grid
     from irb_drake.planning.six_axis import IK_POINTS, joint_path_spline, six_axis_lap
+    from irb_drake.robot.dynamics import Dynamics
     from irb_drake.robot.plant import make_robot
     from irb_drake.robot.tool import Tool
     from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
@@ -192,13 +193,13 @@ def test_the_six_joint_lap_with_the_wrist_locked_is_the_planning_model_s(task):
     light = dataclasses.replace(model, wrist_links=tuple(
         dataclasses.replace(w, mass=0.0, inertia=np.zeros((3, 3))) for w in model.wrist_links))
     nothing = Tool("flange", RigidTransform(), 0.0, np.zeros(3))
-    robot = make_robot(light, "arm6", tool=nothing)
+    dynamics = Dynamics(make_robot(light, "arm6", tool=nothing))
     placement = Placement(**REFERENCE_PLACEMENT)
     p = task.path.tcp(periodic_grid(IK_POINTS), placement).p
     spline = joint_path_spline(np.hstack([kin.tcp_ik(model, p), np.zeros((IK_POINTS, 3))]))
     for a in (task.profile.constant(REFERENCE_LAP_TIME),
               np.array([4 * np.pi / REFERENCE_LAP_TIME, 0.05, -0.03, 0.02, 0.0])):
-        lap = six_axis_lap(task, robot, spline, a)
+        lap = six_axis_lap(task, dynamics, spline, a)
         reference = evaluate_plan(task, placement, a)
         assert lap.energy == pytest.approx(reference.energy, rel=1e-9)
         assert lap.energy_per_joint[:3] == pytest.approx(reference.energy_per_joint, rel=1e-9)
@@ -212,12 +213,12 @@ def test_the_rigid_arm_with_its_tool_does_no_net_work_over_a_lap(task):
     the glue gun pushed at a 15 deg lead around a profile that varies."""
     import dataclasses
 
-    from irb_drake.planning.six_axis import six_axis_joint_path, six_axis_lap, six_axis_robot
+    from irb_drake.planning.six_axis import six_axis_dynamics, six_axis_joint_path, six_axis_lap
     pushed = dataclasses.replace(task, tool=dataclasses.replace(
         task.tool, orientation=ToolOrientation(lead=math.radians(15))))
     spline = six_axis_joint_path(pushed, PLACEMENT)
     a = np.array([4 * np.pi / 9.5, 0.1, -0.05, 0.03, 0.02])
-    lap = six_axis_lap(pushed, six_axis_robot(pushed), spline, a, with_friction=False)
+    lap = six_axis_lap(pushed, six_axis_dynamics(pushed), spline, a, with_friction=False)
     # h = a0 / 2 + sum_k a_k cos(k theta): the five-cosine profile (docs/method.md §3.2).
     dt = (2 * np.pi / len(lap.theta)) / np.array([
         a[0] / 2 + sum(a[k] * np.cos(k * t) for k in range(1, len(a))) for t in lap.theta])
@@ -354,3 +355,28 @@ def test_the_batched_six_joint_ik_is_the_pointwise_one_and_inverts_the_fk(model)
         assert many == pytest.approx(pointwise, abs=1e-12)
         for q, X in zip(many, poses):
             assert kin.dh_frames(model, q)[6] == pytest.approx(X, abs=1e-9)
+
+
+def test_the_six_axis_screening_keeps_only_laps_the_cell_can_make(task):
+    """Twenty placements of circle_r15's start box: a kept one's 64-point
+    energy is its 2048-point lap's to 1 % (the screening grid ranks as the
+    dense one does), its six joints within their datasheet speeds and its
+    cell clear; every refused one says why."""
+    from irb_drake.planning.cell import check_cell
+    from irb_drake.planning.six_axis import (
+        screen_six_axis,
+        six_axis_dynamics,
+        six_axis_joint_path,
+        six_axis_lap,
+    )
+    dynamics = six_axis_dynamics(task)
+    candidates = screen_six_axis(task, dynamics, samples=20)
+    kept = [c for c in candidates if not c.reason]
+    assert kept and len(kept) < len(candidates)
+    assert all(np.isnan(c.energy) and c.reason for c in candidates if c.reason)
+    a = task.profile.constant(task.lap_window.max)
+    for c in kept[:3]:
+        lap = six_axis_lap(task, dynamics, six_axis_joint_path(task, c.placement), a)
+        assert c.energy == pytest.approx(lap.energy, rel=0.01)
+        assert np.all(np.max(np.abs(lap.q_dot), axis=0) <= task.robot.v_max)
+        assert check_cell(task, c.placement, lap.q[::10]).clearance >= task.clearance

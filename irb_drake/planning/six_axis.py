@@ -25,8 +25,8 @@ from irb_drake.planning.profiles import periodic_grid, periodic_weights, sample
 from irb_drake.planning.task import Task
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
-from irb_drake.robot.kinematics import arm_path_ik
-from irb_drake.robot.plant import Robot, make_robot
+from irb_drake.robot.kinematics import UnreachableError, WristError, arm_path_ik
+from irb_drake.robot.plant import make_robot
 
 # IK solutions a lap through which the joint path is splined: with 2048 a
 # lap's energy on circle_r15 is the planning model's closed form to 1e-9
@@ -48,9 +48,10 @@ class SixAxisLap:
     energy_per_joint: np.ndarray
 
 
-def six_axis_robot(task: Task) -> Robot:
-    """The six-joint plant of the task's robot with the task's tool on its flange."""
-    return make_robot(task.robot, "arm6", tool=task.tool.tool)
+def six_axis_dynamics(task: Task) -> Dynamics:
+    """Inverse dynamics of the six-joint plant of the task's robot with the
+    task's tool on its flange (built once; each lap reuses it)."""
+    return Dynamics(make_robot(task.robot, "arm6", tool=task.tool.tool))
 
 
 def joint_path_spline(q: np.ndarray) -> PiecewisePolynomial:
@@ -63,25 +64,27 @@ def joint_path_spline(q: np.ndarray) -> PiecewisePolynomial:
         knots, values, periodic_end_condition=True)
 
 
-def six_axis_joint_path(task: Task, placement: Placement) -> PiecewisePolynomial:
+def six_axis_joint_path(task: Task, placement: Placement, points: int = IK_POINTS
+                        ) -> PiecewisePolynomial:
     """The six joints along the task's path at ``placement``, the tool held
-    as the task's tool section says, splined (:func:`joint_path_spline`).
+    as the task's tool section says, at ``points`` IK solutions a lap,
+    splined (:func:`joint_path_spline`).
 
     Raises:
         UnreachableError, WristError: as arm_path_ik.
     """
     setup = task.tool
-    theta = periodic_grid(IK_POINTS)
+    theta = periodic_grid(points)
     flange = setup.tool.flange_pose(tcp_poses(task.path, placement, theta, setup.orientation))
     return joint_path_spline(arm_path_ik(task.robot, flange, task.elbow, setup.wrist_flip,
                                          setup.q5_margin))
 
 
-def six_axis_lap(task: Task, robot: Robot, spline: PiecewisePolynomial, a: np.ndarray,
+def six_axis_lap(task: Task, dynamics: Dynamics, spline: PiecewisePolynomial, a: np.ndarray,
                  num_points: int | None = None, with_friction: bool = True) -> SixAxisLap:
     """The lap of joint path ``spline`` at profile coefficients ``a`` on
-    ``num_points`` uniform points (default the task's report grid), through
-    ``robot``'s plant (six joints). ``with_friction`` False leaves the
+    ``num_points`` uniform points (default the task's report grid), by
+    ``dynamics`` (:func:`six_axis_dynamics`). ``with_friction`` False leaves the
     friction out (the rigid body alone, whose work over a closed lap is 0).
 
     Raises:
@@ -98,7 +101,6 @@ def six_axis_lap(task: Task, robot: Robot, spline: PiecewisePolynomial, a: np.nd
     ddphi = np.array([spline.EvalDerivative(t, 2).ravel() for t in theta])
     q_dot = dphi * h[:, None]
     q_ddot = ddphi * (h ** 2)[:, None] + dphi * (dh * h)[:, None]
-    dynamics = Dynamics(robot)
     friction = FrictionModel.EXACT if with_friction else None
     tau = np.array([dynamics.inverse_dynamics(q, v, vdot, friction)
                     for q, v, vdot in zip(phi, q_dot, q_ddot)])
@@ -107,3 +109,64 @@ def six_axis_lap(task: Task, robot: Robot, spline: PiecewisePolynomial, a: np.nd
     return SixAxisLap(theta=theta, q=phi, q_dot=q_dot, q_ddot=q_ddot, tau=tau,
                       lap_time=float(dt.sum()), energy=float(power(p_joint, task.power) @ dt),
                       energy_per_joint=np.abs(p_joint).T @ dt)
+
+
+# IK points a lap of a screened placement's joint path: the screening only
+# ranks placements, as the planner's does on its 40-point search grid.
+SCREEN_POINTS = 64
+
+
+@dataclasses.dataclass(frozen=True)
+class SixAxisCandidate:
+    """A screened placement: its energy at constant speed [J] (nan where it
+    is refused) and the reason it is refused ('' where it is kept)."""
+    placement: Placement
+    energy: float
+    reason: str
+
+
+def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
+                    ) -> list[SixAxisCandidate]:
+    """``samples`` placements (default the task's ``solver.screen_samples``)
+    drawn from the start box as the planner's screening draws them (the
+    task's seed), each at constant speed with the window's longest lap on
+    SCREEN_POINTS points: kept when the six-axis joint path holds (§6.3),
+    joints 1-3 within the planner's speed cap, acceleration bounds and
+    torque bounds and the wrist within its datasheet speeds, and every link
+    and the tool clear of the cell (§6.5); the energy over all six joints
+    (docs/method.md §6.4). Not yet screened: the jerk bounds, reach, plinth
+    and floor of the planning model's limits (§3.4)."""
+    from irb_drake.planning.cell import CellCollisionError, check_cell
+    rng = np.random.default_rng(task.solver.seed)
+    free = task.placement.free
+    lower = np.array([v.start_lower for v in free])
+    upper = np.array([v.start_upper for v in free])
+    draws = lower + (upper - lower) * rng.random((samples or task.solver.screen_samples,
+                                                   len(free)))
+    fixed = {v.name: v.value for v in task.placement}
+    a = task.profile.constant(task.lap_window.max)
+    robot = task.robot
+    n = len(robot.torque_max)
+    candidates = []
+    for row in draws:
+        placement = Placement(**(fixed | {v.name: x for v, x in zip(free, row)}))
+        try:
+            lap = six_axis_lap(task, dynamics, six_axis_joint_path(task, placement, SCREEN_POINTS),
+                               a, SCREEN_POINTS)
+            # The planner's speed cap and acceleration bounds on joints 1-3 (§2.2),
+            # the datasheet speeds on all six.
+            speed = np.max(np.abs(lap.q_dot), axis=0)
+            over = np.concatenate([speed[:n] > robot.speed_limit, speed[n:] > robot.v_max[n:]])
+            if over.any():
+                raise WristError(f"joint_speed: joint {int(np.argmax(over)) + 1}")
+            if np.any(np.max(np.abs(lap.q_ddot[:, :n]), axis=0) > robot.accel_bound):
+                raise WristError("joint_acceleration")
+            torque = lap.tau[:, :n]
+            if np.any(torque > robot.torque_max) or np.any(torque < robot.torque_min):
+                raise WristError("joint_torque")
+            check_cell(task, placement, lap.q)
+        except (UnreachableError, WristError, CellCollisionError) as e:
+            candidates.append(SixAxisCandidate(placement, float("nan"), str(e)))
+            continue
+        candidates.append(SixAxisCandidate(placement, lap.energy, ""))
+    return candidates
