@@ -124,22 +124,32 @@ lap_time_s: {min_s: 16.0, max_s: 18.0}
     assert result.energy <= result.best_constant_speed.energy + 1e-9
 
 
-@pytest.mark.slow
-def test_a_shape_the_five_cosines_cannot_plan_says_what_can(tmp_path):
-    """A 100 mm square with 5 mm corners in a 5-6 s lap: the five-cosine
-    profile cannot slow down at all four corners (the dense grid finds joint
-    acceleration over its bound), so optimize exits 1 writing nothing, and
-    its one error line points to the free-form profile (with 24 knots this
-    square plans feasibly: docs/method.md §4)."""
-    from conftest import run_in_process
-    text = """name: small_square
-path: {kind: rounded_polygon, corner_radius_mm: 5.0,
-       vertices_mm: [[-50, -50], [50, -50], [50, 50], [-50, 50]]}
-lap_time_s: {min_s: 5.0, max_s: 6.0}
+STAR = """name: star
+path: {kind: rounded_polygon, corner_radius_mm: 15.0,
+       vertices_mm: [[150, 0], [46, 34], [46, 143], [-18, 56], [-121, 88], [-57, 0],
+                     [-121, -88], [-18, -56], [46, -143], [46, -34]]}
+lap_time_s: {min_s: 14.0, max_s: 16.0}
+solver: {starts: 1}
 """
-    done = run_in_process("optimize.py", "--task", _write(tmp_path, text), "--out",
-                          tmp_path / "out", "--jobs", 1)
-    assert done.returncode == 1
-    (line,) = done.stderr.strip().splitlines()
-    assert "joint_acceleration" in line and "--profile spline:24" in line
-    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_a_shape_the_five_cosines_cannot_plan_is_planned_with_a_spline_profile(tmp_path):
+    """A ten-pointed star with 15 mm corners: the five-cosine profile cannot
+    slow down at each of its corners (joint acceleration over its bound on
+    the dense grid), so optimize says so in one line and plans it again with
+    the 24-knot spline profile: feasible, its result recording the spline,
+    and no dearer than the best constant-speed lap at its placement."""
+    from conftest import run_in_process
+    out = tmp_path / "out"
+    done = run_in_process("optimize.py", "--task", _write(tmp_path, STAR), "--out", out,
+                          "--jobs", 1)
+    assert done.returncode == 0, done.stdout + done.stderr
+    (line,) = [x for x in done.stdout.splitlines() if x.startswith("profile")]
+    assert "joint_acceleration" in line and "24-knot spline" in line
+    result = yaml.safe_load((out / "result.yaml").read_text())
+    assert result["feasible"] is True
+    assert result["task_as_loaded"]["profile"] == {"kind": "spline", "order": 24}
+    assert len(result["coefficients"]) == 24
+    best = result["best_constant_speed"]
+    assert best is None or result["energy_J"] <= best["energy_J"]

@@ -46,7 +46,7 @@ from irb_drake.planning.evaluation import (
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import TcpJet, place
 from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import ProfileKind, ProfileSample
+from irb_drake.planning.profiles import Profile, ProfileKind, ProfileSample
 from irb_drake.planning.program import (
     FEASIBILITY_TOLERANCE,
     Cost,
@@ -55,7 +55,14 @@ from irb_drake.planning.program import (
 )
 from irb_drake.planning.solver import LocalResult, crashed, curvature_scale, solve
 from irb_drake.planning.sweep import Sweeper
-from irb_drake.planning.task import Objective, OptimiserFriction, Task, TaskError, fixed_at
+from irb_drake.planning.task import (
+    Objective,
+    OptimiserFriction,
+    Task,
+    TaskError,
+    fixed_at,
+    with_profile,
+)
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import (
     UnreachableError,
@@ -85,7 +92,13 @@ SEPARATION = 0.1
 
 
 class PlanningError(RuntimeError):
-    """No start produced a feasible plan; the message gives every reason."""
+    """No start produced a feasible plan; the message gives every reason,
+    ``checks`` the dense-grid checks where the first start stopped (if its
+    lap could be evaluated)."""
+
+    def __init__(self, message: str, checks: dict | None = None):
+        super().__init__(message)
+        self.checks = checks
 
 
 class Stage(enum.Enum):
@@ -95,6 +108,7 @@ class Stage(enum.Enum):
     TRUE_ENERGY = "true energy"
     CHECK = "dense check"
     DELIVERED = "delivered"
+    PROFILE = "profile"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -485,39 +499,83 @@ def violated(checks: dict) -> str:
         for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE)
 
 
-# The free-form profile a failed Fourier plan is pointed to: shapes of our own
-# with 5-15 mm corners that the five cosines cannot plan in their windows (a
-# 100 mm square, a ten-pointed star, a hexagon; docs/method.md §4) each plan
-# with 24 knots (13-85 s on 2 cores).
+# The free-form profile an energy plan of a Fourier profile too smooth for its
+# corners is planned again with (:func:`plan`), and that an error line points
+# to: shapes of our own with 5-15 mm corners that the five cosines cannot plan
+# in their windows (a 100 mm square, a ten-pointed star, a hexagon;
+# docs/method.md §4) each plan with 24 knots (13-85 s on 2 cores).
 HINT_KNOTS = 24
+
+
+def _corners_too_tight(task: Task, checks: dict) -> bool:
+    """Whether a Fourier profile's plan breaks an acceleration or jerk bound
+    (it cannot slow down at each of many tight corners)."""
+    broken = {n for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
+    return (task.profile.kind is ProfileKind.FOURIER
+            and bool(broken & {"joint_acceleration", "joint_jerk"}))
 
 
 def profile_hint(task: Task, checks: dict) -> str:
     """' (...)': what to try when a Fourier profile's plan breaks an
-    acceleration or jerk bound (it cannot slow down at each of many tight
-    corners); '' otherwise."""
-    broken = {n for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
-    if task.profile.kind is not ProfileKind.FOURIER or not broken & {"joint_acceleration",
-                                                                         "joint_jerk"}:
+    acceleration or jerk bound (:func:`_corners_too_tight`); '' otherwise."""
+    if not _corners_too_tight(task, checks):
         return ""
     return (f" (a {task.profile.order}-term Fourier profile cannot slow down at each of this "
             f"path's corners; a free-form one can: --profile spline:{HINT_KNOTS}, or a longer "
             f"lap window or larger corners)")
 
 
-def _violations_at(task: Task, program: GridProgram, plants: GridPlants, z: np.ndarray) -> str:
-    """'; where the solver stopped: <violated limits>' for an error message."""
+def _stopped_at(task: Task, program: GridProgram, plants: GridPlants, z: np.ndarray
+                ) -> tuple[str, dict | None]:
+    """'; where the solver stopped: <violated limits>' for an error
+    message, and the dense-grid checks there (None: not evaluable)."""
     a, _ = program.split(z)
     try:
         checks = check_trajectory(task, dense_trajectory(task, program.placement(z), a, plants))
     except (UnreachableError, ValueError) as e:
-        return f"; where the solver stopped: {e}"
+        return f"; where the solver stopped: {e}", None
     found = violated(checks)
-    return f"; where the solver stopped: {found}{profile_hint(task, checks)}" if found else ""
+    text = f"; where the solver stopped: {found}{profile_hint(task, checks)}" if found else ""
+    return text, checks
 
 
 def plan(task: Task, sweeper: Sweeper | None = None,
          progress: ProgressCallback | None = None) -> Plan:
+    """The full search for ``task`` (:func:`plan_once`). An energy plan of
+    a Fourier profile that breaks an acceleration or jerk bound -- its
+    smooth terms cannot slow down at each of many tight corners
+    (docs/method.md §4) -- is planned again with the free-form profile of
+    :data:`HINT_KNOTS` knots, whose plan (its task's profile the spline's)
+    is returned; its search time includes the first try's.
+
+    Raises:
+        TaskError, PlanningError: as :func:`plan_once` (the second try's).
+    """
+    start = time.perf_counter()
+    try:
+        first = plan_once(task, sweeper, progress)
+    except PlanningError as e:
+        if task.objective is not Objective.ENERGY or not (
+                e.checks and _corners_too_tight(task, e.checks)):
+            raise
+        broken = violated(e.checks)
+    else:
+        if (first.feasible or task.objective is not Objective.ENERGY
+                or not _corners_too_tight(task, first.checks)):
+            return first
+        broken = violated(first.checks)
+    if progress:
+        progress(Progress(Stage.PROFILE, 1, 1, detail=(
+            f"the {task.profile.order}-term Fourier profile breaks {broken}: it cannot slow "
+            f"down at each of this path's corners; planning again with a {HINT_KNOTS}-knot "
+            f"spline profile")))
+    second = plan_once(with_profile(task, Profile(ProfileKind.SPLINE, HINT_KNOTS)), sweeper,
+                       progress)
+    return dataclasses.replace(second, search_time=time.perf_counter() - start)
+
+
+def plan_once(task: Task, sweeper: Sweeper | None = None,
+              progress: ProgressCallback | None = None) -> Plan:
     """The full search for ``task``: screening, local solves (on
     ``sweeper``; default in this process), refinement, dense check, true energy.
 
@@ -540,8 +598,8 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     good = [r for r in results if r.success]
     if not good:
         reasons = "; ".join(f"start {r.index + 1}: {r.reason()}" for r in results)
-        raise PlanningError(f"every start failed: {reasons}"
-                            + _violations_at(task, program, plants, results[0].z))
+        stopped, checks = _stopped_at(task, program, plants, results[0].z)
+        raise PlanningError(f"every start failed: {reasons}{stopped}", checks)
     best = min(good, key=lambda r: r.cost)
     # The refinement keeps the best start's variable scale (measured: as few
     # iterations as a scale measured anew on the refinement grid).
