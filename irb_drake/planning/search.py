@@ -503,7 +503,7 @@ def violated(checks: dict) -> str:
 # corners is planned again with (:func:`plan`), and that an error line points
 # to: shapes of our own with 5-15 mm corners that the five cosines cannot plan
 # in their windows (a 100 mm square, a ten-pointed star, a hexagon;
-# docs/method.md §4) each plan with 24 knots (13-85 s on 2 cores).
+# docs/method.md §4) each plan with 24 knots (18-94 s of search on 2 cores).
 HINT_KNOTS = 24
 
 
