@@ -504,7 +504,7 @@ def violated(checks: dict) -> str:
 # to: shapes of our own with 5-15 mm corners that the five cosines cannot plan
 # in their windows (a 100 mm square, a ten-pointed star, a hexagon;
 # docs/method.md §4) each plan with 24 knots (18-94 s of search on 2 cores).
-HINT_KNOTS = 24
+FREE_FORM_KNOTS = 24
 
 
 def _corners_too_tight(task: Task, checks: dict) -> bool:
@@ -521,7 +521,7 @@ def profile_hint(task: Task, checks: dict) -> str:
     if not _corners_too_tight(task, checks):
         return ""
     return (f" (a {task.profile.order}-term Fourier profile cannot slow down at each of this "
-            f"path's corners; a free-form one can: --profile spline:{HINT_KNOTS}, or a longer "
+            f"path's corners; a free-form one can: --profile spline:{FREE_FORM_KNOTS}, or a longer "
             f"lap window or larger corners)")
 
 
@@ -545,7 +545,7 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     a Fourier profile that breaks an acceleration or jerk bound -- its
     smooth terms cannot slow down at each of many tight corners
     (docs/method.md §4) -- is planned again with the free-form profile of
-    :data:`HINT_KNOTS` knots, whose plan (its task's profile the spline's)
+    :data:`FREE_FORM_KNOTS` knots, whose plan (its task's profile the spline's)
     is returned; its search time includes the first try's.
 
     Raises:
@@ -567,9 +567,9 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     if progress:
         progress(Progress(Stage.PROFILE, 1, 1, detail=(
             f"the {task.profile.order}-term Fourier profile breaks {broken}: it cannot slow "
-            f"down at each of this path's corners; planning again with a {HINT_KNOTS}-knot "
+            f"down at each of this path's corners; planning again with a {FREE_FORM_KNOTS}-knot "
             f"spline profile")))
-    second = plan_once(with_profile(task, Profile(ProfileKind.SPLINE, HINT_KNOTS)), sweeper,
+    second = plan_once(with_profile(task, Profile(ProfileKind.SPLINE, FREE_FORM_KNOTS)), sweeper,
                        progress)
     return dataclasses.replace(second, search_time=time.perf_counter() - start)
 
