@@ -68,7 +68,8 @@ def _placement(text: str) -> Placement:
 
 def _screen(tasks: list, samples: int | None) -> None:
     """The six-axis screening of each task (module docstring)."""
-    print("six-axis screening at constant speed, each window's longest lap; the same draws for both models")
+    print("six-axis screening at constant speed, each window's longest lap; the same draws "
+          "for both models")
     for task in tasks:
         start = time.perf_counter()
         candidates = screen_six_axis(task, six_axis_dynamics(task), samples)
@@ -113,7 +114,8 @@ def main() -> int:
         _screen(tasks, args.screen or None)
         return 0
     print("constant speed at each window's longest lap; each task's tool section")
-    print(f"{'task':22s} {'tool':16s} {'lead':>5s} {'3 joints [J]':>12s} {'6 joints [J]':>12s} {'wrist':>7s}  "
+    print(f"{'task':22s} {'tool':16s} {'lead':>5s} {'3 joints [J]':>12s} {'6 joints [J]':>12s} "
+          f"{'wrist':>7s}  "
           f"{'speed / limit per joint':30s} {'path [s]':>8s} {'lap [s]':>7s}  closest pair")
     for task in tasks:
         a = task.profile.constant(task.lap_window.max)
@@ -140,7 +142,8 @@ def main() -> int:
         ratio = np.max(np.abs(lap.q_dot), axis=0) / task.robot.v_max
         setup = task.tool
         print(f"{task.name:22s} {setup.tool.name:16s} "
-              f"{math.degrees(setup.orientation.lead):5.1f} {three} {lap.energy:12.3f} {100 * wrist:6.2f}%  "
+              f"{math.degrees(setup.orientation.lead):5.1f} {three} {lap.energy:12.3f} "
+              f"{100 * wrist:6.2f}%  "
               f"{' '.join(f'{r:.2f}' for r in ratio):30s} {path_time:8.2f} {lap_time:7.2f}  "
               f"{closest}")
     return 0

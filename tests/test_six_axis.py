@@ -326,7 +326,8 @@ def test_the_task_s_tool_section_names_a_tool_file_beside_it_or_shipped(tmp_path
     assert plain.tool.tool.mass == 1.5 and plain.tool.orientation.lead == 0.0
     assert plain.tool.q5_margin == pytest.approx(math.radians(5))
     (tmp_path / "spindle.yaml").write_text(
-        "name: spindle\ntcp_mm: [0, 0, 220]\nrpy_deg: [0, 0, 0]\nmass_kg: 3.2\ncom_mm: [0, 0, 90]\n")
+        "name: spindle\ntcp_mm: [0, 0, 220]\nrpy_deg: [0, 0, 0]\nmass_kg: 3.2\n"
+        "com_mm: [0, 0, 90]\n")
     (tmp_path / "own.yaml").write_text(head + "tool: {file: spindle.yaml, lead_deg: -12}\n")
     own = load_task(str(tmp_path / "own.yaml"))
     assert own.tool.tool.mass == 3.2 and own.tool.orientation.lead == pytest.approx(
