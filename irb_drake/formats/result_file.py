@@ -15,10 +15,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from pydrake.math import RollPitchYaw
 
 from irb_drake.execution.motions import PlanRecord
-from irb_drake.formats.task_file import MM
+from irb_drake.formats.units import MM, pose_record
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.evaluation import ConstantLap, Delivered, Plan, check_grid_points
 from irb_drake.planning.placement import (
@@ -145,9 +144,7 @@ def task_record(task: Task) -> dict:
         "cell": {"workpiece_margin_mm": float(task.cell.workpiece_margin / MM),
                  "workpiece_thickness_mm": float(task.cell.workpiece_thickness / MM),
                  "boxes": [{"name": b.name, "size_mm": [float(x) for x in b.size / MM],
-                            "centre_mm": [float(x) for x in b.X_world.translation() / MM],
-                            "rpy_deg": [float(x) for x in np.degrees(
-                                RollPitchYaw(b.X_world.rotation()).vector())]}
+                            **dict(zip(("centre_mm", "rpy_deg"), pose_record(b.X_world)))}
                            for b in task.cell.boxes]},
         "solver": dataclasses.asdict(task.solver) | {"name": task.solver.name.value},
         "robot": {

@@ -228,8 +228,7 @@ def _validate(data: RobotData, check: Checker) -> None:
     for i, t in enumerate(lv.torque_Nm):
         check.non_negative(f"friction.low_velocity_penalty.torque_Nm[{i}]", t)
     check.non_negative("payload.mass_kg", data.payload.mass_kg)
-    check.length("payload.com_mm", data.payload.com_mm, 3)
-    check.finite("payload.com_mm", data.payload.com_mm)
+    check.vector("payload.com_mm", data.payload.com_mm, 3)
     check.positive("plinth.height_mm", data.plinth.height_mm)
     check.positive("plinth.width_mm", data.plinth.width_mm)
     check.non_negative("plinth.front_clearance_mm", data.plinth.front_clearance_mm)

@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw
 
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.formats.tool_file import load_tool
+from irb_drake.formats.units import MM, pose_from_file
 from irb_drake.planning.energy import POWER_MODELS, PowerModel
 from irb_drake.planning.paths import Circle, Contour
 from irb_drake.planning.paths import Path as TcpPath
@@ -75,8 +75,6 @@ SOLVERS = tuple(s.value for s in SolverName)
 OBJECTIVES = tuple(o.value for o in Objective)
 OPTIMISER_FRICTIONS = tuple(f.value for f in OptimiserFriction)
 PROFILE_KINDS = tuple(k.value for k in ProfileKind)
-#: a task file's lengths are in millimetres
-MM = 1e-3
 #: a task's name names its results folder: a plain identifier
 TASK_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # The most points a path section may list, so that a careless file is refused
@@ -388,8 +386,7 @@ def _validate_cell(cell: CellData, check: Checker) -> None:
                                     f"not another box's), got {box.name!r}")
         names.add(box.name)
         for field in ("size_mm", "centre_mm", "rpy_deg"):
-            check.length(f"{f}.{field}", getattr(box, field), 3)
-            check.finite(f"{f}.{field}", getattr(box, field))
+            check.vector(f"{f}.{field}", getattr(box, field), 3)
         for k, side in enumerate(box.size_mm):
             check.positive(f"{f}.size_mm[{k}]", side)
 
@@ -398,9 +395,9 @@ def _cell(cell: CellData) -> Cell:
     """The cell section in SI."""
     return Cell(workpiece_margin=cell.workpiece_margin_mm * MM,
                 workpiece_thickness=cell.workpiece_thickness_mm * MM,
-                boxes=tuple(Obstacle(b.name, np.array(b.size_mm) * MM, RigidTransform(
-                    RollPitchYaw(*np.radians(b.rpy_deg)), np.array(b.centre_mm) * MM))
-                    for b in cell.boxes))
+                boxes=tuple(Obstacle(b.name, np.array(b.size_mm) * MM,
+                                     pose_from_file(b.centre_mm, b.rpy_deg))
+                            for b in cell.boxes))
 
 
 # ---------------------------------------------------------------- reading
@@ -563,9 +560,9 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
     for name, c in COORDINATES.items():
         v = getattr(data.placement, c.key)
         placement.append(PlacementVariable(
-            name=name, free=_is_free(v, data.path.kind), value=c.to_si(v.value), lower=c.to_si(v.lower),
-            upper=c.to_si(v.upper), start_lower=c.to_si(v.start_lower),
-            start_upper=c.to_si(v.start_upper)))
+            name=name, free=_is_free(v, data.path.kind), value=c.to_si(v.value),
+            lower=c.to_si(v.lower), upper=c.to_si(v.upper),
+            start_lower=c.to_si(v.start_lower), start_upper=c.to_si(v.start_upper)))
     jerk = data.limits.jerk_bound_rad_s3
     s = data.solver
     return Task(

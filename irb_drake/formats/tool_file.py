@@ -7,12 +7,11 @@ the flange's x, then y, then z axis), ``mass_kg`` and ``com_mm``.
 """
 
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw
 
+from irb_drake.formats.units import MM, pose_from_file
 from irb_drake.robot.data import MODELS_DIR
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import Checker, load_checked
@@ -37,8 +36,7 @@ def _validate(data: ToolData, check: Checker) -> None:
     if not data.name.strip():
         check.fail("name", "must not be empty")
     for field in ("tcp_mm", "rpy_deg", "com_mm"):
-        check.length(field, getattr(data, field), 3)
-        check.finite(field, getattr(data, field))
+        check.vector(field, getattr(data, field), 3)
     for field in ("tcp_mm", "com_mm"):
         distance = float(np.linalg.norm(getattr(data, field)))
         if distance > MAX_OFFSET_MM:
@@ -54,7 +52,5 @@ def load_tool(filename: "str | Path" = DEFAULT_TOOL_FILE) -> Tool:
         ConfigError: one line naming the file and field.
     """
     data = load_checked(ToolData, filename, _validate)
-    rpy = RollPitchYaw(*(math.radians(a) for a in data.rpy_deg))
-    return Tool(name=data.name,
-                X_flange_tcp=RigidTransform(rpy, np.array(data.tcp_mm) * 1e-3),
-                mass=float(data.mass_kg), com=np.array(data.com_mm) * 1e-3)
+    return Tool(name=data.name, X_flange_tcp=pose_from_file(data.tcp_mm, data.rpy_deg),
+                mass=float(data.mass_kg), com=np.array(data.com_mm) * MM)

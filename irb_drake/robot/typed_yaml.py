@@ -36,8 +36,8 @@ def load_typed(schema: type, filename: str | Path, defaults=None, required: bool
     ``defaults`` (a ``schema`` instance) a file gives only what it changes:
     a field it leaves out, at any depth, keeps its value in ``defaults``,
     except the fields a dataclass lists in its ``REQUIRED`` (unless not
-    ``required``: a file of defaults). Types are Drake's yaml rules. On failure the message names the file and
-    the first offending field.
+    ``required``: a file of defaults). Types are Drake's yaml rules. On
+    failure the message names the file and the first offending field.
     """
     path = Path(filename)
     text = read_text(path)
@@ -236,6 +236,11 @@ class Checker:
     def length(self, field: str, value: list, n: int) -> None:
         if len(value) != n:
             self.fail(field, f"must have {n} entries, got {len(value)}")
+
+    def vector(self, field: str, value: list, n: int) -> None:
+        """``value`` has ``n`` entries, each finite."""
+        self.length(field, value, n)
+        self.finite(field, value)
 
     def ordered(self, field_lo: str, lo: float, field_hi: str, hi: float) -> None:
         self.finite(field_lo, lo)
