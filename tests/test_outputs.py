@@ -162,18 +162,31 @@ def test_ctrl_c_stops_the_search_with_one_line_and_exit_130(tmp_path):
     assert not out.exists()
 
 
+def _loading_drake(pid: int) -> bool:
+    """Whether process ``pid`` has mapped a pydrake library: it is past the
+    interpreter's start, in the package's imports (Linux's /proc)."""
+    try:
+        return "pydrake" in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
 def test_ctrl_c_while_the_package_loads_is_one_line_and_exit_130(tmp_path):
-    """Ctrl-C half a second in -- Drake and the command still loading (its
-    import alone takes longer), before any of the command's own phases -- is
-    the same one line and exit 130, from the script and from ``python -m``.
-    (optimize: a command that fails fast on a missing result file, as
-    simulate does, may be done before the signal comes.)"""
+    """Ctrl-C as soon as Drake's libraries load -- the command still
+    importing (its import alone takes a second), before any of its own
+    phases -- is the same one line and exit 130, from the script and from
+    ``python -m``. (Not at a fixed instant: on a loaded machine half a
+    second may not yet be past the interpreter's own start, where no Python
+    code of the project runs. optimize: a command that fails fast on a
+    missing result file, as simulate does, may be done before the signal.)"""
     for command in ([str(ROOT / "scripts" / "optimize.py")], ["-m", "irb_drake", "optimize"]):
         run = subprocess.Popen([sys.executable, *command, "--task", "circle_r15", "--out",
                                 str(tmp_path / "out")],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-        time.sleep(0.5)
+        deadline = time.monotonic() + 30
+        while not _loading_drake(run.pid) and time.monotonic() < deadline:
+            time.sleep(0.005)
         run.send_signal(signal.SIGINT)
         _, err = run.communicate(timeout=60)
         assert run.returncode == 130, (command, err)
@@ -181,29 +194,32 @@ def test_ctrl_c_while_the_package_loads_is_one_line_and_exit_130(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_ctrl_c_inside_a_compiled_module_s_import_is_an_interrupt(monkeypatch, capsys):
-    """Ctrl-C while a pybind11 module initialises surfaces as ImportError
-    ("initialization failed") raised from the KeyboardInterrupt (seen about
-    0.9 s into optimize on a loaded machine): one line, exit 130. An
-    ImportError of another cause is not swallowed."""
+def test_ctrl_c_during_a_command_s_imports_is_held_until_they_are_done(monkeypatch, capsys):
+    """A SIGINT while the command's modules load (where pydrake's native
+    initialisation would print its own critical line and stack) is held
+    back: the import runs to its end, then the interrupt is one line and
+    exit 130, and the command never starts."""
     import importlib
+    import os
 
     from irb_drake import commands
+    loaded, started = [], []
 
-    def interrupted_import(name):
-        try:
-            raise KeyboardInterrupt
-        except KeyboardInterrupt as interrupt:
-            raise ImportError("initialization failed") from interrupt
-    monkeypatch.setattr(importlib, "import_module", interrupted_import)
+    class Command:
+        @staticmethod
+        def main():
+            started.append(True)
+            return 0
+
+    def import_module(name):
+        os.kill(os.getpid(), signal.SIGINT)
+        sum(range(100_000))        # the rest of the import, after the signal
+        loaded.append(name)
+        return Command
+    monkeypatch.setattr(importlib, "import_module", import_module)
     assert commands.run("optimize") == 130
+    assert loaded == ["irb_drake.commands.optimize"] and not started
     assert capsys.readouterr().err.strip().splitlines() == ["interrupted: nothing written"]
-
-    def missing_import(name):
-        raise ImportError("no module named pydrake")
-    monkeypatch.setattr(importlib, "import_module", missing_import)
-    with pytest.raises(ImportError, match="pydrake"):
-        commands.run("optimize")
 
 
 def test_result_records_the_task_as_loaded(tmp_path):

@@ -7,6 +7,7 @@ is the top layer: it may use every other subpackage, and none uses it.
 """
 
 import importlib
+import signal
 import sys
 
 # command -> its module in this package
@@ -56,29 +57,22 @@ def run(name: str) -> int:
     with one line and exit 130, as it does inside them
     (output/arguments.py, exit_codes)."""
     try:
-        return importlib.import_module(f"{__name__}.{COMMANDS[name]}").main()
+        return _import(f"{__name__}.{COMMANDS[name]}").main()
     except KeyboardInterrupt:
-        return _interrupted()
-    except ImportError as error:
-        # Ctrl-C while a compiled (pybind11) module initialises reaches us as
-        # ImportError("initialization failed") raised from the interrupt.
-        if not _caused_by_interrupt(error):
-            raise
-        return _interrupted()
+        # Imported here: Ctrl-C may have come while the package was loading.
+        from irb_drake.output.files import interrupted_line
+        print(interrupted_line(), file=sys.stderr)
+        return 130
 
 
-def _caused_by_interrupt(error: BaseException) -> bool:
-    """Whether a KeyboardInterrupt lies in ``error``'s chain of causes."""
-    while error is not None:
-        if isinstance(error, KeyboardInterrupt):
-            return True
-        error = error.__cause__ or error.__context__
-    return False
-
-
-def _interrupted() -> int:
-    """The interrupted line on stderr; exit code 130."""
-    # Imported here: Ctrl-C may have come while the package was loading.
-    from irb_drake.output.files import interrupted_line
-    print(interrupted_line(), file=sys.stderr)
-    return 130
+def _import(module: str):
+    """``module`` imported with Ctrl-C held back until it is loaded: a
+    SIGINT while a compiled module initialises would leave pydrake printing
+    its own critical line and stack (and pybind11 an ImportError); held, it
+    arrives as one KeyboardInterrupt once the imports are done (about a
+    second)."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        return importlib.import_module(module)
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
