@@ -136,10 +136,10 @@ def test_every_start_failing_is_an_error_with_reasons(task):
 
 
 def test_start_box_out_of_reach_is_a_task_error(task):
-    far = [dataclasses.replace(v, start_lower=1.4, start_upper=1.5) if v.name == "x_c" else v
-           for v in task.placement]
+    far = task.placement.replaced(x_c=dataclasses.replace(task.placement["x_c"], start_lower=1.4,
+                                                          start_upper=1.5))
     with pytest.raises(TaskError, match="no placement .* reaches the whole path"):
-        plan(dataclasses.replace(_short(task), placement=tuple(far)))
+        plan(dataclasses.replace(_short(task), placement=far))
 
 
 def test_a_small_rounded_polygon_plans_feasibly_on_its_own_shape(tmp_path):

@@ -186,6 +186,19 @@ class PlacementSpace:
         """The placement of every variable's fixed value."""
         return Placement(**{v.name: v.value for v in self.variables})
 
+    def with_free(self, values) -> Placement:
+        """The fixed values, the free variables at ``values`` (in order: floats,
+        Duals, or arrays (M,) for a batch of M placements)."""
+        return Placement(**({v.name: v.value for v in self.variables}
+                            | {v.name: x for v, x in zip(self.free, values)}))
+
+    def draw_starts(self, count: int, seed: int) -> np.ndarray:
+        """``count`` values of the free variables (count, k), each uniform in
+        its start box, from a generator seeded by ``seed``."""
+        lower = np.array([v.start_lower for v in self.free])
+        upper = np.array([v.start_upper for v in self.free])
+        return lower + (upper - lower) * np.random.default_rng(seed).random((count, len(lower)))
+
     def replaced(self, **variables: PlacementVariable) -> "PlacementSpace":
         """The space with some variables replaced (by name)."""
         return PlacementSpace(tuple(variables.get(v.name, v) for v in self.variables))

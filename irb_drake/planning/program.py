@@ -152,10 +152,7 @@ class GridProgram:
 
     def placement(self, z) -> Placement:
         """The full placement (fixed values filled in) of z (floats or Dual)."""
-        values = {v.name: v.value for v in self.task.placement}
-        for i, v in enumerate(self.free):
-            values[v.name] = z[self.n_a + i]
-        return Placement(**values)
+        return self.task.placement.with_free([z[self.n_a + i] for i in range(len(self.free))])
 
     def split(self, z):
         """(coefficients, free placement values) of z."""

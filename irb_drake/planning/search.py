@@ -45,7 +45,6 @@ from irb_drake.planning.evaluation import (
 )
 from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.paths import TcpJet, place
-from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, ProfileKind, ProfileSample
 from irb_drake.planning.program import (
     FEASIBILITY_TOLERANCE,
@@ -150,10 +149,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
             fastest one's joint speed limits cannot make the lap window.
     """
     start = time.perf_counter()
-    rng = np.random.default_rng(task.solver.seed)
-    lower = np.array([v.start_lower for v in program.free])
-    upper = np.array([v.start_upper for v in program.free])
-    P = lower + (upper - lower) * rng.random((task.solver.screen_samples, len(lower)))
+    P = task.placement.draw_starts(task.solver.screen_samples, task.solver.seed)
     speed_bound, energy, violation, relative, fastest = _screen_placements(task, plants, program, P)
     if not np.isfinite(violation).any():
         fixed = ", ".join(f"placement.{v.coordinate.key} = {v.coordinate.to_file(v.value):g}"
@@ -176,10 +172,8 @@ def _screen_placements(task: Task, plants: GridPlants, program: GridProgram,
     the worst violation of any per-point screened limit (in its unit) and
     relative to that limit's range, and the fastest constant-speed lap [s];
     nan (violations inf) where a point is out of reach."""
-    free = program.free
     M, N = len(P), program.num_points
-    batch = Placement(**({v.name: v.value for v in task.placement}
-                         | {v.name: P[:, i] for i, v in enumerate(free)}))
+    batch = task.placement.with_free(P.T)
     placed = place(task.path.local(program.theta), batch)
     # Each (M, N, 3); with every placement variable fixed, one placement M times.
     jets = TcpJet(*(np.broadcast_to(getattr(placed, f.name), (M, N, 3))

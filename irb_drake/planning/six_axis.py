@@ -137,19 +137,13 @@ def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
     (docs/method.md §6.4). Not yet screened: the jerk bounds, reach, plinth
     and floor of the planning model's limits (§3.4)."""
     from irb_drake.planning.cell import CellCollisionError, check_cell
-    rng = np.random.default_rng(task.solver.seed)
-    free = task.placement.free
-    lower = np.array([v.start_lower for v in free])
-    upper = np.array([v.start_upper for v in free])
-    draws = lower + (upper - lower) * rng.random((samples or task.solver.screen_samples,
-                                                   len(free)))
-    fixed = {v.name: v.value for v in task.placement}
+    draws = task.placement.draw_starts(samples or task.solver.screen_samples, task.solver.seed)
     a = task.profile.constant(task.lap_window.max)
     robot = task.robot
     n = len(robot.torque_max)
     candidates = []
     for row in draws:
-        placement = Placement(**(fixed | {v.name: x for v, x in zip(free, row)}))
+        placement = task.placement.with_free(row)
         try:
             lap = six_axis_lap(task, dynamics, six_axis_joint_path(task, placement, SCREEN_POINTS),
                                a, SCREEN_POINTS)
