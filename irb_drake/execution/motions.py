@@ -23,7 +23,7 @@ from irb_drake.planning.constraints import PHYSICAL, Check, check_trajectory
 from irb_drake.planning.energy import PowerModel
 from irb_drake.planning.evaluation import Delivered, GridPlants, dense_trajectory, sample_plan
 from irb_drake.planning.pareto import PlacementMode, point_task
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.placement import Placement, PlacementSpace
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.search import PlanningError, plan, violated
@@ -136,7 +136,8 @@ def flat_task(task: Task, lap_time: float) -> Task:
             return dataclasses.replace(v, free=True, start_lower=v.lower, start_upper=v.upper)
         return v
     # One coefficient, held by the lap time: no profile for a true-energy stage to improve.
-    flat = dataclasses.replace(task, placement=tuple(variable(v) for v in task.placement),
+    space = PlacementSpace(tuple(variable(v) for v in task.placement))
+    flat = dataclasses.replace(task, placement=space,
                                lap_window=LapWindow.at(lap_time), objective=Objective.ENERGY,
                                optimiser_friction=OptimiserFriction.PENALISED)
     return with_profile(flat, Profile(ProfileKind.FOURIER, 1))

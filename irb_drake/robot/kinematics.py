@@ -179,61 +179,54 @@ def arm_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
     (-s5 c6, s5 s6, c5). At s5 = 0 only q4 + q6 is defined: the solution then
     takes q4 = 0 and says ``singular``. ``wrist_flip`` selects s5 < 0.
     """
-    R06 = X_flange[:3, :3]
-    p_wrist = X_flange[:3, 3] - model.dh_d[5] * R06[:, 2]
-    q123 = _arm_plane_ik(model, p_wrist, float(model.dh_d[3]), branch)
-    R03 = dh_frames(model, q123)[3][:3, :3]
-    R36 = R03.T @ R06
-    s5 = np.hypot(R36[0, 2], R36[1, 2]) * (-1.0 if wrist_flip else 1.0)
-    singular = abs(s5) < singular_tol
-    q5 = np.arctan2(s5, R36[2, 2])
-    if singular:
-        q4 = 0.0
-        # R_36 = Rz(q4) Rx(90) Rz(q5 + pi) Rx(90) Rz(q6): solve for Rz(q6).
-        R35 = dh_frames(model, [*q123, q4, q5])
-        Rz6 = (R35[3][:3, :3].T @ R35[5][:3, :3]).T @ R36
-        q6 = np.arctan2(Rz6[1, 0], Rz6[0, 0])
-    else:
-        q4 = np.arctan2(-R36[1, 2] / s5, -R36[0, 2] / s5)
-        q6 = np.arctan2(R36[2, 1] / s5, -R36[2, 0] / s5)
-    return ArmIkSolution(q=np.array([*q123, q4, q5, q6]), singular=bool(singular))
+    q, singular = _arm_ik_rows(model, np.asarray(X_flange, float)[None], branch, wrist_flip,
+                               singular_tol)
+    return ArmIkSolution(q=q[0], singular=bool(singular[0]))
 
 
-def _dh_rotations(model: RobotModel, q: np.ndarray) -> np.ndarray:
-    """R_0k (N, 3, 3) of DH frame k = q.shape[1] at joint rows q (N, k):
-    the product of Rot_z(theta_i) Rot_x(alpha_i) (3.1), without the offsets."""
+def _dh_rotations(model: RobotModel, q: np.ndarray, first: int = 0) -> np.ndarray:
+    """R (N, 3, 3) of DH frame first + k in DH frame ``first`` at rows q
+    (N, k) of joints first + 1 .. first + k: the product of the rotations of
+    the transforms (3.1) (dh_transform, one per joint for all rows)."""
     R = np.broadcast_to(np.eye(3), (len(q), 3, 3))
-    for i in range(q.shape[1]):
-        theta = q[:, i] + model.dh_theta_offset[i]
-        c, s, zero, one = np.cos(theta), np.sin(theta), np.zeros(len(q)), np.ones(len(q))
-        Rz = np.stack([np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1),
-                       np.stack([zero, zero, one], -1)], -2)
-        ca, sa = math.cos(model.dh_alpha[i]), math.sin(model.dh_alpha[i])
-        R = R @ Rz @ np.array([[1.0, 0.0, 0.0], [0.0, ca, -sa], [0.0, sa, ca]])
+    for j in range(q.shape[1]):
+        i = first + j
+        A = dh_transform(q[:, j] + model.dh_theta_offset[i], model.dh_d[i], model.dh_a[i],
+                         model.dh_alpha[i])                      # (4, 4, N)
+        R = R @ np.moveaxis(A, -1, 0)[:, :3, :3]
     return R
 
 
-def arm_ik_many(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
-                wrist_flip: bool = False, singular_tol: float = 1e-9) -> np.ndarray:
-    """:func:`arm_ik` at many flange poses (N, 4, 4) at once: joints (N, 6)
-    [rad]. A pose at the q5 = 0 singularity is solved as arm_ik solves it.
-
-    Raises:
-        UnreachableError: naming the first wrist centre out of reach.
-    """
+def _arm_ik_rows(model: RobotModel, X_flange: np.ndarray, branch: str, wrist_flip: bool,
+                 singular_tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`arm_ik` at flange poses (N, 4, 4): joints (N, 6) and which rows
+    are singular (N,)."""
     R06 = X_flange[:, :3, :3]
     p_wrist = X_flange[:, :3, 3] - model.dh_d[5] * R06[:, :, 2]
     q123 = _arm_plane_ik(model, p_wrist, float(model.dh_d[3]), branch)
     R36 = np.swapaxes(_dh_rotations(model, q123), 1, 2) @ R06
     s5 = np.hypot(R36[:, 0, 2], R36[:, 1, 2]) * (-1.0 if wrist_flip else 1.0)
-    regular = np.abs(s5) >= singular_tol
-    safe = np.where(regular, s5, 1.0)
-    q = np.column_stack([q123, np.arctan2(-R36[:, 1, 2] / safe, -R36[:, 0, 2] / safe),
-                         np.arctan2(s5, R36[:, 2, 2]),
-                         np.arctan2(R36[:, 2, 1] / safe, -R36[:, 2, 0] / safe)])
-    for k in np.flatnonzero(~regular):
-        q[k] = arm_ik(model, X_flange[k], branch, wrist_flip, singular_tol).q
-    return q
+    singular = np.abs(s5) < singular_tol
+    safe = np.where(singular, 1.0, s5)
+    q5 = np.arctan2(s5, R36[:, 2, 2])
+    q4 = np.where(singular, 0.0, np.arctan2(-R36[:, 1, 2] / safe, -R36[:, 0, 2] / safe))
+    # Where singular, q4 = 0 and q6 from R_56 = R_35^T R_36 (a turn about z6).
+    R56 = np.swapaxes(_dh_rotations(model, np.column_stack([q4, q5]), first=3), 1, 2) @ R36
+    q6 = np.where(singular, np.arctan2(R56[:, 1, 0], R56[:, 0, 0]),
+                  np.arctan2(R36[:, 2, 1] / safe, -R36[:, 2, 0] / safe))
+    return np.column_stack([q123, q4, q5, q6]), singular
+
+
+def arm_ik_many(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
+                wrist_flip: bool = False, singular_tol: float = 1e-9) -> np.ndarray:
+    """:func:`arm_ik` at many flange poses (N, 4, 4) at once: joints (N, 6)
+    [rad], a singular pose solved as arm_ik solves it.
+
+    Raises:
+        UnreachableError: naming the first wrist centre out of reach.
+    """
+    return _arm_ik_rows(model, np.asarray(X_flange, float), branch, wrist_flip,
+                        singular_tol)[0]
 
 
 class WristError(ValueError):
