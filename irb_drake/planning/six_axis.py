@@ -23,6 +23,7 @@ from irb_drake.planning.orientation import tcp_poses
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, periodic_weights, sample
 from irb_drake.planning.task import Task
+from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import UnreachableError, WristError, arm_path_ik
@@ -96,9 +97,8 @@ def six_axis_lap(task: Task, dynamics: Dynamics, spline: PiecewisePolynomial, a:
     h, dh = np.asarray(profile.h, float), np.asarray(profile.dh, float)
     if np.any(h <= 0):
         raise ValueError("the profile stops or reverses")
-    phi = np.array([spline.value(t).ravel() for t in theta])
-    dphi = np.array([spline.EvalDerivative(t, 1).ravel() for t in theta])
-    ddphi = np.array([spline.EvalDerivative(t, 2).ravel() for t in theta])
+    phi, dphi, ddphi = (s.vector_values(theta).T
+                        for s in (spline, spline.derivative(1), spline.derivative(2)))
     q_dot = dphi * h[:, None]
     q_ddot = ddphi * (h ** 2)[:, None] + dphi * (dh * h)[:, None]
     friction = FrictionModel.EXACT if with_friction else None
@@ -139,28 +139,34 @@ def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
     from irb_drake.planning.cell import CellCollisionError, check_cell
     draws = task.placement.draw_starts(samples or task.solver.screen_samples, task.solver.seed)
     a = task.profile.constant(task.lap_window.max)
-    robot = task.robot
-    n = len(robot.torque_max)
     candidates = []
     for row in draws:
         placement = task.placement.with_free(row)
         try:
             lap = six_axis_lap(task, dynamics, six_axis_joint_path(task, placement, SCREEN_POINTS),
                                a, SCREEN_POINTS)
-            # The planner's speed cap and acceleration bounds on joints 1-3 (§2.2),
-            # the datasheet speeds on all six.
-            speed = np.max(np.abs(lap.q_dot), axis=0)
-            over = np.concatenate([speed[:n] > robot.speed_limit, speed[n:] > robot.v_max[n:]])
-            if over.any():
-                raise WristError(f"joint_speed: joint {int(np.argmax(over)) + 1}")
-            if np.any(np.max(np.abs(lap.q_ddot[:, :n]), axis=0) > robot.accel_bound):
-                raise WristError("joint_acceleration")
-            torque = lap.tau[:, :n]
-            if np.any(torque > robot.torque_max) or np.any(torque < robot.torque_min):
-                raise WristError("joint_torque")
-            check_cell(task, placement, lap.q)
+            reason = _broken_limit(task.robot, lap)
+            if not reason:
+                check_cell(task, placement, lap.q)
         except (UnreachableError, WristError, CellCollisionError) as e:
-            candidates.append(SixAxisCandidate(placement, float("nan"), str(e)))
-            continue
-        candidates.append(SixAxisCandidate(placement, lap.energy, ""))
+            reason = str(e)
+        candidates.append(SixAxisCandidate(placement, float("nan") if reason else lap.energy,
+                                           reason))
     return candidates
+
+
+def _broken_limit(robot: RobotModel, lap: SixAxisLap) -> str:
+    """The first limit a screened lap breaks, or '': the planner's speed cap,
+    acceleration and torque bounds on joints 1-3 (§2.2), the datasheet speed
+    on the wrist's."""
+    n = robot.num_positioning_joints
+    speed = np.max(np.abs(lap.q_dot), axis=0)
+    over = np.concatenate([speed[:n] > robot.speed_limit, speed[n:] > robot.v_max[n:]])
+    if over.any():
+        return f"joint_speed: joint {int(np.argmax(over)) + 1}"
+    if np.any(np.max(np.abs(lap.q_ddot[:, :n]), axis=0) > robot.accel_bound):
+        return "joint_acceleration"
+    torque = lap.tau[:, :n]
+    if np.any(torque > robot.torque_max) or np.any(torque < robot.torque_min):
+        return "joint_torque"
+    return ""
