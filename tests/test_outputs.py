@@ -200,7 +200,7 @@ def test_ctrl_c_during_a_command_s_imports_is_held_until_they_are_done(monkeypat
     back: the import runs to its end, then the interrupt is one line and
     exit 130, and the command never starts."""
     import importlib
-    import os
+    import threading
 
     from irb_drake import commands
     loaded, started = [], []
@@ -212,7 +212,9 @@ def test_ctrl_c_during_a_command_s_imports_is_held_until_they_are_done(monkeypat
             return 0
 
     def import_module(name):
-        os.kill(os.getpid(), signal.SIGINT)
+        # To this thread: the test process has other threads (a command's has
+        # none before its imports, and the ones they start inherit the mask).
+        signal.pthread_kill(threading.get_ident(), signal.SIGINT)
         sum(range(100_000))        # the rest of the import, after the signal
         loaded.append(name)
         return Command

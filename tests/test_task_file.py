@@ -153,3 +153,14 @@ def test_a_shape_the_five_cosines_cannot_plan_is_planned_with_a_spline_profile(t
     assert len(result["coefficients"]) == 24
     best = result["best_constant_speed"]
     assert best is None or result["energy_J"] <= best["energy_J"]
+
+
+def test_the_free_form_knots_are_none_or_a_spline_s_order(tmp_path):
+    """solver.free_form_knots: 0 turns the replanning of a too-smooth Fourier
+    plan off; 3 knots are no spline profile (it needs 4): one line naming
+    the field."""
+    head = STAR.replace("solver: {starts: 1}\n", "")
+    off = load_task(str(_write(tmp_path, head + "solver: {free_form_knots: 0}\n")))
+    assert off.solver.free_form_knots == 0
+    with pytest.raises(TaskError, match=r"solver\.free_form_knots: 0 \(never\) or .* >= 4"):
+        load_task(str(_write(tmp_path, head + "solver: {free_form_knots: 3}\n")))

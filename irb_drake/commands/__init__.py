@@ -70,7 +70,8 @@ def _import(module: str):
     SIGINT while a compiled module initialises would leave pydrake printing
     its own critical line and stack (and pybind11 an ImportError); held, it
     arrives as one KeyboardInterrupt once the imports are done (about a
-    second)."""
+    second). Held for this thread: a command's process has no other before
+    its imports, and the threads they start (numpy's) inherit the mask."""
     signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         return importlib.import_module(module)

@@ -103,7 +103,7 @@ def main() -> int:
         print(toppra_line(task, result))
     if not result.feasible:
         print(f"error: the plan violates {violated(result.checks)} on the dense grid"
-              f"{profile_hint(task, result.checks)}; "
+              f"{profile_hint(result.task, result.checks)}; "
               f"nothing written to {folder.path}", file=sys.stderr)
         return 1
     with exit_codes(bad_input=(OutputError,)):

@@ -41,6 +41,7 @@ from irb_drake.robot.typed_yaml import ConfigError
 # (a lap of circle_r15 runs about 20 times faster than real time).
 MAX_LAPS = 100
 
+
 def fraction(text):
     value = float(text)
     if not 0.0 <= value <= 1.0:

@@ -68,3 +68,8 @@ solver:
   lbfgs_history: 20            # IPOPT limited_memory_max_history (quasi-Newton memory)
   back_off_rounds: 3           # re-solves with bounds tightened by a dense-grid violation
   bend_weight: 1.0             # refinement grid 1 + this x curvature / mean curvature denser (0: uniform)
+  # An energy plan of a Fourier profile that breaks an acceleration or jerk bound (too smooth to
+  # slow down at each of many tight corners) is planned again with a spline profile of this many
+  # knots (0: never; docs/method.md §4: a 100 mm square with 5 mm corners, a ten-pointed star and a
+  # hexagon with 10 mm corners plan with 24 and not with the five cosines, in 18-94 s of search).
+  free_form_knots: 24

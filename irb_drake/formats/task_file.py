@@ -89,7 +89,7 @@ SOLVER_RANGES = {"screen_samples": (1, 100_000), "starts": (1, 1000), "seed": (0
                  "grid_points": (8, 2000), "refine_grid_points": (8, 5000),
                  "check_factor": (1, 100), "report_grid_points": (8, 100_000),
                  "max_iterations": (1, 100_000), "lbfgs_history": (1, 1000),
-                 "back_off_rounds": (0, 20)}
+                 "back_off_rounds": (0, 20), "free_form_knots": (0, 1000)}
 # The refinement grid's bend weight: at most this many times denser at the
 # tightest bend than the mean curvature asks (Path.bend_grid); beyond, the
 # straights are left with too few points to see their own peaks.
@@ -348,6 +348,7 @@ class SolverData:
     lbfgs_history: int = 0
     back_off_rounds: int = 0
     bend_weight: float = 0.0
+    free_form_knots: int = 0
 
 
 @dataclasses.dataclass
@@ -536,6 +537,10 @@ def _validate(data: TaskData, check: Checker) -> None:
         if not low <= getattr(s, name) <= high:
             check.fail(f"solver.{name}", f"must be in [{low}, {high}], got {getattr(s, name)}")
     check.within("solver.bend_weight", s.bend_weight, 0.0, MAX_BEND_WEIGHT)
+    if s.free_form_knots:
+        problem = order_problem(Profile(ProfileKind.SPLINE, s.free_form_knots))
+        if problem:
+            check.fail("solver.free_form_knots", f"0 (never) or a spline's order: {problem}")
     check.positive("solver.tolerance", s.tolerance)
     check.within("solver.tolerance", s.tolerance, 0.0, MAX_SOLVER_TOLERANCE)
     if s.start_tolerance is not None:

@@ -404,9 +404,12 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     """
     s = task.solver
     stage = stage or Stage.REFINEMENT
+
+    def program_on(points: int) -> GridProgram:
+        return GridProgram(task, plants.refine, refinement_grid(task, points), plants.collision,
+                           cost=cost)
     points = s.refine_grid_points
-    fine = GridProgram(task, plants.refine, refinement_grid(task, points), plants.collision,
-                       cost=cost)
+    fine = program_on(points)
     if scale is None:
         scale = curvature_scale(fine, z0)
     rounds, margins, added, z = [], {}, {}, z0
@@ -439,8 +442,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
                     continue
                 if 2 * points <= check_grid_points(task) // 2:
                     points *= 2
-                    fine = GridProgram(task, plants.refine, refinement_grid(task, points),
-                                       plants.collision, cost=cost)
+                    fine = program_on(points)
                     margins, added, halvings = {}, {}, 0
                     say(f"solving again from the last checked solution on {points} points")
                     continue
@@ -473,8 +475,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
             break      # kept; or a peak no grid up to half the check grid can see
         if finer:
             points *= 2
-            fine = GridProgram(task, plants.refine, refinement_grid(task, points),
-                               plants.collision, cost=cost)
+            fine = program_on(points)
             margins, added = {}, {}
             continue
         added = {n: BACK_OFF_FACTOR * v for n, v in violated.items()}
@@ -493,14 +494,6 @@ def violated(checks: dict) -> str:
         for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE)
 
 
-# The free-form profile an energy plan of a Fourier profile too smooth for its
-# corners is planned again with (:func:`plan`), and that an error line points
-# to: shapes of our own with 5-15 mm corners that the five cosines cannot plan
-# in their windows (a 100 mm square, a ten-pointed star, a hexagon;
-# docs/method.md §4) each plan with 24 knots (18-94 s of search on 2 cores).
-FREE_FORM_KNOTS = 24
-
-
 def _corners_too_tight(task: Task, checks: dict) -> bool:
     """Whether a Fourier profile's plan breaks an acceleration or jerk bound
     (it cannot slow down at each of many tight corners)."""
@@ -509,14 +502,21 @@ def _corners_too_tight(task: Task, checks: dict) -> bool:
             and bool(broken & {"joint_acceleration", "joint_jerk"}))
 
 
+def _replans(task: Task) -> bool:
+    """Whether a too-smooth plan of ``task`` is planned again (:func:`plan`):
+    an energy plan, its task's ``solver.free_form_knots`` not 0."""
+    return task.objective is Objective.ENERGY and task.solver.free_form_knots > 0
+
+
 def profile_hint(task: Task, checks: dict) -> str:
     """' (...)': what to try when a Fourier profile's plan breaks an
     acceleration or jerk bound (:func:`_corners_too_tight`); '' otherwise."""
     if not _corners_too_tight(task, checks):
         return ""
+    knots = task.solver.free_form_knots or "N"
     return (f" (a {task.profile.order}-term Fourier profile cannot slow down at each of this "
-            f"path's corners; a free-form one can: --profile spline:{FREE_FORM_KNOTS}, or a longer "
-            f"lap window or larger corners)")
+            f"path's corners; a free-form one can: --profile spline:{knots}, or a longer lap "
+            f"window or larger corners)")
 
 
 def _stopped_at(task: Task, program: GridProgram, plants: GridPlants, z: np.ndarray
@@ -538,9 +538,10 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     """The full search for ``task`` (:func:`plan_once`). An energy plan of
     a Fourier profile that breaks an acceleration or jerk bound -- its
     smooth terms cannot slow down at each of many tight corners
-    (docs/method.md §4) -- is planned again with the free-form profile of
-    :data:`FREE_FORM_KNOTS` knots, whose plan (its task's profile the spline's)
-    is returned; its search time includes the first try's.
+    (docs/method.md §4) -- is planned again with the spline profile of the
+    task's ``solver.free_form_knots`` (unless 0), whose plan (its task's
+    profile the spline's) is returned; its search time includes the first
+    try's.
 
     Raises:
         TaskError, PlanningError: as :func:`plan_once` (the second try's).
@@ -549,22 +550,20 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     try:
         first = plan_once(task, sweeper, progress)
     except PlanningError as e:
-        if task.objective is not Objective.ENERGY or not (
-                e.checks and _corners_too_tight(task, e.checks)):
+        if not (_replans(task) and e.checks and _corners_too_tight(task, e.checks)):
             raise
         broken = violated(e.checks)
     else:
-        if (first.feasible or task.objective is not Objective.ENERGY
-                or not _corners_too_tight(task, first.checks)):
+        if first.feasible or not (_replans(task) and _corners_too_tight(task, first.checks)):
             return first
         broken = violated(first.checks)
     if progress:
         progress(Progress(Stage.PROFILE, 1, 1, detail=(
             f"the {task.profile.order}-term Fourier profile breaks {broken}: it cannot slow "
-            f"down at each of this path's corners; planning again with a {FREE_FORM_KNOTS}-knot "
-            f"spline profile")))
-    second = plan_once(with_profile(task, Profile(ProfileKind.SPLINE, FREE_FORM_KNOTS)), sweeper,
-                       progress)
+            f"down at each of this path's corners; planning again with a "
+            f"{task.solver.free_form_knots}-knot spline profile")))
+    spline = Profile(ProfileKind.SPLINE, task.solver.free_form_knots)
+    second = plan_once(with_profile(task, spline), sweeper, progress)
     return dataclasses.replace(second, search_time=time.perf_counter() - start)
 
 

@@ -102,6 +102,9 @@ class SolverSettings:
     # The refinement grid's density: 1 + bend_weight kappa / mean(kappa)
     # along the path (Path.bend_grid); 0: uniform.
     bend_weight: float
+    # The spline profile's knots a Fourier plan too smooth for its corners is
+    # planned again with (planning/search.py, plan); 0: never.
+    free_form_knots: int
 
     def tolerance_of_starts(self) -> float:
         """The optimality tolerance of the start solves."""
