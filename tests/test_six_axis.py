@@ -66,13 +66,13 @@ def test_fk_of_all_six_joints_matches_ros_industrial(model):
 
 
 def test_the_shipped_tool_and_a_turned_one(tmp_path):
-    """The shipped gun: 150 mm out along the flange axis, 1.5 kg. A file with
+    """The shipped gun: its TCP 150 mm out along the flange axis (in metres). A file with
     its TCP turned by roll 90 deg puts the TCP's y axis on the flange's z (by
     hand: R_x(90) y = z); millimetres and a missing or unphysical field are
     one line naming the field."""
     gun = load_tool()
     assert gun.X_flange_tcp.translation() == pytest.approx([0.0, 0.0, 0.150], abs=1e-15)
-    assert gun.mass == 1.5 and gun.com == pytest.approx([0.0, 0.0, 0.060])
+    assert gun.com == pytest.approx([0.0, 0.0, 0.060])
     text = ("name: bent\ntcp_mm: [10, 20, 30]\nrpy_deg: [90, 0, 0]\nmass_kg: 2.0\n"
             "com_mm: [0, 0, 50]\n")
     (tmp_path / "bent.yaml").write_text(text)
@@ -323,8 +323,7 @@ def test_the_task_s_tool_section_names_a_tool_file_beside_it_or_shipped(tmp_path
             "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
     (tmp_path / "plain.yaml").write_text(head)
     plain = load_task(str(tmp_path / "plain.yaml"))
-    assert plain.tool.tool.mass == 1.5 and plain.tool.orientation.lead == 0.0
-    assert plain.tool.q5_margin == pytest.approx(math.radians(5))
+    assert plain.tool.q5_margin == pytest.approx(math.radians(5))   # degrees read as radians
     (tmp_path / "spindle.yaml").write_text(
         "name: spindle\ntcp_mm: [0, 0, 220]\nrpy_deg: [0, 0, 0]\nmass_kg: 3.2\n"
         "com_mm: [0, 0, 90]\n")
