@@ -186,6 +186,6 @@ def test_collision_idle_only_while_every_pair_reads_the_query_distance():
     from irb_drake.planning.constraints import Collision
     from irb_drake.robot.collision import QUERY_DISTANCE
     far = np.full(12, QUERY_DISTANCE)
-    assert Collision(clearance=0.0).idle(far)
+    assert Collision(clearance=0.0, pairs=()).idle(far)
     far[5] = QUERY_DISTANCE - 1e-6
-    assert not Collision(clearance=0.0).idle(far)
+    assert not Collision(clearance=0.0, pairs=()).idle(far)

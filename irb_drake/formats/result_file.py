@@ -118,6 +118,7 @@ def task_record(task: Task) -> dict:
                 "start_lower": c.to_file(v.start_lower), "start_upper": c.to_file(v.start_upper)}
 
     return {
+        "model": task.arm.value,
         "path": task.path_record,
         "lap_time_s": task.lap_window.record(),
         "objective": task.objective.value,

@@ -8,6 +8,7 @@
 # it changes, e.g. placement: {alpha_deg: {free: false, value: 30.0}}.
 description: ""
 robot_file: ""                 # empty: the package's models/irb1600_6_12.yaml
+model: planning3               # or arm6: all six joints, the tool held to the path (docs/method.md §6)
 objective: energy              # or time: the shortest lap within every limit
 optimiser_friction: true_energy   # or penalised: the thesis's plan, as it is
 profile: {kind: fourier, order: 5}   # n of (4.16): a_0 .. a_4; or {kind: spline, order: N knots}

@@ -53,6 +53,7 @@ from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import MODELS_DIR, RobotModel
 from irb_drake.robot.kinematics import BRANCHES
 from irb_drake.robot.tool import Tool
+from irb_drake.robot.urdf import VARIANTS, ArmModel
 from irb_drake.robot.typed_yaml import (
     Checker,
     ConfigError,
@@ -361,6 +362,7 @@ class TaskData:
     robot_file: str = ""
     path: PathData = dataclasses.field(default_factory=PathData)
     lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
+    model: str = "planning3"   # or arm6 (ArmModel)
     objective: str = "energy"
     optimiser_friction: str = "true_energy"   # or penalised (OptimiserFriction)
     profile: ProfileData = dataclasses.field(default_factory=ProfileData)
@@ -520,6 +522,7 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.ordered("limits.reach_min_m", limits.reach_min_m, "limits.reach_max_m",
                   limits.reach_max_m)
     check.one_of("limits.elbow", limits.elbow, BRANCHES)
+    check.one_of("model", data.model, VARIANTS)
     check.positive("collision.tool_radius_mm", data.collision.tool_radius_mm)
     check.non_negative("collision.clearance_mm", data.collision.clearance_mm)
     # The clearance query reads every pair farther apart than this as that far.
@@ -578,6 +581,7 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         # the window ends there (a window to 1e6 s is one to 62.8 s at 0.1 rad/s).
         lap_window=LapWindow(data.lap_time_s.min_s, min(
             data.lap_time_s.max_s, 2 * math.pi / data.limits.min_path_speed_rad_s)),
+        arm=ArmModel(data.model),
         objective=Objective(data.objective),
         optimiser_friction=OptimiserFriction(data.optimiser_friction),
         profile=Profile(ProfileKind(data.profile.kind), data.profile.order),

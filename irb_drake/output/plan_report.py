@@ -25,14 +25,17 @@ from irb_drake.planning import search  # noqa: E402
 from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
 from irb_drake.planning.evaluation import Plan  # noqa: E402
-from irb_drake.planning.joint_path import joint_path  # noqa: E402
+from irb_drake.planning.arm_path import joint_path_of  # noqa: E402
+from irb_drake.planning.cell import workpiece_plate  # noqa: E402
 from irb_drake.planning.placement import Placement  # noqa: E402
 from irb_drake.planning.profiles import sample, time_law  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.sweep import Sweeper  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
 from irb_drake.robot.cache import collision_model  # noqa: E402
+from irb_drake.robot.collision import box_corners  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
+from irb_drake.robot.urdf import ArmModel  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
 # Corner pairs of a box's 12 edges (corners indexed by their sign bits x, y, z).
@@ -123,17 +126,27 @@ def _plot_path(plan: Plan, filename: Path) -> None:
     arm = np.array([X[:3, 3] for X in dh_frames(model, tr.q[0])])
     ax.plot(*arm.T, "-o", color="tab:orange", lw=4, label="arm at theta = 0")
     h = model.plinth_height
-    # The collision geometry at theta = 0: the plinth, base and link boxes.
-    collision = collision_model(model, plan.task.tool_radius)
-    for k, (owner, corners) in enumerate(collision.boxes_at(tr.q[0])):
+    task = plan.task
+    if task.arm is ArmModel.ARM6:
+        # The cell: the workpiece plate at the plan's placement and the task's
+        # boxes; the tool's axis from the flange to the TCP.
+        boxes = [box_corners(b.X_world, b.size) for b in
+                 (workpiece_plate(task, plan.placement), *task.cell.boxes)]
+        label = "workpiece plate and cell boxes"
+        ax.plot(*np.array([arm[-1], tr.tcp[0]]).T, color="tab:red", lw=3, label="tool")
+    else:
+        # The collision geometry at theta = 0: the plinth, base and link boxes.
+        boxes = [corners for _, corners in
+                 collision_model(model, task.tool_radius).boxes_at(tr.q[0])]
+        label = "collision boxes at theta = 0"
+        u = np.linspace(0, 2 * np.pi, 40)
+        ax.plot(tr.tcp[0, 0] + task.tool_radius * np.cos(u),
+                tr.tcp[0, 1] + task.tool_radius * np.sin(u),
+                np.full_like(u, tr.tcp[0, 2]), color="tab:red", lw=0.8, label="tool sphere")
+    for k, corners in enumerate(boxes):
         for i, j in _BOX_EDGES:
             ax.plot(*corners[[i, j]].T, color="grey", lw=0.7,
-                    label="collision boxes at theta = 0" if k == 0 and i == 0 and j == 1
-                    else None)
-    tool = plan.task.tool_radius
-    u = np.linspace(0, 2 * np.pi, 40)
-    ax.plot(tr.tcp[0, 0] + tool * np.cos(u), tr.tcp[0, 1] + tool * np.sin(u),
-            np.full_like(u, tr.tcp[0, 2]), color="tab:red", lw=0.8, label="tool sphere")
+                    label=label if k == 0 and i == 0 and j == 1 else None)
     ax.plot([0, 0], [0, 0], [0, model.dh_d[0]], color="black", lw=2, label="joint 1 axis")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -168,7 +181,7 @@ def joints_figure(plan: Plan):
         for j in range(n):
             ax = axes[r, j]
             ax.plot(tr.t, values[:, j], color=f"C{j}")
-            if name in bounds:
+            if name in bounds and j < len(bounds[name].lower):   # a bounded joint
                 _limit_lines(ax, bounds[name].lower[j], bounds[name].upper[j], "red")
     label_joint_grid(axes, [row[0] for row in rows])
     fig.suptitle(f"{task.name}: joint motion (dashed: limits)")
@@ -183,7 +196,8 @@ def torque_figure(plan: Plan):
     fig, axes = plt.subplots(1, n, figsize=(12, 3.5), sharex=True)
     for j in range(n):
         axes[j].plot(tr.t, tr.tau[:, j], color=f"C{j}")
-        _limit_lines(axes[j], model.torque_min[j], model.torque_max[j], "red")
+        if j < len(model.torque_min):   # the wrist has no torque data
+            _limit_lines(axes[j], model.torque_min[j], model.torque_max[j], "red")
         axes[j].set_title(f"joint {j + 1} torque [N m]")
         axes[j].set_xlabel("t [s]")
     fig.suptitle(f"{plan.task.name}: joint torques (dashed: the torque bounds)")
@@ -293,8 +307,9 @@ def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
                 ) -> tuple[list[str], np.ndarray]:
     """The optimised lap per controller sample: t [s], theta [rad], and each
     of the arm's six axes' angle and speed, in degrees (an ABB joint
-    target's unit) and in radians. The plan moves joints 1-3; the wrist,
-    joints 4-6, is held at 0 as the planning model holds it.
+    target's unit) and in radians. A planning3 plan moves joints 1-3 and
+    holds the wrist, joints 4-6, at 0 as its model does; an arm6 plan moves
+    all six.
 
     theta(t) inverts t(theta) = integral d theta / h, tabulated on a fine grid
     (the task's report grid) and interpolated at t_k = k * period.
@@ -302,7 +317,7 @@ def joint_table(task: Task, placement: Placement, a: np.ndarray, period: float
     theta_fine, t_fine = time_law(task.profile, a, task.solver.report_grid_points)
     t = np.arange(0.0, t_fine[-1], period)
     theta = np.interp(t, t_fine, theta_fine)
-    path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
+    path = joint_path_of(task, placement, theta)
     h = sample(task.profile.basis(theta), a).h
     axes = len(task.robot.dh_d)
     q = np.zeros((len(t), axes))

@@ -19,7 +19,10 @@ from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid
 from irb_drake.planning.task import Task
 from irb_drake.robot import dual
+from irb_drake.robot.cache import cached, collision_model, digest
 from irb_drake.robot.cell_collision import WORKPIECE, CellClearance, CellCollision, Obstacle
+from irb_drake.robot.collision import CollisionModel
+from irb_drake.robot.urdf import ArmModel
 
 
 class CellCollisionError(ValueError):
@@ -27,31 +30,72 @@ class CellCollisionError(ValueError):
     task's clearance (one line: the pair, the distance, the point)."""
 
 
-def workpiece_plate(task: Task, placement: Placement) -> Obstacle:
-    """The workpiece plate (module docstring) at ``placement`` (floats)."""
+def _plate_box(task: Task) -> tuple[np.ndarray, np.ndarray]:
+    """The plate's size (3,) and its centre in the path frame (3,) [m]."""
     outline = task.path.local(periodic_grid(BEND_SAMPLES)).p[:, :2]
     margin, thickness = task.cell.workpiece_margin, task.cell.workpiece_thickness
     low, high = outline.min(axis=0) - margin, outline.max(axis=0) + margin
-    centre = np.array([*(low + high) / 2, -thickness / 2])
-    R = np.asarray(dual.value(placement.rotation()), float)
-    P0 = np.asarray(dual.value(placement.centre()), float)
-    return Obstacle(WORKPIECE, np.array([*(high - low), thickness]),
-                    RigidTransform(RotationMatrix(R), P0 + R @ centre))
+    return np.array([*(high - low), thickness]), np.array([*(low + high) / 2, -thickness / 2])
 
 
-def cell_model(task: Task, placement: Placement) -> CellCollision:
-    """The six-joint arm with the task's tool among the plate and the task's boxes."""
-    obstacles = (workpiece_plate(task, placement), *task.cell.boxes)
-    return CellCollision(task.robot, task.tool.tool, task.tool_radius, obstacles)
+def plate_frame(task: Task, placement: Placement):
+    """The plate's pose at ``placement``: its rotation (3, 3) and the origin
+    of its centre (3,) [m] in the base frame, floats or Duals."""
+    _, centre = _plate_box(task)
+    R = placement.rotation()
+    return R, placement.centre() + (R @ centre[:, None])[:, 0]
 
 
-def check_cell(task: Task, placement: Placement, q: np.ndarray) -> CellClearance:
-    """The closest pair of the lap's joint rows ``q`` (N, 6) among the cell.
+def workpiece_plate(task: Task, placement: Placement) -> Obstacle:
+    """The workpiece plate (module docstring) at ``placement`` (floats)."""
+    size, _ = _plate_box(task)
+    R, origin = (np.asarray(dual.value(x), float) for x in plate_frame(task, placement))
+    return Obstacle(WORKPIECE, size, RigidTransform(RotationMatrix(R), origin))
+
+
+class TaskCell:
+    """The six-joint arm with the task's tool among the task's boxes and its
+    workpiece plate, the plate where a placement puts it: the collision
+    model of a six-axis plan (the Collision limit's clearances,
+    planning/constraints.py)."""
+
+    def __init__(self, task: Task):
+        self.task = task
+        self.model = CellCollision(task.robot, task.tool.tool, task.tool_radius, task.cell.boxes,
+                                   _plate_box(task)[0])
+        self.pairs = self.model.pairs
+
+    def clearances(self, q, placement: Placement):
+        """Clearances (N, P) [m] of joint rows q (N, 6) at ``placement``
+        (floats or Duals, the derivatives carried through)."""
+        return self.model.clearances(q, *plate_frame(self.task, placement))
+
+    def closest(self, q: np.ndarray, placement: Placement) -> CellClearance:
+        """The closest watched pair over joint rows ``q`` (N, 6) at ``placement``."""
+        return self.model.closest(q, workpiece_plate(self.task, placement).X_world)
+
+
+def task_collision(task: Task) -> CollisionModel | TaskCell:
+    """The collision model of ``task``'s arm, built once per process
+    (robot/cache.py): the three joints' watched pairs (robot/collision.py),
+    or the six-axis cell (:class:`TaskCell`)."""
+    if task.arm is ArmModel.ARM6:
+        return cached(digest("task cell", task.robot, task.tool.file, task.tool_radius,
+                             _plate_box(task)[0], [(b.name, b.size, b.X_world.GetAsMatrix4())
+                                                   for b in task.cell.boxes]),
+                      lambda: TaskCell(task))
+    return collision_model(task.robot, task.tool_radius)
+
+
+def check_cell(task: Task, placement: Placement, q: np.ndarray,
+               cell: TaskCell | None = None) -> CellClearance:
+    """The closest pair of the lap's joint rows ``q`` (N, 6) among the cell
+    (``cell``, the task's, built here when not given).
 
     Raises:
         CellCollisionError: it is closer than the task's clearance.
     """
-    closest = cell_model(task, placement).closest(q)
+    closest = (cell or TaskCell(task)).closest(q, placement)
     if closest.clearance < task.clearance:
         raise CellCollisionError(
             f"collision: {closest.pair}, {closest.clearance * 1e3:.0f} mm at point "

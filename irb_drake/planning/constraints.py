@@ -25,9 +25,11 @@ import numpy as np
 from irb_drake.planning.energy import Trajectory
 from irb_drake.planning.task import LapWindow, Objective, Task
 from irb_drake.robot import dual
+from irb_drake.robot.cell_collision import WORKPIECE, cell_pairs
 from irb_drake.robot.collision import PAIRS, QUERY_DISTANCE
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import shoulder_distance
+from irb_drake.robot.urdf import ArmModel
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,12 +120,18 @@ class Constraint(abc.ABC):
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class _PerJoint(Constraint):
-    """lower <= x <= upper for each positioning joint at each point."""
+    """lower <= x <= upper for each bounded joint at each point: the first
+    len(lower) joints of the lap (the positioning joints' limits, or, for
+    the range and the speed, every joint the task's arm moves)."""
     lower: np.ndarray
     upper: np.ndarray
 
     def bounds(self, num_points):
         return Bounds(np.tile(self.lower, num_points), np.tile(self.upper, num_points))
+
+    def bounded(self, x):
+        """The bounded joints' columns of per-point joint values x (N, n), flat."""
+        return _flat(x[:, :len(self.lower)])
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -141,23 +149,31 @@ class JointRange(_PerJoint):
 
     @classmethod
     def of(cls, task):
-        n = task.robot.num_positioning_joints
-        return cls(task.robot.q_lower[:n], task.robot.q_upper[:n])
+        lower, upper = task.robot.q_lower[:task.joints].copy(), task.robot.q_upper[:task.joints].copy()
+        if task.arm is ArmModel.ARM6:
+            # q5 clear of the wrist singularity by the task's margin, on its branch (§6.3).
+            if task.tool.wrist_flip:
+                upper[4] = min(upper[4], -task.tool.q5_margin)
+            else:
+                lower[4] = max(lower[4], task.tool.q5_margin)
+        return cls(lower, upper)
 
     def values(self, lap):
-        return _flat(lap.q)
+        return self.bounded(lap.q)
 
 
 class JointSpeed(_PerJoint):
-    """|q_dot| <= min(datasheet speed, the planner's cap) (docs/method.md §2.2)."""
+    """|q_dot| <= min(datasheet speed, the planner's cap) (docs/method.md
+    §2.2); the wrist's, the datasheet speed (§6.4)."""
     name, unit, physical = "joint_speed", "rad/s", True
 
     @classmethod
     def of(cls, task):
-        return cls(-task.robot.speed_limit, task.robot.speed_limit)
+        bound = task.robot.speed_bounds(task.joints)
+        return cls(-bound, bound)
 
     def values(self, lap):
-        return _flat(lap.q_dot)
+        return self.bounded(lap.q_dot)
 
 
 class JointAcceleration(_PerJoint):
@@ -169,7 +185,7 @@ class JointAcceleration(_PerJoint):
         return cls(-task.robot.accel_bound, task.robot.accel_bound)
 
     def values(self, lap):
-        return _flat(lap.q_ddot)
+        return self.bounded(lap.q_ddot)
 
 
 class JointJerk(_PerJoint):
@@ -181,7 +197,7 @@ class JointJerk(_PerJoint):
         return None if task.jerk_bound is None else cls(-task.jerk_bound, task.jerk_bound)
 
     def values(self, lap):
-        return _flat(lap.q_dddot)
+        return self.bounded(lap.q_dddot)
 
 
 class JointTorque(_PerJoint):
@@ -193,7 +209,7 @@ class JointTorque(_PerJoint):
         return cls(task.robot.torque_min, task.robot.torque_max)
 
     def values(self, lap):
-        return _flat(lap.tau)
+        return self.bounded(lap.tau)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -236,6 +252,9 @@ class Reach(_PerPoint):
 
     @classmethod
     def of(cls, task):
+        # Six joints: the IK refuses a wrist centre out of reach (docs/method.md §6.3).
+        if task.arm is ArmModel.ARM6:
+            return None
         return cls(task.reach_min, task.reach_max, task.robot)
 
     def values(self, lap):
@@ -273,20 +292,27 @@ class Floor(_PerPoint):
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Collision(Constraint):
-    """Clearance of every watched pair (robot/collision.py) >= ``clearance``
-    [m], at every point: the tool against the bodies it is not mounted on,
-    the plinth and the floor; non-adjacent links against each other and the
-    plinth."""
+    """Clearance of every watched pair >= ``clearance`` [m], at every point.
+    The three joints' (robot/collision.py): the tool against the bodies it
+    is not mounted on, the plinth and the floor; non-adjacent links against
+    each other and the plinth. The six-axis cell's (robot/cell_collision.py,
+    docs/method.md §6.5): every link and the tool against the workpiece
+    plate and the task's boxes. ``pairs`` labels them in the lap's order."""
     clearance: float
+    pairs: tuple[str, ...]
     name, unit, screened, geometric, uses_clearance = "collision", "m", False, True, True
     physical = True
 
     @classmethod
     def of(cls, task):
-        return cls(task.clearance)
+        if task.arm is ArmModel.ARM6:
+            names = (WORKPIECE,) + tuple(b.name for b in task.cell.boxes)
+            return cls(task.clearance, tuple(f"{a} vs {b}"
+                                             for a, b in cell_pairs(task.robot, names)))
+        return cls(task.clearance, tuple(p.label for p in PAIRS))
 
     def bounds(self, num_points):
-        size = num_points * len(PAIRS)
+        size = num_points * len(self.pairs)
         return Bounds(np.full(size, self.clearance), np.full(size, np.inf))
 
     def values(self, lap):
@@ -298,7 +324,7 @@ class Collision(Constraint):
         distance = float(np.reshape(dual.value(lap.clearance), -1)[index])
         if distance >= QUERY_DISTANCE:
             return f"every pair {QUERY_DISTANCE * 1e3:.0f} mm or more apart"
-        return f"{PAIRS[index % len(PAIRS)].label}, {distance * 1e3:.0f} mm"
+        return f"{self.pairs[index % len(self.pairs)]}, {distance * 1e3:.0f} mm"
 
     def idle(self, values):
         # Every pair at least QUERY_DISTANCE apart reads as exactly that far,

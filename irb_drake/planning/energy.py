@@ -136,7 +136,7 @@ class FixedPath:
 def fix_path(dynamics: GridDynamics, path: JointPath,
              collision: CollisionModel | None = None) -> FixedPath:
     """The :class:`FixedPath` of a float joint path."""
-    clearance = collision.clearances(path.q) if collision is not None else None
+    clearance = collision.clearances(path.q, path.placement) if collision is not None else None
     return FixedPath(path, dynamics.along_path(path.q, path.dq, path.ddq), clearance)
 
 
@@ -172,8 +172,10 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction,
     if fixed:
         clearance = fixed.clearance
     else:
-        clearance = collision.clearances(path.q) if collision is not None else None
+        clearance = (collision.clearances(path.q, path.placement) if collision is not None
+                     else None)
     out = {}
+    friction = friction.padded(q_dot.shape[1])
     for variant in variants:
         tau = rigid + friction_torque(friction, q_dot, variant, direction=q_ddot)
         out[variant] = Trajectory(theta=theta, h=profile.h, q=path.q, q_dot=q_dot,

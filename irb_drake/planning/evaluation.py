@@ -15,6 +15,8 @@ import enum
 
 import numpy as np
 
+from irb_drake.planning.arm_path import joint_path_of
+from irb_drake.planning.cell import TaskCell, task_collision
 from irb_drake.planning.constraints import check_trajectory
 from irb_drake.planning.energy import (
     FixedPath,
@@ -23,16 +25,24 @@ from irb_drake.planning.energy import (
     sample_trajectories,
     sample_trajectory,
 )
-from irb_drake.planning.joint_path import JointPath, joint_path
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, sample
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.solver import LocalResult
 from irb_drake.planning.task import Task
-from irb_drake.robot.cache import collision_model, grid_dynamics
+from irb_drake.robot.cache import grid_dynamics
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
+from irb_drake.robot.urdf import ArmModel
+
+
+def task_dynamics(task: Task, instances: int) -> GridDynamics:
+    """The grid plant of ``instances`` arms of ``task``'s model: the three
+    joints with the payload, or all six with the task's tool (built once
+    per process, robot/cache.py)."""
+    tool = task.tool.tool if task.arm is ArmModel.ARM6 else None
+    return grid_dynamics(task.robot, instances, task.arm.value, tool)
 
 
 @dataclasses.dataclass
@@ -45,7 +55,7 @@ class GridPlants:
     """
     search: GridDynamics | None     # None where nothing is optimised (evaluation)
     refine: GridDynamics
-    collision: CollisionModel
+    collision: CollisionModel | TaskCell
 
     @staticmethod
     def for_task(task: Task, search: bool = True) -> "GridPlants":
@@ -55,9 +65,9 @@ class GridPlants:
         plans of a sweep share them: the many plans of a sweep share them.
         """
         s = task.solver
-        return GridPlants(grid_dynamics(task.robot, s.grid_points) if search else None,
-                          grid_dynamics(task.robot, s.refine_grid_points),
-                          collision_model(task.robot, task.tool_radius))
+        return GridPlants(task_dynamics(task, s.grid_points) if search else None,
+                          task_dynamics(task, s.refine_grid_points),
+                          task_collision(task))
 
 
 class Delivered(enum.Enum):
@@ -112,9 +122,6 @@ class Plan:
         return all(c.max_violation <= FEASIBILITY_TOLERANCE for c in self.checks.values())
 
 
-def _joint_path(task: Task, placement: Placement, theta: np.ndarray) -> JointPath:
-    return joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
-
 
 def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
                 dynamics: GridDynamics, friction: FrictionModel = FrictionModel.EXACT,
@@ -127,7 +134,7 @@ def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int
     """
     theta = periodic_grid(num_points)
     profile = sample(task.profile.basis(theta), a)
-    return sample_trajectory(dynamics, task.robot.friction, _joint_path(task, placement, theta),
+    return sample_trajectory(dynamics, task.robot.friction, joint_path_of(task, placement, theta),
                              profile, friction, collision)
 
 
@@ -210,11 +217,11 @@ def constant_speed(task: Task, placement: Placement, plants: GridPlants,
     fixed = []
     for points in (task.solver.report_grid_points, check_grid_points(task)):
         theta = periodic_grid(points)
-        fixed.append((fix_path(plants.refine, _joint_path(task, placement, theta)),
+        fixed.append((fix_path(plants.refine, joint_path_of(task, placement, theta)),
                       task.profile.basis(theta)))
     (report, report_basis), (dense, dense_basis) = fixed
     if clearance is None:
-        clearance = plants.collision.clearances(dense.path.q)
+        clearance = plants.collision.clearances(dense.path.q, placement)
     return ConstantSpeed(task, plants.refine, report, report_basis,
                          dataclasses.replace(dense, clearance=clearance), dense_basis)
 

@@ -12,6 +12,7 @@ import dataclasses
 import numpy as np
 
 from irb_drake.planning.paths import TcpJet
+from irb_drake.planning.placement import Placement
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import ELBOW_UP, tcp_ik
@@ -19,12 +20,15 @@ from irb_drake.robot.kinematics import ELBOW_UP, tcp_ik
 
 @dataclasses.dataclass(frozen=True)
 class JointPath:
-    """phi and its theta-derivatives at N points, each (N, 3) [rad]."""
+    """phi and its theta-derivatives at N points, each (N, n) [rad], along
+    the TCP path ``tcp``; ``placement``, where known, the one it is the
+    joint path of (the six-axis cell's collision model reads it)."""
     q: object
     dq: object
     ddq: object
     dddq: object
     tcp: TcpJet
+    placement: Placement | None = None
 
 
 def joint_path(model: RobotModel, tcp: TcpJet, branch: str = ELBOW_UP) -> JointPath:

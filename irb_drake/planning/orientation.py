@@ -38,21 +38,38 @@ class ToolOrientation:
                              f"into the workpiece (|lead| < 90 deg)")
 
 
+def tcp_rotations(R_placement, tangent, orientation: ToolOrientation):
+    """The TCP frames' rotations (N, 3, 3) in the base frame at points whose
+    path tangents are ``tangent`` (N, 3) (any length), the path placed by
+    the rotation ``R_placement`` (3, 3), under ``orientation`` (module
+    docstring); floats or Duals (a placement being differentiated)."""
+    normal = R_placement[:, 2]
+    length = np.sqrt((tangent * tangent).sum(axis=1))
+    z = (-math.cos(orientation.lead) * normal[None, :]
+         + math.sin(orientation.lead) * tangent / length[:, None])
+    reference = (math.cos(orientation.spin) * R_placement[:, 0]
+                 + math.sin(orientation.spin) * R_placement[:, 1])
+    # |x| >= cos(lead) > 0: the reference lies in the plane, z leans out of it by lead.
+    x = reference[None, :] - (reference[None, :] * z).sum(axis=1)[:, None] * z
+    x = x / np.sqrt((x * x).sum(axis=1))[:, None]
+    return dual.stack([x, _cross(z, x), z], axis=-1)
+
+
+def _cross(a, b):
+    """Row-wise a x b of (N, 3) arrays, floats or Duals."""
+    return dual.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                       a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                       a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=-1)
+
+
 def tcp_poses(path: Path, placement: Placement, theta: np.ndarray,
               orientation: ToolOrientation) -> np.ndarray:
     """The TCP frames (N, 4, 4) in the base frame at path parameters
     ``theta`` (N,) [rad] of ``path`` at ``placement`` (floats), under
-    ``orientation`` (module docstring)."""
+    ``orientation`` (:func:`tcp_rotations`)."""
     jet = path.tcp(theta, placement)
     R = np.asarray(dual.value(placement.rotation()), float)
-    normal = R[:, 2]
-    tangent = jet.dp / np.linalg.norm(jet.dp, axis=1, keepdims=True)
-    z = (-math.cos(orientation.lead) * normal[None, :]
-         + math.sin(orientation.lead) * tangent)
-    reference = R @ np.array([math.cos(orientation.spin), math.sin(orientation.spin), 0.0])
-    # |x| >= cos(lead) > 0: the reference lies in the plane, z leans out of it by lead.
-    x = reference[None, :] - np.sum(reference * z, axis=1, keepdims=True) * z
-    x /= np.linalg.norm(x, axis=1, keepdims=True)
-    X = np.tile(np.eye(4), (len(z), 1, 1))
-    X[:, :3, 0], X[:, :3, 1], X[:, :3, 2], X[:, :3, 3] = x, np.cross(z, x), z, jet.p
+    X = np.tile(np.eye(4), (len(jet.p), 1, 1))
+    X[:, :3, :3] = tcp_rotations(R, np.asarray(jet.dp, float), orientation)
+    X[:, :3, 3] = jet.p
     return X

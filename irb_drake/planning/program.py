@@ -33,15 +33,15 @@ import dataclasses
 
 import numpy as np
 
+from irb_drake.planning.arm_path import arm_path
+from irb_drake.planning.cell import TaskCell, task_collision
 from irb_drake.planning.constraints import Bounds, Constraint, active_constraints
 from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
-from irb_drake.planning.joint_path import JointPath, joint_path
-from irb_drake.planning.paths import place
+from irb_drake.planning.joint_path import JointPath
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, sample
 from irb_drake.planning.task import Objective, Task
 from irb_drake.robot import dual
-from irb_drake.robot.cache import collision_model
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
@@ -105,7 +105,7 @@ class GridProgram:
     """The planning problem of ``task`` on a periodic theta grid."""
 
     def __init__(self, task: Task, dynamics: GridDynamics, grid: int | np.ndarray,
-                 collision: CollisionModel | None = None, omit: frozenset[str] = frozenset(),
+                 collision: CollisionModel | TaskCell | None = None, omit: frozenset[str] = frozenset(),
                  cost: Cost | None = None):
         """``grid``: a number of uniform points, or the grid's thetas in [0,
         2 pi), increasing [rad] (the refinement's, denser where the path
@@ -115,11 +115,11 @@ class GridProgram:
         self.task = task
         self.cost = cost or search_cost(task)
         self.dynamics = dynamics
-        self.collision = collision or collision_model(task.robot, task.tool_radius)
+        self.collision = collision or task_collision(task)
         self.theta = (periodic_grid(grid) if isinstance(grid, (int, np.integer))
                       else np.asarray(grid, float))
         self.num_points = num_points = len(self.theta)
-        self._shape = task.path.local(self.theta)   # the path-frame jet: fixed per grid
+        self._arm = arm_path(task, self.theta)   # the arm's joint path on this grid
         self.basis = task.profile.basis(self.theta)
         self.free = [v for v in task.placement if v.free]
         self.n_a = task.profile.order
@@ -173,6 +173,7 @@ class GridProgram:
 
         Raises:
             UnreachableError: a grid point is out of reach.
+            WristError: the wrist cannot hold the lap (six joints).
         """
         a, _ = self.split(z)
         if variants is None:
@@ -188,11 +189,11 @@ class GridProgram:
 
         Raises:
             UnreachableError: a grid point is out of reach.
+            WristError: the wrist cannot hold the lap (six joints).
         """
         if not self.free:
             return self._fixed_path()
-        tcp = place(self._shape, self.placement(z))
-        return joint_path(self.task.robot, tcp, self.task.elbow)
+        return self._arm.at(self.placement(z))
 
     def _fixed_path(self) -> FixedPath:
         """The joint path, its torque coefficients and clearances when no
@@ -201,10 +202,10 @@ class GridProgram:
 
         Raises:
             UnreachableError: a grid point is out of reach.
+            WristError: the wrist cannot hold the lap (six joints).
         """
         if self._fixed is None:
-            tcp = place(self._shape, self.placement(np.zeros(self.nz)))
-            path = joint_path(self.task.robot, tcp, self.task.elbow)
+            path = self._arm.at(self.placement(np.zeros(self.nz)))
             self._fixed = fix_path(self.dynamics, path, self._clearances)
         return self._fixed
 

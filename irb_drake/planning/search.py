@@ -31,6 +31,7 @@ from typing import Callable
 
 import numpy as np
 
+from irb_drake.planning.arm_path import arm_path
 from irb_drake.planning.constraints import UNITS, bound_width, check_trajectory, per_point
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
@@ -43,8 +44,6 @@ from irb_drake.planning.evaluation import (
     dense_trajectory,
     finish_plan,
 )
-from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import TcpJet, place
 from irb_drake.planning.profiles import Profile, ProfileKind, ProfileSample
 from irb_drake.planning.program import (
     FEASIBILITY_TOLERANCE,
@@ -63,11 +62,7 @@ from irb_drake.planning.task import (
     with_profile,
 )
 from irb_drake.robot.friction import FrictionModel
-from irb_drake.robot.kinematics import (
-    UnreachableError,
-    reachable_distances,
-    shoulder_distance,
-)
+from irb_drake.robot.kinematics import UnreachableError
 
 BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
 # A back-off round that fails to solve is solved again with half its
@@ -173,22 +168,11 @@ def _screen_placements(task: Task, plants: GridPlants, program: GridProgram,
     relative to that limit's range, and the fastest constant-speed lap [s];
     nan (violations inf) where a point is out of reach."""
     M, N = len(P), program.num_points
-    batch = task.placement.with_free(P.T)
-    placed = place(task.path.local(program.theta), batch)
-    # Each (M, N, 3); with every placement variable fixed, one placement M times.
-    jets = TcpJet(*(np.broadcast_to(getattr(placed, f.name), (M, N, 3))
-                    for f in dataclasses.fields(TcpJet)))
-    # The closed-form IK reaches exactly the shoulder distances in this range.
-    near, far = reachable_distances(task.robot)
-    reach = shoulder_distance(task.robot, jets.p)
-    kept = np.flatnonzero(np.all((reach >= near) & (reach <= far), axis=1))
+    kept, path = arm_path(task, program.theta).many(P)
     speed_bound, energy, fastest = (np.full(M, np.nan) for _ in range(3))
     violation, relative = np.full(M, np.inf), np.full(M, np.inf)
     if not len(kept):
         return speed_bound, energy, violation, relative, fastest
-    stacked = TcpJet(*(getattr(jets, f.name)[kept].reshape(-1, 3)
-                       for f in dataclasses.fields(TcpJet)))
-    path = joint_path(task.robot, stacked, task.elbow)
     speed_bound[kept] = _speed_bound(task, path.dq.reshape(len(kept), N, -1))
     speed = 2 * np.pi / task.lap_window.max
     h = np.full(len(kept) * N, speed)
@@ -216,10 +200,11 @@ def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
     joint speed, acceleration and jerk limits: q' = phi' h, q'' = phi'' h^2,
     q''' = phi''' h^3 at constant h, so h <= min over the lap and joints of
     v / |phi'|, sqrt(a / |phi''|), (j / |phi'''|)^(1/3); T = 2 pi / h [s]."""
-    model = task.robot
-    limits = [(path.dq, model.speed_limit, 1.0), (path.ddq, model.accel_bound, 2.0)]
+    model, n = task.robot, task.robot.num_positioning_joints
+    limits = [(path.dq, model.speed_bounds(task.joints), 1.0),
+              (path.ddq[:, :n], model.accel_bound, 2.0)]
     if task.jerk_bound is not None:
-        limits.append((path.dddq, task.jerk_bound, 3.0))
+        limits.append((path.dddq[:, :n], task.jerk_bound, 3.0))
     with np.errstate(divide="ignore"):
         h = np.min([np.min(np.reshape((bound / np.abs(d)) ** (1 / power), (count, -1)), axis=1)
                     for d, bound, power in limits], axis=0)
@@ -241,7 +226,8 @@ def _speed_bound(task: Task, dq: np.ndarray) -> np.ndarray:
     theta_dot <= min_j v_j / |phi'_j(theta)|, so T >= integral max_j
     |phi'_j| / v_j d theta, whatever the profile. ``dq`` is phi' of each
     placement on the search grid, (M, N, n)."""
-    return np.max(np.abs(dq) / task.robot.speed_limit, axis=-1).mean(axis=-1) * 2 * np.pi
+    return np.max(np.abs(dq) / task.robot.speed_bounds(task.joints), axis=-1).mean(axis=-1) \
+        * 2 * np.pi
 
 
 def _check_lap_window(task: Task, speed_bound: np.ndarray) -> None:

@@ -136,7 +136,8 @@ def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
     and the tool clear of the cell (§6.5); the energy over all six joints
     (docs/method.md §6.4). Not yet screened: the jerk bounds, reach, plinth
     and floor of the planning model's limits (§3.4)."""
-    from irb_drake.planning.cell import CellCollisionError, check_cell
+    from irb_drake.planning.cell import CellCollisionError, TaskCell, check_cell
+    cell = TaskCell(task)
     draws = task.placement.draw_starts(samples or task.solver.screen_samples, task.solver.seed)
     a = task.profile.constant(task.lap_window.max)
     candidates = []
@@ -147,7 +148,7 @@ def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
                                a, SCREEN_POINTS)
             reason = _broken_limit(task.robot, lap)
             if not reason:
-                check_cell(task, placement, lap.q)
+                check_cell(task, placement, lap.q, cell)
         except (UnreachableError, WristError, CellCollisionError) as e:
             reason = str(e)
         candidates.append(SixAxisCandidate(placement, float("nan") if reason else lap.energy,
@@ -160,8 +161,7 @@ def _broken_limit(robot: RobotModel, lap: SixAxisLap) -> str:
     acceleration and torque bounds on joints 1-3 (§2.2), the datasheet speed
     on the wrist's."""
     n = robot.num_positioning_joints
-    speed = np.max(np.abs(lap.q_dot), axis=0)
-    over = np.concatenate([speed[:n] > robot.speed_limit, speed[n:] > robot.v_max[n:]])
+    over = np.max(np.abs(lap.q_dot), axis=0) > robot.speed_bounds(lap.q_dot.shape[1])
     if over.any():
         return f"joint_speed: joint {int(np.argmax(over)) + 1}"
     if np.any(np.max(np.abs(lap.q_ddot[:, :n]), axis=0) > robot.accel_bound):

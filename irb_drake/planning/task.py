@@ -24,6 +24,7 @@ from irb_drake.robot.cell_collision import Obstacle
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.robot.urdf import ArmModel
 
 
 class SolverName(enum.Enum):
@@ -143,6 +144,7 @@ class Task:
     robot_file: str
     path: TcpPath
     path_record: dict            # the path as the task file gives it, for the record
+    arm: ArmModel                # the arm planned: three joints or six with the tool
     lap_window: LapWindow
     objective: Objective
     optimiser_friction: OptimiserFriction
@@ -166,6 +168,13 @@ class Task:
     @property
     def free_names(self) -> tuple:
         return tuple(v.name for v in self.placement.free)
+
+    @property
+    def joints(self) -> int:
+        """The joints the plan moves: 3 (planning3) or all six (arm6)."""
+        if self.arm is ArmModel.ARM6:
+            return len(self.robot.dh_d)
+        return self.robot.num_positioning_joints
 
 
 def order_problem(profile: Profile) -> str | None:

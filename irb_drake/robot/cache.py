@@ -17,6 +17,7 @@ from typing import Any, Callable
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
+from irb_drake.robot.tool import Tool
 
 _LOCAL = threading.local()
 
@@ -41,10 +42,13 @@ def cached(key: str, build: Callable[[], Any]) -> Any:
     return store[key]
 
 
-def grid_dynamics(model: RobotModel, instances: int) -> GridDynamics:
-    """The grid plant of ``instances`` arms of ``model``, built once per process."""
-    return cached(digest("grid dynamics", model, instances),
-                  lambda: GridDynamics(model, instances))
+def grid_dynamics(model: RobotModel, instances: int, variant: str = "planning3",
+                  tool: Tool | None = None) -> GridDynamics:
+    """The grid plant of ``instances`` arms of ``model`` of ``variant``, with
+    ``tool`` on each flange when given, built once per process."""
+    key = digest("grid dynamics", model, instances, variant, None if tool is None else
+                 (tool.X_flange_tcp.GetAsMatrix4(), tool.mass, tool.com))
+    return cached(key, lambda: GridDynamics(model, instances, variant, tool))
 
 
 def collision_model(model: RobotModel, tool_radius: float) -> CollisionModel:

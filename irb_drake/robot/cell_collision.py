@@ -1,15 +1,22 @@
 """The six-axis arm and its tool among the cell's obstacles, by Drake's
-geometry queries (docs/method.md §6.5).
+geometry queries (docs/method.md §6.5), with their derivatives.
 
 The arm6 plant carries the data file's collision boxes of every link; the
 tool is a cylinder of the task's tool radius from the flange to its TCP; the
-obstacles are boxes fixed in the world (the workpiece plate under the path,
-and the task's fixtures). Each watched pair is one owner of the arm (a link
-or the tool) against one obstacle, its clearance the signed distance of
-their closest geometries from ``ComputeSignedDistancePairwiseClosestPoints``
-(negative: penetration). The plinth stands on the floor beside the fixtures
-and is not watched. The tool against the workpiece is not watched either:
-its nozzle touches the part at the TCP by design.
+obstacles are boxes: the task's fixtures, fixed in the base frame, and the
+workpiece plate, on a free body whose pose each query is given (it moves
+with the placement). Each watched pair (:func:`cell_pairs`) is one owner of
+the arm (a link or the tool) against one obstacle, its clearance the signed
+distance of their closest geometries from
+``ComputeSignedDistancePairwiseClosestPoints`` (negative: penetration). The
+plinth stands on the floor beside the fixtures and is not watched. The tool
+against the workpiece is not watched either: its nozzle touches the part at
+the TCP by design.
+
+Derivatives, as robot/collision.py's: with n the unit normal from B's
+closest point to A's, d clearance = n . (d p_A - d p_B), each closest point
+moving with its body: d p = J(q) dq on the arm; on the plate, p = R c + o
+for its pose (R, o) and the point c in the plate's frame, so d p = dR c + do.
 """
 
 from __future__ import annotations
@@ -28,10 +35,12 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 
+from irb_drake.robot import dual
 from irb_drake.robot.collision import QUERY_DISTANCE, TOOL
-from irb_drake.robot.data import RobotModel
+from irb_drake.robot.data import COLLISION_LINKS, RobotModel
 from irb_drake.robot.plant import _add_arm, _urdf_source
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.urdf import PLINTH, TCP_FRAME
@@ -57,12 +66,23 @@ class CellClearance:
     index: int
 
 
+def cell_pairs(model: RobotModel, obstacles: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
+    """The watched pairs among the cell (module docstring): every arm owner
+    (the links with collision boxes, and the tool) against every obstacle
+    named in ``obstacles``, but the tool against the workpiece."""
+    arm = sorted({COLLISION_LINKS[b.link] for b in model.collision_boxes} | {TOOL})
+    return tuple((a, b) for b in sorted(obstacles) for a in arm
+                 if not (a == TOOL and b == WORKPIECE))
+
+
 class CellCollision:
     """The six-joint arm with ``tool`` (a cylinder of ``tool_radius`` [m]
-    from the flange to the TCP) among ``obstacles`` (module docstring)."""
+    from the flange to the TCP) among the fixed ``boxes`` and, given its
+    ``workpiece`` size (3,) [m], the workpiece plate (module docstring)."""
 
     def __init__(self, model: RobotModel, tool: Tool, tool_radius: float,
-                 obstacles: tuple[Obstacle, ...], max_distance: float = QUERY_DISTANCE):
+                 boxes: tuple[Obstacle, ...], workpiece: np.ndarray | None = None,
+                 max_distance: float = QUERY_DISTANCE):
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, "arm6"), 0.0)
@@ -77,27 +97,40 @@ class CellCollision:
             owners[plant.RegisterCollisionGeometry(flange.body(), X_FC,
                                                    Cylinder(tool_radius, length), TOOL,
                                                    ProximityProperties())] = TOOL
-        for obstacle in obstacles:
-            g = plant.RegisterCollisionGeometry(plant.world_body(), obstacle.X_world,
-                                                Box(*obstacle.size), obstacle.name,
-                                                ProximityProperties())
-            owners[g] = obstacle.name
+        for box in boxes:
+            g = plant.RegisterCollisionGeometry(plant.world_body(), box.X_world, Box(*box.size),
+                                                box.name, ProximityProperties())
+            owners[g] = box.name
+        self._plate = None
+        if workpiece is not None:
+            # A free body only to be posed (never simulated): its mass is immaterial.
+            self._plate = plant.AddRigidBody(
+                WORKPIECE, plant.AddModelInstance(WORKPIECE),
+                SpatialInertia.SolidBoxWithMass(1.0, *workpiece))
+            owners[plant.RegisterCollisionGeometry(self._plate, RigidTransform(),
+                                                   Box(*workpiece), WORKPIECE,
+                                                   ProximityProperties())] = WORKPIECE
         plant.Finalize()
         self._diagram = builder.Build()
         context = self._diagram.CreateDefaultContext()
-        self._plant, self._scene_graph = plant, scene_graph
+        self._plant, self._scene_graph, self._instance = plant, scene_graph, instance
         self._plant_context = plant.GetMyMutableContextFromRoot(context)
         self._sg_context = scene_graph.GetMyContextFromRoot(context)
         self.max_distance = max_distance
         inspector = scene_graph.model_inspector()
+        self._inspector = inspector
         for g in inspector.GetAllGeometryIds(Role.kProximity):
             if g not in owners and not inspector.GetName(g).endswith(PLINTH):
                 owners[g] = plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name()
         self._owners = owners
-        names = {o.name for o in obstacles}
-        arm = sorted({o for o in owners.values() if o not in names})
-        self.pairs = [(a, b) for b in sorted(names) for a in arm
-                      if not (a == TOOL and b == WORKPIECE)]
+        self.pairs = cell_pairs(model, tuple(b.name for b in boxes)
+                                + ((WORKPIECE,) if workpiece is not None else ()))
+        self._index = {pair: k for k, pair in enumerate(self.pairs)}
+        # The arm's columns of a Jacobian over all positions (the plate's free
+        # body has seven more).
+        self._arm_columns = np.array([plant.get_joint(j).position_start()
+                                      for j in plant.GetJointIndices(instance)
+                                      if plant.get_joint(j).num_positions() == 1])
 
         def owned_by(name):
             return GeometrySet([g for g, owner in owners.items() if owner == name])
@@ -107,23 +140,80 @@ class CellCollision:
             declaration.AllowBetween(owned_by(a), owned_by(b))
         scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
 
-    def at(self, q: np.ndarray) -> dict[tuple[str, str], float]:
-        """Clearance [m] of every watched pair at joints q (6,); a pair
-        farther apart than max_distance reads as max_distance."""
-        self._plant.SetPositions(self._plant_context, q)
+    def _query(self, q: np.ndarray, X_workpiece: RigidTransform | None):
+        plant, context = self._plant, self._plant_context
+        plant.SetPositions(context, self._instance, q)
+        if self._plate is not None:
+            plant.SetFreeBodyPose(context, self._plate, X_workpiece)
         query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
-        clearances = dict.fromkeys(self.pairs, self.max_distance)
-        for result in query.ComputeSignedDistancePairwiseClosestPoints(self.max_distance):
-            a, b = self._owners[result.id_A], self._owners[result.id_B]
-            key = (a, b) if (a, b) in clearances else (b, a)
-            clearances[key] = min(clearances[key], result.distance)
-        return clearances
+        return query.ComputeSignedDistancePairwiseClosestPoints(self.max_distance)
 
-    def closest(self, q_rows: np.ndarray) -> CellClearance:
+    def at(self, q: np.ndarray, X_workpiece: RigidTransform | None = None
+           ) -> dict[tuple[str, str], float]:
+        """Clearance [m] of every watched pair at joints q (6,), the plate at
+        ``X_workpiece``; a pair farther apart than max_distance reads as
+        max_distance."""
+        values, _, _ = self._rows(q, X_workpiece, derivatives=False)
+        return dict(zip(self.pairs, values))
+
+    def _rows(self, q: np.ndarray, X_workpiece: RigidTransform | None, derivatives: bool):
+        """Clearances (P,) at q (6,); with ``derivatives``, d/dq (P, 6) and
+        d/d[R | o] of the plate's pose (P, 3, 4)."""
+        P = len(self.pairs)
+        values = np.full(P, self.max_distance)
+        d_q, d_plate = np.zeros((P, len(q))), np.zeros((P, 3, 4))
+        plant, context, world = self._plant, self._plant_context, self._plant.world_frame()
+        for result in self._query(q, X_workpiece):
+            a, b = self._owners[result.id_A], self._owners[result.id_B]
+            k = self._index.get((a, b), self._index.get((b, a)))
+            if k is None or result.distance >= values[k]:
+                continue
+            values[k] = result.distance
+            if not derivatives:
+                continue
+            d_q[k], d_plate[k] = 0.0, 0.0
+            for geometry, point, sign in ((result.id_A, result.p_ACa, 1.0),
+                                          (result.id_B, result.p_BCb, -1.0)):
+                normal = sign * result.nhat_BA_W
+                if self._owners[geometry] == WORKPIECE:   # the plate's frame is its geometry's
+                    d_plate[k] += np.outer(normal, np.append(point, 1.0))
+                    continue
+                body = plant.GetBodyFromFrameId(self._inspector.GetFrameId(geometry))
+                if body.index() == plant.world_body().index():
+                    continue                            # a fixed box
+                X_BG = self._inspector.GetPoseInFrame(geometry)
+                J = plant.CalcJacobianTranslationalVelocity(
+                    context, JacobianWrtVariable.kQDot, body.body_frame(), X_BG @ point,
+                    world, world)
+                d_q[k] += normal @ J[:, self._arm_columns]
+        return values, d_q, d_plate
+
+    def clearances(self, q, R_workpiece=None, o_workpiece=None):
+        """Clearances (N, P) [m] of joint rows q (N, 6), the plate's pose
+        rotation ``R_workpiece`` (3, 3) and origin ``o_workpiece`` (3,)
+        [m]; floats, or Duals with their derivatives chained through."""
+        X = None
+        if self._plate is not None:
+            X = RigidTransform(RotationMatrix(dual.value(R_workpiece)), dual.value(o_workpiece))
+        duals = [x for x in (q, R_workpiece, o_workpiece) if isinstance(x, dual.Dual)]
+        rows = [self._rows(qk, X, bool(duals)) for qk in dual.value(q)]
+        values = np.array([r[0] for r in rows])
+        if not duals:
+            return values
+        k = duals[0].size
+        grad = np.einsum("npj,njz->npz", np.array([r[1] for r in rows]), dual.gradient(q, k))
+        if self._plate is not None:
+            pose = np.concatenate([dual.gradient(R_workpiece, k),
+                                   dual.gradient(o_workpiece, k)[:, None, :]], axis=1)
+            grad += np.einsum("npij,ijz->npz", np.array([r[2] for r in rows]), pose)
+        return dual.Dual(values, grad)
+
+    def closest(self, q_rows: np.ndarray, X_workpiece: RigidTransform | None = None
+                ) -> CellClearance:
         """The closest watched pair over joint rows ``q_rows`` (N, 6)."""
         best = CellClearance("", np.inf, -1)
         for k, q in enumerate(q_rows):
-            for (a, b), d in self.at(q).items():
+            for (a, b), d in self.at(q, X_workpiece).items():
                 if d < best.clearance:
                     best = CellClearance(f"{a} vs {b}", float(d), k)
         return best

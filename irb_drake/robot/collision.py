@@ -69,6 +69,14 @@ PAIRS = (Pair(TOOL, BASE), Pair(TOOL, link_name(1)), Pair(TOOL, link_name(2)),
          Pair(link_name(2), PLINTH), Pair(link_name(3), PLINTH))
 
 
+def box_corners(X_world: RigidTransform, size) -> np.ndarray:
+    """The 8 corners (8, 3) [m] in the world of a box of ``size`` (3,) [m]
+    centred at the pose ``X_world``, x slowest, z fastest (for plots)."""
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    half = 0.5 * np.asarray(size, float)
+    return (X_world.rotation().matrix() @ (signs * half).T).T + X_world.translation()
+
+
 class CollisionModel:
     """The planning arm with its collision geometry and the tool sphere."""
 
@@ -158,19 +166,18 @@ class CollisionModel:
         self._plant.SetPositions(self._plant_context, q)
         query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
         out = []
-        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
         for g, owner in self._owner.items():
             shape = self._inspector.GetShape(g)
             if owner == FLOOR or not isinstance(shape, Box):
                 continue
-            X = RigidTransform(query.GetPoseInWorld(g).GetAsMatrix4())
-            half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
-            out.append((owner, (X.rotation().matrix() @ (signs * half).T).T + X.translation()))
+            out.append((owner, box_corners(RigidTransform(query.GetPoseInWorld(g).GetAsMatrix4()),
+                                           [shape.width(), shape.depth(), shape.height()])))
         return out
 
-    def clearances(self, q):
+    def clearances(self, q, placement=None):
         """Clearances (N, P) [m] of joint rows q (N, n), floats or a Dual
-        (the derivatives chained through dq)."""
+        (the derivatives chained through dq); ``placement`` is not read:
+        the plinth and the floor stay where they are."""
         with_derivatives = isinstance(q, dual.Dual)
         rows = [self.at(qk, with_derivatives) for qk in dual.value(q)]
         values = np.array([r[0] for r in rows])

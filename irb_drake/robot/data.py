@@ -53,6 +53,20 @@ class Friction:
     penalty_speed: float    # low-velocity penalty below this speed [rad/s]
     penalty_torque: np.ndarray  # its peak torque at q_dot -> 0 [N m]
 
+    def padded(self, joints: int) -> "Friction":
+        """This friction over ``joints`` joints, those past the data's with
+        none (the data file has no wrist friction: a stated assumption,
+        docs/method.md §6.4): zero torques, unit Stribeck velocities."""
+        extra = joints - len(self.Fc)
+        if extra <= 0:
+            return self
+
+        def pad(x, fill=0.0):
+            return np.concatenate([x, np.full(extra, fill)])
+
+        return dataclasses.replace(self, Fs=pad(self.Fs), Fc=pad(self.Fc), Fv=pad(self.Fv),
+                                   ws=pad(self.ws, 1.0), penalty_torque=pad(self.penalty_torque))
+
 
 COLLISION_LINKS = ("base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6")
 
@@ -109,3 +123,9 @@ class RobotModel:
     def speed_limit(self) -> np.ndarray:
         """|q_dot| bound of joints 1-3 [rad/s]: the datasheet's, capped by the planner's."""
         return np.minimum(self.v_max[:self.num_positioning_joints], self.speed_cap)
+
+    def speed_bounds(self, joints: int) -> np.ndarray:
+        """|q_dot| bound of joints 1..``joints`` [rad/s]: :attr:`speed_limit`
+        on the positioning joints (the cap is where their friction was
+        identified); the datasheet's on the wrist's, which have no friction data."""
+        return np.concatenate([self.speed_limit, self.v_max[self.num_positioning_joints:joints]])

@@ -12,7 +12,8 @@ calls on whole arrays, whatever the number of points.
 
 ``Dual(value, grad)``: ``value`` has any shape S, ``grad`` has shape S + (k,),
 the derivatives with respect to k parameters. Floats mix in as constants.
-Supported: + - * / **, unary -, indexing, ``@`` with a float matrix, and the
+Supported: + - * / **, unary -, indexing, ``@`` with a float matrix or
+between stacks of matrices, and the
 numpy ufuncs the kinematics use (sqrt, sin, cos, tanh, exp, arctan2, arccos,
 abs). :func:`stack`, :func:`where`, :func:`value` and :func:`apply` work on
 floats and Duals alike, so one function serves both.
@@ -122,7 +123,11 @@ class Dual:
                         self.grad * (exponent * self.value ** (exponent - 1))[..., None])
 
     def __matmul__(self, matrix):
-        """(..., m) @ float (m, n)."""
+        """(..., m) @ float (m, n); or stacks of matrices (..., m, l) @ Dual (..., l, n)."""
+        if isinstance(matrix, Dual):
+            return Dual._of(self.value @ matrix.value,
+                            np.einsum("...ij,...jnk->...ink", self.value, matrix.grad)
+                            + np.einsum("...ijk,...jn->...ink", self.grad, matrix.value))
         matrix = np.asarray(matrix, float)
         return Dual(self.value @ matrix, np.einsum("...mk,mn->...nk", self.grad, matrix))
 
@@ -133,6 +138,10 @@ class Dual:
             return Dual._of(matrix @ self.value, matrix @ self.grad)
         # (..., m) @ (m, n): the gradient's trailing axis rides along.
         return Dual._of(matrix @ self.value, np.einsum("...m,mnk->...nk", matrix, self.grad))
+
+    def swap_last(self) -> "Dual":
+        """Each matrix of a stack (..., m, n) transposed: (..., n, m)."""
+        return Dual._of(np.swapaxes(self.value, -1, -2), np.swapaxes(self.grad, -2, -3))
 
     def __getitem__(self, index):
         index = index if isinstance(index, tuple) else (index,)
@@ -253,6 +262,11 @@ def stack(items, axis: int = 0):
     ndim = len(shape) + 1
     axis = axis % ndim
     return Dual(np.stack(values, axis=axis), np.stack(grads, axis=axis))
+
+
+def swap_last(x):
+    """np.swapaxes(x, -1, -2) for floats and Duals: each matrix of a stack transposed."""
+    return x.swap_last() if isinstance(x, Dual) else np.swapaxes(x, -1, -2)
 
 
 def where(condition, a, b):

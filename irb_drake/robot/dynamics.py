@@ -29,6 +29,7 @@ from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.friction import FrictionModel, friction_torque
 from irb_drake.robot.plant import Robot, make_grid_plant
+from irb_drake.robot.tool import Tool
 
 
 class Dynamics:
@@ -109,7 +110,7 @@ class GridDynamics:
     """The rigid-body part of (3.57), M(q) q_ddot + C(q, q_dot) q_dot + G(q),
     at many points per plant call.
 
-    The plant holds ``instances`` independent copies of the planning arm
+    The plant holds ``instances`` independent copies of the arm
     (robot/plant.py's make_grid_plant): row k of the inputs goes to arm k, so
     one ``CalcInverseDynamics`` evaluates ``instances`` points. Inputs of any
     number of points are cut into blocks of that size (the last one padded).
@@ -118,8 +119,11 @@ class GridDynamics:
     so the result carries d tau / d(whatever the inputs depend on).
     """
 
-    def __init__(self, model: RobotModel, instances: int):
-        plant = make_grid_plant(model, instances)
+    def __init__(self, model: RobotModel, instances: int, variant: str = "planning3",
+                 tool: Tool | None = None):
+        """``instances`` arms of ``variant`` (robot/plant.make_grid_plant),
+        each with ``tool`` on its flange when given."""
+        plant = make_grid_plant(model, instances, variant, tool)
         plant_ad = plant.ToAutoDiffXd()
         self.instances = instances
         self.n = plant.num_positions() // instances

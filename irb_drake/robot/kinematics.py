@@ -31,16 +31,26 @@ class UnreachableError(ValueError):
     """A target the arm cannot reach; the message names it and the miss."""
 
 
-def dh_transform(theta, d, a, alpha) -> np.ndarray:
-    """A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha) (3.1), 4x4."""
+def dh_rotation(theta, alpha: float):
+    """Rot_z(theta) Rot_x(alpha), the rotation of (3.1): (3, 3), or (..., 3, 3)
+    for an array ``theta`` (floats or Duals)."""
     ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    return np.array([
-        [ct, -st * ca, st * sa, a * ct],
-        [st, ct * ca, -ct * sa, a * st],
-        [0.0 * ct, sa + 0.0 * ct, ca + 0.0 * ct, d + 0.0 * ct],
-        [0.0 * ct, 0.0 * ct, 0.0 * ct, 1.0 + 0.0 * ct],
-    ])
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    zero = 0.0 * ct
+    return dual.stack([dual.stack([ct, -st * ca, st * sa], axis=-1),
+                       dual.stack([st, ct * ca, -ct * sa], axis=-1),
+                       dual.stack([zero, zero + sa, zero + ca], axis=-1)], axis=-2)
+
+
+def dh_transform(theta, d, a, alpha) -> np.ndarray:
+    """A_i = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha) (3.1), 4x4 (or
+    (..., 4, 4) for an array ``theta``), floats."""
+    theta = np.asarray(theta, float)
+    A = np.zeros(theta.shape + (4, 4))
+    A[..., :3, :3] = dh_rotation(theta, alpha)
+    A[..., :3, 3] = np.stack([a * np.cos(theta), a * np.sin(theta), d + 0.0 * theta], axis=-1)
+    A[..., 3, 3] = 1.0
+    return A
 
 
 def dh_frames(model: RobotModel, q) -> list:
@@ -179,42 +189,46 @@ def arm_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
     (-s5 c6, s5 s6, c5). At s5 = 0 only q4 + q6 is defined: the solution then
     takes q4 = 0 and says ``singular``. ``wrist_flip`` selects s5 < 0.
     """
-    q, singular = _arm_ik_rows(model, np.asarray(X_flange, float)[None], branch, wrist_flip,
-                               singular_tol)
+    X = np.asarray(X_flange, float)[None]
+    q, singular = arm_ik_rows(model, X[:, :3, :3], X[:, :3, 3], branch, wrist_flip,
+                              singular_tol)
     return ArmIkSolution(q=q[0], singular=bool(singular[0]))
 
 
-def _dh_rotations(model: RobotModel, q: np.ndarray, first: int = 0) -> np.ndarray:
+def _dh_rotations(model: RobotModel, q, first: int = 0):
     """R (N, 3, 3) of DH frame first + k in DH frame ``first`` at rows q
-    (N, k) of joints first + 1 .. first + k: the product of the rotations of
-    the transforms (3.1) (dh_transform, one per joint for all rows)."""
-    R = np.broadcast_to(np.eye(3), (len(q), 3, 3))
+    (N, k) of joints first + 1 .. first + k (floats or Duals): the product
+    of the rotations of the transforms (3.1) (:func:`dh_rotation`)."""
+    R = None
     for j in range(q.shape[1]):
         i = first + j
-        A = dh_transform(q[:, j] + model.dh_theta_offset[i], model.dh_d[i], model.dh_a[i],
-                         model.dh_alpha[i])                      # (4, 4, N)
-        R = R @ np.moveaxis(A, -1, 0)[:, :3, :3]
+        A = dh_rotation(q[:, j] + model.dh_theta_offset[i], model.dh_alpha[i])
+        R = A if R is None else R @ A
     return R
 
 
-def _arm_ik_rows(model: RobotModel, X_flange: np.ndarray, branch: str, wrist_flip: bool,
-                 singular_tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`arm_ik` at flange poses (N, 4, 4): joints (N, 6) and which rows
-    are singular (N,)."""
-    R06 = X_flange[:, :3, :3]
-    p_wrist = X_flange[:, :3, 3] - model.dh_d[5] * R06[:, :, 2]
+def arm_ik_rows(model: RobotModel, R06, p06, branch: str = ELBOW_UP, wrist_flip: bool = False,
+                singular_tol: float = 1e-9):
+    """:func:`arm_ik` at flange rotations R06 (N, 3, 3) and positions p06
+    (N, 3), floats or Duals (a placement being differentiated): joints (N, 6)
+    [rad] and which rows are singular (N,) (bool).
+
+    Raises:
+        UnreachableError: naming the first wrist centre out of reach.
+    """
+    p_wrist = p06 - model.dh_d[5] * R06[:, :, 2]
     q123 = _arm_plane_ik(model, p_wrist, float(model.dh_d[3]), branch)
-    R36 = np.swapaxes(_dh_rotations(model, q123), 1, 2) @ R06
-    s5 = np.hypot(R36[:, 0, 2], R36[:, 1, 2]) * (-1.0 if wrist_flip else 1.0)
-    singular = np.abs(s5) < singular_tol
-    safe = np.where(singular, 1.0, s5)
+    R36 = dual.swap_last(_dh_rotations(model, q123)) @ R06
+    s5 = np.sqrt(R36[:, 0, 2] ** 2 + R36[:, 1, 2] ** 2) * (-1.0 if wrist_flip else 1.0)
+    singular = np.abs(dual.value(s5)) < singular_tol
+    safe = dual.where(singular, 1.0, s5)
     q5 = np.arctan2(s5, R36[:, 2, 2])
-    q4 = np.where(singular, 0.0, np.arctan2(-R36[:, 1, 2] / safe, -R36[:, 0, 2] / safe))
+    q4 = dual.where(singular, 0.0, np.arctan2(-R36[:, 1, 2] / safe, -R36[:, 0, 2] / safe))
     # Where singular, q4 = 0 and q6 from R_56 = R_35^T R_36 (a turn about z6).
-    R56 = np.swapaxes(_dh_rotations(model, np.column_stack([q4, q5]), first=3), 1, 2) @ R36
-    q6 = np.where(singular, np.arctan2(R56[:, 1, 0], R56[:, 0, 0]),
-                  np.arctan2(R36[:, 2, 1] / safe, -R36[:, 2, 0] / safe))
-    return np.column_stack([q123, q4, q5, q6]), singular
+    R56 = dual.swap_last(_dh_rotations(model, dual.stack([q4, q5], axis=1), first=3)) @ R36
+    q6 = dual.where(singular, np.arctan2(R56[:, 1, 0], R56[:, 0, 0]),
+                    np.arctan2(R36[:, 2, 1] / safe, -R36[:, 2, 0] / safe))
+    return dual.stack([q123[:, 0], q123[:, 1], q123[:, 2], q4, q5, q6], axis=1), singular
 
 
 def arm_ik_many(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
@@ -225,8 +239,8 @@ def arm_ik_many(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
     Raises:
         UnreachableError: naming the first wrist centre out of reach.
     """
-    return _arm_ik_rows(model, np.asarray(X_flange, float), branch, wrist_flip,
-                        singular_tol)[0]
+    X = np.asarray(X_flange, float)
+    return arm_ik_rows(model, X[:, :3, :3], X[:, :3, 3], branch, wrist_flip, singular_tol)[0]
 
 
 class WristError(ValueError):
@@ -238,43 +252,84 @@ def arm_path_ik(model: RobotModel, X_flange: np.ndarray, branch: str = ELBOW_UP,
                 wrist_flip: bool = False, q5_margin: float = 0.0) -> np.ndarray:
     """All six joints (N, 6) [rad] at the flange poses ``X_flange`` (N, 4, 4)
     of one closed lap, sampled in order, with the arm's configuration held
-    through it (docs/method.md §6.3): one elbow ``branch``, one wrist branch
-    (q5 > 0, or q5 < 0 with ``wrist_flip``) at least ``q5_margin`` [rad] from
-    the q5 = 0 singularity, and every axis followed continuously from point
-    to point (never wrapped), each lap starting where the last ended. Of
-    each axis's whole turns, the one within its range whose largest |q| is
-    least is taken.
+    through it (:func:`hold_configuration`).
 
     Raises:
         UnreachableError: a pose out of the arm's reach.
+        WristError: as hold_configuration.
+    """
+    return hold_configuration(model, arm_ik_many(model, X_flange, branch, wrist_flip),
+                              q5_margin)
+
+
+def hold_configuration(model: RobotModel, q: np.ndarray, q5_margin: float = 0.0) -> np.ndarray:
+    """The IK solutions ``q`` (N, 6) [rad] of one closed lap, sampled in
+    order, of one elbow and one wrist branch, as the arm follows them
+    (docs/method.md §6.3): q5 at least ``q5_margin`` [rad] from the q5 = 0
+    singularity, and every axis followed continuously from point to point
+    (never wrapped), each lap starting where the last ended. Of each axis's
+    whole turns, the one within its range whose largest |q| is least is
+    taken. A new array; ``q`` is left as it was.
+
+    Raises:
         WristError: q5 within the margin of 0 at a point; an axis that turns
             a full turn a lap (repeated laps would wind it up, e.g. axis 6
             under a tool that turns with the path) or that leaves its range.
     """
-    X_flange = np.asarray(X_flange, float)
-    q = arm_ik_many(model, X_flange, branch, wrist_flip)
+    q = np.array(q, float)
     near_zero = np.flatnonzero(np.abs(q[:, 4]) < q5_margin)
     if near_zero.size:
         k = int(near_zero[np.argmin(np.abs(q[near_zero, 4]))])
         raise WristError(f"point {k} of {len(q)}: q5 = {math.degrees(q[k, 4]):.2f} deg is within "
                          f"the margin of {math.degrees(q5_margin):g} deg of the wrist "
                          f"singularity q5 = 0")
+    q = nearest_turns(model, follow_lap(q))
     for j in range(q.shape[1]):
-        turned = np.unwrap(q[:, j])
-        # The step from the last point back to the first closes the lap.
-        closing = turned[0] - turned[-1]
-        if abs(closing - np.angle(np.exp(1j * closing))) > np.pi:   # a whole turn off
-            raise WristError(f"axis {j + 1} turns {math.degrees(turned[-1] - turned[0]):.0f} deg "
-                             f"over the lap and does not come back: repeated laps would wind it up")
-        # Of the whole turns, the one within the range whose largest |q| is least.
-        shifts = [turned - 2 * np.pi * k for k in range(-2, 3)]
-        over = [max(model.q_lower[j] - x.min(), x.max() - model.q_upper[j]) for x in shifts]
-        inside = [x for x, o in zip(shifts, over) if o <= 1e-9]
-        if not inside:
-            x = shifts[int(np.argmin(over))]
-            k = int(np.argmax(np.maximum(model.q_lower[j] - x, x - model.q_upper[j])))
+        x = q[:, j]
+        over = np.maximum(model.q_lower[j] - x, x - model.q_upper[j])
+        if over.max() > 1e-9:
+            k = int(np.argmax(over))
             raise WristError(f"point {k} of {len(q)}: axis {j + 1} at {math.degrees(x[k]):.1f} "
                              f"deg leaves its range [{math.degrees(model.q_lower[j]):g}, "
                              f"{math.degrees(model.q_upper[j]):g}] deg")
-        q[:, j] = min(inside, key=lambda x: float(np.abs(x).max()))
+    return q
+
+
+def follow_lap(q: np.ndarray) -> np.ndarray:
+    """Joint rows ``q`` (N, n) [rad] of one closed lap, sampled in order, each
+    axis followed continuously from point to point (never wrapped).
+
+    Raises:
+        WristError: an axis that turns a full turn a lap (repeated laps
+            would wind it up).
+    """
+    turned = np.unwrap(np.asarray(q, float), axis=0)
+    for j in range(turned.shape[1]):
+        # The step from the last point back to the first closes the lap.
+        closing = turned[0, j] - turned[-1, j]
+        if abs(closing - np.angle(np.exp(1j * closing))) > np.pi:   # a whole turn off
+            raise WristError(f"axis {j + 1} turns {math.degrees(turned[-1, j] - turned[0, j]):.0f}"
+                             f" deg over the lap and does not come back: repeated laps would "
+                             f"wind it up")
+    return turned
+
+
+def _range_overs(model: RobotModel, turned: np.ndarray, j: int) -> tuple[list, list]:
+    """The followed lap ``turned`` (N,) of axis j shifted by whole turns, and
+    by how much each shift leaves the axis's range [rad] (<= 0: inside)."""
+    shifts = [turned - 2 * np.pi * k for k in range(-2, 3)]
+    return [max(model.q_lower[j] - x.min(), x.max() - model.q_upper[j]) for x in shifts], shifts
+
+
+def nearest_turns(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """The followed lap ``q`` (N, n) (:func:`follow_lap`) with each axis at
+    the whole turn within its range whose largest |q| is least; where none
+    is within it, the one that leaves it least (which hold_configuration
+    refuses, and from which a solver's joint-range limit can come back)."""
+    q = np.array(q, float)
+    for j in range(q.shape[1]):
+        over, shifts = _range_overs(model, q[:, j], j)
+        inside = [x for x, o in zip(shifts, over) if o <= 1e-9]
+        q[:, j] = (min(inside, key=lambda x: float(np.abs(x).max())) if inside
+                   else shifts[int(np.argmin(over))])
     return q

@@ -89,16 +89,18 @@ def _populate(plant: MultibodyPlant, model: RobotModel, variant: str,
                  model=model, variant=variant)
 
 
-def make_grid_plant(model: RobotModel, instances: int) -> MultibodyPlant:
-    """A finalized plant of ``instances`` independent planning arms, all at
-    the origin: arm k is the robot at grid point k, so one plant call
+def make_grid_plant(model: RobotModel, instances: int, variant: str = "planning3",
+                    tool: Tool | None = None) -> MultibodyPlant:
+    """A finalized plant of ``instances`` independent arms of ``variant``
+    (with ``tool`` on each flange in place of the payload, as make_robot),
+    all at the origin: arm k is the robot at grid point k, so one plant call
     evaluates a whole grid (robot/dynamics.py's GridDynamics)."""
     plant = MultibodyPlant(0.0)
     parser = Parser(plant)
     parser.SetAutoRenaming(True)   # the same URDF, loaded again and again
-    source = _urdf_source(model, "planning3")
+    source = _urdf_source(model, variant)
     for _ in range(instances):
-        _add_arm(plant, parser, model, source, None)
+        _add_arm(plant, parser, model, source, None, tool)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -model.gravity])
     plant.Finalize()
     return plant

@@ -26,5 +26,17 @@ class Tool:
     def flange_pose(self, X_base_tcp: np.ndarray) -> np.ndarray:
         """The flange poses (N, 4, 4) that put the TCP at ``X_base_tcp``
         (N, 4, 4): X_base_flange = X_base_tcp X_flange_tcp^-1."""
-        X_tcp_flange = self.X_flange_tcp.inverse().GetAsMatrix4()
-        return np.asarray(X_base_tcp) @ X_tcp_flange
+        X_base_tcp = np.asarray(X_base_tcp, float)
+        R, p = self.flange_frames(X_base_tcp[:, :3, :3], X_base_tcp[:, :3, 3])
+        X = np.tile(np.eye(4), (len(R), 1, 1))
+        X[:, :3, :3], X[:, :3, 3] = R, p
+        return X
+
+    def flange_frames(self, R_base_tcp, p_base_tcp):
+        """The flange rotations (N, 3, 3) and positions (N, 3) [m] that put
+        the TCP at rotations ``R_base_tcp`` and positions ``p_base_tcp``
+        (floats or Duals): R_f = R R_tcp_flange, p_f = p + R p_tcp_flange."""
+        X_tcp_flange = self.X_flange_tcp.inverse()
+        offset = X_tcp_flange.translation()[:, None]
+        return (R_base_tcp @ X_tcp_flange.rotation().matrix(),
+                p_base_tcp + (R_base_tcp @ offset)[..., 0])

@@ -16,6 +16,7 @@ Both carry a ``tcp`` frame (Drake's URDF ``<frame>`` extension) and a massless
 
 from __future__ import annotations
 
+import enum
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,16 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from irb_drake.robot.data import MODELS_DIR, RobotModel
 from irb_drake.robot.kinematics import dh_transform
 
-VARIANTS = ("arm6", "planning3")
+
+class ArmModel(enum.Enum):
+    """The arm a plan moves (a task's ``model``): the method's three joints,
+    4-6 locked at 0 and the TCP at the flange (docs/method.md §2.3), or all
+    six with the task's tool held to the path (§6)."""
+    PLANNING3 = "planning3"
+    ARM6 = "arm6"
+
+
+VARIANTS = tuple(m.value for m in ArmModel)
 BASE_LINK = "base_link"
 TCP_FRAME = "tcp"
 PLINTH = "plinth"         # the plinth's collision box, on base_link

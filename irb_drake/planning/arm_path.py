@@ -1,0 +1,207 @@
+"""The joint path of a task's arm on a theta grid, at any placement: one
+interface, one class per arm model (docs/method.md §4.1, §6.3).
+
+An :class:`ArmPath` is built once per grid and gives the joint path phi and
+its first three theta-derivatives at a placement of floats or of Duals (a
+placement being differentiated, planning/program.py):
+
+* :class:`ThreeJointPath`, the method's three joints with the TCP at the
+  flange: the closed-form IK and its analytic derivatives (joint_path.py);
+* :class:`SixJointPath`, all six joints with the task's tool held to the
+  path by the orientation rule (orientation.py): the six-joint IK at a
+  five-point stencil about each grid point (below).
+
+Six joints, the stencil: phi(theta + s) is the IK along the path's cubic
+Taylor polynomial at theta, p + s p' + s^2/2 p'' + s^3/6 p''' (its tangent
+the polynomial's derivative), at s = -2H .. 2H; central differences of
+those five give phi', phi'' and phi''' (errors O(H^4), O(H^4), O(H^2)).
+The polynomial has the path's own first three derivatives at theta, so the
+stencil never straddles a corner's blend (as a stencil along the path
+itself would, where its curvature jumps) and phi^(k) is one-sided there as
+the three joints' analytic one is. With a lead angle the tool axis follows
+the tangent, and the polynomial, having no p'''', leaves that term out of
+phi''' (docs/method.md §6.3).
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+
+import numpy as np
+
+from irb_drake.planning.joint_path import JointPath, joint_path
+from irb_drake.planning.orientation import tcp_rotations
+from irb_drake.planning.paths import TcpJet, place
+from irb_drake.planning.placement import Placement
+from irb_drake.planning.task import Task
+from irb_drake.robot import dual
+from irb_drake.robot.kinematics import (
+    arm_ik_rows,
+    follow_lap,
+    nearest_turns,
+    reachable_distances,
+    shoulder_distance,
+)
+from irb_drake.robot.urdf import ArmModel
+
+# The stencil's step in theta [rad]. With |q| <= 2 pi a lap, rounding in
+# phi''' is ~ 1e-16 * 6 * 2 pi / (2 H^3) = 1.5e-5 rad/rad^3; the truncation
+# H^2 / 4 phi^(5) is ~ 1e-3 at a 5 mm corner, 1e-5 of its phi'''.
+STENCIL_STEP = 5e-4
+_OFFSETS = np.arange(-2, 3)
+# Row k: the weights of phi^(k+1) on phi(theta + j H), j = -2 .. 2, times H^(k+1).
+_WEIGHTS = np.array([[1.0, -8.0, 0.0, 8.0, -1.0],
+                     [-1.0, 16.0, -30.0, 16.0, -1.0],
+                     [-1.0, 2.0, 0.0, -2.0, 1.0]]) / np.array([[12.0], [12.0], [2.0]])
+
+
+class ArmPath(abc.ABC):
+    """The joint path of ``task``'s arm on the grid ``theta`` (N,) [rad]."""
+
+    def __init__(self, task: Task, theta: np.ndarray):
+        self.task = task
+        self.theta = np.asarray(theta, float)
+        self.local = task.path.local(self.theta)   # the path-frame jet: fixed per grid
+
+    def at_fresh(self, placement: Placement) -> JointPath:
+        """:meth:`at`, owing nothing to the placements before."""
+        return self.at(placement)
+
+    @abc.abstractmethod
+    def at(self, placement: Placement) -> JointPath:
+        """phi, phi', phi'', phi''' (N, n) [rad] at ``placement`` (floats or
+        Duals, the derivatives carried through).
+
+        Raises:
+            UnreachableError: a grid point is out of reach.
+            WristError: the wrist cannot hold the lap (six joints).
+        """
+
+
+    def many(self, placements: np.ndarray) -> tuple[np.ndarray, JointPath]:
+        """The joint paths at the free placement values ``placements`` (M,
+        k), floats: the indices of those the arm can follow, and their
+        paths end to end, (M_kept N, n) each (the search's screening, one
+        plant call per block of points for them all)."""
+        kept, paths = [], []
+        for i, row in enumerate(placements):
+            try:
+                paths.append(self.at_fresh(self.task.placement.with_free(row)))
+            except ValueError:   # UnreachableError, WristError
+                continue
+            kept.append(i)
+        if not paths:
+            return np.array([], int), None
+        return np.array(kept), JointPath(*(
+            np.concatenate([getattr(p, f) for p in paths]) for f in ("q", "dq", "ddq", "dddq")),
+            tcp=TcpJet(*(np.concatenate([getattr(p.tcp, f.name) for p in paths])
+                         for f in dataclasses.fields(TcpJet))))
+
+
+class ThreeJointPath(ArmPath):
+    """The method's three joints: the closed form (4.5)-(4.15)."""
+
+    def at(self, placement):
+        return dataclasses.replace(joint_path(self.task.robot, place(self.local, placement),
+                                              self.task.elbow), placement=placement)
+
+    def many(self, placements):
+        """As ArmPath.many, in one batched IK: every placement's points at
+        once, those with a point the IK cannot reach left out first."""
+        task = self.task
+        M, N = len(placements), len(self.theta)
+        placed = place(self.local, task.placement.with_free(placements.T))
+        # Each (M, N, 3); with every placement variable fixed, one placement M times.
+        jets = TcpJet(*(np.broadcast_to(getattr(placed, f.name), (M, N, 3))
+                        for f in dataclasses.fields(TcpJet)))
+        # The closed-form IK reaches exactly the shoulder distances in this range.
+        near, far = reachable_distances(task.robot)
+        reach = shoulder_distance(task.robot, jets.p)
+        kept = np.flatnonzero(np.all((reach >= near) & (reach <= far), axis=1))
+        if not len(kept):
+            return kept, None
+        stacked = TcpJet(*(getattr(jets, f.name)[kept].reshape(-1, 3)
+                           for f in dataclasses.fields(TcpJet)))
+        return kept, joint_path(task.robot, stacked, task.elbow)
+
+
+class SixJointPath(ArmPath):
+    """All six joints, the tool held as the task's tool section says: the
+    IK at the stencil of the module docstring."""
+
+    def __init__(self, task: Task, theta: np.ndarray):
+        super().__init__(task, theta)
+        s = (_OFFSETS * STENCIL_STEP)[:, None, None]          # (5, 1, 1)
+        L = self.local
+        # The Taylor polynomial at each grid point, in the path frame: (5, N, 3).
+        self._points = L.p + s * L.dp + s ** 2 / 2 * L.ddp + s ** 3 / 6 * L.dddp
+        self._tangents = L.dp + s * L.ddp + s ** 2 / 2 * L.dddp
+        # Each axis's value at the first grid point, as the first joint path
+        # on this grid took it (nearest_turns): every later one takes the
+        # whole turns nearest it, so that a solver's joint path never jumps
+        # by a turn between evaluations.
+        self._reference: np.ndarray | None = None
+
+    def at(self, placement):
+        task, setup = self.task, self.task.tool
+        N = len(self.theta)
+        R = placement.rotation()
+        centre = placement.centre()
+        turn = R.T if isinstance(R, dual.Dual) else np.asarray(R, float).T
+        points = self._points.reshape(-1, 3) @ turn + centre
+        tangents = self._tangents.reshape(-1, 3) @ turn
+        R_flange, p_flange = setup.tool.flange_frames(
+            tcp_rotations(R, tangents, setup.orientation), points)
+        q, _ = arm_ik_rows(task.robot, R_flange, p_flange, task.elbow, setup.wrist_flip)
+        q = q + self._turns(dual.value(q).reshape(len(_OFFSETS), N, -1)).reshape(-1, q.shape[1])
+        rows = [q[j * N:(j + 1) * N] for j in range(len(_OFFSETS))]
+        derivatives = [sum(w * row for w, row in zip(weights, rows) if w != 0.0)
+                       / STENCIL_STEP ** (k + 1) for k, weights in enumerate(_WEIGHTS)]
+        return JointPath(q=rows[2], dq=derivatives[0], ddq=derivatives[1], dddq=derivatives[2],
+                         tcp=place(self.local, placement), placement=placement)
+
+    def many(self, placements):
+        """As ArmPath.many, each placement's turns taken afresh."""
+        try:
+            return super().many(placements)
+        finally:
+            self._reference = None
+
+    def at_fresh(self, placement):
+        self._reference = None
+        return self.at(placement)
+
+    def _turns(self, q: np.ndarray) -> np.ndarray:
+        """The whole turns (5, N, 6) [rad] to add to the stencil's IK values
+        ``q`` (5, N, 6): at the grid points, the lap followed continuously
+        (follow_lap, docs/method.md §6.3) at the turns of :attr:`_reference`;
+        each stencil point within half a turn of its grid point.
+
+        Raises:
+            WristError: an axis winds up over the lap.
+        """
+        centre = q[2]
+        lap = follow_lap(centre)
+        if self._reference is None:
+            lap = nearest_turns(self.task.robot, lap)
+            self._reference = lap[0]
+        else:
+            lap = lap + 2 * np.pi * np.round((self._reference - lap[0]) / (2 * np.pi))
+        near = centre + np.angle(np.exp(1j * (q - centre)))   # each within half a turn
+        return near - q + (lap - centre)
+
+
+
+
+_KINDS = {ArmModel.PLANNING3: ThreeJointPath, ArmModel.ARM6: SixJointPath}
+
+
+def arm_path(task: Task, theta: np.ndarray) -> ArmPath:
+    """The joint path of ``task``'s arm (its ``model``) on the grid ``theta``."""
+    return _KINDS[task.arm](task, theta)
+
+
+def joint_path_of(task: Task, placement: Placement, theta: np.ndarray) -> JointPath:
+    """phi and its derivatives of ``task``'s arm at ``placement`` on ``theta`` (once)."""
+    return arm_path(task, theta).at(placement)

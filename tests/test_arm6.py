@@ -1,0 +1,214 @@
+"""The six-axis plan, model arm6 (docs/method.md §6.6): the joint path's
+derivatives against Drake's own kinematics, the program's derivatives
+against finite differences, the cell's clearances and their derivatives,
+and a whole plan against an independent evaluation of its lap."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from irb_drake.formats.task_file import load_task
+from irb_drake.planning.arm_path import SixJointPath
+from irb_drake.planning.orientation import ToolOrientation
+from irb_drake.planning.placement import Placement
+from irb_drake.planning.profiles import periodic_grid
+from irb_drake.robot import dual
+from irb_drake.robot import kinematics as kin
+from irb_drake.robot.plant import make_robot
+from irb_drake.robot.urdf import ArmModel
+
+# tests/test_six_axis.py's: every shipped shape's lap keeps the glue gun
+# normal with the wrist well away from q5 = 0.
+PLACEMENT = Placement(alpha=math.radians(-20), beta=0.5, gamma=0.2, x_c=0.7, y_c=0.1, z_c=0.3)
+
+
+def _arm6(name: str, lead_deg: float = 0.0):
+    task = load_task(name)
+    tool = dataclasses.replace(task.tool, orientation=ToolOrientation(lead=math.radians(lead_deg)))
+    return dataclasses.replace(task, arm=ArmModel.ARM6, tool=tool)
+
+
+def test_the_dual_six_joint_ik_has_the_derivatives_of_finite_differences(model):
+    """arm_ik_rows on Dual flange frames (a rotation and a position that
+    depend on two parameters) gives joints whose gradient is the central
+    difference of the float IK, to 1e-7: the batched matrix products and
+    the wrist's arctangents are differentiated right."""
+    rng = np.random.default_rng(3)
+    # IK solutions of random poses (elbow up, q5 > 0): the branch the IK keeps.
+    q_random = rng.uniform(model.q_lower * 0.5, model.q_upper * 0.5, size=(8, 6))
+    q0 = kin.arm_ik_many(model, np.array([kin.flange_pose(model, row) for row in q_random]))
+    q0 = q0[np.abs(q0[:, 4]) > 0.2]
+
+    def frames(s):
+        q = q0 + s[0] * 0.1 + s[1] * np.linspace(-0.2, 0.2, 6)
+        X = np.array([kin.flange_pose(model, row) for row in q])
+        return X[:, :3, :3], X[:, :3, 3]
+
+    # d frame / ds by central differences of the float FK.
+    step = 1e-6
+    R0, p0 = frames(np.zeros(2))
+    dR = np.stack([(frames(e * step)[0] - frames(-e * step)[0]) / (2 * step)
+                   for e in np.eye(2)], axis=-1)
+    dp = np.stack([(frames(e * step)[1] - frames(-e * step)[1]) / (2 * step)
+                   for e in np.eye(2)], axis=-1)
+    q, _ = kin.arm_ik_rows(model, dual.Dual(R0, dR), dual.Dual(p0, dp))
+    assert q.value == pytest.approx(q0, abs=1e-9)
+    # The joints moved with s as q0 + s0 0.1 + s1 ramp: their exact derivative.
+    n = len(q0)
+    exact = np.stack([np.full((n, 6), 0.1), np.tile(np.linspace(-0.2, 0.2, 6), (n, 1))], axis=-1)
+    assert q.grad == pytest.approx(exact, abs=1e-7)
+
+
+@pytest.mark.parametrize("lead_deg", [0.0, 15.0])
+def test_the_six_joint_path_moves_the_tool_as_drake_s_kinematics_says(model, lead_deg):
+    """Along circle_r15 at PLACEMENT, with the six-joint plant and the glue
+    gun: q_dot = phi' gives the TCP the path's velocity P' (Drake's
+    Jacobian), and q_ddot = phi'' its acceleration P'' (Jacobian plus
+    Drake's bias acceleration), to 1e-6 of their size; with no lead the
+    tool keeps its orientation (angular velocity and acceleration 0)."""
+    task = _arm6("circle_r15", lead_deg)
+    theta = periodic_grid(24)
+    path = SixJointPath(task, theta).at(PLACEMENT)
+    jet = task.path.tcp(theta, PLACEMENT)
+    robot = make_robot(model, "arm6", tool=task.tool.tool)
+    plant, frame, world = robot.plant, robot.tcp, robot.plant.world_frame()
+    context = plant.CreateDefaultContext()
+    for k in range(len(theta)):
+        plant.SetPositions(context, path.q[k])
+        plant.SetVelocities(context, path.dq[k])
+        J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame,
+                                              np.zeros(3), world, world)
+        bias = plant.CalcBiasSpatialAcceleration(context, JacobianWrtVariable.kV, frame,
+                                                 np.zeros(3), world, world)
+        velocity = J @ path.dq[k]
+        acceleration = J @ path.ddq[k] + np.concatenate([bias.rotational(),
+                                                         bias.translational()])
+        assert velocity[3:] == pytest.approx(jet.dp[k], abs=1e-6 * np.linalg.norm(jet.dp[k]))
+        assert acceleration[3:] == pytest.approx(jet.ddp[k],
+                                                 abs=1e-6 * np.linalg.norm(jet.ddp[k]))
+        if lead_deg == 0.0:
+            assert np.abs(velocity[:3]).max() < 1e-7
+            assert np.abs(acceleration[:3]).max() < 1e-6
+
+
+def test_phi_triple_prime_is_the_derivative_of_phi_double_prime(task):
+    """phi''' of the stencil against the central difference of phi'' at
+    theta -+ 1e-4 (two other stencils), to 1e-4 of its size, on
+    rectangle_glue's arcs and lines away from the blends' junctions."""
+    task = _arm6("rectangle_glue")
+    theta = periodic_grid(16) + 0.05
+    step = 1e-4
+    path = SixJointPath(task, theta).at(PLACEMENT)
+    ahead = SixJointPath(task, theta + step).at(PLACEMENT)
+    behind = SixJointPath(task, theta - step).at(PLACEMENT)
+    difference = (ahead.ddq - behind.ddq) / (2 * step)
+    scale = np.abs(path.dddq).max()
+    assert np.abs(difference - path.dddq).max() < 1e-4 * scale
+
+
+def test_the_six_axis_program_s_derivatives_are_finite_differences():
+    """The arm6 GridProgram at circle_r15's start (a non-constant profile,
+    three placement variables free): the cost gradient and every
+    constraint row's Jacobian against central differences of the
+    program's own float evaluation (step 1e-4, truncation ~1e-8), to 1e-4
+    of each row's scale."""
+    from irb_drake.planning.evaluation import task_dynamics
+    from irb_drake.planning.program import GridProgram
+    task = _arm6("circle_r15")
+    program = GridProgram(task, task_dynamics(task, 24), 24)
+    z = np.concatenate([[1.25, 0.05, -0.03, 0.02, 0.01], [math.radians(35), 0.74, 0.45]])
+    evaluation = program.evaluate(z)
+    assert np.isfinite(evaluation.cost)
+    step = 1e-4
+    gradient, jacobian = np.zeros(program.nz), np.zeros_like(evaluation.jacobian)
+    for i in range(program.nz):
+        e = np.zeros(program.nz)
+        e[i] = step
+        ahead, behind = program.evaluate(z + e), program.evaluate(z - e)
+        gradient[i] = (ahead.cost - behind.cost) / (2 * step)
+        jacobian[:, i] = (ahead.values - behind.values) / (2 * step)
+    evaluation = program.evaluate(z)
+    assert evaluation.cost_gradient == pytest.approx(gradient, rel=1e-4, abs=1e-4)
+    scale = np.maximum(np.abs(jacobian).max(axis=1, keepdims=True), 1e-3)
+    assert np.all(np.abs(evaluation.jacobian - jacobian) <= 1e-4 * scale)
+
+
+def test_the_cell_s_clearances_have_the_derivatives_of_finite_differences(model):
+    """The six-joint arm near the workpiece plate (grown under the robot,
+    link 1 through it) and a fixture box: every pair's clearance moves with
+    the joints and with the placement (the plate moves with it, the box
+    does not) as differences of the float clearances say, to 1e-6 m a
+    unit, wherever the clearance is smooth (its slopes ahead and behind
+    agree to 1e-6): a box-to-box distance has kinks where its closest
+    features change (held normal to the plate, the wrist's box edges lie
+    parallel to it: the tool leans 15 deg here), and most of them are
+    smooth."""
+    from pydrake.math import RigidTransform
+
+    from irb_drake.planning.cell import TaskCell
+    from irb_drake.robot.cell_collision import Obstacle
+    task = _arm6("circle_r15", lead_deg=15.0)
+    box = Obstacle("fixture", np.array([0.2, 0.2, 0.2]), RigidTransform([0.5, -0.45, 0.5]))
+    task = dataclasses.replace(task, cell=dataclasses.replace(
+        task.cell, workpiece_margin=0.25, boxes=(box,)))
+    cell = TaskCell(task)
+    q = np.asarray(SixJointPath(task, periodic_grid(6)).at(PLACEMENT).q)
+    names = ("alpha", "x_c", "z_c")
+
+    def at(q_rows, values):
+        return cell.clearances(q_rows, dataclasses.replace(PLACEMENT, **dict(zip(names, values))))
+
+    p0 = np.array([getattr(PLACEMENT, n) for n in names])
+    k = 6 + len(names)
+    seeded = dual.Dual.seed(np.concatenate([np.zeros(6), p0]))
+    values = at(dual.Dual(q, np.broadcast_to(np.eye(k)[:6], (len(q), 6, k))),
+                [seeded[6 + i] for i in range(len(names))])
+    near = values.value < 0.15
+    pairs = {cell.pairs[j][1] for j in np.flatnonzero(near.any(axis=0))}
+    assert pairs == {"workpiece", "fixture"}     # both obstacles within the query distance
+    assert values.value.min() < 0                 # and a penetration among them
+    step = 1e-6
+    base = at(q, p0)
+    checked = 0
+    for i in range(k):
+        e = np.zeros(k)
+        e[i] = step
+        ahead = (at(q + e[:6], p0 + e[6:]) - base) / step
+        behind = (base - at(q - e[:6], p0 - e[6:])) / step
+        smooth = near & (np.abs(ahead - behind) < 1e-6)
+        assert values.grad[..., i][smooth] == pytest.approx(ahead[smooth], abs=1e-6)
+        checked += smooth.sum()
+    assert checked >= 0.9 * k * near.sum()
+
+
+@pytest.mark.slow
+def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model):
+    """circle_r15 planned with model arm6: feasible on the dense grid; its
+    true energy is that of the lap six_axis.py evaluates on its own (2048
+    IK points a lap through Drake's periodic spline, the single-arm plant)
+    to 0.1 %; it spends no more than the best constant-speed lap at its
+    placement; and by the DH product of its dense-grid joints the tool
+    points along the plane's inward normal to 1e-6 rad, q5 beyond its
+    margin."""
+    from irb_drake.planning.program import FEASIBILITY_TOLERANCE
+    from irb_drake.planning.search import plan
+    from irb_drake.planning.six_axis import six_axis_dynamics, six_axis_joint_path, six_axis_lap
+    task = _arm6("circle_r15")
+    result = plan(task)
+    assert result.feasible
+    # The optimum holds q5 at its margin, to the feasibility tolerance.
+    loose = dataclasses.replace(task, tool=dataclasses.replace(
+        task.tool, q5_margin=task.tool.q5_margin - FEASIBILITY_TOLERANCE))
+    lap = six_axis_lap(task, six_axis_dynamics(task), six_axis_joint_path(loose, result.placement),
+                       result.coefficients)
+    assert result.energy == pytest.approx(lap.energy, rel=1e-3)
+    assert result.energy <= result.best_constant_speed.energy + 1e-9
+    normal = np.asarray(result.placement.rotation())[:, 2]
+    R_tool = task.tool.tool.X_flange_tcp.rotation().matrix()
+    for q in result.trajectory.q[::25]:
+        axis = (kin.flange_pose(model, q)[:3, :3] @ R_tool)[:, 2]
+        assert math.acos(min(1.0, -axis @ normal)) < 1e-6
+    assert result.trajectory.q[:, 4].min() >= task.tool.q5_margin - FEASIBILITY_TOLERANCE
