@@ -184,8 +184,26 @@ def test_the_cell_s_clearances_have_the_derivatives_of_finite_differences(model)
     assert checked >= 0.9 * k * near.sum()
 
 
+ARM6_TASK = "name: circle_r15_arm6\npath: {kind: circle, radius_mm: 150.0}\n" \
+    "lap_time_s: {min_s: 9.0, max_s: 10.0}\nmodel: arm6\n" \
+    "solver: {starts: 1, grid_points: 30, refine_grid_points: 60}\n"
+
+
+@pytest.fixture(scope="module")
+def arm6_folder(tmp_path_factory):
+    """circle_r15 in a task file of model arm6 (the shipped reference's
+    own solver settings), planned by optimize.py into a result folder."""
+    from conftest import run_in_process
+    folder = tmp_path_factory.mktemp("arm6")
+    (folder / "circle_r15_arm6.yaml").write_text(ARM6_TASK)
+    done = run_in_process("optimize.py", "--task", folder / "circle_r15_arm6.yaml",
+                          "--out", folder / "out")
+    assert done.returncode == 0, done.stderr
+    return folder
+
+
 @pytest.mark.slow
-def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model):
+def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model, arm6_folder):
     """circle_r15 planned with model arm6: feasible on the dense grid; its
     true energy is that of the lap six_axis.py evaluates on its own (2048
     IK points a lap through Drake's periodic spline, the single-arm plant)
@@ -193,22 +211,63 @@ def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model):
     placement; and by the DH product of its dense-grid joints the tool
     points along the plane's inward normal to 1e-6 rad, q5 beyond its
     margin."""
+    from irb_drake.formats.result_file import read_plan
+    from irb_drake.planning.evaluation import evaluate_plan
     from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-    from irb_drake.planning.search import plan
     from irb_drake.planning.six_axis import six_axis_dynamics, six_axis_joint_path, six_axis_lap
-    task = _arm6("circle_r15")
-    result = plan(task)
+    task = load_task(str(arm6_folder / "circle_r15_arm6.yaml"))
+    record = read_plan(arm6_folder / "out", task)
+    result = evaluate_plan(task, record.placement, record.coefficients)
     assert result.feasible
+    assert result.energy == pytest.approx(record.energy, rel=1e-12)
     # The optimum holds q5 at its margin, to the feasibility tolerance.
     loose = dataclasses.replace(task, tool=dataclasses.replace(
         task.tool, q5_margin=task.tool.q5_margin - FEASIBILITY_TOLERANCE))
     lap = six_axis_lap(task, six_axis_dynamics(task), six_axis_joint_path(loose, result.placement),
                        result.coefficients)
     assert result.energy == pytest.approx(lap.energy, rel=1e-3)
-    assert result.energy <= result.best_constant_speed.energy + 1e-9
+    constant = evaluate_plan(task, record.placement, task.profile.constant(result.lap_time))
+    assert result.energy <= constant.energy + 1e-9
     normal = np.asarray(result.placement.rotation())[:, 2]
     R_tool = task.tool.tool.X_flange_tcp.rotation().matrix()
     for q in result.trajectory.q[::25]:
         axis = (kin.flange_pose(model, q)[:3, :3] @ R_tool)[:, 2]
         assert math.acos(min(1.0, -axis @ normal)) < 1e-6
     assert result.trajectory.q[:, 4].min() >= task.tool.q5_margin - FEASIBILITY_TOLERANCE
+
+
+def test_an_arm6_plan_exports_six_axes_and_is_refused_where_only_three_joints_run(
+        model, arm6_folder, tmp_path):
+    """export_rapid writes the arm6 plan's joint table: by the DH product
+    of its six axes (degrees converted back) with the tool, every row's TCP
+    lies on the circle (1e-6 m) -- no baseline module, said in one line.
+    simulate and compare refuse the arm6 task in one line, exit 2; a
+    result read with the task of the other model is refused likewise."""
+    from conftest import run_in_process
+    from irb_drake.formats.result_file import read_plan
+    from irb_drake.robot.typed_yaml import ConfigError
+    task_file = arm6_folder / "circle_r15_arm6.yaml"
+    out = tmp_path / "export"
+    done = run_in_process("export_rapid.py", "--task", task_file, "--result",
+                          arm6_folder / "out", "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "no baseline.mod" in done.stdout and not (out / "baseline.mod").exists()
+    header = (out / "optimised_joint_table.csv").read_text().split("\n")[0].split(",")
+    rows = np.loadtxt(out / "optimised_joint_table.csv", delimiter=",", skiprows=1)
+    q = np.radians(rows[:, [header.index(f"q{j}_deg") for j in range(1, 7)]])
+    assert np.ptp(q[:, 3:], axis=0).max() > 0.01         # the wrist moves
+    task = load_task(str(task_file))
+    X_tool = task.tool.tool.X_flange_tcp.GetAsMatrix4()
+    placement = read_plan(arm6_folder / "out", task).placement
+    R, centre = np.asarray(placement.rotation()), np.asarray(placement.centre())
+    for row in q[::50]:
+        tip = (kin.flange_pose(model, row) @ X_tool)[:3, 3]
+        local = R.T @ (tip - centre)
+        assert abs(local[2]) < 1e-6 and abs(np.hypot(local[0], local[1]) - 0.15) < 1e-6
+    for script in ("simulate.py", "compare.py"):
+        done = run_in_process(script, "--task", task_file, "--result", arm6_folder / "out")
+        assert done.returncode == 2
+        assert done.stderr.count("\n") == 1 and "runs planning3 tasks only" in done.stderr
+    with pytest.raises(ConfigError, match="a plan of model arm6, but the task is model planning3"):
+        read_plan(arm6_folder / "out", dataclasses.replace(task, arm=ArmModel.PLANNING3))
+

@@ -34,6 +34,7 @@ from irb_drake.output.arguments import (
 from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.planning.task import three_joints_only
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -71,6 +72,7 @@ def main() -> int:
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError)):
         task = load_task(args.task)
+        three_joints_only(task, "simulate")
         settings = with_plant_error(load_execution(args.execution), args.mass_scale,
                                     args.friction_scale)
         if args.time_keeping is not None:

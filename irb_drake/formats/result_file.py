@@ -29,6 +29,7 @@ from irb_drake.planning.placement import (
 from irb_drake.planning.solver import LocalResult
 from irb_drake.planning.task import Task
 from irb_drake.robot.typed_yaml import ConfigError, read_text
+from irb_drake.robot.urdf import ArmModel
 
 RESULT_FILE = "result.yaml"
 
@@ -198,6 +199,13 @@ def read_plan(result_dir: Path, task: Task) -> PlanRecord:
     if not np.all(np.isfinite(values)) or record.lap_time <= 0:
         raise ConfigError(f"{path}: coefficients, lap_time_s, energy_J and placement must be "
                           f"finite, the lap time > 0")
+    loaded = raw.get("task_as_loaded")
+    # A result from before six-axis plans holds no model: it is planning3's.
+    model = loaded.get("model", ArmModel.PLANNING3.value) if isinstance(loaded, dict) \
+        else ArmModel.PLANNING3.value
+    if model != task.arm.value:
+        raise ConfigError(f"{path}: a plan of model {model}, but the task is model "
+                          f"{task.arm.value} (give the task file it was planned with)")
     if len(record.coefficients) != task.profile.order:
         raise ConfigError(f"{path}: {len(record.coefficients)} coefficients, but the task's "
                           f"profile has {task.profile.order}")

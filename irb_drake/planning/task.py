@@ -177,6 +177,18 @@ class Task:
         return self.robot.num_positioning_joints
 
 
+def three_joints_only(task: Task, command: str) -> None:
+    """Refuses a six-axis task in a command that runs the three joints only.
+
+    Raises:
+        TaskError: ``task`` is model arm6 (one line naming the command).
+    """
+    if task.arm is ArmModel.ARM6:
+        raise TaskError(f"{task.source}: model: {command} runs planning3 tasks only; an arm6 "
+                        f"task is planned (optimize), evaluated (evaluate) and exported as "
+                        f"a joint table (export_rapid) (docs/method.md §6.7)")
+
+
 def order_problem(profile: Profile) -> str | None:
     """What is wrong with the profile's number of coefficients, or None."""
     least = _MIN_ORDER[profile.kind]
