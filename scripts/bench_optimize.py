@@ -2,6 +2,7 @@
 
     python scripts/bench_optimize.py [--task NAME|FILE] [--repeats K] [--no-baseline]
     python scripts/bench_optimize.py --table [NAME|FILE ...] [--jobs J] [--repeats K]
+    python scripts/bench_optimize.py --models [NAME|FILE ...] [--jobs J] [--repeats K]
 
 Prints: one local solve on the search grid (median, from the search's own
 screened starts and from 8 seed-style random starts); the whole search
@@ -17,9 +18,17 @@ With ``--table``: one line per task (default every shipped task, circles
 and shapes side by side): the search time with the local solves on
 ``--jobs`` processes and the full default run's wall time, each the median
 of ``--repeats``, and the plan's true energy.
+
+With ``--models``: per task, the plan of the method's three joints
+(``model: planning3``) beside that of all six with the task's tool
+(``model: arm6``, docs/method.md §6): each search time (median of
+``--repeats``) and their ratio, the true energy, the wrist's share of it
+and where the optimum puts the task.
 """
 
 import argparse
+import dataclasses
+import math
 import subprocess
 import sys
 import tempfile
@@ -38,6 +47,7 @@ from irb_drake.planning.program import GridProgram
 from irb_drake.planning.search import PlanningError, plan
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.planning.task import TaskError, with_overrides
+from irb_drake.robot.urdf import ArmModel
 
 BASELINE_STARTS = 8
 
@@ -84,6 +94,38 @@ def _table(tasks: list[str], jobs: int, repeats: int) -> None:
                   f"{constant:>22s}  {p.feasible}", flush=True)
 
 
+def _placement_text(p) -> str:
+    """alpha, beta, gamma [deg] and the centre [m] of a placement, briefly."""
+    return (f"{math.degrees(p.alpha):6.1f} {math.degrees(p.beta):6.1f} "
+            f"{math.degrees(p.gamma):6.1f} deg ({p.x_c:.3f}, {p.y_c:.3f}, {p.z_c:.3f}) m")
+
+
+def _models(tasks: list[str], jobs: int, repeats: int) -> None:
+    """Per task, planning3's plan and arm6's side by side (the README's
+    six-axis table); a model with no plan says why in its row."""
+    loaded = [load_task(name) for name in tasks]   # a bad file fails before any run
+    print(f"{'task':22s} {'model':9s} {'search [s]':>10s} {'ratio':>6s} {'energy [J]':>11s} "
+          f"{'wrist':>6s}  placement (alpha beta gamma, centre)   (median of {repeats}, "
+          f"--jobs {jobs})")
+    with Sweeper(Backend(jobs=jobs)) as sweeper:
+        for task in loaded:
+            three = None
+            for arm in ArmModel:
+                case = dataclasses.replace(task, arm=arm)
+                try:
+                    plans = [plan(case, sweeper) for _ in range(repeats)]
+                except (TaskError, PlanningError) as e:
+                    print(f"{task.name:22s} {arm.value:9s} no plan: {e}", flush=True)
+                    continue
+                p, search = plans[0], bench.median(q.search_time for q in plans)
+                three = search if arm is ArmModel.PLANNING3 else three
+                ratio = f"{search / three:6.2f}" if three and arm is ArmModel.ARM6 else " " * 6
+                wrist = p.energy_per_joint[3:].sum() / p.energy_per_joint.sum()
+                print(f"{task.name:22s} {arm.value:9s} {search:10.2f} {ratio} {p.energy:11.3f} "
+                      f"{100 * wrist:5.2f}%  {_placement_text(p.placement)}"
+                      f"{'' if p.feasible else '  INFEASIBLE'}", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description="Benchmarks the planner on a task and prints its figures.")
@@ -96,8 +138,17 @@ def main() -> None:
                         help="only the search and full-run times of these tasks and their "
                              "delivered plans (none named: every shipped task)")
     parser.add_argument("--jobs", type=positive_int, default=2,
-                        help="local processes for the local solves of --table (default 2)")
+                        help="local processes for the local solves of --table and --models "
+                             "(default 2)")
+    parser.add_argument("--models", nargs="*", metavar="NAME|FILE",
+                        help="only the search times, energies and placements of these tasks "
+                             "planned in each model, planning3 and arm6 (none named: every "
+                             "shipped task)")
     args = parser.parse_args()
+    if args.models is not None:
+        with exit_codes(bad_input=(TaskError,)):
+            _models(args.models or shipped_tasks(), args.jobs, args.repeats)
+        return
     if args.table is not None:
         with exit_codes(bad_input=(TaskError,), failed=(PlanningError,)):
             _table(args.table or shipped_tasks(), args.jobs, args.repeats)

@@ -241,8 +241,9 @@ def test_an_arm6_plan_exports_six_axes_and_is_refused_where_only_three_joints_ru
     """export_rapid writes the arm6 plan's joint table: by the DH product
     of its six axes (degrees converted back) with the tool, every row's TCP
     lies on the circle (1e-6 m) -- no baseline module, said in one line.
-    simulate and compare refuse the arm6 task in one line, exit 2; a
-    result read with the task of the other model is refused likewise."""
+    compare and robustness (their baselines are the three joints') refuse
+    the arm6 task in one line, exit 2; a result read with the task of the
+    other model is refused likewise."""
     from conftest import run_in_process
     from irb_drake.formats.result_file import read_plan
     from irb_drake.robot.typed_yaml import ConfigError
@@ -264,10 +265,96 @@ def test_an_arm6_plan_exports_six_axes_and_is_refused_where_only_three_joints_ru
         tip = (kin.flange_pose(model, row) @ X_tool)[:3, 3]
         local = R.T @ (tip - centre)
         assert abs(local[2]) < 1e-6 and abs(np.hypot(local[0], local[1]) - 0.15) < 1e-6
-    for script in ("simulate.py", "compare.py"):
+    for script in ("compare.py", "robustness.py"):
         done = run_in_process(script, "--task", task_file, "--result", arm6_folder / "out")
         assert done.returncode == 2
         assert done.stderr.count("\n") == 1 and "runs planning3 tasks only" in done.stderr
     with pytest.raises(ConfigError, match="a plan of model arm6, but the task is model planning3"):
         read_plan(arm6_folder / "out", dataclasses.replace(task, arm=ArmModel.PLANNING3))
 
+
+
+@pytest.mark.slow
+def test_the_six_joint_execution_tracks_the_arm6_plan(arm6_folder, tmp_path):
+    """simulate.py runs the arm6 plan on the six-joint plant with the glue
+    gun under the six-joint controller (Drake's integrator, the continuous
+    plant: not the planner's grid): one lap inside the window, its energy
+    within 0.5 % of the plan's, the TCP within 0.5 mm of the path, the
+    torque bounds kept, every wrist axis moving; --html draws the plate."""
+    import shutil
+
+    import yaml
+
+    from conftest import run_in_process
+    from irb_drake.output import animation
+    shutil.copytree(arm6_folder / "out", tmp_path / "out")
+    done = run_in_process("simulate.py", "--task", arm6_folder / "circle_r15_arm6.yaml",
+                          "--result", tmp_path / "out", "--html")
+    assert done.returncode == 0, done.stderr
+    report = yaml.safe_load((tmp_path / "out" / "execution" / "execution.yaml").read_text())
+    run = report["motions"]["optimised"]
+    assert run["laps_completed"] == 1 and run["within_lap_window"]
+    (executed,) = run["executed_energy_per_lap_J"]
+    assert executed == pytest.approx(run["planned_energy_J"], rel=5e-3)
+    assert run["max_tcp_error_mm"] < 0.5
+    assert not run["torque_bound_exceeded"]
+    assert min(run["executed_energy_per_joint_J"][0][3:5]) > 0   # the wrist works
+    assert animation._shared_meshcat().HasPath("/drake/cell/workpiece")
+
+
+def test_the_visualised_tool_is_a_cylinder_from_the_flange_to_the_tcp(model):
+    """The visual plant with the glue gun: one illustration geometry named
+    tool on link 6, a cylinder of the tool radius as long as the nozzle,
+    centred (by the plant's kinematics) half way between the flange (the
+    DH product) and the TCP at random joints."""
+    from pydrake.geometry import Cylinder, Role
+    from pydrake.systems.framework import DiagramBuilder
+
+    from irb_drake.formats.tool_file import load_tool
+    from irb_drake.robot.plant import add_robot_with_scene_graph
+    tool = load_tool()
+    builder = DiagramBuilder()
+    robot, scene_graph = add_robot_with_scene_graph(builder, model, "arm6", tool=tool,
+                                                    tool_radius=0.03)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    inspector = scene_graph.model_inspector()
+    (g,) = [g for g in inspector.GetAllGeometryIds(Role.kIllustration)
+            if inspector.GetName(g).endswith("tool")]
+    shape = inspector.GetShape(g)
+    assert isinstance(shape, Cylinder) and shape.radius() == 0.03
+    assert shape.length() == pytest.approx(np.linalg.norm(tool.X_flange_tcp.translation()))
+    plant_context = robot.plant.GetMyMutableContextFromRoot(context)
+    q = np.random.default_rng(5).uniform(model.q_lower, model.q_upper)
+    robot.plant.SetPositions(plant_context, q)
+    query = scene_graph.get_query_output_port().Eval(
+        scene_graph.GetMyContextFromRoot(context))
+    X_flange = kin.flange_pose(model, q)
+    tip = (X_flange @ tool.X_flange_tcp.GetAsMatrix4())[:3, 3]
+    assert query.GetPoseInWorld(g).translation() == pytest.approx(
+        (X_flange[:3, 3] + tip) / 2, abs=1e-12)
+
+
+def test_an_arm6_run_needs_six_gains_and_a_settings_file_three_or_six(tmp_path):
+    """Gains for joints 1-3 only load (a three-joint file) but an arm6 run
+    asks for all six in one line; four, or kp and kd of unequal lengths,
+    are refused naming the field."""
+    import yaml
+
+    from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+    from irb_drake.robot.typed_yaml import ConfigError
+    raw = yaml.safe_load(DEFAULT_EXECUTION_FILE.read_text())
+    file = tmp_path / "execution.yaml"
+    raw["controller"].update(kp_1_s2=[1600.0] * 3, kd_1_s=[40.0] * 3)
+    file.write_text(yaml.safe_dump(raw))
+    settings = load_execution(file)
+    kp, kd = settings.gains(3)
+    assert list(kp) == [1600.0] * 3 and list(kd) == [40.0] * 3
+    with pytest.raises(ConfigError, match="3 gains, but the arm has 6 joints"):
+        settings.gains(6)
+    for kp, kd, message in (([1600.0] * 4, [40.0] * 4, "must have 3 or 6 entries"),
+                            ([1600.0] * 6, [40.0] * 3, "must have as many entries")):
+        raw["controller"].update(kp_1_s2=kp, kd_1_s=kd)
+        file.write_text(yaml.safe_dump(raw))
+        with pytest.raises(ConfigError, match=message):
+            load_execution(file)

@@ -79,8 +79,8 @@ def test_energy_meter_equals_trapezoid_over_logs(tracked):
 
 def test_theta_estimate_is_exact_on_the_path_and_counts_laps(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    point = PathPoint(task.robot, task.path, placement, task.elbow)
-    reference = ProfileReference(task.robot, point, task.profile, A_PROFILE, lead=0.0)
+    point = PathPoint(task, placement)
+    reference = ProfileReference(point, task.profile, A_PROFILE, lead=0.0)
     for theta in np.linspace(0.0, 2 * np.pi, 37, endpoint=False):
         q, _, _ = point.at(theta)
         assert reference.estimate(q) == pytest.approx(theta, abs=1e-10)
@@ -98,8 +98,8 @@ def test_profile_table_equals_the_profile(task, kind, order, tolerance):
     equals the profile's own evaluation (a spline profile is C2 only)."""
     profile = Profile(ProfileKind(kind), order)
     a = A_PROFILE if kind == "fourier" else 0.6 + 0.05 * np.sin(np.arange(order))
-    point = PathPoint(task.robot, task.path, Placement(**REFERENCE_PLACEMENT), task.elbow)
-    reference = ProfileReference(task.robot, point, profile, a, lead=0.012)
+    point = PathPoint(task, Placement(**REFERENCE_PLACEMENT))
+    reference = ProfileReference(point, profile, a, lead=0.012)
     thetas = np.random.default_rng(2).uniform(0, 2 * np.pi, 300)
     table = np.array([reference.profile_at(t) for t in thetas])
     exact = np.array([profile.at(a, t) for t in thetas])
@@ -110,8 +110,8 @@ def test_prediction_equals_integrated_profile(task):
     """theta after the delay equals a fine integration of theta_dot = h(theta)."""
     placement = Placement(**REFERENCE_PLACEMENT)
     lead = 0.012096
-    point = PathPoint(task.robot, task.path, placement, task.elbow)
-    reference = ProfileReference(task.robot, point, task.profile, A_PROFILE, lead)
+    point = PathPoint(task, placement)
+    reference = ProfileReference(point, task.profile, A_PROFILE, lead)
     for theta0 in (0.0, 1.0, 2.5, 4.0):
         theta, steps = theta0, 10000
         for _ in range(steps):   # explicit Euler with a tiny step, independent of the Taylor form
@@ -134,7 +134,7 @@ def _command(controller, x, reference):
 
 def test_output_delay_is_exactly_three_samples(task, settings):
     placement = Placement(**REFERENCE_PLACEMENT)
-    point = PathPoint(task.robot, task.path, placement, task.elbow)
+    point = PathPoint(task, placement)
     controller = _controller(task, settings)
     context = controller.CreateDefaultContext()
     q, dq, _ = point.at(0.0)
@@ -166,10 +166,10 @@ def test_controller_command_is_the_law_at_the_predicted_state(task, settings):
     model = dataclasses.replace(task.robot,
                                 friction=execution_friction(task.robot.friction, settings))
     dynamics = Dynamics(make_robot(model))
-    point = PathPoint(task.robot, task.path, Placement(**REFERENCE_PLACEMENT), task.elbow)
+    point = PathPoint(task, Placement(**REFERENCE_PLACEMENT))
     controller = _controller(task, settings)
     rng = np.random.default_rng(7)
-    d, kp, kd = settings.delay, settings.kp, settings.kd
+    d, (kp, kd) = settings.delay, settings.gains(3)
     for theta in (0.3, 2.0, 5.1):
         reference = point.joint_reference([theta, 0.7, -0.2])
         q_ref, v_ref, a_ref = reference[:3], reference[3:6], reference[6:]
@@ -254,7 +254,7 @@ def test_baseline_lap_time_and_constant_speed(task):
 
 def test_baseline_source_leads_by_the_delay(task):
     law = TimeLaw(lap_time=10.0, laps=1)
-    point = PathPoint(task.robot, task.path, Placement(**REFERENCE_PLACEMENT), task.elbow)
+    point = PathPoint(task, Placement(**REFERENCE_PLACEMENT))
     source = BaselineSource(law, lead=0.012, point=point)
     context = source.CreateDefaultContext()
     context.SetTime(2.0)
@@ -443,7 +443,7 @@ def test_friction_velocity_setting(task, settings):
     dynamics = Dynamics(make_robot(dataclasses.replace(
         task.robot, friction=execution_friction(task.robot.friction, settings))))
     placement = Placement(**REFERENCE_PLACEMENT)
-    point = PathPoint(task.robot, task.path, placement, task.elbow)
+    point = PathPoint(task, placement)
     reference = point.joint_reference([0.4, 0.6, 0.05])
     q, dq, ddq = point.at(0.4)
     x = np.concatenate([q + 1e-3, dq * 0.6 + 0.02])          # off the reference
@@ -492,8 +492,8 @@ def test_time_keeping_holds_the_lap_time_under_model_error(task, grid_dynamics, 
 
 def test_planned_theta_inverts_the_profile_time_law(task):
     placement = Placement(**REFERENCE_PLACEMENT)
-    point = PathPoint(task.robot, task.path, placement, task.elbow)
-    reference = ProfileReference(task.robot, point, task.profile, A_PROFILE, lead=0.0,
+    point = PathPoint(task, placement)
+    reference = ProfileReference(point, task.profile, A_PROFILE, lead=0.0,
                                  time_keeping=0.5)
     # t(theta) = integral d theta / h by an independent quadrature, then back.
     for theta in (0.3, 2.0, 4.5):
@@ -539,7 +539,7 @@ def test_path_point_tables_equal_the_joint_path(name, tolerance):
     task = load_task(name)
     placement = (Placement(alpha=0.66, x_c=0.63, z_c=0.43) if name == "circle_r15"
                  else Placement(alpha=0.4, beta=1.5, x_c=0.75, z_c=0.3))
-    point = PathPoint(task.robot, task.path, placement, task.elbow)
+    point = PathPoint(task, placement)
     theta = np.random.default_rng(4).uniform(0, 2 * np.pi, 500)
     exact = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
     table = [point.at(t) for t in theta]

@@ -67,12 +67,14 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, FrictionVelocity
-from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.arm_path import arm_path
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, periodic_grid, sample, time_law
-from irb_drake.robot.data import Friction, RobotModel
+from irb_drake.planning.task import Task
+from irb_drake.robot.data import Friction
 from irb_drake.robot.kinematics import tcp_point
 from irb_drake.robot.plant import Robot
+from irb_drake.robot.urdf import ArmModel
 
 # Knots a lap of the joint path's tables (PathPoint). Measured against the
 # joint path itself at 2000 random thetas: circle_r15 phi within 1e-15 rad,
@@ -92,7 +94,8 @@ TWO_PI = 2 * math.pi
 
 
 class PathPoint:
-    """phi, phi', phi'' of a path at one theta (any path with ``tcp``).
+    """phi, phi', phi'' of a task's path at one theta, for the task's arm
+    (its ``model``: three joints or six, planning/arm_path.py).
 
     The reference asks for them every sample: instead of the IK of one
     point each time, the joint path of a whole lap is computed once
@@ -102,16 +105,31 @@ class PathPoint:
     phi'' (rows n..2n-1).
     """
 
-    def __init__(self, model: RobotModel, path, placement: Placement, branch: str,
-                 table_points: int = PATH_TABLE_POINTS):
-        self.path = path
+    def __init__(self, task: Task, placement: Placement, table_points: int = PATH_TABLE_POINTS):
+        self.path = task.path
         self.placement = placement
-        self.branch = branch
-        self.n = model.num_positioning_joints
         theta = 2 * np.pi * np.arange(table_points + 1) / table_points
-        jp = joint_path(model, path.tcp(np.mod(theta, 2 * np.pi), placement), branch)
+        self.arm = arm_path(task, np.mod(theta, 2 * np.pi))
+        jp = self.arm.at(placement)
+        self.n = jp.q.shape[1]
+        # The three joints' TCP in Python floats: the controller's sample,
+        # where numpy's overhead on single numbers is most of the cost.
+        self._three = task.arm is ArmModel.PLANNING3
+        self._model = task.robot
         self._table = PiecewisePolynomial.CubicHermite(
             theta, np.vstack([jp.q.T, jp.dq.T]), np.vstack([jp.dq.T, jp.ddq.T]))
+
+    def tcp(self, q: np.ndarray) -> np.ndarray:
+        """The TCP position (3,) [m] at joints q (the first n entries of q:
+        a plant state (q, q_dot) will do)."""
+        if self._three:
+            return np.array(tcp_point(self._model, q))
+        return self.arm.tcp_position(q[:self.n])[0]
+
+    def joints(self, theta: np.ndarray) -> np.ndarray:
+        """phi (N, n) [rad] at thetas (N,) [rad] of any lap (the table's)."""
+        values = self._table.vector_values(np.mod(np.asarray(theta, float), TWO_PI))
+        return values[:self.n].T
 
     def at(self, theta: float):
         """(phi, phi', phi'') at theta [rad], each (n,)."""
@@ -174,12 +192,11 @@ class ProfileReference(LeafSystem):
     estimate stays on its branch where a path crosses itself.
     """
 
-    def __init__(self, model: RobotModel, point: PathPoint, profile: Profile, a: np.ndarray,
+    def __init__(self, point: PathPoint, profile: Profile, a: np.ndarray,
                  lead: float, time_keeping: float = 0.0,
                  table_points: int = PROFILE_TABLE_POINTS):
         super().__init__()
         self.point = point
-        self._model = model
         self._project = point.path.projector(point.placement)
         self._a = np.asarray(a, float)
         self._lead = lead
@@ -211,8 +228,7 @@ class ProfileReference(LeafSystem):
         """theta of the path point closest to the TCP at joints q, in [0, 2
         pi); with ``near``, within the path's NEAR_WINDOW of it, continued
         from it (within pi of ``near``)."""
-        theta = self._project(tcp_point(self._model, q), None if near is None
-                              else near % TWO_PI)
+        theta = self._project(self.point.tcp(q), None if near is None else near % TWO_PI)
         if near is None:
             return theta
         return near + (theta - near + math.pi) % TWO_PI - math.pi
@@ -345,7 +361,7 @@ class PathController(Diagram):
         builder = DiagramBuilder()
         inputs = builder.AddNamedSystem("inputs", Multiplexer([2 * n, 3 * n]))
         feedback = builder.AddNamedSystem("feedback", MatrixGain(
-            feedback_gain(settings.kp, settings.kd, settings.delay)))
+            feedback_gain(*settings.gains(n), settings.delay)))
         split = builder.AddNamedSystem("predicted_state_and_acceleration",
                                        Demultiplexer([2 * n, n]))
         dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(robot.plant))

@@ -39,12 +39,11 @@ from irb_drake.execution.controller import (
 )
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, execution_friction
-from irb_drake.planning.joint_path import joint_path
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.task import LapWindow, Task
 from irb_drake.robot.data import RobotModel
-from irb_drake.robot.kinematics import tcp_position
 from irb_drake.robot.plant import make_robot
+from irb_drake.robot.urdf import ArmModel
 
 
 def energy_meter(n: int) -> SymbolicVectorSystem:
@@ -189,14 +188,16 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     friction differs from the data file the plan and the controller use)."""
     model = task.robot
     simulated = robot_model or model
-    path = task.path
-    n = model.num_positioning_joints
+    n = task.joints
+    # The task's arm: three joints with the payload, or six with the tool.
+    tool = task.tool.tool if task.arm is ArmModel.ARM6 else None
     builder = DiagramBuilder()
-    robot = make_robot(simulated)                        # the simulated robot
+    robot = make_robot(simulated, task.arm.value, tool=tool)    # the simulated robot
     plant = builder.AddNamedSystem("plant", robot.plant)
-    point = PathPoint(model, path, motion.placement, task.elbow)
+    point = PathPoint(task, motion.placement)
     controller = builder.AddNamedSystem("controller", PathController(
-        make_robot(model), execution_friction(model.friction, settings), settings))
+        make_robot(model, task.arm.value, tool=tool), execution_friction(model.friction, settings),
+        settings))
     run = (_ProfileRun if isinstance(motion, ProfileMotion) else _TimedRun)(
         motion, task, settings, point, builder, plant.get_state_output_port())
     friction = builder.AddNamedSystem("friction", friction_system(
@@ -264,7 +265,7 @@ class _ProfileRun:
     def __init__(self, motion: ProfileMotion, task: Task, settings: ExecutionData,
                  point: PathPoint, builder: DiagramBuilder, state):
         self.point = point
-        self.reference = ProfileReference(task.robot, point, task.profile, motion.coefficients,
+        self.reference = ProfileReference(point, task.profile, motion.coefficients,
                                           settings.delay, settings.controller.time_keeping_gain)
         self.joint_reference, self.hold = add_profile_reference(
             builder, self.reference, state, settings.controller.period_s)
@@ -355,17 +356,18 @@ def _measure(task: Task, motion: Motion, run: _ProfileRun | _TimedRun, laps: int
     n = x.shape[1] // 2
     q, v = x[:, :n], x[:, n:]
     model, path = task.robot, point.path
-    tcp = tcp_position(model, q)
+    tcp = point.arm.tcp_position(q)
     theta = np.unwrap(_projections(path, motion.placement, tcp))
     theta -= 2 * np.pi * np.round(theta[0] / (2 * np.pi))
     on_path = path.tcp(np.mod(theta, 2 * np.pi), motion.placement)
     tcp_error = np.linalg.norm(tcp - on_path.p, axis=1)
-    joint_error = q - joint_path(model, on_path, point.branch).q
+    joint_error = q - point.joints(theta)
     starts, ends = run.lap_bounds(theta, t, laps)
     per_joint = np.array([[np.interp(te, t, energy[:, j]) - np.interp(ts, t, energy[:, j])
                            for j in range(n)] for ts, te in zip(starts, ends)])
-    excess = np.maximum(np.max(torque - model.torque_max, axis=0),
-                        np.max(model.torque_min - torque, axis=0))
+    bounded = torque[:, :len(model.torque_max)]   # the wrist has no torque data
+    excess = np.maximum(np.max(bounded - model.torque_max, axis=0),
+                        np.max(model.torque_min - bounded, axis=0))
     return Execution(
         name=motion.name, t=t, q=q, q_dot=v, torque=torque, energy=energy, theta=theta,
         tcp_error=tcp_error, joint_error=joint_error, lap_starts=starts, lap_ends=ends,

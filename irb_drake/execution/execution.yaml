@@ -12,8 +12,10 @@ controller:
   # 0.18 rad in 10 s (2500 / 100, 1.062, chatters at once). Measured on the
   # circle_r15 plan (10.000 s lap): 0.056 mm RMS nominally, 2.2 mm with the
   # +10 % mass / +20 % friction plant; Kp 400 / Kd 40: 0.12 and 7.9 mm.
-  kp_1_s2: [1600.0, 1600.0, 1600.0]   # position gain per joint [1/s^2]
-  kd_1_s: [40.0, 40.0, 40.0]          # velocity gain per joint [1/s]
+  # Per axis 1-6 (a three-joint run reads 1-3; an arm6 run all six). CHOICE: the
+  # wrist's are the arm's: the loop's stability does not depend on the inertia.
+  kp_1_s2: [1600.0, 1600.0, 1600.0, 1600.0, 1600.0, 1600.0]   # position gain [1/s^2]
+  kd_1_s: [40.0, 40.0, 40.0, 40.0, 40.0, 40.0]                # velocity gain [1/s]
   # Velocity at which the controller evaluates its friction model tau_f:
   # "measured" (the method's tau_f(q_dot), predicted over the delay) or
   # "reference" (phi' theta_dot, a feed-forward).

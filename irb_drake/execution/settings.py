@@ -11,6 +11,7 @@ import enum
 import numpy as np
 
 from irb_drake.robot.data import Friction
+from irb_drake.robot.typed_yaml import ConfigError
 
 
 class FrictionVelocity(enum.Enum):
@@ -95,13 +96,17 @@ class ExecutionData:
     rapid: RapidData = dataclasses.field(default_factory=RapidData)
     economics: EconomicsData = dataclasses.field(default_factory=EconomicsData)
 
-    @property
-    def kp(self) -> np.ndarray:
-        return np.array(self.controller.kp_1_s2)
+    def gains(self, joints: int) -> tuple[np.ndarray, np.ndarray]:
+        """Kp [1/s^2] and Kd [1/s] of joints 1..``joints``.
 
-    @property
-    def kd(self) -> np.ndarray:
-        return np.array(self.controller.kd_1_s)
+        Raises:
+            ConfigError: the file gives fewer (an arm6 run needs all six).
+        """
+        c = self.controller
+        if len(c.kp_1_s2) < joints:
+            raise ConfigError(f"controller.kp_1_s2: {len(c.kp_1_s2)} gains, but the arm has "
+                              f"{joints} joints (give all six axes' gains for an arm6 run)")
+        return np.array(c.kp_1_s2[:joints]), np.array(c.kd_1_s[:joints])
 
     @property
     def friction_velocity(self) -> FrictionVelocity:

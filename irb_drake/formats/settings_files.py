@@ -94,7 +94,12 @@ def _check_execution(data: ExecutionData, check: Checker) -> None:
         check.fail("controller.delay_samples", f"must be >= 0, got {c.delay_samples}")
     for name in ("kp_1_s2", "kd_1_s"):
         values = getattr(c, name)
-        check.length(f"controller.{name}", values, 3)
+        # Joints 1-3 (the three-joint model's), or all six axes (an arm6 run needs them).
+        if len(values) not in (3, 6):
+            check.fail(f"controller.{name}", f"must have 3 or 6 entries (joints 1-3, or all six "
+                                             f"axes), got {len(values)}")
+        if len(values) != len(c.kd_1_s if name == "kp_1_s2" else c.kp_1_s2):
+            check.fail(f"controller.{name}", "kp_1_s2 and kd_1_s must have as many entries")
         for i, v in enumerate(values):
             check.non_negative(f"controller.{name}[{i}]", v)
     _check_loop(c, check)

@@ -13,6 +13,7 @@ import logging
 
 import numpy as np
 from pydrake.geometry import (
+    Box,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     Rgba,
@@ -22,12 +23,15 @@ from pydrake.geometry import (
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.execution.diagram import Execution
+from irb_drake.planning.cell import workpiece_plate
 from irb_drake.planning.profiles import periodic_grid
 from irb_drake.planning.task import Task
 from irb_drake.robot.plant import add_robot_with_scene_graph
+from irb_drake.robot.urdf import ArmModel
 
 FRAME_RATE = 30.0   # recorded frames per second of motion
 _COLOURS = (Rgba(0.85, 0.1, 0.1, 1), Rgba(0.1, 0.4, 0.9, 1), Rgba(0.1, 0.6, 0.2, 1))
+_CELL_COLOUR = Rgba(0.55, 0.45, 0.35, 0.5)
 _meshcat = None
 
 
@@ -67,6 +71,14 @@ def _frame_camera(meshcat, task: Task, path_points: np.ndarray) -> None:
     meshcat.SetCameraPose(target + CAMERA_DISTANCE * extent * direction, target)
 
 
+def _draw_cell(meshcat, task: Task, placement) -> None:
+    """The six-axis cell, fixed through the recording: the workpiece plate
+    at ``placement`` and the task's boxes, translucent."""
+    for box in (workpiece_plate(task, placement), *task.cell.boxes):
+        meshcat.SetObject(f"cell/{box.name}", Box(*box.size), _CELL_COLOUR)
+        meshcat.SetTransform(f"cell/{box.name}", box.X_world)
+
+
 def animation_html(task: Task, executions: list[Execution], placements: dict) -> str:
     """The HTML recording of ``executions`` (played one after the other)."""
     meshcat = _shared_meshcat()
@@ -75,7 +87,10 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     # cut through the plinth.
     meshcat.SetProperty("/Grid", "visible", False)
     builder = DiagramBuilder()
-    robot, scene_graph = add_robot_with_scene_graph(builder, task.robot)
+    six = task.arm is ArmModel.ARM6
+    robot, scene_graph = add_robot_with_scene_graph(
+        builder, task.robot, task.arm.value, tool=task.tool.tool if six else None,
+        tool_radius=task.tool_radius)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
     # The collision boxes, translucent, over the visual geometry.
     collision = MeshcatVisualizer.AddToBuilder(
@@ -85,6 +100,8 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     context = diagram.CreateDefaultContext()
     plant_context = robot.plant.GetMyMutableContextFromRoot(context)
     loop = periodic_grid(200)
+    if six:
+        _draw_cell(meshcat, task, placements[executions[0].name])
     for k, e in enumerate(executions):
         points = task.path.tcp(np.append(loop, loop[0]), placements[e.name]).p
         meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])

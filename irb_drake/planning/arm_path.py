@@ -38,10 +38,12 @@ from irb_drake.planning.task import Task
 from irb_drake.robot import dual
 from irb_drake.robot.kinematics import (
     arm_ik_rows,
+    flange_pose,
     follow_lap,
     nearest_turns,
     reachable_distances,
     shoulder_distance,
+    tcp_position,
 )
 from irb_drake.robot.urdf import ArmModel
 
@@ -63,6 +65,11 @@ class ArmPath(abc.ABC):
         self.task = task
         self.theta = np.asarray(theta, float)
         self.local = task.path.local(self.theta)   # the path-frame jet: fixed per grid
+
+    @abc.abstractmethod
+    def tcp_position(self, q: np.ndarray) -> np.ndarray:
+        """The TCP's position (N, 3) [m] in the base frame at joint rows q
+        (N, n) (floats): the flange (three joints), the tool's TCP (six)."""
 
     def at_fresh(self, placement: Placement) -> JointPath:
         """:meth:`at`, owing nothing to the placements before."""
@@ -106,6 +113,9 @@ class ThreeJointPath(ArmPath):
         return dataclasses.replace(joint_path(self.task.robot, place(self.local, placement),
                                               self.task.elbow), placement=placement)
 
+    def tcp_position(self, q):
+        return tcp_position(self.task.robot, q)
+
     def many(self, placements):
         """As ArmPath.many, in one batched IK: every placement's points at
         once, those with a point the IK cannot reach left out first."""
@@ -146,8 +156,13 @@ class SixJointPath(ArmPath):
     def at(self, placement):
         task, setup = self.task, self.task.tool
         N = len(self.theta)
-        R = placement.rotation()
-        centre = placement.centre()
+        # A solver's z carries the profile's coefficients too, on which the
+        # joint path does not depend: the IK runs on the placement's columns only.
+        names = [f.name for f in dataclasses.fields(Placement)]
+        values, used, k = dual.restricted([getattr(placement, n) for n in names])
+        reduced = Placement(**dict(zip(names, values)))
+        R = reduced.rotation()
+        centre = reduced.centre()
         turn = R.T if isinstance(R, dual.Dual) else np.asarray(R, float).T
         points = self._points.reshape(-1, 3) @ turn + centre
         tangents = self._tangents.reshape(-1, 3) @ turn
@@ -157,9 +172,15 @@ class SixJointPath(ArmPath):
         q = q + self._turns(dual.value(q).reshape(len(_OFFSETS), N, -1)).reshape(-1, q.shape[1])
         rows = [q[j * N:(j + 1) * N] for j in range(len(_OFFSETS))]
         derivatives = [sum(w * row for w, row in zip(weights, rows) if w != 0.0)
-                       / STENCIL_STEP ** (k + 1) for k, weights in enumerate(_WEIGHTS)]
-        return JointPath(q=rows[2], dq=derivatives[0], ddq=derivatives[1], dddq=derivatives[2],
-                         tcp=place(self.local, placement), placement=placement)
+                       / STENCIL_STEP ** (order + 1) for order, weights in enumerate(_WEIGHTS)]
+        phi, dq, ddq, dddq = (dual.widened(x, used, k) for x in (rows[2], *derivatives))
+        return JointPath(q=phi, dq=dq, ddq=ddq, dddq=dddq, tcp=place(self.local, placement),
+                         placement=placement)
+
+    def tcp_position(self, q):
+        X_tool = self.task.tool.tool.X_flange_tcp.GetAsMatrix4()
+        return np.array([(flange_pose(self.task.robot, row) @ X_tool)[:3, 3]
+                         for row in np.atleast_2d(q)])
 
     def many(self, placements):
         """As ArmPath.many, each placement's turns taken afresh."""

@@ -38,18 +38,18 @@ def _plate_box(task: Task) -> tuple[np.ndarray, np.ndarray]:
     return np.array([*(high - low), thickness]), np.array([*(low + high) / 2, -thickness / 2])
 
 
-def plate_frame(task: Task, placement: Placement):
-    """The plate's pose at ``placement``: its rotation (3, 3) and the origin
-    of its centre (3,) [m] in the base frame, floats or Duals."""
-    _, centre = _plate_box(task)
+def _plate_frame(placement: Placement, centre: np.ndarray):
+    """The pose at ``placement`` of a plate whose centre is ``centre`` (3,)
+    in the path frame: its rotation (3, 3) and the origin of its centre
+    (3,) [m] in the base frame, floats or Duals."""
     R = placement.rotation()
     return R, placement.centre() + (R @ centre[:, None])[:, 0]
 
 
 def workpiece_plate(task: Task, placement: Placement) -> Obstacle:
     """The workpiece plate (module docstring) at ``placement`` (floats)."""
-    size, _ = _plate_box(task)
-    R, origin = (np.asarray(dual.value(x), float) for x in plate_frame(task, placement))
+    size, centre = _plate_box(task)
+    R, origin = (np.asarray(dual.value(x), float) for x in _plate_frame(placement, centre))
     return Obstacle(WORKPIECE, size, RigidTransform(RotationMatrix(R), origin))
 
 
@@ -61,14 +61,15 @@ class TaskCell:
 
     def __init__(self, task: Task):
         self.task = task
+        size, self._centre = _plate_box(task)   # the outline's box: once, not per lap
         self.model = CellCollision(task.robot, task.tool.tool, task.tool_radius, task.cell.boxes,
-                                   _plate_box(task)[0])
+                                   size)
         self.pairs = self.model.pairs
 
     def clearances(self, q, placement: Placement):
         """Clearances (N, P) [m] of joint rows q (N, 6) at ``placement``
         (floats or Duals, the derivatives carried through)."""
-        return self.model.clearances(q, *plate_frame(self.task, placement))
+        return self.model.clearances(q, *_plate_frame(placement, self._centre))
 
     def closest(self, q: np.ndarray, placement: Placement) -> CellClearance:
         """The closest watched pair over joint rows ``q`` (N, 6) at ``placement``."""

@@ -87,16 +87,12 @@ class CellCollision:
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, "arm6"), 0.0)
         flange = plant.GetFrameByName(TCP_FRAME, instance)
-        tcp = tool.X_flange_tcp.translation()
-        length = float(np.linalg.norm(tcp))
         owners = {}
-        if length > 0:
-            # Drake's cylinder lies along its frame's z: turned onto flange -> TCP.
-            axis = RotationMatrix.MakeFromOneVector(tcp / length, 2)
-            X_FC = flange.GetFixedPoseInBodyFrame() @ RigidTransform(axis, tcp / 2)
-            owners[plant.RegisterCollisionGeometry(flange.body(), X_FC,
-                                                   Cylinder(tool_radius, length), TOOL,
-                                                   ProximityProperties())] = TOOL
+        if tool.cylinder() is not None:
+            X_FC, length = tool.cylinder()
+            owners[plant.RegisterCollisionGeometry(
+                flange.body(), flange.GetFixedPoseInBodyFrame() @ X_FC,
+                Cylinder(tool_radius, length), TOOL, ProximityProperties())] = TOOL
         for box in boxes:
             g = plant.RegisterCollisionGeometry(plant.world_body(), box.X_world, Box(*box.size),
                                                 box.name, ProximityProperties())

@@ -264,6 +264,31 @@ def stack(items, axis: int = 0):
     return Dual(np.stack(values, axis=axis), np.stack(grads, axis=axis))
 
 
+def restricted(values: list) -> tuple[list, np.ndarray | None, int]:
+    """``values`` (floats and Duals over the same k parameters) with each
+    Dual's gradient cut to the parameters any of them depends on: the
+    cheaper arithmetic of a few parameters where most of k do not enter
+    (:func:`widened` restores them). Also the columns kept and k (None and
+    0 when no value is a Dual)."""
+    duals = [v for v in values if isinstance(v, Dual)]
+    if not duals:
+        return list(values), None, 0
+    k = duals[0].size
+    used = np.flatnonzero(np.any([d.grad.reshape(-1, k).any(axis=0) for d in duals], axis=0))
+    return ([Dual._of(v.value, v.grad[..., used]) if isinstance(v, Dual) else v for v in values],
+            used, k)
+
+
+def widened(x, used: np.ndarray | None, k: int):
+    """A value computed from :func:`restricted` ones, its gradient over all k
+    parameters again (zero in the columns that were cut)."""
+    if used is None or not isinstance(x, Dual):
+        return x
+    grad = np.zeros(x.value.shape + (k,))
+    grad[..., used] = x.grad
+    return Dual._of(x.value, grad)
+
+
 def swap_last(x):
     """np.swapaxes(x, -1, -2) for floats and Duals: each matrix of a stack transposed."""
     return x.swap_last() if isinstance(x, Dual) else np.swapaxes(x, -1, -2)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.geometry import SceneGraph
+from pydrake.geometry import Cylinder, SceneGraph
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
@@ -24,6 +24,7 @@ from irb_drake.robot.urdf import BASE_LINK, TCP_FRAME, make_urdf, urdf_path
 
 PAYLOAD_BODY = "payload"
 TOOL_TCP_FRAME = "tool_tcp"   # a tool's TCP, fixed to the flange
+TOOL_COLOUR = np.array([0.9, 0.5, 0.1, 1.0])   # RGBA of the tool's visual (a cylinder)
 
 
 @dataclasses.dataclass
@@ -79,9 +80,18 @@ def _add_arm(plant: MultibodyPlant, parser: Parser, model: RobotModel, source: t
 
 
 def _populate(plant: MultibodyPlant, model: RobotModel, variant: str,
-              payload_kg: float | None, tool: Tool | None = None) -> Robot:
+              payload_kg: float | None, tool: Tool | None = None,
+              tool_radius: float | None = None) -> Robot:
+    """The arm in ``plant``, finalized; given ``tool_radius`` [m], the tool
+    is seen as a cylinder of it from the flange to the TCP (a plant with a
+    SceneGraph, for visualisation)."""
     instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, variant), payload_kg,
                         tool)
+    if tool is not None and tool_radius is not None and tool.cylinder() is not None:
+        flange = plant.GetFrameByName(TCP_FRAME, instance)
+        X_FC, length = tool.cylinder()
+        plant.RegisterVisualGeometry(flange.body(), flange.GetFixedPoseInBodyFrame() @ X_FC,
+                                     Cylinder(tool_radius, length), "tool", TOOL_COLOUR)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -model.gravity])
     plant.Finalize()
     tcp = TOOL_TCP_FRAME if tool is not None else TCP_FRAME
@@ -121,11 +131,13 @@ def make_robot(model: RobotModel, variant: str = "planning3", time_step: float =
 
 def add_robot_with_scene_graph(builder: DiagramBuilder, model: RobotModel,
                                variant: str = "planning3", time_step: float = 0.0,
-                               payload_kg: float | None = None
+                               payload_kg: float | None = None, tool: Tool | None = None,
+                               tool_radius: float | None = None
                                ) -> tuple[Robot, SceneGraph]:
-    """Adds the plant with a SceneGraph to ``builder`` (for visualisation)."""
+    """Adds the plant with a SceneGraph to ``builder`` (for visualisation),
+    with ``tool`` on the flange seen as a cylinder of ``tool_radius`` [m]."""
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
-    return _populate(plant, model, variant, payload_kg), scene_graph
+    return _populate(plant, model, variant, payload_kg, tool, tool_radius), scene_graph
 
 
 def tcp_position(robot: Robot, context, q: np.ndarray) -> np.ndarray:

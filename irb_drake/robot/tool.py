@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,6 +31,16 @@ class Tool:
         X = np.tile(np.eye(4), (len(R), 1, 1))
         X[:, :3, :3], X[:, :3, 3] = R, p
         return X
+
+    def cylinder(self) -> tuple[RigidTransform, float] | None:
+        """The tool as a cylinder from the flange to the TCP: the pose of its
+        centre in the flange frame, Drake's cylinder axis (its frame's z)
+        along flange -> TCP, and its length [m]; None for a TCP at the flange."""
+        tcp = self.X_flange_tcp.translation()
+        length = float(np.linalg.norm(tcp))
+        if length == 0:
+            return None
+        return RigidTransform(RotationMatrix.MakeFromOneVector(tcp / length, 2), tcp / 2), length
 
     def flange_frames(self, R_base_tcp, p_base_tcp):
         """The flange rotations (N, 3, 3) and positions (N, 3) [m] that put
