@@ -109,17 +109,20 @@ def test_phi_triple_prime_is_the_derivative_of_phi_double_prime(task):
     assert np.abs(difference - path.dddq).max() < 1e-4 * scale
 
 
-def test_the_six_axis_program_s_derivatives_are_finite_differences():
-    """The arm6 GridProgram at circle_r15's start (a non-constant profile,
-    three placement variables free): the cost gradient and every
-    constraint row's Jacobian against central differences of the
+@pytest.mark.parametrize("name, placement", [
+    ("circle_r15", [math.radians(35), 0.74, 0.45]),      # the tilt free
+    ("circle_r15_horizontal", [0.59, 0.085])])          # the orientation held: floats
+def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placement):
+    """The arm6 GridProgram near the task's optimum (a non-constant
+    profile; the tilt free, or only the centre): the cost gradient and
+    every constraint row's Jacobian against central differences of the
     program's own float evaluation (step 1e-4, truncation ~1e-8), to 1e-4
     of each row's scale."""
     from irb_drake.planning.evaluation import task_dynamics
     from irb_drake.planning.program import GridProgram
-    task = _arm6("circle_r15")
+    task = _arm6(name)
     program = GridProgram(task, task_dynamics(task, 24), 24)
-    z = np.concatenate([[1.25, 0.05, -0.03, 0.02, 0.01], [math.radians(35), 0.74, 0.45]])
+    z = np.concatenate([[1.25, 0.05, -0.03, 0.02, 0.01], placement])
     evaluation = program.evaluate(z)
     assert np.isfinite(evaluation.cost)
     step = 1e-4

@@ -123,17 +123,24 @@ class Dual:
                         self.grad * (exponent * self.value ** (exponent - 1))[..., None])
 
     def __matmul__(self, matrix):
-        """(..., m) @ float (m, n); or stacks of matrices (..., m, l) @ Dual (..., l, n)."""
+        """(..., m) @ float (m, n); or stacks of matrices (..., m, l) @ (..., l, n),
+        the other a Dual or floats."""
         if isinstance(matrix, Dual):
             return Dual._of(self.value @ matrix.value,
                             np.einsum("...ij,...jnk->...ink", self.value, matrix.grad)
                             + np.einsum("...ijk,...jn->...ink", self.grad, matrix.value))
         matrix = np.asarray(matrix, float)
+        if matrix.ndim > 2:   # a stack of float matrices, one per matrix of this stack
+            return Dual._of(self.value @ matrix,
+                            np.einsum("...ijk,...jn->...ink", self.grad, matrix))
         return Dual(self.value @ matrix, np.einsum("...mk,mn->...nk", self.grad, matrix))
 
     def __rmatmul__(self, matrix):
         """float (..., m) @ Dual (m,) or (m, n)."""
         matrix = np.asarray(matrix, float)
+        if matrix.ndim > 2:   # a stack of float matrices (..., m, l) @ this stack (..., l, n)
+            return Dual._of(matrix @ self.value,
+                            np.einsum("...ij,...jnk->...ink", matrix, self.grad))
         if self.value.ndim == 1:
             return Dual._of(matrix @ self.value, matrix @ self.grad)
         # (..., m) @ (m, n): the gradient's trailing axis rides along.
