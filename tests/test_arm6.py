@@ -117,7 +117,8 @@ def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placeme
     profile; the tilt free, or only the centre): the cost gradient and
     every constraint row's Jacobian against central differences of the
     program's own float evaluation (step 1e-4, truncation ~1e-8), to 1e-4
-    of each row's scale."""
+    of each row's scale, wherever the row is smooth there (all but a
+    clearance's kink or two)."""
     from irb_drake.planning.evaluation import task_dynamics
     from irb_drake.planning.program import GridProgram
     task = _arm6(name)
@@ -127,16 +128,31 @@ def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placeme
     assert np.isfinite(evaluation.cost)
     step = 1e-4
     gradient, jacobian = np.zeros(program.nz), np.zeros_like(evaluation.jacobian)
+    ahead, behind = np.zeros_like(jacobian), np.zeros_like(jacobian)
+    values = evaluation.values
     for i in range(program.nz):
         e = np.zeros(program.nz)
         e[i] = step
-        ahead, behind = program.evaluate(z + e), program.evaluate(z - e)
-        gradient[i] = (ahead.cost - behind.cost) / (2 * step)
-        jacobian[:, i] = (ahead.values - behind.values) / (2 * step)
+        forward, backward = program.evaluate(z + e), program.evaluate(z - e)
+        gradient[i] = (forward.cost - backward.cost) / (2 * step)
+        jacobian[:, i] = (forward.values - backward.values) / (2 * step)
+        ahead[:, i] = (forward.values - values) / step
+        behind[:, i] = (values - backward.values) / step
     evaluation = program.evaluate(z)
     assert evaluation.cost_gradient == pytest.approx(gradient, rel=1e-4, abs=1e-4)
-    scale = np.maximum(np.abs(jacobian).max(axis=1, keepdims=True), 1e-3)
-    assert np.all(np.abs(evaluation.jacobian - jacobian) <= 1e-4 * scale)
+    scale = np.broadcast_to(np.maximum(np.abs(jacobian).max(axis=1, keepdims=True), 1e-3),
+                            jacobian.shape)
+    error = np.abs(evaluation.jacobian - jacobian)
+    # A clearance between boxes has kinks where its closest features change
+    # (tests below): where the slopes ahead and behind differ by more than
+    # 1e-3 of the row's scale (a kink, or a steeply curved row), the
+    # derivative lies between them; everywhere else it is the central one.
+    kinked = np.abs(ahead - behind) > 1e-3 * scale
+    assert kinked.mean() < 0.02
+    assert np.all(error[~kinked] <= 1e-4 * scale[~kinked])
+    low, high = np.minimum(ahead, behind), np.maximum(ahead, behind)
+    g = evaluation.jacobian
+    assert np.all((g >= low - 1e-4 * scale) & (g <= high + 1e-4 * scale))
 
 
 def test_the_cell_s_clearances_have_the_derivatives_of_finite_differences(model):

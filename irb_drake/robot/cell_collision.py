@@ -1,16 +1,17 @@
-"""The six-axis arm and its tool among the cell's obstacles, by Drake's
-geometry queries (docs/method.md §6.5), with their derivatives.
+"""The six-axis arm and its tool among the cell's obstacles and against
+itself, by Drake's geometry queries (docs/method.md §6.5), with their
+derivatives.
 
-The arm6 plant carries the data file's collision boxes of every link; the
-tool is a cylinder of the task's tool radius from the flange to its TCP; the
-obstacles are boxes: the task's fixtures, fixed in the base frame, and the
-workpiece plate, on a free body whose pose each query is given (it moves
-with the placement). Each watched pair (:func:`cell_pairs`) is one owner of
-the arm (a link or the tool) against one obstacle, its clearance the signed
-distance of their closest geometries from
+The arm6 plant carries the data file's collision boxes of every link and the
+plinth; the tool is a cylinder of the task's tool radius from the flange to
+its TCP; the floor is robot/collision.py's slab; the obstacles are boxes: the
+task's fixtures, fixed in the base frame, and the workpiece plate, on a free
+body whose pose each query is given (it moves with the placement). The
+watched pairs (:func:`cell_pairs`) are the arm's own (:data:`ARM_PAIRS`) and
+every owner of the arm (a link or the tool) against every obstacle, each
+pair's clearance the signed distance of their closest geometries from
 ``ComputeSignedDistancePairwiseClosestPoints`` (negative: penetration). The
-plinth stands on the floor beside the fixtures and is not watched. The tool
-against the workpiece is not watched either: its nozzle touches the part at
+tool against the workpiece is not watched: its nozzle touches the part at
 the TCP by design.
 
 Derivatives, as robot/collision.py's: with n the unit normal from B's
@@ -39,7 +40,7 @@ from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.robot import dual
-from irb_drake.robot.collision import QUERY_DISTANCE, TOOL
+from irb_drake.robot.collision import BASE, FLOOR, FLOOR_SLAB, QUERY_DISTANCE, TOOL
 from irb_drake.robot.data import COLLISION_LINKS, RobotModel
 from irb_drake.robot.plant import _add_arm, _urdf_source
 from irb_drake.robot.tool import Tool
@@ -66,13 +67,27 @@ class CellClearance:
     index: int
 
 
+#: the six-joint arm's own watched pairs, as robot/collision.py's PAIRS are
+#: the three joints': the tool against every link it does not ride on but
+#: link 4 (the forearm's rolling tube, next to it over link 5), the plinth
+#: and the floor; the wrist's end (links 5 and 6) against the base, link 1
+#: and the plinth; links 2 and 3 against the base and the plinth. CHOICE, as
+#: there: link 1 against the forearm (links 3 and 4) is left to joint 3's
+#: range, where the coarse boxes overlap.
+ARM_PAIRS = tuple([(TOOL, link) for link in (BASE, "link_1", "link_2", "link_3", PLINTH, FLOOR)]
+                  + [(link, other) for link in ("link_5", "link_6")
+                     for other in (BASE, "link_1", PLINTH)]
+                  + [(BASE, "link_2"), (BASE, "link_3"), ("link_2", PLINTH), ("link_3", PLINTH)])
+
+
 def cell_pairs(model: RobotModel, obstacles: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
-    """The watched pairs among the cell (module docstring): every arm owner
-    (the links with collision boxes, and the tool) against every obstacle
-    named in ``obstacles``, but the tool against the workpiece."""
+    """The watched pairs of the six-joint arm (module docstring): its own
+    (:data:`ARM_PAIRS`), and every arm owner (the links with collision
+    boxes, and the tool) against every obstacle named in ``obstacles``, but
+    the tool against the workpiece."""
     arm = sorted({COLLISION_LINKS[b.link] for b in model.collision_boxes} | {TOOL})
-    return tuple((a, b) for b in sorted(obstacles) for a in arm
-                 if not (a == TOOL and b == WORKPIECE))
+    return ARM_PAIRS + tuple((a, b) for b in sorted(obstacles) for a in arm
+                             if not (a == TOOL and b == WORKPIECE))
 
 
 class CellCollision:
@@ -93,6 +108,10 @@ class CellCollision:
             owners[plant.RegisterCollisionGeometry(
                 flange.body(), flange.GetFixedPoseInBodyFrame() @ X_FC,
                 Cylinder(tool_radius, length), TOOL, ProximityProperties())] = TOOL
+        # The floor: robot/collision.py's slab, its top at the plinth's foot.
+        owners[plant.RegisterCollisionGeometry(
+            plant.world_body(), RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2]),
+            Box(*FLOOR_SLAB), FLOOR, ProximityProperties())] = FLOOR
         for box in boxes:
             g = plant.RegisterCollisionGeometry(plant.world_body(), box.X_world, Box(*box.size),
                                                 box.name, ProximityProperties())
@@ -116,8 +135,9 @@ class CellCollision:
         inspector = scene_graph.model_inspector()
         self._inspector = inspector
         for g in inspector.GetAllGeometryIds(Role.kProximity):
-            if g not in owners and not inspector.GetName(g).endswith(PLINTH):
-                owners[g] = plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name()
+            if g not in owners:
+                owners[g] = (PLINTH if inspector.GetName(g).endswith(PLINTH)
+                             else plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name())
         self._owners = owners
         self.pairs = cell_pairs(model, tuple(b.name for b in boxes)
                                 + ((WORKPIECE,) if workpiece is not None else ()))
