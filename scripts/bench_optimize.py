@@ -95,9 +95,11 @@ def _table(tasks: list[str], jobs: int, repeats: int) -> None:
 
 
 def _placement_text(p) -> str:
-    """alpha, beta, gamma [deg] and the centre [m] of a placement, briefly."""
+    """alpha, beta, gamma [deg], the centre [m] and the tool's spin [deg]
+    of a placement, briefly."""
     return (f"{math.degrees(p.alpha):6.1f} {math.degrees(p.beta):6.1f} "
-            f"{math.degrees(p.gamma):6.1f} deg ({p.x_c:.3f}, {p.y_c:.3f}, {p.z_c:.3f}) m")
+            f"{math.degrees(p.gamma):6.1f} deg ({p.x_c:.3f}, {p.y_c:.3f}, {p.z_c:.3f}) m, "
+            f"spin {math.degrees(p.spin):.1f} deg")
 
 
 def _models(tasks: list[str], jobs: int, repeats: int) -> None:

@@ -109,19 +109,25 @@ def test_phi_triple_prime_is_the_derivative_of_phi_double_prime(task):
     assert np.abs(difference - path.dddq).max() < 1e-4 * scale
 
 
-@pytest.mark.parametrize("name, placement", [
-    ("circle_r15", [math.radians(35), 0.74, 0.45]),      # the tilt free
-    ("circle_r15_horizontal", [0.59, 0.085])])          # the orientation held: floats
-def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placement):
+@pytest.mark.parametrize("name, placement, spin", [
+    ("circle_r15", [math.radians(35), 0.74, 0.45], None),        # the tilt free
+    ("circle_r15_horizontal", [0.59, 0.085], None),             # the orientation held: floats
+    ("circle_r15", [math.radians(35), 0.74, 0.45, 0.4], -10.0)])  # the tool's spin free, a lead
+def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placement, spin):
     """The arm6 GridProgram near the task's optimum (a non-constant
-    profile; the tilt free, or only the centre): the cost gradient and
+    profile; the tilt free, or only the centre, or the tool's spin too,
+    under a -10 deg lead, a drag): the cost gradient and
     every constraint row's Jacobian against central differences of the
     program's own float evaluation (step 1e-4, truncation ~1e-8), to 1e-4
     of each row's scale, wherever the row is smooth there (all but a
     clearance's kink or two)."""
     from irb_drake.planning.evaluation import task_dynamics
     from irb_drake.planning.program import GridProgram
-    task = _arm6(name)
+    task = _arm6(name, lead_deg=spin or 0.0)
+    if spin is not None:
+        task = dataclasses.replace(task, placement=dataclasses.replace(task.placement, variables=tuple(
+            dataclasses.replace(v, free=True) if v.name == "spin" else v
+            for v in task.placement)))
     program = GridProgram(task, task_dynamics(task, 24), 24)
     z = np.concatenate([[1.25, 0.05, -0.03, 0.02, 0.01], placement])
     evaluation = program.evaluate(z)
@@ -377,3 +383,33 @@ def test_an_arm6_run_needs_six_gains_and_a_settings_file_three_or_six(tmp_path):
         file.write_text(yaml.safe_dump(raw))
         with pytest.raises(ConfigError, match=message):
             load_execution(file)
+
+
+def test_the_tool_s_spin_is_a_placement_variable_of_the_six_axis_cell(tmp_path):
+    """placement.spin_deg reads in radians and turns the TCP's x axis about
+    the tool axis by it (the orientation rule, by the plant-free FK of the
+    joint path); left free it is refused for a planning3 task in one line;
+    a result record from before the spin (no spin_deg) reads with spin 0."""
+    from irb_drake.planning.placement import placement_from_record, placement_record
+    from irb_drake.planning.task import TaskError
+    head = ("name: spun\npath: {kind: circle, radius_mm: 150.0}\n"
+            "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
+    (tmp_path / "spun.yaml").write_text(
+        head + "model: arm6\nplacement: {spin_deg: {value: 30.0}}\n")
+    task = load_task(str(tmp_path / "spun.yaml"))
+    assert task.placement["spin"].value == pytest.approx(math.radians(30.0))
+    placement = dataclasses.replace(PLACEMENT, spin=task.placement["spin"].value)
+    path = SixJointPath(task, periodic_grid(8)).at(placement)
+    straight = SixJointPath(task, periodic_grid(8)).at(dataclasses.replace(placement, spin=0.0))
+    X_tool = task.tool.tool.X_flange_tcp.GetAsMatrix4()
+    for q, q0 in zip(path.q, straight.q):
+        X, X0 = (kin.flange_pose(task.robot, row) @ X_tool for row in (q, q0))
+        assert X[:3, 2] == pytest.approx(X0[:3, 2], abs=1e-9)          # the same axis
+        assert X[:3, 0] @ X0[:3, 0] == pytest.approx(math.cos(math.radians(30.0)), abs=1e-9)
+    (tmp_path / "flat.yaml").write_text(head + "placement: {spin_deg: {free: true}}\n")
+    with pytest.raises(TaskError, match="placement.spin_deg: free only with model: arm6"):
+        load_task(str(tmp_path / "flat.yaml"))
+    record = placement_record(placement)
+    assert record["spin_deg"] == pytest.approx(30.0)
+    del record["spin_deg"]
+    assert placement_from_record(record).spin == 0.0

@@ -3,6 +3,7 @@ against ROS-Industrial's abb_irb1600 description, the tool file, the
 orientation rule around whole laps, and a joint path that holds the arm's
 configuration."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -100,9 +101,10 @@ def test_the_tool_stays_normal_at_its_lead_and_the_configuration_holds(name, lea
     task = load_task(name)
     theta = np.linspace(0.0, 2 * np.pi, 240, endpoint=False)
     lead = math.radians(lead_deg)
-    orientation = ToolOrientation(lead=lead, spin=0.3)
+    orientation = ToolOrientation(lead=lead)
+    spun = dataclasses.replace(PLACEMENT, spin=0.3)
     tool = load_tool()
-    q = kin.arm_path_ik(task.robot, tool.flange_pose(tcp_poses(task.path, PLACEMENT, theta,
+    q = kin.arm_path_ik(task.robot, tool.flange_pose(tcp_poses(task.path, spun, theta,
                                                                orientation)),
                         q5_margin=MARGIN)
     jet = task.path.tcp(theta, PLACEMENT)

@@ -54,6 +54,9 @@ def main() -> int:
     parser.add_argument("--gamma-deg", type=finite,
                         help="second tilt gamma [deg] (default: the task's value)")
     parser.add_argument("--y-c", type=finite, help="centre y [m] (default: the task's value)")
+    parser.add_argument("--spin-deg", type=finite,
+                        help="the tool's spin about its axis [deg] (model arm6; default: the "
+                             "task's value)")
     parser.add_argument("--coefficients", type=coefficient_list, required=True,
                         help="a0,a1,... of the velocity profile (4.16) [rad/s], as many as "
                              "the task's profile.order")
@@ -69,7 +72,9 @@ def main() -> int:
         placement = Placement(alpha=math.radians(args.alpha_deg), beta=beta, gamma=gamma,
                               x_c=args.x_c,
                               y_c=args.y_c if args.y_c is not None else fixed["y_c"],
-                              z_c=args.z_c)
+                              z_c=args.z_c,
+                              spin=(math.radians(args.spin_deg) if args.spin_deg is not None
+                                    else fixed["spin"]))
         result = evaluate_plan(task, placement, args.coefficients)
     print(f"lap time            {result.lap_time:.4f} s")
     print(f"energy (true)       {result.energy:.3f} J  ({task.power.name})")

@@ -140,7 +140,6 @@ def task_record(task: Task) -> dict:
                       "clearance_mm": float(task.clearance / MM)},
         "tool": {"file": task.tool.file,
                  "lead_deg": float(np.degrees(task.tool.orientation.lead)),
-                 "spin_deg": float(np.degrees(task.tool.orientation.spin)),
                  "q5_margin_deg": float(np.degrees(task.tool.q5_margin)),
                  "wrist_flip": bool(task.tool.wrist_flip)},
         "cell": {"workpiece_margin_mm": float(task.cell.workpiece_margin / MM),

@@ -35,6 +35,9 @@ placement:
   x_c_m: {free: true, value: 0.0, lower: 0.0, upper: 1.5, start_lower: 0.4, start_upper: 1.0}
   y_c_m: {free: false, value: 0.0, lower: -1.0, upper: 1.0, start_lower: 0.0, start_upper: 0.0}
   z_c_m: {free: true, value: 0.0, lower: -0.5, upper: 1.5, start_lower: -0.3, start_upper: 0.6}
+  # The six-axis cell's tool spin about its axis: its x axis in the work object, from the
+  # path frame's x, about the normal (docs/method.md §6.2); free only with model: arm6.
+  spin_deg: {free: false, value: 0.0, lower: -180.0, upper: 180.0, start_lower: -180.0, start_upper: 180.0}
 limits:
   min_path_speed_rad_s: 0.1    # theta_dot >= this: never stop, never reverse
   jerk_bound_rad_s3: []        # empty: no jerk bounds; else one per joint 1-3
@@ -47,7 +50,6 @@ collision:
 tool:                          # the six-axis cell's tool and how it is held (docs/method.md §6)
   file: glue_gun_1_5kg.yaml    # a tool file (RAPID's tooldata): beside the task file, or one in models/
   lead_deg: 0.0                # the tool axis tilted from the plane's normal toward the travel (push > 0)
-  spin_deg: 0.0                # the tool's x axis in the work object, from the path frame's x, about the normal
   q5_margin_deg: 5.0           # |q5| at least this through the lap: clear of the wrist singularity
   wrist_flip: false            # the wrist branch: q5 > 0 (false) or q5 < 0
 cell:                          # the six-axis cell's obstacles (docs/method.md §6.5)

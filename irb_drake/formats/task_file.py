@@ -318,7 +318,6 @@ class ToolSectionData:
     """The six-axis cell's tool and how it is held (docs/method.md §6)."""
     file: str = ""
     lead_deg: float = 0.0
-    spin_deg: float = 0.0
     q5_margin_deg: float = 0.0
     wrist_flip: bool = False
 
@@ -531,7 +530,9 @@ def _validate(data: TaskData, check: Checker) -> None:
                    f"collision model's query distance), got {data.collision.clearance_mm:g}")
     tool = data.tool
     check.within("tool.lead_deg", tool.lead_deg, -MAX_LEAD_DEG, MAX_LEAD_DEG)
-    check.finite("tool.spin_deg", tool.spin_deg)
+    if _is_free(data.placement.spin_deg, data.path.kind) and data.model != ArmModel.ARM6.value:
+        check.fail("placement.spin_deg", "free only with model: arm6 (the three joints hold no "
+                                         "tool to spin)")
     check.within("tool.q5_margin_deg", tool.q5_margin_deg, 0.0, MAX_Q5_MARGIN_DEG)
     _validate_cell(data.cell, check)
     s = data.solver
@@ -597,8 +598,7 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * MM,
         clearance=data.collision.clearance_mm * MM,
         tool=ToolSetup(tool=tool, file=str(tool_file.resolve()),
-                       orientation=ToolOrientation(lead=math.radians(data.tool.lead_deg),
-                                                   spin=math.radians(data.tool.spin_deg)),
+                       orientation=ToolOrientation(lead=math.radians(data.tool.lead_deg)),
                        q5_margin=math.radians(data.tool.q5_margin_deg),
                        wrist_flip=data.tool.wrist_flip),
         cell=_cell(data.cell),

@@ -13,7 +13,12 @@ import numpy as np
 
 from irb_drake.formats.task_file import DEFAULT_TASK, PlacementValuesData
 from irb_drake.output.files import OutputError, ResultFolder, interrupted_line
-from irb_drake.planning.placement import Placement, placement_from_record
+from irb_drake.planning.placement import (
+    COORDINATES,
+    RECORD_DEFAULTS,
+    Placement,
+    placement_from_record,
+)
 from irb_drake.planning.sweep import Backend
 from irb_drake.planning.task import Task
 
@@ -77,7 +82,8 @@ def positive_grid_range(text: str) -> np.ndarray:
 
 def placement_values(text: str) -> Placement:
     """KEY=VALUE,... with each of result.yaml's placement keys once (alpha_deg,
-    beta_deg, gamma_deg in degrees; x_c_m, y_c_m, z_c_m in metres)."""
+    beta_deg, gamma_deg in degrees; x_c_m, y_c_m, z_c_m in metres; the
+    tool's spin_deg may be left out: 0)."""
     keys = [f.name for f in dataclasses.fields(PlacementValuesData)]
     values = {}
     for item in text.split(","):
@@ -93,7 +99,8 @@ def placement_values(text: str) -> Placement:
                 from None
         if not np.isfinite(values[key]):
             raise argparse.ArgumentTypeError(f"{key}: must be finite, got {value!r}")
-    missing = [k for k in keys if k not in values]
+    optional = {COORDINATES[name].key for name in RECORD_DEFAULTS}
+    missing = [k for k in keys if k not in values and k not in optional]
     if missing:
         raise argparse.ArgumentTypeError(f"missing {', '.join(missing)}")
     return placement_from_record(values)

@@ -263,7 +263,8 @@ def summary(plan: Plan) -> str:
         f"task               {plan.task.name}  ({plan.task.power.name})",
         f"placement          alpha {np.degrees(p.alpha):7.3f} deg  beta "
         f"{np.degrees(p.beta):7.3f} deg  gamma {np.degrees(p.gamma):7.3f} deg  centre "
-        f"({p.x_c:.4f}, {p.y_c:.4f}, {p.z_c:.4f}) m",
+        f"({p.x_c:.4f}, {p.y_c:.4f}, {p.z_c:.4f}) m"
+        + (f"  tool spin {np.degrees(p.spin):7.3f} deg" if plan.task.arm is ArmModel.ARM6 else ""),
         "coefficients       " + ", ".join(f"{a:.5f}" for a in plan.coefficients),
         f"lap time           {plan.lap_time:.4f} s",
         f"energy (true)      {plan.energy:.3f} J per lap   per joint "

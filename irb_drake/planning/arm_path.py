@@ -167,7 +167,7 @@ class SixJointPath(ArmPath):
         points = self._points.reshape(-1, 3) @ turn + centre
         tangents = self._tangents.reshape(-1, 3) @ turn
         R_flange, p_flange = setup.tool.flange_frames(
-            tcp_rotations(R, tangents, setup.orientation), points)
+            tcp_rotations(R, reduced.spin, tangents, setup.orientation), points)
         q, _ = arm_ik_rows(task.robot, R_flange, p_flange, task.elbow, setup.wrist_flip)
         q = q + self._turns(dual.value(q).reshape(len(_OFFSETS), N, -1)).reshape(-1, q.shape[1])
         rows = [q[j * N:(j + 1) * N] for j in range(len(_OFFSETS))]

@@ -2,7 +2,10 @@
 
     P(theta) = P0 + R_x(gamma) R_y(-alpha) R_z(beta) s(theta),   P0 = (x_c, y_c, z_c)
 
-:class:`Placement` holds the six values (SI: rad, m); its fields are the one
+and, in the six-axis cell, the tool's spin about its axis in the work
+object (docs/method.md §6.2), a variable of the same kind.
+
+:class:`Placement` holds the seven values (SI: rad, m); its fields are the one
 declaration of the placement variables. Each has one spelling in every file
 the project reads or writes (:data:`COORDINATES`): the angles in degrees
 (``alpha_deg``), the centre in metres (``x_c_m``). A task says which are
@@ -64,7 +67,8 @@ def _rot_z(t, derivative: int = 0) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class Placement:
-    """Where the task sits: tilts and in-plane turn [rad], centre [m].
+    """Where the task sits: tilts and in-plane turn [rad], centre [m]; and
+    the tool's spin [rad] (the six-axis cell's: three joints hold no tool).
 
     Each field a float or a Dual; or, for a batch of M placements (floats
     only, e.g. the search's screening), some fields arrays (M,) and the
@@ -76,6 +80,7 @@ class Placement:
     x_c: object = 0.0
     y_c: object = 0.0
     z_c: object = 0.0
+    spin: object = 0.0
 
     @staticmethod
     def from_array(values) -> "Placement":
@@ -109,7 +114,10 @@ class Placement:
 
 #: the placement variables, in Placement's field order
 PLACEMENT_NAMES = tuple(f.name for f in dataclasses.fields(Placement))
-_ANGLES = ("alpha", "beta", "gamma")
+_ANGLES = ("alpha", "beta", "gamma", "spin")
+#: variables a placement record may leave out, and their value then: the
+#: spin (a record from before it was a variable, or of the three joints: 0)
+RECORD_DEFAULTS = {"spin": 0.0}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,8 +148,12 @@ def placement_record(placement: Placement) -> dict:
 
 
 def placement_from_record(record: dict) -> Placement:
-    """The inverse of :func:`placement_record` (KeyError for a missing key)."""
-    return Placement(**{name: c.to_si(record[c.key]) for name, c in COORDINATES.items()})
+    """The inverse of :func:`placement_record` (KeyError for a missing key,
+    but the spin's, which is then 0)."""
+    return Placement(**{name: c.to_si(record[c.key] if c.key in record
+                                      or name not in RECORD_DEFAULTS
+                                      else RECORD_DEFAULTS[name])
+                        for name, c in COORDINATES.items()})
 
 
 @dataclasses.dataclass(frozen=True)
