@@ -261,15 +261,21 @@ def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model, arm6_
     assert result.trajectory.q[:, 4].min() >= task.tool.q5_margin - FEASIBILITY_TOLERANCE
 
 
-def test_an_arm6_plan_exports_six_axes_and_is_refused_where_only_three_joints_run(
+def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_joints_run(
         model, arm6_folder, tmp_path):
-    """export_rapid writes the arm6 plan's joint table: by the DH product
-    of its six axes (degrees converted back) with the tool, every row's TCP
-    lies on the circle (1e-6 m) -- no baseline module, said in one line.
-    compare and robustness (their baselines are the three joints') refuse
+    """export_rapid on the arm6 plan: the joint table's six axes (degrees
+    converted back) put the TCP on the circle by the DH product with the
+    tool (1e-6 m), the wrist moving; the module, parsed by the tests' RAPID
+    grammar, declares the tool file's tooldata (TCP 150 mm out, 1.5 kg,
+    centre of mass 60 mm out), every move names it, and every target --
+    its work object's frame times its own quaternion -- points the tool
+    into the plane along the normal (1e-8). pareto and placement_map refuse
     the arm6 task in one line, exit 2; a result read with the task of the
     other model is refused likewise."""
     from conftest import run_in_process
+    from pydrake.common.eigen_geometry import Quaternion
+    from rapid_grammar import Move, parse
+
     from irb_drake.formats.result_file import read_plan
     from irb_drake.robot.typed_yaml import ConfigError
     task_file = arm6_folder / "circle_r15_arm6.yaml"
@@ -277,7 +283,6 @@ def test_an_arm6_plan_exports_six_axes_and_is_refused_where_only_three_joints_ru
     done = run_in_process("export_rapid.py", "--task", task_file, "--result",
                           arm6_folder / "out", "--out", out)
     assert done.returncode == 0, done.stderr
-    assert "no baseline.mod" in done.stdout and not (out / "baseline.mod").exists()
     header = (out / "optimised_joint_table.csv").read_text().split("\n")[0].split(",")
     rows = np.loadtxt(out / "optimised_joint_table.csv", delimiter=",", skiprows=1)
     q = np.radians(rows[:, [header.index(f"q{j}_deg") for j in range(1, 7)]])
@@ -290,13 +295,29 @@ def test_an_arm6_plan_exports_six_axes_and_is_refused_where_only_three_joints_ru
         tip = (kin.flange_pose(model, row) @ X_tool)[:3, 3]
         local = R.T @ (tip - centre)
         assert abs(local[2]) < 1e-6 and abs(np.hypot(local[0], local[1]) - 0.15) < 1e-6
-    for script in ("compare.py", "robustness.py"):
-        done = run_in_process(script, "--task", task_file, "--result", arm6_folder / "out")
+    module = parse((out / "baseline.mod").read_text())
+    tools = {n: v for n, (_, kind, v) in module.declarations.items() if kind == "tooldata"}
+    ((name, tooldata),) = tools.items()
+    assert tooldata[0] is True or tooldata[0] == "TRUE"
+    assert tooldata[1][0] == pytest.approx([0.0, 0.0, 150.0])
+    assert tooldata[2][0] == pytest.approx(1.5) and tooldata[2][1] == pytest.approx([0, 0, 60])
+    moves = [m for body in module.procedures.values() for m in body if isinstance(m, Move)]
+    assert moves and all(m.tool == name for m in moves)
+    frames = {n: v for n, (_, kind, v) in module.declarations.items() if kind == "wobjdata"}
+    for target, (_, kind, value) in module.declarations.items():
+        if kind != "robtarget":
+            continue
+        wobj = next(v for n, v in frames.items() if target.startswith(n[len("wobj_"):]))
+        R_wobj = Quaternion(np.array(wobj[3][1], float)).rotation()
+        R_target = R_wobj @ Quaternion(np.array(value[1], float)).rotation()
+        assert R_target[:, 2] == pytest.approx(-R_wobj[:, 2], abs=1e-8)
+    for script in ("pareto.py", "placement_map.py"):
+        args = ("--x-c", "0.5:0.7:2", "--z-c", "0.3:0.5:2") if script == "placement_map.py" else ()
+        done = run_in_process(script, "--task", task_file, "--result", arm6_folder / "out", *args)
         assert done.returncode == 2
         assert done.stderr.count("\n") == 1 and "runs planning3 tasks only" in done.stderr
     with pytest.raises(ConfigError, match="a plan of model arm6, but the task is model planning3"):
         read_plan(arm6_folder / "out", dataclasses.replace(task, arm=ArmModel.PLANNING3))
-
 
 
 @pytest.mark.slow

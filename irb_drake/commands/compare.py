@@ -66,7 +66,6 @@ from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import three_joints_only
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -91,7 +90,6 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError, UnreachableError),
                     failed=(PlanningError, SweepError, SimulationStalled)):
         task = load_task(args.task)
-        three_joints_only(task, "compare")
         settings = load_execution(args.execution)
         spread = load_robustness(DEFAULT_ROBUSTNESS_FILE) if args.robustness else None
         result_dir = result_folder(args.result, task)

@@ -37,7 +37,7 @@ from irb_drake.output.arguments import (
 from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
-from irb_drake.output.rapid import RapidStyle, rapid_module, rapid_prefix
+from irb_drake.output.rapid import HeldTool, RapidStyle, rapid_module, rapid_prefix
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.robot.urdf import ArmModel
@@ -70,23 +70,17 @@ def main() -> int:
                            tolerance=r.chord_tolerance_mm * 1e-3,
                            zones={name: radius * 1e-3 for name, radius in r.zones_mm.items()})
         prefix = args.name if args.name is not None else rapid_prefix(task.name)
+        baselines = chosen_baselines(task, settings, plan)
+        placements = {b.name: b.placement for b in baselines if b.feasible}
+        # An arm6 task's tool, held as its plan holds it (output/rapid.py).
+        held = (HeldTool(task.tool.tool, task.tool.orientation, task.tool.wrist_flip)
+                if task.arm is ArmModel.ARM6 else None)
+        module = rapid_module(task.robot, task.path, placements, style,
+                              baseline_lap_time(settings, plan.lap_time), prefix,
+                              with_main=not args.no_main, held=held)
         table = joint_table(task, plan.placement, plan.coefficients, settings.controller.period_s)
-        module = None
-        if task.arm is ArmModel.PLANNING3:
-            baselines = chosen_baselines(task, settings, plan)
-            placements = {b.name: b.placement for b in baselines if b.feasible}
-            module = rapid_module(task.robot, task.path, placements, style,
-                                  baseline_lap_time(settings, plan.lap_time), prefix,
-                                  with_main=not args.no_main)
     with writing(folder):
-        if module is not None:
-            folder.write_text("baseline.mod", module)
+        folder.write_text("baseline.mod", module)
         folder.write_text("optimised_joint_table.csv", table_text(*table))
-    if module is None:
-        # The RAPID baselines hold the tool as the three-joint model's
-        # comparison does (output/rapid.py), not as the task's tool section.
-        print(f"wrote {folder.path / 'optimised_joint_table.csv'} (six axes); no baseline.mod: "
-              f"the RAPID baselines are of planning3 tasks")
-        return 0
     print(f"wrote {folder.path / 'baseline.mod'} and {folder.path / 'optimised_joint_table.csv'}")
     return 0

@@ -56,7 +56,6 @@ from irb_drake.output.robustness_report import (
 )
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import three_joints_only
 from irb_drake.robot.typed_yaml import ConfigError
 
 SAMPLES = 200
@@ -82,7 +81,6 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
                     failed=(PlanningError, SweepError)):
         task = load_task(args.task)
-        three_joints_only(task, "robustness")
         settings = load_robustness(args.settings)
         execution = load_execution(args.execution)
         result_dir = result_folder(args.result, task)

@@ -36,7 +36,6 @@ from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
-from irb_drake.robot.urdf import ArmModel
 
 # The most laps a run simulates: about a minute of wall time per motion
 # (a lap of circle_r15 runs about 20 times faster than real time).
@@ -85,10 +84,7 @@ def main() -> int:
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
-        # The ABB baselines hold the three-joint model's TCP (output/rapid.py):
-        # an arm6 plan runs alone.
-        baselines = chosen_baselines(task, settings, plan) if task.arm is ArmModel.PLANNING3 \
-            else []
+        baselines = chosen_baselines(task, settings, plan)
         executions = []
         print(f"{'motion':28s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "

@@ -43,6 +43,14 @@ Axes 4 and 6 are followed continuously from target to target (the wrist
 branch and the turn of each chosen closest to the previous target within
 the joint ranges), never wrapped into (-180, 180]. The confdata is each
 placement's own, so each baseline has its own targets (the same positions).
+
+The six-axis cell's tool (:class:`HeldTool`: a model arm6 task's) replaces
+that choice: the module declares the tool as a ``tooldata`` (its TCP frame,
+mass and centre of mass from the tool file), every move names it, and each
+target holds the tool as the plan does (docs/method.md §6.2: on the plane's
+inward normal at the task's lead toward the travel, spun by the placement's
+spin), on the task's wrist branch: its orientation is the TCP frame's at the
+path point, in the work object.
 """
 
 from __future__ import annotations
@@ -55,11 +63,13 @@ import numpy as np
 from pydrake.math import RotationMatrix
 
 from irb_drake.execution.motions import CURRENT, FLAT_LEAST_ENERGY, HORIZONTAL, SAME_PLANE
+from irb_drake.planning.orientation import ToolOrientation, tcp_rotations
 from irb_drake.planning.paths import Move, MoveKind, Path
 from irb_drake.planning.placement import Placement
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import ELBOW_UP, arm_ik, dh_frames
+from irb_drake.robot.tool import Tool
 
 _EXTAX = "[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]"
 
@@ -102,10 +112,20 @@ def confdata(model: RobotModel, q: np.ndarray) -> tuple:
     return cf1, cf4, cf6, cfx
 
 
-def _wrist_options(model: RobotModel, X: np.ndarray):
-    """Every 6-joint solution of pose X on the elbow-up branch: both wrist
-    branches, each with axes 4 and 6 shifted by whole turns within range."""
-    for flip in (False, True):
+@dataclasses.dataclass(frozen=True)
+class HeldTool:
+    """The six-axis cell's tool as a model arm6 task holds it (module
+    docstring): the tool, the orientation rule and the wrist branch."""
+    tool: Tool
+    orientation: ToolOrientation
+    wrist_flip: bool
+
+
+def _wrist_options(model: RobotModel, X: np.ndarray, flips=(False, True)):
+    """Every 6-joint solution of flange pose X on the elbow-up branch: the
+    wrist branches ``flips``, each with axes 4 and 6 shifted by whole turns
+    within range."""
+    for flip in flips:
         solution = arm_ik(model, X, ELBOW_UP, wrist_flip=flip)
         for k4, k6 in itertools.product(range(-2, 3), repeat=2):
             q = solution.q.copy()
@@ -145,6 +165,54 @@ def robtargets(model: RobotModel, placement: Placement, prefix: str, tilt: float
                                  quaternion=quaternion, confdata=confdata(model, q), joints=q,
                                  singular=singular))
     return targets
+
+
+def held_targets(model: RobotModel, path: Path, placement: Placement, prefix: str,
+                 held: HeldTool, points: np.ndarray) -> list[RobTarget]:
+    """The robtargets at ``points`` (path frame [m], (n, 3), in the order of
+    the lap) with the tool held as ``held`` says (module docstring), each TCP
+    orientation the rule's at the path point nearest the target, the wrist
+    followed continuously as :func:`robtargets` follows it.
+
+    Raises:
+        UnreachableError: a target the 6-joint arm cannot reach.
+        ValueError: a target with no solution within the joint ranges.
+    """
+    R_placement = np.asarray(dual.value(placement.rotation()), float)
+    centre = np.asarray(dual.value(placement.centre()), float)
+    theta = [path.project_local(points[0])]
+    for s in points[1:]:
+        theta.append(path.project_local(s, theta[-1]))
+    tangent = path.local(np.array(theta)).dp @ R_placement.T
+    R_tcp = tcp_rotations(R_placement, float(dual.value(placement.spin)), tangent,
+                          held.orientation)
+    X = np.tile(np.eye(4), (len(points), 1, 1))
+    X[:, :3, :3], X[:, :3, 3] = R_tcp, np.asarray(points, float) @ R_placement.T + centre
+    flanges = held.tool.flange_pose(X)
+    previous = np.zeros(6)
+    targets = []
+    for k, (s, R, X_flange) in enumerate(zip(points, R_tcp, flanges)):
+        options = list(_wrist_options(model, X_flange, (held.wrist_flip,)))
+        if not options:
+            raise ValueError(f"{prefix}_{k}: no wrist solution within the joint ranges")
+        q, singular = min(options, key=lambda o: float(np.abs(o[0] - previous).max()))
+        previous = q
+        targets.append(RobTarget(name=f"{prefix}_{k}", position_mm=np.asarray(s) * 1e3,
+                                 quaternion=_quaternion(R_placement.T @ R), joints=q,
+                                 confdata=confdata(model, q), singular=singular))
+    return targets
+
+
+def tooldata_line(name: str, tool: Tool) -> str:
+    """The RAPID ``tooldata`` of ``tool``: held by the robot, its TCP frame in
+    the flange frame [mm], its mass [kg] and centre of mass [mm] (the tool
+    file gives no inertia: a point mass, the axes of moment the flange's)."""
+    X = tool.X_flange_tcp
+    tcp = ",".join(f"{x:.3f}" for x in X.translation() * 1e3)
+    quat = ",".join(f"{x:.8f}" for x in _quaternion(X.rotation().matrix()))
+    com = ",".join(f"{x:.3f}" for x in np.asarray(tool.com) * 1e3)
+    return (f"    PERS tooldata {name}:=[TRUE,[[{tcp}],[{quat}]],"
+            f"[{tool.mass:g},[{com}],[1,0,0,0],0,0,0]];")
 
 
 def baseline_targets(model: RobotModel, placement: Placement, prefix: str, tilt: float,
@@ -269,12 +337,14 @@ def _check_names(names: list[str]) -> None:
 
 
 def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidStyle,
-                 lap_time: float, prefix: str, with_main: bool = True) -> str:
+                 lap_time: float, prefix: str, with_main: bool = True,
+                 held: HeldTool | None = None) -> str:
     """The RAPID module text (module docstring): a work object, the targets
     and two procedures per baseline placement (``placements``: baseline name
     -> placement), ``lap_time`` [s] a lap, every declared name starting with
     ``prefix``; with a ``main`` that runs the first baseline's laps unless
-    ``with_main`` is False.
+    ``with_main`` is False; the six-axis cell's tool ``held``, where given,
+    declared and held as the plan holds it (else the style's tool, tilted).
 
     Raises:
         ValueError: a declared name is no RAPID identifier, or a target has
@@ -288,28 +358,34 @@ def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidSt
     times, zones = move_times(lengths, lap_time), move_zones(lengths, style)
     module = f"{prefix}_baseline"
     procedures = {name: f"{prefix}_{BASELINE_NAMES[name]}" for name in placements}
-    _check_names([module, *(f"wobj_{p}" for p in procedures.values()),
+    tool_name = f"tool_{prefix}" if held is not None else style.tool
+    _check_names([module, tool_name, *(f"wobj_{p}" for p in procedures.values()),
                   *(f"{p}_lap" for p in procedures.values()),
                   *(f"{p}_{len(points) - 1}" for p in procedures.values())])
     lines = [f"MODULE {module}",
              "    ! Generated by irb_drake (irb-drake export-rapid): the ABB baseline of a "
              f"{path.kind} path,",
              f"    ! {path.length() * 1e3:.1f} mm a lap in {lap_time:g} s "
-             f"({path.length() * 1e3 / lap_time:.2f} mm/s), {len(moves)} moves; tool tilted "
-             f"{np.degrees(style.tool_tilt):g} deg from the plane's normal.",
+             f"({path.length() * 1e3 / lap_time:.2f} mm/s), {len(moves)} moves; "
+             + (f"tool {held.tool.name}, on the plane's normal at a lead of "
+                f"{np.degrees(held.orientation.lead):g} deg." if held is not None else
+                f"tool tilted {np.degrees(style.tool_tilt):g} deg from the plane's normal."),
              "    ! Each baseline: PROC <name> goes to its start once and runs laps of "
              "PROC <name>_lap without stopping."]
+    if held is not None:
+        lines.append(tooldata_line(tool_name, held.tool))
     body = []
     for name, placement in placements.items():
         proc, wobj = procedures[name], f"wobj_{procedures[name]}"
         lines.append(f"    ! {proc}: {name}")
         lines.append(_wobj_line(wobj, placement))
-        _, targets = baseline_targets(model, placement, proc, style.tool_tilt, points)
+        targets = (held_targets(model, path, placement, proc, held, points) if held is not None
+                   else baseline_targets(model, placement, proc, style.tool_tilt, points)[1])
         for t in targets:
             lines.append(_robtarget_line(t))
             if t.singular:
                 lines.append(f"    ! {t.name}: wrist singular (q5 = 0)")
-        tool = f"{style.tool}\\WObj:={wobj}"
+        tool = f"{tool_name}\\WObj:={wobj}"
         body += [f"    PROC {proc}_lap()"]
         for move, (via, to), time, zone in zip(moves, indices, times, zones):
             speed = f"{style.speed} \\T:={time:.4f}"

@@ -7,8 +7,9 @@ phi, phi' and phi'' come from the spline; at a velocity profile
 q_dot = phi' h and q_ddot = phi'' h^2 + phi' h' h (§3.2); the torque by the
 six-joint plant with the tool (robot/plant.make_robot(..., tool=)), its
 friction on the joints the data file has friction for; the energy (4.20)
-over all six joints. An evaluation, not yet a plan: the planner still plans
-the method's three joints.
+over all six joints. An evaluation at a given placement, independent of the
+planner's own six-joint path (planning/arm_path.py, a task's ``model: arm6``),
+which the tests hold to it.
 """
 
 from __future__ import annotations

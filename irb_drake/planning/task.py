@@ -184,9 +184,9 @@ def three_joints_only(task: Task, command: str) -> None:
         TaskError: ``task`` is model arm6 (one line naming the command).
     """
     if task.arm is ArmModel.ARM6:
-        raise TaskError(f"{task.source}: model: {command} runs planning3 tasks only; an arm6 "
-                        f"task is planned (optimize), evaluated (evaluate) and exported as "
-                        f"a joint table (export_rapid) (docs/method.md §6.7)")
+        raise TaskError(f"{task.source}: model: {command} runs planning3 tasks only (docs/"
+                        f"method.md §6.8); an arm6 task is planned, evaluated, simulated, "
+                        f"compared and exported")
 
 
 def order_problem(profile: Profile) -> str | None:
