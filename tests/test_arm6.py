@@ -125,9 +125,10 @@ def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placeme
     from irb_drake.planning.program import GridProgram
     task = _arm6(name, lead_deg=spin or 0.0)
     if spin is not None:
-        task = dataclasses.replace(task, placement=dataclasses.replace(task.placement, variables=tuple(
-            dataclasses.replace(v, free=True) if v.name == "spin" else v
-            for v in task.placement)))
+        free = tuple(dataclasses.replace(v, free=True) if v.name == "spin" else v
+                     for v in task.placement)
+        task = dataclasses.replace(task, placement=dataclasses.replace(task.placement,
+                                                                      variables=free))
     program = GridProgram(task, task_dynamics(task, 24), 24)
     z = np.concatenate([[1.25, 0.05, -0.03, 0.02, 0.01], placement])
     evaluation = program.evaluate(z)

@@ -111,7 +111,8 @@ def test_execution_settings_no_controller_or_computer_has_are_refused(tmp_path, 
 
 def test_gains_that_make_the_delayed_loop_unstable_are_refused_with_a_kd_that_is_not(tmp_path):
     raw = yaml.safe_load(DEFAULT_EXECUTION_FILE.read_text())
-    raw["controller"]["kd_1_s"] = [40.0, 80.0, 40.0, 40.0, 40.0, 40.0]   # critically damped w/o delay
+    # Kd 80 on joint 2: critically damped without the delay.
+    raw["controller"]["kd_1_s"] = [40.0, 80.0, 40.0, 40.0, 40.0, 40.0]
     (tmp_path / "execution.yaml").write_text(yaml.safe_dump(raw))
     with pytest.raises(ConfigError) as refused:
         load_execution(tmp_path / "execution.yaml")

@@ -1,5 +1,5 @@
 """The joint path of a task's arm on a theta grid, at any placement: one
-interface, one class per arm model (docs/method.md §4.1, §6.3).
+interface, one class per arm model (docs/method.md §2.1, §6.7).
 
 An :class:`ArmPath` is built once per grid and gives the joint path phi and
 its first three theta-derivatives at a placement of floats or of Duals (a
@@ -20,7 +20,7 @@ stencil never straddles a corner's blend (as a stencil along the path
 itself would, where its curvature jumps) and phi^(k) is one-sided there as
 the three joints' analytic one is. With a lead angle the tool axis follows
 the tangent, and the polynomial, having no p'''', leaves that term out of
-phi''' (docs/method.md §6.3).
+phi''' (docs/method.md §6.7).
 """
 
 from __future__ import annotations
@@ -48,8 +48,10 @@ from irb_drake.robot.kinematics import (
 from irb_drake.robot.urdf import ArmModel
 
 # The stencil's step in theta [rad]. With |q| <= 2 pi a lap, rounding in
-# phi''' is ~ 1e-16 * 6 * 2 pi / (2 H^3) = 1.5e-5 rad/rad^3; the truncation
-# H^2 / 4 phi^(5) is ~ 1e-3 at a 5 mm corner, 1e-5 of its phi'''.
+# phi''' is at most ~ 1e-16 * 6 * 2 pi / (2 H^3) = 1.5e-5 rad/rad^3; the
+# truncation, H^2 / 4 phi^(5), is estimated at ~ 1e-3 at a 5 mm corner (1e-5
+# of its phi'''). tests/test_arm6.py holds phi''' to the difference of phi'',
+# and phi', phi'' to Drake's kinematics.
 STENCIL_STEP = 5e-4
 _OFFSETS = np.arange(-2, 3)
 # Row k: the weights of phi^(k+1) on phi(theta + j H), j = -2 .. 2, times H^(k+1).
@@ -84,7 +86,6 @@ class ArmPath(abc.ABC):
             UnreachableError: a grid point is out of reach.
             WristError: the wrist cannot hold the lap (six joints).
         """
-
 
     def many(self, placements: np.ndarray) -> tuple[np.ndarray, JointPath]:
         """The joint paths at the free placement values ``placements`` (M,
@@ -211,8 +212,6 @@ class SixJointPath(ArmPath):
             lap = lap + 2 * np.pi * np.round((self._reference - lap[0]) / (2 * np.pi))
         near = centre + np.angle(np.exp(1j * (q - centre)))   # each within half a turn
         return near - q + (lap - centre)
-
-
 
 
 _KINDS = {ArmModel.PLANNING3: ThreeJointPath, ArmModel.ARM6: SixJointPath}

@@ -149,7 +149,8 @@ class JointRange(_PerJoint):
 
     @classmethod
     def of(cls, task):
-        lower, upper = task.robot.q_lower[:task.joints].copy(), task.robot.q_upper[:task.joints].copy()
+        n = task.joints
+        lower, upper = task.robot.q_lower[:n].copy(), task.robot.q_upper[:n].copy()
         if task.arm is ArmModel.ARM6:
             # q5 clear of the wrist singularity by the task's margin, on its branch (§6.3).
             if task.tool.wrist_flip:
@@ -164,7 +165,7 @@ class JointRange(_PerJoint):
 
 class JointSpeed(_PerJoint):
     """|q_dot| <= min(datasheet speed, the planner's cap) (docs/method.md
-    §2.2); the wrist's, the datasheet speed (§6.4)."""
+    §2.2); the wrist's, the datasheet speed (§6.7)."""
     name, unit, physical = "joint_speed", "rad/s", True
 
     @classmethod
@@ -296,8 +297,9 @@ class Collision(Constraint):
     The three joints' (robot/collision.py): the tool against the bodies it
     is not mounted on, the plinth and the floor; non-adjacent links against
     each other and the plinth. The six-axis cell's (robot/cell_collision.py,
-    docs/method.md §6.5): every link and the tool against the workpiece
-    plate and the task's boxes. ``pairs`` labels them in the lap's order."""
+    docs/method.md §6.5): the arm's own pairs, and every link and the tool
+    against the workpiece plate and the task's boxes. ``pairs`` labels them
+    in the lap's order."""
     clearance: float
     pairs: tuple[str, ...]
     name, unit, screened, geometric, uses_clearance = "collision", "m", False, True, True

@@ -105,7 +105,8 @@ class GridProgram:
     """The planning problem of ``task`` on a periodic theta grid."""
 
     def __init__(self, task: Task, dynamics: GridDynamics, grid: int | np.ndarray,
-                 collision: CollisionModel | TaskCell | None = None, omit: frozenset[str] = frozenset(),
+                 collision: CollisionModel | TaskCell | None = None,
+                 omit: frozenset[str] = frozenset(),
                  cost: Cost | None = None):
         """``grid``: a number of uniform points, or the grid's thetas in [0,
         2 pi), increasing [rad] (the refinement's, denser where the path

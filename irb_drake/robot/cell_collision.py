@@ -109,9 +109,9 @@ class CellCollision:
                 flange.body(), flange.GetFixedPoseInBodyFrame() @ X_FC,
                 Cylinder(tool_radius, length), TOOL, ProximityProperties())] = TOOL
         # The floor: robot/collision.py's slab, its top at the plinth's foot.
-        owners[plant.RegisterCollisionGeometry(
-            plant.world_body(), RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2]),
-            Box(*FLOOR_SLAB), FLOOR, ProximityProperties())] = FLOOR
+        floor = RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2])
+        owners[plant.RegisterCollisionGeometry(plant.world_body(), floor, Box(*FLOOR_SLAB), FLOOR,
+                                               ProximityProperties())] = FLOOR
         for box in boxes:
             g = plant.RegisterCollisionGeometry(plant.world_body(), box.X_world, Box(*box.size),
                                                 box.name, ProximityProperties())
