@@ -435,3 +435,30 @@ def test_the_tool_s_spin_is_a_placement_variable_of_the_six_axis_cell(tmp_path):
     assert record["spin_deg"] == pytest.approx(30.0)
     del record["spin_deg"]
     assert placement_from_record(record).spin == 0.0
+
+
+@pytest.mark.parametrize("name", ["circle_r15", "rectangle_glue"])
+def test_the_batched_screening_path_is_the_joint_path_of_each_placement(name):
+    """SixJointPath.many (one IK for every placement's stencil) against
+    SixJointPath.at of each placement alone, on 60 draws of the task's start
+    box: the same placements kept, the others refused by at() (out of reach
+    or winding up), and the same phi .. phi''' (to 1e-9: rounding of
+    the difference quotients) and TCP jet."""
+    from irb_drake.robot.kinematics import UnreachableError, WristError
+    task = _arm6(name)
+    theta = periodic_grid(20)
+    draws = task.placement.draw_starts(60, 3)
+    kept, stacked = SixJointPath(task, theta).many(draws)
+    assert 0 < len(kept) < len(draws)            # some kept, some refused
+    for i, row in enumerate(draws):
+        placement = task.placement.with_free(row)
+        if i not in kept:
+            with pytest.raises((UnreachableError, WristError)):
+                SixJointPath(task, theta).at(placement)
+            continue
+        alone = SixJointPath(task, theta).at(placement)
+        rows = slice(20 * list(kept).index(i), 20 * (list(kept).index(i) + 1))
+        for field in ("q", "dq", "ddq", "dddq"):
+            assert getattr(stacked, field)[rows] == pytest.approx(getattr(alone, field),
+                                                                  abs=1e-9)
+        assert stacked.tcp.ddp[rows] == pytest.approx(alone.tcp.ddp, abs=1e-12)

@@ -37,6 +37,7 @@ from irb_drake.planning.placement import Placement
 from irb_drake.planning.task import Task
 from irb_drake.robot import dual
 from irb_drake.robot.kinematics import (
+    WristError,
     arm_ik_rows,
     flange_pose,
     follow_lap,
@@ -73,10 +74,6 @@ class ArmPath(abc.ABC):
         """The TCP's position (N, 3) [m] in the base frame at joint rows q
         (N, n) (floats): the flange (three joints), the tool's TCP (six)."""
 
-    def at_fresh(self, placement: Placement) -> JointPath:
-        """:meth:`at`, owing nothing to the placements before."""
-        return self.at(placement)
-
     @abc.abstractmethod
     def at(self, placement: Placement) -> JointPath:
         """phi, phi', phi'', phi''' (N, n) [rad] at ``placement`` (floats or
@@ -87,24 +84,13 @@ class ArmPath(abc.ABC):
             WristError: the wrist cannot hold the lap (six joints).
         """
 
-    def many(self, placements: np.ndarray) -> tuple[np.ndarray, JointPath]:
+    @abc.abstractmethod
+    def many(self, placements: np.ndarray) -> tuple[np.ndarray, JointPath | None]:
         """The joint paths at the free placement values ``placements`` (M,
         k), floats: the indices of those the arm can follow, and their
-        paths end to end, (M_kept N, n) each (the search's screening, one
-        plant call per block of points for them all)."""
-        kept, paths = [], []
-        for i, row in enumerate(placements):
-            try:
-                paths.append(self.at_fresh(self.task.placement.with_free(row)))
-            except ValueError:   # UnreachableError, WristError
-                continue
-            kept.append(i)
-        if not paths:
-            return np.array([], int), None
-        return np.array(kept), JointPath(*(
-            np.concatenate([getattr(p, f) for p in paths]) for f in ("q", "dq", "ddq", "dddq")),
-            tcp=TcpJet(*(np.concatenate([getattr(p.tcp, f.name) for p in paths])
-                         for f in dataclasses.fields(TcpJet))))
+        paths end to end, (M_kept N, n) each (None where it follows none):
+        the search's screening, one plant call per block of points for them
+        all."""
 
 
 class ThreeJointPath(ArmPath):
@@ -155,28 +141,31 @@ class SixJointPath(ArmPath):
         self._reference: np.ndarray | None = None
 
     def at(self, placement):
-        task, setup = self.task, self.task.tool
-        N = len(self.theta)
         # A solver's z carries the profile's coefficients too, on which the
         # joint path does not depend: the IK runs on the placement's columns only.
         names = [f.name for f in dataclasses.fields(Placement)]
         values, used, k = dual.restricted([getattr(placement, n) for n in names])
-        reduced = Placement(**dict(zip(names, values)))
-        R = reduced.rotation()
-        centre = reduced.centre()
-        turn = R.T if isinstance(R, dual.Dual) else np.asarray(R, float).T
-        points = self._points.reshape(-1, 3) @ turn + centre
-        tangents = self._tangents.reshape(-1, 3) @ turn
-        R_flange, p_flange = setup.tool.flange_frames(
-            tcp_rotations(R, reduced.spin, tangents, setup.orientation), points)
-        q, _ = arm_ik_rows(task.robot, R_flange, p_flange, task.elbow, setup.wrist_flip)
+        R_flange, p_flange = self._flange_frames(Placement(**dict(zip(names, values))))
+        task = self.task
+        q, _ = arm_ik_rows(task.robot, R_flange, p_flange, task.elbow, task.tool.wrist_flip)
+        N = len(self.theta)
         q = q + self._turns(dual.value(q).reshape(len(_OFFSETS), N, -1)).reshape(-1, q.shape[1])
         rows = [q[j * N:(j + 1) * N] for j in range(len(_OFFSETS))]
-        derivatives = [sum(w * row for w, row in zip(weights, rows) if w != 0.0)
-                       / STENCIL_STEP ** (order + 1) for order, weights in enumerate(_WEIGHTS)]
-        phi, dq, ddq, dddq = (dual.widened(x, used, k) for x in (rows[2], *derivatives))
+        phi, dq, ddq, dddq = (dual.widened(x, used, k) for x in _stencil_derivatives(rows))
         return JointPath(q=phi, dq=dq, ddq=ddq, dddq=dddq, tcp=place(self.local, placement),
                          placement=placement)
+
+    def _flange_frames(self, placement: Placement):
+        """The flange's rotations (5 N, 3, 3) and positions (5 N, 3) [m] that
+        hold the tool at the stencil's points at ``placement`` (floats or
+        Duals), the stencil's offsets slowest."""
+        R = placement.rotation()
+        turn = R.T if isinstance(R, dual.Dual) else np.asarray(R, float).T
+        points = self._points.reshape(-1, 3) @ turn + placement.centre()
+        tangents = self._tangents.reshape(-1, 3) @ turn
+        setup = self.task.tool
+        return setup.tool.flange_frames(
+            tcp_rotations(R, placement.spin, tangents, setup.orientation), points)
 
     def tcp_position(self, q):
         X_tool = self.task.tool.tool.X_flange_tcp.GetAsMatrix4()
@@ -184,15 +173,36 @@ class SixJointPath(ArmPath):
                          for row in np.atleast_2d(q)])
 
     def many(self, placements):
-        """As ArmPath.many, each placement's turns taken afresh."""
-        try:
-            return super().many(placements)
-        finally:
+        """As ArmPath.many, in one batched IK (the cost of the screening): every
+        placement's stencil at once, those with a wrist centre out of reach
+        left out first, each placement's turns taken afresh."""
+        task = self.task
+        model, N, S = task.robot, len(self.theta), len(_OFFSETS)
+        frames = [self._flange_frames(task.placement.with_free(row)) for row in placements]
+        R_flange = np.array([R for R, _ in frames])                 # (M, 5 N, 3, 3)
+        p_flange = np.array([p for _, p in frames])                 # (M, 5 N, 3)
+        near, far = reachable_distances(model, float(model.dh_d[3]))
+        wrist = shoulder_distance(model, p_flange - model.dh_d[5] * R_flange[..., :, 2])
+        kept = np.flatnonzero(np.all((wrist >= near) & (wrist <= far), axis=1))
+        q, _ = arm_ik_rows(model, R_flange[kept].reshape(-1, 3, 3), p_flange[kept].reshape(-1, 3),
+                           task.elbow, task.tool.wrist_flip)
+        held, paths = [], []
+        for i, stencil in zip(kept, q.reshape(len(kept), S, N, -1)):
             self._reference = None
-
-    def at_fresh(self, placement):
+            try:
+                stencil = stencil + self._turns(stencil)
+            except WristError:
+                continue
+            held.append(i)
+            paths.append(_stencil_derivatives(list(stencil)))
         self._reference = None
-        return self.at(placement)
+        if not held:
+            return np.array([], int), None
+        jets = place(self.local, task.placement.with_free(placements[held].T))
+        return np.array(held), JointPath(
+            *(np.concatenate([p[order] for p in paths]) for order in range(4)),
+            tcp=TcpJet(*(np.broadcast_to(getattr(jets, f.name), (len(held), N, 3)).reshape(-1, 3)
+                         for f in dataclasses.fields(TcpJet))))
 
     def _turns(self, q: np.ndarray) -> np.ndarray:
         """The whole turns (5, N, 6) [rad] to add to the stencil's IK values
@@ -212,6 +222,14 @@ class SixJointPath(ArmPath):
             lap = lap + 2 * np.pi * np.round((self._reference - lap[0]) / (2 * np.pi))
         near = centre + np.angle(np.exp(1j * (q - centre)))   # each within half a turn
         return near - q + (lap - centre)
+
+
+def _stencil_derivatives(rows: list) -> tuple:
+    """phi, phi', phi'', phi''' (N, n) each from the joints at the stencil's
+    five offsets ``rows`` (each (N, n), floats or Duals)."""
+    derivatives = [sum(w * row for w, row in zip(weights, rows) if w != 0.0)
+                   / STENCIL_STEP ** (order + 1) for order, weights in enumerate(_WEIGHTS)]
+    return (rows[2], *derivatives)
 
 
 _KINDS = {ArmModel.PLANNING3: ThreeJointPath, ArmModel.ARM6: SixJointPath}

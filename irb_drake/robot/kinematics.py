@@ -116,9 +116,13 @@ def shoulder_distance(model: RobotModel, p):
     return np.sqrt((rho - model.dh_a[0]) ** 2 + (p[..., 2] - model.dh_d[0]) ** 2)
 
 
-def reachable_distances(model: RobotModel) -> tuple[float, float]:
-    """The shoulder distances [m] the simplified robot's TCP can have: |d - a2|..a2 + d."""
-    a2, d = float(model.dh_a[1]), forearm_length(model)
+def reachable_distances(model: RobotModel, forearm: float | None = None
+                        ) -> tuple[float, float]:
+    """The shoulder distances [m] the end of a forearm of length d can have,
+    |d - a2|..a2 + d: the simplified robot's TCP (d = d4 + d6, the default),
+    or the wrist centre (d = d4)."""
+    a2 = float(model.dh_a[1])
+    d = forearm_length(model) if forearm is None else forearm
     return abs(d - a2), a2 + d
 
 
