@@ -1,9 +1,10 @@
 """A self-contained Meshcat HTML recording of executed motions.
 
 The logged joint trajectories are replayed, one motion after the other, into
-a visualisation diagram (the planning model with its arm and plinth visuals,
-a SceneGraph and a MeshcatVisualizer) while Meshcat records; each motion's
-path is drawn as a line. ``Meshcat.StaticHtml`` then gives one HTML file
+a visualisation diagram (the task's arm with its arm and plinth visuals --
+for a model arm6 task with its tool, a cylinder, and the cell's workpiece
+plate and boxes drawn beside it -- a SceneGraph and a MeshcatVisualizer)
+while Meshcat records; each motion's path is drawn as a line. ``Meshcat.StaticHtml`` then gives one HTML file
 with the recording and the viewer's scripts inlined.
 """
 
