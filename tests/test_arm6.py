@@ -272,7 +272,7 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
     its work object's frame times its own quaternion -- points the tool
     into the plane along the normal (1e-8). pareto and placement_map refuse
     the arm6 task in one line, exit 2; a result read with the task of the
-    other model is refused likewise."""
+    other model is refused likewise; result.yaml records the six axes."""
     from conftest import run_in_process
     from pydrake.common.eigen_geometry import Quaternion
     from rapid_grammar import Move, parse
@@ -319,6 +319,13 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
         assert done.stderr.count("\n") == 1 and "runs planning3 tasks only" in done.stderr
     with pytest.raises(ConfigError, match="a plan of model arm6, but the task is model planning3"):
         read_plan(arm6_folder / "out", dataclasses.replace(task, arm=ArmModel.PLANNING3))
+    # result.yaml records the model and the six axes' limits (the datasheet's
+    # wrist speeds, 320, 400 and 480 deg/s).
+    import yaml
+    loaded = yaml.safe_load((arm6_folder / "out" / "result.yaml").read_text())["task_as_loaded"]
+    assert loaded["model"] == "arm6" and len(loaded["robot"]["joint_range_deg"]) == 6
+    assert loaded["robot"]["speed_limit_rad_s"][3:] == pytest.approx(
+        np.radians([320.0, 400.0, 480.0]))
 
 
 @pytest.mark.slow

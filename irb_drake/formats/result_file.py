@@ -109,7 +109,7 @@ def task_record(task: Task) -> dict:
     units: what a result is a result of (path, lap window, profile, power,
     placement, limits, collision, solver, robot)."""
     model = task.robot
-    n = model.num_positioning_joints
+    n = task.joints   # the arm's: three, or all six for model arm6
     deg = np.degrees
 
     def variable(v: PlacementVariable) -> dict:
@@ -153,7 +153,7 @@ def task_record(task: Task) -> dict:
             "name": model.name,
             "joint_range_deg": [[float(a), float(b)] for a, b in
                                 zip(deg(model.q_lower[:n]), deg(model.q_upper[:n]))],
-            "speed_limit_rad_s": [float(x) for x in model.speed_limit],
+            "speed_limit_rad_s": [float(x) for x in model.speed_bounds(n)],
             "acceleration_bound_rad_s2": [float(x) for x in model.accel_bound],
             "torque_bounds_Nm": [[float(a), float(b)] for a, b in
                                  zip(model.torque_min, model.torque_max)],
