@@ -1,4 +1,4 @@
-"""The six-axis plan, model arm6 (docs/method.md §6.6): the joint path's
+"""The six-axis plan, model arm6 (docs/method.md §6.7): the joint path's
 derivatives against Drake's own kinematics, the program's derivatives
 against finite differences, the cell's clearances and their derivatives,
 and a whole plan against an independent evaluation of its lap."""
@@ -32,10 +32,11 @@ def _arm6(name: str, lead_deg: float = 0.0):
 
 
 def test_the_dual_six_joint_ik_has_the_derivatives_of_finite_differences(model):
-    """arm_ik_rows on Dual flange frames (a rotation and a position that
-    depend on two parameters) gives joints whose gradient is the central
-    difference of the float IK, to 1e-7: the batched matrix products and
-    the wrist's arctangents are differentiated right."""
+    """arm_ik_rows on Dual flange frames -- the FK of joints that move with
+    two parameters s, q0 + 0.1 s0 + ramp s1, their derivatives by central
+    differences of the float FK -- gives joints whose gradient is that
+    motion's, to 1e-7: the batched matrix products and the wrist's
+    arctangents are differentiated right."""
     rng = np.random.default_rng(3)
     # IK solutions of random poses (elbow up, q5 > 0): the branch the IK keeps.
     q_random = rng.uniform(model.q_lower * 0.5, model.q_upper * 0.5, size=(8, 6))
@@ -299,7 +300,7 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
     module = parse((out / "baseline.mod").read_text())
     tools = {n: v for n, (_, kind, v) in module.declarations.items() if kind == "tooldata"}
     ((name, tooldata),) = tools.items()
-    assert tooldata[0] is True or tooldata[0] == "TRUE"
+    assert tooldata[0] is True                            # robhold
     assert tooldata[1][0] == pytest.approx([0.0, 0.0, 150.0])
     assert tooldata[2][0] == pytest.approx(1.5) and tooldata[2][1] == pytest.approx([0, 0, 60])
     moves = [m for body in module.procedures.values() for m in body if isinstance(m, Move)]

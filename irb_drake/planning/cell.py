@@ -46,11 +46,16 @@ def _plate_frame(placement: Placement, centre: np.ndarray):
     return R, placement.centre() + (R @ centre[:, None])[:, 0]
 
 
+def _plate_pose(placement: Placement, centre: np.ndarray) -> RigidTransform:
+    """:func:`_plate_frame` of a float placement, as a pose."""
+    R, origin = (np.asarray(dual.value(x), float) for x in _plate_frame(placement, centre))
+    return RigidTransform(RotationMatrix(R), origin)
+
+
 def workpiece_plate(task: Task, placement: Placement) -> Obstacle:
     """The workpiece plate (module docstring) at ``placement`` (floats)."""
     size, centre = _plate_box(task)
-    R, origin = (np.asarray(dual.value(x), float) for x in _plate_frame(placement, centre))
-    return Obstacle(WORKPIECE, size, RigidTransform(RotationMatrix(R), origin))
+    return Obstacle(WORKPIECE, size, _plate_pose(placement, centre))
 
 
 class TaskCell:
@@ -60,7 +65,6 @@ class TaskCell:
     planning/constraints.py)."""
 
     def __init__(self, task: Task):
-        self.task = task
         size, self._centre = _plate_box(task)   # the outline's box: once, not per lap
         self.model = CellCollision(task.robot, task.tool.tool, task.tool_radius, task.cell.boxes,
                                    size)
@@ -73,7 +77,7 @@ class TaskCell:
 
     def closest(self, q: np.ndarray, placement: Placement) -> CellClearance:
         """The closest watched pair over joint rows ``q`` (N, 6) at ``placement``."""
-        return self.model.closest(q, workpiece_plate(self.task, placement).X_world)
+        return self.model.closest(q, _plate_pose(placement, self._centre))
 
 
 def task_collision(task: Task) -> CollisionModel | TaskCell:
@@ -81,9 +85,10 @@ def task_collision(task: Task) -> CollisionModel | TaskCell:
     (robot/cache.py): the three joints' watched pairs (robot/collision.py),
     or the six-axis cell (:class:`TaskCell`)."""
     if task.arm is ArmModel.ARM6:
+        # The plate's size and its centre in the path frame: what of the path it reads.
         return cached(digest("task cell", task.robot, task.tool.file, task.tool_radius,
-                             _plate_box(task)[0], [(b.name, b.size, b.X_world.GetAsMatrix4())
-                                                   for b in task.cell.boxes]),
+                             *_plate_box(task), [(b.name, b.size, b.X_world.GetAsMatrix4())
+                                                 for b in task.cell.boxes]),
                       lambda: TaskCell(task))
     return collision_model(task.robot, task.tool_radius)
 
