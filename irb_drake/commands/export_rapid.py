@@ -37,7 +37,7 @@ from irb_drake.output.arguments import (
 from irb_drake.output.comparison_report import chosen_baselines
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
-from irb_drake.output.rapid import HeldTool, RapidStyle, rapid_module, rapid_prefix
+from irb_drake.output.rapid import RapidStyle, rapid_module, rapid_prefix
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.robot.urdf import ArmModel
@@ -73,8 +73,7 @@ def main() -> int:
         baselines = chosen_baselines(task, settings, plan)
         placements = {b.name: b.placement for b in baselines if b.feasible}
         # An arm6 task's tool, held as its plan holds it (output/rapid.py).
-        held = (HeldTool(task.tool.tool, task.tool.orientation, task.tool.wrist_flip)
-                if task.arm is ArmModel.ARM6 else None)
+        held = task.tool if task.arm is ArmModel.ARM6 else None
         module = rapid_module(task.robot, task.path, placements, style,
                               baseline_lap_time(settings, plan.lap_time), prefix,
                               with_main=not args.no_main, held=held)

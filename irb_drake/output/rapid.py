@@ -44,7 +44,7 @@ branch and the turn of each chosen closest to the previous target within
 the joint ranges), never wrapped into (-180, 180]. The confdata is each
 placement's own, so each baseline has its own targets (the same positions).
 
-The six-axis cell's tool (:class:`HeldTool`: a model arm6 task's) replaces
+The six-axis cell's tool (a model arm6 task's ``tool`` section) replaces
 that choice: the module declares the tool as a ``tooldata`` (its TCP frame,
 mass and centre of mass from the tool file), every move names it, and each
 target holds the tool as the plan does (docs/method.md §6.2: on the plane's
@@ -63,9 +63,10 @@ import numpy as np
 from pydrake.math import RotationMatrix
 
 from irb_drake.execution.motions import CURRENT, FLAT_LEAST_ENERGY, HORIZONTAL, SAME_PLANE
-from irb_drake.planning.orientation import ToolOrientation, tcp_rotations
+from irb_drake.planning.orientation import tcp_poses
 from irb_drake.planning.paths import Move, MoveKind, Path
 from irb_drake.planning.placement import Placement
+from irb_drake.planning.task import ToolSetup
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import ELBOW_UP, arm_ik, dh_frames
@@ -112,15 +113,6 @@ def confdata(model: RobotModel, q: np.ndarray) -> tuple:
     return cf1, cf4, cf6, cfx
 
 
-@dataclasses.dataclass(frozen=True)
-class HeldTool:
-    """The six-axis cell's tool as a model arm6 task holds it (module
-    docstring): the tool, the orientation rule and the wrist branch."""
-    tool: Tool
-    orientation: ToolOrientation
-    wrist_flip: bool
-
-
 def _wrist_options(model: RobotModel, X: np.ndarray, flips=(False, True)):
     """Every 6-joint solution of flange pose X on the elbow-up branch: the
     wrist branches ``flips``, each with axes 4 and 6 shifted by whole turns
@@ -135,72 +127,73 @@ def _wrist_options(model: RobotModel, X: np.ndarray, flips=(False, True)):
                 yield q, solution.singular
 
 
+def _followed(model: RobotModel, prefix: str, points: np.ndarray, flanges: np.ndarray,
+              quaternions: np.ndarray, flips=(False, True)) -> list[RobTarget]:
+    """The robtargets ``<prefix>_<k>`` at ``points`` (path frame [m], (n, 3))
+    with the flange at ``flanges`` (n, 4, 4) and the TCP's orientation in the
+    work object ``quaternions`` (n, 4), the wrist (branches ``flips``)
+    followed continuously from the first, which takes the solution nearest
+    q4 = q6 = 0.
+
+    Raises:
+        ValueError: a target with no solution within the joint ranges.
+    """
+    previous = np.zeros(6)
+    targets = []
+    for k, (s, X, quaternion) in enumerate(zip(points, flanges, quaternions)):
+        options = list(_wrist_options(model, X, flips))
+        if not options:
+            raise ValueError(f"{prefix}_{k}: no wrist solution within the joint ranges")
+        q, singular = min(options, key=lambda o: float(np.abs(o[0] - previous).max()))
+        previous = q
+        targets.append(RobTarget(name=f"{prefix}_{k}", position_mm=np.asarray(s) * 1e3,
+                                 quaternion=quaternion, confdata=confdata(model, q), joints=q,
+                                 singular=singular))
+    return targets
+
+
 def robtargets(model: RobotModel, placement: Placement, prefix: str, tilt: float,
                points: np.ndarray) -> list[RobTarget]:
     """The robtargets at ``points`` (path frame [m], (n, 3)) in the work
-    object of ``placement``, named ``<prefix>_<k>``, the wrist followed
-    continuously from the first (which takes the solution nearest
-    q4 = q6 = 0).
+    object of ``placement``, named ``<prefix>_<k>``, tool0 held at
+    :func:`tool_rotation` of ``tilt``, the wrist followed continuously
+    (:func:`_followed`).
 
     Raises:
         UnreachableError: a target the 6-joint arm cannot reach.
         ValueError: a target with no solution within the joint ranges.
     """
     local = tool_rotation(tilt)
-    R = dual.value(placement.rotation()) @ local
-    quaternion = _quaternion(local)
+    R_placement = dual.value(placement.rotation())
     shape = np.asarray(points, float)
-    world = shape @ dual.value(placement.rotation()).T + dual.value(placement.centre())
-    previous = np.zeros(6)
-    targets = []
-    for k, (s, p) in enumerate(zip(shape, world)):
-        X = np.eye(4)
-        X[:3, :3], X[:3, 3] = R, p
-        options = list(_wrist_options(model, X))
-        if not options:
-            raise ValueError(f"{prefix}_{k}: no wrist solution within the joint ranges")
-        q, singular = min(options, key=lambda o: float(np.abs(o[0] - previous).max()))
-        previous = q
-        targets.append(RobTarget(name=f"{prefix}_{k}", position_mm=s * 1e3,
-                                 quaternion=quaternion, confdata=confdata(model, q), joints=q,
-                                 singular=singular))
-    return targets
+    X = np.tile(np.eye(4), (len(shape), 1, 1))
+    X[:, :3, :3] = R_placement @ local
+    X[:, :3, 3] = shape @ R_placement.T + dual.value(placement.centre())
+    return _followed(model, prefix, shape, X, np.tile(_quaternion(local), (len(shape), 1)))
 
 
 def held_targets(model: RobotModel, path: Path, placement: Placement, prefix: str,
-                 held: HeldTool, points: np.ndarray) -> list[RobTarget]:
+                 held: ToolSetup, points: np.ndarray) -> list[RobTarget]:
     """The robtargets at ``points`` (path frame [m], (n, 3), in the order of
-    the lap) with the tool held as ``held`` says (module docstring), each TCP
-    orientation the rule's at the path point nearest the target, the wrist
-    followed continuously as :func:`robtargets` follows it.
+    the lap) with the six-axis cell's tool held as ``held`` says (module
+    docstring): each TCP frame the orientation rule's (planning/orientation.py)
+    at the path point nearest the target, on the task's wrist branch,
+    followed continuously (:func:`_followed`).
 
     Raises:
         UnreachableError: a target the 6-joint arm cannot reach.
         ValueError: a target with no solution within the joint ranges.
     """
-    R_placement = np.asarray(dual.value(placement.rotation()), float)
-    centre = np.asarray(dual.value(placement.centre()), float)
-    theta = [path.project_local(points[0])]
-    for s in points[1:]:
+    shape = np.asarray(points, float)
+    theta = [path.project_local(shape[0])]
+    for s in shape[1:]:
         theta.append(path.project_local(s, theta[-1]))
-    tangent = path.local(np.array(theta)).dp @ R_placement.T
-    R_tcp = tcp_rotations(R_placement, float(dual.value(placement.spin)), tangent,
-                          held.orientation)
-    X = np.tile(np.eye(4), (len(points), 1, 1))
-    X[:, :3, :3], X[:, :3, 3] = R_tcp, np.asarray(points, float) @ R_placement.T + centre
-    flanges = held.tool.flange_pose(X)
-    previous = np.zeros(6)
-    targets = []
-    for k, (s, R, X_flange) in enumerate(zip(points, R_tcp, flanges)):
-        options = list(_wrist_options(model, X_flange, (held.wrist_flip,)))
-        if not options:
-            raise ValueError(f"{prefix}_{k}: no wrist solution within the joint ranges")
-        q, singular = min(options, key=lambda o: float(np.abs(o[0] - previous).max()))
-        previous = q
-        targets.append(RobTarget(name=f"{prefix}_{k}", position_mm=np.asarray(s) * 1e3,
-                                 quaternion=_quaternion(R_placement.T @ R), joints=q,
-                                 confdata=confdata(model, q), singular=singular))
-    return targets
+    X = tcp_poses(path, placement, np.array(theta), held.orientation)
+    R_placement = dual.value(placement.rotation())
+    X[:, :3, 3] = shape @ R_placement.T + dual.value(placement.centre())   # the targets' own
+    quaternions = np.array([_quaternion(R_placement.T @ R) for R in X[:, :3, :3]])
+    return _followed(model, prefix, shape, held.tool.flange_pose(X), quaternions,
+                     (held.wrist_flip,))
 
 
 def tooldata_line(name: str, tool: Tool) -> str:
@@ -338,7 +331,7 @@ def _check_names(names: list[str]) -> None:
 
 def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidStyle,
                  lap_time: float, prefix: str, with_main: bool = True,
-                 held: HeldTool | None = None) -> str:
+                 held: ToolSetup | None = None) -> str:
     """The RAPID module text (module docstring): a work object, the targets
     and two procedures per baseline placement (``placements``: baseline name
     -> placement), ``lap_time`` [s] a lap, every declared name starting with
