@@ -43,7 +43,6 @@ from irb_drake.planning.placement import Placement
 from irb_drake.planning.task import LapWindow, Task
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.plant import make_robot
-from irb_drake.robot.urdf import ArmModel
 
 
 def energy_meter(n: int) -> SymbolicVectorSystem:
@@ -189,8 +188,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     model = task.robot
     simulated = robot_model or model
     n = task.joints
-    # The task's arm: three joints with the payload, or six with the tool.
-    tool = task.tool.tool if task.arm is ArmModel.ARM6 else None
+    tool = task.flange_tool   # three joints with the payload, or six with the tool
     builder = DiagramBuilder()
     robot = make_robot(simulated, task.arm.value, tool=tool)    # the simulated robot
     plant = builder.AddNamedSystem("plant", robot.plant)

@@ -90,7 +90,7 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     builder = DiagramBuilder()
     six = task.arm is ArmModel.ARM6
     robot, scene_graph = add_robot_with_scene_graph(
-        builder, task.robot, task.arm.value, tool=task.tool.tool if six else None,
+        builder, task.robot, task.arm.value, tool=task.flange_tool,
         tool_radius=task.tool_radius)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
     # The collision boxes, translucent, over the visual geometry.

@@ -86,7 +86,7 @@ def task_collision(task: Task) -> CollisionModel | TaskCell:
     or the six-axis cell (:class:`TaskCell`)."""
     if task.arm is ArmModel.ARM6:
         # The plate's size and its centre in the path frame: what of the path it reads.
-        return cached(digest("task cell", task.robot, task.tool.file, task.tool_radius,
+        return cached(digest("task cell", task.robot, task.tool.tool, task.tool_radius,
                              *_plate_box(task), [(b.name, b.size, b.X_world.GetAsMatrix4())
                                                  for b in task.cell.boxes]),
                       lambda: TaskCell(task))

@@ -34,15 +34,13 @@ from irb_drake.robot.cache import grid_dynamics
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
-from irb_drake.robot.urdf import ArmModel
 
 
 def task_dynamics(task: Task, instances: int) -> GridDynamics:
     """The grid plant of ``instances`` arms of ``task``'s model: the three
     joints with the payload, or all six with the task's tool (built once
     per process, robot/cache.py)."""
-    tool = task.tool.tool if task.arm is ArmModel.ARM6 else None
-    return grid_dynamics(task.robot, instances, task.arm.value, tool)
+    return grid_dynamics(task.robot, instances, task.arm.value, task.flange_tool)
 
 
 @dataclasses.dataclass

@@ -170,6 +170,12 @@ class Task:
         return tuple(v.name for v in self.placement.free)
 
     @property
+    def flange_tool(self) -> Tool | None:
+        """The tool on the flange of the task's arm: the tool section's for
+        arm6, none for planning3 (its payload instead)."""
+        return self.tool.tool if self.arm is ArmModel.ARM6 else None
+
+    @property
     def joints(self) -> int:
         """The joints the plan moves: 3 (planning3) or all six (arm6)."""
         if self.arm is ArmModel.ARM6:

@@ -46,9 +46,8 @@ def grid_dynamics(model: RobotModel, instances: int, variant: str = "planning3",
                   tool: Tool | None = None) -> GridDynamics:
     """The grid plant of ``instances`` arms of ``model`` of ``variant``, with
     ``tool`` on each flange when given, built once per process."""
-    key = digest("grid dynamics", model, instances, variant, None if tool is None else
-                 (tool.X_flange_tcp.GetAsMatrix4(), tool.mass, tool.com))
-    return cached(key, lambda: GridDynamics(model, instances, variant, tool))
+    return cached(digest("grid dynamics", model, instances, variant, tool),
+                  lambda: GridDynamics(model, instances, variant, tool))
 
 
 def collision_model(model: RobotModel, tool_radius: float) -> CollisionModel:

@@ -40,7 +40,14 @@ from pydrake.multibody.tree import JacobianWrtVariable, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.robot import dual
-from irb_drake.robot.collision import BASE, FLOOR, FLOOR_SLAB, QUERY_DISTANCE, TOOL
+from irb_drake.robot.collision import (
+    BASE,
+    FLOOR,
+    FLOOR_SLAB,
+    QUERY_DISTANCE,
+    TOOL,
+    floor_pose,
+)
 from irb_drake.robot.data import COLLISION_LINKS, RobotModel
 from irb_drake.robot.plant import _add_arm, _urdf_source
 from irb_drake.robot.tool import Tool
@@ -108,9 +115,8 @@ class CellCollision:
             owners[plant.RegisterCollisionGeometry(
                 flange.body(), flange.GetFixedPoseInBodyFrame() @ X_FC,
                 Cylinder(tool_radius, length), TOOL, ProximityProperties())] = TOOL
-        # The floor: robot/collision.py's slab, its top at the plinth's foot.
-        floor = RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2])
-        owners[plant.RegisterCollisionGeometry(plant.world_body(), floor, Box(*FLOOR_SLAB), FLOOR,
+        owners[plant.RegisterCollisionGeometry(plant.world_body(), floor_pose(model),
+                                               Box(*FLOOR_SLAB), FLOOR,
                                                ProximityProperties())] = FLOOR
         for box in boxes:
             g = plant.RegisterCollisionGeometry(plant.world_body(), box.X_world, Box(*box.size),

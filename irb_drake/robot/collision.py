@@ -77,6 +77,11 @@ def box_corners(X_world: RigidTransform, size) -> np.ndarray:
     return (X_world.rotation().matrix() @ (signs * half).T).T + X_world.translation()
 
 
+def floor_pose(model: RobotModel) -> RigidTransform:
+    """The pose of the floor slab (FLOOR_SLAB): its top the plinth's foot."""
+    return RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2])
+
+
 class CollisionModel:
     """The planning arm with its collision geometry and the tool sphere."""
 
@@ -94,10 +99,8 @@ class CollisionModel:
             ProximityProperties())
         # The floor: a slab whose top is the plinth's foot (a half-space would
         # do for the tool, but Drake has no box-to-half-space signed distance).
-        floor = plant.RegisterCollisionGeometry(
-            plant.world_body(),
-            RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2]),
-            Box(*FLOOR_SLAB), FLOOR, ProximityProperties())
+        floor = plant.RegisterCollisionGeometry(plant.world_body(), floor_pose(model),
+                                                Box(*FLOOR_SLAB), FLOOR, ProximityProperties())
         plant.Finalize()
         self._diagram = builder.Build()
         self._context = self._diagram.CreateDefaultContext()
