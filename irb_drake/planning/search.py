@@ -32,7 +32,15 @@ from typing import Callable
 import numpy as np
 
 from irb_drake.planning.arm_path import arm_path
-from irb_drake.planning.constraints import UNITS, bound_width, check_trajectory, per_point
+from irb_drake.planning.constraints import (
+    UNITS,
+    JointAcceleration,
+    JointJerk,
+    JointSpeed,
+    bound_width,
+    check_trajectory,
+    per_point,
+)
 from irb_drake.planning.energy import power, sample_trajectory
 from irb_drake.planning.evaluation import (
     ConstantSpeed,
@@ -200,14 +208,15 @@ def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
     joint speed, acceleration and jerk limits: q' = phi' h, q'' = phi'' h^2,
     q''' = phi''' h^3 at constant h, so h <= min over the lap and joints of
     v / |phi'|, sqrt(a / |phi''|), (j / |phi'''|)^(1/3); T = 2 pi / h [s]."""
-    model, n = task.robot, task.robot.num_positioning_joints
-    limits = [(path.dq, model.speed_bounds(task.joints), 1.0),
-              (path.ddq[:, :n], model.accel_bound, 2.0)]
-    if task.jerk_bound is not None:
-        limits.append((path.dddq[:, :n], task.jerk_bound, 3.0))
+    # Each limit's bounds and bounded joints are the registry's (constraints.py).
+    limits = [(c, d, power) for c, d, power in ((JointSpeed.of(task), path.dq, 1.0),
+                                                (JointAcceleration.of(task), path.ddq, 2.0),
+                                                (JointJerk.of(task), path.dddq, 3.0))
+              if c is not None]
     with np.errstate(divide="ignore"):
-        h = np.min([np.min(np.reshape((bound / np.abs(d)) ** (1 / power), (count, -1)), axis=1)
-                    for d, bound, power in limits], axis=0)
+        h = np.min([np.min(np.reshape((c.upper / np.abs(d[:, :len(c.upper)])) ** (1 / power),
+                                      (count, -1)), axis=1)
+                    for c, d, power in limits], axis=0)
     return 2 * np.pi / h
 
 
@@ -226,8 +235,7 @@ def _speed_bound(task: Task, dq: np.ndarray) -> np.ndarray:
     theta_dot <= min_j v_j / |phi'_j(theta)|, so T >= integral max_j
     |phi'_j| / v_j d theta, whatever the profile. ``dq`` is phi' of each
     placement on the search grid, (M, N, n)."""
-    return np.max(np.abs(dq) / task.robot.speed_bounds(task.joints), axis=-1).mean(axis=-1) \
-        * 2 * np.pi
+    return np.max(np.abs(dq) / JointSpeed.of(task).upper, axis=-1).mean(axis=-1) * 2 * np.pi
 
 
 def _check_lap_window(task: Task, speed_bound: np.ndarray) -> None:
