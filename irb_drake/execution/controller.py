@@ -72,9 +72,7 @@ from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, periodic_grid, sample, time_law
 from irb_drake.planning.task import Task
 from irb_drake.robot.data import Friction
-from irb_drake.robot.kinematics import tcp_point
 from irb_drake.robot.plant import Robot
-from irb_drake.robot.urdf import ArmModel
 
 # Knots a lap of the joint path's tables (PathPoint). Measured against the
 # joint path itself at 2000 random thetas: circle_r15 phi within 1e-15 rad,
@@ -112,19 +110,13 @@ class PathPoint:
         self.arm = arm_path(task, np.mod(theta, 2 * np.pi))
         jp = self.arm.at(placement)
         self.n = jp.q.shape[1]
-        # The three joints' TCP in Python floats: the controller's sample,
-        # where numpy's overhead on single numbers is most of the cost.
-        self._three = task.arm is ArmModel.PLANNING3
-        self._model = task.robot
         self._table = PiecewisePolynomial.CubicHermite(
             theta, np.vstack([jp.q.T, jp.dq.T]), np.vstack([jp.dq.T, jp.ddq.T]))
 
-    def tcp(self, q: np.ndarray) -> np.ndarray:
-        """The TCP position (3,) [m] at joints q (the first n entries of q:
-        a plant state (q, q_dot) will do)."""
-        if self._three:
-            return np.array(tcp_point(self._model, q))
-        return self.arm.tcp_position(q[:self.n])[0]
+    def tcp(self, q: np.ndarray) -> tuple[float, float, float]:
+        """The TCP position [m] at joints q (the first n entries of q: a
+        plant state (q, q_dot) will do)."""
+        return self.arm.tcp_point(q[:self.n])
 
     def joints(self, theta: np.ndarray) -> np.ndarray:
         """phi (N, n) [rad] at thetas (N,) [rad] of any lap (the table's)."""

@@ -44,6 +44,7 @@ from irb_drake.robot.kinematics import (
     nearest_turns,
     reachable_distances,
     shoulder_distance,
+    tcp_point,
     tcp_position,
 )
 from irb_drake.robot.urdf import ArmModel
@@ -74,6 +75,11 @@ class ArmPath(abc.ABC):
         """The TCP's position (N, 3) [m] in the base frame at joint rows q
         (N, n) (floats): the flange (three joints), the tool's TCP (six)."""
 
+    def tcp_point(self, q: np.ndarray) -> tuple[float, float, float]:
+        """:meth:`tcp_position` of one configuration q (n,) [m] (the
+        controller's every sample)."""
+        return tuple(self.tcp_position(np.asarray(q, float)[None])[0])
+
     @abc.abstractmethod
     def at(self, placement: Placement) -> JointPath:
         """phi, phi', phi'', phi''' (N, n) [rad] at ``placement`` (floats or
@@ -102,6 +108,11 @@ class ThreeJointPath(ArmPath):
 
     def tcp_position(self, q):
         return tcp_position(self.task.robot, q)
+
+    def tcp_point(self, q):
+        # The closed form in Python floats: numpy's overhead on single numbers
+        # would be most of the controller's sample.
+        return tcp_point(self.task.robot, q)
 
     def many(self, placements):
         """As ArmPath.many, in one batched IK: every placement's points at
