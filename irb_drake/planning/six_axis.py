@@ -19,16 +19,17 @@ import dataclasses
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
+from irb_drake.planning.constraints import JointAcceleration, JointSpeed, JointTorque
 from irb_drake.planning.energy import power
 from irb_drake.planning.orientation import tcp_poses
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, periodic_weights, sample
 from irb_drake.planning.task import Task
-from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import UnreachableError, WristError, arm_path_ik
 from irb_drake.robot.plant import make_robot
+from irb_drake.robot.urdf import ArmModel
 
 # IK solutions a lap through which the joint path is splined: with 2048 a
 # lap's energy on circle_r15 is the planning model's closed form to 1e-9
@@ -147,7 +148,7 @@ def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
         try:
             lap = six_axis_lap(task, dynamics, six_axis_joint_path(task, placement, SCREEN_POINTS),
                                a, SCREEN_POINTS)
-            reason = _broken_limit(task.robot, lap)
+            reason = _broken_limit(task, lap)
             if not reason:
                 check_cell(task, placement, lap.q, cell)
         except (UnreachableError, WristError, CellCollisionError) as e:
@@ -157,17 +158,15 @@ def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
     return candidates
 
 
-def _broken_limit(robot: RobotModel, lap: SixAxisLap) -> str:
-    """The first limit a screened lap breaks, or '': the planner's speed cap,
-    acceleration and torque bounds on joints 1-3 (§2.2), the datasheet speed
-    on the wrist's."""
-    n = robot.num_positioning_joints
-    over = np.max(np.abs(lap.q_dot), axis=0) > robot.speed_bounds(lap.q_dot.shape[1])
-    if over.any():
-        return f"joint_speed: joint {int(np.argmax(over)) + 1}"
-    if np.any(np.max(np.abs(lap.q_ddot[:, :n]), axis=0) > robot.accel_bound):
-        return "joint_acceleration"
-    torque = lap.tau[:, :n]
-    if np.any(torque > robot.torque_max) or np.any(torque < robot.torque_min):
-        return "joint_torque"
+def _broken_limit(task: Task, lap: SixAxisLap) -> str:
+    """The first limit a screened lap breaks, or '': the joint speed,
+    acceleration and torque limits of the registry (constraints.py) over
+    the six joints (the planner's speed cap, acceleration and torque bounds
+    on joints 1-3, the datasheet speed on the wrist's), naming the joint."""
+    six = dataclasses.replace(task, arm=ArmModel.ARM6)
+    for kind in (JointSpeed, JointAcceleration, JointTorque):
+        limit = kind.of(six)
+        margin = limit.bounds(len(lap.theta)).margin(limit.values(lap))
+        if margin.min() < 0:
+            return f"{limit.name}: joint {int(np.argmin(margin)) % len(limit.lower) + 1}"
     return ""
