@@ -33,11 +33,10 @@ import time
 import numpy as np
 
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.output.arguments import exit_codes
+from irb_drake.output.arguments import exit_codes, placement_values
 from irb_drake.planning.cell import CellCollisionError, check_cell
 from irb_drake.planning.evaluation import GridPlants, evaluate_plan
-from irb_drake.planning.placement import COORDINATES, Placement
-from irb_drake.planning.placement import placement_record
+from irb_drake.planning.placement import COORDINATES, placement_record
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
 from irb_drake.planning.search import screen
 from irb_drake.planning.six_axis import (
@@ -52,18 +51,6 @@ from irb_drake.robot.kinematics import UnreachableError, WristError
 # A placement at which every shipped shape's lap keeps the 150 mm glue gun
 # normal with its wrist clear of q5 = 0 (tests/test_six_axis.py's, rounded).
 DEFAULT_PLACEMENT = "alpha_deg=-20,beta_deg=28.65,gamma_deg=11.46,x_c_m=0.7,y_c_m=0.1,z_c_m=0.3"
-
-
-def _placement(text: str) -> Placement:
-    """KEY=VALUE pairs in the files' spelling (alpha_deg, x_c_m, ...)."""
-    by_key = {c.key: c for c in COORDINATES.values()}
-    values = {}
-    for pair in text.split(","):
-        key, _, value = pair.partition("=")
-        if key not in by_key:
-            raise argparse.ArgumentTypeError(f"{key!r}: one of {', '.join(by_key)}")
-        values[by_key[key].name] = by_key[key].to_si(float(value))
-    return Placement(**values)
 
 
 def _screen(tasks: list, samples: int | None) -> None:
@@ -98,8 +85,10 @@ def main() -> int:
     parser.add_argument("--lead-deg", type=float,
                         help="the tool's lead angle toward the travel [deg] (default: each "
                              "task's tool.lead_deg)")
-    parser.add_argument("--placement", type=_placement, default=_placement(DEFAULT_PLACEMENT),
-                        help=f"KEY=VALUE,... (default {DEFAULT_PLACEMENT})")
+    parser.add_argument("--placement", type=placement_values,
+                        default=placement_values(DEFAULT_PLACEMENT),
+                        help=f"KEY=VALUE,... with each placement key once (default "
+                             f"{DEFAULT_PLACEMENT})")
     parser.add_argument("--screen", type=int, nargs="?", const=0, metavar="N",
                         help="screen N placements (default the task's screen_samples) "
                              "instead of evaluating one")
