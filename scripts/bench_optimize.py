@@ -112,6 +112,7 @@ def _models(tasks: list[str], jobs: int, repeats: int) -> None:
     with Sweeper(Backend(jobs=jobs)) as sweeper:
         for task in loaded:
             three = None
+            n = task.robot.num_positioning_joints   # the joints past n: the wrist
             for arm in ArmModel:
                 case = dataclasses.replace(task, arm=arm)
                 try:
@@ -122,7 +123,7 @@ def _models(tasks: list[str], jobs: int, repeats: int) -> None:
                 p, search = plans[0], bench.median(q.search_time for q in plans)
                 three = search if arm is ArmModel.PLANNING3 else three
                 ratio = f"{search / three:6.2f}" if three and arm is ArmModel.ARM6 else " " * 6
-                wrist = p.energy_per_joint[3:].sum() / p.energy_per_joint.sum()
+                wrist = p.energy_per_joint[n:].sum() / p.energy_per_joint.sum()
                 print(f"{task.name:22s} {arm.value:9s} {search:10.2f} {ratio} {p.energy:11.3f} "
                       f"{100 * wrist:5.2f}%  {_placement_text(p.placement)}"
                       f"{'' if p.feasible else '  INFEASIBLE'}", flush=True)

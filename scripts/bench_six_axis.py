@@ -127,7 +127,8 @@ def main() -> int:
             closest = f"{near.pair} {near.clearance * 1e3:.0f} mm"
         except CellCollisionError as e:
             closest = str(e)
-        wrist = lap.energy_per_joint[3:].sum() / lap.energy_per_joint.sum()
+        wrist = (lap.energy_per_joint[task.robot.num_positioning_joints:].sum()
+                 / lap.energy_per_joint.sum())
         ratio = np.max(np.abs(lap.q_dot), axis=0) / task.robot.v_max
         setup = task.tool
         print(f"{task.name:22s} {setup.tool.name:16s} "
