@@ -27,7 +27,6 @@ and where the optimum puts the task.
 """
 
 import argparse
-import dataclasses
 import math
 import subprocess
 import sys
@@ -42,12 +41,12 @@ from irb_drake.output.arguments import (
     positive_int,
 )
 from irb_drake.planning import benchmark as bench
+from irb_drake.planning.arm import ARMS
 from irb_drake.planning.evaluation import Delivered, GridPlants
 from irb_drake.planning.program import GridProgram
 from irb_drake.planning.search import PlanningError, plan
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.planning.task import TaskError, with_overrides
-from irb_drake.robot.urdf import ArmModel
 
 BASELINE_STARTS = 8
 
@@ -103,28 +102,31 @@ def _placement_text(p) -> str:
 
 
 def _models(tasks: list[str], jobs: int, repeats: int) -> None:
-    """Per task, planning3's plan and arm6's side by side (the README's
-    six-axis table); a model with no plan says why in its row."""
-    loaded = [load_task(name) for name in tasks]   # a bad file fails before any run
+    """Per task, its plan with each arm side by side (the README's six-axis
+    table: each arm's search time over the first arm's); an arm with no plan
+    says why in its row."""
+    # Every task with every arm, loaded first: a bad file fails before any run.
+    loaded = [[load_task(name, model=arm) for arm in ARMS] for name in tasks]
     print(f"{'task':22s} {'model':9s} {'search [s]':>10s} {'ratio':>6s} {'energy [J]':>11s} "
           f"{'wrist':>6s}  placement (alpha beta gamma, centre)   (median of {repeats}, "
           f"--jobs {jobs})")
     with Sweeper(Backend(jobs=jobs)) as sweeper:
-        for task in loaded:
-            three = None
-            n = task.robot.num_positioning_joints   # the joints past n: the wrist
-            for arm in ArmModel:
-                case = dataclasses.replace(task, arm=arm)
+        for cases in loaded:
+            first = None
+            for case in cases:
+                name = case.arm.name
                 try:
                     plans = [plan(case, sweeper) for _ in range(repeats)]
                 except (TaskError, PlanningError) as e:
-                    print(f"{task.name:22s} {arm.value:9s} no plan: {e}", flush=True)
+                    print(f"{case.name:22s} {name:9s} no plan: {e}", flush=True)
                     continue
                 p, search = plans[0], bench.median(q.search_time for q in plans)
-                three = search if arm is ArmModel.PLANNING3 else three
-                ratio = f"{search / three:6.2f}" if three and arm is ArmModel.ARM6 else " " * 6
-                wrist = p.energy_per_joint[n:].sum() / p.energy_per_joint.sum()
-                print(f"{task.name:22s} {arm.value:9s} {search:10.2f} {ratio} {p.energy:11.3f} "
+                ratio = f"{search / first:6.2f}" if first else " " * 6
+                first = first or search
+                # The joints past the positioning ones: the wrist.
+                wrist = (p.energy_per_joint[case.robot.num_positioning_joints:].sum()
+                         / p.energy_per_joint.sum())
+                print(f"{case.name:22s} {name:9s} {search:10.2f} {ratio} {p.energy:11.3f} "
                       f"{100 * wrist:5.2f}%  {_placement_text(p.placement)}"
                       f"{'' if p.feasible else '  INFEASIBLE'}", flush=True)
 

@@ -47,6 +47,13 @@ def task():
 
 
 @pytest.fixture(scope="session")
+def task6():
+    """circle_r15 with the six-axis cell's arm (model arm6, the default tool and cell)."""
+    from irb_drake.formats.task_file import load_task
+    return load_task("circle_r15", model="arm6")
+
+
+@pytest.fixture(scope="session")
 def circle_r15_plan(task):
     """circle_r15 planned with the shipped settings, once for the session."""
     from irb_drake.planning.search import plan

@@ -11,6 +11,7 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from irb_drake.formats.task_file import load_task
+from irb_drake.planning.arm import CellArm, PlanningArm
 from irb_drake.planning.arm_path import SixJointPath
 from irb_drake.planning.orientation import ToolOrientation
 from irb_drake.planning.placement import Placement
@@ -18,7 +19,6 @@ from irb_drake.planning.profiles import periodic_grid
 from irb_drake.robot import dual
 from irb_drake.robot import kinematics as kin
 from irb_drake.robot.plant import make_robot
-from irb_drake.robot.urdf import ArmModel
 
 # tests/test_six_axis.py's: every shipped shape's lap keeps the glue gun
 # normal with the wrist well away from q5 = 0.
@@ -26,9 +26,10 @@ PLACEMENT = Placement(alpha=math.radians(-20), beta=0.5, gamma=0.2, x_c=0.7, y_c
 
 
 def _arm6(name: str, lead_deg: float = 0.0):
-    task = load_task(name)
-    tool = dataclasses.replace(task.tool, orientation=ToolOrientation(lead=math.radians(lead_deg)))
-    return dataclasses.replace(task, arm=ArmModel.ARM6, tool=tool)
+    task = load_task(name, model=CellArm.name)
+    tool = dataclasses.replace(task.arm.tool,
+                               orientation=ToolOrientation(lead=math.radians(lead_deg)))
+    return dataclasses.replace(task, arm=dataclasses.replace(task.arm, tool=tool))
 
 
 def test_the_dual_six_joint_ik_has_the_derivatives_of_finite_differences(model):
@@ -74,7 +75,7 @@ def test_the_six_joint_path_moves_the_tool_as_drake_s_kinematics_says(model, lea
     theta = periodic_grid(24)
     path = SixJointPath(task, theta).at(PLACEMENT)
     jet = task.path.tcp(theta, PLACEMENT)
-    robot = make_robot(model, "arm6", tool=task.tool.tool)
+    robot = make_robot(model, "arm6", tool=task.arm.tool.tool)
     plant, frame, world = robot.plant, robot.tcp, robot.plant.world_frame()
     context = plant.CreateDefaultContext()
     for k in range(len(theta)):
@@ -179,8 +180,8 @@ def test_the_cell_s_clearances_have_the_derivatives_of_finite_differences(model)
     from irb_drake.robot.cell_collision import Obstacle
     task = _arm6("circle_r15", lead_deg=15.0)
     box = Obstacle("fixture", np.array([0.2, 0.2, 0.2]), RigidTransform([0.5, -0.45, 0.5]))
-    task = dataclasses.replace(task, cell=dataclasses.replace(
-        task.cell, workpiece_margin=0.25, boxes=(box,)))
+    task = dataclasses.replace(task, arm=dataclasses.replace(task.arm, cell=dataclasses.replace(
+        task.arm.cell, workpiece_margin=0.25, boxes=(box,))))
     cell = TaskCell(task)
     q = np.asarray(SixJointPath(task, periodic_grid(6)).at(PLACEMENT).q)
     names = ("alpha", "x_c", "z_c")
@@ -241,26 +242,26 @@ def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model, arm6_
     from irb_drake.formats.result_file import read_plan
     from irb_drake.planning.evaluation import evaluate_plan
     from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-    from irb_drake.planning.six_axis import six_axis_dynamics, six_axis_joint_path, six_axis_lap
+    from six_axis_reference import six_axis_dynamics, six_axis_joint_path, six_axis_lap
     task = load_task(str(arm6_folder / "circle_r15_arm6.yaml"))
     record = read_plan(arm6_folder / "out", task)
     result = evaluate_plan(task, record.placement, record.coefficients)
     assert result.feasible
     assert result.energy == pytest.approx(record.energy, rel=1e-12)
     # The optimum holds q5 at its margin, to the feasibility tolerance.
-    loose = dataclasses.replace(task, tool=dataclasses.replace(
-        task.tool, q5_margin=task.tool.q5_margin - FEASIBILITY_TOLERANCE))
+    loose = dataclasses.replace(task, arm=dataclasses.replace(task.arm, tool=dataclasses.replace(
+        task.arm.tool, q5_margin=task.arm.tool.q5_margin - FEASIBILITY_TOLERANCE)))
     lap = six_axis_lap(task, six_axis_dynamics(task), six_axis_joint_path(loose, result.placement),
                        result.coefficients)
     assert result.energy == pytest.approx(lap.energy, rel=1e-3)
     constant = evaluate_plan(task, record.placement, task.profile.constant(result.lap_time))
     assert result.energy <= constant.energy + 1e-9
     normal = np.asarray(result.placement.rotation())[:, 2]
-    R_tool = task.tool.tool.X_flange_tcp.rotation().matrix()
+    R_tool = task.arm.tool.tool.X_flange_tcp.rotation().matrix()
     for q in result.trajectory.q[::25]:
         axis = (kin.flange_pose(model, q)[:3, :3] @ R_tool)[:, 2]
         assert math.acos(min(1.0, -axis @ normal)) < 1e-6
-    assert result.trajectory.q[:, 4].min() >= task.tool.q5_margin - FEASIBILITY_TOLERANCE
+    assert result.trajectory.q[:, 4].min() >= task.arm.tool.q5_margin - FEASIBILITY_TOLERANCE
 
 
 def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_joints_run(
@@ -290,7 +291,7 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
     q = np.radians(rows[:, [header.index(f"q{j}_deg") for j in range(1, 7)]])
     assert np.ptp(q[:, 3:], axis=0).max() > 0.01         # the wrist moves
     task = load_task(str(task_file))
-    X_tool = task.tool.tool.X_flange_tcp.GetAsMatrix4()
+    X_tool = task.arm.tool.tool.X_flange_tcp.GetAsMatrix4()
     placement = read_plan(arm6_folder / "out", task).placement
     R, centre = np.asarray(placement.rotation()), np.asarray(placement.centre())
     for row in q[::50]:
@@ -319,7 +320,7 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
         assert done.returncode == 2
         assert done.stderr.count("\n") == 1 and "runs planning3 tasks only" in done.stderr
     with pytest.raises(ConfigError, match="a plan of model arm6, but the task is model planning3"):
-        read_plan(arm6_folder / "out", dataclasses.replace(task, arm=ArmModel.PLANNING3))
+        read_plan(arm6_folder / "out", load_task(str(task_file), model=PlanningArm.name))
     # result.yaml records the model and the six axes' limits (the datasheet's
     # wrist speeds, 320, 400 and 480 deg/s).
     import yaml
@@ -431,13 +432,13 @@ def test_the_tool_s_spin_is_a_placement_variable_of_the_six_axis_cell(tmp_path):
     placement = dataclasses.replace(PLACEMENT, spin=task.placement["spin"].value)
     path = SixJointPath(task, periodic_grid(8)).at(placement)
     straight = SixJointPath(task, periodic_grid(8)).at(dataclasses.replace(placement, spin=0.0))
-    X_tool = task.tool.tool.X_flange_tcp.GetAsMatrix4()
+    X_tool = task.arm.tool.tool.X_flange_tcp.GetAsMatrix4()
     for q, q0 in zip(path.q, straight.q):
         X, X0 = (kin.flange_pose(task.robot, row) @ X_tool for row in (q, q0))
         assert X[:3, 2] == pytest.approx(X0[:3, 2], abs=1e-9)          # the same axis
         assert X[:3, 0] @ X0[:3, 0] == pytest.approx(math.cos(math.radians(30.0)), abs=1e-9)
     (tmp_path / "flat.yaml").write_text(head + "placement: {spin_deg: {free: true}}\n")
-    with pytest.raises(TaskError, match="placement.spin_deg: free only with model: arm6"):
+    with pytest.raises(TaskError, match="placement.spin_deg: free only with an arm that holds a tool"):
         load_task(str(tmp_path / "flat.yaml"))
     record = placement_record(placement)
     assert record["spin_deg"] == pytest.approx(30.0)

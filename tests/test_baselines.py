@@ -70,8 +70,8 @@ def test_flat_at_the_optimum_centre_is_no_motion_the_arm_can_make(task, flat_at_
     a1, d1 = task.robot.dh_a[0], task.robot.dh_d[0]
     shoulder = np.column_stack([a1 * np.cos(q1), a1 * np.sin(q1), np.full_like(q1, d1)])
     distance = np.linalg.norm(points - shoulder, axis=1)
-    assert (task.reach_min - distance.min()) * 1e3 == pytest.approx(12.3, abs=0.1)
-    assert b.broken["reach"].max_violation == pytest.approx(task.reach_min - distance.min(),
+    assert (task.arm.reach_min - distance.min()) * 1e3 == pytest.approx(12.3, abs=0.1)
+    assert b.broken["reach"].max_violation == pytest.approx(task.arm.reach_min - distance.min(),
                                                             abs=1e-5)
 
 

@@ -19,7 +19,7 @@ from conftest import run_in_process
 
 @pytest.fixture(scope="module")
 def collision(task):
-    return CollisionModel(task.robot, task.tool_radius)
+    return CollisionModel(task.robot, task.arm.tool_radius)
 
 
 def _world_box(collision, name):
@@ -68,7 +68,7 @@ def test_tool_to_plinth_clearance_equals_independent_geometry(task, collision):
     assert p[2] < 0 and abs(p[1]) < model.plinth_width / 2
     values, _ = collision.at(q)
     k = PAIRS.index(next(pair for pair in PAIRS if pair.label == "tool vs plinth"))
-    expected = p[0] - model.plinth_width / 2 - task.tool_radius
+    expected = p[0] - model.plinth_width / 2 - task.arm.tool_radius
     assert 0 < expected < collision.max_distance
     assert values[k] == pytest.approx(expected, abs=1e-9)
 

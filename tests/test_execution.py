@@ -541,7 +541,7 @@ def test_path_point_tables_equal_the_joint_path(name, tolerance):
                  else Placement(alpha=0.4, beta=1.5, x_c=0.75, z_c=0.3))
     point = PathPoint(task, placement)
     theta = np.random.default_rng(4).uniform(0, 2 * np.pi, 500)
-    exact = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
+    exact = joint_path(task.robot, task.path.tcp(theta, placement), task.arm.elbow)
     table = [point.at(t) for t in theta]
     for k, (values, tol) in enumerate(zip((exact.q, exact.dq, exact.ddq), tolerance)):
         assert np.abs(np.array([row[k] for row in table]) - values).max() < tol

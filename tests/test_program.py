@@ -91,7 +91,7 @@ def test_program_values_equal_float_lap_values(program, grid_dynamics):
 
 @pytest.fixture(scope="module")
 def collision(task):
-    return CollisionModel(task.robot, task.tool_radius)
+    return CollisionModel(task.robot, task.arm.tool_radius)
 
 
 def _reference(task, grid_dynamics, collision, placement=None):
@@ -118,7 +118,7 @@ VIOLATIONS = {
     "joint_torque": lambda t: _robot(t, torque_max=np.full(3, 10.0)),
     "lap_time": lambda t: dataclasses.replace(t, lap_window=LapWindow(t.lap_window.min, 5.0)),
     "path_speed": lambda t: dataclasses.replace(t, min_path_speed=1.0),
-    "reach": lambda t: dataclasses.replace(t, reach_max=0.55),
+    "reach": lambda t: dataclasses.replace(t, arm=dataclasses.replace(t.arm, reach_max=0.55)),
 }
 
 

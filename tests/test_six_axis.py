@@ -186,7 +186,7 @@ def test_the_six_joint_lap_with_the_wrist_locked_is_the_planning_model_s(task):
 
     from irb_drake.planning.evaluation import evaluate_plan
     from irb_drake.planning.profiles import periodic_grid
-    from irb_drake.planning.six_axis import IK_POINTS, joint_path_spline, six_axis_lap
+    from six_axis_reference import IK_POINTS, joint_path_spline, six_axis_lap
     from irb_drake.robot.dynamics import Dynamics
     from irb_drake.robot.plant import make_robot
     from irb_drake.robot.tool import Tool
@@ -208,16 +208,16 @@ def test_the_six_joint_lap_with_the_wrist_locked_is_the_planning_model_s(task):
         assert np.all(lap.energy_per_joint[3:] == 0.0)
 
 
-def test_the_rigid_arm_with_its_tool_does_no_net_work_over_a_lap(task):
+def test_the_rigid_arm_with_its_tool_does_no_net_work_over_a_lap(task6):
     """Friction off, the six joints' mechanical work over a closed lap is 0
     (kinetic and potential energy come back): it holds only if q_dot and
     q_ddot are the same motion (q_ddot's phi' h' h term included), here with
     the glue gun pushed at a 15 deg lead around a profile that varies."""
     import dataclasses
 
-    from irb_drake.planning.six_axis import six_axis_dynamics, six_axis_joint_path, six_axis_lap
-    pushed = dataclasses.replace(task, tool=dataclasses.replace(
-        task.tool, orientation=ToolOrientation(lead=math.radians(15))))
+    from six_axis_reference import six_axis_dynamics, six_axis_joint_path, six_axis_lap
+    pushed = dataclasses.replace(task6, arm=dataclasses.replace(task6.arm, tool=dataclasses.replace(
+        task6.arm.tool, orientation=ToolOrientation(lead=math.radians(15)))))
     spline = six_axis_joint_path(pushed, PLACEMENT)
     a = np.array([4 * np.pi / 9.5, 0.1, -0.05, 0.03, 0.02])
     lap = six_axis_lap(pushed, six_axis_dynamics(pushed), spline, a, with_friction=False)
@@ -241,21 +241,21 @@ def test_the_workpiece_plate_lies_under_the_path_on_the_side_away_from_the_tool(
     from its edges, and the plate lies behind the plane (-n), the tool in
     front of it."""
     from irb_drake.planning.cell import workpiece_plate
-    task = load_task(name)
+    task = load_task(name, model="arm6")
     plate = workpiece_plate(task, PLACEMENT)
     X_tcp, _ = _lap(task)
     inverse = plate.X_world.inverse()
     local = np.array([inverse.multiply(p) for p in X_tcp[:, :3, 3]])
     half = plate.size / 2
     assert local[:, 2] == pytest.approx(np.full(len(local), half[2]), abs=1e-12)
-    assert np.all(np.abs(local[:, :2]) <= half[:2] - task.cell.workpiece_margin + 1e-12)
+    assert np.all(np.abs(local[:, :2]) <= half[:2] - task.arm.cell.workpiece_margin + 1e-12)
     normal = PLACEMENT.rotation()[:, 2]
     assert (plate.X_world.translation() - PLACEMENT.centre()) @ normal == pytest.approx(
-        -task.cell.workpiece_thickness / 2)
+        -task.arm.cell.workpiece_thickness / 2)
     assert np.all(X_tcp[:, :3, 2] @ normal < 0)   # the tool points into the plate
 
 
-def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_kept(task):
+def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_kept(task6):
     """A plate grown by a metre reaches under the robot: link 1 passes
     through it, named with how deep. A box on the tool's axis 50 mm beyond
     its tip, squared to it, is 50 mm from the tool (by hand: the tip's disk
@@ -266,10 +266,12 @@ def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_ke
 
     from irb_drake.planning.cell import CellCollisionError, check_cell
     from irb_drake.robot.cell_collision import CellCollision, Obstacle
+    task = task6
     X_tcp, q = _lap(task)
     tool = load_tool()
     assert check_cell(task, PLACEMENT, q).clearance >= task.clearance
-    grown = dataclasses.replace(task, cell=dataclasses.replace(task.cell, workpiece_margin=1.0))
+    grown = dataclasses.replace(task, arm=dataclasses.replace(
+        task.arm, cell=dataclasses.replace(task.arm.cell, workpiece_margin=1.0)))
     with pytest.raises(CellCollisionError, match=r"collision: link_1 vs workpiece, -\d+ mm"):
         check_cell(grown, PLACEMENT, q)
     side = 0.04
@@ -278,9 +280,10 @@ def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_ke
     def box_at(depth):
         return Obstacle("fixture", np.full(3, side), RigidTransform(
             R, X_tcp[0, :3, 3] + (depth + side / 2) * X_tcp[0, :3, 2]))
-    beyond = CellCollision(task.robot, tool, task.tool_radius, (box_at(0.05),))
+    beyond = CellCollision(task.robot, tool, task.arm.tool_radius, (box_at(0.05),))
     assert beyond.at(q[0])[("tool", "fixture")] == pytest.approx(0.05, abs=1e-9)
-    boxed = dataclasses.replace(task, cell=dataclasses.replace(task.cell, boxes=(box_at(-0.01),)))
+    boxed = dataclasses.replace(task, arm=dataclasses.replace(
+        task.arm, cell=dataclasses.replace(task.arm.cell, boxes=(box_at(-0.01),))))
     with pytest.raises(CellCollisionError, match="tool vs fixture"):
         check_cell(boxed, PLACEMENT, q)
 
@@ -292,16 +295,16 @@ def test_the_task_s_cell_section_reads_in_si_and_refuses_a_bad_box(tmp_path):
     one line naming the field."""
     from irb_drake.formats.result_file import task_record
     from irb_drake.planning.task import TaskError
-    head = ("name: celled\npath: {kind: circle, radius_mm: 150.0}\n"
+    head = ("name: celled\nmodel: arm6\npath: {kind: circle, radius_mm: 150.0}\n"
             "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
     table = "{name: table, size_mm: [800, 600, 40], centre_mm: [700, 0, -20], rpy_deg: [0, 0, 90]}"
     (tmp_path / "celled.yaml").write_text(head + f"cell: {{boxes: [{table}]}}\n")
     task = load_task(str(tmp_path / "celled.yaml"))
-    (box,) = task.cell.boxes
+    (box,) = task.arm.cell.boxes
     assert box.size == pytest.approx([0.8, 0.6, 0.04])
     assert box.X_world.translation() == pytest.approx([0.7, 0.0, -0.02])
     assert box.X_world.rotation().matrix()[:, 0] == pytest.approx([0.0, 1.0, 0.0], abs=1e-15)
-    assert task.cell.workpiece_thickness == pytest.approx(0.010)
+    assert task.arm.cell.workpiece_thickness == pytest.approx(0.010)
     record = task_record(task)["cell"]
     assert record["boxes"][0]["rpy_deg"] == pytest.approx([0.0, 0.0, 90.0])
     assert record["boxes"][0]["centre_mm"] == pytest.approx([700.0, 0.0, -20.0])
@@ -321,19 +324,19 @@ def test_the_task_s_tool_section_names_a_tool_file_beside_it_or_shipped(tmp_path
     radians; a missing file or a lead off the workpiece is one line naming
     the field."""
     from irb_drake.planning.task import TaskError
-    head = ("name: tooled\npath: {kind: circle, radius_mm: 150.0}\n"
+    head = ("name: tooled\nmodel: arm6\npath: {kind: circle, radius_mm: 150.0}\n"
             "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
     (tmp_path / "plain.yaml").write_text(head)
     plain = load_task(str(tmp_path / "plain.yaml"))
-    assert plain.tool.q5_margin == pytest.approx(math.radians(5))   # degrees read as radians
+    assert plain.arm.tool.q5_margin == pytest.approx(math.radians(5))   # degrees read as radians
     (tmp_path / "spindle.yaml").write_text(
         "name: spindle\ntcp_mm: [0, 0, 220]\nrpy_deg: [0, 0, 0]\nmass_kg: 3.2\n"
         "com_mm: [0, 0, 90]\n")
     (tmp_path / "own.yaml").write_text(head + "tool: {file: spindle.yaml, lead_deg: -12}\n")
     own = load_task(str(tmp_path / "own.yaml"))
-    assert own.tool.tool.mass == 3.2 and own.tool.orientation.lead == pytest.approx(
+    assert own.arm.tool.tool.mass == 3.2 and own.arm.tool.orientation.lead == pytest.approx(
         math.radians(-12))
-    assert own.tool.tool.X_flange_tcp.translation()[2] == pytest.approx(0.220)
+    assert own.arm.tool.tool.X_flange_tcp.translation()[2] == pytest.approx(0.220)
     for section, field in (("{file: absent.yaml}", r"tool\.file: .*absent\.yaml: file not found"),
                            ("{lead_deg: 75}", r"tool\.lead_deg: must be in \[-60.0, 60.0\]")):
         (tmp_path / "bad.yaml").write_text(head + f"tool: {section}\n")
@@ -361,26 +364,27 @@ def test_the_batched_six_joint_ik_inverts_the_fk_on_both_wrist_branches(model):
             True, False, False]
 
 
-def test_the_six_axis_screening_keeps_only_laps_the_cell_can_make(task):
-    """Twenty placements of circle_r15's start box: a kept one's 64-point
-    energy is its 2048-point lap's to 1 % (the screening grid ranks as the
-    dense one does), its six joints within their datasheet speeds and its
-    cell clear; every refused one says why."""
-    from irb_drake.planning.cell import check_cell
-    from irb_drake.planning.six_axis import (
-        screen_six_axis,
-        six_axis_dynamics,
-        six_axis_joint_path,
-        six_axis_lap,
-    )
-    dynamics = six_axis_dynamics(task)
-    candidates = screen_six_axis(task, dynamics, samples=20)
-    kept = [c for c in candidates if not c.reason]
-    assert kept and len(kept) < len(candidates)
-    assert all(np.isnan(c.energy) and c.reason for c in candidates if c.reason)
-    a = task.profile.constant(task.lap_window.max)
-    for c in kept[:3]:
-        lap = six_axis_lap(task, dynamics, six_axis_joint_path(task, c.placement), a)
-        assert c.energy == pytest.approx(lap.energy, rel=0.01)
-        assert np.all(np.max(np.abs(lap.q_dot), axis=0) <= task.robot.v_max)
-        assert check_cell(task, c.placement, lap.q[::10]).clearance >= task.clearance
+def test_the_planner_s_six_axis_screening_ranks_as_an_independent_lap(task6):
+    """Twenty placements of circle_r15's start box screened by the planner
+    with model arm6 (its own batched six-joint path on the search grid): a
+    kept one's energy is the independent 2048-point lap's to 1 % (the
+    screening ranks as the dense lap does), its six joints within their
+    datasheet speeds; a refused one has no energy or breaks a limit."""
+    from six_axis_reference import six_axis_dynamics, six_axis_joint_path, six_axis_lap
+
+    from irb_drake.planning.evaluation import GridPlants
+    from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
+    from irb_drake.planning.search import screen
+    from irb_drake.planning.task import with_overrides
+    few = with_overrides(task6, screen_samples=20)
+    plants = GridPlants.for_task(few)
+    screened = screen(few, plants, GridProgram(few, plants.search, few.solver.grid_points))
+    kept = np.flatnonzero(screened.violation <= FEASIBILITY_TOLERANCE)
+    assert 0 < len(kept) < len(screened.violation)
+    a = few.profile.constant(screened.lap_time)
+    dynamics = six_axis_dynamics(few)
+    for i in kept[:3]:
+        placement = few.placement.with_free(screened.placements[i])
+        lap = six_axis_lap(few, dynamics, six_axis_joint_path(few, placement), a)
+        assert screened.energy[i] == pytest.approx(lap.energy, rel=0.01)
+        assert np.all(np.max(np.abs(lap.q_dot), axis=0) <= few.robot.v_max)

@@ -42,7 +42,8 @@ def test_a_collision_the_reduced_solve_runs_into_is_solved_again_with_it(task):
     tool to 95 mm of the arm; the whole program is then solved from there, to
     the optimum of the whole program, at the clearance."""
     from irb_drake.planning.evaluation import GridPlants
-    tight = dataclasses.replace(task, tool_radius=0.1, clearance=0.12)
+    tight = dataclasses.replace(task, arm=dataclasses.replace(task.arm, tool_radius=0.1),
+                                clearance=0.12)
     plants = GridPlants.for_task(tight)
     z0 = _start(tight)
     program = GridProgram(tight, plants.search, tight.solver.grid_points, plants.collision)

@@ -91,6 +91,30 @@ def test_what_a_short_file_may_not_leave_out_or_add(tmp_path, text, named):
     assert named in str(refused.value) and "\n" not in str(refused.value)
 
 
+def test_an_arm_reads_its_own_sections_and_refuses_another_arm_s(tmp_path):
+    """planning3 holds no tool and has no cell: a planning3 task whose cell
+    or tool section says anything but the defaults is refused in one line
+    naming the section and the arm that reads it (and a missing tool file
+    is no error of a task that loads no tool); with model arm6 the same
+    sections are read; a file giving the defaults' sections as they are
+    loads with either arm."""
+    box = "cell: {boxes: [{name: t, size_mm: [100, 100, 100], centre_mm: [900, 0, 0]}]}\n"
+    for section in (box, "tool: {file: absent.yaml}\n", "tool: {lead_deg: 10}\n"):
+        with pytest.raises(TaskError) as refused:
+            load_task(str(_write(tmp_path, MINIMAL + section)))
+        name = section.split(":")[0]
+        assert f"{name}: read by model arm6 only, and this task is model planning3" in str(
+            refused.value) and "\n" not in str(refused.value)
+    boxed = load_task(str(_write(tmp_path, MINIMAL + "model: arm6\n" + box)))
+    assert [b.name for b in boxed.arm.cell.boxes] == ["t"]
+    assert boxed.arm.cell.boxes[0].X_world.translation() == pytest.approx([0.9, 0.0, 0.0])
+    defaults = yaml.safe_load(DEFAULTS_FILE.read_text())
+    sections = yaml.safe_dump({"tool": defaults["tool"], "cell": defaults["cell"]})
+    for model in ("planning3", "arm6"):
+        loaded = load_task(str(_write(tmp_path, MINIMAL + f"model: {model}\n" + sections)))
+        assert loaded.arm.name == model
+
+
 def test_every_shipped_task_is_short():
     """The shipped tasks give what is theirs: no field equal to its default."""
     defaults = yaml.safe_load(DEFAULTS_FILE.read_text())

@@ -139,3 +139,26 @@ def test_the_spline_profile_bounds_the_fourier_one(task, lap_time):
                         PLACEMENT)
     assert fourier.feasible and spline.feasible
     assert spline.energy <= fourier.energy + 3 * task.true_energy_smoothing * lap_time
+
+
+def test_toppra_runs_on_the_six_joint_arm_within_the_bounds_of_its_speed_limits(task6):
+    """Toppra on the arm6 task (the six-joint plant with the tool, the
+    wrist's datasheet speeds): its lap is no shorter than the joint speed
+    limits allow any profile, integral of max_j |phi'_j| / v_j d theta, and
+    no longer than the fastest constant-speed lap within the speed and
+    acceleration bounds (min over the lap of v / |phi'|, sqrt(a / |phi''|)),
+    both on the planner's own six-joint path at 2000 points."""
+    from irb_drake.planning.constraints import JointAcceleration, JointSpeed
+    from irb_drake.planning.profiles import periodic_grid
+    lap = toppra_lap(task6, SIX_AXIS_PLACEMENT)
+    path = task6.arm.path(task6, periodic_grid(2000)).at(SIX_AXIS_PLACEMENT)
+    speed, accel = JointSpeed.of(task6).upper, JointAcceleration.of(task6).upper
+    assert len(speed) == 6 and len(accel) == 3
+    shortest = 2 * np.pi * np.mean(np.max(np.abs(path.dq) / speed, axis=1))
+    h = min(np.min(speed / np.abs(path.dq)), np.min(np.sqrt(accel / np.abs(path.ddq[:, :3]))))
+    assert shortest <= lap.lap_time <= 2 * np.pi / h * (1 + 1e-3)
+
+
+# tests/test_six_axis.py's: the glue gun held normal, the wrist clear of q5 = 0.
+SIX_AXIS_PLACEMENT = Placement(alpha=np.radians(-20), beta=0.5, gamma=0.2, x_c=0.7, y_c=0.1,
+                               z_c=0.3)

@@ -7,13 +7,13 @@ from pydrake.multibody.tree import BodyIndex
 from irb_drake.robot.urdf import VARIANTS, make_urdf, urdf_path
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("variant", tuple(VARIANTS))
 def test_committed_urdf_equals_fresh_generation(model, variant):
     assert urdf_path(variant).read_text() == make_urdf(model, variant), (
         "models/ is stale: run python scripts/make_urdf.py")
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("variant", tuple(VARIANTS))
 def test_every_joint_actuated_with_its_effort_limit(model, variant,
                                                     planning_robot, arm_robot):
     robot = planning_robot if variant == "planning3" else arm_robot

@@ -40,7 +40,6 @@ from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import RapidStyle, rapid_module, rapid_prefix
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
-from irb_drake.robot.urdf import ArmModel
 
 
 def main() -> int:
@@ -72,8 +71,8 @@ def main() -> int:
         prefix = args.name if args.name is not None else rapid_prefix(task.name)
         baselines = chosen_baselines(task, settings, plan)
         placements = {b.name: b.placement for b in baselines if b.feasible}
-        # An arm6 task's tool, held as its plan holds it (output/rapid.py).
-        held = task.tool if task.arm is ArmModel.ARM6 else None
+        # The tool the arm holds to the path, if any, held as its plan holds it (output/rapid.py).
+        held = task.arm.held
         module = rapid_module(task.robot, task.path, placements, style,
                               baseline_lap_time(settings, plan.lap_time), prefix,
                               with_main=not args.no_main, held=held)

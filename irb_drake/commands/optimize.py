@@ -39,7 +39,6 @@ from irb_drake.planning.search import PlanningError, plan, profile_hint, violate
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import Objective, TaskError, with_overrides, with_profile
 from irb_drake.planning.time_optimal import ToppraError, toppra_lap
-from irb_drake.robot.urdf import ArmModel
 
 
 def profile_option(text: str) -> Profile:
@@ -53,8 +52,6 @@ def profile_option(text: str) -> Profile:
 
 def toppra_line(task, result) -> str:
     """Drake's Toppra on the plan's joint path, for comparison with its lap time."""
-    if task.arm is ArmModel.ARM6:
-        return "toppra             not run: the cross-check is of planning3 plans"
     try:
         lap = toppra_lap(task, result.placement)
     except ToppraError as e:

@@ -55,7 +55,7 @@ from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import TaskError, three_joints_only, with_profile
+from irb_drake.planning.task import TaskError, with_profile
 from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -87,7 +87,7 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
                     failed=(PlanningError, ToppraError, SweepError)):
         task = load_task(args.task)
-        three_joints_only(task, "pareto")
+        task.arm.refuse(task, "pareto")
         settings = load_execution(args.execution)
         fourier = Profile(ProfileKind.FOURIER, task.profile.order)
         spline = Profile(ProfileKind.SPLINE, args.spline_order)

@@ -49,7 +49,6 @@ from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.placement_map import MapProfile, placement_map
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import three_joints_only
 from irb_drake.robot.typed_yaml import ConfigError
 
 ALPHA_Z_POINTS = 19       # 5 deg steps over 0-90 deg
@@ -105,7 +104,7 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
                     failed=(PlanningError, SweepError)):
         task = load_task(args.task)
-        three_joints_only(task, "placement_map")
+        task.arm.refuse(task, "placement_map")
         if args.lap_time is not None and not (np.isfinite(args.lap_time) and args.lap_time > 0):
             raise ConfigError(f"--lap-time: must be a positive number of seconds, got "
                               f"{args.lap_time:g}")

@@ -67,7 +67,6 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, FrictionVelocity
-from irb_drake.planning.arm_path import arm_path
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile, periodic_grid, sample, time_law
 from irb_drake.planning.task import Task
@@ -93,7 +92,7 @@ TWO_PI = 2 * math.pi
 
 class PathPoint:
     """phi, phi', phi'' of a task's path at one theta, for the task's arm
-    (its ``model``: three joints or six, planning/arm_path.py).
+    (its arm, planning/arm.py).
 
     The reference asks for them every sample: instead of the IK of one
     point each time, the joint path of a whole lap is computed once
@@ -107,7 +106,7 @@ class PathPoint:
         self.path = task.path
         self.placement = placement
         theta = 2 * np.pi * np.arange(table_points + 1) / table_points
-        self.arm = arm_path(task, np.mod(theta, 2 * np.pi))
+        self.arm = task.arm.path(task, np.mod(theta, 2 * np.pi))
         jp = self.arm.at(placement)
         self.n = jp.q.shape[1]
         self._table = PiecewisePolynomial.CubicHermite(

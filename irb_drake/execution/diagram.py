@@ -42,7 +42,6 @@ from irb_drake.execution.settings import ExecutionData, execution_friction
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.task import LapWindow, Task
 from irb_drake.robot.data import RobotModel
-from irb_drake.robot.plant import make_robot
 
 
 def energy_meter(n: int) -> SymbolicVectorSystem:
@@ -188,13 +187,12 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     model = task.robot
     simulated = robot_model or model
     n = task.joints
-    tool = task.flange_tool   # three joints with the payload, or six with the tool
     builder = DiagramBuilder()
-    robot = make_robot(simulated, task.arm.value, tool=tool)    # the simulated robot
+    robot = task.arm.robot(simulated)    # the simulated robot
     plant = builder.AddNamedSystem("plant", robot.plant)
     point = PathPoint(task, motion.placement)
     controller = builder.AddNamedSystem("controller", PathController(
-        make_robot(model, task.arm.value, tool=tool), execution_friction(model.friction, settings),
+        task.arm.robot(model), execution_friction(model.friction, settings),
         settings))
     run = (_ProfileRun if isinstance(motion, ProfileMotion) else _TimedRun)(
         motion, task, settings, point, builder, plant.get_state_output_port())

@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 
 from irb_drake.execution.motions import PlanRecord
-from irb_drake.formats.units import MM, pose_record
+from irb_drake.planning.arm import DEFAULT_ARM
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.evaluation import ConstantLap, Delivered, Plan, check_grid_points
 from irb_drake.planning.placement import (
@@ -29,7 +29,7 @@ from irb_drake.planning.placement import (
 from irb_drake.planning.solver import LocalResult
 from irb_drake.planning.task import Task
 from irb_drake.robot.typed_yaml import ConfigError, read_text
-from irb_drake.robot.urdf import ArmModel
+from irb_drake.robot.units import MM
 
 RESULT_FILE = "result.yaml"
 
@@ -109,7 +109,7 @@ def task_record(task: Task) -> dict:
     units: what a result is a result of (path, lap window, profile, power,
     placement, limits, collision, solver, robot)."""
     model = task.robot
-    n = task.joints   # the arm's: three, or all six for model arm6
+    n = task.joints
     deg = np.degrees
 
     def variable(v: PlacementVariable) -> dict:
@@ -118,8 +118,9 @@ def task_record(task: Task) -> dict:
                 "lower": c.to_file(v.lower), "upper": c.to_file(v.upper),
                 "start_lower": c.to_file(v.start_lower), "start_upper": c.to_file(v.start_upper)}
 
+    arm = task.arm.record()
     return {
-        "model": task.arm.value,
+        "model": task.arm.name,
         "path": task.path_record,
         "lap_time_s": task.lap_window.record(),
         "objective": task.objective.value,
@@ -133,20 +134,10 @@ def task_record(task: Task) -> dict:
             "min_path_speed_rad_s": float(task.min_path_speed),
             "jerk_bound_rad_s3": ([] if task.jerk_bound is None
                                   else [float(x) for x in task.jerk_bound]),
-            "reach_m": [float(task.reach_min), float(task.reach_max)],
-            "elbow": task.elbow,
+            **arm.pop("limits", {}),
         },
-        "collision": {"tool_radius_mm": float(task.tool_radius / MM),
-                      "clearance_mm": float(task.clearance / MM)},
-        "tool": {"file": task.tool.file,
-                 "lead_deg": float(np.degrees(task.tool.orientation.lead)),
-                 "q5_margin_deg": float(np.degrees(task.tool.q5_margin)),
-                 "wrist_flip": bool(task.tool.wrist_flip)},
-        "cell": {"workpiece_margin_mm": float(task.cell.workpiece_margin / MM),
-                 "workpiece_thickness_mm": float(task.cell.workpiece_thickness / MM),
-                 "boxes": [{"name": b.name, "size_mm": [float(x) for x in b.size / MM],
-                            **dict(zip(("centre_mm", "rpy_deg"), pose_record(b.X_world)))}
-                           for b in task.cell.boxes]},
+        "collision": {**arm.pop("collision", {}), "clearance_mm": float(task.clearance / MM)},
+        **arm,   # the arm's own sections (planning/arm.py)
         "solver": dataclasses.asdict(task.solver) | {"name": task.solver.name.value},
         "robot": {
             "file": str(Path(task.robot_file).resolve()),
@@ -199,12 +190,11 @@ def read_plan(result_dir: Path, task: Task) -> PlanRecord:
         raise ConfigError(f"{path}: coefficients, lap_time_s, energy_J and placement must be "
                           f"finite, the lap time > 0")
     loaded = raw.get("task_as_loaded")
-    # A result from before six-axis plans holds no model: it is planning3's.
-    model = loaded.get("model", ArmModel.PLANNING3.value) if isinstance(loaded, dict) \
-        else ArmModel.PLANNING3.value
-    if model != task.arm.value:
+    # A result from before six-axis plans holds no model: it is the default arm's.
+    model = loaded.get("model", DEFAULT_ARM) if isinstance(loaded, dict) else DEFAULT_ARM
+    if model != task.arm.name:
         raise ConfigError(f"{path}: a plan of model {model}, but the task is model "
-                          f"{task.arm.value} (give the task file it was planned with)")
+                          f"{task.arm.name} (give the task file it was planned with)")
     if len(record.coefficients) != task.profile.order:
         raise ConfigError(f"{path}: {len(record.coefficients)} coefficients, but the task's "
                           f"profile has {task.profile.order}")

@@ -45,7 +45,7 @@ limits:
   reach_max_m: 1.075
   elbow: elbow_up
 collision:
-  tool_radius_mm: 30.0         # the tool: a sphere of this radius at the TCP
+  tool_radius_mm: 30.0         # the tool: a sphere at the TCP (planning3), the flange-to-TCP cylinder (arm6)
   clearance_mm: 10.0           # every watched pair at least this far apart (robot/collision.py)
 tool:                          # the six-axis cell's tool and how it is held (docs/method.md §6)
   file: glue_gun_1_5kg.yaml    # a tool file (RAPID's tooldata): beside the task file, or one in models/

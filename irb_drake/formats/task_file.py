@@ -21,7 +21,7 @@ import numpy as np
 
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.formats.tool_file import load_tool
-from irb_drake.formats.units import MM, pose_from_file
+from irb_drake.planning.arm import ARMS, DEFAULT_ARM
 from irb_drake.planning.energy import POWER_MODELS, PowerModel
 from irb_drake.planning.paths import Circle, Contour
 from irb_drake.planning.paths import Path as TcpPath
@@ -32,11 +32,9 @@ from irb_drake.planning.placement import (
     PlacementVariable,
     placement_from_record,
 )
-from irb_drake.planning.orientation import ToolOrientation
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.task import (
     SPLINE_POINTS_PER_KNOT,
-    Cell,
     LapWindow,
     Objective,
     OptimiserFriction,
@@ -44,16 +42,14 @@ from irb_drake.planning.task import (
     SolverSettings,
     Task,
     TaskError,
-    ToolSetup,
     least_spline_points,
     order_problem,
 )
-from irb_drake.robot.cell_collision import WORKPIECE, Obstacle
+from irb_drake.robot.cell_collision import WORKPIECE
 from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import MODELS_DIR, RobotModel
 from irb_drake.robot.kinematics import BRANCHES
 from irb_drake.robot.tool import Tool
-from irb_drake.robot.urdf import VARIANTS, ArmModel
 from irb_drake.robot.typed_yaml import (
     Checker,
     ConfigError,
@@ -61,6 +57,7 @@ from irb_drake.robot.typed_yaml import (
     load_typed,
     read_csv_rows,
 )
+from irb_drake.robot.units import MM
 
 TASKS_DIR = Path(__file__).resolve().parents[1] / "planning" / "tasks"
 #: every field a task file may leave out, and its value then
@@ -361,7 +358,7 @@ class TaskData:
     robot_file: str = ""
     path: PathData = dataclasses.field(default_factory=PathData)
     lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
-    model: str = "planning3"   # or arm6 (ArmModel)
+    model: str = DEFAULT_ARM   # an arm of planning/arm.py's ARMS
     objective: str = "energy"
     optimiser_friction: str = "true_energy"   # or penalised (OptimiserFriction)
     profile: ProfileData = dataclasses.field(default_factory=ProfileData)
@@ -391,15 +388,6 @@ def _validate_cell(cell: CellData, check: Checker) -> None:
             check.vector(f"{f}.{field}", getattr(box, field), 3)
         for k, side in enumerate(box.size_mm):
             check.positive(f"{f}.size_mm[{k}]", side)
-
-
-def _cell(cell: CellData) -> Cell:
-    """The cell section in SI."""
-    return Cell(workpiece_margin=cell.workpiece_margin_mm * MM,
-                workpiece_thickness=cell.workpiece_thickness_mm * MM,
-                boxes=tuple(Obstacle(b.name, np.array(b.size_mm) * MM,
-                                     pose_from_file(b.centre_mm, b.rpy_deg))
-                            for b in cell.boxes))
 
 
 # ---------------------------------------------------------------- reading
@@ -435,8 +423,9 @@ def _free_by_default(kind: str) -> bool:
     return kind != Circle.kind
 
 
-def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
-    """Reads and validates a task (a shipped name or a YAML path).
+def load_task(name_or_file: str = DEFAULT_TASK, model: str | None = None) -> Task:
+    """Reads and validates a task (a shipped name or a YAML path); given
+    ``model``, with that arm in place of the file's (benchmarks, tests).
 
     Raises:
         TaskError: one line naming the file and the field.
@@ -445,7 +434,15 @@ def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
     if not path.is_file():
         raise TaskError(f"{name_or_file}: no such task file, and not a shipped task "
                         f"({', '.join(shipped_tasks())})")
-    data = load_checked(TaskData, path, _validate, TaskError, defaults=task_defaults())
+
+    def validate(data: TaskData, check: Checker) -> None:
+        if model is not None:
+            data.model = model
+        _validate(data, check)
+
+    data = load_checked(TaskData, path, validate, TaskError, defaults=task_defaults())
+    if model is None:
+        _check_arm_sections(data, path)
     robot_file = Path(data.robot_file) if data.robot_file else DEFAULT_ROBOT_FILE
     if data.robot_file and not robot_file.is_absolute():
         robot_file = path.parent / robot_file
@@ -453,22 +450,41 @@ def load_task(name_or_file: str = DEFAULT_TASK) -> Task:
         robot = load_robot(robot_file)
     except ConfigError as e:
         raise TaskError(f"{path}: robot_file: {e}") from None
-    tool_file = Path(data.tool.file)
-    if not tool_file.is_absolute():
-        # Beside the task file, else one shipped in models/.
-        tool_file = next((f for f in (path.parent / tool_file, MODELS_DIR / tool_file)
-                          if f.is_file()), path.parent / tool_file)
-    try:
-        tool = load_tool(tool_file)
-    except ConfigError as e:
-        raise TaskError(f"{path}: tool.file: {e}") from None
     try:
         tcp_path, path_record = read_path(data.path.kind, {
             f.name: getattr(data.path, f.name) for f in dataclasses.fields(PathData)
             if f.name != "kind"}, path.parent)
     except PathError as e:
         raise TaskError(f"{path}: path.{e}") from None
-    return _to_si(data, path, robot, robot_file, tcp_path, path_record, tool, tool_file)
+    return _to_si(data, path, robot, robot_file, tcp_path, path_record)
+
+
+def _check_arm_sections(data: TaskData, path: Path) -> None:
+    """Refuses a section that only another arm than the task's reads, where
+    it says anything but the defaults (it would be ignored).
+
+    Raises:
+        TaskError: naming the section and the arm that reads it.
+    """
+    defaults = _defaults()
+    for name, arm in ARMS.items():
+        for section in sorted(set(arm.sections) - set(ARMS[data.model].sections)):
+            if getattr(data, section) != getattr(defaults, section):
+                raise TaskError(f"{path}: {section}: read by model {name} only, and this task "
+                                f"is model {data.model} (give model: {name}, or leave it out)")
+
+
+def _tool_of(data: TaskData, path: Path) -> tuple[Tool, str]:
+    """The tool file of the task file ``path`` (beside it, else one shipped
+    in models/) read, and its resolved name."""
+    tool_file = Path(data.tool.file)
+    if not tool_file.is_absolute():
+        tool_file = next((f for f in (path.parent / tool_file, MODELS_DIR / tool_file)
+                          if f.is_file()), path.parent / tool_file)
+    try:
+        return load_tool(tool_file), str(tool_file.resolve())
+    except ConfigError as e:
+        raise TaskError(f"{path}: tool.file: {e}") from None
 
 
 def _validate(data: TaskData, check: Checker) -> None:
@@ -521,7 +537,7 @@ def _validate(data: TaskData, check: Checker) -> None:
     check.ordered("limits.reach_min_m", limits.reach_min_m, "limits.reach_max_m",
                   limits.reach_max_m)
     check.one_of("limits.elbow", limits.elbow, BRANCHES)
-    check.one_of("model", data.model, VARIANTS)
+    check.one_of("model", data.model, tuple(ARMS))
     check.positive("collision.tool_radius_mm", data.collision.tool_radius_mm)
     check.non_negative("collision.clearance_mm", data.collision.clearance_mm)
     # The clearance query reads every pair farther apart than this as that far.
@@ -530,9 +546,9 @@ def _validate(data: TaskData, check: Checker) -> None:
                    f"collision model's query distance), got {data.collision.clearance_mm:g}")
     tool = data.tool
     check.within("tool.lead_deg", tool.lead_deg, -MAX_LEAD_DEG, MAX_LEAD_DEG)
-    if _is_free(data.placement.spin_deg, data.path.kind) and data.model != ArmModel.ARM6.value:
-        check.fail("placement.spin_deg", "free only with model: arm6 (the three joints hold no "
-                                         "tool to spin)")
+    if _is_free(data.placement.spin_deg, data.path.kind) and not ARMS[data.model].spins_tool:
+        check.fail("placement.spin_deg", f"free only with an arm that holds a tool (model "
+                   f"{data.model} has none to spin)")
     check.within("tool.q5_margin_deg", tool.q5_margin_deg, 0.0, MAX_Q5_MARGIN_DEG)
     _validate_cell(data.cell, check)
     s = data.solver
@@ -564,7 +580,7 @@ def _is_free(v: PlacementVariableData, kind: str) -> bool:
 
 
 def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
-           tcp_path: TcpPath, path_record: dict, tool: Tool, tool_file: Path) -> Task:
+           tcp_path: TcpPath, path_record: dict) -> Task:
     placement = []
     for name, c in COORDINATES.items():
         v = getattr(data.placement, c.key)
@@ -582,7 +598,8 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         # the window ends there (a window to 1e6 s is one to 62.8 s at 0.1 rad/s).
         lap_window=LapWindow(data.lap_time_s.min_s, min(
             data.lap_time_s.max_s, 2 * math.pi / data.limits.min_path_speed_rad_s)),
-        arm=ArmModel(data.model),
+        arm=ARMS[data.model].from_file(data.limits, data.collision, data.tool, data.cell,
+                                       lambda: _tool_of(data, path)),
         objective=Objective(data.objective),
         optimiser_friction=OptimiserFriction(data.optimiser_friction),
         profile=Profile(ProfileKind(data.profile.kind), data.profile.order),
@@ -594,14 +611,7 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
                            placement_from_record(dataclasses.asdict(data.current_placement))),
         min_path_speed=data.limits.min_path_speed_rad_s,
         jerk_bound=np.array(jerk) if jerk else None,
-        reach_min=data.limits.reach_min_m, reach_max=data.limits.reach_max_m,
-        elbow=data.limits.elbow, tool_radius=data.collision.tool_radius_mm * MM,
         clearance=data.collision.clearance_mm * MM,
-        tool=ToolSetup(tool=tool, file=str(tool_file.resolve()),
-                       orientation=ToolOrientation(lead=math.radians(data.tool.lead_deg)),
-                       q5_margin=math.radians(data.tool.q5_margin_deg),
-                       wrist_flip=data.tool.wrist_flip),
-        cell=_cell(data.cell),
         # The solver section's fields are SolverSettings', its name an enum there.
         solver=SolverSettings(**(dataclasses.asdict(s) | {"name": SolverName(s.name)})))
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.formats.units import MM, pose_from_file
 from irb_drake.robot.data import MODELS_DIR
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import Checker, load_checked
+from irb_drake.robot.units import MM, pose_from_file
 
 DEFAULT_TOOL_FILE = MODELS_DIR / "glue_gun_1_5kg.yaml"
 # The schema's sanity range: a TCP or centre of mass farther than this from

@@ -24,11 +24,8 @@ from pydrake.geometry import (
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.execution.diagram import Execution
-from irb_drake.planning.cell import workpiece_plate
 from irb_drake.planning.profiles import periodic_grid
 from irb_drake.planning.task import Task
-from irb_drake.robot.plant import add_robot_with_scene_graph
-from irb_drake.robot.urdf import ArmModel
 
 FRAME_RATE = 30.0   # recorded frames per second of motion
 _COLOURS = (Rgba(0.85, 0.1, 0.1, 1), Rgba(0.1, 0.4, 0.9, 1), Rgba(0.1, 0.6, 0.2, 1))
@@ -73,9 +70,9 @@ def _frame_camera(meshcat, task: Task, path_points: np.ndarray) -> None:
 
 
 def _draw_cell(meshcat, task: Task, placement) -> None:
-    """The six-axis cell, fixed through the recording: the workpiece plate
-    at ``placement`` and the task's boxes, translucent."""
-    for box in (workpiece_plate(task, placement), *task.cell.boxes):
+    """The arm's obstacles at ``placement``, fixed through the recording and
+    translucent (the six-axis cell's workpiece plate and boxes)."""
+    for box in task.arm.obstacles(task, placement):
         meshcat.SetObject(f"cell/{box.name}", Box(*box.size), _CELL_COLOUR)
         meshcat.SetTransform(f"cell/{box.name}", box.X_world)
 
@@ -88,10 +85,7 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     # cut through the plinth.
     meshcat.SetProperty("/Grid", "visible", False)
     builder = DiagramBuilder()
-    six = task.arm is ArmModel.ARM6
-    robot, scene_graph = add_robot_with_scene_graph(
-        builder, task.robot, task.arm.value, tool=task.flange_tool,
-        tool_radius=task.tool_radius)
+    robot, scene_graph = task.arm.add_to(builder, task.robot)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
     # The collision boxes, translucent, over the visual geometry.
     collision = MeshcatVisualizer.AddToBuilder(
@@ -101,8 +95,7 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     context = diagram.CreateDefaultContext()
     plant_context = robot.plant.GetMyMutableContextFromRoot(context)
     loop = periodic_grid(200)
-    if six:
-        _draw_cell(meshcat, task, placements[executions[0].name])
+    _draw_cell(meshcat, task, placements[executions[0].name])
     for k, e in enumerate(executions):
         points = task.path.tcp(np.append(loop, loop[0]), placements[e.name]).p
         meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])

@@ -26,16 +26,12 @@ from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E4
 from irb_drake.planning.energy import power  # noqa: E402
 from irb_drake.planning.evaluation import Plan  # noqa: E402
 from irb_drake.planning.arm_path import joint_path_of  # noqa: E402
-from irb_drake.planning.cell import workpiece_plate  # noqa: E402
 from irb_drake.planning.placement import Placement  # noqa: E402
 from irb_drake.planning.profiles import sample, time_law  # noqa: E402
 from irb_drake.planning.search import Progress  # noqa: E402
 from irb_drake.planning.sweep import Sweeper  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
-from irb_drake.robot.cache import collision_model  # noqa: E402
-from irb_drake.robot.collision import box_corners  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
-from irb_drake.robot.urdf import ArmModel  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
 # Corner pairs of a box's 12 edges (corners indexed by their sign bits x, y, z).
@@ -127,22 +123,15 @@ def _plot_path(plan: Plan, filename: Path) -> None:
     ax.plot(*arm.T, "-o", color="tab:orange", lw=4, label="arm at theta = 0")
     h = model.plinth_height
     task = plan.task
-    if task.arm is ArmModel.ARM6:
-        # The cell: the workpiece plate at the plan's placement and the task's
-        # boxes; the tool's axis from the flange to the TCP.
-        boxes = [box_corners(b.X_world, b.size) for b in
-                 (workpiece_plate(task, plan.placement), *task.cell.boxes)]
-        label = "workpiece plate and cell boxes"
-        ax.plot(*np.array([arm[-1], tr.tcp[0]]).T, color="tab:red", lw=3, label="tool")
-    else:
-        # The collision geometry at theta = 0: the plinth, base and link boxes.
-        boxes = [corners for _, corners in
-                 collision_model(model, task.tool_radius).boxes_at(tr.q[0])]
-        label = "collision boxes at theta = 0"
-        u = np.linspace(0, 2 * np.pi, 40)
-        ax.plot(tr.tcp[0, 0] + task.tool_radius * np.cos(u),
-                tr.tcp[0, 1] + task.tool_radius * np.sin(u),
-                np.full_like(u, tr.tcp[0, 2]), color="tab:red", lw=0.8, label="tool sphere")
+    # The arm's boxes (planning/arm.py: its collision geometry at theta = 0,
+    # or the six-axis cell at the plan's placement); the tool from the flange
+    # to the TCP (a point for a TCP at the flange) and its radius about the TCP.
+    boxes, label = task.arm.drawn_boxes(task, plan.placement, tr.q[0]), task.arm.boxes_label
+    ax.plot(*np.array([arm[-1], tr.tcp[0]]).T, color="tab:red", lw=3, label="tool")
+    u = np.linspace(0, 2 * np.pi, 40)
+    radius = task.arm.tool_radius
+    ax.plot(tr.tcp[0, 0] + radius * np.cos(u), tr.tcp[0, 1] + radius * np.sin(u),
+            np.full_like(u, tr.tcp[0, 2]), color="tab:red", lw=0.8, label="tool radius")
     for k, corners in enumerate(boxes):
         for i, j in _BOX_EDGES:
             ax.plot(*corners[[i, j]].T, color="grey", lw=0.7,
@@ -264,7 +253,7 @@ def summary(plan: Plan) -> str:
         f"placement          alpha {np.degrees(p.alpha):7.3f} deg  beta "
         f"{np.degrees(p.beta):7.3f} deg  gamma {np.degrees(p.gamma):7.3f} deg  centre "
         f"({p.x_c:.4f}, {p.y_c:.4f}, {p.z_c:.4f}) m"
-        + (f"  tool spin {np.degrees(p.spin):7.3f} deg" if plan.task.arm is ArmModel.ARM6 else ""),
+        + (f"  tool spin {np.degrees(p.spin):7.3f} deg" if plan.task.arm.spins_tool else ""),
         "coefficients       " + ", ".join(f"{a:.5f}" for a in plan.coefficients),
         f"lap time           {plan.lap_time:.4f} s",
         f"energy (true)      {plan.energy:.3f} J per lap   per joint "

@@ -44,8 +44,8 @@ branch and the turn of each chosen closest to the previous target within
 the joint ranges), never wrapped into (-180, 180]. The confdata is each
 placement's own, so each baseline has its own targets (the same positions).
 
-The six-axis cell's tool (a model arm6 task's ``tool`` section) replaces
-that choice: the module declares the tool as a ``tooldata`` (its TCP frame,
+A tool the task's arm holds (the six-axis cell's ``tool`` section)
+replaces that choice (:class:`HeldTool` in place of :class:`TiltedTool0`): the module declares the tool as a ``tooldata`` (its TCP frame,
 mass and centre of mass from the tool file), every move names it, and each
 target holds the tool as the plan does (docs/method.md §6.2: on the plane's
 inward normal at the task's lead toward the travel, spun by the placement's
@@ -65,8 +65,8 @@ from pydrake.math import RotationMatrix
 from irb_drake.execution.motions import CURRENT, FLAT_LEAST_ENERGY, HORIZONTAL, SAME_PLANE
 from irb_drake.planning.orientation import tcp_poses
 from irb_drake.planning.paths import Move, MoveKind, Path
+from irb_drake.planning.arm import ToolSetup
 from irb_drake.planning.placement import Placement
-from irb_drake.planning.task import ToolSetup
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import ELBOW_UP, arm_ik, dh_frames
@@ -231,6 +231,51 @@ def baseline_targets(model: RobotModel, placement: Placement, prefix: str, tilt:
     return side, targets
 
 
+# ------------------------------------------------------------------- tool
+
+
+@dataclasses.dataclass(frozen=True)
+class TiltedTool0:
+    """The targets of a module whose task holds no tool: the style's tool
+    (tool0 by default) tilted from the plane's normal toward the side that
+    keeps q5 clear (module docstring, :func:`baseline_targets`)."""
+    style: "RapidStyle"
+
+    def tool_name(self, prefix: str) -> str:
+        return self.style.tool
+
+    def header(self) -> str:
+        return f"tool tilted {np.degrees(self.style.tool_tilt):g} deg from the plane's normal."
+
+    def declarations(self, name: str) -> list[str]:
+        return []
+
+    def targets(self, model: RobotModel, path: Path, placement: Placement, prefix: str,
+                points: np.ndarray) -> list[RobTarget]:
+        return baseline_targets(model, placement, prefix, self.style.tool_tilt, points)[1]
+
+
+@dataclasses.dataclass(frozen=True)
+class HeldTool:
+    """The targets of a module whose task's arm holds ``setup``'s tool to the
+    path: declared as a tooldata and held as the plan holds it
+    (:func:`held_targets`)."""
+    setup: ToolSetup
+
+    def tool_name(self, prefix: str) -> str:
+        return f"tool_{prefix}"
+
+    def header(self) -> str:
+        return (f"tool {self.setup.tool.name}, on the plane's normal at a lead of "
+                f"{np.degrees(self.setup.orientation.lead):g} deg.")
+
+    def declarations(self, name: str) -> list[str]:
+        return [tooldata_line(name, self.setup.tool)]
+
+    def targets(self, model, path, placement, prefix, points):
+        return held_targets(model, path, placement, prefix, self.setup, points)
+
+
 # ------------------------------------------------------------------- module
 
 
@@ -336,8 +381,9 @@ def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidSt
     and two procedures per baseline placement (``placements``: baseline name
     -> placement), ``lap_time`` [s] a lap, every declared name starting with
     ``prefix``; with a ``main`` that runs the first baseline's laps unless
-    ``with_main`` is False; the six-axis cell's tool ``held``, where given,
-    declared and held as the plan holds it (else the style's tool, tilted).
+    ``with_main`` is False; the tool ``held`` by the task's arm, where it
+    holds one, declared and held as the plan holds it (else the style's
+    tool, tilted).
 
     Raises:
         ValueError: a declared name is no RAPID identifier, or a target has
@@ -351,7 +397,9 @@ def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidSt
     times, zones = move_times(lengths, lap_time), move_zones(lengths, style)
     module = f"{prefix}_baseline"
     procedures = {name: f"{prefix}_{BASELINE_NAMES[name]}" for name in placements}
-    tool_name = f"tool_{prefix}" if held is not None else style.tool
+    # The one place that tells a held tool from tool0 (planning/arm.py's Arm.held).
+    rule = TiltedTool0(style) if held is None else HeldTool(held)
+    tool_name = rule.tool_name(prefix)
     _check_names([module, tool_name, *(f"wobj_{p}" for p in procedures.values()),
                   *(f"{p}_lap" for p in procedures.values()),
                   *(f"{p}_{len(points) - 1}" for p in procedures.values())])
@@ -360,20 +408,16 @@ def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidSt
              f"{path.kind} path,",
              f"    ! {path.length() * 1e3:.1f} mm a lap in {lap_time:g} s "
              f"({path.length() * 1e3 / lap_time:.2f} mm/s), {len(moves)} moves; "
-             + (f"tool {held.tool.name}, on the plane's normal at a lead of "
-                f"{np.degrees(held.orientation.lead):g} deg." if held is not None else
-                f"tool tilted {np.degrees(style.tool_tilt):g} deg from the plane's normal."),
+             + rule.header(),
              "    ! Each baseline: PROC <name> goes to its start once and runs laps of "
              "PROC <name>_lap without stopping."]
-    if held is not None:
-        lines.append(tooldata_line(tool_name, held.tool))
+    lines += rule.declarations(tool_name)
     body = []
     for name, placement in placements.items():
         proc, wobj = procedures[name], f"wobj_{procedures[name]}"
         lines.append(f"    ! {proc}: {name}")
         lines.append(_wobj_line(wobj, placement))
-        targets = (held_targets(model, path, placement, proc, held, points) if held is not None
-                   else baseline_targets(model, placement, proc, style.tool_tilt, points)[1])
+        targets = rule.targets(model, path, placement, proc, points)
         for t in targets:
             lines.append(_robtarget_line(t))
             if t.singular:

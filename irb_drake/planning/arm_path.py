@@ -47,7 +47,6 @@ from irb_drake.robot.kinematics import (
     tcp_point,
     tcp_position,
 )
-from irb_drake.robot.urdf import ArmModel
 
 # The stencil's step in theta [rad]. With |q| <= 2 pi a lap, rounding in
 # phi''' is at most ~ 1e-16 * 6 * 2 pi / (2 H^3) = 1.5e-5 rad/rad^3; the
@@ -104,7 +103,7 @@ class ThreeJointPath(ArmPath):
 
     def at(self, placement):
         return dataclasses.replace(joint_path(self.task.robot, place(self.local, placement),
-                                              self.task.elbow), placement=placement)
+                                              self.task.arm.elbow), placement=placement)
 
     def tcp_position(self, q):
         return tcp_position(self.task.robot, q)
@@ -131,7 +130,7 @@ class ThreeJointPath(ArmPath):
             return kept, None
         stacked = TcpJet(*(getattr(jets, f.name)[kept].reshape(-1, 3)
                            for f in dataclasses.fields(TcpJet)))
-        return kept, joint_path(task.robot, stacked, task.elbow)
+        return kept, joint_path(task.robot, stacked, task.arm.elbow)
 
 
 class SixJointPath(ArmPath):
@@ -158,7 +157,8 @@ class SixJointPath(ArmPath):
         values, used, k = dual.restricted([getattr(placement, n) for n in names])
         R_flange, p_flange = self._flange_frames(Placement(**dict(zip(names, values))))
         task = self.task
-        q, _ = arm_ik_rows(task.robot, R_flange, p_flange, task.elbow, task.tool.wrist_flip)
+        q, _ = arm_ik_rows(task.robot, R_flange, p_flange, task.arm.elbow,
+                           task.arm.tool.wrist_flip)
         N = len(self.theta)
         q = q + self._turns(dual.value(q).reshape(len(_OFFSETS), N, -1)).reshape(-1, q.shape[1])
         rows = [q[j * N:(j + 1) * N] for j in range(len(_OFFSETS))]
@@ -174,12 +174,12 @@ class SixJointPath(ArmPath):
         turn = R.T if isinstance(R, dual.Dual) else np.asarray(R, float).T
         points = self._points.reshape(-1, 3) @ turn + placement.centre()
         tangents = self._tangents.reshape(-1, 3) @ turn
-        setup = self.task.tool
+        setup = self.task.arm.tool
         return setup.tool.flange_frames(
             tcp_rotations(R, placement.spin, tangents, setup.orientation), points)
 
     def tcp_position(self, q):
-        X_tool = self.task.tool.tool.X_flange_tcp.GetAsMatrix4()
+        X_tool = self.task.arm.tool.tool.X_flange_tcp.GetAsMatrix4()
         return np.array([(flange_pose(self.task.robot, row) @ X_tool)[:3, 3]
                          for row in np.atleast_2d(q)])
 
@@ -196,7 +196,7 @@ class SixJointPath(ArmPath):
         wrist = shoulder_distance(model, p_flange - model.dh_d[5] * R_flange[..., :, 2])
         kept = np.flatnonzero(np.all((wrist >= near) & (wrist <= far), axis=1))
         q, _ = arm_ik_rows(model, R_flange[kept].reshape(-1, 3, 3), p_flange[kept].reshape(-1, 3),
-                           task.elbow, task.tool.wrist_flip)
+                           task.arm.elbow, task.arm.tool.wrist_flip)
         held, paths = [], []
         for i, stencil in zip(kept, q.reshape(len(kept), S, N, -1)):
             self._reference = None
@@ -243,14 +243,6 @@ def _stencil_derivatives(rows: list) -> tuple:
     return (rows[2], *derivatives)
 
 
-_KINDS = {ArmModel.PLANNING3: ThreeJointPath, ArmModel.ARM6: SixJointPath}
-
-
-def arm_path(task: Task, theta: np.ndarray) -> ArmPath:
-    """The joint path of ``task``'s arm (its ``model``) on the grid ``theta``."""
-    return _KINDS[task.arm](task, theta)
-
-
 def joint_path_of(task: Task, placement: Placement, theta: np.ndarray) -> JointPath:
     """phi and its derivatives of ``task``'s arm at ``placement`` on ``theta`` (once)."""
-    return arm_path(task, theta).at(placement)
+    return task.arm.path(task, theta).at(placement)

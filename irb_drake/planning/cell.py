@@ -19,10 +19,8 @@ from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid
 from irb_drake.planning.task import Task
 from irb_drake.robot import dual
-from irb_drake.robot.cache import cached, collision_model, digest
+from irb_drake.robot.cache import cached, digest
 from irb_drake.robot.cell_collision import WORKPIECE, CellClearance, CellCollision, Obstacle
-from irb_drake.robot.collision import CollisionModel
-from irb_drake.robot.urdf import ArmModel
 
 
 class CellCollisionError(ValueError):
@@ -33,7 +31,7 @@ class CellCollisionError(ValueError):
 def _plate_box(task: Task) -> tuple[np.ndarray, np.ndarray]:
     """The plate's size (3,) and its centre in the path frame (3,) [m]."""
     outline = task.path.local(periodic_grid(BEND_SAMPLES)).p[:, :2]
-    margin, thickness = task.cell.workpiece_margin, task.cell.workpiece_thickness
+    margin, thickness = task.arm.cell.workpiece_margin, task.arm.cell.workpiece_thickness
     low, high = outline.min(axis=0) - margin, outline.max(axis=0) + margin
     return np.array([*(high - low), thickness]), np.array([*(low + high) / 2, -thickness / 2])
 
@@ -66,8 +64,8 @@ class TaskCell:
 
     def __init__(self, task: Task):
         size, self._centre = _plate_box(task)   # the outline's box: once, not per lap
-        self.model = CellCollision(task.robot, task.tool.tool, task.tool_radius, task.cell.boxes,
-                                   size)
+        arm = task.arm
+        self.model = CellCollision(task.robot, arm.tool.tool, arm.tool_radius, arm.cell.boxes, size)
         self.pairs = self.model.pairs
 
     def clearances(self, q, placement: Placement):
@@ -80,17 +78,14 @@ class TaskCell:
         return self.model.closest(q, _plate_pose(placement, self._centre))
 
 
-def task_collision(task: Task) -> CollisionModel | TaskCell:
-    """The collision model of ``task``'s arm, built once per process
-    (robot/cache.py): the three joints' watched pairs (robot/collision.py),
-    or the six-axis cell (:class:`TaskCell`)."""
-    if task.arm is ArmModel.ARM6:
-        # The plate's size and its centre in the path frame: what of the path it reads.
-        return cached(digest("task cell", task.robot, task.tool.tool, task.tool_radius,
-                             *_plate_box(task), [(b.name, b.size, b.X_world.GetAsMatrix4())
-                                                 for b in task.cell.boxes]),
-                      lambda: TaskCell(task))
-    return collision_model(task.robot, task.tool_radius)
+def cell_collision(task: Task) -> TaskCell:
+    """The :class:`TaskCell` of ``task``, built once per process (robot/cache.py)."""
+    arm = task.arm
+    # The plate's size and its centre in the path frame: what of the path it reads.
+    return cached(digest("task cell", task.robot, arm.tool.tool, arm.tool_radius,
+                         *_plate_box(task), [(b.name, b.size, b.X_world.GetAsMatrix4())
+                                             for b in arm.cell.boxes]),
+                  lambda: TaskCell(task))
 
 
 def check_cell(task: Task, placement: Placement, q: np.ndarray,

@@ -25,11 +25,9 @@ import numpy as np
 from irb_drake.planning.energy import Trajectory
 from irb_drake.planning.task import LapWindow, Objective, Task
 from irb_drake.robot import dual
-from irb_drake.robot.cell_collision import WORKPIECE, cell_pairs
-from irb_drake.robot.collision import PAIRS, QUERY_DISTANCE
+from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import shoulder_distance
-from irb_drake.robot.urdf import ArmModel
 
 
 @dataclasses.dataclass(frozen=True)
@@ -149,15 +147,7 @@ class JointRange(_PerJoint):
 
     @classmethod
     def of(cls, task):
-        n = task.joints
-        lower, upper = task.robot.q_lower[:n].copy(), task.robot.q_upper[:n].copy()
-        if task.arm is ArmModel.ARM6:
-            # q5 clear of the wrist singularity by the task's margin, on its branch (§6.3).
-            if task.tool.wrist_flip:
-                upper[4] = min(upper[4], -task.tool.q5_margin)
-            else:
-                lower[4] = max(lower[4], task.tool.q5_margin)
-        return cls(lower, upper)
+        return cls(*task.arm.joint_range(task.robot))
 
     def values(self, lap):
         return self.bounded(lap.q)
@@ -253,10 +243,9 @@ class Reach(_PerPoint):
 
     @classmethod
     def of(cls, task):
-        # Six joints: the IK refuses a wrist centre out of reach (docs/method.md §6.3).
-        if task.arm is ArmModel.ARM6:
-            return None
-        return cls(task.reach_min, task.reach_max, task.robot)
+        # None where the arm's IK refuses what it cannot reach (docs/method.md §6.3).
+        reach = task.arm.reach()
+        return None if reach is None else cls(*reach, task.robot)
 
     def values(self, lap):
         return shoulder_distance(self.robot, lap.tcp)
@@ -307,11 +296,7 @@ class Collision(Constraint):
 
     @classmethod
     def of(cls, task):
-        if task.arm is ArmModel.ARM6:
-            names = (WORKPIECE,) + tuple(b.name for b in task.cell.boxes)
-            return cls(task.clearance, tuple(f"{a} vs {b}"
-                                             for a, b in cell_pairs(task.robot, names)))
-        return cls(task.clearance, tuple(p.label for p in PAIRS))
+        return cls(task.clearance, task.arm.collision_pairs(task.robot))
 
     def bounds(self, num_points):
         size = num_points * len(self.pairs)

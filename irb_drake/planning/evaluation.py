@@ -15,8 +15,8 @@ import enum
 
 import numpy as np
 
+from irb_drake.planning.arm import ArmCollision
 from irb_drake.planning.arm_path import joint_path_of
-from irb_drake.planning.cell import TaskCell, task_collision
 from irb_drake.planning.constraints import check_trajectory
 from irb_drake.planning.energy import (
     FixedPath,
@@ -30,8 +30,6 @@ from irb_drake.planning.profiles import periodic_grid, sample
 from irb_drake.planning.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.solver import LocalResult
 from irb_drake.planning.task import Task
-from irb_drake.robot.cache import grid_dynamics
-from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
 
@@ -40,7 +38,7 @@ def task_dynamics(task: Task, instances: int) -> GridDynamics:
     """The grid plant of ``instances`` arms of ``task``'s model: the three
     joints with the payload, or all six with the task's tool (built once
     per process, robot/cache.py)."""
-    return grid_dynamics(task.robot, instances, task.arm.value, task.flange_tool)
+    return task.arm.grid_dynamics(task.robot, instances)
 
 
 @dataclasses.dataclass
@@ -53,7 +51,7 @@ class GridPlants:
     """
     search: GridDynamics | None     # None where nothing is optimised (evaluation)
     refine: GridDynamics
-    collision: CollisionModel | TaskCell
+    collision: ArmCollision
 
     @staticmethod
     def for_task(task: Task, search: bool = True) -> "GridPlants":
@@ -65,7 +63,7 @@ class GridPlants:
         s = task.solver
         return GridPlants(task_dynamics(task, s.grid_points) if search else None,
                           task_dynamics(task, s.refine_grid_points),
-                          task_collision(task))
+                          task.arm.collision(task))
 
 
 class Delivered(enum.Enum):
@@ -123,7 +121,7 @@ class Plan:
 
 def sample_plan(task: Task, placement: Placement, a: np.ndarray, num_points: int,
                 dynamics: GridDynamics, friction: FrictionModel = FrictionModel.EXACT,
-                collision: CollisionModel | None = None) -> Trajectory:
+                collision: ArmCollision | None = None) -> Trajectory:
     """The lap of (placement, a) on a periodic grid of ``num_points`` (float).
 
     Raises:

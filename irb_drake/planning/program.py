@@ -33,8 +33,7 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.planning.arm_path import arm_path
-from irb_drake.planning.cell import TaskCell, task_collision
+from irb_drake.planning.arm import ArmCollision
 from irb_drake.planning.constraints import Bounds, Constraint, active_constraints
 from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
 from irb_drake.planning.joint_path import JointPath
@@ -42,7 +41,6 @@ from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import periodic_grid, sample
 from irb_drake.planning.task import Objective, Task
 from irb_drake.robot import dual
-from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import UnreachableError
@@ -105,7 +103,7 @@ class GridProgram:
     """The planning problem of ``task`` on a periodic theta grid."""
 
     def __init__(self, task: Task, dynamics: GridDynamics, grid: int | np.ndarray,
-                 collision: CollisionModel | TaskCell | None = None,
+                 collision: ArmCollision | None = None,
                  omit: frozenset[str] = frozenset(),
                  cost: Cost | None = None):
         """``grid``: a number of uniform points, or the grid's thetas in [0,
@@ -116,11 +114,11 @@ class GridProgram:
         self.task = task
         self.cost = cost or search_cost(task)
         self.dynamics = dynamics
-        self.collision = collision or task_collision(task)
+        self.collision = collision or task.arm.collision(task)
         self.theta = (periodic_grid(grid) if isinstance(grid, (int, np.integer))
                       else np.asarray(grid, float))
         self.num_points = num_points = len(self.theta)
-        self._arm = arm_path(task, self.theta)   # the arm's joint path on this grid
+        self._arm = task.arm.path(task, self.theta)   # the arm's joint path on this grid
         self.basis = task.profile.basis(self.theta)
         self.free = [v for v in task.placement if v.free]
         self.n_a = task.profile.order

@@ -31,7 +31,6 @@ from typing import Callable
 
 import numpy as np
 
-from irb_drake.planning.arm_path import arm_path
 from irb_drake.planning.constraints import (
     UNITS,
     JointAcceleration,
@@ -176,7 +175,7 @@ def _screen_placements(task: Task, plants: GridPlants, program: GridProgram,
     relative to that limit's range, and the fastest constant-speed lap [s];
     nan (violations inf) where a point is out of reach."""
     M, N = len(P), program.num_points
-    kept, path = arm_path(task, program.theta).many(P)
+    kept, path = task.arm.path(task, program.theta).many(P)
     speed_bound, energy, fastest = (np.full(M, np.nan) for _ in range(3))
     violation, relative = np.full(M, np.inf), np.full(M, np.inf)
     if not len(kept):

@@ -12,19 +12,20 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from irb_drake.planning.energy import PowerModel
-from irb_drake.planning.orientation import ToolOrientation
 from irb_drake.planning.paths import Path as TcpPath
 from irb_drake.planning.placement import Placement, PlacementSpace
 from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.robot.cell_collision import Obstacle
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import ConfigError
-from irb_drake.robot.urdf import ArmModel
+
+if TYPE_CHECKING:   # planning/arm.py builds on this module
+    from irb_drake.planning.arm import Arm
 
 
 class SolverName(enum.Enum):
@@ -113,28 +114,6 @@ class SolverSettings:
 
 
 @dataclasses.dataclass(frozen=True)
-class ToolSetup:
-    """The six-axis cell's tool (read from ``file``) and how the lap holds
-    it (docs/method.md §6): the orientation rule, the least |q5| [rad] and
-    the wrist branch."""
-    tool: Tool
-    file: str
-    orientation: ToolOrientation
-    q5_margin: float
-    wrist_flip: bool
-
-
-@dataclasses.dataclass(frozen=True)
-class Cell:
-    """The six-axis cell's obstacles (docs/method.md §6.5): the workpiece
-    plate's margin around the path's outline and its thickness [m], and
-    fixed boxes in the base frame."""
-    workpiece_margin: float
-    workpiece_thickness: float
-    boxes: tuple[Obstacle, ...] = ()
-
-
-@dataclasses.dataclass(frozen=True)
 class Task:
     """A validated task in SI units."""
     name: str
@@ -144,7 +123,7 @@ class Task:
     robot_file: str
     path: TcpPath
     path_record: dict            # the path as the task file gives it, for the record
-    arm: ArmModel                # the arm planned: three joints or six with the tool
+    arm: Arm                     # the arm planned (planning/arm.py), its own sections
     lap_window: LapWindow
     objective: Objective
     optimiser_friction: OptimiserFriction
@@ -156,13 +135,7 @@ class Task:
     current_placement: Placement | None   # the cell's placement today, if given
     min_path_speed: float        # [rad/s]
     jerk_bound: np.ndarray | None   # [rad/s^3] per joint
-    reach_min: float             # [m]
-    reach_max: float             # [m]
-    elbow: str
-    tool_radius: float           # [m]
     clearance: float             # [m]
-    tool: ToolSetup
-    cell: Cell
     solver: SolverSettings
 
     @property
@@ -171,28 +144,14 @@ class Task:
 
     @property
     def flange_tool(self) -> Tool | None:
-        """The tool on the flange of the task's arm: the tool section's for
-        arm6, none for planning3 (its payload instead)."""
-        return self.tool.tool if self.arm is ArmModel.ARM6 else None
+        """The tool on the flange of the task's arm, if any (else the robot
+        file's payload)."""
+        return self.arm.flange_tool
 
     @property
     def joints(self) -> int:
-        """The joints the plan moves: 3 (planning3) or all six (arm6)."""
-        if self.arm is ArmModel.ARM6:
-            return len(self.robot.dh_d)
-        return self.robot.num_positioning_joints
-
-
-def three_joints_only(task: Task, command: str) -> None:
-    """Refuses a six-axis task in a command that runs the three joints only.
-
-    Raises:
-        TaskError: ``task`` is model arm6 (one line naming the command).
-    """
-    if task.arm is ArmModel.ARM6:
-        raise TaskError(f"{task.source}: model: {command} runs planning3 tasks only (docs/"
-                        f"method.md §6.8); an arm6 task is planned, evaluated, simulated, "
-                        f"compared and exported")
+        """How many joints the plan moves (the arm's)."""
+        return self.arm.joints(self.robot)
 
 
 def order_problem(profile: Profile) -> str | None:

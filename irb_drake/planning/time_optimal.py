@@ -39,12 +39,11 @@ from pydrake.multibody.optimization import Toppra
 from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.planning.evaluation import Plan
-from irb_drake.planning.joint_path import joint_path
+from irb_drake.planning.constraints import JointAcceleration, JointSpeed, JointTorque
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.profiles import Profile
 from irb_drake.planning.search import plan
 from irb_drake.planning.task import Objective, Task, fixed_at, with_overrides, with_profile
-from irb_drake.robot.plant import make_robot
 
 BISECTIONS = 12          # boundary speed to 2^-12 of its bracket
 GRID_POINTS = 2000
@@ -68,14 +67,21 @@ def _toppra(task: Task, placement: Placement, grid_points: int) -> tuple:
     robot it refers to (the binding does not keep them alive: the caller must)."""
     step = 2 * np.pi / grid_points
     theta = step * (np.arange(grid_points + 1) + 0.5)
-    path = joint_path(task.robot, task.path.tcp(theta, placement), task.elbow)
+    path = task.arm.path(task, theta).at(placement)
     spline = PiecewisePolynomial.CubicHermite(theta, path.q.T, path.dq.T)
-    robot = make_robot(task.robot, "planning3")
+    robot = task.arm.robot(task.robot)
     toppra = Toppra(spline, robot.plant, theta)
-    m = task.robot
-    toppra.AddJointVelocityLimit(-m.speed_limit, m.speed_limit)
-    toppra.AddJointAccelerationLimit(-m.accel_bound, m.accel_bound)
-    toppra.AddJointTorqueLimit(m.torque_min, m.torque_max)
+    n = robot.num_joints
+    # The registry's bounds (constraints.py), each over the joints it bounds;
+    # a joint it leaves unbounded (the wrist's acceleration and torque: the
+    # robot file has none) is free here too.
+    for limit, add in ((JointSpeed, toppra.AddJointVelocityLimit),
+                       (JointAcceleration, toppra.AddJointAccelerationLimit),
+                       (JointTorque, toppra.AddJointTorqueLimit)):
+        bound = limit.of(task)
+        lower, upper = np.full(n, -np.inf), np.full(n, np.inf)
+        lower[:len(bound.lower)], upper[:len(bound.upper)] = bound.lower, bound.upper
+        add(lower, upper)
     return toppra, path, (spline, robot)
 
 
@@ -103,7 +109,7 @@ def _toppra_lap(task: Task, placement: Placement, grid_points: int) -> ToppraLap
     toppra, path, _alive = _toppra(task, placement, grid_points)
     # An upper bound of the boundary speed: the joint speed limits at the first knot.
     with np.errstate(divide="ignore"):
-        high = float(np.min(task.robot.speed_limit / np.abs(path.dq[0])))
+        high = float(np.min(JointSpeed.of(task).upper / np.abs(path.dq[0])))
     # pydrake sends Drake's C++ log to Python's "drake" logger.
     drake_log = logging.getLogger("drake")
     log_level = drake_log.level

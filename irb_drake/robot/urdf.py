@@ -6,18 +6,18 @@ joint i, and DH frame i = L_i Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i) (3.1).
 The docs/method.md §2.3 inertial data, given in the axes of DH frame i from joint i, is
 turned into L_i axes by Rot_x(alpha_i): c = R c_i, I = R I_i R^T.
 
-Two variants (``VARIANTS``):
+Two variants (``VARIANTS``, named by the arm that uses each, planning/arm.py):
   * ``arm6``: all six joints; links 4-6 carry the stated placeholders.
-  * ``planning3``: joints 1-3 only, the three bodies of docs/method.md §2.3, with the TCP
-    frame at the flange for q4 = q5 = q6 = 0 (3.3).
+  * ``planning3``: the positioning joints only, the three bodies of docs/method.md §2.3, with
+    the TCP frame at the flange for q4 = q5 = q6 = 0 (3.3).
 Both carry a ``tcp`` frame (Drake's URDF ``<frame>`` extension) and a massless
 ``base_link`` holding the base and plinth visuals, welded to the world.
 """
 
 from __future__ import annotations
 
-import enum
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -26,15 +26,11 @@ from irb_drake.robot.data import MODELS_DIR, RobotModel
 from irb_drake.robot.kinematics import dh_transform
 
 
-class ArmModel(enum.Enum):
-    """The arm a plan moves (a task's ``model``): the method's three joints,
-    4-6 locked at 0 and the TCP at the flange (docs/method.md §2.3), or all
-    six with the task's tool held to the path (§6)."""
-    PLANNING3 = "planning3"
-    ARM6 = "arm6"
-
-
-VARIANTS = tuple(m.value for m in ArmModel)
+#: each variant's moving joints of a robot model: its positioning joints, or all of them
+VARIANTS: dict[str, Callable[[RobotModel], int]] = {
+    "planning3": lambda model: model.num_positioning_joints,
+    "arm6": lambda model: len(model.dh_d),
+}
 BASE_LINK = "base_link"
 TCP_FRAME = "tcp"
 PLINTH = "plinth"         # the plinth's collision box, on base_link
@@ -57,7 +53,7 @@ def link_name(i: int) -> str:
 def make_urdf(model: RobotModel, variant: str) -> str:
     """The URDF text of ``variant`` ('arm6' or 'planning3') for ``model``."""
     _check_variant(variant)
-    n = 6 if variant == "arm6" else model.num_positioning_joints
+    n = VARIANTS[variant](model)
     inertials = (model.links + model.wrist_links)[:n]
     efforts = np.concatenate([np.maximum(np.abs(model.torque_max),
                                          np.abs(model.torque_min)),
@@ -83,7 +79,7 @@ def make_urdf(model: RobotModel, variant: str) -> str:
 
 def _check_variant(variant: str) -> None:
     if variant not in VARIANTS:
-        raise ValueError(f"unknown model variant {variant!r}; use one of {VARIANTS}")
+        raise ValueError(f"unknown model variant {variant!r}; use one of {tuple(VARIANTS)}")
 
 
 def _num(x: float) -> str:
@@ -127,8 +123,9 @@ def _tcp_in_last_link(model: RobotModel, n: int) -> RigidTransform:
 
 
 def _segment_ends(model: RobotModel, i: int, variant: str) -> list:
-    """Corner points (in L_i) of the polyline drawn for link i."""
-    if variant == "planning3" and i == model.num_positioning_joints:
+    """Corner points (in L_i) of the polyline drawn for link i: the last
+    link of a variant that locks the wrist reaches to the flange."""
+    if i == VARIANTS[variant](model) < len(model.dh_d):
         return [np.zeros(3), _tcp_in_last_link(model, i).translation()]
     d, a = model.dh_d[i - 1], model.dh_a[i - 1]
     return [np.zeros(3), np.array([0.0, 0.0, d]), np.array([a, 0.0, d])]

@@ -1,4 +1,5 @@
-"""The six-axis cell's lap at a fixed placement (docs/method.md §6.4).
+"""An independent six-axis lap at a fixed placement, for the tests to hold
+the planner's own six-joint path (planning/arm_path.py) to (docs/method.md §6.4).
 
 The six joints along the path under the orientation rule (planning/
 orientation.py, robot/kinematics.arm_path_ik), interpolated by Drake's
@@ -7,9 +8,7 @@ phi, phi' and phi'' come from the spline; at a velocity profile
 q_dot = phi' h and q_ddot = phi'' h^2 + phi' h' h (§3.2); the torque by the
 six-joint plant with the tool (robot/plant.make_robot(..., tool=)), its
 friction on the joints the data file has friction for; the energy (4.20)
-over all six joints. An evaluation at a given placement, independent of the
-planner's own six-joint path (planning/arm_path.py, a task's ``model: arm6``),
-which the tests hold to it.
+over all six joints.
 """
 
 from __future__ import annotations
@@ -19,7 +18,6 @@ import dataclasses
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from irb_drake.planning.constraints import JointAcceleration, JointSpeed, JointTorque
 from irb_drake.planning.energy import power
 from irb_drake.planning.orientation import tcp_poses
 from irb_drake.planning.placement import Placement
@@ -27,13 +25,12 @@ from irb_drake.planning.profiles import periodic_grid, periodic_weights, sample
 from irb_drake.planning.task import Task
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
-from irb_drake.robot.kinematics import UnreachableError, WristError, arm_path_ik
+from irb_drake.robot.kinematics import arm_path_ik
 from irb_drake.robot.plant import make_robot
-from irb_drake.robot.urdf import ArmModel
 
 # IK solutions a lap through which the joint path is splined: with 2048 a
 # lap's energy on circle_r15 is the planning model's closed form to 1e-9
-# (tests/test_six_axis.py).
+# (test_six_axis.py).
 IK_POINTS = 2048
 
 
@@ -54,7 +51,7 @@ class SixAxisLap:
 def six_axis_dynamics(task: Task) -> Dynamics:
     """Inverse dynamics of the six-joint plant of the task's robot with the
     task's tool on its flange (built once; each lap reuses it)."""
-    return Dynamics(make_robot(task.robot, "arm6", tool=task.tool.tool))
+    return Dynamics(make_robot(task.robot, "arm6", tool=task.arm.tool.tool))
 
 
 def joint_path_spline(q: np.ndarray) -> PiecewisePolynomial:
@@ -76,10 +73,10 @@ def six_axis_joint_path(task: Task, placement: Placement, points: int = IK_POINT
     Raises:
         UnreachableError, WristError: as arm_path_ik.
     """
-    setup = task.tool
+    setup = task.arm.tool
     theta = periodic_grid(points)
     flange = setup.tool.flange_pose(tcp_poses(task.path, placement, theta, setup.orientation))
-    return joint_path_spline(arm_path_ik(task.robot, flange, task.elbow, setup.wrist_flip,
+    return joint_path_spline(arm_path_ik(task.robot, flange, task.arm.elbow, setup.wrist_flip,
                                          setup.q5_margin))
 
 
@@ -111,62 +108,3 @@ def six_axis_lap(task: Task, dynamics: Dynamics, spline: PiecewisePolynomial, a:
     return SixAxisLap(theta=theta, q=phi, q_dot=q_dot, q_ddot=q_ddot, tau=tau,
                       lap_time=float(dt.sum()), energy=float(power(p_joint, task.power) @ dt),
                       energy_per_joint=np.abs(p_joint).T @ dt)
-
-
-# IK points a lap of a screened placement's joint path: the screening only
-# ranks placements, as the planner's does on its 40-point search grid.
-SCREEN_POINTS = 64
-
-
-@dataclasses.dataclass(frozen=True)
-class SixAxisCandidate:
-    """A screened placement: its energy at constant speed [J] (nan where it
-    is refused) and the reason it is refused ('' where it is kept)."""
-    placement: Placement
-    energy: float
-    reason: str
-
-
-def screen_six_axis(task: Task, dynamics: Dynamics, samples: int | None = None
-                    ) -> list[SixAxisCandidate]:
-    """``samples`` placements (default the task's ``solver.screen_samples``)
-    drawn from the start box as the planner's screening draws them (the
-    task's seed), each at constant speed with the window's longest lap on
-    SCREEN_POINTS points: kept when the six-axis joint path holds (§6.3),
-    joints 1-3 within the planner's speed cap, acceleration bounds and
-    torque bounds and the wrist within its datasheet speeds, and every link
-    and the tool clear of the cell (§6.5); the energy over all six joints
-    (docs/method.md §6.4). Not yet screened: the jerk bounds, reach, plinth
-    and floor of the planning model's limits (§3.4)."""
-    from irb_drake.planning.cell import CellCollisionError, TaskCell, check_cell
-    cell = TaskCell(task)
-    draws = task.placement.draw_starts(samples or task.solver.screen_samples, task.solver.seed)
-    a = task.profile.constant(task.lap_window.max)
-    candidates = []
-    for row in draws:
-        placement = task.placement.with_free(row)
-        try:
-            lap = six_axis_lap(task, dynamics, six_axis_joint_path(task, placement, SCREEN_POINTS),
-                               a, SCREEN_POINTS)
-            reason = _broken_limit(task, lap)
-            if not reason:
-                check_cell(task, placement, lap.q, cell)
-        except (UnreachableError, WristError, CellCollisionError) as e:
-            reason = str(e)
-        candidates.append(SixAxisCandidate(placement, float("nan") if reason else lap.energy,
-                                           reason))
-    return candidates
-
-
-def _broken_limit(task: Task, lap: SixAxisLap) -> str:
-    """The first limit a screened lap breaks, or '': the joint speed,
-    acceleration and torque limits of the registry (constraints.py) over
-    the six joints (the planner's speed cap, acceleration and torque bounds
-    on joints 1-3, the datasheet speed on the wrist's), naming the joint."""
-    six = dataclasses.replace(task, arm=ArmModel.ARM6)
-    for kind in (JointSpeed, JointAcceleration, JointTorque):
-        limit = kind.of(six)
-        margin = limit.bounds(len(lap.theta)).margin(limit.values(lap))
-        if margin.min() < 0:
-            return f"{limit.name}: joint {int(np.argmin(margin)) % len(limit.lower) + 1}"
-    return ""
