@@ -34,12 +34,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_task_argument,
     exit_codes,
     positive_int,
 )
+from irb_drake.formats.task_file import load_task, shipped_tasks
 from irb_drake.planning import benchmark as bench
 from irb_drake.planning.arm import ARMS
 from irb_drake.planning.evaluation import Delivered, GridPlants

@@ -21,8 +21,8 @@ import time
 
 import numpy as np
 
+from irb_drake.commands.arguments import add_backend_arguments, backend
 from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import add_backend_arguments, backend
 from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
 from irb_drake.planning.search import plan

@@ -18,10 +18,10 @@ import os
 
 import numpy as np
 
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_task_argument,
 )
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.map_report import NEAR_OPTIMUM, near_region
 from irb_drake.planning.placement_map import MapProfile, PlacementMap, placement_map
 from irb_drake.planning.search import plan

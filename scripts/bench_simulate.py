@@ -14,14 +14,7 @@ import statistics
 import sys
 import time
 
-from irb_drake.execution.diagram import execute
-from irb_drake.execution.motions import choose_baselines, motions
-from irb_drake.execution.robustness import draw_samples, monte_carlo
-from irb_drake.execution.settings import with_plant_error
-from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.settings_files import load_execution, load_robustness
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_backend_arguments,
     add_result_argument,
     add_task_argument,
@@ -31,8 +24,16 @@ from irb_drake.output.arguments import (
     positive_int,
     result_folder,
 )
+from irb_drake.execution.diagram import execute
+from irb_drake.execution.motions import motions
+from irb_drake.execution.robustness import draw_samples, monte_carlo
+from irb_drake.execution.settings import with_plant_error
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import load_execution, load_robustness
+from irb_drake.formats.task_file import load_task
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.workflow.baselines import choose_baselines
 
 
 def main() -> int:

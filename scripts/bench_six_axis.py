@@ -30,8 +30,8 @@ import time
 
 import numpy as np
 
+from irb_drake.commands.arguments import exit_codes, placement_values
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.output.arguments import exit_codes, placement_values
 from irb_drake.planning.arm import CellArm, PlanningArm
 from irb_drake.planning.cell import CellCollisionError, check_cell
 from irb_drake.planning.evaluation import GridPlants, evaluate_plan

@@ -6,8 +6,8 @@
 import argparse
 import sys
 
+from irb_drake.commands.arguments import exit_codes
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
-from irb_drake.output.arguments import exit_codes
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.robot.urdf import VARIANTS, make_urdf, urdf_path
 

@@ -65,7 +65,8 @@ def circle_r15_folder(tmp_path_factory, circle_r15_plan):
     """The result set ``optimize`` writes for circle_r15 with the shipped
     settings (the session's plan, written once); copy it before writing
     into it (:func:`copy_results`)."""
-    from irb_drake.output.plan_report import plan_folder, write_results
+    from irb_drake.output.plan_report import write_results
+    from irb_drake.workflow.plans import plan_folder
     out = tmp_path_factory.mktemp("circle_r15") / "circle"
     write_results(circle_r15_plan, plan_folder(out, circle_r15_plan.task))
     return out

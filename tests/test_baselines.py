@@ -17,7 +17,6 @@ from irb_drake.execution.motions import (
     SAME_PLANE,
     assess_baseline,
     horizontal,
-    least_energy_flat,
 )
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task, shipped_tasks
@@ -34,6 +33,7 @@ from irb_drake.planning.search import plan
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.planning.task import OptimiserFriction
 from irb_drake.robot.kinematics import tcp_ik
+from irb_drake.workflow.baselines import least_energy_flat
 
 # circle_r15's optimum, as the search finds it (alpha 37.776 deg).
 OPTIMUM = Placement(alpha=np.radians(37.776), x_c=0.6286, z_c=0.4343)

@@ -13,15 +13,14 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from irb_drake.execution.baseline import BaselineSource, TimeLaw
-from irb_drake.execution.controller import (
-    PathController,
-    PathPoint,
-    ProfileReference,
-    loop_spectral_radius,
-)
+from irb_drake.execution.controller import PathController, PathPoint, ProfileReference
 from irb_drake.execution.diagram import ProfileMotion, TimedMotion, _scale_masses, execute
 from irb_drake.execution.motions import HORIZONTAL, SAME_PLANE, horizontal
-from irb_drake.execution.settings import execution_friction, with_plant_error
+from irb_drake.execution.settings import (
+    execution_friction,
+    loop_spectral_radius,
+    with_plant_error,
+)
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation

@@ -12,13 +12,7 @@ import yaml
 
 from irb_drake.execution.baseline import TimeLaw
 from irb_drake.execution.diagram import SimulationStalled, TimedMotion, execute
-from irb_drake.execution.motions import (
-    OPTIMISED,
-    SAME_PLANE,
-    PlanRecord,
-    assess_baseline,
-    motions,
-)
+from irb_drake.execution.motions import OPTIMISED, SAME_PLANE, assess_baseline, motions
 from irb_drake.execution.robustness import (
     Sample,
     draw_samples,
@@ -28,7 +22,7 @@ from irb_drake.execution.robustness import (
     summary,
 )
 from irb_drake.formats.settings_files import load_execution, load_robustness
-from irb_drake.planning.evaluation import GridPlants
+from irb_drake.planning.evaluation import GridPlants, PlanRecord
 from irb_drake.planning.placement import Placement
 from irb_drake.planning.sweep import Backend, Sweeper
 from irb_drake.robot.dynamics import Dynamics

@@ -377,9 +377,9 @@ def test_simulate_without_html_keeps_an_earlier_recording(optimised, tmp_path):
 
 
 def test_a_failed_start_prints_its_reason_not_an_energy():
-    from irb_drake.output.plan_report import progress_line
     from irb_drake.planning.search import Progress, Stage
     from irb_drake.planning.solver import LocalResult, SolveStatus
+    from irb_drake.workflow.plans import progress_line
     failed = LocalResult(index=0, solver="snopt", status=SolveStatus.SOLVER_FAILED,
                          detail="kIterationLimit", iterations=300, evaluations=310,
                          wall_time=1.5, cost=53.2, z0=np.zeros(8), z=np.zeros(8))

@@ -55,7 +55,7 @@ def run(name: str) -> int:
     """Imports command ``name`` (a key of COMMANDS) and runs its ``main``.
     Ctrl-C anywhere -- while Drake loads, between a command's phases -- ends
     with one line and exit 130, as it does inside them
-    (output/arguments.py, exit_codes)."""
+    (commands/arguments.py, exit_codes)."""
     try:
         return _import(f"{__name__}.{COMMANDS[name]}").main()
     except KeyboardInterrupt:

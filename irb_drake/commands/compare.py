@@ -27,25 +27,7 @@ import time
 
 import yaml
 
-from irb_drake.execution.comparison import comparison
-from irb_drake.execution.diagram import SimulationStalled, execute
-from irb_drake.execution.motions import (
-    OPTIMISED,
-    PROFILE_AT_BASELINE,
-    motions,
-    plan_violations,
-    profile_at_baseline,
-)
-from irb_drake.execution.robustness import draw_samples, monte_carlo, summary
-from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.settings_files import (
-    DEFAULT_EXECUTION_FILE,
-    DEFAULT_ROBUSTNESS_FILE,
-    load_execution,
-    load_robustness,
-)
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_backend_arguments,
     add_result_argument,
     add_task_argument,
@@ -56,18 +38,26 @@ from irb_drake.output.arguments import (
     result_folder,
     writing,
 )
-from irb_drake.output.comparison_report import (
-    chosen_baselines,
-    comparison_table,
-    plot_comparison,
+from irb_drake.execution.comparison import comparison
+from irb_drake.execution.diagram import SimulationStalled, execute
+from irb_drake.execution.motions import OPTIMISED, PROFILE_AT_BASELINE, motions
+from irb_drake.execution.robustness import draw_samples, monte_carlo, summary
+from irb_drake.formats.settings_files import (
+    DEFAULT_EXECUTION_FILE,
+    DEFAULT_ROBUSTNESS_FILE,
+    load_execution,
+    load_robustness,
 )
+from irb_drake.formats.task_file import load_task
+from irb_drake.output.comparison_report import comparison_table, plot_comparison
 from irb_drake.output.files import OutputError
-from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.workflow.baselines import compared_motions, profile_at_baseline
+from irb_drake.workflow.plans import plan_folder, read_back
 
 
 def main() -> int:
@@ -95,13 +85,8 @@ def main() -> int:
         result_dir = result_folder(args.result, task)
         folder = plan_folder(result_dir, task)
         with Sweeper(backend(args)) as sweeper:
-            plan_unless_present(task, result_dir, folder, sweeper)
-            record = read_plan(result_dir, task)
-            broken = plan_violations(task, record)
-            if broken:
-                print(f"warning: the plan in {result_dir} breaks {broken} on the dense grid")
-            baselines = chosen_baselines(task, settings, record, args.current)
-            compared = motions(task, settings, record, 1, baselines)
+            record = read_back(task, result_dir, folder, sweeper)
+            baselines, compared = compared_motions(task, settings, record, 1, args.current)
             step = profile_at_baseline(task, settings, record, 1)
             executions = [execute(task, settings, m, 1)
                           for m in compared + ([step] if step else [])]

@@ -12,11 +12,11 @@ and a verdict. Exit 0: feasible; 1: some constraint violated; 2: bad input.
 import argparse
 import math
 
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_task_argument,
     exit_codes,
 )
+from irb_drake.formats.task_file import load_task
 from irb_drake.planning.constraints import UNITS
 from irb_drake.planning.evaluation import check_grid_points, evaluate_plan
 from irb_drake.planning.placement import Placement

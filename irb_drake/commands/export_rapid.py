@@ -23,23 +23,23 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution.settings import baseline_lap_time
-from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_result_argument,
     add_task_argument,
     exit_codes,
     result_folder,
     writing,
 )
-from irb_drake.output.comparison_report import chosen_baselines
+from irb_drake.execution.settings import baseline_lap_time
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
 from irb_drake.output.rapid import RapidStyle, rapid_module, rapid_prefix
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.workflow.baselines import chosen_baselines
+from irb_drake.workflow.plans import read_back
 
 
 def main() -> int:
@@ -61,7 +61,7 @@ def main() -> int:
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = result_folder(args.result, task)
-        plan = read_plan(result_dir, task)
+        plan = read_back(task, result_dir)
         folder = ResultFolder(args.out or result_dir).check()
         r = settings.rapid
         style = RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,

@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from irb_drake.commands.arguments import RESULTS, exit_codes, writing
 from irb_drake.execution.friction_experiment import run_experiment
 from irb_drake.execution.identification import write_log
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, friction_row, load_robot
 from irb_drake.formats.settings_files import DEFAULT_FRICTION_FILE, load_friction_study
-from irb_drake.output.arguments import RESULTS, exit_codes, writing
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.typed_yaml import ConfigError
 

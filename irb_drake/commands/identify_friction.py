@@ -27,10 +27,10 @@ from pathlib import Path
 
 import yaml
 
+from irb_drake.commands.arguments import RESULTS, exit_codes, writing
 from irb_drake.execution.identification import UnidentifiableLogs, identify, read_log
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot, robot_file_text
 from irb_drake.formats.settings_files import DEFAULT_FRICTION_FILE, load_friction_study
-from irb_drake.output.arguments import RESULTS, exit_codes, writing
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.friction_report import check_robot_target, fit_dict, plot_fit
 from irb_drake.robot.typed_yaml import ConfigError

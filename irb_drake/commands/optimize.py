@@ -17,8 +17,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from irb_drake.formats.task_file import OBJECTIVES, PROFILE_KINDS, SOLVERS, load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     RESULTS,
     add_backend_arguments,
     add_task_argument,
@@ -27,18 +26,16 @@ from irb_drake.output.arguments import (
     non_negative_int,
     positive_int,
 )
+from irb_drake.formats.task_file import OBJECTIVES, PROFILE_KINDS, SOLVERS, load_task
 from irb_drake.output.files import OutputError
-from irb_drake.output.plan_report import (
-    plan_folder,
-    progress_line,
-    summary,
-    write_results,
-)
+from irb_drake.output.plan_report import summary, write_results
+from irb_drake.planning.evaluation import violated
 from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.search import PlanningError, plan, profile_hint, violated
+from irb_drake.planning.search import PlanningError, plan, profile_hint
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import Objective, TaskError, with_overrides, with_profile
 from irb_drake.planning.time_optimal import ToppraError, toppra_lap
+from irb_drake.workflow.plans import plan_folder, progress_line
 
 
 def profile_option(text: str) -> Profile:

@@ -26,12 +26,7 @@ import time
 import numpy as np
 import yaml
 
-from irb_drake.execution.diagram import ProfileMotion, TimedMotion
-from irb_drake.execution.motions import choose_baselines, motions
-from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_backend_arguments,
     add_result_argument,
     add_task_argument,
@@ -42,6 +37,11 @@ from irb_drake.output.arguments import (
     result_folder,
     writing,
 )
+from irb_drake.execution.diagram import ProfileMotion, TimedMotion
+from irb_drake.execution.motions import motions
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.files import OutputError
 from irb_drake.output.pareto_report import (
     curve_of,
@@ -49,7 +49,6 @@ from irb_drake.output.pareto_report import (
     plot_pareto,
     profile_gap,
 )
-from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.pareto import PlacementMode, curves
 from irb_drake.planning.profiles import Profile, ProfileKind
@@ -58,6 +57,8 @@ from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.task import TaskError, with_profile
 from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.workflow.baselines import choose_baselines
+from irb_drake.workflow.plans import plan_folder, plan_unless_present
 
 CURVE_POINTS = 12
 

@@ -28,10 +28,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from irb_drake.execution.motions import horizontal
-from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_backend_arguments,
     add_result_argument,
     add_task_argument,
@@ -42,14 +39,17 @@ from irb_drake.output.arguments import (
     result_folder,
     writing,
 )
+from irb_drake.execution.motions import horizontal
+from irb_drake.formats.result_file import read_plan
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.map_report import NEAR_OPTIMUM, map_dict, near_region, plot_map
-from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.placement_map import MapProfile, placement_map
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.workflow.plans import plan_folder, plan_unless_present
 
 ALPHA_Z_POINTS = 19       # 5 deg steps over 0-90 deg
 

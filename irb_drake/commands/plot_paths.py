@@ -9,8 +9,8 @@ every shipped one). Exit 0 done; 2 bad input.
 import argparse
 from pathlib import Path
 
+from irb_drake.commands.arguments import RESULTS, exit_codes, writing
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.output.arguments import RESULTS, exit_codes, writing
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.path_figure import plot_paths
 from irb_drake.robot.typed_yaml import ConfigError

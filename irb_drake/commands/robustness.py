@@ -24,17 +24,7 @@ from pathlib import Path
 
 import yaml
 
-from irb_drake.execution.motions import motions
-from irb_drake.execution.robustness import draw_samples, monte_carlo
-from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.settings_files import (
-    DEFAULT_EXECUTION_FILE,
-    DEFAULT_ROBUSTNESS_FILE,
-    load_execution,
-    load_robustness,
-)
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_backend_arguments,
     add_result_argument,
     add_task_argument,
@@ -45,9 +35,15 @@ from irb_drake.output.arguments import (
     result_folder,
     writing,
 )
-from irb_drake.output.comparison_report import chosen_baselines
+from irb_drake.execution.robustness import draw_samples, monte_carlo
+from irb_drake.formats.settings_files import (
+    DEFAULT_EXECUTION_FILE,
+    DEFAULT_ROBUSTNESS_FILE,
+    load_execution,
+    load_robustness,
+)
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.files import OutputError, ResultFolder
-from irb_drake.output.plan_report import plan_folder, plan_unless_present
 from irb_drake.output.progress import ProgressLine
 from irb_drake.output.robustness_report import (
     plot_robustness,
@@ -57,6 +53,8 @@ from irb_drake.output.robustness_report import (
 from irb_drake.planning.search import PlanningError
 from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.workflow.baselines import compared_motions
+from irb_drake.workflow.plans import plan_folder, read_back
 
 SAMPLES = 200
 
@@ -87,10 +85,8 @@ def main() -> int:
         out = ResultFolder(args.out or result_dir / "robustness").check()
         seed = settings.seed if args.seed is None else args.seed
         with Sweeper(backend(args)) as sweeper:
-            plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
-            record = read_plan(result_dir, task)
-            baselines = chosen_baselines(task, execution, record)
-            planned = motions(task, execution, record, settings.laps, baselines)
+            record = read_back(task, result_dir, plan_folder(result_dir, task), sweeper)
+            _, planned = compared_motions(task, execution, record, settings.laps)
             samples = draw_samples(settings, args.samples, seed)
             start = time.perf_counter()
             results = monte_carlo(task, execution, planned, samples, settings.laps, sweeper,

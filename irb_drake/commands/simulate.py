@@ -17,13 +17,7 @@ Exit 0 done; 1 a simulation stalled (its step below simulation.min_step_s);
 import argparse
 import dataclasses
 
-from irb_drake.execution.diagram import SimulationStalled, execute
-from irb_drake.execution.motions import motions, plan_violations
-from irb_drake.execution.settings import with_plant_error
-from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
-from irb_drake.formats.task_file import load_task
-from irb_drake.output.arguments import (
+from irb_drake.commands.arguments import (
     add_result_argument,
     add_task_argument,
     count_up_to,
@@ -31,11 +25,16 @@ from irb_drake.output.arguments import (
     positive_float,
     result_folder,
 )
-from irb_drake.output.comparison_report import chosen_baselines
+from irb_drake.execution.diagram import SimulationStalled, execute
+from irb_drake.execution.settings import with_plant_error
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.task_file import load_task
 from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.workflow.baselines import compared_motions
+from irb_drake.workflow.plans import read_back
 
 # The most laps a run simulates: about a minute of wall time per motion
 # (a lap of circle_r15 runs about 20 times faster than real time).
@@ -77,19 +76,15 @@ def main() -> int:
             settings = dataclasses.replace(settings, controller=dataclasses.replace(
                 settings.controller, time_keeping_gain=args.time_keeping))
         result_dir = result_folder(args.result, task)
-        plan = read_plan(result_dir, task)
-        broken = plan_violations(task, plan)
-        if broken:
-            print(f"warning: the plan in {result_dir} breaks {broken} on the dense grid")
+        plan = read_back(task, result_dir)
         folder = ResultFolder(result_dir).check()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
-        baselines = chosen_baselines(task, settings, plan)
+        _, all_motions = compared_motions(task, settings, plan, args.laps)
         executions = []
         print(f"{'motion':28s} {'planned J':>10s} {'executed J/lap':>15s} {'W':>7s} "
               f"{'lap s':>7s} {'window':>7s} {'RMS mm':>8s} {'max mm':>8s} {'RTF':>6s}  "
               f"torque bounds")
-        all_motions = motions(task, settings, plan, args.laps, baselines)
         tolerance = settings.simulation.lap_window_tolerance_s
         for motion in all_motions:
             e = execute(task, settings, motion, args.laps)

@@ -1,12 +1,13 @@
 """The motions of a task: the optimised plan and the ABB baselines the arm
 can make (docs/method.md §5.2-5.3).
 
-Assesses each baseline on the dense grid
-against the arm's physical limits (constraints.PHYSICAL) -- a baseline
-that breaks one is no motion the arm can make, so no saving is measured
-against it, and it is listed with what it breaks; builds the motions
-executed in the Diagram of diagram.py. The comparison of their executions
-is comparison.py's; writing is output/'s.
+Assesses a baseline on the dense grid against the arm's physical limits
+(constraints.PHYSICAL) -- a baseline that breaks one is no motion the arm
+can make, so no saving is measured against it, and it is listed with what
+it breaks; builds the motions executed in the Diagram of diagram.py. Which
+baselines a plan is compared with (some planned for) is workflow/
+baselines.py's; the comparison of their executions is comparison.py's;
+writing is output/'s.
 """
 
 from __future__ import annotations
@@ -14,27 +15,21 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
-
 from irb_drake.execution.baseline import TimeLaw
 from irb_drake.execution.diagram import Motion, ProfileMotion, TimedMotion
-from irb_drake.execution.settings import ExecutionData, baseline_lap_time
+from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.constraints import PHYSICAL, Check, check_trajectory
 from irb_drake.planning.energy import PowerModel
-from irb_drake.planning.evaluation import Delivered, GridPlants, dense_trajectory, sample_plan
-from irb_drake.planning.pareto import PlacementMode, point_task
-from irb_drake.planning.placement import Placement, PlacementSpace
-from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.search import PlanningError, plan, violated
-from irb_drake.planning.task import (
-    LapWindow,
-    Objective,
-    OptimiserFriction,
-    Task,
-    TaskError,
-    with_profile,
+from irb_drake.planning.evaluation import (
+    GridPlants,
+    PlanRecord,
+    dense_trajectory,
+    sample_plan,
+    violated,
 )
+from irb_drake.planning.placement import Placement
+from irb_drake.planning.program import FEASIBILITY_TOLERANCE
+from irb_drake.planning.task import Task
 from irb_drake.robot.kinematics import UnreachableError
 
 OPTIMISED = "optimised"
@@ -47,17 +42,6 @@ CURRENT = "current_cell"                   # the cell's placement today (the tas
 PROFILE_AT_BASELINE = "optimised_at_baseline_lap_time"
 # Executed energy is measured the thesis's way, whatever the task's power model.
 EXECUTED_POWER = PowerModel("abs_per_joint")
-
-
-@dataclasses.dataclass(frozen=True)
-class PlanRecord:
-    """What execution needs of a plan (formats/result_file.py reads it from
-    result.yaml)."""
-    placement: Placement
-    coefficients: np.ndarray
-    lap_time: float                  # [s]
-    energy: float                    # true energy per lap [J]
-    delivered: Delivered | None = None   # which candidate the plan is
 
 
 def plan_violations(task: Task, record: PlanRecord) -> str:
@@ -121,101 +105,7 @@ def horizontal(placement: Placement) -> Placement:
     return dataclasses.replace(placement, alpha=0.0, gamma=0.0)
 
 
-def flat_task(task: Task, lap_time: float) -> Task:
-    """The search for the least-energy flat baseline: alpha = gamma = 0 held,
-    the in-plane turn free over a whole turn and the centre (x_c, z_c) free
-    in the task's start box (over its bounds where the task holds it), at
-    constant speed -- a one-term Fourier profile -- at exactly ``lap_time``."""
-    def variable(v):
-        if v.name in ("alpha", "gamma"):
-            return dataclasses.replace(v, free=False, value=0.0)
-        if v.name == "beta":
-            return dataclasses.replace(v, free=True, lower=-math.pi, upper=math.pi,
-                                       start_lower=-math.pi, start_upper=math.pi)
-        if v.name in ("x_c", "z_c") and not v.free:
-            return dataclasses.replace(v, free=True, start_lower=v.lower, start_upper=v.upper)
-        return v
-    # One coefficient, held by the lap time: no profile for a true-energy stage to improve.
-    space = PlacementSpace(tuple(variable(v) for v in task.placement))
-    flat = dataclasses.replace(task, placement=space,
-                               lap_window=LapWindow.at(lap_time), objective=Objective.ENERGY,
-                               optimiser_friction=OptimiserFriction.PENALISED)
-    return with_profile(flat, Profile(ProfileKind.FOURIER, 1))
-
-
-def least_energy_flat(task: Task, plants: GridPlants, lap_time: float,
-                      around_centre: Baseline) -> Baseline | None:
-    """The least-energy flat baseline the arm can make, searched by the
-    planner (:func:`flat_task`) when the flat one ``around_centre`` cannot
-    be made; None where the search finds none."""
-    try:
-        found = plan(flat_task(task, lap_time))
-    except (TaskError, PlanningError, UnreachableError, ValueError):
-        return None
-    if not found.feasible:
-        return None
-    why = (f"the least-energy flat placement the arm can make (alpha = gamma = 0, centre "
-           f"and in-plane turn searched), as {HORIZONTAL} around the plan's centre breaks "
-           f"{around_centre.breaks()}")
-    best = assess_baseline(task, plants, FLAT_LEAST_ENERGY, found.placement, lap_time, why)
-    return best if best.feasible else None
-
-
-def choose_baselines(task: Task, settings: ExecutionData, record: PlanRecord,
-                     current: Placement | None = None) -> list[Baseline]:
-    """The baselines of a plan, each assessed (:func:`assess_baseline`), at
-    the baseline's lap time (the settings'):
-
-    * the optimised placement at constant speed (``SAME_PLANE``);
-    * flat around the plan's centre (``HORIZONTAL``), and where the arm
-      cannot make that, the least-energy flat one it can
-      (``FLAT_LEAST_ENERGY``, :func:`least_energy_flat`);
-    * the cell's current placement (``CURRENT``): ``current``, else the
-      task's ``current_placement``, if either is given.
-
-    Those that cannot be made are returned too (``feasible`` False)."""
-    lap = baseline_lap_time(settings, record.lap_time)
-    plants = GridPlants.for_task(task, search=False)
-    same = assess_baseline(task, plants, SAME_PLANE, record.placement, lap,
-                           "the optimised placement at constant speed")
-    flat = assess_baseline(task, plants, HORIZONTAL, horizontal(record.placement), lap,
-                           "the horizontal plane around the plan's centre")
-    baselines = [same, flat]
-    if not flat.feasible:
-        fallback = least_energy_flat(task, plants, lap, flat)
-        if fallback is not None:
-            baselines.append(fallback)
-    current = current if current is not None else task.current_placement
-    if current is not None:
-        baselines.append(assess_baseline(task, plants, CURRENT, current, lap,
-                                         "the cell's current placement"))
-    return baselines
-
-
 # ------------------------------------------------------------------ motions
-
-
-def profile_at_baseline(task: Task, settings: ExecutionData, record: PlanRecord,
-                        laps: int) -> Motion | None:
-    """Where the baseline's lap time differs from the plan's: the energy-optimal
-    profile at the plan's placement at the baseline's lap time (planned with
-    the lap window shrunk to it); None where they agree or no such plan
-    keeps every limit."""
-    lap = baseline_lap_time(settings, record.lap_time)
-    if math.isclose(lap, record.lap_time, rel_tol=1e-9):
-        return None
-    try:
-        found = plan(point_task(task, lap, PlacementMode.FIXED, task.profile, record.placement))
-    except (TaskError, PlanningError, UnreachableError, ValueError):
-        return None
-    if not found.feasible:
-        return None
-    energy = sample_plan(task, record.placement, found.coefficients,
-                         task.solver.report_grid_points,
-                         GridPlants.for_task(task, search=False).refine).energy(EXECUTED_POWER)
-    return ProfileMotion(PROFILE_AT_BASELINE, record.placement, float(energy),
-                         float(found.lap_time), coefficients=found.coefficients)
-
 
 
 def motions(task: Task, settings: ExecutionData, record: PlanRecord, laps: int,

@@ -21,7 +21,7 @@ import numpy as np
 from irb_drake.execution.diagram import Motion, SimulationStalled, execute
 from irb_drake.execution.identification import JOINTS, PARAMETERS
 from irb_drake.execution.motions import OPTIMISED
-from irb_drake.execution.settings import ExecutionData
+from irb_drake.execution.settings import ExecutionData, Spread
 from irb_drake.planning.sweep import ProgressCallback, Sweeper
 from irb_drake.planning.task import Task
 from irb_drake.robot.data import RobotModel
@@ -30,19 +30,6 @@ QUANTITIES = ("energy_per_lap", "energy_per_second", "lap_time", "rms_tcp_error"
               "max_tcp_error", "torque_excess")
 UNITS = {"energy_per_lap": "J", "energy_per_second": "W", "lap_time": "s",
          "rms_tcp_error": "m", "max_tcp_error": "m", "torque_excess": "N m"}
-
-
-@dataclasses.dataclass(frozen=True)
-class Spread:
-    """How the Monte Carlo draws robots around the data file's (SI)."""
-    mass_relative_std: float            # each link's mass (and inertia), relative
-    com_std: float                      # each link's centre of mass, per axis [m]
-    friction_scale_log_std: float       # the common friction factor's log
-    friction_parameter_relative_std: float   # each joint's Fs, Fc, Fv, ws, relative
-    payload_min: float                  # [kg], uniform in [min, max]
-    payload_max: float                  # [kg]
-    laps: int                           # laps each motion executes
-    seed: int
 
 
 @dataclasses.dataclass(frozen=True)

@@ -146,3 +146,53 @@ def with_plant_error(data: ExecutionData, mass_scale: float | None = None,
         **{k: v for k, v in (("mass_scale", mass_scale), ("friction_scale", friction_scale))
            if v is not None})
     return dataclasses.replace(data, plant=plant)
+
+
+def loop_spectral_radius(kp: float, kd: float, period: float, delay_samples: int) -> float:
+    """The spectral radius of one joint's sampled error loop under this law.
+
+    With the inverse dynamics exact, the tracking error e = q - q_ref obeys
+    e'' = u, where u is the commanded feedback acceleration, computed every
+    sample T [s] from the state predicted over the delay D = d T,
+    u_k = -Kp (e_k + D e'_k) - Kd e'_k (feedback_gain), and held over the
+    sample d samples later (the DiscreteTimeDelay). Per sample, exactly:
+
+        e_(k+1)  = e_k + T e'_k + T^2 / 2 u_(k-d)
+        e'_(k+1) = e'_k + T u_(k-d)
+
+    a linear map of (e_k, e'_k, u_(k-1), ..., u_(k-d)). An error decays when
+    the map's spectral radius is below 1 (by that factor a sample); at 1 or
+    above it never dies out or grows: the controller is unstable however
+    well the plan is made. The prediction over the delay adds Kp D to the
+    damping, which the delayed loop cannot take: Kp 1600 / Kd 80 at 4.032 ms
+    and 3 samples gives 1.0022 (an error grows 1.7x a second).
+    """
+    delay = delay_samples * period
+    gain = np.array([kp, kp * delay + kd])
+    step = np.array([[1.0, period], [0.0, 1.0]])
+    hold = np.array([period ** 2 / 2, period])
+    size = 2 + delay_samples
+    a = np.zeros((size, size))
+    a[:2, :2] = step
+    if delay_samples == 0:
+        a[:2, :2] -= np.outer(hold, gain)
+    else:
+        # State (e, e', u_(k-1), ..., u_(k-d)): the oldest command acts now,
+        # the newest, -gain (e, e'), enters the queue.
+        a[:2, -1] = hold
+        a[2, :2] = -gain
+        a[3:, 2:-1] = np.eye(delay_samples - 1)
+    return float(np.max(np.abs(np.linalg.eigvals(a))))
+
+
+@dataclasses.dataclass(frozen=True)
+class Spread:
+    """How the Monte Carlo draws robots around the data file's (SI)."""
+    mass_relative_std: float            # each link's mass (and inertia), relative
+    com_std: float                      # each link's centre of mass, per axis [m]
+    friction_scale_log_std: float       # the common friction factor's log
+    friction_parameter_relative_std: float   # each joint's Fs, Fc, Fv, ws, relative
+    payload_min: float                  # [kg], uniform in [min, max]
+    payload_max: float                  # [kg]
+    laps: int                           # laps each motion executes
+    seed: int

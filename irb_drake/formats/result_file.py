@@ -16,10 +16,15 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from irb_drake.execution.motions import PlanRecord
 from irb_drake.planning.arm import DEFAULT_ARM
 from irb_drake.planning.constraints import UNITS
-from irb_drake.planning.evaluation import ConstantLap, Delivered, Plan, check_grid_points
+from irb_drake.planning.evaluation import (
+    ConstantLap,
+    Delivered,
+    Plan,
+    PlanRecord,
+    check_grid_points,
+)
 from irb_drake.planning.placement import (
     PLACEMENT_NAMES,
     PlacementVariable,

@@ -14,22 +14,22 @@ from pathlib import Path
 
 import numpy as np
 
-from irb_drake.execution import friction_experiment, robustness, settings
+from irb_drake.execution import friction_experiment, settings
 from irb_drake.execution.friction_experiment import Experiment, IdentificationData
-from irb_drake.execution.controller import loop_spectral_radius
 from irb_drake.execution.identification import JOINTS
-from irb_drake.execution.robustness import Spread
 from irb_drake.execution.settings import (
     BaselineLapTime,
     EconomicsBasis,
     ExecutionData,
     FrictionVelocity,
+    Spread,
+    loop_spectral_radius,
 )
 from irb_drake.formats.robot_file import JointFrictionData, check_joint_friction, joint_friction
 from irb_drake.robot.typed_yaml import Checker, load_checked
 
 DEFAULT_EXECUTION_FILE = Path(settings.__file__).resolve().parent / "execution.yaml"
-DEFAULT_ROBUSTNESS_FILE = Path(robustness.__file__).resolve().parent / "robustness.yaml"
+DEFAULT_ROBUSTNESS_FILE = Path(settings.__file__).resolve().parent / "robustness.yaml"
 DEFAULT_FRICTION_FILE = Path(friction_experiment.__file__).resolve().parent / "friction.yaml"
 HOURS_IN_A_LEAP_YEAR = 366 * 24   # the most operating hours a year can have
 # Ranges (inclusive) of what a controller and a simulation of it can be: an
@@ -46,7 +46,7 @@ EXECUTION_RANGES = {
     "simulation.log_period_s": (1e-4, 1.0), "simulation.lap_window_tolerance_s": (0.0, 10.0),
 }
 # The largest spectral radius of a joint's sampled error loop the controller
-# may have (execution/controller.py, loop_spectral_radius): an error shrinks
+# may have (execution/settings.py, loop_spectral_radius): an error shrinks
 # by at least 1 % a sample, i.e. halves within 69 samples (0.28 s at 4 ms).
 MAX_LOOP_RADIUS = 0.99
 

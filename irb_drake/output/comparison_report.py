@@ -12,26 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from irb_drake.execution.comparison import KINDS  # noqa: E402
-from irb_drake.execution.motions import (  # noqa: E402
-    Baseline,
-    PlanRecord,
-    choose_baselines,
-)
-from irb_drake.execution.settings import EconomicsBasis, ExecutionData  # noqa: E402
-from irb_drake.planning.placement import Placement  # noqa: E402
-from irb_drake.planning.task import Task  # noqa: E402
-
-
-def chosen_baselines(task: Task, settings: ExecutionData, record: PlanRecord,
-                     current: Placement | None = None) -> list[Baseline]:
-    """motions.choose_baselines, printing one line for each baseline that is
-    no motion the arm can make, with what it breaks."""
-    baselines = choose_baselines(task, settings, record, current)
-    for b in baselines:
-        if not b.feasible:
-            print(f"{b.name}: not a motion the arm can make ({b.breaks()}); not executed, "
-                  f"no saving against it")
-    return baselines
+from irb_drake.execution.settings import EconomicsBasis  # noqa: E402
 
 
 def _plot_energies(ax, table: dict) -> None:

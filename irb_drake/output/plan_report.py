@@ -15,21 +15,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from irb_drake.formats.result_file import (  # noqa: E402
-    RESULT_FILE,
-    recorded_task_file,
-    result_text,
-)
-from irb_drake.output.files import OutputError, ResultFolder, table_text  # noqa: E402
-from irb_drake.planning import search  # noqa: E402
+from irb_drake.formats.result_file import RESULT_FILE, result_text  # noqa: E402
+from irb_drake.output.files import ResultFolder, table_text  # noqa: E402
 from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
 from irb_drake.planning.energy import power  # noqa: E402
 from irb_drake.planning.evaluation import Plan  # noqa: E402
 from irb_drake.planning.arm_path import joint_path_of  # noqa: E402
 from irb_drake.planning.placement import Placement  # noqa: E402
 from irb_drake.planning.profiles import sample, time_law  # noqa: E402
-from irb_drake.planning.search import Progress  # noqa: E402
-from irb_drake.planning.sweep import Sweeper  # noqa: E402
 from irb_drake.planning.task import Task  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
@@ -51,42 +44,6 @@ def trajectory_table(plan: Plan) -> tuple[list[str], np.ndarray]:
         header += [f"{name}{j + 1}_{unit}" for j in range(n)]
         columns.append(values)
     return header, np.hstack(columns)
-
-
-def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
-    """The result folder for ``task``, checked (not yet created).
-
-    Raises:
-        OutputError: the folder may not be written (files.py), or it holds the
-            result of another task file (two task files of the same name must
-            not share a folder silently).
-    """
-    folder = ResultFolder(out_dir).check()
-    recorded = recorded_task_file(out_dir)
-    if recorded and Path(recorded).resolve() != Path(task.source).resolve():
-        raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
-                          f"{task.source} (both named {task.name!r}); choose another --out")
-    return folder
-
-
-def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
-                        sweeper: Sweeper | None = None) -> None:
-    """Plans ``task`` into ``folder`` when ``result_dir`` has no result.yaml yet
-    (printing the progress; the local solves on ``sweeper``).
-
-    Raises:
-        TaskError, PlanningError: as planning.search.plan; PlanningError too
-            when the new plan is infeasible (then nothing is written).
-    """
-    if (Path(result_dir) / RESULT_FILE).is_file():
-        return
-    print(f"no plan in {result_dir}: planning {task.name} first")
-    planned = search.plan(task, sweeper,
-                          progress=lambda event: print(progress_line(event), flush=True))
-    if not planned.feasible:
-        raise search.PlanningError(f"the plan of {task.name} is not feasible on the dense "
-                                   f"grid: nothing written")
-    write_results(planned, folder)
 
 
 def label_joint_grid(axes: np.ndarray, row_labels: list[str]) -> None:
@@ -226,22 +183,6 @@ def _plot_power(plan: Plan, filename: Path) -> None:
 
 
 # ------------------------------------------------------------------ console
-
-
-def progress_line(event: Progress) -> str:
-    """One line per step of the search. A local solve shows the optimiser's
-    own cost (penalised friction, smoothed |.|), labelled as such; the true
-    energy is the summary's."""
-    stage = f"{event.stage.value} {event.index}/{event.total}" if event.total > 1 \
-        else event.stage.value
-    r = event.result
-    if r is None:
-        return f"{stage:18s} {event.detail}"
-    if not r.success:
-        return f"{stage:18s} FAILED: {r.reason()}  ({r.wall_time:.2f} s)"
-    return (f"{stage:18s} optimiser cost {r.cost:9.3f} {r.minimised.unit} "
-            f"({r.minimised.label})  "
-            f"{r.iterations} iterations  {r.wall_time:.2f} s")
 
 
 def summary(plan: Plan) -> str:

@@ -15,11 +15,11 @@ from irb_drake.execution.robustness import (  # noqa: E402
     QUANTITIES,
     UNITS,
     Measure,
-    Spread,
     Sample,
     saving,
     summary,
 )
+from irb_drake.execution.settings import Spread  # noqa: E402
 from irb_drake.output.files import table_text  # noqa: E402
 
 

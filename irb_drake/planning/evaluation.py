@@ -17,7 +17,7 @@ import numpy as np
 
 from irb_drake.planning.arm import ArmCollision
 from irb_drake.planning.arm_path import joint_path_of
-from irb_drake.planning.constraints import check_trajectory
+from irb_drake.planning.constraints import UNITS, check_trajectory
 from irb_drake.planning.energy import (
     FixedPath,
     Trajectory,
@@ -233,3 +233,21 @@ def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:
     trajectory = dense_trajectory(task, placement, np.asarray(a, float), plants)
     return finish_plan(task, placement, a, check_trajectory(task, trajectory), [], -1, [],
                        trajectory, plants)
+
+
+def violated(checks: dict) -> str:
+    """The violated limits of dense-grid checks, each with what it is and by how much."""
+    return "; ".join(
+        f"{n}: {c.detail}" if c.detail else f"{n} by {c.max_violation:.3g} {UNITS[n]}"
+        for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE)
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanRecord:
+    """What is kept of a plan to execute, export or compare it
+    (formats/result_file.py reads it from result.yaml)."""
+    placement: Placement
+    coefficients: np.ndarray
+    lap_time: float                  # [s]
+    energy: float                    # true energy per lap [J]
+    delivered: Delivered | None = None   # which candidate the plan is

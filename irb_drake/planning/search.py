@@ -50,6 +50,7 @@ from irb_drake.planning.evaluation import (
     constant_speed,
     dense_trajectory,
     finish_plan,
+    violated,
 )
 from irb_drake.planning.profiles import Profile, ProfileKind, ProfileSample
 from irb_drake.planning.program import (
@@ -478,13 +479,6 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
 
 
 # ------------------------------------------------------------------- plan
-
-
-def violated(checks: dict) -> str:
-    """The violated limits of dense-grid checks, each with what it is and by how much."""
-    return "; ".join(
-        f"{n}: {c.detail}" if c.detail else f"{n} by {c.max_violation:.3g} {UNITS[n]}"
-        for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE)
 
 
 def _corners_too_tight(task: Task, checks: dict) -> bool:

@@ -1,0 +1,90 @@
+"""A plan's folder and the plan in it: planned first where a command needs
+one and there is none (printing the progress), then read back and checked
+on the dense grid.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from irb_drake.execution.motions import plan_violations
+from irb_drake.formats.result_file import RESULT_FILE, read_plan, recorded_task_file
+from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.output.plan_report import write_results
+from irb_drake.planning import search
+from irb_drake.planning.evaluation import PlanRecord
+from irb_drake.planning.search import Progress
+from irb_drake.planning.sweep import Sweeper
+from irb_drake.planning.task import Task
+
+
+def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
+    """The result folder for ``task``, checked (not yet created).
+
+    Raises:
+        OutputError: the folder may not be written (files.py), or it holds the
+            result of another task file (two task files of the same name must
+            not share a folder silently).
+    """
+    folder = ResultFolder(out_dir).check()
+    recorded = recorded_task_file(out_dir)
+    if recorded and Path(recorded).resolve() != Path(task.source).resolve():
+        raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
+                          f"{task.source} (both named {task.name!r}); choose another --out")
+    return folder
+
+
+def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
+                        sweeper: Sweeper | None = None) -> None:
+    """Plans ``task`` into ``folder`` when ``result_dir`` has no result.yaml yet
+    (printing the progress; the local solves on ``sweeper``).
+
+    Raises:
+        TaskError, PlanningError: as planning.search.plan; PlanningError too
+            when the new plan is infeasible (then nothing is written).
+    """
+    if (Path(result_dir) / RESULT_FILE).is_file():
+        return
+    print(f"no plan in {result_dir}: planning {task.name} first")
+    planned = search.plan(task, sweeper,
+                          progress=lambda event: print(progress_line(event), flush=True))
+    if not planned.feasible:
+        raise search.PlanningError(f"the plan of {task.name} is not feasible on the dense "
+                                   f"grid: nothing written")
+    write_results(planned, folder)
+
+
+def read_back(task: Task, result_dir: Path, folder: ResultFolder | None = None,
+              sweeper: Sweeper | None = None) -> PlanRecord:
+    """The plan of ``task`` in ``result_dir``, planned into ``folder`` first
+    where it has none and a folder is given (:func:`plan_unless_present`);
+    a warning printed where it breaks a limit on the dense grid.
+
+    Raises:
+        ConfigError: no result there, or one of another task (result_file.read_plan).
+        TaskError, PlanningError: planning first failed.
+        UnreachableError: a point of the plan's path is out of reach.
+    """
+    if folder is not None:
+        plan_unless_present(task, result_dir, folder, sweeper)
+    record = read_plan(result_dir, task)
+    broken = plan_violations(task, record)
+    if broken:
+        print(f"warning: the plan in {result_dir} breaks {broken} on the dense grid")
+    return record
+
+
+def progress_line(event: Progress) -> str:
+    """One line per step of the search. A local solve shows the optimiser's
+    own cost (penalised friction, smoothed |.|), labelled as such; the true
+    energy is the summary's."""
+    stage = f"{event.stage.value} {event.index}/{event.total}" if event.total > 1 \
+        else event.stage.value
+    r = event.result
+    if r is None:
+        return f"{stage:18s} {event.detail}"
+    if not r.success:
+        return f"{stage:18s} FAILED: {r.reason()}  ({r.wall_time:.2f} s)"
+    return (f"{stage:18s} optimiser cost {r.cost:9.3f} {r.minimised.unit} "
+            f"({r.minimised.label})  "
+            f"{r.iterations} iterations  {r.wall_time:.2f} s")
