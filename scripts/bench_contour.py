@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 from irb_drake.formats.task_file import TASKS_DIR, load_task
-from irb_drake.planning.search import plan
+from irb_drake.planning.optimiser.search import plan
 
 
 def _loop(count: int, seed: int = 0) -> np.ndarray:

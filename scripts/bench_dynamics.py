@@ -15,10 +15,10 @@ import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
 
 from irb_drake.formats.robot_file import load_robot
-from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Circle
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import periodic_grid
+from irb_drake.planning.problem.joint_path import joint_path
+from irb_drake.planning.problem.paths import Circle
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import periodic_grid
 from irb_drake.robot.dual import Dual
 from irb_drake.robot.dynamics import Dynamics, GridDynamics
 from irb_drake.robot.plant import make_robot

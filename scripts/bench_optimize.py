@@ -40,13 +40,13 @@ from irb_drake.commands.arguments import (
     positive_int,
 )
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.planning import benchmark as bench
-from irb_drake.planning.arm import ARMS
-from irb_drake.planning.evaluation import Delivered, GridPlants
-from irb_drake.planning.program import GridProgram
-from irb_drake.planning.search import PlanningError, plan
-from irb_drake.planning.sweep import Backend, Sweeper
-from irb_drake.planning.task import TaskError, with_overrides
+from irb_drake.planning.optimiser.evaluation import Delivered, GridPlants
+from irb_drake.planning.optimiser.program import GridProgram
+from irb_drake.planning.optimiser.search import PlanningError, plan
+from irb_drake.planning.optimiser.sweep import Backend, Sweeper
+from irb_drake.planning.problem.arm import ARMS
+from irb_drake.planning.problem.task import TaskError, with_overrides
+from irb_drake.planning.studies import benchmark as bench
 
 BASELINE_STARTS = 8
 

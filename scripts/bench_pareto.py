@@ -23,12 +23,12 @@ import numpy as np
 
 from irb_drake.commands.arguments import add_backend_arguments, backend
 from irb_drake.formats.task_file import load_task
-from irb_drake.planning.pareto import PlacementMode, curves
-from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.search import plan
-from irb_drake.planning.sweep import Sweeper
-from irb_drake.planning.task import Objective
-from irb_drake.planning.time_optimal import time_optimal_plan, toppra_lap
+from irb_drake.planning.optimiser.search import plan
+from irb_drake.planning.optimiser.sweep import Sweeper
+from irb_drake.planning.problem.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.task import Objective
+from irb_drake.planning.studies.pareto import PlacementMode, curves
+from irb_drake.planning.studies.time_optimal import time_optimal_plan, toppra_lap
 
 
 def main() -> None:

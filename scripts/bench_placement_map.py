@@ -23,9 +23,9 @@ from irb_drake.commands.arguments import (
 )
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.map_report import NEAR_OPTIMUM, near_region
-from irb_drake.planning.placement_map import MapProfile, PlacementMap, placement_map
-from irb_drake.planning.search import plan
-from irb_drake.planning.sweep import Backend, Sweeper
+from irb_drake.planning.optimiser.search import plan
+from irb_drake.planning.optimiser.sweep import Backend, Sweeper
+from irb_drake.planning.studies.placement_map import MapProfile, PlacementMap, placement_map
 
 
 def _range(text: str) -> np.ndarray:

@@ -31,7 +31,7 @@ from irb_drake.execution.settings import with_plant_error
 from irb_drake.formats.result_file import read_plan
 from irb_drake.formats.settings_files import load_execution, load_robustness
 from irb_drake.formats.task_file import load_task
-from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import choose_baselines
 

@@ -2,7 +2,7 @@
 at constant speed (the window's longest) of the six-joint arm holding the
 tool as its tool section says, against the planning model's three joints at
 the same placement (TCP at the flange, on the path); both by the planner's
-own evaluation (planning/evaluation.py) of each arm's joint path.
+own evaluation (planning/optimiser/evaluation.py) of each arm's joint path.
 
     python scripts/bench_six_axis.py [--tasks NAME ...] [--lead-deg L]
         [--placement alpha_deg=..,beta_deg=..,...] [--screen]
@@ -32,13 +32,13 @@ import numpy as np
 
 from irb_drake.commands.arguments import exit_codes, placement_values
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.planning.arm import CellArm, PlanningArm
-from irb_drake.planning.cell import CellCollisionError, check_cell
-from irb_drake.planning.evaluation import GridPlants, evaluate_plan
-from irb_drake.planning.placement import COORDINATES, placement_record
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
-from irb_drake.planning.search import screen
-from irb_drake.planning.task import TaskError
+from irb_drake.planning.optimiser.evaluation import GridPlants, evaluate_plan
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE, GridProgram
+from irb_drake.planning.optimiser.search import screen
+from irb_drake.planning.problem.arm import CellArm, PlanningArm
+from irb_drake.planning.problem.cell import CellCollisionError, check_cell
+from irb_drake.planning.problem.placement import COORDINATES, placement_record
+from irb_drake.planning.problem.task import TaskError
 from irb_drake.robot.kinematics import UnreachableError, WristError
 
 # A placement at which every shipped shape's lap keeps the 150 mm glue gun

@@ -56,7 +56,7 @@ def task6():
 @pytest.fixture(scope="session")
 def circle_r15_plan(task):
     """circle_r15 planned with the shipped settings, once for the session."""
-    from irb_drake.planning.search import plan
+    from irb_drake.planning.optimiser.search import plan
     return plan(task)
 
 

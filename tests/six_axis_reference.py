@@ -1,5 +1,5 @@
 """An independent six-axis lap at a fixed placement, for the tests to hold
-the planner's own six-joint path (planning/arm_path.py) to (docs/method.md §6.4).
+the planner's own six-joint path (planning/problem/arm_path.py) to (docs/method.md §6.4).
 
 The six joints along the path under the orientation rule (planning/
 orientation.py, robot/kinematics.arm_path_ik), interpolated by Drake's
@@ -18,11 +18,11 @@ import dataclasses
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from irb_drake.planning.energy import power
-from irb_drake.planning.orientation import tcp_poses
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import periodic_grid, periodic_weights, sample
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.energy import power
+from irb_drake.planning.problem.orientation import tcp_poses
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import periodic_grid, periodic_weights, sample
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import arm_path_ik

@@ -11,11 +11,11 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from irb_drake.formats.task_file import load_task
-from irb_drake.planning.arm import CellArm, PlanningArm
-from irb_drake.planning.arm_path import SixJointPath
-from irb_drake.planning.orientation import ToolOrientation
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import periodic_grid
+from irb_drake.planning.problem.arm import CellArm, PlanningArm
+from irb_drake.planning.problem.arm_path import SixJointPath
+from irb_drake.planning.problem.orientation import ToolOrientation
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import periodic_grid
 from irb_drake.robot import dual
 from irb_drake.robot import kinematics as kin
 from irb_drake.robot.plant import make_robot
@@ -123,8 +123,8 @@ def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placeme
     program's own float evaluation (step 1e-4, truncation ~1e-8), to 1e-4
     of each row's scale, wherever the row is smooth there (all but a
     clearance's kink or two)."""
-    from irb_drake.planning.evaluation import task_dynamics
-    from irb_drake.planning.program import GridProgram
+    from irb_drake.planning.optimiser.evaluation import task_dynamics
+    from irb_drake.planning.optimiser.program import GridProgram
     task = _arm6(name, lead_deg=spin or 0.0)
     if spin is not None:
         free = tuple(dataclasses.replace(v, free=True) if v.name == "spin" else v
@@ -176,7 +176,7 @@ def test_the_cell_s_clearances_have_the_derivatives_of_finite_differences(model)
     smooth."""
     from pydrake.math import RigidTransform
 
-    from irb_drake.planning.cell import TaskCell
+    from irb_drake.planning.problem.cell import TaskCell
     from irb_drake.robot.cell_collision import Obstacle
     task = _arm6("circle_r15", lead_deg=15.0)
     box = Obstacle("fixture", np.array([0.2, 0.2, 0.2]), RigidTransform([0.5, -0.45, 0.5]))
@@ -240,8 +240,9 @@ def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model, arm6_
     points along the plane's inward normal to 1e-6 rad, q5 beyond its
     margin."""
     from irb_drake.formats.result_file import read_plan
-    from irb_drake.planning.evaluation import evaluate_plan
-    from irb_drake.planning.program import FEASIBILITY_TOLERANCE
+    from irb_drake.planning.optimiser.evaluation import evaluate_plan
+    from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE
+
     from six_axis_reference import six_axis_dynamics, six_axis_joint_path, six_axis_lap
     task = load_task(str(arm6_folder / "circle_r15_arm6.yaml"))
     record = read_plan(arm6_folder / "out", task)
@@ -275,12 +276,13 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
     into the plane along the normal (1e-8). pareto and placement_map refuse
     the arm6 task in one line, exit 2; a result read with the task of the
     other model is refused likewise; result.yaml records the six axes."""
-    from conftest import run_in_process
     from pydrake.common.eigen_geometry import Quaternion
-    from rapid_grammar import Move, parse
 
     from irb_drake.formats.result_file import read_plan
     from irb_drake.robot.typed_yaml import ConfigError
+
+    from conftest import run_in_process
+    from rapid_grammar import Move, parse
     task_file = arm6_folder / "circle_r15_arm6.yaml"
     out = tmp_path / "export"
     done = run_in_process("export_rapid.py", "--task", task_file, "--result",
@@ -341,8 +343,9 @@ def test_the_six_joint_execution_tracks_the_arm6_plan(arm6_folder, tmp_path):
 
     import yaml
 
-    from conftest import run_in_process
     from irb_drake.output import animation
+
+    from conftest import run_in_process
     shutil.copytree(arm6_folder / "out", tmp_path / "out")
     done = run_in_process("simulate.py", "--task", arm6_folder / "circle_r15_arm6.yaml",
                           "--result", tmp_path / "out", "--html")
@@ -421,8 +424,8 @@ def test_the_tool_s_spin_is_a_placement_variable_of_the_six_axis_cell(tmp_path):
     the tool axis by it (the orientation rule, by the plant-free FK of the
     joint path); left free it is refused for a planning3 task in one line;
     a result record from before the spin (no spin_deg) reads with spin 0."""
-    from irb_drake.planning.placement import placement_from_record, placement_record
-    from irb_drake.planning.task import TaskError
+    from irb_drake.planning.problem.placement import placement_from_record, placement_record
+    from irb_drake.planning.problem.task import TaskError
     head = ("name: spun\npath: {kind: circle, radius_mm: 150.0}\n"
             "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
     (tmp_path / "spun.yaml").write_text(

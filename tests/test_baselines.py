@@ -20,18 +20,18 @@ from irb_drake.execution.motions import (
 )
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task, shipped_tasks
-from irb_drake.planning.constraints import PHYSICAL, check_trajectory
-from irb_drake.planning.evaluation import (
+from irb_drake.planning.optimiser.evaluation import (
     Delivered,
     GridPlants,
     dense_trajectory,
     evaluate_plan,
     sample_plan,
 )
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.search import plan
-from irb_drake.planning.sweep import Backend, Sweeper
-from irb_drake.planning.task import OptimiserFriction
+from irb_drake.planning.optimiser.search import plan
+from irb_drake.planning.optimiser.sweep import Backend, Sweeper
+from irb_drake.planning.problem.constraints import PHYSICAL, check_trajectory
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import OptimiserFriction
 from irb_drake.robot.kinematics import tcp_ik
 from irb_drake.workflow.baselines import least_energy_flat
 

@@ -9,8 +9,8 @@ from pydrake.geometry import Role
 from pydrake.math import RigidTransform
 
 from irb_drake.formats.task_file import load_task
-from irb_drake.planning.evaluation import evaluate_plan
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.optimiser.evaluation import evaluate_plan
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot.collision import PAIRS, CollisionModel
 from irb_drake.robot.kinematics import tcp_ik, tcp_position
 

@@ -4,7 +4,7 @@ import re
 from pathlib import Path
 
 from irb_drake.formats.task_file import PATH_READERS, TASKS_DIR
-from irb_drake.planning.constraints import REGISTRY
+from irb_drake.planning.problem.constraints import REGISTRY
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()

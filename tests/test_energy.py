@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from irb_drake.planning.energy import PowerModel, power
-from irb_drake.planning.evaluation import sample_plan
-from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.optimiser.evaluation import sample_plan
+from irb_drake.planning.problem.energy import PowerModel, power
+from irb_drake.planning.problem.joint_path import joint_path
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot.dual import Dual
 
 

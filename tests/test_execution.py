@@ -24,11 +24,11 @@ from irb_drake.execution.settings import (
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.output.execution_report import execution_dict
 from irb_drake.output.rapid import rapid_module, tool_rotation
-from irb_drake.planning.energy import PowerModel
-from irb_drake.planning.evaluation import sample_plan
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import Profile, ProfileKind, sample
-from irb_drake.planning.task import LapWindow
+from irb_drake.planning.optimiser.evaluation import sample_plan
+from irb_drake.planning.problem.energy import PowerModel
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import Profile, ProfileKind, sample
+from irb_drake.planning.problem.task import LapWindow
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import flange_pose
@@ -534,7 +534,7 @@ def test_path_point_tables_equal_the_joint_path(name, tolerance):
     equal the closed-form joint path there (phi, phi', phi''); the rounded
     rectangle is C2 only, so phi'' is least accurate where its blends meet."""
     from irb_drake.formats.task_file import load_task
-    from irb_drake.planning.joint_path import joint_path
+    from irb_drake.planning.problem.joint_path import joint_path
     task = load_task(name)
     placement = (Placement(alpha=0.66, x_c=0.63, z_c=0.43) if name == "circle_r15"
                  else Placement(alpha=0.4, beta=1.5, x_c=0.75, z_c=0.3))

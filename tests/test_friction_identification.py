@@ -29,8 +29,8 @@ from irb_drake.execution.identification import (
 from irb_drake.execution.motions import motions
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot, robot_file_text
 from irb_drake.formats.settings_files import load_execution, load_friction_study
-from irb_drake.planning.evaluation import PlanRecord
-from irb_drake.planning.search import plan
+from irb_drake.planning.optimiser.evaluation import PlanRecord
+from irb_drake.planning.optimiser.search import plan
 from irb_drake.robot.cache import grid_dynamics
 from irb_drake.robot.dynamics import GridDynamics
 

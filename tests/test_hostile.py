@@ -13,9 +13,9 @@ from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
 from irb_drake.formats.task_file import MAX_VERTICES, MAX_WAYPOINTS, TASKS_DIR, load_task
 from irb_drake.output.files import OutputError, ResultFolder
-from irb_drake.planning.paths import PathError, Spline, _check_regular
-from irb_drake.planning.sweep import Backend, BackendError, Sweeper
-from irb_drake.planning.task import TaskError
+from irb_drake.planning.optimiser.sweep import Backend, BackendError, Sweeper
+from irb_drake.planning.problem.paths import PathError, Spline, _check_regular
+from irb_drake.planning.problem.task import TaskError
 from irb_drake.robot.typed_yaml import ConfigError
 
 from conftest import run_in_process, set_field
@@ -236,8 +236,9 @@ def test_an_output_under_a_file_is_refused_before_work(tmp_path):
 
 def _result(tmp_path, task, **changes) -> Path:
     """A result.yaml of ``task`` at the reference plan, fields changed."""
+    from irb_drake.planning.problem.placement import Placement, placement_record
+
     from conftest import REFERENCE_PLACEMENT
-    from irb_drake.planning.placement import Placement, placement_record
     record = {"task_file": str(Path(task.source).resolve()),
               "placement": placement_record(Placement(**REFERENCE_PLACEMENT)),
               "coefficients": [1.4, 0.0, -0.29, 0.06, 0.03], "lap_time_s": 10.0,
@@ -262,8 +263,9 @@ def test_a_hand_edited_or_mixed_up_result_is_refused(tmp_path, task):
 def test_a_result_that_breaks_a_limit_says_which(tmp_path, task):
     """The reference plan keeps every limit; the same profile flat at its centre
     leaves the joint range."""
+    from irb_drake.planning.problem.placement import Placement, placement_record
+
     from conftest import REFERENCE_PLACEMENT
-    from irb_drake.planning.placement import Placement, placement_record
     assert plan_violations(task, read_plan(_result(tmp_path, task), task)) == ""
     flat = placement_record(Placement(**dict(REFERENCE_PLACEMENT, alpha=0.0)))
     broken = plan_violations(task, read_plan(_result(tmp_path, task, placement=flat), task))
@@ -277,7 +279,7 @@ def test_a_dense_scan_is_fitted_to_its_averages_and_held_to_every_point():
     """20 000 noisy points (0.02 mm) around a 300 x 200 mm ellipse within
     0.2 mm: the fit has MAX_FIT_POINTS pieces, and every point -- checked
     here against the curve sampled every 5 um -- lies within the tolerance."""
-    from irb_drake.planning.paths import Contour
+    from irb_drake.planning.problem.paths import Contour
     count = 20_000
     theta = np.linspace(0, 2 * np.pi, count, endpoint=False)
     rng = np.random.default_rng(5)

@@ -57,7 +57,7 @@ def test_the_planner_is_run_by_the_workflow_not_by_execution_or_output():
     search.py): what plans first, or plans a baseline, is workflow/'s."""
     wrong = [f"{file.relative_to(PACKAGE)}" for layer in ("execution", "output")
              for file in sorted((PACKAGE / layer).rglob("*.py"))
-             if any(m == "irb_drake.planning.search" or m.startswith("irb_drake.planning.search.")
+             if any(m == "irb_drake.planning.optimiser.search" or m.startswith("irb_drake.planning.optimiser.search.")
                     for m in _imported_modules(file))]
     assert not wrong, wrong
 
@@ -69,3 +69,21 @@ def test_the_file_formats_import_no_simulator():
              for m in sorted(_imported_modules(file))
              if m.startswith("irb_drake.execution.") and m.split(".")[2] not in EXECUTION_DATA]
     assert not wrong, wrong
+
+
+PLANNING = ("problem", "optimiser", "studies")
+
+
+def test_planning_s_parts_point_one_way():
+    """Inside planning/: problem <- optimiser <- studies (the problem knows no
+    solver, the solver no study)."""
+    wrong = []
+    for rank, part in enumerate(PLANNING):
+        for file in sorted((PACKAGE / "planning" / part).rglob("*.py")):
+            later = {m.split(".")[2] for m in _imported_modules(file)
+                     if m.startswith("irb_drake.planning.") and m.split(".")[2] in PLANNING
+                     and PLANNING.index(m.split(".")[2]) > rank}
+            if later:
+                wrong.append(f"{file.relative_to(PACKAGE)} imports {sorted(later)}")
+    assert not wrong, wrong
+    assert not [f for f in (PACKAGE / "planning").glob("*.py") if f.name != "__init__.py"]

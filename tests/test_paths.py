@@ -11,10 +11,10 @@ import pytest
 import yaml
 
 from irb_drake.formats.task_file import PATH_READERS, TASKS_DIR, load_task, read_path
-from irb_drake.planning import splines
-from irb_drake.planning.paths import NEAR_WINDOW, Contour, RoundedPolygon, place
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.task import TaskError
+from irb_drake.planning.problem import splines
+from irb_drake.planning.problem.paths import NEAR_WINDOW, Contour, RoundedPolygon, place
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import TaskError
 
 PLACEMENTS = [Placement(alpha=0.4, x_c=0.8, z_c=0.3),
               Placement(alpha=1.1, beta=0.7, gamma=0.3, x_c=0.7, y_c=-0.1, z_c=0.1)]
@@ -298,7 +298,7 @@ def test_polygon_moves_are_edges_and_corner_biarcs_within_tolerance():
     """rectangle_glue at 0.5 mm: each corner two biarcs (four MoveC), every arc
     within 0.5 mm of the blend, and each biarc tangent to the blend at both
     ends (a tighter tolerance takes more biarcs, and tighter still, chords)."""
-    from irb_drake.planning.paths import MoveKind, circle_through
+    from irb_drake.planning.problem.paths import MoveKind, circle_through
     path = load_task("rectangle_glue").path
     moves = path.moves(0.5e-3)
     assert [m.kind.value for m in moves] == ["MoveL", "MoveC", "MoveC", "MoveC", "MoveC"] * 4

@@ -5,10 +5,16 @@ themselves: test_paths.py)."""
 import numpy as np
 import pytest
 
-from irb_drake.planning.joint_path import joint_path
-from irb_drake.planning.paths import Circle
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import Profile, ProfileKind, lap_time, periodic_grid, sample
+from irb_drake.planning.problem.joint_path import joint_path
+from irb_drake.planning.problem.paths import Circle
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import (
+    Profile,
+    ProfileKind,
+    lap_time,
+    periodic_grid,
+    sample,
+)
 from irb_drake.robot.dual import Dual
 from irb_drake.robot.kinematics import tcp_position
 
@@ -152,7 +158,7 @@ def test_lap_time_rejects_stopping_profile():
 
 def _rectangle(corner_radius: float):
     """A 400 x 300 mm rounded rectangle (rectangle_glue's) [m]."""
-    from irb_drake.planning.paths import RoundedPolygon
+    from irb_drake.planning.problem.paths import RoundedPolygon
     return RoundedPolygon(np.array([[-0.2, -0.15, 0.0], [0.2, -0.15, 0.0], [0.2, 0.15, 0.0],
                                     [-0.2, 0.15, 0.0]]), corner_radius)
 
@@ -184,8 +190,8 @@ def test_the_periodic_trapezoid_weights_integrate_on_an_uneven_grid():
     exp(cos theta) d theta = 2 pi I0(1) (I0(1) = 1.2660658777520082) to the
     trapezoid rule's second order; and a constant-speed lap on it takes
     2 pi / h, its clock t_k = theta_k / h."""
-    from irb_drake.planning.energy import Trajectory
-    from irb_drake.planning.profiles import periodic_weights
+    from irb_drake.planning.problem.energy import Trajectory
+    from irb_drake.planning.problem.profiles import periodic_weights
     rectangle = _rectangle(0.04)
     exact = 2 * np.pi * 1.2660658777520082
     errors = []

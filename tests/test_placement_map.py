@@ -11,10 +11,12 @@ import numpy as np
 import pytest
 import yaml
 
-from irb_drake.planning.constraints import check_trajectory
-from irb_drake.planning.evaluation import GridPlants, evaluate_plan, sample_plan
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.placement_map import (
+from irb_drake.planning.optimiser.evaluation import GridPlants, evaluate_plan, sample_plan
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE
+from irb_drake.planning.problem.constraints import check_trajectory
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import LapWindow, fixed_at
+from irb_drake.planning.studies.placement_map import (
     REASON_ORDER,
     UNREACHABLE,
     MapProfile,
@@ -22,8 +24,6 @@ from irb_drake.planning.placement_map import (
     _optimised_cell,
     map_row,
 )
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.task import LapWindow, fixed_at
 from irb_drake.robot.kinematics import UnreachableError
 
 from conftest import copy_results, run_in_process

@@ -7,15 +7,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from irb_drake.planning.constraints import (
+from irb_drake.planning.optimiser.evaluation import sample_plan
+from irb_drake.planning.optimiser.program import GridProgram
+from irb_drake.planning.problem.constraints import (
     REGISTRY,
     active_constraints,
     check_trajectory,
 )
-from irb_drake.planning.evaluation import sample_plan
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.program import GridProgram
-from irb_drake.planning.task import LapWindow
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import LapWindow
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.friction import FrictionModel
 
@@ -161,7 +161,7 @@ def test_fixed_placement_program_equals_the_free_one(program, grid_dynamics):
     and clearances computed once), cost, values and their derivatives in the
     profile coefficients equal those of the program with the placement free;
     the geometric limits, constants then, are left out of the program."""
-    from irb_drake.planning.task import fixed_at
+    from irb_drake.planning.problem.task import fixed_at
     placement = Placement(**REFERENCE_PLACEMENT)
     fixed = GridProgram(fixed_at(program.task, placement), grid_dynamics, program.num_points)
     assert fixed.nz == program.n_a
@@ -183,7 +183,7 @@ def test_fixed_placement_program_equals_the_free_one(program, grid_dynamics):
 
 
 def test_collision_idle_only_while_every_pair_reads_the_query_distance():
-    from irb_drake.planning.constraints import Collision
+    from irb_drake.planning.problem.constraints import Collision
     from irb_drake.robot.collision import QUERY_DISTANCE
     far = np.full(12, QUERY_DISTANCE)
     assert Collision(clearance=0.0, pairs=()).idle(far)

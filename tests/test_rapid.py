@@ -8,14 +8,15 @@ import math
 
 import numpy as np
 import pytest
-from conftest import REFERENCE_PLACEMENT
-from rapid_grammar import IDENTIFIER, Call, Move, ParseError, While, parse, robtarget_position
 
 from irb_drake.execution.motions import HORIZONTAL, SAME_PLANE, horizontal
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.rapid import RapidStyle, move_times, rapid_module, rapid_prefix
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.problem.placement import Placement
+
+from conftest import REFERENCE_PLACEMENT
+from rapid_grammar import IDENTIFIER, Call, Move, ParseError, While, parse, robtarget_position
 
 PLACEMENTS = {
     "circle_r15": Placement(**REFERENCE_PLACEMENT),

@@ -7,9 +7,9 @@ import pytest
 
 from irb_drake.output import animation
 from irb_drake.output.plan_report import joints_figure, torque_figure, trajectory_table
-from irb_drake.planning.evaluation import evaluate_plan
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import periodic_grid
+from irb_drake.planning.optimiser.evaluation import evaluate_plan
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import periodic_grid
 
 from conftest import REFERENCE_PLACEMENT
 

@@ -111,7 +111,7 @@ def test_numbers_in_exponent_form_load_as_numbers(tmp_path):
     so does the check before it: a radius of 1.5e2 mm is 0.15 m. An integer
     field still takes only integers, and a word is still no number."""
     from irb_drake.formats.task_file import load_task, task_file
-    from irb_drake.planning.task import TaskError
+    from irb_drake.planning.problem.task import TaskError
     text = task_file("circle_r15").read_text()
     exponent = tmp_path / "exponent.yaml"
     exponent.write_text(text.replace("radius_mm: 150.0", "radius_mm: 1.5e2"))

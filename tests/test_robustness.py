@@ -22,9 +22,9 @@ from irb_drake.execution.robustness import (
     summary,
 )
 from irb_drake.formats.settings_files import load_execution, load_robustness
-from irb_drake.planning.evaluation import GridPlants, PlanRecord
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.sweep import Backend, Sweeper
+from irb_drake.planning.optimiser.evaluation import GridPlants, PlanRecord
+from irb_drake.planning.optimiser.sweep import Backend, Sweeper
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot.dynamics import Dynamics
 from irb_drake.robot.kinematics import dh_frames, tcp_position
 from irb_drake.robot.plant import make_robot

@@ -334,8 +334,8 @@ def test_a_constant_speed_plan_saves_nothing_against_constant_speed(optimised):
     done = run_in_process("evaluate.py", "--task", task, *_evaluate_args(constant))
     assert done.returncode == 0, done.stdout + done.stderr
     from irb_drake.formats.task_file import load_task
-    from irb_drake.planning.evaluation import evaluate_plan
-    from irb_drake.planning.placement import Placement
+    from irb_drake.planning.optimiser.evaluation import evaluate_plan
+    from irb_drake.planning.problem.placement import Placement
     p = result["placement"]
     plan = evaluate_plan(load_task(str(task)),
                          Placement(alpha=np.radians(p["alpha_deg"]), x_c=p["x_c_m"],
@@ -377,8 +377,8 @@ def test_simulate_without_html_keeps_an_earlier_recording(optimised, tmp_path):
 
 
 def test_a_failed_start_prints_its_reason_not_an_energy():
-    from irb_drake.planning.search import Progress, Stage
-    from irb_drake.planning.solver import LocalResult, SolveStatus
+    from irb_drake.planning.optimiser.search import Progress, Stage
+    from irb_drake.planning.optimiser.solver import LocalResult, SolveStatus
     from irb_drake.workflow.plans import progress_line
     failed = LocalResult(index=0, solver="snopt", status=SolveStatus.SOLVER_FAILED,
                          detail="kIterationLimit", iterations=300, evaluations=310,
@@ -395,8 +395,8 @@ def test_evaluate_takes_the_in_plane_turn():
     import math
 
     from irb_drake.formats.task_file import load_task
-    from irb_drake.planning.evaluation import evaluate_plan
-    from irb_drake.planning.placement import Placement
+    from irb_drake.planning.optimiser.evaluation import evaluate_plan
+    from irb_drake.planning.problem.placement import Placement
     steady = f"{4 * math.pi / 24:.12f},0,0,0,0"
     energies = {}
     for beta in ("89.6", "0"):

@@ -7,17 +7,17 @@ import dataclasses
 import numpy as np
 import pytest
 
-from irb_drake.planning.constraints import check_trajectory
-from irb_drake.planning.evaluation import GridPlants, evaluate_plan, sample_plan
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
-from irb_drake.planning.search import (
+from irb_drake.planning.optimiser.evaluation import GridPlants, evaluate_plan, sample_plan
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE, GridProgram
+from irb_drake.planning.optimiser.search import (
     SEPARATION,
     PlanningError,
     plan,
     screen,
     select_starts,
 )
-from irb_drake.planning.task import Objective, TaskError, with_overrides
+from irb_drake.planning.problem.constraints import check_trajectory
+from irb_drake.planning.problem.task import Objective, TaskError, with_overrides
 
 
 def _short(task):
@@ -240,8 +240,8 @@ def test_a_back_off_round_that_fails_to_solve_is_solved_again(monkeypatch):
     tightening, and the plan is still feasible (and no dearer than constant
     speed at its placement)."""
     from irb_drake.formats.task_file import load_task
-    from irb_drake.planning import search
-    from irb_drake.planning.solver import SolveStatus
+    from irb_drake.planning.optimiser import search
+    from irb_drake.planning.optimiser.solver import SolveStatus
     real, failed = search.solve, []
 
     def solve(program, z0, index=0, margins=None, **options):
@@ -267,8 +267,8 @@ def test_the_least_infeasible_start_is_least_relative_to_each_limits_range(task)
     """Bounds.scale: a two-sided range's width, a one-sided bound's size, or 1
     where that is 0. With no placement feasible, the one whose violation is
     the smaller part of its limit's range starts first, whatever the units."""
-    from irb_drake.planning.constraints import Bounds
-    from irb_drake.planning.search import Screened
+    from irb_drake.planning.optimiser.search import Screened
+    from irb_drake.planning.problem.constraints import Bounds
     scale = Bounds(np.array([-1.0, 0.1, -np.inf]), np.array([3.0, np.inf, 0.0])).scale()
     np.testing.assert_array_equal(scale, [4.0, 0.1, 1.0])
     placements = np.array([[0.0, 0.5, 0.0], [1.0, 0.9, 0.5]])

@@ -12,8 +12,8 @@ import pytest
 from irb_drake.formats.task_file import load_task
 from irb_drake.formats.tool_file import load_tool
 from irb_drake.output.rapid import confdata
-from irb_drake.planning.orientation import ToolOrientation, tcp_poses
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.problem.orientation import ToolOrientation, tcp_poses
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot import kinematics as kin
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -184,13 +184,14 @@ def test_the_six_joint_lap_with_the_wrist_locked_is_the_planning_model_s(task):
 
     from pydrake.math import RigidTransform
 
-    from irb_drake.planning.evaluation import evaluate_plan
-    from irb_drake.planning.profiles import periodic_grid
-    from six_axis_reference import IK_POINTS, joint_path_spline, six_axis_lap
+    from irb_drake.planning.optimiser.evaluation import evaluate_plan
+    from irb_drake.planning.problem.profiles import periodic_grid
     from irb_drake.robot.dynamics import Dynamics
     from irb_drake.robot.plant import make_robot
     from irb_drake.robot.tool import Tool
+
     from conftest import REFERENCE_LAP_TIME, REFERENCE_PLACEMENT
+    from six_axis_reference import IK_POINTS, joint_path_spline, six_axis_lap
     model = task.robot
     light = dataclasses.replace(model, wrist_links=tuple(
         dataclasses.replace(w, mass=0.0, inertia=np.zeros((3, 3))) for w in model.wrist_links))
@@ -240,7 +241,7 @@ def test_the_workpiece_plate_lies_under_the_path_on_the_side_away_from_the_tool(
     """Every path point is on the plate's top face, at least the margin in
     from its edges, and the plate lies behind the plane (-n), the tool in
     front of it."""
-    from irb_drake.planning.cell import workpiece_plate
+    from irb_drake.planning.problem.cell import workpiece_plate
     task = load_task(name, model="arm6")
     plate = workpiece_plate(task, PLACEMENT)
     X_tcp, _ = _lap(task)
@@ -264,7 +265,7 @@ def test_a_link_through_the_plate_is_refused_naming_the_pair_and_a_fixture_is_ke
 
     from pydrake.math import RigidTransform, RotationMatrix
 
-    from irb_drake.planning.cell import CellCollisionError, check_cell
+    from irb_drake.planning.problem.cell import CellCollisionError, check_cell
     from irb_drake.robot.cell_collision import CellCollision, Obstacle
     task = task6
     X_tcp, q = _lap(task)
@@ -294,7 +295,7 @@ def test_the_task_s_cell_section_reads_in_si_and_refuses_a_bad_box(tmp_path):
     units; a box without size, a second 'workpiece' and a repeated name are
     one line naming the field."""
     from irb_drake.formats.result_file import task_record
-    from irb_drake.planning.task import TaskError
+    from irb_drake.planning.problem.task import TaskError
     head = ("name: celled\nmodel: arm6\npath: {kind: circle, radius_mm: 150.0}\n"
             "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
     table = "{name: table, size_mm: [800, 600, 40], centre_mm: [700, 0, -20], rpy_deg: [0, 0, 90]}"
@@ -323,7 +324,7 @@ def test_the_task_s_tool_section_names_a_tool_file_beside_it_or_shipped(tmp_path
     tool file beside the task is found by its name, and its lead read in
     radians; a missing file or a lead off the workpiece is one line naming
     the field."""
-    from irb_drake.planning.task import TaskError
+    from irb_drake.planning.problem.task import TaskError
     head = ("name: tooled\nmodel: arm6\npath: {kind: circle, radius_mm: 150.0}\n"
             "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
     (tmp_path / "plain.yaml").write_text(head)
@@ -370,12 +371,12 @@ def test_the_planner_s_six_axis_screening_ranks_as_an_independent_lap(task6):
     kept one's energy is the independent 2048-point lap's to 1 % (the
     screening ranks as the dense lap does), its six joints within their
     datasheet speeds; a refused one has no energy or breaks a limit."""
-    from six_axis_reference import six_axis_dynamics, six_axis_joint_path, six_axis_lap
+    from irb_drake.planning.optimiser.evaluation import GridPlants
+    from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE, GridProgram
+    from irb_drake.planning.optimiser.search import screen
+    from irb_drake.planning.problem.task import with_overrides
 
-    from irb_drake.planning.evaluation import GridPlants
-    from irb_drake.planning.program import FEASIBILITY_TOLERANCE, GridProgram
-    from irb_drake.planning.search import screen
-    from irb_drake.planning.task import with_overrides
+    from six_axis_reference import six_axis_dynamics, six_axis_joint_path, six_axis_lap
     few = with_overrides(task6, screen_samples=20)
     plants = GridPlants.for_task(few)
     screened = screen(few, plants, GridProgram(few, plants.search, few.solver.grid_points))

@@ -1,4 +1,4 @@
-"""The solver layer (planning/solver.py): left-out rows, re-solves and the
+"""The solver layer (planning/optimiser/solver.py): left-out rows, re-solves and the
 variable scaling, each against the solve of the whole program."""
 
 import dataclasses
@@ -6,14 +6,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from irb_drake.planning.program import GridProgram
-from irb_drake.planning.solver import curvature_scale, solve, solve_once, violated
+from irb_drake.planning.optimiser.program import GridProgram
+from irb_drake.planning.optimiser.solver import curvature_scale, solve, solve_once, violated
 from irb_drake.robot.friction import FrictionModel
 
 
 def _start(task):
     """The search's best screened start for ``task`` (30-point grid)."""
-    from irb_drake.planning.benchmark import screened_starts
+    from irb_drake.planning.studies.benchmark import screened_starts
     return screened_starts(task, 1)[0]
 
 
@@ -22,7 +22,7 @@ def test_a_solve_without_the_idle_collision_rows_finds_the_whole_programs_optimu
     """circle_r15 from its search start: every pair stays beyond the query
     distance, so the collision rows are left out; the solve ends where the
     solve of the whole program does."""
-    from irb_drake.planning.evaluation import GridPlants
+    from irb_drake.planning.optimiser.evaluation import GridPlants
     plants = GridPlants.for_task(task)
     z0 = _start(task)
     program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
@@ -41,7 +41,7 @@ def test_a_collision_the_reduced_solve_runs_into_is_solved_again_with_it(task):
     (collision idle) but the optimum without the collision rows brings the
     tool to 95 mm of the arm; the whole program is then solved from there, to
     the optimum of the whole program, at the clearance."""
-    from irb_drake.planning.evaluation import GridPlants
+    from irb_drake.planning.optimiser.evaluation import GridPlants
     tight = dataclasses.replace(task, arm=dataclasses.replace(task.arm, tool_radius=0.1),
                                 clearance=0.12)
     plants = GridPlants.for_task(tight)
@@ -66,8 +66,8 @@ def test_a_warm_start_keeps_only_the_rows_near_their_bounds(task):
     """From the search grid's optimum, the refinement's solve with only the
     two-sided rows within a tenth of their range of a bound (and every
     one-sided row) ends where the solve of every row does."""
-    from irb_drake.planning.evaluation import GridPlants
-    from irb_drake.planning.search import WARM_START_ROWS, solve_start
+    from irb_drake.planning.optimiser.evaluation import GridPlants
+    from irb_drake.planning.optimiser.search import WARM_START_ROWS, solve_start
     plants = GridPlants.for_task(task)
     coarse = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
     start = solve_start(coarse, _start(task))
@@ -88,7 +88,7 @@ def test_rows_left_out_that_end_violated_are_solved_again_with_every_row(task):
     their bounds but two are active at the optimum: a solve with only the
     near rows ends violating them, and the whole program is solved again
     from there, to the optimum of every row."""
-    from irb_drake.planning.evaluation import GridPlants
+    from irb_drake.planning.optimiser.evaluation import GridPlants
     plants = GridPlants.for_task(task)
     z0 = _start(task)
     program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
@@ -115,7 +115,7 @@ def test_the_curvature_scale_is_the_costs_second_difference_through_the_plant(ta
     start's joint path fixed once (closed-form torque, no plant call); they
     agree with second differences of the cost of whole laps, each computed
     anew through the IK and the plant."""
-    from irb_drake.planning.evaluation import GridPlants
+    from irb_drake.planning.optimiser.evaluation import GridPlants
     program = GridProgram(task, GridPlants.for_task(task).search, task.solver.grid_points)
     z0 = _start(task)
 

@@ -15,10 +15,10 @@ import pytest
 from distributed import LocalCluster
 
 from irb_drake.output.progress import ProgressLine
-from irb_drake.planning import sweep
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.placement_map import MapProfile, placement_map
-from irb_drake.planning.sweep import RETRIES, Backend, BackendError, Sweeper, SweepError
+from irb_drake.planning.optimiser import sweep
+from irb_drake.planning.optimiser.sweep import RETRIES, Backend, BackendError, Sweeper, SweepError
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.studies.placement_map import MapProfile, placement_map
 
 # Dask workers unpickle this module's job functions by value: they need not
 # import the test module.
@@ -154,7 +154,7 @@ def test_progress_line_plain_every_five_percent_and_in_place_on_a_terminal():
 
 def test_search_on_the_cluster_finds_the_same_plan(task, cluster):
     """The multi-start search's local solves on Dask workers: the same plan."""
-    from irb_drake.planning.search import plan
+    from irb_drake.planning.optimiser.search import plan
     two = dataclasses.replace(task, solver=dataclasses.replace(task.solver, starts=2))
     here = plan(two)
     with Sweeper(Backend(scheduler=cluster.scheduler_address)) as sweeper:
@@ -167,7 +167,7 @@ def test_search_on_the_cluster_finds_the_same_plan(task, cluster):
 def test_a_map_completes_when_a_worker_dies_mid_sweep(task, tmp_path, monkeypatch):
     """A forked worker dies on its first try at one cell: the map still
     completes, equal cell by cell to the undisturbed map."""
-    from irb_drake.planning import placement_map as module
+    from irb_drake.planning.studies import placement_map as module
     grid = (np.radians([38.0]), np.linspace(0.5, 0.8, 3), np.linspace(0.2, 0.5, 3))
     calm = placement_map(task, MapProfile.CONSTANT, Placement(), *grid, Sweeper(), 9.5)
     constant_cell = module._constant_cell

@@ -11,8 +11,8 @@ import yaml
 
 from irb_drake.formats.result_file import task_record
 from irb_drake.formats.task_file import DEFAULTS_FILE, TASKS_DIR, TaskData, load_task
-from irb_drake.planning.search import plan
-from irb_drake.planning.task import TaskError
+from irb_drake.planning.optimiser.search import plan
+from irb_drake.planning.problem.task import TaskError
 
 MINIMAL = """name: my_circle
 path: {kind: circle, radius_mm: 150.0}

@@ -6,13 +6,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from irb_drake.planning.constraints import active_constraints
-from irb_drake.planning.evaluation import GridPlants, dense_trajectory, evaluate_plan
-from irb_drake.planning.pareto import PlacementMode, from_plan, plan_point
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.task import Objective
-from irb_drake.planning.time_optimal import time_optimal_plan, toppra_lap
+from irb_drake.planning.optimiser.evaluation import GridPlants, dense_trajectory, evaluate_plan
+from irb_drake.planning.problem.constraints import active_constraints
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.task import Objective
+from irb_drake.planning.studies.pareto import PlacementMode, from_plan, plan_point
+from irb_drake.planning.studies.time_optimal import time_optimal_plan, toppra_lap
 
 from conftest import REFERENCE_PLACEMENT
 
@@ -42,7 +42,7 @@ def test_a_grid_toppra_fails_on_is_replaced_by_the_next(task, toppra, monkeypatc
     """Toppra's per-knot problem can fail on one grid and not on the next:
     toppra_lap then takes the next grid, and reports which; it fails only
     when every grid of its attempts does."""
-    from irb_drake.planning import time_optimal
+    from irb_drake.planning.studies import time_optimal
     solve = time_optimal._toppra_lap
     tried = []
 
@@ -148,8 +148,8 @@ def test_toppra_runs_on_the_six_joint_arm_within_the_bounds_of_its_speed_limits(
     no longer than the fastest constant-speed lap within the speed and
     acceleration bounds (min over the lap of v / |phi'|, sqrt(a / |phi''|)),
     both on the planner's own six-joint path at 2000 points."""
-    from irb_drake.planning.constraints import JointAcceleration, JointSpeed
-    from irb_drake.planning.profiles import periodic_grid
+    from irb_drake.planning.problem.constraints import JointAcceleration, JointSpeed
+    from irb_drake.planning.problem.profiles import periodic_grid
     lap = toppra_lap(task6, SIX_AXIS_PLACEMENT)
     path = task6.arm.path(task6, periodic_grid(2000)).at(SIX_AXIS_PLACEMENT)
     speed, accel = JointSpeed.of(task6).upper, JointAcceleration.of(task6).upper

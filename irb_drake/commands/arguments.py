@@ -13,14 +13,14 @@ import numpy as np
 
 from irb_drake.formats.task_file import DEFAULT_TASK, PlacementValuesData
 from irb_drake.output.files import OutputError, ResultFolder, interrupted_line
-from irb_drake.planning.placement import (
+from irb_drake.planning.optimiser.sweep import Backend
+from irb_drake.planning.problem.placement import (
     COORDINATES,
     RECORD_DEFAULTS,
     Placement,
     placement_from_record,
 )
-from irb_drake.planning.sweep import Backend
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.task import Task
 
 RESULTS = Path("results")   # where the scripts write, unless told: RESULTS / <task name>
 
@@ -127,7 +127,7 @@ def result_folder(given: Path | None, task: Task) -> Path:
 
 
 def add_backend_arguments(parser: argparse.ArgumentParser, what: str) -> None:
-    """--jobs and --scheduler: where the sweep of ``what`` runs (planning/sweep.py)."""
+    """--jobs and --scheduler: where the sweep of ``what`` runs (planning/optimiser/sweep.py)."""
     parser.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1,
                         help=f"local processes for the {what} (default: all cores)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",

@@ -52,8 +52,8 @@ from irb_drake.formats.task_file import load_task
 from irb_drake.output.comparison_report import comparison_table, plot_comparison
 from irb_drake.output.files import OutputError
 from irb_drake.output.progress import ProgressLine
-from irb_drake.planning.search import PlanningError
-from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.optimiser.search import PlanningError
+from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import compared_motions, profile_at_baseline

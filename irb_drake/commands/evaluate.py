@@ -17,11 +17,11 @@ from irb_drake.commands.arguments import (
     exit_codes,
 )
 from irb_drake.formats.task_file import load_task
-from irb_drake.planning.constraints import UNITS
-from irb_drake.planning.evaluation import check_grid_points, evaluate_plan
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.task import TaskError
+from irb_drake.planning.optimiser.evaluation import check_grid_points, evaluate_plan
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE
+from irb_drake.planning.problem.constraints import UNITS
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import TaskError
 from irb_drake.robot.kinematics import UnreachableError
 
 

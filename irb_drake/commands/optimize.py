@@ -29,12 +29,12 @@ from irb_drake.commands.arguments import (
 from irb_drake.formats.task_file import OBJECTIVES, PROFILE_KINDS, SOLVERS, load_task
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import summary, write_results
-from irb_drake.planning.evaluation import violated
-from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.search import PlanningError, plan, profile_hint
-from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import Objective, TaskError, with_overrides, with_profile
-from irb_drake.planning.time_optimal import ToppraError, toppra_lap
+from irb_drake.planning.optimiser.evaluation import violated
+from irb_drake.planning.optimiser.search import PlanningError, plan, profile_hint
+from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.problem.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.task import Objective, TaskError, with_overrides, with_profile
+from irb_drake.planning.studies.time_optimal import ToppraError, toppra_lap
 from irb_drake.workflow.plans import plan_folder, progress_line
 
 

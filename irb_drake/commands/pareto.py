@@ -50,12 +50,12 @@ from irb_drake.output.pareto_report import (
     profile_gap,
 )
 from irb_drake.output.progress import ProgressLine
-from irb_drake.planning.pareto import PlacementMode, curves
-from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.search import PlanningError
-from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
-from irb_drake.planning.task import TaskError, with_profile
-from irb_drake.planning.time_optimal import ToppraError, time_optimal_plan, toppra_lap
+from irb_drake.planning.optimiser.search import PlanningError
+from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.problem.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.task import TaskError, with_profile
+from irb_drake.planning.studies.pareto import PlacementMode, curves
+from irb_drake.planning.studies.time_optimal import ToppraError, time_optimal_plan, toppra_lap
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import choose_baselines
 from irb_drake.workflow.plans import plan_folder, plan_unless_present

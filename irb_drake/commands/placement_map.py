@@ -45,9 +45,9 @@ from irb_drake.formats.task_file import load_task
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.map_report import NEAR_OPTIMUM, map_dict, near_region, plot_map
 from irb_drake.output.progress import ProgressLine
-from irb_drake.planning.placement_map import MapProfile, placement_map
-from irb_drake.planning.search import PlanningError
-from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.optimiser.search import PlanningError
+from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.studies.placement_map import MapProfile, placement_map
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.plans import plan_folder, plan_unless_present
 

@@ -50,8 +50,8 @@ from irb_drake.output.robustness_report import (
     robustness_dict,
     samples_table,
 )
-from irb_drake.planning.search import PlanningError
-from irb_drake.planning.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.optimiser.search import PlanningError
+from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import compared_motions
 from irb_drake.workflow.plans import plan_folder, read_back

@@ -22,8 +22,8 @@ from irb_drake.execution.motions import (
     Baseline,
 )
 from irb_drake.execution.settings import EconomicsBasis, ExecutionData
-from irb_drake.planning.constraints import UNITS
-from irb_drake.planning.placement import placement_record
+from irb_drake.planning.problem.constraints import UNITS
+from irb_drake.planning.problem.placement import placement_record
 
 KINDS = ("planned", "executed")
 # What the energy of the report is, for its yearly columns.

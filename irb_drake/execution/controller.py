@@ -67,9 +67,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, FrictionVelocity
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import Profile, periodic_grid, sample, time_law
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import Profile, periodic_grid, sample, time_law
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot.data import Friction
 from irb_drake.robot.plant import Robot
 
@@ -92,7 +92,7 @@ TWO_PI = 2 * math.pi
 
 class PathPoint:
     """phi, phi', phi'' of a task's path at one theta, for the task's arm
-    (its arm, planning/arm.py).
+    (its arm, planning/problem/arm.py).
 
     The reference asks for them every sample: instead of the IK of one
     point each time, the joint path of a whole lap is computed once

@@ -39,8 +39,8 @@ from irb_drake.execution.controller import (
 )
 from irb_drake.execution.friction_system import FrictionSign, friction_system
 from irb_drake.execution.settings import ExecutionData, execution_friction
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.task import LapWindow, Task
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import LapWindow, Task
 from irb_drake.robot.data import RobotModel
 
 

@@ -18,18 +18,18 @@ import math
 from irb_drake.execution.baseline import TimeLaw
 from irb_drake.execution.diagram import Motion, ProfileMotion, TimedMotion
 from irb_drake.execution.settings import ExecutionData
-from irb_drake.planning.constraints import PHYSICAL, Check, check_trajectory
-from irb_drake.planning.energy import PowerModel
-from irb_drake.planning.evaluation import (
+from irb_drake.planning.optimiser.evaluation import (
     GridPlants,
     PlanRecord,
     dense_trajectory,
     sample_plan,
     violated,
 )
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.task import Task
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE
+from irb_drake.planning.problem.constraints import PHYSICAL, Check, check_trajectory
+from irb_drake.planning.problem.energy import PowerModel
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot.kinematics import UnreachableError
 
 OPTIMISED = "optimised"

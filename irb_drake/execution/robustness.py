@@ -22,8 +22,8 @@ from irb_drake.execution.diagram import Motion, SimulationStalled, execute
 from irb_drake.execution.identification import JOINTS, PARAMETERS
 from irb_drake.execution.motions import OPTIMISED
 from irb_drake.execution.settings import ExecutionData, Spread
-from irb_drake.planning.sweep import ProgressCallback, Sweeper
-from irb_drake.planning.task import Task
+from irb_drake.planning.optimiser.sweep import ProgressCallback, Sweeper
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot.data import RobotModel
 
 QUANTITIES = ("energy_per_lap", "energy_per_second", "lap_time", "rms_tcp_error",

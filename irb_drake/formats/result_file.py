@@ -16,23 +16,23 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from irb_drake.planning.arm import DEFAULT_ARM
-from irb_drake.planning.constraints import UNITS
-from irb_drake.planning.evaluation import (
+from irb_drake.planning.optimiser.evaluation import (
     ConstantLap,
     Delivered,
     Plan,
     PlanRecord,
     check_grid_points,
 )
-from irb_drake.planning.placement import (
+from irb_drake.planning.optimiser.solver import LocalResult
+from irb_drake.planning.problem.arm import DEFAULT_ARM
+from irb_drake.planning.problem.constraints import UNITS
+from irb_drake.planning.problem.placement import (
     PLACEMENT_NAMES,
     PlacementVariable,
     placement_from_record,
     placement_record,
 )
-from irb_drake.planning.solver import LocalResult
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot.typed_yaml import ConfigError, read_text
 from irb_drake.robot.units import MM
 
@@ -142,7 +142,7 @@ def task_record(task: Task) -> dict:
             **arm.pop("limits", {}),
         },
         "collision": {**arm.pop("collision", {}), "clearance_mm": float(task.clearance / MM)},
-        **arm,   # the arm's own sections (planning/arm.py)
+        **arm,   # the arm's own sections (planning/problem/arm.py)
         "solver": dataclasses.asdict(task.solver) | {"name": task.solver.name.value},
         "robot": {
             "file": str(Path(task.robot_file).resolve()),

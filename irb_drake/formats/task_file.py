@@ -1,5 +1,5 @@
 """The task file: schema, checks, units, and its reading into a
-:class:`~irb_drake.planning.task.Task` (SI).
+:class:`~irb_drake.planning.problem.task.Task` (SI).
 
 The shipped tasks (irb_drake/planning/tasks/*.yaml) are the reference cases of
 docs/method.md §4.4; :func:`load_task` takes a shipped name or a file path.
@@ -21,19 +21,19 @@ import numpy as np
 
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.formats.tool_file import load_tool
-from irb_drake.planning.arm import ARMS, DEFAULT_ARM
-from irb_drake.planning.energy import POWER_MODELS, PowerModel
-from irb_drake.planning.paths import Circle, Contour
-from irb_drake.planning.paths import Path as TcpPath
-from irb_drake.planning.paths import PathError, RoundedPolygon, Spline
-from irb_drake.planning.placement import (
+from irb_drake.planning.problem.arm import ARMS, DEFAULT_ARM
+from irb_drake.planning.problem.energy import POWER_MODELS, PowerModel
+from irb_drake.planning.problem.paths import Circle, Contour
+from irb_drake.planning.problem.paths import Path as TcpPath
+from irb_drake.planning.problem.paths import PathError, RoundedPolygon, Spline
+from irb_drake.planning.problem.placement import (
     COORDINATES,
     PlacementSpace,
     PlacementVariable,
     placement_from_record,
 )
-from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.task import (
+from irb_drake.planning.problem.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.task import (
     SPLINE_POINTS_PER_KNOT,
     LapWindow,
     Objective,
@@ -174,7 +174,7 @@ def _read_contour(fields: dict, folder: Path) -> Contour:
                    tolerance)
 
 
-#: path.kind -> its reader; a new kind is its class in planning/paths.py and one entry here
+#: path.kind -> its reader; a new kind is its class in planning/problem/paths.py and one entry here
 PATH_READERS = {
     Circle.kind: PathReader({"radius_mm": float},
                             lambda f, folder: Circle(f["radius_mm"] * MM),
@@ -358,7 +358,7 @@ class TaskData:
     robot_file: str = ""
     path: PathData = dataclasses.field(default_factory=PathData)
     lap_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
-    model: str = DEFAULT_ARM   # an arm of planning/arm.py's ARMS
+    model: str = DEFAULT_ARM   # an arm of planning/problem/arm.py's ARMS
     objective: str = "energy"
     optimiser_friction: str = "true_energy"   # or penalised (OptimiserFriction)
     profile: ProfileData = dataclasses.field(default_factory=ProfileData)

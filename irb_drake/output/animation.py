@@ -24,8 +24,8 @@ from pydrake.geometry import (
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.execution.diagram import Execution
-from irb_drake.planning.profiles import periodic_grid
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.profiles import periodic_grid
+from irb_drake.planning.problem.task import Task
 
 FRAME_RATE = 30.0   # recorded frames per second of motion
 _COLOURS = (Rgba(0.85, 0.1, 0.1, 1), Rgba(0.1, 0.4, 0.9, 1), Rgba(0.1, 0.6, 0.2, 1))

@@ -18,7 +18,7 @@ from irb_drake.execution.settings import ExecutionData  # noqa: E402
 from irb_drake.formats.result_file import versions  # noqa: E402
 from irb_drake.output.files import ResultFolder, table_text  # noqa: E402
 from irb_drake.output.plan_report import label_joint_grid  # noqa: E402
-from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.planning.problem.task import Task  # noqa: E402
 
 
 def plot_executions(executions: list[Execution], filename: Path) -> None:

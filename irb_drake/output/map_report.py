@@ -1,4 +1,4 @@
-"""A placement map's files: map.yaml and map.png (planning/placement_map.py)."""
+"""A placement map's files: map.yaml and map.png (planning/studies/placement_map.py)."""
 
 from __future__ import annotations
 
@@ -11,15 +11,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from irb_drake.planning.placement import Placement  # noqa: E402
-from irb_drake.planning.placement import placement_record  # noqa: E402
-from irb_drake.planning.placement_map import (  # noqa: E402
+from irb_drake.planning.problem.placement import Placement  # noqa: E402
+from irb_drake.planning.problem.placement import placement_record  # noqa: E402
+from irb_drake.planning.studies.placement_map import (  # noqa: E402
     REASON_ORDER,
     Cell,
     MapProfile,
     PlacementMap,
 )
-from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.planning.problem.task import Task  # noqa: E402
 
 #: the region "near the optimum": cells within this of the free optimum's energy
 NEAR_OPTIMUM = 0.02

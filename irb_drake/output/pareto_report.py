@@ -10,11 +10,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from irb_drake.planning.pareto import CurvePoint, PlacementMode  # noqa: E402
-from irb_drake.planning.placement import Placement  # noqa: E402
-from irb_drake.planning.placement import placement_record  # noqa: E402
-from irb_drake.planning.profiles import Profile  # noqa: E402
-from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.planning.studies.pareto import CurvePoint, PlacementMode  # noqa: E402
+from irb_drake.planning.problem.placement import Placement  # noqa: E402
+from irb_drake.planning.problem.placement import placement_record  # noqa: E402
+from irb_drake.planning.problem.profiles import Profile  # noqa: E402
+from irb_drake.planning.problem.task import Task  # noqa: E402
 
 
 def curve_of(points: list[CurvePoint], mode: PlacementMode, profile: Profile) -> list[CurvePoint]:

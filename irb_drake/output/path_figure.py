@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.planning.problem.task import Task  # noqa: E402
 
 POINTS = 2000
 COLUMNS = 3

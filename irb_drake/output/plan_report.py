@@ -17,13 +17,13 @@ import numpy as np  # noqa: E402
 
 from irb_drake.formats.result_file import RESULT_FILE, result_text  # noqa: E402
 from irb_drake.output.files import ResultFolder, table_text  # noqa: E402
-from irb_drake.planning.constraints import UNITS, active_constraints  # noqa: E402
-from irb_drake.planning.energy import power  # noqa: E402
-from irb_drake.planning.evaluation import Plan  # noqa: E402
-from irb_drake.planning.arm_path import joint_path_of  # noqa: E402
-from irb_drake.planning.placement import Placement  # noqa: E402
-from irb_drake.planning.profiles import sample, time_law  # noqa: E402
-from irb_drake.planning.task import Task  # noqa: E402
+from irb_drake.planning.problem.constraints import UNITS, active_constraints  # noqa: E402
+from irb_drake.planning.problem.energy import power  # noqa: E402
+from irb_drake.planning.optimiser.evaluation import Plan  # noqa: E402
+from irb_drake.planning.problem.arm_path import joint_path_of  # noqa: E402
+from irb_drake.planning.problem.placement import Placement  # noqa: E402
+from irb_drake.planning.problem.profiles import sample, time_law  # noqa: E402
+from irb_drake.planning.problem.task import Task  # noqa: E402
 from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
@@ -80,7 +80,7 @@ def _plot_path(plan: Plan, filename: Path) -> None:
     ax.plot(*arm.T, "-o", color="tab:orange", lw=4, label="arm at theta = 0")
     h = model.plinth_height
     task = plan.task
-    # The arm's boxes (planning/arm.py: its collision geometry at theta = 0,
+    # The arm's boxes (planning/problem/arm.py: its collision geometry at theta = 0,
     # or the six-axis cell at the plan's placement); the tool from the flange
     # to the TCP (a point for a TCP at the flange) and its radius about the TCP.
     boxes, label = task.arm.drawn_boxes(task, plan.placement, tr.q[0]), task.arm.boxes_label

@@ -63,10 +63,10 @@ import numpy as np
 from pydrake.math import RotationMatrix
 
 from irb_drake.execution.motions import CURRENT, FLAT_LEAST_ENERGY, HORIZONTAL, SAME_PLANE
-from irb_drake.planning.orientation import tcp_poses
-from irb_drake.planning.paths import Move, MoveKind, Path
-from irb_drake.planning.arm import ToolSetup
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.problem.arm import ToolSetup
+from irb_drake.planning.problem.orientation import tcp_poses
+from irb_drake.planning.problem.paths import Move, MoveKind, Path
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import ELBOW_UP, arm_ik, dh_frames
@@ -176,7 +176,7 @@ def held_targets(model: RobotModel, path: Path, placement: Placement, prefix: st
                  held: ToolSetup, points: np.ndarray) -> list[RobTarget]:
     """The robtargets at ``points`` (path frame [m], (n, 3), in the order of
     the lap) with the six-axis cell's tool held as ``held`` says (module
-    docstring): each TCP frame the orientation rule's (planning/orientation.py)
+    docstring): each TCP frame the orientation rule's (planning/problem/orientation.py)
     at the path point nearest the target, on the task's wrist branch,
     followed continuously (:func:`_followed`).
 
@@ -397,7 +397,7 @@ def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidSt
     times, zones = move_times(lengths, lap_time), move_zones(lengths, style)
     module = f"{prefix}_baseline"
     procedures = {name: f"{prefix}_{BASELINE_NAMES[name]}" for name in placements}
-    # The one place that tells a held tool from tool0 (planning/arm.py's Arm.held).
+    # The one place that tells a held tool from tool0 (planning/problem/arm.py's Arm.held).
     rule = TiltedTool0(style) if held is None else HeldTool(held)
     tool_name = rule.tool_name(prefix)
     _check_names([module, tool_name, *(f"wobj_{p}" for p in procedures.values()),

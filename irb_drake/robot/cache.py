@@ -4,7 +4,7 @@ worker of one process shares them.
 A plant (Drake's MultibodyPlant with its contexts) is costly to build and the
 same for every job of a sweep; :func:`cached` keeps one per key, per process
 and thread (a forked sweep worker inherits what its parent built before the
-pool started; planning/sweep.py).
+pool started; planning/optimiser/sweep.py).
 """
 
 from __future__ import annotations

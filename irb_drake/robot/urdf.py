@@ -6,7 +6,7 @@ joint i, and DH frame i = L_i Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i) (3.1).
 The docs/method.md §2.3 inertial data, given in the axes of DH frame i from joint i, is
 turned into L_i axes by Rot_x(alpha_i): c = R c_i, I = R I_i R^T.
 
-Two variants (``VARIANTS``, named by the arm that uses each, planning/arm.py):
+Two variants (``VARIANTS``, named by the arm that uses each, planning/problem/arm.py):
   * ``arm6``: all six joints; links 4-6 carry the stated placeholders.
   * ``planning3``: the positioning joints only, the three bodies of docs/method.md §2.3, with
     the TCP frame at the flange for q4 = q5 = q6 = 0 (3.3).
@@ -24,7 +24,6 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from irb_drake.robot.data import MODELS_DIR, RobotModel
 from irb_drake.robot.kinematics import dh_transform
-
 
 #: each variant's moving joints of a robot model: its positioning joints, or all of them
 VARIANTS: dict[str, Callable[[RobotModel], int]] = {

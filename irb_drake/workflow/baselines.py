@@ -23,12 +23,11 @@ from irb_drake.execution.motions import (
     motions,
 )
 from irb_drake.execution.settings import ExecutionData, baseline_lap_time
-from irb_drake.planning.evaluation import GridPlants, PlanRecord, sample_plan
-from irb_drake.planning.pareto import PlacementMode, point_task
-from irb_drake.planning.placement import Placement, PlacementSpace
-from irb_drake.planning.profiles import Profile, ProfileKind
-from irb_drake.planning.search import PlanningError, plan
-from irb_drake.planning.task import (
+from irb_drake.planning.optimiser.evaluation import GridPlants, PlanRecord, sample_plan
+from irb_drake.planning.optimiser.search import PlanningError, plan
+from irb_drake.planning.problem.placement import Placement, PlacementSpace
+from irb_drake.planning.problem.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.task import (
     LapWindow,
     Objective,
     OptimiserFriction,
@@ -36,6 +35,7 @@ from irb_drake.planning.task import (
     TaskError,
     with_profile,
 )
+from irb_drake.planning.studies.pareto import PlacementMode, point_task
 from irb_drake.robot.kinematics import UnreachableError
 
 

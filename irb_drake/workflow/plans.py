@@ -11,11 +11,11 @@ from irb_drake.execution.motions import plan_violations
 from irb_drake.formats.result_file import RESULT_FILE, read_plan, recorded_task_file
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import write_results
-from irb_drake.planning import search
-from irb_drake.planning.evaluation import PlanRecord
-from irb_drake.planning.search import Progress
-from irb_drake.planning.sweep import Sweeper
-from irb_drake.planning.task import Task
+from irb_drake.planning.optimiser import search
+from irb_drake.planning.optimiser.evaluation import PlanRecord
+from irb_drake.planning.optimiser.search import Progress
+from irb_drake.planning.optimiser.sweep import Sweeper
+from irb_drake.planning.problem.task import Task
 
 
 def plan_folder(out_dir: Path, task: Task) -> ResultFolder:

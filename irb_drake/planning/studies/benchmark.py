@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
-from irb_drake.planning.evaluation import GridPlants, evaluate_plan
-from irb_drake.planning.program import GridProgram
-from irb_drake.planning.search import screen, select_starts, solve_start, start_points
-from irb_drake.planning.task import Task, with_overrides
+from irb_drake.planning.optimiser.evaluation import GridPlants, evaluate_plan
+from irb_drake.planning.optimiser.program import GridProgram
+from irb_drake.planning.optimiser.search import screen, select_starts, solve_start, start_points
+from irb_drake.planning.problem.task import Task, with_overrides
 from irb_drake.robot.friction import FrictionModel
 from irb_drake.robot.kinematics import UnreachableError
 

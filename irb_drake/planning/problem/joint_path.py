@@ -11,8 +11,8 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.planning.paths import TcpJet
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.problem.paths import TcpJet
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.kinematics import ELBOW_UP, tcp_ik

@@ -1,6 +1,6 @@
 """Piecewise-polynomial curves for the path kinds, and their arc length.
 
-Every non-circular path kind (planning/paths.py) is a closed curve made of
+Every non-circular path kind (planning/problem/paths.py) is a closed curve made of
 polynomial pieces of degree <= 5 in 3-D, piece k being
 
     c_k(u) = sum_j C[k, j] u^j,   u in [0, 1].

@@ -11,7 +11,7 @@ tool does (output/rapid.py).
 A positive lead pushes (the tip points ahead of the tool's body along the
 path), a negative one drags. The spin is held in the work object, so with
 no lead the tool's orientation is constant through the lap; it is a
-placement variable (planning/placement.py): fixed, or left free for the
+placement variable (planning/problem/placement.py): fixed, or left free for the
 optimiser to choose, one value for the whole lap.
 """
 
@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from irb_drake.planning.paths import Path
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.problem.paths import Path
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot import dual
 
 

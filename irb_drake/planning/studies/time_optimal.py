@@ -38,12 +38,12 @@ import numpy as np
 from pydrake.multibody.optimization import Toppra
 from pydrake.trajectories import PiecewisePolynomial
 
-from irb_drake.planning.evaluation import Plan
-from irb_drake.planning.constraints import JointAcceleration, JointSpeed, JointTorque
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import Profile
-from irb_drake.planning.search import plan
-from irb_drake.planning.task import Objective, Task, fixed_at, with_overrides, with_profile
+from irb_drake.planning.optimiser.evaluation import Plan
+from irb_drake.planning.optimiser.search import plan
+from irb_drake.planning.problem.constraints import JointAcceleration, JointSpeed, JointTorque
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import Profile
+from irb_drake.planning.problem.task import Objective, Task, fixed_at, with_overrides, with_profile
 
 BISECTIONS = 12          # boundary speed to 2^-12 of its bracket
 GRID_POINTS = 2000

@@ -1,11 +1,11 @@
 """The energy (or lap-time) problem on a theta grid: its variables, evaluation,
-cost and constraints (planning/solver.py builds it as a Drake
+cost and constraints (planning/optimiser/solver.py builds it as a Drake
 MathematicalProgram and solves it).
 
 Decision vector z = [a_0 .. a_{n-1}, free placement variables] (rad/s, rad,
 m). One evaluation at z (:meth:`GridProgram.evaluate`, cached by z) does:
 
-1. the placement from z as Duals, d/dz seeded (planning/paths.py);
+1. the placement from z as Duals, d/dz seeded (planning/problem/paths.py);
 2. the TCP path and the joint path phi, phi', phi'', phi''' on the grid,
    vectorised over the points, the derivatives carried along (joint_path.py)
    -- computed once, with its torque coefficients and clearances
@@ -33,13 +33,13 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.planning.arm import ArmCollision
-from irb_drake.planning.constraints import Bounds, Constraint, active_constraints
-from irb_drake.planning.energy import FixedPath, Trajectory, fix_path, sample_trajectories
-from irb_drake.planning.joint_path import JointPath
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import periodic_grid, sample
-from irb_drake.planning.task import Objective, Task
+from irb_drake.planning.problem.arm import ArmCollision
+from irb_drake.planning.problem.constraints import Bounds, Constraint, active_constraints
+from irb_drake.planning.problem.energy import FixedPath, Trajectory, fix_path, sample_trajectories
+from irb_drake.planning.problem.joint_path import JointPath
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import periodic_grid, sample
+from irb_drake.planning.problem.task import Objective, Task
 from irb_drake.robot import dual
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel

@@ -30,8 +30,13 @@ import enum
 
 import numpy as np
 
-from irb_drake.planning.joint_path import JointPath
-from irb_drake.planning.profiles import ProfileSample, lap_times, periodic_grid, periodic_weights
+from irb_drake.planning.problem.joint_path import JointPath
+from irb_drake.planning.problem.profiles import (
+    ProfileSample,
+    lap_times,
+    periodic_grid,
+    periodic_weights,
+)
 from irb_drake.robot import dual
 from irb_drake.robot.collision import CollisionModel
 from irb_drake.robot.data import Friction

@@ -16,16 +16,16 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from irb_drake.planning.energy import PowerModel
-from irb_drake.planning.paths import Path as TcpPath
-from irb_drake.planning.placement import Placement, PlacementSpace
-from irb_drake.planning.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.energy import PowerModel
+from irb_drake.planning.problem.paths import Path as TcpPath
+from irb_drake.planning.problem.placement import Placement, PlacementSpace
+from irb_drake.planning.problem.profiles import Profile, ProfileKind
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import ConfigError
 
-if TYPE_CHECKING:   # planning/arm.py builds on this module
-    from irb_drake.planning.arm import Arm
+if TYPE_CHECKING:   # planning/problem/arm.py builds on this module
+    from irb_drake.planning.problem.arm import Arm
 
 
 class SolverName(enum.Enum):
@@ -105,7 +105,7 @@ class SolverSettings:
     # along the path (Path.bend_grid); 0: uniform.
     bend_weight: float
     # The spline profile's knots a Fourier plan too smooth for its corners is
-    # planned again with (planning/search.py, plan); 0: never.
+    # planned again with (planning/optimiser/search.py, plan); 0: never.
     free_form_knots: int
 
     def tolerance_of_starts(self) -> float:
@@ -123,7 +123,7 @@ class Task:
     robot_file: str
     path: TcpPath
     path_record: dict            # the path as the task file gives it, for the record
-    arm: Arm                     # the arm planned (planning/arm.py), its own sections
+    arm: Arm                     # the arm planned (planning/problem/arm.py), its own sections
     lap_window: LapWindow
     objective: Objective
     optimiser_friction: OptimiserFriction

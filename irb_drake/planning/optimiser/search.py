@@ -31,17 +31,7 @@ from typing import Callable
 
 import numpy as np
 
-from irb_drake.planning.constraints import (
-    UNITS,
-    JointAcceleration,
-    JointJerk,
-    JointSpeed,
-    bound_width,
-    check_trajectory,
-    per_point,
-)
-from irb_drake.planning.energy import power, sample_trajectory
-from irb_drake.planning.evaluation import (
+from irb_drake.planning.optimiser.evaluation import (
     ConstantSpeed,
     Delivered,
     GridPlants,
@@ -52,16 +42,26 @@ from irb_drake.planning.evaluation import (
     finish_plan,
     violated,
 )
-from irb_drake.planning.profiles import Profile, ProfileKind, ProfileSample
-from irb_drake.planning.program import (
+from irb_drake.planning.optimiser.program import (
     FEASIBILITY_TOLERANCE,
     Cost,
     GridProgram,
     true_energy_cost,
 )
-from irb_drake.planning.solver import LocalResult, crashed, curvature_scale, solve
-from irb_drake.planning.sweep import Sweeper
-from irb_drake.planning.task import (
+from irb_drake.planning.optimiser.solver import LocalResult, crashed, curvature_scale, solve
+from irb_drake.planning.optimiser.sweep import Sweeper
+from irb_drake.planning.problem.constraints import (
+    UNITS,
+    JointAcceleration,
+    JointJerk,
+    JointSpeed,
+    bound_width,
+    check_trajectory,
+    per_point,
+)
+from irb_drake.planning.problem.energy import power, sample_trajectory
+from irb_drake.planning.problem.profiles import Profile, ProfileKind, ProfileSample
+from irb_drake.planning.problem.task import (
     Objective,
     OptimiserFriction,
     Task,

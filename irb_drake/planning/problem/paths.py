@@ -21,7 +21,7 @@ The kinds:
   beta = gamma = 0, x = x_c + r cos(theta) cos(alpha), y = y_c + r sin(theta),
   z = z_c + r cos(theta) sin(alpha).
 * ``rounded_polygon``, ``spline``, ``contour_csv``: polynomial pieces
-  (planning/splines.py) parameterised by normalised arc length,
+  (planning/problem/splines.py) parameterised by normalised arc length,
   theta = 2 pi s / L, so that the periodic Fourier profile applies to every
   kind unchanged and a constant theta_dot is a constant TCP speed.
 """
@@ -35,8 +35,8 @@ import math
 
 import numpy as np
 
-from irb_drake.planning import splines
-from irb_drake.planning.placement import Placement
+from irb_drake.planning.problem import splines
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.robot import dual
 
 TWO_PI = 2 * np.pi

@@ -5,7 +5,7 @@ The workpiece is a plate under the path: the bounding rectangle of the
 path's outline in its own plane, grown by the task's ``cell.workpiece_margin``
 on every side, ``cell.workpiece_thickness`` deep, its top face in the
 path's plane and the plate behind it (the path frame's -z side, away from
-the tool: planning/orientation.py). It moves with the placement; the task's
+the tool: planning/problem/orientation.py). It moves with the placement; the task's
 boxes stay where the task puts them.
 """
 
@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from irb_drake.planning.paths import BEND_SAMPLES
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import periodic_grid
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.paths import BEND_SAMPLES
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import periodic_grid
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot import dual
 from irb_drake.robot.cache import cached, digest
 from irb_drake.robot.cell_collision import WORKPIECE, CellClearance, CellCollision, Obstacle
@@ -60,7 +60,7 @@ class TaskCell:
     """The six-joint arm with the task's tool among the task's boxes and its
     workpiece plate, the plate where a placement puts it: the collision
     model of a six-axis plan (the Collision limit's clearances,
-    planning/constraints.py)."""
+    planning/problem/constraints.py)."""
 
     def __init__(self, task: Task):
         size, self._centre = _plate_box(task)   # the outline's box: once, not per lap

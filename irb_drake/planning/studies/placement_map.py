@@ -35,13 +35,19 @@ import time
 
 import numpy as np
 
-from irb_drake.planning.constraints import REGISTRY, check_trajectory
-from irb_drake.planning.evaluation import GridPlants, dense_trajectory
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE, Cost, true_energy_cost
-from irb_drake.planning.search import refine
-from irb_drake.planning.sweep import ProgressCallback, Sweeper
-from irb_drake.planning.task import LapWindow, OptimiserFriction, Task, fixed_at, with_overrides
+from irb_drake.planning.optimiser.evaluation import GridPlants, dense_trajectory
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE, Cost, true_energy_cost
+from irb_drake.planning.optimiser.search import refine
+from irb_drake.planning.optimiser.sweep import ProgressCallback, Sweeper
+from irb_drake.planning.problem.constraints import REGISTRY, check_trajectory
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import (
+    LapWindow,
+    OptimiserFriction,
+    Task,
+    fixed_at,
+    with_overrides,
+)
 from irb_drake.robot.kinematics import UnreachableError
 
 

@@ -1,4 +1,4 @@
-"""The solver layer: a :class:`~irb_drake.planning.program.GridProgram` as a
+"""The solver layer: a :class:`~irb_drake.planning.optimiser.program.GridProgram` as a
 Drake MathematicalProgram, solved by IPOPT or SNOPT.
 
 :func:`solve` is one local solve: it builds the program (:func:`build`) with
@@ -27,9 +27,9 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
-from irb_drake.planning.energy import FixedPath, fix_path
-from irb_drake.planning.program import SOLVER_FEASIBILITY, Cost, GridProgram
-from irb_drake.planning.task import Objective, SolverName, Task
+from irb_drake.planning.optimiser.program import SOLVER_FEASIBILITY, Cost, GridProgram
+from irb_drake.planning.problem.energy import FixedPath, fix_path
+from irb_drake.planning.problem.task import Objective, SolverName, Task
 from irb_drake.robot.kinematics import UnreachableError
 
 

@@ -3,14 +3,14 @@
 Each :class:`Constraint` says, once, its name and unit; built from a task
 (:meth:`Constraint.of`, as TOPP-RA's constraints are built with their
 limits) it holds its own bounds, and gives them on a grid and its values on
-a sampled lap (a :class:`~irb_drake.planning.energy.Trajectory`):
+a sampled lap (a :class:`~irb_drake.planning.problem.energy.Trajectory`):
 a flat vector g with lower <= g <= upper, in its own unit. The values are
 written in numpy arithmetic, so the same method gives
 
 * the exact values on any float lap: the dense check, ``evaluate.py``, the
   report (:func:`check_trajectory`);
 * values and Jacobian on the optimiser's grid, when the lap holds Duals
-  (planning/program.py binds every active constraint as one vector).
+  (planning/optimiser/program.py binds every active constraint as one vector).
 
 A new limit is one subclass here and one entry in :data:`REGISTRY`.
 """
@@ -22,8 +22,8 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.planning.energy import Trajectory
-from irb_drake.planning.task import LapWindow, Objective, Task
+from irb_drake.planning.problem.energy import Trajectory
+from irb_drake.planning.problem.task import LapWindow, Objective, Task
 from irb_drake.robot import dual
 from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.data import RobotModel

@@ -29,11 +29,11 @@ from typing import Callable, ClassVar, Protocol
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from irb_drake.planning.arm_path import ArmPath, SixJointPath, ThreeJointPath
-from irb_drake.planning.cell import TaskCell, cell_collision, workpiece_plate
-from irb_drake.planning.orientation import ToolOrientation
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.task import Task, TaskError
+from irb_drake.planning.problem.arm_path import ArmPath, SixJointPath, ThreeJointPath
+from irb_drake.planning.problem.cell import TaskCell, cell_collision, workpiece_plate
+from irb_drake.planning.problem.orientation import ToolOrientation
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import Task, TaskError
 from irb_drake.robot.cache import collision_model, grid_dynamics
 from irb_drake.robot.cell_collision import WORKPIECE, Obstacle, cell_pairs
 from irb_drake.robot.collision import PAIRS, box_corners

@@ -3,7 +3,7 @@ interface, one class per arm model (docs/method.md §2.1, §6.7).
 
 An :class:`ArmPath` is built once per grid and gives the joint path phi and
 its first three theta-derivatives at a placement of floats or of Duals (a
-placement being differentiated, planning/program.py):
+placement being differentiated, planning/optimiser/program.py):
 
 * :class:`ThreeJointPath`, the method's three joints with the TCP at the
   flange: the closed-form IK and its analytic derivatives (joint_path.py);
@@ -30,11 +30,11 @@ import dataclasses
 
 import numpy as np
 
-from irb_drake.planning.joint_path import JointPath, joint_path
-from irb_drake.planning.orientation import tcp_rotations
-from irb_drake.planning.paths import TcpJet, place
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.joint_path import JointPath, joint_path
+from irb_drake.planning.problem.orientation import tcp_rotations
+from irb_drake.planning.problem.paths import TcpJet, place
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot import dual
 from irb_drake.robot.kinematics import (
     WristError,

@@ -16,12 +16,12 @@ import time
 
 import numpy as np
 
-from irb_drake.planning.evaluation import Plan
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import Profile
-from irb_drake.planning.search import PlanningError, plan
-from irb_drake.planning.sweep import ProgressCallback, Sweeper
-from irb_drake.planning.task import (
+from irb_drake.planning.optimiser.evaluation import Plan
+from irb_drake.planning.optimiser.search import PlanningError, plan
+from irb_drake.planning.optimiser.sweep import ProgressCallback, Sweeper
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import Profile
+from irb_drake.planning.problem.task import (
     LapWindow,
     Objective,
     Task,

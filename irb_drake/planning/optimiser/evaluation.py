@@ -15,21 +15,21 @@ import enum
 
 import numpy as np
 
-from irb_drake.planning.arm import ArmCollision
-from irb_drake.planning.arm_path import joint_path_of
-from irb_drake.planning.constraints import UNITS, check_trajectory
-from irb_drake.planning.energy import (
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE
+from irb_drake.planning.optimiser.solver import LocalResult
+from irb_drake.planning.problem.arm import ArmCollision
+from irb_drake.planning.problem.arm_path import joint_path_of
+from irb_drake.planning.problem.constraints import UNITS, check_trajectory
+from irb_drake.planning.problem.energy import (
     FixedPath,
     Trajectory,
     fix_path,
     sample_trajectories,
     sample_trajectory,
 )
-from irb_drake.planning.placement import Placement
-from irb_drake.planning.profiles import periodic_grid, sample
-from irb_drake.planning.program import FEASIBILITY_TOLERANCE
-from irb_drake.planning.solver import LocalResult
-from irb_drake.planning.task import Task
+from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.profiles import periodic_grid, sample
+from irb_drake.planning.problem.task import Task
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
 
