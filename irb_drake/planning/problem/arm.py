@@ -91,6 +91,8 @@ class Arm(abc.ABC):
     boxes_label: ClassVar[str]
     #: the task file's sections only this arm reads (a task of another arm may not give them)
     sections: ClassVar[tuple[str, ...]]
+    #: the studies (commands, by module name) this arm does not run
+    refused_studies: ClassVar[frozenset[str]] = frozenset()
 
     # ------------------------------------------------------------ reading
 
@@ -176,11 +178,16 @@ class Arm(abc.ABC):
         joints ``q`` (n,) and ``placement``."""
 
     def refuse(self, task: Task, study: str) -> None:
-        """Refuses ``study`` (a command's name) where this arm cannot run it.
+        """Refuses ``study`` (a command's module name) where this arm does not run it.
 
         Raises:
-            TaskError: the study is not for this arm (one line naming it).
+            TaskError: ``study`` is one of :attr:`refused_studies` (one line naming it).
         """
+        if study in self.refused_studies:
+            runs = ", ".join(a.name for a in ARMS.values() if study not in a.refused_studies)
+            raise TaskError(f"{task.source}: model: {study} runs {runs} tasks only "
+                            f"(docs/method.md §6.8); a model {self.name} task is planned, "
+                            f"evaluated, simulated, compared and exported")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -237,6 +244,7 @@ class CellArm(Arm):
     spins_tool = True
     boxes_label = "workpiece plate and cell boxes"
     sections = ("tool", "cell")
+    refused_studies = frozenset({"pareto", "placement_map"})
 
     @classmethod
     def from_file(cls, limits, collision, tool, cell, load_tool):
@@ -305,10 +313,6 @@ class CellArm(Arm):
     def drawn_boxes(self, task, placement, q):
         return [box_corners(b.X_world, b.size) for b in self.obstacles(task, placement)]
 
-    def refuse(self, task, study):
-        raise TaskError(f"{task.source}: {study} runs planning3 tasks only (docs/method.md "
-                        f"§6.8); an arm6 task is planned, evaluated, simulated, compared and "
-                        f"exported")
 
 
 #: every arm by the task file's ``model``; the first is the default
