@@ -20,7 +20,12 @@ from irb_drake.formats.task_file import load_task
 from irb_drake.planning.optimiser.evaluation import check_grid_points, evaluate_plan
 from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE
 from irb_drake.planning.problem.constraints import UNITS
-from irb_drake.planning.problem.placement import Placement
+from irb_drake.planning.problem.placement import (
+    COORDINATES,
+    Placement,
+    placement_from_record,
+    placement_record,
+)
 from irb_drake.planning.problem.task import TaskError
 from irb_drake.robot.kinematics import UnreachableError
 
@@ -66,15 +71,13 @@ def main() -> int:
         if len(args.coefficients) != task.profile.order:
             raise TaskError(f"--coefficients: {len(args.coefficients)} given, but the task's "
                             f"{task.profile.kind.value} profile has {task.profile.order}")
-        fixed = {v.name: v.value for v in task.placement}
-        beta = math.radians(args.beta_deg) if args.beta_deg is not None else fixed["beta"]
-        gamma = math.radians(args.gamma_deg) if args.gamma_deg is not None else fixed["gamma"]
-        placement = Placement(alpha=math.radians(args.alpha_deg), beta=beta, gamma=gamma,
-                              x_c=args.x_c,
-                              y_c=args.y_c if args.y_c is not None else fixed["y_c"],
-                              z_c=args.z_c,
-                              spin=(math.radians(args.spin_deg) if args.spin_deg is not None
-                                    else fixed["spin"]))
+        # The options in the placement's file units (degrees, metres), the task's
+        # values where one is not given, converted by the placement's one door.
+        given = {"alpha": args.alpha_deg, "beta": args.beta_deg, "gamma": args.gamma_deg,
+                 "x_c": args.x_c, "y_c": args.y_c, "z_c": args.z_c, "spin": args.spin_deg}
+        record = placement_record(Placement(**{v.name: v.value for v in task.placement}))
+        placement = placement_from_record(record | {
+            COORDINATES[name].key: value for name, value in given.items() if value is not None})
         result = evaluate_plan(task, placement, args.coefficients)
     print(f"lap time            {result.lap_time:.4f} s")
     print(f"energy (true)       {result.energy:.3f} J  ({task.power.name})")

@@ -47,6 +47,7 @@ from irb_drake.output.map_report import NEAR_OPTIMUM, map_dict, near_region, plo
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.optimiser.search import PlanningError
 from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
+from irb_drake.planning.problem.placement import COORDINATES
 from irb_drake.planning.studies.placement_map import MapProfile, placement_map
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.plans import plan_folder, plan_unless_present
@@ -67,13 +68,20 @@ def alpha_list(text: str) -> np.ndarray:
     return values
 
 
-def _within(task, option: str, name: str, values: np.ndarray, unit: str, scale: float) -> None:
+def _in_si(name: str, values: np.ndarray) -> np.ndarray:
+    """Placement variable ``name``'s ``values`` given in its file unit, in SI
+    (the placement's one conversion, placement.COORDINATES)."""
+    return np.array([COORDINATES[name].to_si(v) for v in values])
+
+
+def _within(task, option: str, name: str, values: np.ndarray) -> None:
     """Raises ConfigError when ``values`` (SI) leave the task's range of ``name``."""
     v = task.placement[name]
+    c = v.coordinate
     if values.min() < v.lower - 1e-12 or values.max() > v.upper + 1e-12:
-        raise ConfigError(f"{option}: {values.min() / scale:g} to {values.max() / scale:g} "
-                          f"{unit} leaves the task's placement.{v.coordinate.key} range "
-                          f"[{v.lower / scale:g}, {v.upper / scale:g}]")
+        raise ConfigError(f"{option}: {c.to_file(values.min()):g} to {c.to_file(values.max()):g} "
+                          f"{c.unit} leaves the task's placement.{c.key} range "
+                          f"[{c.to_file(v.lower):g}, {c.to_file(v.upper):g}]")
 
 
 def main() -> int:
@@ -111,21 +119,22 @@ def main() -> int:
         if args.lap_time is not None and profile is MapProfile.OPTIMISED:
             raise ConfigError("--lap-time: only for --profile constant (the optimised "
                               "profile keeps the task's lap window)")
-        _within(task, "--x-c", "x_c", args.x_c, "m", 1.0)
-        _within(task, "--z-c", "z_c", args.z_c, "m", 1.0)
-        if args.alpha_deg is not None:
-            _within(task, "--alpha-deg", "alpha", np.radians(args.alpha_deg), "deg",
-                    np.pi / 180)
+        x_c, z_c = _in_si("x_c", args.x_c), _in_si("z_c", args.z_c)
+        _within(task, "--x-c", "x_c", x_c)
+        _within(task, "--z-c", "z_c", z_c)
+        given_alphas = None if args.alpha_deg is None else _in_si("alpha", args.alpha_deg)
+        if given_alphas is not None:
+            _within(task, "--alpha-deg", "alpha", given_alphas)
         result_dir = result_folder(args.result, task)
         out = ResultFolder(args.out or result_dir / f"map_{profile.value}").check()
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
             record = read_plan(result_dir, task)
             free = record.placement
-            alphas = (np.radians(args.alpha_deg) if args.alpha_deg is not None
+            alphas = (given_alphas if given_alphas is not None
                       else np.unique([0.0, free.alpha]))
             lap_time = args.lap_time or record.lap_time
-            xz = placement_map(task, profile, free, alphas, args.x_c, args.z_c, sweeper,
+            xz = placement_map(task, profile, free, alphas, x_c, z_c, sweeper,
                                lap_time, ProgressLine("x_c-z_c map"))
             best = xz.best()
             alpha_z = None
@@ -133,7 +142,7 @@ def main() -> int:
                 alpha = task.placement["alpha"]
                 alpha_z = placement_map(
                     task, profile, free, np.linspace(alpha.lower, alpha.upper, args.alpha_z_map),
-                    np.array([best.x_c]), args.z_c, sweeper, lap_time,
+                    np.array([best.x_c]), z_c, sweeper, lap_time,
                     ProgressLine("alpha-z_c map"))
     print(f"x_c-z_c map: {len(xz.flat())} cells in {xz.wall_time:.1f} s on "
           f"{sweeper.backend.describe()}" + (f"; alpha-z_c map: {len(alpha_z.flat())} cells in "
