@@ -96,8 +96,16 @@ def test_a_value_no_real_robot_or_computer_allows_is_refused(tmp_path, field, va
     (["controller", "delay_samples"], 100_000, "controller.delay_samples: must be in [0, 50]"),
     (["simulation", "log_period_s"], 1e-9, "simulation.log_period_s: must be in [0.0001, 1.0]"),
     (["baseline", "ramp_time_s"], 1e6, "baseline.ramp_time_s: must be in [0.001, 60.0]"),
-    (["simulation", "accuracy"], 1e-300, "simulation.accuracy: must be in [1e-10, 0.1]"),
-    (["simulation", "max_step_s"], 1e-12, "simulation.max_step_s: must be in [1e-05, 1.0]"),
+    (["simulation", "simulator", "accuracy"], 1e-300,
+     "simulation.simulator.accuracy: must be in [1e-10, 0.1]"),
+    (["simulation", "simulator", "max_step_size"], 1e-12,
+     "simulation.simulator.max_step_size: must be in [1e-05, 1.0]"),
+    (["simulation", "simulator", "integration_scheme"], "leapfrog",
+     "simulation.simulator.integration_scheme: must be one of"),
+    (["simulation", "simulator", "max_step_s"], 0.01,
+     "simulation.simulator.max_step_s: unknown field (one of integration_scheme, max_step_size"),
+    (["simulation", "accuracy"], 1e-4,
+     "simulation.accuracy: now simulation.simulator.accuracy (this file is of an earlier"),
 ])
 def test_execution_settings_no_controller_or_computer_has_are_refused(tmp_path, field, value,
                                                                       named):

@@ -21,7 +21,7 @@ import time
 import numpy as np
 from pydrake.multibody.tree import BodyIndex, SpatialInertia
 from pydrake.symbolic import MakeVectorVariable
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     Adder,
@@ -219,6 +219,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
+    ApplySimulatorConfig(settings.simulation.simulator, simulator)
     root = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(root)
     _scale_masses(robot, plant_context, settings.plant.mass_scale)
@@ -229,11 +230,9 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     controller.fill(root, controller.GetOutputPort("command").Eval(
         controller.GetMyContextFromRoot(root)))
     integrator = simulator.get_mutable_integrator()
-    integrator.set_target_accuracy(settings.simulation.accuracy)
-    integrator.set_maximum_step_size(settings.simulation.max_step_s)
     # The first step tried is the largest (Drake's own first guess may be
     # below a min_step_s the file allows, and is refused).
-    integrator.request_initial_step_size_target(settings.simulation.max_step_s)
+    integrator.request_initial_step_size_target(settings.simulation.simulator.max_step_size)
     # A step collapsing below this is a stall (a joint chattering in
     # stick-slip), not a motion: it ends the run with one line instead of
     # running on for hours.

@@ -49,11 +49,13 @@ simulation:
   # joints 1 and 3 still have slopes of -418 and -327 N m s/rad.
   # The controller's model uses the same friction (plant = model when nominal).
   stiction_velocity_rad_s: 0.01
-  accuracy: 1.0e-4            # error-controlled integrator (Drake's RK3)
-  # The controller's samples end a step anyway; a largest step equal to the
-  # sample period would leave a step of one rounding error (1e-16 s) before
-  # many samples (381 of 2444 on a circle_r15 lap), three derivatives each.
-  max_step_s: 0.01
+  # The integrator, as Drake's SimulatorConfig: its error-controlled RK3 at
+  # this accuracy. The controller's samples end a step anyway; a largest step
+  # equal to the sample period would leave a step of one rounding error
+  # (1e-16 s) before many samples (381 of 2444 on a circle_r15 lap), three
+  # derivatives each.
+  simulator: {integration_scheme: runge_kutta3, accuracy: 1.0e-4, max_step_size: 0.01,
+              use_error_control: true}
   # Error control that wants a step below this stops the run with one line
   # (the simulation stalls) instead of crawling on for hours. Measured on
   # circle_r15 constant-speed laps: the smallest step a lap needs is 7.7e-5 s

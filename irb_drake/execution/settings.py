@@ -5,13 +5,25 @@ baseline; the simulation; the RAPID export; the report's yearly figures.
 formats/settings_files.py reads and checks the file.
 """
 
+import copyreg
 import dataclasses
 import enum
 
 import numpy as np
+from pydrake.systems.analysis import SimulatorConfig
 
 from irb_drake.robot.data import Friction
 from irb_drake.robot.typed_yaml import ConfigError
+
+
+def _simulator_config(fields: dict) -> SimulatorConfig:
+    return SimulatorConfig(**fields)
+
+
+# Drake's SimulatorConfig does not pickle, and a sweep sends the settings to
+# its workers (planning/optimiser/sweep.py): pickled by its fields.
+copyreg.pickle(SimulatorConfig, lambda config: (_simulator_config, (
+    {f.name: getattr(config, f.name) for f in SimulatorConfig.__fields__},)))
 
 
 class FrictionVelocity(enum.Enum):
@@ -59,8 +71,9 @@ class BaselineData:
 @dataclasses.dataclass
 class SimulationData:
     stiction_velocity_rad_s: float = 0.0
-    accuracy: float = 0.0
-    max_step_s: float = 0.0
+    # The integrator: Drake's own settings (scheme, largest step [s], accuracy),
+    # applied by ApplySimulatorConfig (execution/diagram.py).
+    simulator: SimulatorConfig = dataclasses.field(default_factory=SimulatorConfig)
     min_step_s: float = 0.0
     log_period_s: float = 0.0
     lap_window_tolerance_s: float = 0.0

@@ -10,9 +10,11 @@ friction experiment is converted to SI (execution/friction_experiment.py's
 """
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import numpy as np
+from pydrake.systems.analysis import GetIntegrationSchemes
 
 from irb_drake.execution import friction_experiment, settings
 from irb_drake.execution.friction_experiment import Experiment, IdentificationData
@@ -41,14 +43,18 @@ EXECUTION_RANGES = {
     "controller.period_s": (1e-4, 0.1), "controller.delay_samples": (0, 50),
     "controller.kp_1_s2": (0.0, 1e6), "controller.kd_1_s": (0.0, 1e4),
     "baseline.lap_time_s": (1e-2, 3600.0), "baseline.ramp_time_s": (1e-3, 60.0),
-    "simulation.stiction_velocity_rad_s": (1e-6, 1.0), "simulation.accuracy": (1e-10, 0.1),
-    "simulation.max_step_s": (1e-5, 1.0), "simulation.min_step_s": (1e-12, 1e-2),
+    "simulation.stiction_velocity_rad_s": (1e-6, 1.0),
+    "simulation.simulator.accuracy": (1e-10, 0.1),
+    "simulation.simulator.max_step_size": (1e-5, 1.0), "simulation.min_step_s": (1e-12, 1e-2),
     "simulation.log_period_s": (1e-4, 1.0), "simulation.lap_window_tolerance_s": (0.0, 10.0),
 }
 # The largest spectral radius of a joint's sampled error loop the controller
 # may have (execution/settings.py, loop_spectral_radius): an error shrinks
 # by at least 1 % a sample, i.e. halves within 69 samples (0.28 s at 4 ms).
 MAX_LOOP_RADIUS = 0.99
+# Fields of an earlier execution.yaml, and where they are now.
+EXECUTION_RENAMED = {"simulation.accuracy": "simulation.simulator.accuracy",
+                     "simulation.max_step_s": "simulation.simulator.max_step_size"}
 
 
 # ---------------------------------------------------------------- execution.yaml
@@ -60,7 +66,7 @@ def load_execution(filename: "str | Path" = DEFAULT_EXECUTION_FILE) -> Execution
     Raises:
         ConfigError: one line naming the file and field.
     """
-    return load_checked(ExecutionData, filename, _check_execution)
+    return load_checked(ExecutionData, filename, _check_execution, renamed=EXECUTION_RENAMED)
 
 
 def _check_loop(c: settings.ControllerData, check: Checker) -> None:
@@ -84,8 +90,7 @@ def _check_loop(c: settings.ControllerData, check: Checker) -> None:
 
 def _check_execution(data: ExecutionData, check: Checker) -> None:
     for field, (low, high) in EXECUTION_RANGES.items():
-        section, name = field.split(".")
-        value = getattr(getattr(data, section), name)
+        value = functools.reduce(getattr, field.split("."), data)
         for i, v in enumerate(value if isinstance(value, list) else [value]):
             check.within(field + (f"[{i}]" if isinstance(value, list) else ""), v, low, high)
     c = data.controller
@@ -112,12 +117,19 @@ def _check_execution(data: ExecutionData, check: Checker) -> None:
     check.positive("baseline.ramp_time_s", data.baseline.ramp_time_s)
     s = data.simulation
     check.positive("simulation.stiction_velocity_rad_s", s.stiction_velocity_rad_s)
-    check.positive("simulation.accuracy", s.accuracy)
-    check.positive("simulation.max_step_s", s.max_step_s)
+    sim = s.simulator
+    check.one_of("simulation.simulator.integration_scheme", sim.integration_scheme,
+                 tuple(GetIntegrationSchemes()))
+    if not sim.use_error_control:
+        check.fail("simulation.simulator.use_error_control", "must be true (a stall is told by "
+                                                             "the error control's steps)")
+    check.within("simulation.simulator.start_time", sim.start_time, 0.0, 0.0)
+    check.within("simulation.simulator.target_realtime_rate", sim.target_realtime_rate, 0.0,
+                 0.0)
     check.positive("simulation.min_step_s", s.min_step_s)
-    if not s.min_step_s < s.max_step_s:
-        check.fail("simulation.min_step_s", f"must be < simulation.max_step_s = "
-                   f"{s.max_step_s:g}, got {s.min_step_s:g}")
+    if not s.min_step_s < sim.max_step_size:
+        check.fail("simulation.min_step_s", f"must be < simulation.simulator.max_step_size = "
+                   f"{sim.max_step_size:g}, got {s.min_step_s:g}")
     check.positive("simulation.log_period_s", s.log_period_s)
     check.non_negative("simulation.lap_window_tolerance_s", s.lap_window_tolerance_s)
     r = data.rapid

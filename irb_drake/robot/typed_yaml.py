@@ -28,7 +28,8 @@ class ConfigError(ValueError):
     """A configuration file is missing, malformed or out of range (one line)."""
 
 
-def load_typed(schema: type, filename: str | Path, defaults=None, required: bool = True):
+def load_typed(schema: type, filename: str | Path, defaults=None, required: bool = True,
+               renamed: dict[str, str] | None = None):
     """Loads ``filename`` into the dataclass ``schema``.
 
     Without ``defaults`` every field must be present and known, except an
@@ -37,7 +38,9 @@ def load_typed(schema: type, filename: str | Path, defaults=None, required: bool
     a field it leaves out, at any depth, keeps its value in ``defaults``,
     except the fields a dataclass lists in its ``REQUIRED`` (unless not
     ``required``: a file of defaults). Types are Drake's yaml rules. On
-    failure the message names the file and the first offending field.
+    failure the message names the file and the first offending field; a
+    field of an earlier version of the file (``renamed``: its path -> where
+    it is now) is named with where it went.
     """
     path = Path(filename)
     text = read_text(path)
@@ -52,6 +55,9 @@ def load_typed(schema: type, filename: str | Path, defaults=None, required: bool
         raise ConfigError(f"{path}: expected a mapping of fields at the top level")
     problem = _find_problem(raw, schema, "", defaults is not None, required)
     if problem:
+        field = problem.split(": ", 1)[0]
+        if problem.startswith(f"{field}: unknown field") and field in (renamed or {}):
+            problem = f"{field}: now {renamed[field]} (this file is of an earlier version)"
         raise ConfigError(f"{path}: {problem}")
     try:
         # Missing required fields were refused above; the others keep their defaults.
@@ -143,6 +149,17 @@ def _find_problem(raw, schema, where: str, partial: bool = False,
             if problem:
                 return problem
         return None
+    if hasattr(schema, "__fields__"):   # a Drake struct (SimulatorConfig): its fields by name
+        if not isinstance(raw, dict):
+            return f"{where}: expected a mapping, got {raw!r}"
+        fields = {f.name: f.type for f in schema.__fields__}
+        for key in raw:
+            if key not in fields:
+                return f"{_join(where, key)}: unknown field (one of {', '.join(fields)})"
+            problem = _find_problem(raw[key], fields[key], _join(where, key), partial, required)
+            if problem:
+                return problem
+        return None
     if origin in (list, typing.List):
         if not isinstance(raw, list):
             return f"{where}: expected a list, got {raw!r}"
@@ -193,12 +210,13 @@ def _join(where: str, key: str) -> str:
 
 def load_checked(schema: type, filename: str | Path,
                  validate: Callable[[object, "Checker"], None],
-                 error: type[ConfigError] = ConfigError, defaults=None):
+                 error: type[ConfigError] = ConfigError, defaults=None,
+                 renamed: dict[str, str] | None = None):
     """``filename`` loaded into ``schema`` (:func:`load_typed`, over
     ``defaults`` if given) and checked by ``validate(data, checker)``; every
     failure raises ``error``, one line naming the file and the field."""
     try:
-        data = load_typed(schema, filename, defaults)
+        data = load_typed(schema, filename, defaults, renamed=renamed)
     except ConfigError as e:
         if error is ConfigError:
             raise
