@@ -13,7 +13,15 @@ import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 
 from irb_drake.robot.data import Friction
-from irb_drake.robot.typed_yaml import ConfigError
+from irb_drake.robot.typed_yaml import NON_NEGATIVE, POSITIVE, ConfigError, Range, declared
+
+# The ranges of what a controller and a simulation of it can be (declared on
+# the fields below): an arm controller samples every 0.1-100 ms with a delay
+# of a few samples; gains beyond these make the sampled loop diverge at any
+# period a controller has; an integrator asked for an accuracy finer than
+# 1e-10 or for steps below 10 us (or logging every microsecond) runs for hours
+# without a word.
+HOURS_IN_A_LEAP_YEAR = 366 * 24   # the most operating hours a year can have
 
 
 def _simulator_config(fields: dict) -> SimulatorConfig:
@@ -46,37 +54,37 @@ class BaselineLapTime(enum.Enum):
 
 @dataclasses.dataclass
 class ControllerData:
-    period_s: float = 0.0
-    delay_samples: int = 0
-    kp_1_s2: list[float] = dataclasses.field(default_factory=list)
-    kd_1_s: list[float] = dataclasses.field(default_factory=list)
+    period_s: float = declared(0.0, Range(1e-4, 0.1))
+    delay_samples: int = declared(0, Range(0, 50))
+    kp_1_s2: list[float] = declared([], Range(0.0, 1e6))
+    kd_1_s: list[float] = declared([], Range(0.0, 1e4))
     friction_velocity: str = "measured"
-    time_keeping_gain: float = 0.0
+    time_keeping_gain: float = declared(0.0, Range(0.0, 1.0))
 
 
 @dataclasses.dataclass
 class PlantData:
-    mass_scale: float = 1.0
-    friction_scale: float = 1.0
+    mass_scale: float = declared(1.0, POSITIVE)
+    friction_scale: float = declared(1.0, NON_NEGATIVE)
 
 
 @dataclasses.dataclass
 class BaselineData:
     lap_time: str = "plan"
-    lap_time_s: float = 0.0
+    lap_time_s: float = declared(0.0, Range(1e-2, 3600.0))
     ramps: bool = False
-    ramp_time_s: float = 0.0
+    ramp_time_s: float = declared(0.0, Range(1e-3, 60.0))
 
 
 @dataclasses.dataclass
 class SimulationData:
-    stiction_velocity_rad_s: float = 0.0
+    stiction_velocity_rad_s: float = declared(0.0, Range(1e-6, 1.0))
     # The integrator: Drake's own settings (scheme, largest step [s], accuracy),
     # applied by ApplySimulatorConfig (execution/diagram.py).
     simulator: SimulatorConfig = dataclasses.field(default_factory=SimulatorConfig)
-    min_step_s: float = 0.0
-    log_period_s: float = 0.0
-    lap_window_tolerance_s: float = 0.0
+    min_step_s: float = declared(0.0, Range(1e-12, 1e-2))
+    log_period_s: float = declared(0.0, Range(1e-4, 1.0))
+    lap_window_tolerance_s: float = declared(0.0, Range(0.0, 10.0))
 
 
 @dataclasses.dataclass
@@ -84,20 +92,20 @@ class RapidData:
     speed: str = ""
     zone: str = ""
     tool: str = ""
-    tool_tilt_deg: float = 0.0
-    chord_tolerance_mm: float = 0.0
+    tool_tilt_deg: float = declared(0.0, Range(0.0, 60.0))
+    chord_tolerance_mm: float = declared(0.0, POSITIVE)
     # The controller's predefined zones: name -> TCP zone radius [mm].
-    zones_mm: dict[str, float] = dataclasses.field(default_factory=dict)
+    zones_mm: dict[str, float] = declared({}, POSITIVE)
 
 
 @dataclasses.dataclass
 class EconomicsData:
     basis: str = "own_power"
-    operating_hours_per_year: float = 0.0
-    price_nok_per_kwh: float = 0.0
-    co2_kg_per_kwh: float = 0.0
-    reference_kwh_per_day: float = 0.0
-    reference_co2_t_per_year: float = 0.0
+    operating_hours_per_year: float = declared(0.0, Range(0.0, HOURS_IN_A_LEAP_YEAR))
+    price_nok_per_kwh: float = declared(0.0, POSITIVE)
+    co2_kg_per_kwh: float = declared(0.0, NON_NEGATIVE)
+    reference_kwh_per_day: float = declared(0.0, POSITIVE)
+    reference_co2_t_per_year: float = declared(0.0, POSITIVE)
 
 
 @dataclasses.dataclass

@@ -34,7 +34,7 @@ from irb_drake.planning.problem.placement import (
 )
 from irb_drake.planning.problem.task import Task
 from irb_drake.robot.typed_yaml import ConfigError, read_text
-from irb_drake.robot.units import MM
+from irb_drake.robot.units import file_value
 
 RESULT_FILE = "result.yaml"
 
@@ -141,7 +141,8 @@ def task_record(task: Task) -> dict:
                                   else [float(x) for x in task.jerk_bound]),
             **arm.pop("limits", {}),
         },
-        "collision": {**arm.pop("collision", {}), "clearance_mm": float(task.clearance / MM)},
+        "collision": {**arm.pop("collision", {}),
+                      "clearance_mm": file_value("clearance_mm", task.clearance)},
         **arm,   # the arm's own sections (planning/problem/arm.py)
         "solver": dataclasses.asdict(task.solver) | {"name": task.solver.name.value},
         "robot": {

@@ -10,7 +10,6 @@ friction experiment is converted to SI (execution/friction_experiment.py's
 """
 
 import dataclasses
-import functools
 from pathlib import Path
 
 import numpy as np
@@ -28,26 +27,19 @@ from irb_drake.execution.settings import (
     loop_spectral_radius,
 )
 from irb_drake.formats.robot_file import JointFrictionData, check_joint_friction, joint_friction
-from irb_drake.robot.typed_yaml import Checker, load_checked
+from irb_drake.robot.typed_yaml import (
+    NON_NEGATIVE,
+    POSITIVE,
+    Checker,
+    Range,
+    declared,
+    load_checked,
+)
+from irb_drake.robot.units import si
 
 DEFAULT_EXECUTION_FILE = Path(settings.__file__).resolve().parent / "execution.yaml"
 DEFAULT_ROBUSTNESS_FILE = Path(settings.__file__).resolve().parent / "robustness.yaml"
 DEFAULT_FRICTION_FILE = Path(friction_experiment.__file__).resolve().parent / "friction.yaml"
-HOURS_IN_A_LEAP_YEAR = 366 * 24   # the most operating hours a year can have
-# Ranges (inclusive) of what a controller and a simulation of it can be: an
-# arm controller samples every 0.1-100 ms with a delay of a few samples;
-# gains beyond these make the sampled loop diverge at any period a controller
-# has; an integrator asked for an accuracy finer than 1e-10 or for steps below
-# 10 us (or logging every microsecond) runs for hours without a word.
-EXECUTION_RANGES = {
-    "controller.period_s": (1e-4, 0.1), "controller.delay_samples": (0, 50),
-    "controller.kp_1_s2": (0.0, 1e6), "controller.kd_1_s": (0.0, 1e4),
-    "baseline.lap_time_s": (1e-2, 3600.0), "baseline.ramp_time_s": (1e-3, 60.0),
-    "simulation.stiction_velocity_rad_s": (1e-6, 1.0),
-    "simulation.simulator.accuracy": (1e-10, 0.1),
-    "simulation.simulator.max_step_size": (1e-5, 1.0), "simulation.min_step_s": (1e-12, 1e-2),
-    "simulation.log_period_s": (1e-4, 1.0), "simulation.lap_window_tolerance_s": (0.0, 10.0),
-}
 # The largest spectral radius of a joint's sampled error loop the controller
 # may have (execution/settings.py, loop_spectral_radius): an error shrinks
 # by at least 1 % a sample, i.e. halves within 69 samples (0.28 s at 4 ms).
@@ -89,14 +81,9 @@ def _check_loop(c: settings.ControllerData, check: Checker) -> None:
 
 
 def _check_execution(data: ExecutionData, check: Checker) -> None:
-    for field, (low, high) in EXECUTION_RANGES.items():
-        value = functools.reduce(getattr, field.split("."), data)
-        for i, v in enumerate(value if isinstance(value, list) else [value]):
-            check.within(field + (f"[{i}]" if isinstance(value, list) else ""), v, low, high)
+    """What relates the execution settings' fields to each other (each
+    field's own range is declared on it, execution/settings.py)."""
     c = data.controller
-    check.positive("controller.period_s", c.period_s)
-    if c.delay_samples < 0:
-        check.fail("controller.delay_samples", f"must be >= 0, got {c.delay_samples}")
     for name in ("kp_1_s2", "kd_1_s"):
         values = getattr(c, name)
         # Joints 1-3 (the three-joint model's), or all six axes (an arm6 run needs them).
@@ -105,78 +92,59 @@ def _check_execution(data: ExecutionData, check: Checker) -> None:
                                              f"axes), got {len(values)}")
         if len(values) != len(c.kd_1_s if name == "kp_1_s2" else c.kp_1_s2):
             check.fail(f"controller.{name}", "kp_1_s2 and kd_1_s must have as many entries")
-        for i, v in enumerate(values):
-            check.non_negative(f"controller.{name}[{i}]", v)
     _check_loop(c, check)
-    check.within("controller.time_keeping_gain", c.time_keeping_gain, 0.0, 1.0)
     check.one_of("controller.friction_velocity", c.friction_velocity, FrictionVelocity)
-    check.positive("plant.mass_scale", data.plant.mass_scale)
-    check.non_negative("plant.friction_scale", data.plant.friction_scale)
     check.one_of("baseline.lap_time", data.baseline.lap_time, BaselineLapTime)
-    check.positive("baseline.lap_time_s", data.baseline.lap_time_s)
-    check.positive("baseline.ramp_time_s", data.baseline.ramp_time_s)
     s = data.simulation
-    check.positive("simulation.stiction_velocity_rad_s", s.stiction_velocity_rad_s)
     sim = s.simulator
     check.one_of("simulation.simulator.integration_scheme", sim.integration_scheme,
                  tuple(GetIntegrationSchemes()))
+    check.within("simulation.simulator.accuracy", sim.accuracy, 1e-10, 0.1)
+    check.within("simulation.simulator.max_step_size", sim.max_step_size, 1e-5, 1.0)
     if not sim.use_error_control:
         check.fail("simulation.simulator.use_error_control", "must be true (a stall is told by "
                                                              "the error control's steps)")
     check.within("simulation.simulator.start_time", sim.start_time, 0.0, 0.0)
     check.within("simulation.simulator.target_realtime_rate", sim.target_realtime_rate, 0.0,
                  0.0)
-    check.positive("simulation.min_step_s", s.min_step_s)
     if not s.min_step_s < sim.max_step_size:
         check.fail("simulation.min_step_s", f"must be < simulation.simulator.max_step_size = "
                    f"{sim.max_step_size:g}, got {s.min_step_s:g}")
-    check.positive("simulation.log_period_s", s.log_period_s)
-    check.non_negative("simulation.lap_window_tolerance_s", s.lap_window_tolerance_s)
     r = data.rapid
-    check.within("rapid.tool_tilt_deg", r.tool_tilt_deg, 0.0, 60.0)
-    check.positive("rapid.chord_tolerance_mm", r.chord_tolerance_mm)
     for name in ("speed", "zone", "tool"):
         if not getattr(r, name).isidentifier():
             check.fail(f"rapid.{name}", f"must be a RAPID identifier, got {getattr(r, name)!r}")
     if not r.zones_mm:
         check.fail("rapid.zones_mm", "must name at least one zone")
-    for name, radius in r.zones_mm.items():
+    for name in r.zones_mm:
         if not name.isidentifier():
             check.fail(f"rapid.zones_mm.{name}", "must be a RAPID identifier")
-        check.positive(f"rapid.zones_mm.{name}", radius)
     check.one_of("rapid.zone", r.zone, tuple(r.zones_mm))
-    e = data.economics
-    check.one_of("economics.basis", e.basis, EconomicsBasis)
-    check.within("economics.operating_hours_per_year", e.operating_hours_per_year, 0.0,
-                 HOURS_IN_A_LEAP_YEAR)
-    check.non_negative("economics.co2_kg_per_kwh", e.co2_kg_per_kwh)
-    check.positive("economics.reference_kwh_per_day", e.reference_kwh_per_day)
-    check.positive("economics.price_nok_per_kwh", e.price_nok_per_kwh)
-    check.positive("economics.reference_co2_t_per_year", e.reference_co2_t_per_year)
+    check.one_of("economics.basis", data.economics.basis, EconomicsBasis)
 
 # ---------------------------------------------------------------- robustness.yaml
 
 
 @dataclasses.dataclass
 class MassesData:
-    relative_std: float = 0.0
+    relative_std: float = declared(0.0, NON_NEGATIVE)
 
 
 @dataclasses.dataclass
 class ComData:
-    std_mm: float = 0.0
+    std_mm: float = declared(0.0, NON_NEGATIVE)
 
 
 @dataclasses.dataclass
 class FrictionSpreadData:
-    scale_log_std: float = 0.0
-    parameter_relative_std: float = 0.0
+    scale_log_std: float = declared(0.0, NON_NEGATIVE)
+    parameter_relative_std: float = declared(0.0, NON_NEGATIVE)
 
 
 @dataclasses.dataclass
 class PayloadSpreadData:
-    min_kg: float = 0.0
-    max_kg: float = 0.0
+    min_kg: float = declared(0.0, NON_NEGATIVE)
+    max_kg: float = declared(0.0)
 
 
 @dataclasses.dataclass
@@ -185,7 +153,7 @@ class RobustnessData:
     com: ComData = dataclasses.field(default_factory=ComData)
     friction: FrictionSpreadData = dataclasses.field(default_factory=FrictionSpreadData)
     payload: PayloadSpreadData = dataclasses.field(default_factory=PayloadSpreadData)
-    laps: int = 0
+    laps: int = declared(0, Range(1))
     seed: int = 0
 
 
@@ -196,7 +164,7 @@ def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> Spread:
         ConfigError: one line naming the file and field.
     """
     data = load_checked(RobustnessData, filename, _check_robustness)
-    return Spread(mass_relative_std=data.masses.relative_std, com_std=data.com.std_mm * 1e-3,
+    return Spread(mass_relative_std=data.masses.relative_std, com_std=si(data.com, "std_mm"),
                   friction_scale_log_std=data.friction.scale_log_std,
                   friction_parameter_relative_std=data.friction.parameter_relative_std,
                   payload_min=data.payload.min_kg, payload_max=data.payload.max_kg,
@@ -204,35 +172,28 @@ def load_robustness(filename: "str | Path" = DEFAULT_ROBUSTNESS_FILE) -> Spread:
 
 
 def _check_robustness(data: RobustnessData, check: Checker) -> None:
-    check.non_negative("masses.relative_std", data.masses.relative_std)
-    check.non_negative("com.std_mm", data.com.std_mm)
-    check.non_negative("friction.scale_log_std", data.friction.scale_log_std)
-    check.non_negative("friction.parameter_relative_std", data.friction.parameter_relative_std)
-    check.non_negative("payload.min_kg", data.payload.min_kg)
     check.ordered("payload.min_kg", data.payload.min_kg, "payload.max_kg", data.payload.max_kg)
-    if data.laps < 1:
-        check.fail("laps", f"must be >= 1, got {data.laps}")
 
 # ---------------------------------------------------------------- friction.yaml
 
 
 @dataclasses.dataclass
 class SpeedsData:
-    min: float = 0.0
-    max: float = 0.0
-    count: int = 0
+    min: float = declared(0.0, POSITIVE)
+    max: float = declared(0.0)
+    count: int = declared(0, Range(2))
 
 
 @dataclasses.dataclass
 class ExperimentData:
     robot_friction: list[JointFrictionData] = dataclasses.field(default_factory=list)
-    pose_deg: list[float] = dataclasses.field(default_factory=list)
+    pose_deg: list[float] = declared([])
     speeds_rad_s: SpeedsData = dataclasses.field(default_factory=SpeedsData)
-    steady_s: float = 0.0
-    travel_deg: float = 0.0
-    ramp_s: float = 0.0
-    log_period_s: float = 0.0
-    torque_noise_Nm: float = 0.0
+    steady_s: float = declared(0.0, POSITIVE)
+    travel_deg: float = declared(0.0, POSITIVE)
+    ramp_s: float = declared(0.0, POSITIVE)
+    log_period_s: float = declared(0.0, POSITIVE)
+    torque_noise_Nm: float = declared(0.0, NON_NEGATIVE)
     seed: int = 0
 
 
@@ -260,9 +221,9 @@ def load_friction_study(filename: "str | Path" = DEFAULT_FRICTION_FILE) -> Frict
     s = e.speeds_rad_s
     return FrictionStudy(
         experiment=Experiment(
-            **joint_friction(e.robot_friction), pose=np.radians(e.pose_deg),
+            **joint_friction(e.robot_friction), pose=si(e, "pose_deg"),
             speeds=np.geomspace(s.min, s.max, s.count), steady=e.steady_s,
-            travel=np.radians(e.travel_deg), ramp=e.ramp_s, log_period=e.log_period_s,
+            travel=si(e, "travel_deg"), ramp=e.ramp_s, log_period=e.log_period_s,
             torque_noise=e.torque_noise_Nm, seed=e.seed),
         identification=data.identification)
 
@@ -272,14 +233,8 @@ def _check_friction_study(data: FrictionStudyData, check: Checker) -> None:
     check.length("experiment.robot_friction", e.robot_friction, JOINTS)
     check_joint_friction(check, "experiment.robot_friction", e.robot_friction)
     check.length("experiment.pose_deg", e.pose_deg, JOINTS)
-    check.positive("experiment.speeds_rad_s.min", e.speeds_rad_s.min)
     check.ordered("experiment.speeds_rad_s.min", e.speeds_rad_s.min,
                   "experiment.speeds_rad_s.max", e.speeds_rad_s.max)
-    if e.speeds_rad_s.count < 2:
-        check.fail("experiment.speeds_rad_s.count", f"must be >= 2, got {e.speeds_rad_s.count}")
-    for name in ("steady_s", "travel_deg", "ramp_s", "log_period_s"):
-        check.positive(f"experiment.{name}", getattr(e, name))
-    check.non_negative("experiment.torque_noise_Nm", e.torque_noise_Nm)
     i = data.identification
     for name in ("still_speed_rad_s", "steady_acceleration_rad_s2", "speed_tolerance",
                  "min_steady_s", "slowest_run_at_most_rad_s", "fastest_run_at_least_rad_s",

@@ -51,13 +51,17 @@ from irb_drake.robot.data import MODELS_DIR, RobotModel
 from irb_drake.robot.kinematics import BRANCHES
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import (
+    NON_NEGATIVE,
+    POSITIVE,
     Checker,
     ConfigError,
+    Range,
+    declared,
     load_checked,
     load_typed,
     read_csv_rows,
 )
-from irb_drake.robot.units import MM
+from irb_drake.robot.units import MM, file_value, scale_of, si
 
 TASKS_DIR = Path(__file__).resolve().parents[1] / "planning" / "tasks"
 #: every field a task file may leave out, and its value then
@@ -81,13 +85,6 @@ TASK_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # at 1000 waypoints). Longer point lists are contours (contour_csv).
 MAX_VERTICES = 200
 MAX_WAYPOINTS = 1000
-# The solver section's ranges (inclusive), a real computer's: the largest grids
-# and samples are ~10x the shipped tasks' and still fit in memory and minutes.
-SOLVER_RANGES = {"screen_samples": (1, 100_000), "starts": (1, 1000), "seed": (0, 2 ** 32 - 1),
-                 "grid_points": (8, 2000), "refine_grid_points": (8, 5000),
-                 "check_factor": (1, 100), "report_grid_points": (8, 100_000),
-                 "max_iterations": (1, 100_000), "lbfgs_history": (1, 1000),
-                 "back_off_rounds": (0, 20), "free_form_knots": (0, 1000)}
 # The refinement grid's bend weight: at most this many times denser at the
 # tightest bend than the mean curvature asks (Path.bend_grid); beyond, the
 # straights are left with too few points to see their own peaks.
@@ -166,7 +163,7 @@ class PathReader:
 
 
 def _read_contour(fields: dict, folder: Path) -> Contour:
-    tolerance = fields["tolerance_mm"] * MM
+    tolerance = fields["tolerance_mm"] * scale_of("tolerance_mm")
     if not (np.isfinite(tolerance) and tolerance > 0):
         raise PathError("tolerance_mm", f"must be > 0, got {fields['tolerance_mm']}")
     file = Path(fields["file"])
@@ -177,13 +174,13 @@ def _read_contour(fields: dict, folder: Path) -> Contour:
 #: path.kind -> its reader; a new kind is its class in planning/problem/paths.py and one entry here
 PATH_READERS = {
     Circle.kind: PathReader({"radius_mm": float},
-                            lambda f, folder: Circle(f["radius_mm"] * MM),
+                            lambda f, folder: Circle(f["radius_mm"] * scale_of("radius_mm")),
                             {"radius": "radius_mm"}),
     RoundedPolygon.kind: PathReader(
         {"vertices_mm": list[list[float]], "corner_radius_mm": float},
         lambda f, folder: RoundedPolygon(
             _points("vertices_mm", f["vertices_mm"], (2,), MAX_VERTICES),
-            f["corner_radius_mm"] * MM),
+            f["corner_radius_mm"] * scale_of("corner_radius_mm")),
         {"vertices": "vertices_mm", "corner_radius": "corner_radius_mm"}),
     Spline.kind: PathReader({"waypoints_mm": list[list[float]]},
                             lambda f, folder: Spline(_points("waypoints_mm", f["waypoints_mm"],
@@ -192,7 +189,8 @@ PATH_READERS = {
     Contour.kind: PathReader({"file": str, "tolerance_mm": float}, _read_contour,
                              {"points": "file", "tolerance": "tolerance_mm"},
                              lambda path: {"points": len(path.points),
-                                           "fit_deviation_mm": float(path.fit_deviation / MM)}),
+                                           "fit_deviation_mm": file_value("fit_deviation_mm",
+                                                                          path.fit_deviation)}),
 }
 
 
@@ -245,8 +243,8 @@ PathData.REQUIRED = ("kind",)
 @dataclasses.dataclass
 class LapTimeData:
     REQUIRED = ("min_s", "max_s")   # of a task file (the defaults have no window)
-    min_s: float = 0.0
-    max_s: float = 0.0
+    min_s: float = declared(0.0, POSITIVE)
+    max_s: float = declared(0.0)
 
 
 @dataclasses.dataclass
@@ -258,20 +256,21 @@ class ProfileData:
 @dataclasses.dataclass
 class PowerData:
     model: str = "abs_per_joint"
-    regenerative_efficiency: float = 0.0
-    smoothing_W: float = 0.0
-    true_energy_smoothing_W: float = 0.0   # |.| smoothing of the true-energy stage
+    regenerative_efficiency: float = declared(0.0, Range(0.0, 1.0))
+    smoothing_W: float = declared(0.0, POSITIVE)
+    # |.| smoothing of the true-energy stage
+    true_energy_smoothing_W: float = declared(0.0, POSITIVE)
 
 
 @dataclasses.dataclass
 class PlacementVariableData:
     # None: free unless the path is a circle (_free_by_default).
     free: Optional[bool] = None
-    value: float = 0.0
-    lower: float = 0.0
-    upper: float = 0.0
-    start_lower: float = 0.0
-    start_upper: float = 0.0
+    value: float = declared(0.0)
+    lower: float = declared(0.0)
+    upper: float = declared(0.0)
+    start_lower: float = declared(0.0)
+    start_upper: float = declared(0.0)
 
 
 # One field per placement variable (placement.COORDINATES: alpha_deg .. z_c_m),
@@ -282,70 +281,74 @@ PlacementData = dataclasses.make_dataclass("PlacementData", [
 PlacementData.__doc__ = "Each placement variable: free in a range, or fixed at a value."
 
 PlacementValuesData = dataclasses.make_dataclass("PlacementValuesData", [
-    (c.key, float, dataclasses.field(default=0.0)) for c in COORDINATES.values()])
+    (c.key, float, declared(0.0)) for c in COORDINATES.values()])
 PlacementValuesData.__doc__ = "One placement in files' keys and units (degrees, metres)."
 
 
 @dataclasses.dataclass
 class LimitsData:
-    min_path_speed_rad_s: float = 0.0
-    jerk_bound_rad_s3: list[float] = dataclasses.field(default_factory=list)
-    reach_min_m: float = 0.0
-    reach_max_m: float = 0.0
+    min_path_speed_rad_s: float = declared(0.0, POSITIVE)
+    jerk_bound_rad_s3: list[float] = declared([], POSITIVE)   # none, or one per joint 1-3
+    reach_min_m: float = declared(0.0, NON_NEGATIVE)
+    reach_max_m: float = declared(0.0)
     elbow: str = "elbow_up"
 
 
 @dataclasses.dataclass
 class CollisionData:
-    tool_radius_mm: float = 0.0
-    clearance_mm: float = 0.0
+    tool_radius_mm: float = declared(0.0, POSITIVE)
+    clearance_mm: float = declared(0.0, NON_NEGATIVE)
 
 
 @dataclasses.dataclass
 class BoxData:
     """A fixed box of the cell, in the robot's base frame."""
     name: str = ""
-    size_mm: list[float] = dataclasses.field(default_factory=list)
-    centre_mm: list[float] = dataclasses.field(default_factory=list)
-    rpy_deg: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    size_mm: list[float] = declared([], POSITIVE)
+    centre_mm: list[float] = declared([])
+    # A turn beyond a whole one in either sense is a typing error, not a pose.
+    rpy_deg: list[float] = declared([0.0, 0.0, 0.0], Range(-360.0, 360.0))
 
 
 @dataclasses.dataclass
 class ToolSectionData:
     """The six-axis cell's tool and how it is held (docs/method.md §6)."""
     file: str = ""
-    lead_deg: float = 0.0
-    q5_margin_deg: float = 0.0
+    lead_deg: float = declared(0.0, Range(-MAX_LEAD_DEG, MAX_LEAD_DEG))
+    q5_margin_deg: float = declared(0.0, Range(0.0, MAX_Q5_MARGIN_DEG))
     wrist_flip: bool = False
 
 
 @dataclasses.dataclass
 class CellData:
     """The six-axis cell's obstacles (docs/method.md §6.5)."""
-    workpiece_margin_mm: float = 0.0
-    workpiece_thickness_mm: float = 0.0
+    workpiece_margin_mm: float = declared(0.0, NON_NEGATIVE)
+    workpiece_thickness_mm: float = declared(0.0, POSITIVE)
     boxes: list[BoxData] = dataclasses.field(default_factory=list)
 
 
+# The solver section's ranges (inclusive), a real computer's: the largest grids
+# and samples are ~10x the shipped tasks' and still fit in memory and minutes.
 @dataclasses.dataclass
 class SolverData:
     name: str = "ipopt"
-    screen_samples: int = 0
-    starts: int = 0
-    seed: int = 0
-    grid_points: int = 0
-    refine_grid_points: int = 0
-    check_factor: int = 0
-    report_grid_points: int = 0
-    max_iterations: int = 0
-    tolerance: float = 0.0
+    screen_samples: int = declared(0, Range(1, 100_000))
+    starts: int = declared(0, Range(1, 1000))
+    seed: int = declared(0, Range(0, 2 ** 32 - 1))
+    grid_points: int = declared(0, Range(8, 2000))
+    refine_grid_points: int = declared(0, Range(8, 5000))
+    check_factor: int = declared(0, Range(1, 100))
+    report_grid_points: int = declared(0, Range(8, 100_000))
+    max_iterations: int = declared(0, Range(1, 100_000))
+    tolerance: float = declared(0.0, Range(0.0, MAX_SOLVER_TOLERANCE, above=True))
     # The start solves only rank the starts (search.py): a looser tolerance
     # may do for them; unset, they solve to ``tolerance`` too.
-    start_tolerance: Optional[float] = None
-    lbfgs_history: int = 0
-    back_off_rounds: int = 0
-    bend_weight: float = 0.0
-    free_form_knots: int = 0
+    start_tolerance: Optional[float] = declared(None, Range(0.0, MAX_SOLVER_TOLERANCE,
+                                                            above=True))
+    lbfgs_history: int = declared(0, Range(1, 1000))
+    back_off_rounds: int = declared(0, Range(0, 20))
+    bend_weight: float = declared(0.0, Range(0.0, MAX_BEND_WEIGHT))
+    free_form_knots: int = declared(0, Range(0, 1000))
 
 
 @dataclasses.dataclass
@@ -375,8 +378,6 @@ class TaskData:
 
 
 def _validate_cell(cell: CellData, check: Checker) -> None:
-    check.non_negative("cell.workpiece_margin_mm", cell.workpiece_margin_mm)
-    check.positive("cell.workpiece_thickness_mm", cell.workpiece_thickness_mm)
     names = set()
     for i, box in enumerate(cell.boxes):
         f = f"cell.boxes[{i}]"
@@ -385,9 +386,7 @@ def _validate_cell(cell: CellData, check: Checker) -> None:
                                     f"not another box's), got {box.name!r}")
         names.add(box.name)
         for field in ("size_mm", "centre_mm", "rpy_deg"):
-            check.vector(f"{f}.{field}", getattr(box, field), 3)
-        for k, side in enumerate(box.size_mm):
-            check.positive(f"{f}.size_mm[{k}]", side)
+            check.length(f"{f}.{field}", getattr(box, field), 3)
 
 
 # ---------------------------------------------------------------- reading
@@ -488,14 +487,14 @@ def _tool_of(data: TaskData, path: Path) -> tuple[Tool, str]:
 
 
 def _validate(data: TaskData, check: Checker) -> None:
+    """What relates a task's fields to each other (each field's own range is
+    declared on it and checked before)."""
     if not TASK_NAME.fullmatch(data.name):
         check.fail("name", f"must be a plain identifier (letters, digits, _; it names the "
                    f"results folder), got {data.name!r}")
     lap = data.lap_time_s
-    check.positive("lap_time_s.min_s", lap.min_s)
     check.ordered("lap_time_s.min_s", lap.min_s, "lap_time_s.max_s", lap.max_s)
     limits = data.limits
-    check.positive("limits.min_path_speed_rad_s", limits.min_path_speed_rad_s)
     slowest = 2 * math.pi / limits.min_path_speed_rad_s
     if lap.min_s >= slowest:
         check.fail("lap_time_s", f"window [{lap.min_s}, {lap.max_s}] s is empty: with "
@@ -510,14 +509,9 @@ def _validate(data: TaskData, check: Checker) -> None:
     if data.profile.order > MAX_PROFILE_ORDER:
         check.fail("profile.order", f"must be <= {MAX_PROFILE_ORDER}, got {data.profile.order}")
     check.one_of("power.model", data.power.model, POWER_MODELS)
-    check.within("power.regenerative_efficiency", data.power.regenerative_efficiency, 0.0, 1.0)
-    check.positive("power.smoothing_W", data.power.smoothing_W)
-    check.positive("power.true_energy_smoothing_W", data.power.true_energy_smoothing_W)
     for c in COORDINATES.values():
         v = getattr(data.placement, c.key)
         f = f"placement.{c.key}"
-        for name in ("value", "lower", "upper", "start_lower", "start_upper"):
-            check.finite(f"{f}.{name}", getattr(v, name))
         check.ordered(f"{f}.lower", v.lower, f"{f}.upper", v.upper)
         if _is_free(v, data.path.kind):
             check.ordered(f"{f}.start_lower", v.start_lower, f"{f}.start_upper", v.start_upper)
@@ -525,47 +519,26 @@ def _validate(data: TaskData, check: Checker) -> None:
             check.within(f"{f}.start_upper", v.start_upper, v.lower, v.upper)
         else:
             check.within(f"{f}.value", v.value, v.lower, v.upper)
-    if data.current_placement is not None:
-        for f in dataclasses.fields(PlacementValuesData):
-            check.finite(f"current_placement.{f.name}", getattr(data.current_placement, f.name))
-    check.finite("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3)
     if limits.jerk_bound_rad_s3:
         check.length("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3, 3)
-        for i, j in enumerate(limits.jerk_bound_rad_s3):
-            check.positive(f"limits.jerk_bound_rad_s3[{i}]", j)
-    check.non_negative("limits.reach_min_m", limits.reach_min_m)
     check.ordered("limits.reach_min_m", limits.reach_min_m, "limits.reach_max_m",
                   limits.reach_max_m)
     check.one_of("limits.elbow", limits.elbow, BRANCHES)
     check.one_of("model", data.model, tuple(ARMS))
-    check.positive("collision.tool_radius_mm", data.collision.tool_radius_mm)
-    check.non_negative("collision.clearance_mm", data.collision.clearance_mm)
     # The clearance query reads every pair farther apart than this as that far.
     if data.collision.clearance_mm >= QUERY_DISTANCE * 1e3:
         check.fail("collision.clearance_mm", f"must be < {QUERY_DISTANCE * 1e3:g} (the "
                    f"collision model's query distance), got {data.collision.clearance_mm:g}")
-    tool = data.tool
-    check.within("tool.lead_deg", tool.lead_deg, -MAX_LEAD_DEG, MAX_LEAD_DEG)
     if _is_free(data.placement.spin_deg, data.path.kind) and not ARMS[data.model].spins_tool:
         check.fail("placement.spin_deg", f"free only with an arm that holds a tool (model "
                    f"{data.model} has none to spin)")
-    check.within("tool.q5_margin_deg", tool.q5_margin_deg, 0.0, MAX_Q5_MARGIN_DEG)
     _validate_cell(data.cell, check)
     s = data.solver
     check.one_of("solver.name", s.name, SOLVERS)
-    for name, (low, high) in SOLVER_RANGES.items():
-        if not low <= getattr(s, name) <= high:
-            check.fail(f"solver.{name}", f"must be in [{low}, {high}], got {getattr(s, name)}")
-    check.within("solver.bend_weight", s.bend_weight, 0.0, MAX_BEND_WEIGHT)
     if s.free_form_knots:
         problem = order_problem(Profile(ProfileKind.SPLINE, s.free_form_knots))
         if problem:
             check.fail("solver.free_form_knots", f"0 (never) or a spline's order: {problem}")
-    check.positive("solver.tolerance", s.tolerance)
-    check.within("solver.tolerance", s.tolerance, 0.0, MAX_SOLVER_TOLERANCE)
-    if s.start_tolerance is not None:
-        check.positive("solver.start_tolerance", s.start_tolerance)
-        check.within("solver.start_tolerance", s.start_tolerance, 0.0, MAX_SOLVER_TOLERANCE)
     if data.profile.kind == ProfileKind.SPLINE.value:
         least = least_spline_points(data.profile.order)
         for name in ("grid_points", "refine_grid_points"):
@@ -611,7 +584,7 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
                            placement_from_record(dataclasses.asdict(data.current_placement))),
         min_path_speed=data.limits.min_path_speed_rad_s,
         jerk_bound=np.array(jerk) if jerk else None,
-        clearance=data.collision.clearance_mm * MM,
+        clearance=si(data.collision, "clearance_mm"),
         # The solver section's fields are SolverSettings', its name an enum there.
         solver=SolverSettings(**(dataclasses.asdict(s) | {"name": SolverName(s.name)})))
 

@@ -13,8 +13,8 @@ import numpy as np
 
 from irb_drake.robot.data import MODELS_DIR
 from irb_drake.robot.tool import Tool
-from irb_drake.robot.typed_yaml import Checker, load_checked
-from irb_drake.robot.units import MM, pose_from_file
+from irb_drake.robot.typed_yaml import POSITIVE, Checker, Range, declared, load_checked
+from irb_drake.robot.units import pose_from_file, si
 
 DEFAULT_TOOL_FILE = MODELS_DIR / "glue_gun_1_5kg.yaml"
 # The schema's sanity range: a TCP or centre of mass farther than this from
@@ -26,23 +26,23 @@ MAX_OFFSET_MM = 1000.0
 class ToolData:
     """A tool file as written (module docstring)."""
     name: str = ""
-    tcp_mm: list[float] = dataclasses.field(default_factory=list)
-    rpy_deg: list[float] = dataclasses.field(default_factory=list)
-    mass_kg: float = 0.0
-    com_mm: list[float] = dataclasses.field(default_factory=list)
+    tcp_mm: list[float] = declared([])
+    # A turn beyond a whole one in either sense is a typing error, not a pose.
+    rpy_deg: list[float] = declared([], Range(-360.0, 360.0))
+    mass_kg: float = declared(0.0, POSITIVE)
+    com_mm: list[float] = declared([])
 
 
 def _validate(data: ToolData, check: Checker) -> None:
     if not data.name.strip():
         check.fail("name", "must not be empty")
     for field in ("tcp_mm", "rpy_deg", "com_mm"):
-        check.vector(field, getattr(data, field), 3)
+        check.length(field, getattr(data, field), 3)
     for field in ("tcp_mm", "com_mm"):
         distance = float(np.linalg.norm(getattr(data, field)))
         if distance > MAX_OFFSET_MM:
             check.fail(field, f"is {distance:g} mm from the flange; at most {MAX_OFFSET_MM:g} "
                               f"(millimetres, not metres?)")
-    check.positive("mass_kg", data.mass_kg)
 
 
 def load_tool(filename: "str | Path" = DEFAULT_TOOL_FILE) -> Tool:
@@ -53,4 +53,4 @@ def load_tool(filename: "str | Path" = DEFAULT_TOOL_FILE) -> Tool:
     """
     data = load_checked(ToolData, filename, _validate)
     return Tool(name=data.name, X_flange_tcp=pose_from_file(data.tcp_mm, data.rpy_deg),
-                mass=float(data.mass_kg), com=np.array(data.com_mm) * MM)
+                mass=float(data.mass_kg), com=si(data, "com_mm"))

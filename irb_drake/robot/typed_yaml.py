@@ -2,10 +2,12 @@
 
 Every configuration file of the project (robot data, tasks, execution
 settings) is a dataclass schema read by :func:`load_checked`: Drake's loader
-(:func:`load_typed`), then the file's own range checks on a
-:class:`Checker`. Schema modules must not use ``from __future__ import
-annotations``: Drake's loader reads the field types. Anything wrong with a
-file raises :class:`ConfigError` (or the file's subclass of it) whose
+(:func:`load_typed`), then every range its fields declare (:func:`declared`,
+checked by :func:`check_declared`), then the file's own checks of what
+relates fields to each other, on a :class:`Checker`. A field's unit is its
+name's (robot/units.py). Schema modules must not use ``from __future__
+import annotations``: Drake's loader reads the field types. Anything wrong
+with a file raises :class:`ConfigError` (or the file's subclass of it) whose
 message is one line naming the file and the field.
 """
 
@@ -26,6 +28,72 @@ from pydrake.common.yaml import yaml_load_typed
 
 class ConfigError(ValueError):
     """A configuration file is missing, malformed or out of range (one line)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Range:
+    """The values a field may take, in its file's unit: ``low`` .. ``high``
+    (inclusive, or above ``low`` where ``above``); every value finite."""
+    low: float = -math.inf
+    high: float = math.inf
+    above: bool = False
+
+    def problem(self, value: float) -> str | None:
+        """What is wrong with ``value``, as Checker says it, or None."""
+        if not math.isfinite(value):
+            return f"must be finite, got {value}"
+        if self.above and not value > self.low:
+            return f"must be > {self.low:g}, got {value}"
+        if math.isfinite(self.high):
+            if not self.low <= value <= self.high:
+                return f"must be in [{self.low}, {self.high}], got {value}"
+        elif not value >= self.low:
+            return f"must be >= {self.low:g}, got {value}"
+        return None
+
+
+#: the ranges most fields declare
+POSITIVE = Range(0.0, above=True)
+NON_NEGATIVE = Range(0.0)
+FINITE = Range()
+
+
+def declared(default, values: Range = FINITE):
+    """A schema field with its default and the range of its values, declared
+    once: a number, or each number of a list or a mapping (a list's or a
+    mapping's default is copied for each instance)."""
+    if isinstance(default, (list, dict)):
+        return dataclasses.field(default_factory=lambda: type(default)(default),
+                                 metadata={"range": values})
+    return dataclasses.field(default=default, metadata={"range": values})
+
+
+def check_declared(data, check: "Checker", where: str = "") -> None:
+    """Every range the fields of the dataclass ``data`` declare, at any depth
+    (into nested dataclasses and lists of them).
+
+    Raises:
+        check.error: the first value out of its range, naming its field.
+    """
+    for f in dataclasses.fields(data):
+        value, name = getattr(data, f.name), _join(where, f.name)
+        if dataclasses.is_dataclass(value):
+            check_declared(value, check, name)
+            continue
+        if isinstance(value, list) and value and dataclasses.is_dataclass(value[0]):
+            for i, item in enumerate(value):
+                check_declared(item, check, f"{name}[{i}]")
+            continue
+        values = f.metadata.get("range")
+        if values is None or value is None:
+            continue
+        items = (value.items() if isinstance(value, dict) else enumerate(value)
+                 if isinstance(value, list) else [(None, value)])
+        for key, x in items:
+            problem = values.problem(x)
+            if problem:
+                check.fail(name if key is None else f"{name}.{key}" if isinstance(value, dict)
+                           else f"{name}[{key}]", problem)
 
 
 def load_typed(schema: type, filename: str | Path, defaults=None, required: bool = True,
@@ -213,15 +281,18 @@ def load_checked(schema: type, filename: str | Path,
                  error: type[ConfigError] = ConfigError, defaults=None,
                  renamed: dict[str, str] | None = None):
     """``filename`` loaded into ``schema`` (:func:`load_typed`, over
-    ``defaults`` if given) and checked by ``validate(data, checker)``; every
-    failure raises ``error``, one line naming the file and the field."""
+    ``defaults`` if given), its fields' declared ranges checked
+    (:func:`check_declared`), then ``validate(data, checker)``; every failure
+    raises ``error``, one line naming the file and the field."""
     try:
         data = load_typed(schema, filename, defaults, renamed=renamed)
     except ConfigError as e:
         if error is ConfigError:
             raise
         raise error(str(e)) from None
-    validate(data, Checker(filename, error))
+    check = Checker(filename, error)
+    check_declared(data, check)
+    validate(data, check)
     return data
 
 

@@ -41,7 +41,7 @@ from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.plant import Robot, add_robot_with_scene_graph, make_robot
 from irb_drake.robot.tool import Tool
-from irb_drake.robot.units import MM, pose_from_file, pose_record
+from irb_drake.robot.units import file_value, pose_from_file, pose_record, si
 
 
 class ArmCollision(Protocol):
@@ -205,13 +205,13 @@ class PlanningArm(Arm):
 
     @classmethod
     def from_file(cls, limits, collision, tool, cell, load_tool):
-        return cls(elbow=limits.elbow, tool_radius=collision.tool_radius_mm * MM,
-                   reach_min=limits.reach_min_m, reach_max=limits.reach_max_m)
+        return cls(elbow=limits.elbow, tool_radius=si(collision, "tool_radius_mm"),
+                   reach_min=si(limits, "reach_min_m"), reach_max=si(limits, "reach_max_m"))
 
     def record(self):
-        return {"limits": {"reach_m": [float(self.reach_min), float(self.reach_max)],
+        return {"limits": {"reach_m": file_value("reach_m", [self.reach_min, self.reach_max]),
                            "elbow": self.elbow},
-                "collision": {"tool_radius_mm": float(self.tool_radius / MM)}}
+                "collision": {"tool_radius_mm": file_value("tool_radius_mm", self.tool_radius)}}
 
     def joints(self, robot):
         return robot.num_positioning_joints
@@ -250,14 +250,13 @@ class CellArm(Arm):
     def from_file(cls, limits, collision, tool, cell, load_tool):
         gun, file = load_tool()
         return cls(
-            elbow=limits.elbow, tool_radius=collision.tool_radius_mm * MM,
+            elbow=limits.elbow, tool_radius=si(collision, "tool_radius_mm"),
             tool=ToolSetup(tool=gun, file=file,
-                           orientation=ToolOrientation(lead=math.radians(tool.lead_deg)),
-                           q5_margin=math.radians(tool.q5_margin_deg),
-                           wrist_flip=tool.wrist_flip),
-            cell=Cell(workpiece_margin=cell.workpiece_margin_mm * MM,
-                      workpiece_thickness=cell.workpiece_thickness_mm * MM,
-                      boxes=tuple(Obstacle(b.name, np.array(b.size_mm) * MM,
+                           orientation=ToolOrientation(lead=si(tool, "lead_deg")),
+                           q5_margin=si(tool, "q5_margin_deg"), wrist_flip=tool.wrist_flip),
+            cell=Cell(workpiece_margin=si(cell, "workpiece_margin_mm"),
+                      workpiece_thickness=si(cell, "workpiece_thickness_mm"),
+                      boxes=tuple(Obstacle(b.name, si(b, "size_mm"),
                                            pose_from_file(b.centre_mm, b.rpy_deg))
                                   for b in cell.boxes)))
 
@@ -265,14 +264,16 @@ class CellArm(Arm):
         setup, cell = self.tool, self.cell
         return {
             "limits": {"elbow": self.elbow},
-            "collision": {"tool_radius_mm": float(self.tool_radius / MM)},
+            "collision": {"tool_radius_mm": file_value("tool_radius_mm", self.tool_radius)},
             "tool": {"file": setup.file,
-                     "lead_deg": float(np.degrees(setup.orientation.lead)),
-                     "q5_margin_deg": float(np.degrees(setup.q5_margin)),
+                     "lead_deg": file_value("lead_deg", setup.orientation.lead),
+                     "q5_margin_deg": file_value("q5_margin_deg", setup.q5_margin),
                      "wrist_flip": bool(setup.wrist_flip)},
-            "cell": {"workpiece_margin_mm": float(cell.workpiece_margin / MM),
-                     "workpiece_thickness_mm": float(cell.workpiece_thickness / MM),
-                     "boxes": [{"name": b.name, "size_mm": [float(x) for x in b.size / MM],
+            "cell": {"workpiece_margin_mm": file_value("workpiece_margin_mm",
+                                                       cell.workpiece_margin),
+                     "workpiece_thickness_mm": file_value("workpiece_thickness_mm",
+                                                          cell.workpiece_thickness),
+                     "boxes": [{"name": b.name, "size_mm": file_value("size_mm", b.size),
                                 **dict(zip(("centre_mm", "rpy_deg"), pose_record(b.X_world)))}
                                for b in cell.boxes]},
         }

@@ -21,11 +21,11 @@ after alpha; beta turns the shape in its own plane first, about its normal.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
 from irb_drake.robot import dual
+from irb_drake.robot.units import scale_of
 
 
 def _matrix(rows: list) -> np.ndarray:
@@ -137,9 +137,9 @@ class Coordinate:
 
 
 #: name -> its file spelling: degrees for the angles, metres for the centre
-COORDINATES = {name: (Coordinate(name, f"{name}_deg", "deg", math.pi / 180) if name in _ANGLES
-                      else Coordinate(name, f"{name}_m", "m", 1.0))
-               for name in PLACEMENT_NAMES}
+COORDINATES = {name: Coordinate(name, key, key.rsplit("_", 1)[1], scale_of(key))
+               for name, key in ((n, f"{n}_deg" if n in _ANGLES else f"{n}_m")
+                                 for n in PLACEMENT_NAMES)}
 
 
 def placement_record(placement: Placement) -> dict:
