@@ -234,7 +234,7 @@ def test_result_records_the_task_as_loaded(tmp_path):
     assert loaded["path"] == {"kind": "circle", "radius_mm": 150.0}
     assert loaded["lap_time_s"] == {"min_s": 9.0, "max_s": 10.0}
     assert loaded["placement"]["alpha_deg"]["free"] is True
-    assert loaded["limits"]["reach_m"] == [0.345, 1.075]
+    assert [loaded["limits"][k] for k in ("reach_min_m", "reach_max_m")] == [0.345, 1.075]
     assert loaded["robot"]["acceleration_bound_rad_s2"] == [0.25, 0.1, 0.25]
     # What the file left out, filled in from formats/task_defaults.yaml: the
     # start box of x_c, and the solver settings it did not give.

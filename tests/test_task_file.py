@@ -188,3 +188,50 @@ def test_the_free_form_knots_are_none_or_a_spline_s_order(tmp_path):
     assert off.solver.free_form_knots == 0
     with pytest.raises(TaskError, match=r"solver\.free_form_knots: 0 \(never\) or .* >= 4"):
         load_task(str(_write(tmp_path, head + "solver: {free_form_knots: 3}\n")))
+
+
+def test_the_record_gives_back_every_field_a_task_file_sets(tmp_path):
+    """A task setting a value other than the default in every section it can
+    (an arm6 task with its tool and cell, a current placement): each field it
+    gives is in task_as_loaded with its value, in the file's units -- the
+    record is the loaded data written back, not a list of fields that a new
+    one could miss; a planning3 task records no tool or cell."""
+    given = {
+        "name": "recorded", "description": "every section",
+        "path": {"kind": "circle", "radius_mm": 120.0},
+        "lap_time_s": {"min_s": 8.0, "max_s": 11.0},
+        "model": "arm6", "objective": "energy", "optimiser_friction": "penalised",
+        "profile": {"kind": "spline", "order": 12},
+        "power": {"model": "regenerative", "regenerative_efficiency": 0.7, "smoothing_W": 0.2,
+                  "true_energy_smoothing_W": 0.002},
+        "placement": {"alpha_deg": {"free": False, "value": 20.0, "lower": -10.0,
+                                    "upper": 80.0, "start_lower": 0.0, "start_upper": 60.0}},
+        "current_placement": {"alpha_deg": 10.0, "beta_deg": 5.0, "gamma_deg": 0.0,
+                              "x_c_m": 0.7, "y_c_m": 0.05, "z_c_m": 0.3, "spin_deg": 0.0},
+        "limits": {"min_path_speed_rad_s": 0.2, "jerk_bound_rad_s3": [40.0, 30.0, 50.0],
+                   "reach_min_m": 0.3, "reach_max_m": 1.0, "elbow": "elbow_up"},
+        "collision": {"tool_radius_mm": 25.0, "clearance_mm": 12.0},
+        "tool": {"lead_deg": 7.5, "q5_margin_deg": 8.0, "wrist_flip": True},
+        "cell": {"workpiece_margin_mm": 15.0, "workpiece_thickness_mm": 6.0,
+                 "boxes": [{"name": "table", "size_mm": [800.0, 600.0, 40.0],
+                            "centre_mm": [700.0, 0.0, -320.0], "rpy_deg": [0.0, 0.0, 30.0]}]},
+        "solver": {"starts": 2, "seed": 7, "grid_points": 40, "refine_grid_points": 70},
+    }
+    record = task_record(load_task(str(_write(tmp_path, yaml.safe_dump(given)))))
+
+    def contains(recorded, written, where):
+        if isinstance(written, dict):
+            for key, value in written.items():
+                assert key in recorded, f"{where}.{key}"
+                contains(recorded[key], value, f"{where}.{key}")
+        elif isinstance(written, list) and written and isinstance(written[0], dict):
+            for k, (r, w) in enumerate(zip(recorded, written)):
+                contains(r, w, f"{where}[{k}]")
+        else:
+            assert recorded == pytest.approx(written), where
+
+    for section, value in given.items():
+        contains(record[section], value, section)
+    assert record["tool"]["file"].endswith("glue_gun_1_5kg.yaml")   # resolved, as loaded
+    flat = load_task(str(_write(tmp_path, MINIMAL, "flat.yaml")))
+    assert "tool" not in task_record(flat) and "cell" not in task_record(flat)

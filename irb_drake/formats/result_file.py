@@ -24,7 +24,7 @@ from irb_drake.planning.optimiser.evaluation import (
     check_grid_points,
 )
 from irb_drake.planning.optimiser.solver import LocalResult
-from irb_drake.planning.problem.arm import DEFAULT_ARM
+from irb_drake.planning.problem.arm import ARMS, DEFAULT_ARM
 from irb_drake.planning.problem.constraints import UNITS
 from irb_drake.planning.problem.placement import (
     PLACEMENT_NAMES,
@@ -111,11 +111,15 @@ def result_dict(plan: Plan) -> dict:
 
 def task_record(task: Task) -> dict:
     """The task as it was loaded, every default filled in, in the task file's
-    units: what a result is a result of (path, lap window, profile, power,
-    placement, limits, collision, solver, robot)."""
+    units: the file's data written back field by field (so that every field a
+    section declares is recorded), with the sections of other arms left out;
+    the path as its kind gives it; the settings the planner may change after
+    loading -- the lap window (ended at the least path speed), the placement
+    space, the profile, the objective and the solver settings (command-line
+    options, a replanned profile) -- as the task that was planned has them;
+    and the robot's limits beside them."""
     model = task.robot
     n = task.joints
-    deg = np.degrees
 
     def variable(v: PlacementVariable) -> dict:
         c = v.coordinate
@@ -123,33 +127,22 @@ def task_record(task: Task) -> dict:
                 "lower": c.to_file(v.lower), "upper": c.to_file(v.upper),
                 "start_lower": c.to_file(v.start_lower), "start_upper": c.to_file(v.start_upper)}
 
-    arm = task.arm.record()
-    return {
+    loaded = dataclasses.asdict(task.given)
+    others = {s for arm in ARMS.values() for s in arm.sections} - set(task.arm.sections)
+    return {key: value for key, value in loaded.items()
+            if key not in others and key != "robot_file"} | {
         "model": task.arm.name,
         "path": task.path_record,
         "lap_time_s": task.lap_window.record(),
         "objective": task.objective.value,
-        "optimiser_friction": task.optimiser_friction.value,
         "profile": task.profile.record(),
-        "power": {"model": task.power.name, "efficiency": float(task.power.efficiency),
-                  "smoothing_W": float(task.power_smoothing),
-                  "true_energy_smoothing_W": float(task.true_energy_smoothing)},
         "placement": {v.coordinate.key: variable(v) for v in task.placement},
-        "limits": {
-            "min_path_speed_rad_s": float(task.min_path_speed),
-            "jerk_bound_rad_s3": ([] if task.jerk_bound is None
-                                  else [float(x) for x in task.jerk_bound]),
-            **arm.pop("limits", {}),
-        },
-        "collision": {**arm.pop("collision", {}),
-                      "clearance_mm": file_value("clearance_mm", task.clearance)},
-        **arm,   # the arm's own sections (planning/problem/arm.py)
         "solver": dataclasses.asdict(task.solver) | {"name": task.solver.name.value},
         "robot": {
             "file": str(Path(task.robot_file).resolve()),
             "name": model.name,
-            "joint_range_deg": [[float(a), float(b)] for a, b in
-                                zip(deg(model.q_lower[:n]), deg(model.q_upper[:n]))],
+            "joint_range_deg": [file_value("joint_range_deg", pair) for pair in
+                                zip(model.q_lower[:n], model.q_upper[:n])],
             "speed_limit_rad_s": [float(x) for x in model.speed_bounds(n)],
             "acceleration_bound_rad_s2": [float(x) for x in model.accel_bound],
             "torque_bounds_Nm": [[float(a), float(b)] for a, b in

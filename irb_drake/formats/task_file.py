@@ -237,6 +237,7 @@ PathData = dataclasses.make_dataclass(
     + [(name, Optional[kind], dataclasses.field(default=None))
        for name, kind in _PATH_FIELDS.items()])
 PathData.__doc__ = "A task's path section: its kind and that kind's fields."
+PathData.__module__ = __name__   # pickled with the task (a sweep's jobs)
 PathData.REQUIRED = ("kind",)
 
 
@@ -279,10 +280,12 @@ PlacementData = dataclasses.make_dataclass("PlacementData", [
     (c.key, PlacementVariableData, dataclasses.field(default_factory=PlacementVariableData))
     for c in COORDINATES.values()])
 PlacementData.__doc__ = "Each placement variable: free in a range, or fixed at a value."
+PlacementData.__module__ = __name__
 
 PlacementValuesData = dataclasses.make_dataclass("PlacementValuesData", [
     (c.key, float, declared(0.0)) for c in COORDINATES.values()])
 PlacementValuesData.__doc__ = "One placement in files' keys and units (degrees, metres)."
+PlacementValuesData.__module__ = __name__
 
 
 @dataclasses.dataclass
@@ -475,15 +478,18 @@ def _check_arm_sections(data: TaskData, path: Path) -> None:
 
 def _tool_of(data: TaskData, path: Path) -> tuple[Tool, str]:
     """The tool file of the task file ``path`` (beside it, else one shipped
-    in models/) read, and its resolved name."""
+    in models/) read, and its resolved name, which ``data`` then records
+    (the file the task was loaded with)."""
     tool_file = Path(data.tool.file)
     if not tool_file.is_absolute():
         tool_file = next((f for f in (path.parent / tool_file, MODELS_DIR / tool_file)
                           if f.is_file()), path.parent / tool_file)
     try:
-        return load_tool(tool_file), str(tool_file.resolve())
+        tool = load_tool(tool_file)
     except ConfigError as e:
         raise TaskError(f"{path}: tool.file: {e}") from None
+    data.tool.file = str(tool_file.resolve())
+    return tool, data.tool.file
 
 
 def _validate(data: TaskData, check: Checker) -> None:
@@ -586,7 +592,8 @@ def _to_si(data: TaskData, path: Path, robot: RobotModel, robot_file: Path,
         jerk_bound=np.array(jerk) if jerk else None,
         clearance=si(data.collision, "clearance_mm"),
         # The solver section's fields are SolverSettings', its name an enum there.
-        solver=SolverSettings(**(dataclasses.asdict(s) | {"name": SolverName(s.name)})))
+        solver=SolverSettings(**(dataclasses.asdict(s) | {"name": SolverName(s.name)})),
+        given=data)
 
 
 

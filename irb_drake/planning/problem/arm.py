@@ -14,7 +14,8 @@ A task's ``model`` names its arm (:data:`ARMS`):
 What differs between arms lives here -- the joints, the plants and the tool
 on the flange, the joint range and the reach, the joint path
 (arm_path.py), the collision model and its pairs, the scene drawn around
-the arm, the task file's sections and their record in result.yaml. The rest
+the arm, and the task file's sections it reads (result.yaml records them as
+loaded, formats/result_file.py). The rest
 of the package asks the task's arm, never which arm it is. A new arm is one
 subclass here and its entry in :data:`ARMS`.
 """
@@ -41,7 +42,7 @@ from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.plant import Robot, add_robot_with_scene_graph, make_robot
 from irb_drake.robot.tool import Tool
-from irb_drake.robot.units import file_value, pose_from_file, pose_record, si
+from irb_drake.robot.units import pose_from_file, si
 
 
 class ArmCollision(Protocol):
@@ -104,11 +105,6 @@ class Arm(abc.ABC):
         ``cell`` sections (formats/task_file.py's, checked there, in the
         file's units); ``load_tool`` reads the tool file (only an arm that
         holds a tool calls it)."""
-
-    @abc.abstractmethod
-    def record(self) -> dict:
-        """The arm's part of result.yaml's ``task_as_loaded``, section by
-        section in the task file's units."""
 
     # ------------------------------------------------------------ joints
 
@@ -208,11 +204,6 @@ class PlanningArm(Arm):
         return cls(elbow=limits.elbow, tool_radius=si(collision, "tool_radius_mm"),
                    reach_min=si(limits, "reach_min_m"), reach_max=si(limits, "reach_max_m"))
 
-    def record(self):
-        return {"limits": {"reach_m": file_value("reach_m", [self.reach_min, self.reach_max]),
-                           "elbow": self.elbow},
-                "collision": {"tool_radius_mm": file_value("tool_radius_mm", self.tool_radius)}}
-
     def joints(self, robot):
         return robot.num_positioning_joints
 
@@ -259,24 +250,6 @@ class CellArm(Arm):
                       boxes=tuple(Obstacle(b.name, si(b, "size_mm"),
                                            pose_from_file(b.centre_mm, b.rpy_deg))
                                   for b in cell.boxes)))
-
-    def record(self):
-        setup, cell = self.tool, self.cell
-        return {
-            "limits": {"elbow": self.elbow},
-            "collision": {"tool_radius_mm": file_value("tool_radius_mm", self.tool_radius)},
-            "tool": {"file": setup.file,
-                     "lead_deg": file_value("lead_deg", setup.orientation.lead),
-                     "q5_margin_deg": file_value("q5_margin_deg", setup.q5_margin),
-                     "wrist_flip": bool(setup.wrist_flip)},
-            "cell": {"workpiece_margin_mm": file_value("workpiece_margin_mm",
-                                                       cell.workpiece_margin),
-                     "workpiece_thickness_mm": file_value("workpiece_thickness_mm",
-                                                          cell.workpiece_thickness),
-                     "boxes": [{"name": b.name, "size_mm": file_value("size_mm", b.size),
-                                **dict(zip(("centre_mm", "rpy_deg"), pose_record(b.X_world)))}
-                               for b in cell.boxes]},
-        }
 
     def joints(self, robot):
         return len(robot.dh_d)

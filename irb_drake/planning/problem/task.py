@@ -137,6 +137,10 @@ class Task:
     jerk_bound: np.ndarray | None   # [rad/s^3] per joint
     clearance: float             # [m]
     solver: SolverSettings
+    # The task file's data as loaded (formats/task_file.py's TaskData): every
+    # default filled in, in the file's units; what result.yaml records of the
+    # settings the planner does not change (formats/result_file.task_record).
+    given: object = dataclasses.field(default=None, compare=False, repr=False)
 
     @property
     def free_names(self) -> tuple:
