@@ -233,7 +233,7 @@ def arm6_folder(tmp_path_factory):
 @pytest.mark.slow
 def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model, arm6_folder):
     """circle_r15 planned with model arm6: feasible on the dense grid; its
-    true energy is that of the lap six_axis.py evaluates on its own (2048
+    true energy is that of the lap six_axis_reference.py evaluates on its own (2048
     IK points a lap through Drake's periodic spline, the single-arm plant)
     to 0.1 %; it spends no more than the best constant-speed lap at its
     placement; and by the DH product of its dense-grid joints the tool

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE
 from irb_drake.formats.task_file import DEFAULT_TASK, PlacementValuesData
 from irb_drake.output.files import OutputError, ResultFolder, interrupted_line
 from irb_drake.planning.optimiser.sweep import Backend
@@ -110,6 +111,14 @@ def add_task_argument(parser: argparse.ArgumentParser) -> None:
     """--task: a shipped task's name or a task YAML file."""
     parser.add_argument("--task", default=DEFAULT_TASK,
                         help=f"shipped task name or YAML file (default {DEFAULT_TASK})")
+
+
+def add_execution_argument(parser: argparse.ArgumentParser, what: str = "") -> None:
+    """--execution: the execution settings file (default the package's
+    execution.yaml); ``what``: what the command reads of it."""
+    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
+                        help=f"execution settings file{what} (default: the package's "
+                             f"execution.yaml)")
 
 
 def add_result_argument(parser: argparse.ArgumentParser, planned_first: bool = False,

@@ -29,6 +29,7 @@ import yaml
 
 from irb_drake.commands.arguments import (
     add_backend_arguments,
+    add_execution_argument,
     add_result_argument,
     add_task_argument,
     backend,
@@ -43,7 +44,6 @@ from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.motions import OPTIMISED, PROFILE_AT_BASELINE, motions
 from irb_drake.execution.robustness import draw_samples, monte_carlo, summary
 from irb_drake.formats.settings_files import (
-    DEFAULT_EXECUTION_FILE,
     DEFAULT_ROBUSTNESS_FILE,
     load_execution,
     load_robustness,
@@ -66,8 +66,7 @@ def main() -> int:
                     "energy, savings and where they come from, yearly energy, cost and CO2.")
     add_task_argument(parser)
     add_result_argument(parser, planned_first=True)
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
-                        help="execution settings file (default: the package's execution.yaml)")
+    add_execution_argument(parser)
     parser.add_argument("--current", type=placement_values, metavar="KEY=VALUE,...",
                         help="the cell's current placement, a third baseline: alpha_deg, "
                              "beta_deg, gamma_deg, x_c_m, y_c_m, z_c_m (default: the task's "

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.commands.arguments import (
+    add_execution_argument,
     add_result_argument,
     add_task_argument,
     exit_codes,
@@ -31,7 +32,7 @@ from irb_drake.commands.arguments import (
     writing,
 )
 from irb_drake.execution.settings import baseline_lap_time
-from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
@@ -49,8 +50,7 @@ def main() -> int:
     add_task_argument(parser)
     add_result_argument(parser)
     parser.add_argument("--out", type=Path, help="output folder (default: the result folder)")
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
-                        help="execution settings file (default: the package's execution.yaml)")
+    add_execution_argument(parser)
     parser.add_argument("--name", help="the prefix of every name the module declares "
                         "(default: the task's name, made a RAPID identifier)")
     parser.add_argument("--no-main", action="store_true",

@@ -28,6 +28,7 @@ import yaml
 
 from irb_drake.commands.arguments import (
     add_backend_arguments,
+    add_execution_argument,
     add_result_argument,
     add_task_argument,
     backend,
@@ -40,7 +41,7 @@ from irb_drake.commands.arguments import (
 from irb_drake.execution.diagram import ProfileMotion, TimedMotion
 from irb_drake.execution.motions import motions
 from irb_drake.formats.result_file import read_plan
-from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.files import OutputError
 from irb_drake.output.pareto_report import (
@@ -81,9 +82,7 @@ def main() -> int:
                         help="knots of the free-form spline of the time-optimal lap "
                              "(default 24)")
     add_backend_arguments(parser, "plans")
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
-                        help="execution settings file: the baselines' lap time (default: the "
-                             "package's execution.yaml)")
+    add_execution_argument(parser, ": the baselines' lap time")
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
                     failed=(PlanningError, ToppraError, SweepError)):

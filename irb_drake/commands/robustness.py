@@ -26,6 +26,7 @@ import yaml
 
 from irb_drake.commands.arguments import (
     add_backend_arguments,
+    add_execution_argument,
     add_result_argument,
     add_task_argument,
     backend,
@@ -37,7 +38,6 @@ from irb_drake.commands.arguments import (
 )
 from irb_drake.execution.robustness import draw_samples, monte_carlo
 from irb_drake.formats.settings_files import (
-    DEFAULT_EXECUTION_FILE,
     DEFAULT_ROBUSTNESS_FILE,
     load_execution,
     load_robustness,
@@ -70,8 +70,7 @@ def main() -> int:
                         help="seed of the draw (default: the settings')")
     parser.add_argument("--settings", default=str(DEFAULT_ROBUSTNESS_FILE),
                         help="the distributions (default: the package's robustness.yaml)")
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
-                        help="execution settings (default: the package's execution.yaml)")
+    add_execution_argument(parser)
     add_result_argument(parser, planned_first=True)
     parser.add_argument("--out", type=Path, help="output folder (default <result>/robustness)")
     add_backend_arguments(parser, "samples")

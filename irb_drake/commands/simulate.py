@@ -18,6 +18,7 @@ import argparse
 import dataclasses
 
 from irb_drake.commands.arguments import (
+    add_execution_argument,
     add_result_argument,
     add_task_argument,
     count_up_to,
@@ -27,7 +28,7 @@ from irb_drake.commands.arguments import (
 )
 from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.settings import with_plant_error
-from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
+from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
@@ -58,8 +59,7 @@ def main() -> int:
                         help=f"laps of each motion, at most {MAX_LAPS} (default 1)")
     parser.add_argument("--html", action="store_true",
                         help="also write animation.html, a Meshcat recording")
-    parser.add_argument("--execution", default=str(DEFAULT_EXECUTION_FILE),
-                        help="execution settings file (default: the package's execution.yaml)")
+    add_execution_argument(parser)
     parser.add_argument("--mass-scale", type=positive_float,
                         help="the simulated robot's masses times this (model error)")
     parser.add_argument("--friction-scale", type=positive_float,

@@ -14,8 +14,8 @@ A task's ``model`` names its arm (:data:`ARMS`):
 What differs between arms lives here -- the joints, the plants and the tool
 on the flange, the joint range and the reach, the joint path
 (arm_path.py), the collision model and its pairs, the scene drawn around
-the arm, and the task file's sections it reads (result.yaml records them as
-loaded, formats/result_file.py). The rest
+the arm, the studies it does not run, and the task file's sections it
+reads (result.yaml records them as loaded, formats/result_file.py). The rest
 of the package asks the task's arm, never which arm it is. A new arm is one
 subclass here and its entry in :data:`ARMS`.
 """
@@ -286,7 +286,6 @@ class CellArm(Arm):
 
     def drawn_boxes(self, task, placement, q):
         return [box_corners(b.X_world, b.size) for b in self.obstacles(task, placement)]
-
 
 
 #: every arm by the task file's ``model``; the first is the default
