@@ -129,4 +129,5 @@ def run_in_process(script, *args):
         # line); this process's next command starts with none.
         from irb_drake.output import files
         files._PUT_IN_PLACE.clear()
+        files.release_claims()   # as the run's own process would at its end
     return subprocess.CompletedProcess(sys.argv, code, out.getvalue(), err.getvalue())

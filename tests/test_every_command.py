@@ -51,6 +51,7 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
         sys.argv = saved
         from irb_drake.output import files
         files._PUT_IN_PLACE.clear()
+        files.release_claims()
     return code, out.getvalue(), err.getvalue()
 
 

@@ -333,3 +333,50 @@ def test_a_folder_in_use_is_refused_and_a_killed_run_leaves_the_earlier_set(tmp_
     assert _names(folder.path)["result.yaml"] == b"new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
 
+
+
+def test_a_second_run_into_a_folder_in_use_is_refused_before_it_computes(tmp_path):
+    """optimize claims its folder before any work: a second optimize into
+    it, started while the first screens, is refused at once naming the
+    first's pid, having run no search (no progress line); the first writes
+    its set and exits 0, leaving no lock."""
+    out = tmp_path / "res"
+    first = _optimize("--task", _small_task(tmp_path, screen_samples=400, starts=3,
+                                            grid_points=60), "--out", out, "--jobs", 1)
+    assert first.stdout.readline().startswith("screening")
+    second = run_in_process("optimize.py", "--task", _small_task(tmp_path, "b.yaml"),
+                            "--out", out)
+    assert second.returncode == 2 and second.stdout == ""
+    assert second.stderr.strip().splitlines() == [
+        f"error: {out}: another irb_drake run (pid {first.pid}) is writing it; wait for it "
+        f"or choose another folder"]
+    _, err = first.communicate(timeout=120)
+    assert first.returncode == 0, err
+    assert (out / "result.yaml").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.yaml", "res", "task.yaml"]
+
+
+def test_an_empty_or_dead_lock_is_taken_over(tmp_path):
+    """A lock left empty (a run killed while taking it: os.kill(0, 0) would
+    have named this process's group) or naming a dead process is stale: the
+    next run claims the folder and writes."""
+    for content in ("", "0\n", "999999999\n"):
+        folder = ResultFolder(tmp_path / "res")
+        (tmp_path / ".irb_drake-lock-res").write_text(content)
+        folder.claim()
+        with folder.replacing():
+            folder.write_text("a.txt", content or "empty")
+        assert (tmp_path / ".irb_drake-lock-res").read_text().strip() == str(os.getpid())
+        from irb_drake.output import files
+        files.release_claims()
+        assert not (tmp_path / ".irb_drake-lock-res").exists()
+
+
+def test_a_claim_that_writes_nothing_leaves_no_folder(tmp_path):
+    """The folders a claim made to hold its lock are removed with it where
+    nothing was written in them (a run that failed after claiming)."""
+    from irb_drake.output import files
+    ResultFolder(tmp_path / "a" / "b" / "res").claim()
+    assert (tmp_path / "a" / "b" / ".irb_drake-lock-res").is_file()
+    files.release_claims()
+    assert list(tmp_path.iterdir()) == []

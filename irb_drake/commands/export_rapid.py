@@ -62,7 +62,7 @@ def main() -> int:
         settings = load_execution(args.execution)
         result_dir = result_folder(args.result, task)
         plan = read_back(task, result_dir)
-        folder = ResultFolder(args.out or result_dir).check()
+        folder = ResultFolder(args.out or result_dir).claim()
         r = settings.rapid
         style = RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,
                            tool_tilt=np.radians(r.tool_tilt_deg),

@@ -43,7 +43,7 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError)):
         settings = load_friction_study(args.settings).experiment
         model = load_robot(args.robot)
-        folder = ResultFolder(args.out).check()
+        folder = ResultFolder(args.out).claim()
     with exit_codes(bad_input=()):
         logs = run_experiment(model, settings)
     with writing(folder):

@@ -59,7 +59,7 @@ def main() -> int:
         settings = load_friction_study(args.settings).identification
         model = load_robot(args.robot)
         check_robot_target(args.out)
-        report = ResultFolder(args.report).check()
+        report = ResultFolder(args.report).claim()
         logs = [read_log(path) for path in args.logs]
         result = identify(model, logs, settings)
         names = [str(p) for p in args.logs]

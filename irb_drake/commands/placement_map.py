@@ -126,7 +126,7 @@ def main() -> int:
         if given_alphas is not None:
             _within(task, "--alpha-deg", "alpha", given_alphas)
         result_dir = result_folder(args.result, task)
-        out = ResultFolder(args.out or result_dir / f"map_{profile.value}").check()
+        out = ResultFolder(args.out or result_dir / f"map_{profile.value}").claim()
         with Sweeper(backend(args)) as sweeper:
             plan_unless_present(task, result_dir, plan_folder(result_dir, task), sweeper)
             record = read_plan(result_dir, task)

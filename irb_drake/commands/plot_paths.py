@@ -26,7 +26,7 @@ def main() -> int:
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError)):
         tasks = [load_task(name) for name in (args.task or shipped_tasks())]
-        folder = ResultFolder(args.out).check()
+        folder = ResultFolder(args.out).claim()
     with writing(folder):
         written = folder.write_with("paths.png", lambda path: plot_paths(tasks, path))
     print(f"wrote {written}")

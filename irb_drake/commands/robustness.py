@@ -81,7 +81,7 @@ def main() -> int:
         settings = load_robustness(args.settings)
         execution = load_execution(args.execution)
         result_dir = result_folder(args.result, task)
-        out = ResultFolder(args.out or result_dir / "robustness").check()
+        out = ResultFolder(args.out or result_dir / "robustness").claim()
         seed = settings.seed if args.seed is None else args.seed
         with Sweeper(backend(args)) as sweeper:
             record = read_back(task, result_dir, plan_folder(result_dir, task), sweeper)

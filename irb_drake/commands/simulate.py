@@ -77,7 +77,7 @@ def main() -> int:
                 settings.controller, time_keeping_gain=args.time_keeping))
         result_dir = result_folder(args.result, task)
         plan = read_back(task, result_dir)
-        folder = ResultFolder(result_dir).check()
+        folder = ResultFolder(result_dir).claim()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
         _, all_motions = compared_motions(task, settings, plan, args.laps)

@@ -14,9 +14,11 @@ Rules (every script follows them through :class:`ResultFolder`):
   nothing else is changed -- which is then swapped in by one atomic rename
   (Linux's renameat2 RENAME_EXCHANGE). Ctrl-C or a kill at any instant
   leaves the earlier set or the new one, complete.
-* A folder in use by another run is refused at once, naming that run's
-  process (a lock file beside the folder); a run that was killed leaves a
-  stale lock and staging copy, which the next run removes.
+* A run claims the folder it writes before any work (:meth:`ResultFolder.claim`:
+  a lock file beside the folder, holding its pid, kept until the run ends),
+  so a second run into it is refused at once, naming the first one's
+  process; a run that was killed leaves a stale lock (a dead process's, or
+  one left empty) and staging copy, which the next run takes over.
 * Files and folders get the mode the umask gives (not mkstemp's 0600).
 * A single file outside a result set (identify_friction's robot file) is
   written to a hidden temporary file beside its target and renamed over it.
@@ -24,6 +26,7 @@ Rules (every script follows them through :class:`ResultFolder`):
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import errno
@@ -44,6 +47,10 @@ _AT_FDCWD = -100
 # What this process has put in place, in order: result sets swapped in and
 # single files renamed in outside a set (what an interrupted run reports).
 _PUT_IN_PLACE: list[Path] = []
+# The locks this process claimed (ResultFolder.claim), released when it ends,
+# and the folders a claim made to hold its lock (removed then where still empty).
+_CLAIMED: set[Path] = set()
+_MADE_FOR_CLAIMS: list[Path] = []
 
 
 class OutputError(ValueError):
@@ -56,6 +63,23 @@ def interrupted_line() -> str:
     if not _PUT_IN_PLACE:
         return "interrupted: nothing written"
     return f"interrupted: wrote {', '.join(map(str, _PUT_IN_PLACE))}, nothing else"
+
+
+def release_claims() -> None:
+    """Removes the locks this process claimed (at its exit; a test between
+    the runs of commands it makes in its own process)."""
+    for lock in list(_CLAIMED):
+        with contextlib.suppress(OSError, ValueError):
+            if int(lock.read_text().strip()) == os.getpid():
+                lock.unlink()
+    _CLAIMED.clear()
+    for folder in reversed(_MADE_FOR_CLAIMS):   # the deepest first
+        with contextlib.suppress(OSError):
+            folder.rmdir()                       # only where nothing was written
+    _MADE_FOR_CLAIMS.clear()
+
+
+atexit.register(release_claims)
 
 
 def _umask() -> int:
@@ -126,7 +150,8 @@ class ResultFolder:
             pid = int(self._lock.read_text().strip() or 0)
         except (OSError, ValueError):
             return None
-        return pid if pid != os.getpid() and _alive(pid) else None
+        # 0 or less: no process's (os.kill(0, 0) would signal this one's group).
+        return pid if 0 < pid != os.getpid() and _alive(pid) else None
 
     def check(self) -> "ResultFolder":
         """Raises if the folder may not be written; creates nothing (a run
@@ -157,24 +182,46 @@ class ResultFolder:
                               f"wait for it or choose another folder")
         return self
 
+    def claim(self) -> "ResultFolder":
+        """:meth:`check`, then the folder's lock taken for the rest of this
+        run (released when the process ends, :func:`release_claims`): a
+        second run into the folder is refused before either computes.
+
+        Raises:
+            OutputError: as :meth:`check`.
+        """
+        self.check()
+        if self._lock not in _CLAIMED:
+            missing = [p for p in [self.path.parent, *self.path.parent.parents] if not p.exists()]
+            self._take_lock()
+            _MADE_FOR_CLAIMS.extend(reversed(missing))
+            _CLAIMED.add(self._lock)
+        return self
+
     def _take_lock(self) -> None:
-        """The lock file beside the folder, holding this process's pid; a
-        dead run's lock and staging copies are removed."""
+        """The lock file beside the folder, holding this process's pid
+        (written whole before it appears: a link of a file that holds it,
+        so no run ever reads it empty); a dead run's lock, or an empty one,
+        and its staging copies are removed."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(2):
-            try:
-                fd = os.open(self._lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
-            except FileExistsError:
-                if self._lock_owner() is not None:
-                    self.check()          # raises, naming the owner
-                with contextlib.suppress(OSError):
-                    self._lock.unlink()   # a dead run's
-                continue
-            with os.fdopen(fd, "w") as f:
-                f.write(f"{os.getpid()}\n")
-            break
-        else:
-            raise OutputError(f"{self.path}: could not take its lock {self._lock}")
+        mine = self._lock.with_name(f"{self._lock.name}.{os.getpid()}")
+        mine.write_text(f"{os.getpid()}\n")
+        try:
+            for _ in range(2):
+                try:
+                    os.link(mine, self._lock)
+                except FileExistsError:
+                    if self._lock_owner() is not None:
+                        self.check()          # raises, naming the owner
+                    with contextlib.suppress(OSError):
+                        self._lock.unlink()   # a dead run's, or this process's own
+                    continue
+                break
+            else:
+                raise OutputError(f"{self.path}: could not take its lock {self._lock}")
+        finally:
+            with contextlib.suppress(OSError):
+                mine.unlink()
         for stale in self.path.parent.glob(f"{_STAGING}{self.path.name}-*"):
             pid = stale.name.rsplit("-", 1)[-1]
             if pid.isdigit() and not _alive(int(pid)):
@@ -191,7 +238,9 @@ class ResultFolder:
             OutputError: as :meth:`check`.
         """
         self.check()
-        self._take_lock()
+        claimed = self._lock in _CLAIMED   # then kept to the run's end
+        if not claimed:
+            self._take_lock()
         staging = self.path.parent / f"{_STAGING}{self.path.name}-{os.getpid()}"
         shutil.rmtree(staging, ignore_errors=True)
         try:
@@ -211,8 +260,9 @@ class ResultFolder:
         finally:
             self._staging = None
             shutil.rmtree(staging, ignore_errors=True)   # the earlier set, or the unfinished one
-            with contextlib.suppress(OSError):
-                self._lock.unlink()
+            if not claimed:
+                with contextlib.suppress(OSError):
+                    self._lock.unlink()
 
     def sub(self, name: str) -> "ResultFolder":
         """A subfolder (e.g. execution/), part of this folder's set."""

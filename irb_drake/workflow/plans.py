@@ -19,14 +19,15 @@ from irb_drake.planning.problem.task import Task
 
 
 def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
-    """The result folder for ``task``, checked (not yet created).
+    """The result folder for ``task``, claimed for this run (output/files.py:
+    checked, and its lock taken before any work; not yet created).
 
     Raises:
         OutputError: the folder may not be written (files.py), or it holds the
             result of another task file (two task files of the same name must
             not share a folder silently).
     """
-    folder = ResultFolder(out_dir).check()
+    folder = ResultFolder(out_dir).claim()
     recorded = recorded_task_file(out_dir)
     if recorded and Path(recorded).resolve() != Path(task.source).resolve():
         raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
