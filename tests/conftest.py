@@ -67,8 +67,10 @@ def circle_r15_folder(tmp_path_factory, circle_r15_plan):
     into it (:func:`copy_results`)."""
     from irb_drake.output.plan_report import write_results
     from irb_drake.workflow.plans import plan_folder
+    from irb_drake.output import files
     out = tmp_path_factory.mktemp("circle_r15") / "circle"
     write_results(circle_r15_plan, plan_folder(out, circle_r15_plan.task))
+    files.release_claims()   # as optimize's process would at its end
     return out
 
 

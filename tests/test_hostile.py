@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from irb_drake.execution.motions import plan_violations
+from irb_drake.execution.motions import plan_breaks
 from irb_drake.formats.result_file import read_plan
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.formats.settings_files import DEFAULT_EXECUTION_FILE, load_execution
@@ -247,9 +247,14 @@ def _result(tmp_path, task, **changes) -> Path:
     from irb_drake.planning.problem.placement import Placement, placement_record
 
     from conftest import REFERENCE_PLACEMENT
+    from irb_drake.planning.problem.profiles import periodic_grid, sample
+    coefficients = changes.get("coefficients", [1.4, 0.0, -0.29, 0.06, 0.03])
+    # The lap time these coefficients give (by hand: 9.865 s), as a plan records it.
+    lap = sample(task.profile.basis(periodic_grid(task.solver.report_grid_points)),
+                 coefficients).lap_time if len(coefficients) == task.profile.order else 10.0
     record = {"task_file": str(Path(task.source).resolve()),
               "placement": placement_record(Placement(**REFERENCE_PLACEMENT)),
-              "coefficients": [1.4, 0.0, -0.29, 0.06, 0.03], "lap_time_s": 10.0,
+              "coefficients": coefficients, "lap_time_s": float(lap),
               "energy_J": 52.0, **changes}
     folder = tmp_path / "result"
     folder.mkdir(exist_ok=True)
@@ -266,6 +271,23 @@ def test_a_hand_edited_or_mixed_up_result_is_refused(tmp_path, task):
     rectangle = load_task("rectangle_glue")
     with pytest.raises(ConfigError, match=r"the plan of .*circle_r15\.yaml, not of .*rectangle"):
         read_plan(_result(tmp_path, task), rectangle)
+    # Edited after planning: a lap time the coefficients do not give, a profile
+    # that stops, a variable the task holds fixed moved, one outside its range.
+    with pytest.raises(ConfigError, match=r"lap_time_s: 1 s, but the coefficients give 9.8"):
+        read_plan(_result(tmp_path, task, lap_time_s=1.0), task)
+    with pytest.raises(ConfigError, match=r"coefficients: the profile stops or reverses"):
+        read_plan(_result(tmp_path, task, coefficients=[1.4, 0.0, 1.2, 0.0, 0.0],
+                          lap_time_s=10.0), task)
+    from irb_drake.planning.problem.placement import Placement, placement_record
+
+    from conftest import REFERENCE_PLACEMENT
+    for changed, named in ((dict(gamma=np.radians(80)), r"placement\.gamma_deg: 80, but the "
+                                                        r"task holds it at 0"),
+                           (dict(alpha=np.radians(120)), r"placement\.alpha_deg: 120 is "
+                                                         r"outside the task's range")):
+        moved = placement_record(Placement(**(REFERENCE_PLACEMENT | changed)))
+        with pytest.raises(ConfigError, match=named):
+            read_plan(_result(tmp_path, task, placement=moved), task)
 
 
 def test_a_result_that_breaks_a_limit_says_which(tmp_path, task):
@@ -274,10 +296,10 @@ def test_a_result_that_breaks_a_limit_says_which(tmp_path, task):
     from irb_drake.planning.problem.placement import Placement, placement_record
 
     from conftest import REFERENCE_PLACEMENT
-    assert plan_violations(task, read_plan(_result(tmp_path, task), task)) == ""
+    assert plan_breaks(task, read_plan(_result(tmp_path, task), task)) == ({}, {})
     flat = placement_record(Placement(**dict(REFERENCE_PLACEMENT, alpha=0.0)))
-    broken = plan_violations(task, read_plan(_result(tmp_path, task, placement=flat), task))
-    assert "joint_range" in broken
+    broken, _ = plan_breaks(task, read_plan(_result(tmp_path, task, placement=flat), task))
+    assert "joint_range" in broken and broken["joint_range"].max_violation > 0.01
 
 
 # ---------------------------------------------------------------- big data
@@ -303,3 +325,36 @@ def test_a_dense_scan_is_fitted_to_its_averages_and_held_to_every_point():
     assert nearest.max() <= contour.fit_deviation + 1e-6
     # The fit follows the shape, not the noise: its length is the ellipse's.
     assert contour.length() == pytest.approx(0.7933, rel=2e-3)
+
+
+def test_a_plan_the_arm_cannot_make_is_not_executed_or_exported_unless_asked(
+        tmp_path, circle_r15_folder):
+    """circle_r15's plan edited flat (alpha 0 at its centre: joint 3 leaves
+    its range): simulate, export-rapid and compare refuse it in one line
+    naming the limit, exit 2, writing nothing; simulate --allow-infeasible
+    executes it and execution.yaml records what it breaks and by how much
+    (the dense check's own figure); export-rapid --allow-infeasible writes."""
+    from conftest import copy_results, run_in_process
+
+    from irb_drake.execution.motions import plan_breaks
+    out = copy_results(circle_r15_folder, tmp_path / "circle")
+    raw = yaml.safe_load((out / "result.yaml").read_text())
+    raw["placement"]["alpha_deg"] = 0.0
+    (out / "result.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    before = sorted(p.name for p in out.iterdir())
+    for script in ("simulate.py", "export_rapid.py", "compare.py"):
+        done = run_in_process(script, "--result", out)
+        assert done.returncode == 2, (script, done.stderr)
+        assert done.stderr.count("\n") == 1 and "the plan breaks joint_range by" in done.stderr
+        assert "--allow-infeasible" in done.stderr
+        assert sorted(p.name for p in out.iterdir()) == before
+    task = load_task("circle_r15")
+    broken, _ = plan_breaks(task, read_plan(out, task))
+    done = run_in_process("simulate.py", "--result", out, "--allow-infeasible")
+    assert done.returncode == 0, done.stderr
+    recorded = yaml.safe_load((out / "execution" / "execution.yaml").read_text())["plan_breaks"]
+    assert set(recorded) == set(broken)
+    assert recorded["joint_range"]["max_violation"] == pytest.approx(
+        broken["joint_range"].max_violation) and recorded["joint_range"]["unit"] == "rad"
+    assert run_in_process("export_rapid.py", "--result", out,
+                          "--allow-infeasible").returncode == 0

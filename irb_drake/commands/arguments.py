@@ -121,6 +121,14 @@ def add_execution_argument(parser: argparse.ArgumentParser, what: str = "") -> N
                              f"execution.yaml)")
 
 
+def add_allow_infeasible_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """--allow-infeasible: ``what`` a plan the arm cannot make (one that breaks a
+    physical limit on the dense grid), which is otherwise refused."""
+    parser.add_argument("--allow-infeasible", action="store_true",
+                        help=f"{what} a plan that breaks a physical limit on the dense grid "
+                             f"(refused otherwise)")
+
+
 def add_result_argument(parser: argparse.ArgumentParser, planned_first: bool = False,
                         what: str = "result.yaml") -> None:
     """--result: the folder of a plan's ``what``, default results/<task name>;

@@ -84,7 +84,7 @@ def main() -> int:
         result_dir = result_folder(args.result, task)
         folder = plan_folder(result_dir, task)
         with Sweeper(backend(args)) as sweeper:
-            record = read_back(task, result_dir, folder, sweeper)
+            record, _ = read_back(task, result_dir, folder, sweeper)
             baselines, compared = compared_motions(task, settings, record, 1, args.current)
             step = profile_at_baseline(task, settings, record, 1)
             executions = [execute(task, settings, m, 1)

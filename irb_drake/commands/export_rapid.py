@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.commands.arguments import (
+    add_allow_infeasible_argument,
     add_execution_argument,
     add_result_argument,
     add_task_argument,
@@ -51,6 +52,7 @@ def main() -> int:
     add_result_argument(parser)
     parser.add_argument("--out", type=Path, help="output folder (default: the result folder)")
     add_execution_argument(parser)
+    add_allow_infeasible_argument(parser, "export")
     parser.add_argument("--name", help="the prefix of every name the module declares "
                         "(default: the task's name, made a RAPID identifier)")
     parser.add_argument("--no-main", action="store_true",
@@ -61,7 +63,7 @@ def main() -> int:
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = result_folder(args.result, task)
-        plan = read_back(task, result_dir)
+        plan, _ = read_back(task, result_dir, allow_infeasible=args.allow_infeasible)
         folder = ResultFolder(args.out or result_dir).claim()
         r = settings.rapid
         style = RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,

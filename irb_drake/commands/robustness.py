@@ -84,7 +84,7 @@ def main() -> int:
         out = ResultFolder(args.out or result_dir / "robustness").claim()
         seed = settings.seed if args.seed is None else args.seed
         with Sweeper(backend(args)) as sweeper:
-            record = read_back(task, result_dir, plan_folder(result_dir, task), sweeper)
+            record, _ = read_back(task, result_dir, plan_folder(result_dir, task), sweeper)
             _, planned = compared_motions(task, execution, record, settings.laps)
             samples = draw_samples(settings, args.samples, seed)
             start = time.perf_counter()

@@ -18,6 +18,7 @@ import argparse
 import dataclasses
 
 from irb_drake.commands.arguments import (
+    add_allow_infeasible_argument,
     add_execution_argument,
     add_result_argument,
     add_task_argument,
@@ -60,6 +61,7 @@ def main() -> int:
     parser.add_argument("--html", action="store_true",
                         help="also write animation.html, a Meshcat recording")
     add_execution_argument(parser)
+    add_allow_infeasible_argument(parser, "execute, recording in execution.yaml what it breaks,")
     parser.add_argument("--mass-scale", type=positive_float,
                         help="the simulated robot's masses times this (model error)")
     parser.add_argument("--friction-scale", type=positive_float,
@@ -76,7 +78,7 @@ def main() -> int:
             settings = dataclasses.replace(settings, controller=dataclasses.replace(
                 settings.controller, time_keeping_gain=args.time_keeping))
         result_dir = result_folder(args.result, task)
-        plan = read_back(task, result_dir)
+        plan, breaks = read_back(task, result_dir, allow_infeasible=args.allow_infeasible)
         folder = ResultFolder(result_dir).claim()
         ResultFolder(result_dir / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
@@ -103,6 +105,6 @@ def main() -> int:
             html = animation_html(task, executions, {m.name: m.placement for m in all_motions})
     print(f"lap window of the task: {task.lap_window.min:g}..{task.lap_window.max:g} s")
     with exit_codes(bad_input=(OutputError,)):
-        out = write_execution(task, settings, executions, folder, html)
+        out = write_execution(task, settings, executions, folder, html, breaks)
     print(f"wrote {out}/")
     return 0

@@ -44,16 +44,21 @@ PROFILE_AT_BASELINE = "optimised_at_baseline_lap_time"
 EXECUTED_POWER = PowerModel("abs_per_joint")
 
 
-def plan_violations(task: Task, record: PlanRecord) -> str:
-    """The limits the plan breaks on the dense grid, each by how much ('' if
-    none): a result edited by hand, or planned with other limits.
+def plan_breaks(task: Task, record: PlanRecord) -> tuple[dict, dict]:
+    """The limits the plan breaks on the dense grid (a result edited by hand,
+    or planned with other limits), as a baseline's are sorted
+    (:func:`assess_baseline`): the physical ones, which make it no motion
+    the arm can make, and the planner's own beside them; limit -> Check.
 
     Raises:
         UnreachableError: a point of the plan's path is out of reach.
     """
     plants = GridPlants.for_task(task, search=False)
-    return violated(check_trajectory(task, dense_trajectory(task, record.placement,
-                                                           record.coefficients, plants)))
+    checks = check_trajectory(task, dense_trajectory(task, record.placement,
+                                                     record.coefficients, plants))
+    over = {n: c for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
+    return ({n: c for n, c in over.items() if n in PHYSICAL},
+            {n: c for n, c in over.items() if n not in PHYSICAL})
 
 
 # ---------------------------------------------------------------- baselines

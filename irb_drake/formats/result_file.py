@@ -32,6 +32,7 @@ from irb_drake.planning.problem.placement import (
     placement_from_record,
     placement_record,
 )
+from irb_drake.planning.problem.profiles import periodic_grid, sample
 from irb_drake.planning.problem.task import Task
 from irb_drake.robot.typed_yaml import ConfigError, read_text
 from irb_drake.robot.units import file_value
@@ -197,7 +198,40 @@ def read_plan(result_dir: Path, task: Task) -> PlanRecord:
     if len(record.coefficients) != task.profile.order:
         raise ConfigError(f"{path}: {len(record.coefficients)} coefficients, but the task's "
                           f"profile has {task.profile.order}")
+    _check_matches(path, record, task)
     return record
+
+
+# How far a recorded lap time may be from the one its coefficients give
+# (relative): the report grid's quadrature reproduces it to about 1e-15.
+LAP_TIME_TOLERANCE = 1e-6
+
+
+def _check_matches(path: Path, record: PlanRecord, task: Task) -> None:
+    """Refuses a result that is not what its own numbers and its task say (a
+    hand-edited file): a profile that stops or reverses, a lap time the
+    coefficients do not give, a placement outside the task's placement space.
+
+    Raises:
+        ConfigError: naming the field.
+    """
+    profile = sample(task.profile.basis(periodic_grid(task.solver.report_grid_points)),
+                     record.coefficients)
+    if not np.all(profile.h > 0):
+        raise ConfigError(f"{path}: coefficients: the profile stops or reverses (theta_dot "
+                          f"{float(np.min(profile.h)):.3g} rad/s somewhere): no lap")
+    if abs(profile.lap_time / record.lap_time - 1) > LAP_TIME_TOLERANCE:
+        raise ConfigError(f"{path}: lap_time_s: {record.lap_time:g} s, but the coefficients "
+                          f"give {profile.lap_time:.6g} s (the file was edited)")
+    for v in task.placement:
+        value, c = getattr(record.placement, v.name), v.coordinate
+        if not v.free and abs(value - v.value) > 1e-9:
+            raise ConfigError(f"{path}: placement.{c.key}: {c.to_file(value):g}, but the task "
+                              f"holds it at {c.to_file(v.value):g}")
+        if v.free and not v.lower - 1e-9 <= value <= v.upper + 1e-9:
+            raise ConfigError(f"{path}: placement.{c.key}: {c.to_file(value):g} is outside "
+                              f"the task's range [{c.to_file(v.lower):g}, "
+                              f"{c.to_file(v.upper):g}]")
 
 
 def recorded_task_file(result_dir: Path) -> str | None:

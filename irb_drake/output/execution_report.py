@@ -18,6 +18,7 @@ from irb_drake.execution.settings import ExecutionData  # noqa: E402
 from irb_drake.formats.result_file import versions  # noqa: E402
 from irb_drake.output.files import ResultFolder, table_text  # noqa: E402
 from irb_drake.output.plan_report import label_joint_grid  # noqa: E402
+from irb_drake.planning.problem.constraints import UNITS  # noqa: E402
 from irb_drake.planning.problem.task import Task  # noqa: E402
 
 
@@ -38,15 +39,22 @@ def plot_executions(executions: list[Execution], filename: Path) -> None:
     plt.close(fig)
 
 
-def execution_dict(task: Task, settings: ExecutionData, executions: list[Execution]) -> dict:
+def execution_dict(task: Task, settings: ExecutionData, executions: list[Execution],
+                   plan_breaks: dict | None = None) -> dict:
     """The content of execution.yaml; each motion's executed lap time is
-    reported against the task's lap window, flagged when outside it."""
+    reported against the task's lap window, flagged when outside it; a plan
+    executed though it breaks physical limits (``plan_breaks``: limit ->
+    Check, simulate --allow-infeasible) says which and by how much."""
     c = settings.controller
     out = {"plant": {"mass_scale": settings.plant.mass_scale,
                      "friction_scale": settings.plant.friction_scale},
            "time_keeping_gain": c.time_keeping_gain,
            "lap_time_s": task.lap_window.record(),
-           "power_model": EXECUTED_POWER.name, "motions": {}, "versions": versions()}
+           "power_model": EXECUTED_POWER.name,
+           "plan_breaks": {name: {"max_violation": float(c.max_violation), "unit": UNITS[name],
+                                  **({"where": c.detail} if c.detail else {})}
+                           for name, c in (plan_breaks or {}).items()},
+           "motions": {}, "versions": versions()}
     for e in executions:
         per_lap = [float(x) for x in e.energy_per_lap]
         laps = [float(x) for x in e.lap_times]
@@ -89,14 +97,15 @@ def log_table(e: Execution) -> tuple[list[str], np.ndarray]:
 
 
 def write_execution(task: Task, settings: ExecutionData, executions: list[Execution],
-                    folder: ResultFolder, html: str | None = None) -> Path:
+                    folder: ResultFolder, html: str | None = None,
+                    plan_breaks: dict | None = None) -> Path:
     """execution.yaml, logs and plot into ``folder``/execution: one set,
     replacing the earlier one whole (files.py; animation.html only when
     given, an earlier one stays)."""
     with folder.replacing():
         out = folder.sub("execution")
         out.write_text("execution.yaml", yaml.safe_dump(
-            execution_dict(task, settings, executions), sort_keys=False))
+            execution_dict(task, settings, executions, plan_breaks), sort_keys=False))
         for e in executions:
             out.write_text(f"log_{e.name}.csv", table_text(*log_table(e)))
         out.write_with("execution.png", lambda path: plot_executions(executions, path))

@@ -7,15 +7,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from irb_drake.execution.motions import plan_violations
+from irb_drake.execution.motions import plan_breaks
 from irb_drake.formats.result_file import RESULT_FILE, read_plan, recorded_task_file
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import write_results
 from irb_drake.planning.optimiser import search
-from irb_drake.planning.optimiser.evaluation import PlanRecord
+from irb_drake.planning.optimiser.evaluation import PlanRecord, violated
 from irb_drake.planning.optimiser.search import Progress
 from irb_drake.planning.optimiser.sweep import Sweeper
 from irb_drake.planning.problem.task import Task
+from irb_drake.robot.typed_yaml import ConfigError
 
 
 def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
@@ -55,13 +56,23 @@ def plan_unless_present(task: Task, result_dir: Path, folder: ResultFolder,
     write_results(planned, folder)
 
 
+class PlanRefused(ConfigError):
+    """A plan that is no motion the arm can make, given where one must be
+    (one line: the limits it breaks and by how much)."""
+
+
 def read_back(task: Task, result_dir: Path, folder: ResultFolder | None = None,
-              sweeper: Sweeper | None = None) -> PlanRecord:
+              sweeper: Sweeper | None = None, allow_infeasible: bool = False
+              ) -> tuple[PlanRecord, dict]:
     """The plan of ``task`` in ``result_dir``, planned into ``folder`` first
-    where it has none and a folder is given (:func:`plan_unless_present`);
-    a warning printed where it breaks a limit on the dense grid.
+    where it has none and a folder is given (:func:`plan_unless_present`),
+    checked on the dense grid as a baseline is (execution/motions.py,
+    plan_breaks): (the plan, the physical limits it breaks, limit -> Check).
+    A plan that breaks one is refused unless ``allow_infeasible``; the
+    planner's own limits it breaks are a warning line.
 
     Raises:
+        PlanRefused: the plan breaks a physical limit, not allowed.
         ConfigError: no result there, or one of another task (result_file.read_plan).
         TaskError, PlanningError: planning first failed.
         UnreachableError: a point of the plan's path is out of reach.
@@ -69,10 +80,15 @@ def read_back(task: Task, result_dir: Path, folder: ResultFolder | None = None,
     if folder is not None:
         plan_unless_present(task, result_dir, folder, sweeper)
     record = read_plan(result_dir, task)
-    broken = plan_violations(task, record)
-    if broken:
-        print(f"warning: the plan in {result_dir} breaks {broken} on the dense grid")
-    return record
+    broken, information = plan_breaks(task, record)
+    if broken and not allow_infeasible:
+        raise PlanRefused(f"{result_dir / RESULT_FILE}: the plan breaks {violated(broken)} on "
+                          f"the dense grid: no motion the arm can make, not used (give "
+                          f"--allow-infeasible to run it anyway)")
+    if broken or information:
+        print(f"warning: the plan in {result_dir} breaks {violated(broken | information)} on "
+              f"the dense grid")
+    return record, broken
 
 
 def progress_line(event: Progress) -> str:
