@@ -211,7 +211,7 @@ def test_a_robot_without_the_watched_collision_boxes_is_refused(tmp_path):
 
 def test_a_negative_seed_an_empty_scheduler_and_endless_laps_are_bad_input(tmp_path):
     done = run_in_process("optimize.py", "--seed", "-1", "--out", tmp_path / "out")
-    assert done.returncode == 2 and "argument --seed: must be >= 0, got -1" in done.stderr
+    assert done.returncode == 2 and "argument --seed: must be in [0, 4294967295], got -1" in done.stderr
     assert not (tmp_path / "out").exists()
     with pytest.raises(BackendError, match="not a scheduler's address"):
         Sweeper(Backend(scheduler=""))

@@ -380,3 +380,20 @@ def test_a_claim_that_writes_nothing_leaves_no_folder(tmp_path):
     assert (tmp_path / "a" / "b" / ".irb_drake-lock-res").is_file()
     files.release_claims()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_solver_and_seed_options_are_the_task_file_s_fields(tmp_path):
+    """--solver ipopt plans with IPOPT (it crashed on a string where the task
+    holds the enum) and records it; --seed beyond what solver.seed may hold
+    is refused in one line before any work, as the task file would be."""
+    out = tmp_path / "res"
+    done = run_in_process("optimize.py", "--task", _small_task(tmp_path), "--out", out,
+                          "--solver", "ipopt")
+    assert done.returncode == 0, done.stderr
+    assert yaml.safe_load((out / "result.yaml").read_text())["task_as_loaded"]["solver"][
+        "name"] == "ipopt"
+    refused = run_in_process("optimize.py", "--task", _small_task(tmp_path), "--seed",
+                             "99999999999", "--out", tmp_path / "other")
+    assert refused.returncode == 2 and refused.stdout == ""
+    assert "argument --seed: must be in [0, 4294967295], got 99999999999" in refused.stderr
+    assert not (tmp_path / "other").exists()

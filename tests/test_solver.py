@@ -130,3 +130,60 @@ def test_the_curvature_scale_is_the_costs_second_difference_through_the_plant(ta
         curvature[i] = abs(cost(z0 + e) - 2 * cost(z0) + cost(z0 - e)) / step ** 2
     assert np.all(curvature > 1.0)   # no flat direction: the plain 1 / sqrt applies
     assert curvature_scale(program, z0, step) == pytest.approx(1 / np.sqrt(curvature), rel=1e-3)
+
+
+def test_a_solve_reads_its_iterations_from_a_log_no_run_can_leave_behind(task):
+    """The solver's log is unlinked before the solver writes it: no log file
+    of irb_drake's exists in the temporary folder during the solve (so a
+    killed run leaves none), yet the iteration count is read from it, for
+    both solvers."""
+    import glob
+    import tempfile
+
+    from irb_drake.planning.optimiser.evaluation import GridPlants
+    from irb_drake.planning.optimiser.program import GridProgram
+    from irb_drake.planning.problem.task import SolverName
+    plants = GridPlants.for_task(task)
+    program = GridProgram(task, plants.search, task.solver.grid_points)
+    seen = []
+    evaluate = program.evaluate
+
+    def watched(z):
+        seen.append(len(glob.glob(f"{tempfile.gettempdir()}/irb_drake-solver-*")))
+        return evaluate(z)
+    program.evaluate = watched
+    z0 = _start(task)
+    for name in SolverName:
+        result = solve_once(program, z0, solver=name)
+        assert isinstance(result.iterations, int) and result.iterations > 0, name
+    assert seen and max(seen) == 0
+
+
+@pytest.mark.parametrize("name", ["snopt", "ipopt"])
+def test_ctrl_c_in_the_solver_s_callback_is_ctrl_c_not_a_crashed_start(task, name, monkeypatch):
+    """A KeyboardInterrupt raised in the program's evaluation on the solver's
+    tenth call (Ctrl-C while SNOPT or IPOPT asks for the cost) comes out of
+    the start's solve as a KeyboardInterrupt: Drake turns it into the
+    solver's own error or a failed solve, which a start would otherwise
+    record as crashed and the run go on."""
+    from irb_drake.planning.optimiser.evaluation import GridPlants
+    from irb_drake.planning.optimiser.program import GridProgram
+    from irb_drake.planning.optimiser.search import solve_start
+    from irb_drake.planning.problem.task import SolverName, with_overrides
+    chosen = with_overrides(task, name=SolverName(name))
+    plants = GridPlants.for_task(chosen)
+    program = GridProgram(chosen, plants.search, chosen.solver.grid_points)
+    z0 = _start(chosen)
+    calls, evaluate = [], GridProgram.evaluate
+
+    def interrupted(self, z):
+        calls.append(1)
+        if len(calls) == 10:
+            raise KeyboardInterrupt
+        return evaluate(self, z)
+    # On the class: the solve runs on a program derived from this one (without
+    # its idle rows).
+    monkeypatch.setattr(GridProgram, "evaluate", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        solve_start(program, z0)
+    assert len(calls) == 10

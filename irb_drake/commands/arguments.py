@@ -34,6 +34,22 @@ def positive_int(text: str) -> int:
     return value
 
 
+def declared_by(schema: type, name: str):
+    """An argparse type: a number of the kind of ``schema``'s field ``name``
+    within the range the field declares (robot/typed_yaml.py): an option
+    that stands for a file's field takes what the file may hold."""
+    field = next(f for f in dataclasses.fields(schema) if f.name == name)
+    kind, values = (int if field.type is int else float), field.metadata["range"]
+
+    def value(text: str):
+        number = kind(text)
+        problem = values.problem(number)
+        if problem:
+            raise argparse.ArgumentTypeError(problem)
+        return number
+    return value
+
+
 def count_up_to(most: int):
     """An argparse type: an integer in 1..most (a count with a bound that keeps
     a run within minutes)."""

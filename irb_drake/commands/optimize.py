@@ -22,18 +22,23 @@ from irb_drake.commands.arguments import (
     add_backend_arguments,
     add_task_argument,
     backend,
+    declared_by,
     exit_codes,
-    non_negative_int,
-    positive_int,
 )
-from irb_drake.formats.task_file import OBJECTIVES, PROFILE_KINDS, SOLVERS, load_task
+from irb_drake.formats.task_file import OBJECTIVES, PROFILE_KINDS, SOLVERS, SolverData, load_task
 from irb_drake.output.files import OutputError
 from irb_drake.output.plan_report import summary, write_results
 from irb_drake.planning.optimiser.evaluation import violated
 from irb_drake.planning.optimiser.search import PlanningError, plan, profile_hint
 from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.problem.profiles import Profile, ProfileKind
-from irb_drake.planning.problem.task import Objective, TaskError, with_overrides, with_profile
+from irb_drake.planning.problem.task import (
+    Objective,
+    SolverName,
+    TaskError,
+    with_overrides,
+    with_profile,
+)
 from irb_drake.planning.studies.time_optimal import ToppraError, toppra_lap
 from irb_drake.workflow.plans import plan_folder, progress_line
 
@@ -73,10 +78,10 @@ def main() -> int:
                         help="the velocity profile as KIND:ORDER, fourier:5 or spline:N "
                              "(default: the task's; a spline's grids are raised to 2.5 "
                              "points a knot)")
-    parser.add_argument("--starts", type=positive_int,
+    parser.add_argument("--starts", type=declared_by(SolverData, "starts"),
                         help="local solves from the best screened placements (default: the "
                              "task's solver.starts)")
-    parser.add_argument("--seed", type=non_negative_int,
+    parser.add_argument("--seed", type=declared_by(SolverData, "seed"),
                         help="seed of the screened placements (default: the task's)")
     parser.add_argument("--solver", choices=SOLVERS,
                         help="local solver (default: the task's solver.name)")
@@ -85,7 +90,7 @@ def main() -> int:
     with exit_codes(bad_input=(TaskError, OutputError, BackendError),
                     failed=(PlanningError, SweepError)):
         task = with_overrides(load_task(args.task), starts=args.starts, seed=args.seed,
-                              name=args.solver)
+                              name=args.solver and SolverName(args.solver))
         if args.objective:
             task = dataclasses.replace(task, objective=Objective(args.objective))
         if args.profile:

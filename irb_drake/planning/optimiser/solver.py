@@ -76,8 +76,26 @@ def crashed(program: GridProgram, z0: np.ndarray, index: int, error: Exception) 
                        minimised=program.cost)
 
 
+@dataclasses.dataclass
+class _Interrupt:
+    """Whether Ctrl-C came while the solver called the program: Drake turns
+    the KeyboardInterrupt raised in a callback into the solver's own error
+    (SNOPT's RuntimeError "Exception while evaluating ..."), or the solver
+    just stops; :func:`solve_once` raises it again after the solve."""
+    came: bool = False
+
+    def guarded(self, callback):
+        def call(x):
+            try:
+                return callback(x)
+            except KeyboardInterrupt:
+                self.came = True
+                raise
+        return call
+
+
 def build(program: GridProgram, margins: dict | None = None, scale: np.ndarray | None = None,
-          rows: np.ndarray | None = None):
+          rows: np.ndarray | None = None, interrupt: _Interrupt | None = None):
     """The MathematicalProgram of ``program`` and its decision variables.
 
     ``margins`` (constraint name -> amount) tightens bounds (the back-off).
@@ -85,8 +103,9 @@ def build(program: GridProgram, margins: dict | None = None, scale: np.ndarray |
     that evens out the cost's curvature across the variables lets the
     solver's quasi-Newton model converge in fewer iterations. ``rows``
     (a mask of the stacked constraint vector, default all) selects the
-    rows the program holds.
+    rows the program holds. ``interrupt`` notes a Ctrl-C in a callback.
     """
+    interrupt = interrupt or _Interrupt()
     rows = np.ones(program.num_constraints, bool) if rows is None else rows
     scale = np.ones(program.nz) if scale is None else np.asarray(scale, float)
     prog = MathematicalProgram()
@@ -109,9 +128,9 @@ def build(program: GridProgram, margins: dict | None = None, scale: np.ndarray |
         jacobian = e.jacobian[rows] * scale[None, :]
         return InitializeAutoDiff(e.values[rows], jacobian @ ExtractGradient(x)).ravel()
 
-    prog.AddCost(cost, vars=zeta)
+    prog.AddCost(interrupt.guarded(cost), vars=zeta)
     b = program.stacked_bounds(margins)
-    prog.AddConstraint(constraints, b.lower[rows], b.upper[rows], zeta,
+    prog.AddConstraint(interrupt.guarded(constraints), b.lower[rows], b.upper[rows], zeta,
                        description="planning limits")
     for i, v in enumerate(program.free):
         j = program.n_a + i
@@ -214,16 +233,31 @@ def solve_once(program: GridProgram, z0: np.ndarray, index: int = 0,
     """One solver run of ``program`` (its ``rows``, default all) from z0."""
     solver = solver or program.task.solver.name
     scale = np.ones(program.nz) if scale is None else np.asarray(scale, float)
-    prog, zeta = build(program, margins, scale, rows)
+    interrupt = _Interrupt()
+    prog, zeta = build(program, margins, scale, rows, interrupt)
     before = program.evaluations
-    with tempfile.TemporaryDirectory() as tmp:
-        log = os.path.join(tmp, "solver.log")
+    # The solver's own log, read for its iteration count: a file unlinked as
+    # soon as it is made, which the solver opens by its /proc/self/fd name
+    # (Linux), so that no run -- a killed one either -- leaves one behind.
+    fd, name = tempfile.mkstemp(prefix="irb_drake-solver-", suffix=".log")
+    os.unlink(name)
+    try:
+        log = f"/proc/self/fd/{fd}"
         drake_solver, options = _solver_options(
             solver, program.task, log, tolerance or program.task.solver.tolerance)
         start = time.perf_counter()
-        result = drake_solver.Solve(prog, np.asarray(z0, float) / scale, options)
+        try:
+            result = drake_solver.Solve(prog, np.asarray(z0, float) / scale, options)
+        except RuntimeError:
+            if interrupt.came:
+                raise KeyboardInterrupt from None
+            raise
+        if interrupt.came:
+            raise KeyboardInterrupt
         wall = time.perf_counter() - start
         iterations = _iterations(solver, log)
+    finally:
+        os.close(fd)
     z_opt = scale * result.GetSolution(zeta)
     evaluation = program.evaluate(z_opt)
     if not result.is_success():
