@@ -139,3 +139,28 @@ def test_a_box_turned_a_billion_degrees_is_refused(tmp_path):
     with pytest.raises(ConfigError, match=r"cell\.boxes\[0\]\.rpy_deg\[2\]: must be in "
                                           r"\[-360.0, 360.0\], got 1000000000"):
         load_task(str(tmp_path / "task.yaml"))
+
+
+@pytest.mark.parametrize("path, field", [
+    ({"kind": "circle", "radius_mm": 1e-6}, "path.radius_mm"),
+    ({"kind": "rounded_polygon", "vertices_mm": [[0, 0], [0.029, 0], [0.029, 0.02]],
+      "corner_radius_mm": 0.001}, "path.vertices_mm"),
+])
+def test_a_path_smaller_than_a_millimetre_is_refused(tmp_path, path, field):
+    """A 1e-6 mm circle and a 29 um triangle were planned at 0.000 J: below a
+    millimetre across a lap is no bead, refused naming the path's field."""
+    (tmp_path / "task.yaml").write_text(yaml.safe_dump(dict(MINIMAL, path=path)))
+    with pytest.raises(ConfigError, match=rf"{field}: the path is .* mm across, less than 1 mm"):
+        load_task(str(tmp_path / "task.yaml"))
+    ok = dict(MINIMAL, path={"kind": "circle", "radius_mm": 1.0})   # 2 mm across: a bead
+    (tmp_path / "ok.yaml").write_text(yaml.safe_dump(ok))
+    assert load_task(str(tmp_path / "ok.yaml")).path.length() == pytest.approx(2e-3 * math.pi)
+
+
+def test_ten_thousand_boxes_are_refused_at_once(tmp_path):
+    box = {"name": "b", "size_mm": [10, 10, 10], "centre_mm": [900, 0, 0]}
+    boxes = [dict(box, name=f"b{k}") for k in range(10_000)]
+    (tmp_path / "task.yaml").write_text(yaml.safe_dump(dict(MINIMAL, model="arm6",
+                                                            cell={"boxes": boxes})))
+    with pytest.raises(ConfigError, match=r"cell\.boxes: 10000 boxes, more than 100"):
+        load_task(str(tmp_path / "task.yaml"))

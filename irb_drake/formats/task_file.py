@@ -23,7 +23,7 @@ from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, load_robot
 from irb_drake.formats.tool_file import load_tool
 from irb_drake.planning.problem.arm import ARMS, DEFAULT_ARM
 from irb_drake.planning.problem.energy import POWER_MODELS, PowerModel
-from irb_drake.planning.problem.paths import Circle, Contour
+from irb_drake.planning.problem.paths import BEND_SAMPLES, Circle, Contour
 from irb_drake.planning.problem.paths import Path as TcpPath
 from irb_drake.planning.problem.paths import PathError, RoundedPolygon, Spline
 from irb_drake.planning.problem.placement import (
@@ -32,7 +32,7 @@ from irb_drake.planning.problem.placement import (
     PlacementVariable,
     placement_from_record,
 )
-from irb_drake.planning.problem.profiles import Profile, ProfileKind
+from irb_drake.planning.problem.profiles import Profile, ProfileKind, periodic_grid
 from irb_drake.planning.problem.task import (
     SPLINE_POINTS_PER_KNOT,
     LapWindow,
@@ -85,6 +85,13 @@ TASK_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 # at 1000 waypoints). Longer point lists are contours (contour_csv).
 MAX_VERTICES = 200
 MAX_WAYPOINTS = 1000
+# The smallest a path may be across [m]: below a millimetre a lap is no bead
+# (the arm repeats to 0.02 mm), and the planner makes nothing of it (a 1e-6 mm
+# circle "planned" at 0.000 J).
+MIN_PATH_SIZE = 1e-3
+# The most fixed boxes a cell may have: each is a signed-distance pair with
+# every link and the tool at every grid point (10 000 took 6 GB and minutes).
+MAX_BOXES = 100
 # The refinement grid's bend weight: at most this many times denser at the
 # tightest bend than the mean curvature asks (Path.bend_grid); beyond, the
 # straights are left with too few points to see their own peaks.
@@ -221,6 +228,11 @@ def read_path(kind: str, fields: dict, folder: Path) -> tuple[TcpPath, dict]:
         if e.parameter == "points" and field == "file":   # name the CSV file
             raise PathError(field, f"{fields['file']}: {e.message}") from None
         raise PathError(field, e.message) from None
+    size = float(np.ptp(path.local(periodic_grid(BEND_SAMPLES)).p, axis=0).max())
+    if size < MIN_PATH_SIZE:
+        raise PathError(next(iter(reader.fields)), f"the path is {file_value('size_mm', size):.3g} "
+                        f"mm across, less than {file_value('size_mm', MIN_PATH_SIZE):g} mm: "
+                        f"no bead (a millimetre unit taken for a metre?)")
     given = {name: fields[name] for name in reader.fields}
     return path, {"kind": kind, **given, **reader.derived(path)}
 
@@ -381,6 +393,9 @@ class TaskData:
 
 
 def _validate_cell(cell: CellData, check: Checker) -> None:
+    if len(cell.boxes) > MAX_BOXES:
+        check.fail("cell.boxes", f"{len(cell.boxes)} boxes, more than {MAX_BOXES} (each is "
+                                 f"watched against every link at every grid point)")
     names = set()
     for i, box in enumerate(cell.boxes):
         f = f"cell.boxes[{i}]"
