@@ -132,7 +132,8 @@ def test_the_curvature_scale_is_the_costs_second_difference_through_the_plant(ta
     assert curvature_scale(program, z0, step) == pytest.approx(1 / np.sqrt(curvature), rel=1e-3)
 
 
-def test_a_solve_reads_its_iterations_from_a_log_no_run_can_leave_behind(task):
+def test_a_solve_reads_its_iterations_from_a_log_no_run_can_leave_behind(task, tmp_path,
+                                                                        monkeypatch):
     """The solver's log is unlinked before the solver writes it: no log file
     of irb_drake's exists in the temporary folder during the solve (so a
     killed run leaves none), yet the iteration count is read from it, for
@@ -143,20 +144,22 @@ def test_a_solve_reads_its_iterations_from_a_log_no_run_can_leave_behind(task):
     from irb_drake.planning.optimiser.evaluation import GridPlants
     from irb_drake.planning.optimiser.program import GridProgram
     from irb_drake.planning.problem.task import SolverName
+    # This test's own temporary folder: other workers' solves make theirs too.
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     plants = GridPlants.for_task(task)
     program = GridProgram(task, plants.search, task.solver.grid_points)
     seen = []
     evaluate = program.evaluate
 
     def watched(z):
-        seen.append(len(glob.glob(f"{tempfile.gettempdir()}/irb_drake-solver-*")))
+        seen.append(len(glob.glob(f"{tmp_path}/irb_drake-solver-*")))
         return evaluate(z)
     program.evaluate = watched
     z0 = _start(task)
     for name in SolverName:
         result = solve_once(program, z0, solver=name)
         assert isinstance(result.iterations, int) and result.iterations > 0, name
-    assert seen and max(seen) == 0
+    assert seen and max(seen) == 0 and not list(tmp_path.iterdir())
 
 
 @pytest.mark.parametrize("name", ["snopt", "ipopt"])
