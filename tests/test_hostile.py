@@ -358,3 +358,43 @@ def test_a_plan_the_arm_cannot_make_is_not_executed_or_exported_unless_asked(
         broken["joint_range"].max_violation) and recorded["joint_range"]["unit"] == "rad"
     assert run_in_process("export_rapid.py", "--result", out,
                           "--allow-infeasible").returncode == 0
+
+
+def test_a_result_whose_robot_or_tool_file_changed_since_is_refused(tmp_path):
+    """result.yaml records its task, robot and tool files by content: with the
+    tool file edited after planning (1.5 kg -> 6 kg), or the robot file,
+    export-rapid and simulate refuse the plan in one line naming the file
+    (they would write a 6 kg tooldata beside the 1.5 kg plan, or measure it
+    against another robot: here a 2 kg payload), exit 2, writing nothing;
+    as planned, they run."""
+    import shutil
+
+    from conftest import run_in_process
+
+    from irb_drake.robot.data import MODELS_DIR
+    for name in ("irb1600_6_12.yaml", "glue_gun_1_5kg.yaml"):
+        shutil.copy(MODELS_DIR / name, tmp_path / name)
+    task = tmp_path / "glued.yaml"
+    task.write_text("name: glued\npath: {kind: circle, radius_mm: 150.0}\n"
+                    "lap_time_s: {min_s: 9.0, max_s: 10.0}\nmodel: arm6\n"
+                    "robot_file: irb1600_6_12.yaml\ntool: {file: glue_gun_1_5kg.yaml}\n"
+                    "solver: {starts: 1, screen_samples: 100, grid_points: 24, "
+                    "refine_grid_points: 40, report_grid_points: 401}\n")
+    out = tmp_path / "out"
+    assert run_in_process("optimize.py", "--task", task, "--out", out).returncode == 0
+    recorded = yaml.safe_load((out / "result.yaml").read_text())["inputs"]
+    assert set(recorded) == {"task_file", "robot_file", "tool_file"}
+    assert run_in_process("export_rapid.py", "--task", task, "--result", out).returncode == 0
+    for file, old, new in (("glue_gun_1_5kg.yaml", "mass_kg: 1.5", "mass_kg: 6.0"),
+                           ("irb1600_6_12.yaml", "  mass_kg: 0.0", "  mass_kg: 2.0")):
+        text = (tmp_path / file).read_text()
+        assert old in text
+        (tmp_path / file).write_text(text.replace(old, new, 1))
+        before = sorted(p.name for p in out.iterdir())
+        for script in ("export_rapid.py", "simulate.py"):
+            done = run_in_process(script, "--task", task, "--result", out)
+            role = "tool file" if "gun" in file else "robot file"
+            assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+            assert f"planned from another {role}" in done.stderr and file in done.stderr
+            assert sorted(p.name for p in out.iterdir()) == before
+        (tmp_path / file).write_text(text)

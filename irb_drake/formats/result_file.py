@@ -73,6 +73,9 @@ def result_dict(plan: Plan) -> dict:
     return {
         "task": task.name,
         "task_file": str(Path(task.source).resolve()),
+        # What the plan was made from, by content: a result is refused once one changed.
+        "inputs": {role: {"file": file, "sha256": digest}
+                   for role, (file, digest) in task.inputs.items()},
         "task_as_loaded": task_record(task),
         "power_model": {"name": task.power.name, "efficiency": float(task.power.efficiency)},
         "placement": placement_record(p),
@@ -198,8 +201,26 @@ def read_plan(result_dir: Path, task: Task) -> PlanRecord:
     if len(record.coefficients) != task.profile.order:
         raise ConfigError(f"{path}: {len(record.coefficients)} coefficients, but the task's "
                           f"profile has {task.profile.order}")
+    _check_inputs(path, raw.get("inputs"), task)
     _check_matches(path, record, task)
     return record
+
+
+def _check_inputs(path: Path, recorded, task: Task) -> None:
+    """Refuses a result made from a file (task, robot, tool) that has changed
+    since: the plan is of what the file held then (a result from before
+    results recorded their inputs is taken as it is).
+
+    Raises:
+        ConfigError: naming the file that changed.
+    """
+    if not isinstance(recorded, dict):
+        return
+    for role, (file, digest) in task.inputs.items():
+        then = recorded.get(role)
+        if isinstance(then, dict) and then.get("sha256") not in (None, digest):
+            raise ConfigError(f"{path}: planned from another {role.replace('_', ' ')} "
+                              f"({then.get('file')}); {file} has changed since: plan it again")
 
 
 # How far a recorded lap time may be from the one its coefficients give

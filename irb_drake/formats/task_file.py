@@ -57,6 +57,7 @@ from irb_drake.robot.typed_yaml import (
     ConfigError,
     Range,
     declared,
+    file_digest,
     load_checked,
     load_typed,
     read_csv_rows,
@@ -473,7 +474,12 @@ def load_task(name_or_file: str = DEFAULT_TASK, model: str | None = None) -> Tas
             if f.name != "kind"}, path.parent)
     except PathError as e:
         raise TaskError(f"{path}: path.{e}") from None
-    return _to_si(data, path, robot, robot_file, tcp_path, path_record)
+    task = _to_si(data, path, robot, robot_file, tcp_path, path_record)
+    files = {"task_file": path, "robot_file": robot_file}
+    if task.arm.held is not None:   # the tool file, where the arm read one
+        files["tool_file"] = Path(task.arm.held.file)
+    return dataclasses.replace(task, inputs={role: (str(f.resolve()), file_digest(f))
+                                             for role, f in files.items()})
 
 
 def _check_arm_sections(data: TaskData, path: Path) -> None:

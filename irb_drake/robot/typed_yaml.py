@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import hashlib
 import enum
 import io
 import math
@@ -150,6 +151,11 @@ def read_text(path: Path) -> str:
         line = data[:e.start].count(b"\n") + 1
         raise ConfigError(f"{path}: line {line}: not UTF-8 text (byte 0x{data[e.start]:02x}); "
                           f"save the file as UTF-8") from None
+
+
+def file_digest(path: Path) -> str:
+    """The SHA-256 of ``path``'s bytes (what a result was made from)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def read_csv_rows(path: Path) -> list[list[str]]:

@@ -141,6 +141,10 @@ class Task:
     # default filled in, in the file's units; what result.yaml records of the
     # settings the planner does not change (formats/result_file.task_record).
     given: object = dataclasses.field(default=None, compare=False, repr=False)
+    # The files it was read from, by what they held: role (task_file,
+    # robot_file, tool_file) -> (path, SHA-256 of its bytes) (a result records
+    # them, and is refused once one has changed: formats/result_file.py).
+    inputs: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
     @property
     def free_names(self) -> tuple:
