@@ -5,6 +5,7 @@ configuration."""
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -389,3 +390,26 @@ def test_the_planner_s_six_axis_screening_ranks_as_an_independent_lap(task6):
         lap = six_axis_lap(few, dynamics, six_axis_joint_path(few, placement), a)
         assert screened.energy[i] == pytest.approx(lap.energy, rel=0.01)
         assert np.all(np.max(np.abs(lap.q_dot), axis=0) <= few.robot.v_max)
+
+@pytest.mark.parametrize("centre_mm, part", [([0, 0, 90], "base_link"), ([0, 0, -200], "plinth")])
+def test_a_box_inside_the_robot_s_base_or_plinth_is_refused_when_the_task_loads(
+        tmp_path, centre_mm, part):
+    """A fixed box reaching into the robot's base or its plinth, which no
+    placement or motion moves out of it, is refused as the task loads, in
+    one line naming the box and how deep (a 100 mm cube centred in them:
+    50 mm at least); the user guide's table beside the plinth loads."""
+    from irb_drake.planning.problem.task import TaskError
+    head = ("name: boxed\nmodel: arm6\npath: {kind: circle, radius_mm: 150.0}\n"
+            "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
+    table = "{name: table, size_mm: [800, 600, 40], centre_mm: [700, 0, -320]}"
+    inside = f"{{name: stand, size_mm: [100, 100, 100], centre_mm: {centre_mm}}}"
+    (tmp_path / "ok.yaml").write_text(head + f"cell: {{boxes: [{table}]}}\n")
+    assert [b.name for b in load_task(str(tmp_path / "ok.yaml")).arm.cell.boxes] == ["table"]
+    (tmp_path / "bad.yaml").write_text(head + f"cell: {{boxes: [{table}, {inside}]}}\n")
+    with pytest.raises(TaskError) as refused:
+        load_task(str(tmp_path / "bad.yaml"))
+    message = str(refused.value)
+    assert "\n" not in message
+    match = re.search(rf"cell\.boxes\[1\] \(stand\): reaches (\d+) mm into the robot's {part}",
+                      message)
+    assert match and int(match.group(1)) >= 50, message

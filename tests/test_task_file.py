@@ -214,7 +214,7 @@ def test_the_record_gives_back_every_field_a_task_file_sets(tmp_path):
         "tool": {"lead_deg": 7.5, "q5_margin_deg": 8.0, "wrist_flip": True},
         "cell": {"workpiece_margin_mm": 15.0, "workpiece_thickness_mm": 6.0,
                  "boxes": [{"name": "table", "size_mm": [800.0, 600.0, 40.0],
-                            "centre_mm": [700.0, 0.0, -320.0], "rpy_deg": [0.0, 0.0, 30.0]}]},
+                            "centre_mm": [900.0, 0.0, -320.0], "rpy_deg": [0.0, 0.0, 30.0]}]},
         "solver": {"starts": 2, "seed": 7, "grid_points": 40, "refine_grid_points": 70},
     }
     record = task_record(load_task(str(_write(tmp_path, yaml.safe_dump(given)))))

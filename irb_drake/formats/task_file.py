@@ -475,6 +475,7 @@ def load_task(name_or_file: str = DEFAULT_TASK, model: str | None = None) -> Tas
     except PathError as e:
         raise TaskError(f"{path}: path.{e}") from None
     task = _to_si(data, path, robot, robot_file, tcp_path, path_record)
+    task.arm.check(task)
     files = {"task_file": path, "robot_file": robot_file}
     if task.arm.held is not None:   # the tool file, where the arm read one
         files["tool_file"] = Path(task.arm.held.file)

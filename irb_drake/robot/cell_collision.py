@@ -87,6 +87,11 @@ ARM_PAIRS = tuple([(TOOL, link) for link in (BASE, "link_1", "link_2", "link_3",
                   + [(BASE, "link_2"), (BASE, "link_3"), ("link_2", PLINTH), ("link_3", PLINTH)])
 
 
+# How far [m] a fixed box may seem to reach into the base or the plinth and
+# still only touch it: the signed distance's rounding (-1e-16 m measured).
+TOUCHING = 1e-6
+
+
 def cell_pairs(model: RobotModel, obstacles: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
     """The watched pairs of the six-joint arm (module docstring): its own
     (:data:`ARM_PAIRS`), and every arm owner (the links with collision
@@ -161,6 +166,25 @@ class CellCollision:
         for a, b in self.pairs:
             declaration.AllowBetween(owned_by(a), owned_by(b))
         scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
+
+    def fixed_overlaps(self) -> list[tuple[str, str, float]]:
+        """(box, base or plinth, signed distance [m] < 0) of every fixed box
+        that reaches into the robot's base or plinth: what no joint motion
+        or placement changes (the box touching them, distance 0 to within
+        TOUCHING, is not)."""
+        query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
+        robot = [g for g, owner in self._owners.items() if owner in (BASE, PLINTH)]
+        boxes = [g for g, owner in self._owners.items()
+                 if self._plant.GetBodyFromFrameId(self._inspector.GetFrameId(g)).index()
+                 == self._plant.world_body().index() and owner not in (FLOOR, BASE, PLINTH)]
+        overlaps = []
+        for box in boxes:
+            for part in robot:
+                distance = query.ComputeSignedDistancePairClosestPoints(box, part).distance
+                # Touching to within rounding is touching (a table against the plinth).
+                if distance < -TOUCHING:
+                    overlaps.append((self._owners[box], self._owners[part], float(distance)))
+        return overlaps
 
     def _query(self, q: np.ndarray, X_workpiece: RigidTransform | None):
         plant, context = self._plant, self._plant_context

@@ -42,7 +42,7 @@ from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.plant import Robot, add_robot_with_scene_graph, make_robot
 from irb_drake.robot.tool import Tool
-from irb_drake.robot.units import pose_from_file, si
+from irb_drake.robot.units import file_value, pose_from_file, si
 
 
 class ArmCollision(Protocol):
@@ -173,6 +173,14 @@ class Arm(abc.ABC):
         """The corners (8, 3) [m] of each box the plot of a plan draws at
         joints ``q`` (n,) and ``placement``."""
 
+    def check(self, task: Task) -> None:
+        """Refuses a task this arm cannot make at any placement, once when it
+        is loaded (formats/task_file.py).
+
+        Raises:
+            TaskError: one line naming what is wrong.
+        """
+
     def refuse(self, task: Task, study: str) -> None:
         """Refuses ``study`` (a command's module name) where this arm does not run it.
 
@@ -283,6 +291,14 @@ class CellArm(Arm):
 
     def obstacles(self, task, placement):
         return (workpiece_plate(task, placement), *self.cell.boxes)
+
+    def check(self, task):
+        # A fixed box in the robot's base or plinth: no placement or motion moves it out.
+        names = [b.name for b in self.cell.boxes]
+        for box, part, distance in cell_collision(task).model.fixed_overlaps():
+            raise TaskError(f"{task.source}: cell.boxes[{names.index(box)}] ({box}): reaches "
+                            f"{file_value('depth_mm', -distance):.0f} mm into the robot's "
+                            f"{part} (move or shrink the box)")
 
     def drawn_boxes(self, task, placement, q):
         return [box_corners(b.X_world, b.size) for b in self.obstacles(task, placement)]
