@@ -294,9 +294,11 @@ class CellArm(Arm):
 
     def check(self, task):
         # A fixed box in the robot's base or plinth: no placement or motion moves it out.
-        names = [b.name for b in self.cell.boxes]
-        for box, part, distance in cell_collision(task).model.fixed_overlaps():
-            raise TaskError(f"{task.source}: cell.boxes[{names.index(box)}] ({box}): reaches "
+        overlaps = cell_collision(task).model.fixed_overlaps()
+        if overlaps:
+            box, part, distance = overlaps[0]
+            index = [b.name for b in self.cell.boxes].index(box)
+            raise TaskError(f"{task.source}: cell.boxes[{index}] ({box}): reaches "
                             f"{file_value('depth_mm', -distance):.0f} mm into the robot's "
                             f"{part} (move or shrink the box)")
 
