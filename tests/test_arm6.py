@@ -265,7 +265,7 @@ def test_an_arm6_plan_of_circle_r15_is_what_an_independent_lap_says(model, arm6_
     assert result.trajectory.q[:, 4].min() >= task.arm.tool.q5_margin - FEASIBILITY_TOLERANCE
 
 
-def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_joints_run(
+def test_an_arm6_plan_exports_its_tool_and_six_axes_and_a_plan_of_the_other_model_is_refused(
         model, arm6_folder, tmp_path):
     """export_rapid on the arm6 plan: the joint table's six axes (degrees
     converted back) put the TCP on the circle by the DH product with the
@@ -273,9 +273,9 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
     grammar, declares the tool file's tooldata (TCP 150 mm out, 1.5 kg,
     centre of mass 60 mm out), every move names it, and every target --
     its work object's frame times its own quaternion -- points the tool
-    into the plane along the normal (1e-8). pareto and placement_map refuse
-    the arm6 task in one line, exit 2; a result read with the task of the
-    other model is refused likewise; result.yaml records the six axes."""
+    into the plane along the normal (1e-8). A result read with the task of
+    the other model is refused in one line; result.yaml records the six
+    axes."""
     from pydrake.common.eigen_geometry import Quaternion
 
     from irb_drake.formats.result_file import read_plan
@@ -316,11 +316,6 @@ def test_an_arm6_plan_exports_its_tool_and_six_axes_and_is_refused_where_three_j
         R_wobj = Quaternion(np.array(wobj[3][1], float)).rotation()
         R_target = R_wobj @ Quaternion(np.array(value[1], float)).rotation()
         assert R_target[:, 2] == pytest.approx(-R_wobj[:, 2], abs=1e-8)
-    for script in ("pareto.py", "placement_map.py"):
-        args = ("--x-c", "0.5:0.7:2", "--z-c", "0.3:0.5:2") if script == "placement_map.py" else ()
-        done = run_in_process(script, "--task", task_file, "--result", arm6_folder / "out", *args)
-        assert done.returncode == 2
-        assert done.stderr.count("\n") == 1 and "runs planning3 tasks only" in done.stderr
     with pytest.raises(ConfigError, match="a plan of model arm6, but the task is model planning3"):
         read_plan(arm6_folder / "out", load_task(str(task_file), model=PlanningArm.name))
     # result.yaml records the model and the six axes' limits (the datasheet's

@@ -1,8 +1,8 @@
 """The README's tour, run as it stands, on every arm of planning/problem/arm.py's
-ARMS: each command of it ends as the README says (a study the arm does not
-run refuses in one line), writes what the README's table says it writes,
-and what it writes holds (the plan no dearer than constant speed at its own
-placement, its execution what it planned, the RAPID module parsed, ...)."""
+ARMS: each command of it ends as the README says, writes what the README's
+table says it writes, and what it writes holds (the plan no dearer than
+constant speed at its own placement, its execution what it planned, the
+RAPID module parsed, the map's masks the known reasons, ...)."""
 
 import contextlib
 import io
@@ -19,7 +19,7 @@ from rapid_grammar import parse
 from irb_drake.commands import main
 from irb_drake.formats.task_file import load_task
 from irb_drake.planning.problem.arm import ARMS, DEFAULT_ARM
-from irb_drake.planning.problem.task import TaskError
+from irb_drake.planning.studies.placement_map import REASON_ORDER
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
@@ -75,28 +75,20 @@ def test_the_readme_tour_runs_on_every_arm(arm, tmp_path, monkeypatch):
         name, extra = "circle_r15_arm6", ["--task", str(tmp_path / "task.yaml")]
     results = tmp_path / "results" / name
     task = load_task(extra[-1] if extra else name)
-
-    def refuses(command: str) -> bool:
-        try:
-            task.arm.refuse(task, command.replace("-", "_"))
-        except TaskError:
-            return True
-        return False
-
     for argv in TOUR:
         command = argv[0]
-        if command == "evaluate" and arm != DEFAULT_ARM:
-            # The README's values are the planning3 plan's: the arm's own plan instead.
+        if command in ("evaluate", "placement-map") and arm != DEFAULT_ARM:
+            # The README's values are the planning3 plan's: the arm's own plan's instead.
             plan = yaml.safe_load((results / "result.yaml").read_text())
             p = plan["placement"]
-            argv = ["evaluate", "--alpha-deg", str(p["alpha_deg"]), "--x-c", str(p["x_c_m"]),
-                    "--z-c", str(p["z_c_m"]), "--coefficients",
-                    ",".join(str(a) for a in plan["coefficients"])]
+            argv = (["evaluate", "--alpha-deg", str(p["alpha_deg"]), "--x-c", str(p["x_c_m"]),
+                     "--z-c", str(p["z_c_m"]), "--coefficients",
+                     ",".join(str(a) for a in plan["coefficients"])]
+                    if command == "evaluate" else
+                    ["placement-map", "--alpha-deg", str(p["alpha_deg"]),
+                     f"--x-c={p['x_c_m'] - 0.1}:{p['x_c_m'] + 0.1}:3",
+                     f"--z-c={p['z_c_m'] - 0.1}:{p['z_c_m'] + 0.1}:3"])
         code, out, err = _run(argv + extra)
-        refused = f"{command.replace('-', '_')} runs planning3 tasks only"
-        if refuses(command):
-            assert code == 2 and err.count("\n") == 1 and refused in err, (command, err)
-            continue
         assert code == 0, (command, out[-2000:], err)
         for file in WRITES.get(command, []):
             assert (results / file).is_file(), (command, file)
@@ -116,3 +108,8 @@ def test_the_readme_tour_runs_on_every_arm(arm, tmp_path, monkeypatch):
     moving = np.ptp(table[:, 2:8], axis=0) > 1e-6   # q1..q6 [deg]
     assert list(moving) == [j < task.joints for j in range(6)]
     assert (tmp_path / "results" / "paths" / "paths.png").is_file()
+    masked = yaml.safe_load((results / "map_optimised" / "map.yaml").read_text())["masked"]
+    assert set(masked) <= set(REASON_ORDER)
+    # Toppra on the arm's own plant is no slower than the planner's time-optimal laps.
+    fastest = yaml.safe_load((results / "pareto.yaml").read_text())["time_optimal_s"]
+    assert fastest["toppra"] <= min(v for k, v in fastest.items() if k != "toppra") * 1.001

@@ -87,7 +87,6 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
                     failed=(PlanningError, ToppraError, SweepError)):
         task = load_task(args.task)
-        task.arm.refuse(task, "pareto")
         settings = load_execution(args.execution)
         fourier = Profile(ProfileKind.FOURIER, task.profile.order)
         spline = Profile(ProfileKind.SPLINE, args.spline_order)

@@ -112,7 +112,6 @@ def main() -> int:
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError),
                     failed=(PlanningError, SweepError)):
         task = load_task(args.task)
-        task.arm.refuse(task, "placement_map")
         if args.lap_time is not None and not (np.isfinite(args.lap_time) and args.lap_time > 0):
             raise ConfigError(f"--lap-time: must be a positive number of seconds, got "
                               f"{args.lap_time:g}")

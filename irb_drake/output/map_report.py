@@ -26,8 +26,8 @@ NEAR_OPTIMUM = 0.02
 #: contour lines: energy this much above the free optimum [fraction]
 CONTOUR_LEVELS = (0.01, 0.02, 0.05, 0.10, 0.20, 0.50)
 _HATCHES = ("xxx", "///", "\\\\\\", "...", "ooo", "+++", "---", "|||", "**", "OO", "..", "xx",
-            "//")
-HATCH = dict(zip(REASON_ORDER, _HATCHES))
+            "//", "oo")
+HATCH = dict(zip(REASON_ORDER, _HATCHES, strict=True))   # a new reason needs its hatch
 _HELD = ("beta_deg", "gamma_deg", "y_c_m")
 FREE_MARK = dict(marker="*", color="red", mec="black", ms=14, ls="none")
 BEST_MARK = dict(marker="o", mfc="none", mec="white", mew=2, ms=11, ls="none")

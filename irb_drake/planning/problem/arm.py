@@ -14,7 +14,7 @@ A task's ``model`` names its arm (:data:`ARMS`):
 What differs between arms lives here -- the joints, the plants and the tool
 on the flange, the joint range and the reach, the joint path
 (arm_path.py), the collision model and its pairs, the scene drawn around
-the arm, the studies it does not run, and the task file's sections it
+the arm, what it refuses when a task loads, and the task file's sections it
 reads (result.yaml records them as loaded, formats/result_file.py). The rest
 of the package asks the task's arm, never which arm it is. A new arm is one
 subclass here and its entry in :data:`ARMS`.
@@ -92,8 +92,6 @@ class Arm(abc.ABC):
     boxes_label: ClassVar[str]
     #: the task file's sections only this arm reads (a task of another arm may not give them)
     sections: ClassVar[tuple[str, ...]]
-    #: the studies (commands, by module name) this arm does not run
-    refused_studies: ClassVar[frozenset[str]] = frozenset()
 
     # ------------------------------------------------------------ reading
 
@@ -181,18 +179,6 @@ class Arm(abc.ABC):
             TaskError: one line naming what is wrong.
         """
 
-    def refuse(self, task: Task, study: str) -> None:
-        """Refuses ``study`` (a command's module name) where this arm does not run it.
-
-        Raises:
-            TaskError: ``study`` is one of :attr:`refused_studies` (one line naming it).
-        """
-        if study in self.refused_studies:
-            runs = ", ".join(a.name for a in ARMS.values() if study not in a.refused_studies)
-            raise TaskError(f"{task.source}: model: {study} runs {runs} tasks only "
-                            f"(docs/method.md §6.8); a model {self.name} task is planned, "
-                            f"evaluated, simulated, compared and exported")
-
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class PlanningArm(Arm):
@@ -243,7 +229,6 @@ class CellArm(Arm):
     spins_tool = True
     boxes_label = "workpiece plate and cell boxes"
     sections = ("tool", "cell")
-    refused_studies = frozenset({"pareto", "placement_map"})
 
     @classmethod
     def from_file(cls, limits, collision, tool, cell, load_tool):

@@ -17,7 +17,8 @@ through it). Per cell, one of (:class:`MapProfile`):
 The energy of a cell is its true energy (exact friction and |.|) on the
 dense check grid; a cell with no feasible lap is masked, with the limits it
 violates there (:data:`REASON_ORDER`; ``unreachable``: the path leaves the
-arm's reach). The geometric limits (joint range, reach, plinth, floor,
+arm's reach; ``wrist``: the six-axis arm's wrist cannot hold the tool
+through the lap, apart from the cell's boxes, which are ``collision``). The geometric limits (joint range, reach, plinth, floor,
 collision) do not depend on the profile, so a cell that violates them is
 masked before any solve.
 
@@ -48,7 +49,7 @@ from irb_drake.planning.problem.task import (
     fixed_at,
     with_overrides,
 )
-from irb_drake.robot.kinematics import UnreachableError
+from irb_drake.robot.kinematics import UnreachableError, WristError
 
 
 class MapProfile(enum.Enum):
@@ -62,10 +63,11 @@ class MapProfile(enum.Enum):
 # still 2e-6 rad/s^2 over after 3 rounds, none after 4.
 MAP_BACK_OFF_ROUNDS = 6
 UNREACHABLE = "unreachable"      # a path point is out of the arm's reach
+WRIST = "wrist"                  # the wrist cannot hold the tool through the lap (six axes)
 SOLVER = "solver"                # the solver failed and the dense check found nothing
 #: the reasons a cell is masked, in the order the primary one is picked:
 #: what no profile can change first (the geometric limits), then the rest.
-REASON_ORDER = ((UNREACHABLE,) + tuple(c.name for c in REGISTRY if c.geometric)
+REASON_ORDER = ((UNREACHABLE, WRIST) + tuple(c.name for c in REGISTRY if c.geometric)
                 + tuple(c.name for c in REGISTRY if not c.geometric) + (SOLVER,))
 
 
@@ -144,6 +146,8 @@ def _constant_cell(task: Task, plants: GridPlants, placement: Placement,
         lap = dense_trajectory(held, placement, a, plants)
     except UnreachableError:
         return _masked(placement, (UNREACHABLE,))
+    except WristError:
+        return _masked(placement, (WRIST,))
     reasons = _violated(check_trajectory(held, lap))
     if reasons:
         return _masked(placement, reasons)
@@ -172,6 +176,8 @@ def _optimised_cell(task: Task, plants: GridPlants, placement: Placement,
         lap = dense_trajectory(held, placement, held.profile.constant(task.lap_window.max), plants)
     except UnreachableError:
         return _masked(placement, (UNREACHABLE,))
+    except WristError:
+        return _masked(placement, (WRIST,))
     geometric = _violated(check_trajectory(held, lap), _GEOMETRIC)
     if geometric:       # no profile changes these: no solve
         return _masked(placement, geometric)
