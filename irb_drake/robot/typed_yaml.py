@@ -91,10 +91,8 @@ def check_declared(data, check: "Checker", where: str = "") -> None:
         items = (value.items() if isinstance(value, dict) else enumerate(value)
                  if isinstance(value, list) else [(None, value)])
         for key, x in items:
-            problem = values.problem(x)
-            if problem:
-                check.fail(name if key is None else f"{name}.{key}" if isinstance(value, dict)
-                           else f"{name}[{key}]", problem)
+            check.in_range(name if key is None else f"{name}.{key}" if isinstance(value, dict)
+                           else f"{name}[{key}]", x, values)
 
 
 def load_typed(schema: type, filename: str | Path, defaults=None, required: bool = True,
@@ -318,15 +316,17 @@ class Checker:
             if not math.isfinite(x):
                 self.fail(field, f"must be finite, got {x}")
 
+    def in_range(self, field: str, value: float, values: Range) -> None:
+        """``value`` is within ``values`` (what a field's declaration checks)."""
+        problem = values.problem(value)
+        if problem:
+            self.fail(field, problem)
+
     def positive(self, field: str, value: float) -> None:
-        self.finite(field, value)
-        if not value > 0:
-            self.fail(field, f"must be > 0, got {value}")
+        self.in_range(field, value, POSITIVE)
 
     def non_negative(self, field: str, value: float) -> None:
-        self.finite(field, value)
-        if not value >= 0:
-            self.fail(field, f"must be >= 0, got {value}")
+        self.in_range(field, value, NON_NEGATIVE)
 
     def length(self, field: str, value: list, n: int) -> None:
         if len(value) != n:
@@ -352,9 +352,7 @@ class Checker:
             self.fail(field, f"must be one of {choices}, got {value!r}")
 
     def within(self, field: str, value: float, lo: float, hi: float) -> None:
-        self.finite(field, value)
-        if not lo <= value <= hi:
-            self.fail(field, f"must be in [{lo}, {hi}], got {value}")
+        self.in_range(field, value, Range(lo, hi))
 
 
 def _flatten(value):
