@@ -54,8 +54,14 @@ def plan_breaks(task: Task, record: PlanRecord) -> tuple[dict, dict]:
         UnreachableError: a point of the plan's path is out of reach.
     """
     plants = GridPlants.for_task(task, search=False)
-    checks = check_trajectory(task, dense_trajectory(task, record.placement,
-                                                     record.coefficients, plants))
+    return broken_limits(check_trajectory(task, dense_trajectory(task, record.placement,
+                                                                record.coefficients, plants)))
+
+
+def broken_limits(checks: dict) -> tuple[dict, dict]:
+    """The limits dense-grid ``checks`` find broken (limit -> Check): the
+    physical ones (constraints.PHYSICAL), which make a motion no motion the
+    arm can make, and the planner's own beside them."""
     over = {n: c for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
     return ({n: c for n, c in over.items() if n in PHYSICAL},
             {n: c for n, c in over.items() if n not in PHYSICAL})
@@ -98,10 +104,8 @@ def assess_baseline(task: Task, plants: GridPlants, name: str, placement: Placem
     except UnreachableError as e:
         return Baseline(name, placement, lap_time, math.nan, why,
                         {"unreachable": Check(-math.inf, math.inf, str(e))}, {})
-    over = {n: c for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
     return Baseline(name, placement, lap_time, float(lap.energy(EXECUTED_POWER)), why,
-                    {n: c for n, c in over.items() if n in PHYSICAL},
-                    {n: c for n, c in over.items() if n not in PHYSICAL})
+                    *broken_limits(checks))
 
 
 def horizontal(placement: Placement) -> Placement:
