@@ -354,7 +354,7 @@ def test_a_plan_the_arm_cannot_make_is_not_executed_or_exported_unless_asked(
     assert done.returncode == 0, done.stderr
     recorded = yaml.safe_load((out / "execution" / "execution.yaml").read_text())["plan_breaks"]
     assert set(recorded) == set(broken)
-    assert recorded["joint_range"]["max_violation"] == pytest.approx(
+    assert recorded["joint_range"]["value"] == pytest.approx(
         broken["joint_range"].max_violation) and recorded["joint_range"]["unit"] == "rad"
     assert run_in_process("export_rapid.py", "--result", out,
                           "--allow-infeasible").returncode == 0

@@ -108,7 +108,9 @@ def yearly(settings: ExecutionData, watts: float, reference_watts: float) -> dic
             "yearly_co2_kg": co2}
 
 
-def _limits(checks: dict) -> dict:
+def limits_record(checks: dict) -> dict:
+    """Broken limits (limit -> Check) as the files record them: by how much,
+    in which unit, and where (a pair, a point) where the check says."""
     return {n: {"value": float(c.max_violation), "unit": UNITS.get(n, ""),
                 **({"where": c.detail} if c.detail else {})} for n, c in checks.items()}
 
@@ -133,7 +135,7 @@ def comparison(settings: ExecutionData, motions: list[Motion], executions: list[
             row[kind] = {"energy_J": energy(e, kind), "lap_time_s": lap_time(e, kind),
                          "power_W": watts, **yearly(settings, watts, power(reference, kind))}
         if info.get(motion.name):
-            row["breaks_planner_limits"] = _limits(info[motion.name])
+            row["breaks_planner_limits"] = limits_record(info[motion.name])
         rows[motion.name] = row
     opt = by_name[OPTIMISED]
     compared = [b.name for b in baselines if b.name in by_name]
@@ -146,7 +148,7 @@ def comparison(settings: ExecutionData, motions: list[Motion], executions: list[
         "motions": rows,
         "infeasible_baselines": {
             b.name: {"what": b.why, "placement": placement_record(b.placement),
-                     "lap_time_s": float(b.lap_time), "breaks": _limits(b.broken)}
+                     "lap_time_s": float(b.lap_time), "breaks": limits_record(b.broken)}
             for b in baselines if not b.feasible},
         "savings_percent": savings,
         "waterfall": {kind: waterfall(by_name, kind) for kind in KINDS} if flat else None,

@@ -12,13 +12,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
+from irb_drake.execution.comparison import limits_record  # noqa: E402
 from irb_drake.execution.diagram import Execution  # noqa: E402
 from irb_drake.execution.motions import EXECUTED_POWER  # noqa: E402
 from irb_drake.execution.settings import ExecutionData  # noqa: E402
 from irb_drake.formats.result_file import versions  # noqa: E402
 from irb_drake.output.files import ResultFolder, table_text  # noqa: E402
 from irb_drake.output.plan_report import label_joint_grid  # noqa: E402
-from irb_drake.planning.problem.constraints import UNITS  # noqa: E402
 from irb_drake.planning.problem.task import Task  # noqa: E402
 
 
@@ -51,9 +51,7 @@ def execution_dict(task: Task, settings: ExecutionData, executions: list[Executi
            "time_keeping_gain": c.time_keeping_gain,
            "lap_time_s": task.lap_window.record(),
            "power_model": EXECUTED_POWER.name,
-           "plan_breaks": {name: {"max_violation": float(c.max_violation), "unit": UNITS[name],
-                                  **({"where": c.detail} if c.detail else {})}
-                           for name, c in (plan_breaks or {}).items()},
+           "plan_breaks": limits_record(plan_breaks or {}),
            "motions": {}, "versions": versions()}
     for e in executions:
         per_lap = [float(x) for x in e.energy_per_lap]
