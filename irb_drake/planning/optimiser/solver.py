@@ -94,8 +94,8 @@ class _Interrupt:
         return call
 
 
-def build(program: GridProgram, margins: dict | None = None, scale: np.ndarray | None = None,
-          rows: np.ndarray | None = None, interrupt: _Interrupt | None = None):
+def build(program: GridProgram, interrupt: _Interrupt, margins: dict | None = None,
+          scale: np.ndarray | None = None, rows: np.ndarray | None = None):
     """The MathematicalProgram of ``program`` and its decision variables.
 
     ``margins`` (constraint name -> amount) tightens bounds (the back-off).
@@ -105,7 +105,6 @@ def build(program: GridProgram, margins: dict | None = None, scale: np.ndarray |
     (a mask of the stacked constraint vector, default all) selects the
     rows the program holds. ``interrupt`` notes a Ctrl-C in a callback.
     """
-    interrupt = interrupt or _Interrupt()
     rows = np.ones(program.num_constraints, bool) if rows is None else rows
     scale = np.ones(program.nz) if scale is None else np.asarray(scale, float)
     prog = MathematicalProgram()
@@ -234,7 +233,7 @@ def solve_once(program: GridProgram, z0: np.ndarray, index: int = 0,
     solver = solver or program.task.solver.name
     scale = np.ones(program.nz) if scale is None else np.asarray(scale, float)
     interrupt = _Interrupt()
-    prog, zeta = build(program, margins, scale, rows, interrupt)
+    prog, zeta = build(program, interrupt, margins, scale, rows)
     before = program.evaluations
     # The solver's own log, read for its iteration count: a file unlinked as
     # soon as it is made, which the solver opens by its /proc/self/fd name
