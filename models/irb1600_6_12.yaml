@@ -1,10 +1,16 @@
 # ABB IRB 1600-6/1.2 -- robot data (docs/method.md §2.1-2.4).
 #
 # Every number is kept in the unit the source gives it in; the unit is part of
-# each field's name. irb_drake/robot_data.py converts to SI once, on loading.
+# each field's name. irb_drake/formats/robot_file.py converts to SI once, on loading.
 # Regenerate the URDFs after any change: python scripts/make_urdf.py
 
 name: irb1600_6_12
+# What of this file is assumed, not data about an IRB 1600: every result made
+# with it repeats these lines. A file written by `irb-drake identify-dynamics`
+# lists what its logs could not determine instead.
+assumed:
+  - "friction of joints 1-3: a published identification of an IRB 2400, not of this robot"
+  - "wrist links 4-6: 0.1 kg placeholders without friction (link 3 holds the wrist's mass)"
 gravity_m_s2: 9.81
 
 # docs/method.md §2.1, classic DH (3.1): A_i = Rot_z(theta_i) Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i),
@@ -73,7 +79,9 @@ links:
 # Small solid bodies (100 g, 1e-5 kg m^2 = 10 kg mm^2 about each axis) centred on
 # each DH frame's origin, read the same way as the links above, so that the
 # 6-joint model is physically valid and its dynamics stay close to the planning
-# model's.  The effort is the URDF actuator limit only.
+# model's.  The effort is the URDF actuator limit only.  A file with the wrist's
+# own data (an identification) gives six `links` instead and no placeholders;
+# the three-joint model then carries links 4-6 on link 3, locked at q4..q6 = 0.
 wrist_placeholders:
   - name: link_4
     mass_g: 100.0

@@ -5,7 +5,7 @@ by recursive descent into declarations and procedures.
     declaration := [LOCAL] (CONST | PERS | VAR) type name ":=" value ";"
     procedure   := PROC name "(" ")" {statement} ENDPROC
     statement   := move | WHILE TRUE DO {statement} ENDWHILE | name ";"
-    move        := (MoveJ | MoveL) name "," speed "," zone "," tool ";"
+    move        := (MoveJ | MoveL | MoveAbsJ) name "," speed "," zone "," tool ";"
                  | MoveC name "," name "," speed "," zone "," tool ";"
     speed       := name ["\\T:=" number]          tool := name ["\\WObj:=" name]
     value       := "[" value {"," value} "]" | number | string | TRUE | FALSE
@@ -130,7 +130,7 @@ class _Parser:
                 body.append(self.statement())
             self.take(text="ENDWHILE")
             return While(body)
-        if word in ("MoveJ", "MoveL", "MoveC"):
+        if word in ("MoveJ", "MoveL", "MoveC", "MoveAbsJ"):
             self.take()
             targets = [self.name()]
             if word == "MoveC":

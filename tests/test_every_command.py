@@ -56,11 +56,12 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
 
 
 def test_the_tour_is_every_command_that_plans_executes_or_reports():
-    """The README's tour names every command but the friction commands
-    (their own logs and robot file: test_friction_identification.py)."""
+    """The README's tour names every command but the identification
+    commands (their own logs and robot file: test_friction_identification.py,
+    test_identification_commands.py)."""
     from irb_drake.commands import COMMANDS
-    assert {argv[0] for argv in TOUR} == set(COMMANDS) - {"friction-experiment",
-                                                           "identify-friction"}
+    assert {argv[0] for argv in TOUR} == set(COMMANDS) - {
+        "friction-experiment", "identify-friction", "excitation", "identify-dynamics"}
 
 
 @pytest.mark.slow

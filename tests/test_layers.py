@@ -12,7 +12,8 @@ ORDER = ("robot", "planning", "execution", "formats", "output", "workflow", "com
 
 # What formats/ may read of execution/: its settings and data types, none of
 # the simulator (the Diagram, the controller, the motions, the Monte Carlo).
-EXECUTION_DATA = {"settings", "identification", "friction_experiment"}
+EXECUTION_DATA = {"settings", "identification", "friction_experiment",
+                  "dynamics_identification"}
 
 
 def _imported_modules(file: Path) -> set[str]:

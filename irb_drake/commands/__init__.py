@@ -21,6 +21,8 @@ COMMANDS = {
     "placement-map": "placement_map",
     "friction-experiment": "friction_experiment",
     "identify-friction": "identify_friction",
+    "excitation": "excitation",
+    "identify-dynamics": "identify_dynamics",
     "robustness": "robustness",
     "plot-paths": "plot_paths",
 }

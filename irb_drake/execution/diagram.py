@@ -189,27 +189,15 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     n = task.joints
     builder = DiagramBuilder()
     robot = task.arm.robot(simulated)    # the simulated robot
-    plant = builder.AddNamedSystem("plant", robot.plant)
+    loop = ClosedLoop(builder, robot, task.arm.robot(model), settings)
+    plant, controller = loop.plant, loop.controller
     point = PathPoint(task, motion.placement)
-    controller = builder.AddNamedSystem("controller", PathController(
-        task.arm.robot(model), execution_friction(model.friction, settings),
-        settings))
     run = (_ProfileRun if isinstance(motion, ProfileMotion) else _TimedRun)(
         motion, task, settings, point, builder, plant.get_state_output_port())
-    friction = builder.AddNamedSystem("friction", friction_system(
-        execution_friction(simulated.friction, settings, settings.plant.friction_scale),
-        n, 2 * n, n, FrictionSign.RESISTING))
-    forces = builder.AddNamedSystem("applied_forces", Adder(2, n))
+    builder.Connect(run.joint_reference, controller.GetInputPort("joint_reference"))
     meter_inputs = builder.AddNamedSystem("meter_inputs", Multiplexer([n, 2 * n]))
     meter = builder.AddNamedSystem("energy_meter", energy_meter(n))
-    state = plant.get_state_output_port()
-    torque = controller.GetOutputPort("torque")
-    builder.Connect(state, controller.GetInputPort("state"))
-    builder.Connect(run.joint_reference, controller.GetInputPort("joint_reference"))
-    builder.Connect(state, friction.get_input_port(0))
-    builder.Connect(torque, forces.get_input_port(0))
-    builder.Connect(friction.get_output_port(0), forces.get_input_port(1))
-    builder.Connect(forces.get_output_port(0), plant.get_applied_generalized_force_input_port())
+    state, torque = loop.state, loop.torque
     builder.Connect(torque, meter_inputs.get_input_port(0))
     builder.Connect(state, meter_inputs.get_input_port(1))
     builder.Connect(meter_inputs.get_output_port(0), meter.get_input_port(0))
@@ -219,38 +207,81 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(settings.simulation.simulator, simulator)
     root = simulator.get_mutable_context()
-    plant_context = plant.GetMyMutableContextFromRoot(root)
-    _scale_masses(robot, plant_context, settings.plant.mass_scale)
     x0 = run.initial_state()
-    plant.SetPositionsAndVelocities(plant_context, x0)
+    loop.start(simulator, x0)
     run.start(root, x0)
-    # The delay starts full of the first command (the arm was already moving).
-    controller.fill(root, controller.GetOutputPort("command").Eval(
-        controller.GetMyContextFromRoot(root)))
-    integrator = simulator.get_mutable_integrator()
-    # The first step tried is the largest (Drake's own first guess may be
-    # below a min_step_s the file allows, and is refused).
-    integrator.request_initial_step_size_target(settings.simulation.simulator.max_step_size)
-    # A step collapsing below this is a stall (a joint chattering in
-    # stick-slip), not a motion: it ends the run with one line instead of
-    # running on for hours.
-    integrator.set_requested_minimum_step_size(settings.simulation.min_step_s)
-    integrator.set_throw_on_minimum_step_size_violation(True)
+    loop.fill(root)
     start = time.perf_counter()
-    try:
-        run.advance(simulator, laps)
-    except RuntimeError as e:
-        if _MIN_STEP_MESSAGE not in str(e):
-            raise
-        raise SimulationStalled(
-            f"{motion.name}: the simulation stalled at t = {root.get_time():.3f} s: the "
-            f"integrator needs steps below simulation.min_step_s = "
-            f"{settings.simulation.min_step_s:g} s (the arm chatters, e.g. a joint in "
-            f"stick-slip near zero speed)") from None
+    loop.advance(simulator, motion.name, lambda: run.advance(simulator, laps))
     wall = time.perf_counter() - start
     return _measure(task, motion, run, laps, point, logs, root, wall, root.get_time())
+
+
+class ClosedLoop:
+    """The simulated ``robot`` (its plant and friction) under the controller
+    of ``controller_robot`` (the model the controller believes), wired in
+    ``builder``: input ``joint_reference`` of the controller is left for the
+    caller; ``state`` and ``torque`` are the plant's state and the torque
+    that acts on it (module docstring)."""
+
+    def __init__(self, builder: DiagramBuilder, robot, controller_robot,
+                 settings: ExecutionData):
+        n = robot.plant.num_positions()
+        self.robot, self.settings = robot, settings
+        self.plant = builder.AddNamedSystem("plant", robot.plant)
+        self.controller = builder.AddNamedSystem("controller", PathController(
+            controller_robot, execution_friction(controller_robot.model.friction, settings),
+            settings))
+        friction = builder.AddNamedSystem("friction", friction_system(
+            execution_friction(robot.model.friction, settings, settings.plant.friction_scale),
+            n, 2 * n, n, FrictionSign.RESISTING))
+        forces = builder.AddNamedSystem("applied_forces", Adder(2, n))
+        self.state = self.plant.get_state_output_port()
+        self.torque = self.controller.GetOutputPort("torque")
+        builder.Connect(self.state, self.controller.GetInputPort("state"))
+        builder.Connect(self.state, friction.get_input_port(0))
+        builder.Connect(self.torque, forces.get_input_port(0))
+        builder.Connect(friction.get_output_port(0), forces.get_input_port(1))
+        builder.Connect(forces.get_output_port(0),
+                        self.plant.get_applied_generalized_force_input_port())
+
+    def start(self, simulator: Simulator, x0: np.ndarray) -> None:
+        """The simulator's settings, the plant's model error, the arm at x0."""
+        settings = self.settings
+        ApplySimulatorConfig(settings.simulation.simulator, simulator)
+        plant_context = self.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+        _scale_masses(self.robot, plant_context, settings.plant.mass_scale)
+        self.plant.SetPositionsAndVelocities(plant_context, x0)
+        integrator = simulator.get_mutable_integrator()
+        # The first step tried is the largest (Drake's own first guess may be
+        # below a min_step_s the file allows, and is refused).
+        integrator.request_initial_step_size_target(settings.simulation.simulator.max_step_size)
+        # A step collapsing below this is a stall (a joint chattering in
+        # stick-slip), not a motion: it ends the run with one line instead of
+        # running on for hours.
+        integrator.set_requested_minimum_step_size(settings.simulation.min_step_s)
+        integrator.set_throw_on_minimum_step_size_violation(True)
+
+    def fill(self, root) -> None:
+        """The delay starts full of the first command (the arm was already moving)."""
+        controller = self.controller
+        controller.fill(root, controller.GetOutputPort("command").Eval(
+            controller.GetMyContextFromRoot(root)))
+
+    def advance(self, simulator: Simulator, name: str, run) -> None:
+        """``run()`` (which advances the simulator), a stall said in one line."""
+        try:
+            run()
+        except RuntimeError as e:
+            if _MIN_STEP_MESSAGE not in str(e):
+                raise
+            root = simulator.get_context()
+            raise SimulationStalled(
+                f"{name}: the simulation stalled at t = {root.get_time():.3f} s: the "
+                f"integrator needs steps below simulation.min_step_s = "
+                f"{self.settings.simulation.min_step_s:g} s (the arm chatters, e.g. a joint in "
+                f"stick-slip near zero speed)") from None
 
 
 class _ProfileRun:

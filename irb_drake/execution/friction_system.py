@@ -31,13 +31,11 @@ def friction_system(friction: Friction, n: int, input_size: int, velocity_start:
     ``velocity_start + n - 1`` are the joint velocities [rad/s]; output
     sign * tau_f [N m] for the n joints (0 for joints without friction data)."""
     u = MakeVectorVariable(input_size, "u")
-    nf = len(friction.Fc)
-    v = u[velocity_start:velocity_start + nf]
+    v = u[velocity_start:velocity_start + n]
     # numpy raises spurious floating-point flags when its ufuncs build symbolic
     # expressions (object arrays); no number is computed here.
     with np.errstate(all="ignore"):
-        force = np.concatenate([sign.value * friction_torque(friction, v, FrictionModel.SMOOTH),
-                                np.zeros(n - nf)])
+        force = sign.value * friction_torque(friction.over(n), v, FrictionModel.SMOOTH)
     # One constant dummy state: Drake 1.51's SymbolicVectorSystem without state
     # fails an assertion in DoCalcTimeDerivatives inside a continuous diagram.
     dummy = MakeVectorVariable(1, "unused")

@@ -77,6 +77,8 @@ def result_dict(plan: Plan) -> dict:
         "inputs": {role: {"file": file, "sha256": digest}
                    for role, (file, digest) in task.inputs.items()},
         "task_as_loaded": task_record(task),
+        # What of the robot file the energies rest on is assumed, not data (its `assumed`).
+        "assumed": list(task.robot.assumed),
         "power_model": {"name": task.power.name, "efficiency": float(task.power.efficiency)},
         "placement": placement_record(p),
         "free_placement": list(task.free_names),

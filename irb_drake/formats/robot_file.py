@@ -14,20 +14,26 @@ from typing import Optional
 
 import numpy as np
 import yaml
+from pydrake.math import RotationMatrix
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
+from irb_drake.execution.dynamics_identification import DynamicsIdentification
 from irb_drake.execution.identification import JOINTS, Identification, JointFit
+from irb_drake.robot.collision import PAIRS
 from irb_drake.robot.data import (
     COLLISION_LINKS,
     MODELS_DIR,
+    POSITIONING_JOINTS,
     CollisionBox,
     Friction,
     Inertial,
     RobotModel,
 )
-from irb_drake.robot.collision import PAIRS
 from irb_drake.robot.kinematics import tcp_position
-from irb_drake.robot.plant import make_robot
+from irb_drake.robot.plant import PAYLOAD_BODY, make_robot
+from irb_drake.robot.regressor import parameters_of, spatial_inertia
 from irb_drake.robot.typed_yaml import Checker, load_checked
+from irb_drake.robot.urdf import link_name, tcp_in_last_link
 
 DEFAULT_ROBOT_FILE = MODELS_DIR / "irb1600_6_12.yaml"
 #: the links whose clearances are watched: each needs a collision box
@@ -66,11 +72,10 @@ class LinkData:
     com_mm: list[float] = dataclasses.field(default_factory=list)
     inertia_unit: str = ""
     inertia: list[list[float]] = dataclasses.field(default_factory=list)
+    # A wrist link's URDF actuator effort [N m] where its joint has no torque
+    # bounds (the datasheet gives none for joints 4-6).
+    effort_Nm: Optional[float] = None
 
-
-@dataclasses.dataclass
-class WristPlaceholderData(LinkData):
-    effort_Nm: float = 0.0
 
 
 @dataclasses.dataclass
@@ -129,13 +134,15 @@ class VisualData:
 @dataclasses.dataclass
 class RobotData:
     name: str = ""
+    # What of this file is an assumption rather than data about the robot,
+    # one line each: every result made with the file repeats them.
+    assumed: list[str] = dataclasses.field(default_factory=list)
     gravity_m_s2: float = 0.0
     joints: list[JointData] = dataclasses.field(default_factory=list)
     planning_limits: PlanningLimitsData = dataclasses.field(
         default_factory=PlanningLimitsData)
     links: list[LinkData] = dataclasses.field(default_factory=list)
-    wrist_placeholders: list[WristPlaceholderData] = dataclasses.field(
-        default_factory=list)
+    wrist_placeholders: list[LinkData] = dataclasses.field(default_factory=list)
     friction: FrictionData = dataclasses.field(default_factory=FrictionData)
     payload: PayloadData = dataclasses.field(default_factory=PayloadData)
     plinth: PlinthData = dataclasses.field(default_factory=PlinthData)
@@ -189,9 +196,11 @@ def _check_kinematics(model: RobotModel, check: Checker) -> None:
 
 def _validate(data: RobotData, check: Checker) -> None:
     check.positive("gravity_m_s2", data.gravity_m_s2)
-    check.length("joints", data.joints, 6)
-    n = len(data.links)
-    check.length("links", data.links, 3)
+    check.length("joints", data.joints, len(COLLISION_LINKS) - 1)
+    n = POSITIONING_JOINTS
+    six = len(data.links) == len(data.joints)
+    if not six:
+        check.length("links", data.links, n)
     for i, j in enumerate(data.joints):
         f = f"joints[{i}]"
         for name in ("theta_offset_deg", "d_mm", "a_mm", "alpha_deg"):
@@ -211,15 +220,23 @@ def _validate(data: RobotData, check: Checker) -> None:
     check.length("planning_limits.accel_bound_rad_s2", p.accel_bound_rad_s2, n)
     for i, a in enumerate(p.accel_bound_rad_s2):
         check.positive(f"planning_limits.accel_bound_rad_s2[{i}]", a)
-    check.length("wrist_placeholders", data.wrist_placeholders, 6 - n)
+    if six and data.wrist_placeholders:
+        check.fail("wrist_placeholders", "a file with six links has no placeholders")
+    if not six:
+        check.length("wrist_placeholders", data.wrist_placeholders, len(data.joints) - n)
     for group, items in (("links", data.links),
                          ("wrist_placeholders", data.wrist_placeholders)):
         for i, link in enumerate(items):
             _validate_link(link, f"{group}[{i}]", check)
-    for i, w in enumerate(data.wrist_placeholders):
-        check.positive(f"wrist_placeholders[{i}].effort_Nm", w.effort_Nm)
+    for field, link, joint in _wrist(data):
+        if joint.torque_max_Nm is None and link.effort_Nm is None:
+            check.fail(f"{field}.effort_Nm", "a wrist link needs its joint's torque bounds "
+                                             "or an effort")
+        if link.effort_Nm is not None:
+            check.positive(f"{field}.effort_Nm", link.effort_Nm)
     fr = data.friction
-    check.length("friction.joints", fr.joints, n)
+    if len(fr.joints) != len(data.joints):
+        check.length("friction.joints", fr.joints, n)
     check_joint_friction(check, "friction.joints", fr.joints)
     check.positive("friction.smoothing_rad_s", fr.smoothing_rad_s)
     lv = fr.low_velocity_penalty
@@ -252,6 +269,25 @@ def _validate(data: RobotData, check: Checker) -> None:
     check.length("visual.link_radius_mm", data.visual.link_radius_mm, 6)
     for i, r in enumerate(data.visual.link_radius_mm):
         check.positive(f"visual.link_radius_mm[{i}]", r)
+
+
+def _wrist(data: RobotData) -> list[tuple[str, LinkData, JointData]]:
+    """(field, link, joint) of each wrist link 4-6: the file's own links or
+    its placeholders."""
+    n = POSITIONING_JOINTS
+    if len(data.links) > n:
+        return [(f"links[{i}]", data.links[i], data.joints[i])
+                for i in range(n, len(data.links))]
+    return [(f"wrist_placeholders[{i}]", link, data.joints[n + i])
+            for i, link in enumerate(data.wrist_placeholders)]
+
+
+def _effort(link: LinkData, joint: JointData) -> float:
+    """A wrist joint's URDF effort [N m]: the link's own, else the larger of
+    its joint's torque bounds."""
+    if link.effort_Nm is not None:
+        return float(link.effort_Nm)
+    return max(abs(joint.torque_max_Nm), abs(joint.torque_min_Nm))
 
 
 def check_joint_friction(check: Checker, field: str, joints: list[JointFrictionData]) -> None:
@@ -303,7 +339,8 @@ def _inertial(link: LinkData) -> Inertial:
 
 def _to_si(data: RobotData) -> RobotModel:
     joints = data.joints
-    n = len(data.links)
+    n = POSITIONING_JOINTS
+    wrist = _wrist(data)
     fr = data.friction
     deg = np.deg2rad
 
@@ -325,9 +362,11 @@ def _to_si(data: RobotData) -> RobotModel:
         torque_min=np.array([j.torque_min_Nm for j in joints[:n]]),
         speed_cap=data.planning_limits.speed_cap_rad_s,
         accel_bound=np.array(data.planning_limits.accel_bound_rad_s2),
-        links=tuple(_inertial(link) for link in data.links),
-        wrist_links=tuple(_inertial(link) for link in data.wrist_placeholders),
-        wrist_effort=np.array([w.effort_Nm for w in data.wrist_placeholders]),
+        links=tuple(_inertial(link) for link in data.links[:n]),
+        wrist_links=tuple(_inertial(link) for _, link, _ in wrist),
+        wrist_effort=np.array([_effort(link, joint) for _, link, joint in wrist]),
+        wrist_assumed=bool(data.wrist_placeholders),
+        assumed=tuple(data.assumed),
         friction=Friction(
             **joint_friction(fr.joints),
             smoothing=fr.smoothing_rad_s,
@@ -369,6 +408,10 @@ _PROVENANCE = re.compile(r"^# (?:ASSUMPTIONS:|IDENTIFIED by scripts/identify_fri
                          r".*\n(?:#.*\n)*?(?=friction:)", re.M)
 
 
+# The shipped file's assumption an identification of joints 1-3 replaces.
+FRICTION_ASSUMED = "friction of joints 1-3"
+
+
 def friction_row(Fs: float, Fc: float, Fv: float, ws: float) -> dict:
     """One joint's friction (SI) as the robot file writes it: JointFrictionData's fields."""
     return dataclasses.asdict(JointFrictionData(Fs_Nm=float(Fs), Fc_Nm=float(Fc),
@@ -399,6 +442,7 @@ def robot_file_text(base: Path, identification: Identification, logs: list[str])
     text = _PROVENANCE.sub(f"# IDENTIFIED by scripts/identify_friction.py from {names}: the "
                             f"values\n# below are of those logs' robot, not assumptions.\n",
                             text, count=1)
+    text = re.sub(rf'^[ \t]+- "{FRICTION_ASSUMED}.*\n', "", text, flags=re.M)
     match = _JOINT_LINES.search(text)
     if match and len([line for line in match.group(2).splitlines()
                       if line.strip().startswith("-")]) == JOINTS:
@@ -407,5 +451,73 @@ def robot_file_text(base: Path, identification: Identification, logs: list[str])
                  + "".join(_joint_line(f, indent) for f in identification.symmetric))
         return header + text[:match.start(2)] + lines + text[match.end(2):]
     raw = yaml.safe_load(text)
-    raw["friction"]["joints"] = [fit_row(f) for f in identification.symmetric]
+    # A file with wrist friction keeps it: only joints 1-3 are identified here.
+    raw["friction"]["joints"][:JOINTS] = [fit_row(f) for f in identification.symmetric]
+    raw["assumed"] = [a for a in raw.get("assumed", []) if not a.startswith(FRICTION_ASSUMED)]
     return header + yaml.safe_dump(raw, sort_keys=False)
+
+
+# ------------------------------------------------- identified dynamics
+
+DYNAMICS_HEADER = "# Written by irb-drake identify-dynamics"
+
+
+def _link_record(name: str, M, alpha: float, effort: Optional[float]) -> dict:
+    """A LinkData record of spatial inertia M (about the link frame L_i's
+    origin, in its axes) in the file's reading: from joint i, DH frame i axes."""
+    R = RotationMatrix.MakeXRotation(alpha).inverse()
+    com = R @ M.get_com()
+    central = M.Shift(M.get_com()).CalcRotationalInertia().ReExpress(R).CopyToFullMatrix3()
+    record = {"name": name, "mass_g": float(M.get_mass() * 1e3),
+              "com_mm": [float(c * 1e3) for c in com], "inertia_unit": "kg_mm2",
+              "inertia": [[float(v * 1e6) for v in row] for row in central]}
+    if effort is not None:
+        record["effort_Nm"] = float(effort)
+    return record
+
+
+def identified_robot_text(base: Path, prior: RobotModel, identification: DynamicsIdentification,
+                          logs: list[str], assumed: list[str]) -> str:
+    """The robot file ``base`` with the identified dynamics: six links,
+    friction of six joints (Coulomb and viscous identified, the Stribeck
+    excess and velocity kept from ``prior``), the tool as the payload (a
+    point mass at its centre of mass: its own rotational inertia is carried
+    by link 6, which moves with it, so the file's dynamics are the
+    estimate's), and ``assumed`` what the logs left to the prior."""
+    raw = yaml.safe_load(Path(base).read_text())
+    bodies = {b.name: spatial_inertia(identification.body(b.name))
+              for b in identification.bodies}
+    if PAYLOAD_BODY in bodies:
+        tool = bodies[PAYLOAD_BODY]
+        X = tcp_in_last_link(prior, len(prior.dh_d))   # the flange in L_6
+        point = SpatialInertia(tool.get_mass(), tool.get_com(),
+                               UnitInertia.PointMass(tool.get_com()))
+
+        def in_last(M):
+            return parameters_of(M.ReExpress(X.rotation()).Shift(-X.translation()))
+        # Link 6 takes the tool's rotational inertia about its centre of mass.
+        last = link_name(len(prior.dh_d))
+        bodies[last] = spatial_inertia(parameters_of(bodies[last]) + in_last(tool)
+                                       - in_last(point))
+    links = []
+    for i in range(1, len(prior.dh_d) + 1):
+        joint = raw["joints"][i - 1]
+        effort = (None if joint.get("torque_max_Nm") is not None
+                  else float(prior.wrist_effort[i - 1 - POSITIONING_JOINTS]))
+        links.append(_link_record(link_name(i), bodies[link_name(i)], prior.dh_alpha[i - 1],
+                                  effort))
+    raw["links"] = links
+    raw["wrist_placeholders"] = []
+    fr = prior.friction.over(len(prior.dh_d))
+    raw["friction"]["joints"] = [
+        friction_row(Fc + (fr.Fs[j] - fr.Fc[j]), Fc, Fv, fr.ws[j])
+        for j, (Fc, Fv) in enumerate(zip(identification.Fc, identification.Fv))]
+    if PAYLOAD_BODY in bodies:
+        tool = bodies[PAYLOAD_BODY]
+        raw["payload"] = {"mass_kg": float(tool.get_mass()),
+                          "com_mm": [float(c * 1e3) for c in tool.get_com()]}
+    raw["assumed"] = list(assumed)
+    header = (f"{DYNAMICS_HEADER} from {len(logs)} log(s): {', '.join(logs)}\n"
+              f"# (links 1-6, friction of joints 1-6 and the tool identified; everything "
+              f"else copied from {Path(base).resolve()})\n")
+    return header + yaml.safe_dump(raw, sort_keys=False, width=100)

@@ -16,6 +16,7 @@ import numpy as np
 from pydrake.systems.analysis import GetIntegrationSchemes
 
 from irb_drake.execution import friction_experiment, settings
+from irb_drake.execution.dynamics_identification import IdentifyDynamicsData
 from irb_drake.execution.friction_experiment import Experiment, IdentificationData
 from irb_drake.execution.identification import JOINTS
 from irb_drake.execution.settings import (
@@ -27,6 +28,7 @@ from irb_drake.execution.settings import (
     loop_spectral_radius,
 )
 from irb_drake.formats.robot_file import JointFrictionData, check_joint_friction, joint_friction
+from irb_drake.planning.studies.excitation import ExcitationData
 from irb_drake.robot.typed_yaml import (
     NON_NEGATIVE,
     POSITIVE,
@@ -40,6 +42,7 @@ from irb_drake.robot.units import si
 DEFAULT_EXECUTION_FILE = Path(settings.__file__).resolve().parent / "execution.yaml"
 DEFAULT_ROBUSTNESS_FILE = Path(settings.__file__).resolve().parent / "robustness.yaml"
 DEFAULT_FRICTION_FILE = Path(friction_experiment.__file__).resolve().parent / "friction.yaml"
+DEFAULT_DYNAMICS_FILE = Path(settings.__file__).resolve().parent / "dynamics.yaml"
 # The largest spectral radius of a joint's sampled error loop the controller
 # may have (execution/settings.py, loop_spectral_radius): an error shrinks
 # by at least 1 % a sample, i.e. halves within 69 samples (0.28 s at 4 ms).
@@ -243,3 +246,42 @@ def _check_friction_study(data: FrictionStudyData, check: Checker) -> None:
     if i.min_runs_per_direction < 2:
         check.fail("identification.min_runs_per_direction",
                    f"must be >= 2, got {i.min_runs_per_direction}")
+
+
+# ---------------------------------------------------------------- dynamics.yaml
+
+
+@dataclasses.dataclass
+class ExcitationSimulationData:
+    """The simulated log of an excitation run on a "true robot"."""
+    log_period_s: float = declared(0.0, POSITIVE)
+    torque_noise_Nm: float = declared(0.0, NON_NEGATIVE)
+    seed: int = declared(0, Range(0, 2 ** 32 - 1))
+
+
+@dataclasses.dataclass
+class DynamicsStudy:
+    """dynamics.yaml: the excitation's design, its simulated log, the identification."""
+    excitation: ExcitationData = dataclasses.field(default_factory=ExcitationData)
+    simulation: ExcitationSimulationData = dataclasses.field(
+        default_factory=ExcitationSimulationData)
+    identification: IdentifyDynamicsData = dataclasses.field(
+        default_factory=IdentifyDynamicsData)
+
+
+def _check_dynamics_study(data: DynamicsStudy, check: Checker) -> None:
+    e = data.excitation
+    check.length("excitation.pose_deg", e.pose_deg, 6)
+    check.finite("excitation.pose_deg", e.pose_deg)
+    check.length("excitation.acceleration_rad_s2", e.acceleration_rad_s2, 6)
+    for i, a in enumerate(e.acceleration_rad_s2):
+        check.positive(f"excitation.acceleration_rad_s2[{i}]", a)
+
+
+def load_dynamics_study(filename: "str | Path" = DEFAULT_DYNAMICS_FILE) -> DynamicsStudy:
+    """Reads and validates the excitation and identification settings.
+
+    Raises:
+        ConfigError: one line naming the file and field.
+    """
+    return load_checked(DynamicsStudy, filename, _check_dynamics_study)

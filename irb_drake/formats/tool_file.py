@@ -10,11 +10,12 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from irb_drake.robot.data import MODELS_DIR
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.typed_yaml import POSITIVE, Checker, Range, declared, load_checked
-from irb_drake.robot.units import pose_from_file, si
+from irb_drake.robot.units import file_value, pose_from_file, pose_record, si
 
 DEFAULT_TOOL_FILE = MODELS_DIR / "glue_gun_1_5kg.yaml"
 # The schema's sanity range: a TCP or centre of mass farther than this from
@@ -54,3 +55,12 @@ def load_tool(filename: "str | Path" = DEFAULT_TOOL_FILE) -> Tool:
     data = load_checked(ToolData, filename, _validate)
     return Tool(name=data.name, X_flange_tcp=pose_from_file(data.tcp_mm, data.rpy_deg),
                 mass=float(data.mass_kg), com=si(data, "com_mm"))
+
+
+def tool_file_text(tool: Tool, comment: str) -> str:
+    """A tool file of ``tool`` (SI), ``comment`` its first lines (what it is)."""
+    tcp_mm, rpy_deg = pose_record(tool.X_flange_tcp)
+    data = ToolData(name=tool.name, tcp_mm=tcp_mm, rpy_deg=rpy_deg, mass_kg=float(tool.mass),
+                    com_mm=file_value("com_mm", tool.com))
+    lines = "".join(f"# {line}\n" for line in comment.splitlines())
+    return lines + yaml.safe_dump(dataclasses.asdict(data), sort_keys=False, width=100)

@@ -442,3 +442,24 @@ def rapid_module(model: RobotModel, path: Path, placements: dict, style: RapidSt
         body += ["    PROC main()", f"        {procedures[next(iter(placements))]};",
                  "    ENDPROC"]
     return "\n".join(lines + body + ["ENDMODULE", ""])
+
+
+def joint_run_module(name: str, q: np.ndarray, spacing: float, zone: str) -> str:
+    """A RAPID module that runs joint positions ``q`` (N, 6) [rad], one
+    every ``spacing`` [s], as MoveAbsJ to each with its time (\\T) and
+    ``zone``: procedure ``name``_run from the first row (reached with a fine
+    stop) to the last. The excitation run's module (docs/user_guide.md)."""
+    lines = [f"MODULE {name}", f"  ! Written by irb-drake excitation: {len(q)} joint targets, "
+             f"one every {spacing * 1e3:.0f} ms (extax not used)."]
+    for k, row in enumerate(q):
+        joints = ", ".join(f"{v:.4f}" for v in np.degrees(row))
+        lines.append(f"  CONST jointtarget {name}_{k} := [[{joints}], "
+                     f"[9E9, 9E9, 9E9, 9E9, 9E9, 9E9]];")
+    lines.append(f"  PROC {name}_run()")
+    lines.append(f"    MoveAbsJ {name}_0, v100, fine, tool0;")
+    for k in range(1, len(q)):
+        last = k == len(q) - 1
+        lines.append(f"    MoveAbsJ {name}_{k}, v1000 \\T:={spacing:.4f}, "
+                     f"{'fine' if last else zone}, tool0;")
+    lines += ["  ENDPROC", "ENDMODULE"]
+    return "\n".join(lines) + "\n"

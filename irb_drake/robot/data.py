@@ -53,20 +53,23 @@ class Friction:
     penalty_speed: float    # low-velocity penalty below this speed [rad/s]
     penalty_torque: np.ndarray  # its peak torque at q_dot -> 0 [N m]
 
-    def padded(self, joints: int) -> "Friction":
-        """This friction over ``joints`` joints, those past the data's with
-        none (the data file has no wrist friction: a stated assumption,
-        docs/method.md §6.4): zero torques, unit Stribeck velocities."""
-        extra = joints - len(self.Fc)
-        if extra <= 0:
-            return self
+    def over(self, joints: int) -> "Friction":
+        """This friction over joints 1..``joints``: the data's rows cut there,
+        and joints past the data's with none (a file without wrist friction:
+        a stated assumption, docs/method.md §6.4): zero torques, unit
+        Stribeck velocities."""
 
-        def pad(x, fill=0.0):
-            return np.concatenate([x, np.full(extra, fill)])
+        def fit(x, fill=0.0):
+            x = np.asarray(x, float)[:joints]
+            return np.concatenate([x, np.full(joints - len(x), fill)])
 
-        return dataclasses.replace(self, Fs=pad(self.Fs), Fc=pad(self.Fc), Fv=pad(self.Fv),
-                                   ws=pad(self.ws, 1.0), penalty_torque=pad(self.penalty_torque))
+        return dataclasses.replace(self, Fs=fit(self.Fs), Fc=fit(self.Fc), Fv=fit(self.Fv),
+                                   ws=fit(self.ws, 1.0), penalty_torque=fit(self.penalty_torque))
 
+
+#: the arm's positioning joints 1-3, the three-joint planning model's: the
+#: structure the closed-form kinematics solve (robot/kinematics.py), not data
+POSITIONING_JOINTS = 3
 
 COLLISION_LINKS = ("base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6")
 
@@ -87,7 +90,11 @@ class RobotModel:
 
     Arrays over joints have 6 entries (all axes) unless named for the
     three positioning joints (``torque_max``, ``torque_min``,
-    ``accel_bound``, friction).
+    ``accel_bound``); friction has 3 or 6 (:meth:`Friction.over` fits it to
+    an arm). ``wrist_assumed``: links 4-6 are the data file's placeholders
+    and link 3 holds the wrist's mass (the source's reading); otherwise they
+    are the file's own (identified) links, and the three-joint model carries
+    them on link 3 (robot/urdf.py).
     """
     name: str
     gravity: float                  # [m/s^2]
@@ -104,8 +111,10 @@ class RobotModel:
     speed_cap: float                # planner's |q_dot| cap [rad/s]
     accel_bound: np.ndarray         # planner's |q_ddot| bounds, joints 1-3 [rad/s^2]
     links: tuple                    # Inertial of links 1-3
-    wrist_links: tuple              # Inertial placeholders of links 4-6
+    wrist_links: tuple              # Inertial of links 4-6 (placeholders if wrist_assumed)
     wrist_effort: np.ndarray        # URDF effort of joints 4-6 [N m]
+    wrist_assumed: bool             # links 4-6 placeholders, not data
+    assumed: tuple                  # what of the file is assumed, one line each
     friction: Friction
     payload_mass: float             # [kg]
     payload_com: np.ndarray         # from the flange, flange axes [m]
@@ -117,7 +126,8 @@ class RobotModel:
 
     @property
     def num_positioning_joints(self) -> int:
-        return len(self.links)
+        return POSITIONING_JOINTS
+
 
     @property
     def speed_limit(self) -> np.ndarray:

@@ -41,9 +41,8 @@ class Dynamics:
 
     def __init__(self, robot: Robot):
         self.robot = robot
-        self.friction = robot.model.friction
         self.n = robot.plant.num_positions()
-        self._n_friction = len(self.friction.Fc)
+        self.friction = robot.model.friction.over(self.n)
         plant_ad = robot.plant.ToAutoDiffXd()
         self._plants = {float: robot.plant, AutoDiffXd: plant_ad}
         self._contexts = {float: robot.plant.CreateDefaultContext(),
@@ -81,11 +80,9 @@ class Dynamics:
         """tau_f(q_dot) [N m] over all n joints (joints without data: 0);
         ``v`` is (n,) or (N, n)."""
         v = np.asarray(v)
-        tau = np.zeros(v.shape, dtype=v.dtype)
-        if variant is not None:
-            nf = self._n_friction
-            tau[..., :nf] = friction_torque(self.friction, v[..., :nf], variant)
-        return tau
+        if variant is None:
+            return np.zeros(v.shape, dtype=v.dtype)
+        return friction_torque(self.friction, v, variant)
 
     def inverse_dynamics(self, q, v, vdot, friction: FrictionModel | None = FrictionModel.EXACT
                          ) -> np.ndarray:

@@ -7,9 +7,10 @@ The docs/method.md §2.3 inertial data, given in the axes of DH frame i from joi
 turned into L_i axes by Rot_x(alpha_i): c = R c_i, I = R I_i R^T.
 
 Two variants (``VARIANTS``, named by the arm that uses each, planning/problem/arm.py):
-  * ``arm6``: all six joints; links 4-6 carry the stated placeholders.
+  * ``arm6``: all six joints; links 4-6 the file's (or its stated placeholders).
   * ``planning3``: the positioning joints only, the three bodies of docs/method.md §2.3, with
-    the TCP frame at the flange for q4 = q5 = q6 = 0 (3.3).
+    the TCP frame at the flange for q4 = q5 = q6 = 0 (3.3); a file with the wrist's own
+    links has them carried on link 3 (:func:`_carrying`).
 Both carry a ``tcp`` frame (Drake's URDF ``<frame>`` extension) and a massless
 ``base_link`` holding the base and plinth visuals, welded to the world.
 """
@@ -21,8 +22,9 @@ from typing import Callable
 
 import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.tree import RotationalInertia, SpatialInertia
 
-from irb_drake.robot.data import MODELS_DIR, RobotModel
+from irb_drake.robot.data import MODELS_DIR, Inertial, RobotModel
 from irb_drake.robot.kinematics import dh_transform
 
 #: each variant's moving joints of a robot model: its positioning joints, or all of them
@@ -54,6 +56,8 @@ def make_urdf(model: RobotModel, variant: str) -> str:
     _check_variant(variant)
     n = VARIANTS[variant](model)
     inertials = (model.links + model.wrist_links)[:n]
+    if n < len(model.dh_d) and not model.wrist_assumed:
+        inertials = inertials[:-1] + (_carrying(model, n),)
     efforts = np.concatenate([np.maximum(np.abs(model.torque_max),
                                          np.abs(model.torque_min)),
                               model.wrist_effort])
@@ -71,9 +75,32 @@ def make_urdf(model: RobotModel, variant: str) -> str:
                          _collision_boxes(model, i, carried)))
         out.append(_joint(model, i, efforts[i - 1]))
         out.append(_transmission(i, model.joint_names[i - 1]))
-    out.append(_frame(TCP_FRAME, link_name(n), _tcp_in_last_link(model, n)))
+    out.append(_frame(TCP_FRAME, link_name(n), tcp_in_last_link(model, n)))
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+def _carrying(model: RobotModel, n: int) -> Inertial:
+    """Link n with every link beyond it, their joints at 0, as one body in the
+    docs/method.md §2.3 reading (from joint n, DH frame n axes): what the
+    last link of a variant that locks the wrist carries when the file holds
+    the wrist's own links (a file of placeholders has the wrist in link 3)."""
+    links = model.links + model.wrist_links
+    X_W_Ln = _link_pose_at_zero(model, n)
+    total = SpatialInertia.Zero()
+    for k in range(n, len(links) + 1):
+        link = links[k - 1]
+        R = RotationMatrix.MakeXRotation(model.dh_alpha[k - 1])
+        I = R.matrix() @ link.inertia @ R.matrix().T
+        about_Lk = SpatialInertia.MakeFromCentralInertia(link.mass, R @ link.com, RotationalInertia(
+            I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]))
+        X_Ln_Lk = X_W_Ln.InvertAndCompose(_link_pose_at_zero(model, k))
+        total += about_Lk.ReExpress(X_Ln_Lk.rotation()).Shift(-X_Ln_Lk.translation())
+    R_back = RotationMatrix.MakeXRotation(model.dh_alpha[n - 1]).inverse()
+    com = total.get_com()
+    central = total.Shift(com).CalcRotationalInertia().ReExpress(R_back)
+    return Inertial(name=f"{links[n - 1].name} carrying links {n + 1}-{len(links)}",
+                    mass=total.get_mass(), com=R_back @ com, inertia=central.CopyToFullMatrix3())
 
 
 def _check_variant(variant: str) -> None:
@@ -112,7 +139,7 @@ def _joint_origin(model: RobotModel, i: int) -> RigidTransform:
     return _transform(parent @ offset)
 
 
-def _tcp_in_last_link(model: RobotModel, n: int) -> RigidTransform:
+def tcp_in_last_link(model: RobotModel, n: int) -> RigidTransform:
     """Flange pose in L_n, with any joints after n held at zero (3.3)."""
     A = _after_joint(model, n)
     for j in range(n + 1, len(model.dh_d) + 1):
@@ -125,7 +152,7 @@ def _segment_ends(model: RobotModel, i: int, variant: str) -> list:
     """Corner points (in L_i) of the polyline drawn for link i: the last
     link of a variant that locks the wrist reaches to the flange."""
     if i == VARIANTS[variant](model) < len(model.dh_d):
-        return [np.zeros(3), _tcp_in_last_link(model, i).translation()]
+        return [np.zeros(3), tcp_in_last_link(model, i).translation()]
     d, a = model.dh_d[i - 1], model.dh_a[i - 1]
     return [np.zeros(3), np.array([0.0, 0.0, d]), np.array([a, 0.0, d])]
 

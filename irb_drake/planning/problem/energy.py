@@ -180,7 +180,7 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction,
         clearance = (collision.clearances(path.q, path.placement) if collision is not None
                      else None)
     out = {}
-    friction = friction.padded(q_dot.shape[1])
+    friction = friction.over(q_dot.shape[1])
     for variant in variants:
         tau = rigid + friction_torque(friction, q_dot, variant, direction=q_ddot)
         out[variant] = Trajectory(theta=theta, h=profile.h, q=path.q, q_dot=q_dot,
