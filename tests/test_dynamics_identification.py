@@ -274,3 +274,20 @@ def test_every_result_repeats_what_its_robot_file_assumes(circle_r15_folder):
     record = yaml.safe_load((circle_r15_folder / "result.yaml").read_text())
     assert record["assumed"] == list(load_robot().assumed)
     assert any("IRB 2400" in line for line in record["assumed"])
+
+
+def test_a_weak_log_gives_a_physical_model_naming_what_it_could_not_see(
+        prior, true_robot, regressor, identified):
+    """Barely more than the least travel on every joint: the estimate is
+    still physical, with no wild value, and names more poorly excited base
+    parameters than a full run (they come from the prior)."""
+    shape, x = _random_run(10, amplitude=0.05)
+    log = _log(true_robot, shape, x, 5)
+    assert np.all(np.degrees(np.ptp(log.q, axis=0)) > SETTINGS.min_travel_deg)
+    weak = identify_dynamics(prior, regressor, [log], SETTINGS)
+    total = sum(b.prior[0] for b in regressor.bodies)
+    for body in weak.bodies:
+        spatial_inertia(weak.body(body.name))
+        assert 0 < weak.body(body.name)[0] < total
+    assert len(weak.poorly_identified) > len(identified.poorly_identified)
+    assert set(weak.poorly_identified) <= set(weak.base.names)

@@ -104,3 +104,16 @@ def test_a_log_too_short_ends_with_one_line_and_exit_1(tmp_path):
     assert done.returncode == 1
     assert done.stderr.strip().count("\n") == 0 and "at least 20 s" in done.stderr
     assert not (tmp_path / "mine.yaml").exists()
+
+
+@pytest.mark.parametrize("pose, message", [
+    ("0,0,0,0,0", "expected six finite numbers"),
+    ("0,0,0,0,nan,0", "expected six finite numbers"),
+    ("0,0,0,0,120,0", "joint 5 at 120 deg is not within its range"),
+])
+def test_a_pose_the_run_cannot_start_from_is_refused_in_one_line(pose, message, tmp_path):
+    done = run_in_process("excitation.py", "--pose-deg", pose, "--out", tmp_path / "run")
+    assert done.returncode == 2
+    # One line: the error (argparse's usage above it for an option it refuses).
+    assert message in done.stderr.strip().splitlines()[-1]
+    assert not (tmp_path / "run" / "excitation.csv").exists()

@@ -2,7 +2,7 @@
 (docs/method.md §7.1, docs/user_guide.md "Identify your robot").
 
     irb-drake excitation [--task NAME|FILE] [--robot FILE] [--settings FILE]
-                         [--true-robot FILE] [--out DIR]
+                         [--pose-deg Q1,..,Q6] [--true-robot FILE] [--out DIR]
 
 Periodic Fourier trajectories of all six joints, at rest at the settings'
 pose at both ends, optimised for the condition number of the base-parameter
@@ -20,6 +20,7 @@ Exit 0 done; 1 no feasible run; 2 bad input.
 """
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -47,7 +48,6 @@ from irb_drake.formats.settings_files import (  # noqa: E402
 from irb_drake.formats.task_file import load_task  # noqa: E402
 from irb_drake.output.files import OutputError, ResultFolder  # noqa: E402
 from irb_drake.output.rapid import joint_run_module  # noqa: E402
-from irb_drake.planning.problem.arm import CellArm  # noqa: E402
 from irb_drake.planning.studies.excitation import (  # noqa: E402
     ExcitationProblem,
     design,
@@ -77,6 +77,9 @@ def main() -> int:
     parser.add_argument("--robot", type=Path, help="robot data file (default: the task's)")
     parser.add_argument("--settings", default=str(DEFAULT_DYNAMICS_FILE),
                         help="the design's settings (default: the package's dynamics.yaml)")
+    parser.add_argument("--pose-deg", type=_pose,
+                        help="the pose the run starts and ends at rest at: six joint angles "
+                             "[deg], comma-separated (default: the settings' pose_deg)")
     parser.add_argument("--true-robot", type=Path,
                         help="simulate the run on this robot file and log it")
     add_execution_argument(parser, " (the simulated controller)")
@@ -85,24 +88,33 @@ def main() -> int:
     args = parser.parse_args()
     with exit_codes(bad_input=(ConfigError, OutputError)):
         study = load_dynamics_study(args.settings)
+        if args.pose_deg is not None:
+            study = dataclasses.replace(study, excitation=dataclasses.replace(
+                study.excitation, pose_deg=args.pose_deg))
         task = load_task(args.task, model="arm6")
         prior = load_robot(args.robot) if args.robot else task.robot
         true = load_robot(args.true_robot) if args.true_robot else None
         execution = load_execution(args.execution)
         folder = ResultFolder(args.out).claim()
-        arm = task.arm
-        assert isinstance(arm, CellArm)
+        arm = task.arm          # a CellArm: the task is loaded as arm6
         tool = arm.tool.tool
         settings = study.excitation
-        pose = np.radians(settings.pose_deg)
-        outside = (pose < prior.q_lower) | (pose > prior.q_upper)
-        if outside.any():
-            raise ConfigError(f"{args.settings}: excitation.pose_deg: joint "
-                              f"{int(np.argmax(outside)) + 1} outside its range")
         collision = CellCollision(prior, tool, arm.tool_radius, arm.cell.boxes)
         full = Regressor(prior, tool)
         problem = ExcitationProblem(prior, Regressor(prior, tool, settings.grid_points),
                                     base_parameters(full, prior), collision, settings)
+        pose = np.radians(settings.pose_deg)
+        margin = np.radians(settings.joint_margin_deg)
+        outside = (pose < prior.q_lower + margin) | (pose > prior.q_upper - margin)
+        if outside.any():
+            j = int(np.argmax(outside))
+            low, high = np.degrees([prior.q_lower[j] + margin, prior.q_upper[j] - margin])
+            raise ConfigError(f"the pose's joint {j + 1} at {settings.pose_deg[j]:g} deg is not "
+                              f"within its range less joint_margin_deg ({low:g} to {high:g} deg)")
+        start = collision.closest(pose[None, :])
+        if start.clearance < problem.limits.clearance:
+            raise ConfigError(f"the pose is {1e3 * start.clearance:.0f} mm from a collision "
+                              f"({start.pair}); the run needs {settings.clearance_mm:g} mm")
         excitation, random = design(problem)
     if not excitation.margins.feasible or not np.any(excitation.x):
         print("error: no excitation run keeps every limit from this pose (move the pose "
@@ -156,6 +168,17 @@ def main() -> int:
     print(f"excitation: condition number {excitation.condition:.1f} (the best of {len(random)} "
           f"random feasible runs: {min(random):.1f}), {shape.duration:g} s; wrote {folder.path}")
     return 0
+
+
+def _pose(text: str) -> list[float]:
+    """Six finite joint angles [deg], comma-separated."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected six numbers, got {text!r}") from None
+    if len(values) != 6 or not np.all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f"expected six finite numbers, got {text!r}")
+    return values
 
 
 def _times(duration: float, step: float) -> np.ndarray:

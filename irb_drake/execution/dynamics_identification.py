@@ -364,16 +364,19 @@ def _consistent_estimate(A: np.ndarray, b: np.ndarray, prior: np.ndarray, bodies
                          settings: IdentifyDynamicsData) -> np.ndarray:
     """argmin |A x - b|^2 + w |D (x - prior)|^2 subject to every body's
     pseudo-inertia >= margin I (module docstring, step 5); D scales each
-    parameter by its column's norm, w = prior_weight (so the pull is the same
-    fraction of every parameter's own information)."""
+    parameter by its column's norm, at least their mean, and w = prior_weight:
+    the pull is the same small fraction of each parameter's own information,
+    and holds at the prior what the data do not see."""
     # The least squares through R of A's QR (p x p instead of rows x p).
     R = np.linalg.qr(np.column_stack([A, b]), mode="r")
     n = A.shape[1]
     Ra, c = R[:n, :n], R[:n, n]
-    scale = np.linalg.norm(A, axis=0)
-    scale = np.where(scale > 0, scale, 1.0)
-    H = Ra.T @ Ra + settings.prior_weight * np.diag(scale ** 2)
-    g = Ra.T @ c + settings.prior_weight * scale ** 2 * prior
+    # A parameter the data barely see (a column of rounding: link 1's mass) is
+    # pulled as hard as one of average information, so that it stays the prior's.
+    information = np.linalg.norm(A, axis=0) ** 2
+    pull = settings.prior_weight * np.maximum(information, information.mean())
+    H = Ra.T @ Ra + np.diag(pull)
+    g = Ra.T @ c + pull * prior
     prog = MathematicalProgram()
     x = prog.NewContinuousVariables(n, "x")
     # 0.5 x' (2H) x - 2 g' x: the cost above less a constant.
