@@ -16,7 +16,8 @@ gravity_m_s2: 9.81
 # docs/method.md §2.1, classic DH (3.1): A_i = Rot_z(theta_i) Trans_z(d_i) Trans_x(a_i) Rot_x(alpha_i),
 # theta_i = q_i + theta_offset_deg.  docs/method.md §2.2: joint range, datasheet speed and the
 # torque bounds (5.1)-(5.2).  The wrist axes 4-6 have no torque data ("--" in the source
-# 2.2); their torque fields are null and their URDF effort comes from wrist_placeholders.
+# 2.2); their torque fields are null and their URDF effort comes from wrist_placeholders
+# (a file may give the bounds of all three; the six-axis planner then holds the wrist to them).
 joints:
   - {name: joint_1, theta_offset_deg: 0.0, d_mm: 486.5, a_mm: 150.0, alpha_deg: -90.0,
      lower_deg: -180.0, upper_deg: 180.0, max_speed_deg_s: 150.0,

@@ -77,11 +77,16 @@ def main() -> int:
     problem = ExcitationProblem(prior, Regressor(prior, tool, e.grid_points),
                                 base_parameters(regressor, prior), CellCollision(
                                     prior, tool, task.arm.tool_radius, task.arm.cell.boxes), e)
-    excitation, random = design(problem)
-    print(f"design: {time.perf_counter() - start:.1f} s, condition number "
-          f"{excitation.condition:.1f}; {len(random)} random feasible runs: best "
-          f"{min(random):.1f} ({min(random) / excitation.condition:.2f}x), median "
-          f"{np.median(random):.1f}; feasible on the dense grid: {excitation.margins.feasible}")
+    designed = design(problem)
+    excitation = designed.excitation
+    print(f"design: {time.perf_counter() - start:.1f} s (with the plain random runs), condition "
+          f"number {excitation.condition:.1f}, feasible on the dense grid: "
+          f"{excitation.margins.feasible}")
+    for name, runs in (("each joint scaled to its limits", designed.scaled),
+                       ("scaled as a whole", designed.plain)):
+        print(f"  {len(runs)} random feasible runs, {name}: best {min(runs):.1f} "
+              f"({min(runs) / excitation.condition:.2f}x the design's), median "
+              f"{np.median(runs):.1f}")
 
     def run(x, periods, seed):
         shape = dataclasses.replace(problem.shape, periods=periods)

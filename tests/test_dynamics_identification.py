@@ -291,3 +291,4 @@ def test_a_weak_log_gives_a_physical_model_naming_what_it_could_not_see(
         assert 0 < weak.body(body.name)[0] < total
     assert len(weak.poorly_identified) > len(identified.poorly_identified)
     assert set(weak.poorly_identified) <= set(weak.base.names)
+

@@ -57,7 +57,8 @@ def test_excitation_writes_a_run_the_arm_can_make_its_module_and_its_log(excitat
     # The speeds are the positions' own (a finite difference of the file's q).
     assert np.allclose(np.gradient(q, t, axis=0)[1:-1], v[1:-1], atol=2e-3)
     # Never worse than the random runs it started from.
-    assert record["condition_number"] <= record["random_runs"]["best_condition_number"]
+    assert record["condition_number"] <= record["random_runs"]["joints_scaled"][
+        "best_condition_number"]
     module = parse((run / "excitation.mod").read_text())
     assert len(module.declarations) == record["rapid"]["targets"]
     # The logged torque is the true robot's, not the prior's: the tool of the

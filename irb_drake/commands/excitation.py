@@ -115,7 +115,8 @@ def main() -> int:
         if start.clearance < problem.limits.clearance:
             raise ConfigError(f"the pose is {1e3 * start.clearance:.0f} mm from a collision "
                               f"({start.pair}); the run needs {settings.clearance_mm:g} mm")
-        excitation, random = design(problem)
+        designed = design(problem)
+        excitation, random = designed.excitation, designed.scaled
     if not excitation.margins.feasible or not np.any(excitation.x):
         print("error: no excitation run keeps every limit from this pose (move the pose "
               "away from the cell's boxes and the joint limits)", file=sys.stderr)
@@ -127,8 +128,12 @@ def main() -> int:
     targets = shape.states(x, _times(shape.duration, spacing))[0]
     record = {
         "condition_number": excitation.condition,
-        "random_runs": {"count": len(random), "best_condition_number": float(min(random)),
-                        "median_condition_number": float(np.median(random))},
+        # Random feasible runs of the same length: each joint scaled to its own
+        # limits (the design's start), and random coefficients scaled as a whole.
+        "random_runs": {name: {"count": len(runs), "best_condition_number": float(min(runs)),
+                               "median_condition_number": float(np.median(runs))}
+                        for name, runs in (("joints_scaled", random),
+                                           ("plain", designed.plain))},
         "base_parameters": len(problem.base.independent),
         "duration_s": shape.duration, "period_s": shape.period,
         "harmonics": shape.harmonics, "pose_deg": list(settings.pose_deg),
@@ -165,8 +170,10 @@ def main() -> int:
         folder.write_with("excitation.png", lambda path: _plot(t, q, path))
         if run is not None:
             folder.write_with("excitation_log.csv", lambda path: write_dynamics_log(run.log, path))
-    print(f"excitation: condition number {excitation.condition:.1f} (the best of {len(random)} "
-          f"random feasible runs: {min(random):.1f}), {shape.duration:g} s; wrote {folder.path}")
+    print(f"excitation: condition number {excitation.condition:.1f}; the best of {len(random)} "
+          f"random feasible runs: {min(random):.1f} with each joint scaled to its limits, "
+          f"{min(designed.plain):.1f} scaled as a whole; {shape.duration:g} s; wrote "
+          f"{folder.path}")
     return 0
 
 

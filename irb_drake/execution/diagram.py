@@ -391,9 +391,10 @@ def _measure(task: Task, motion: Motion, run: _ProfileRun | _TimedRun, laps: int
     starts, ends = run.lap_bounds(theta, t, laps)
     per_joint = np.array([[np.interp(te, t, energy[:, j]) - np.interp(ts, t, energy[:, j])
                            for j in range(n)] for ts, te in zip(starts, ends)])
-    bounded = torque[:, :len(model.torque_max)]   # the wrist has no torque data
-    excess = np.maximum(np.max(bounded - model.torque_max, axis=0),
-                        np.max(model.torque_min - bounded, axis=0))
+    k = min(len(model.torque_max), n)   # the joints with torque bounds (the wrist's if given)
+    bounded = torque[:, :k]
+    excess = np.maximum(np.max(bounded - model.torque_max[:k], axis=0),
+                        np.max(model.torque_min[:k] - bounded, axis=0))
     return Execution(
         name=motion.name, t=t, q=q, q_dot=v, torque=torque, energy=energy, theta=theta,
         tcp_error=tcp_error, joint_error=joint_error, lap_starts=starts, lap_ends=ends,

@@ -215,9 +215,14 @@ def _validate(data: RobotData, check: Checker) -> None:
                           f"{f}.torque_max_Nm", j.torque_max_Nm)
             if not j.torque_min_Nm < 0 < j.torque_max_Nm:
                 check.fail(f"{f}.torque_max_Nm", "bounds must bracket 0")
+    wrist_bounds = [j.torque_max_Nm is not None for j in data.joints[n:]]
+    if any(wrist_bounds) and not all(wrist_bounds):
+        check.fail(f"joints[{n + wrist_bounds.index(False)}].torque_max_Nm",
+                   "give the torque bounds of all three wrist joints or of none")
     p = data.planning_limits
     check.positive("planning_limits.speed_cap_rad_s", p.speed_cap_rad_s)
-    check.length("planning_limits.accel_bound_rad_s2", p.accel_bound_rad_s2, n)
+    if len(p.accel_bound_rad_s2) != len(data.joints):
+        check.length("planning_limits.accel_bound_rad_s2", p.accel_bound_rad_s2, n)
     for i, a in enumerate(p.accel_bound_rad_s2):
         check.positive(f"planning_limits.accel_bound_rad_s2[{i}]", a)
     if six and data.wrist_placeholders:
@@ -283,11 +288,11 @@ def _wrist(data: RobotData) -> list[tuple[str, LinkData, JointData]]:
 
 
 def _effort(link: LinkData, joint: JointData) -> float:
-    """A wrist joint's URDF effort [N m]: the link's own, else the larger of
-    its joint's torque bounds."""
-    if link.effort_Nm is not None:
-        return float(link.effort_Nm)
-    return max(abs(joint.torque_max_Nm), abs(joint.torque_min_Nm))
+    """A wrist joint's URDF effort [N m]: the larger of its joint's torque
+    bounds where the file gives them, else its link's ``effort_Nm``."""
+    if joint.torque_max_Nm is not None:
+        return max(abs(joint.torque_max_Nm), abs(joint.torque_min_Nm))
+    return float(link.effort_Nm)
 
 
 def check_joint_friction(check: Checker, field: str, joints: list[JointFrictionData]) -> None:
@@ -313,20 +318,7 @@ def _validate_link(link: LinkData, f: str, check: Checker) -> None:
     check.length(f"{f}.com_mm", link.com_mm, 3)
     check.finite(f"{f}.com_mm", link.com_mm)
     check.one_of(f"{f}.inertia_unit", link.inertia_unit, sorted(_INERTIA_UNITS_TO_KG_M2))
-    check.length(f"{f}.inertia", link.inertia, 3)
-    for r, row in enumerate(link.inertia):
-        check.length(f"{f}.inertia[{r}]", row, 3)
-    check.finite(f"{f}.inertia", link.inertia)
-    inertia = np.array(link.inertia)
-    if not np.allclose(inertia, inertia.T, rtol=1e-12, atol=0.0):
-        check.fail(f"{f}.inertia", "must be symmetric")
-    # Physical validity (as Drake's RotationalInertia::CouldBePhysicallyValid):
-    # principal moments positive and satisfying the triangle inequality.
-    moments = np.linalg.eigvalsh(inertia)
-    tol = 1e-12 * moments.max(initial=0.0)
-    if moments.min() <= 0 or moments[0] + moments[1] < moments[2] - tol:
-        check.fail(f"{f}.inertia",
-                   f"not physically valid (principal moments {moments.tolist()})")
+    check.inertia(f"{f}.inertia", link.inertia)
 
 
 def _inertial(link: LinkData) -> Inertial:
@@ -341,6 +333,8 @@ def _to_si(data: RobotData) -> RobotModel:
     joints = data.joints
     n = POSITIONING_JOINTS
     wrist = _wrist(data)
+    # The joints with torque bounds: 1-3, and the wrist's where the file gives them.
+    bounded = joints if joints[-1].torque_max_Nm is not None else joints[:n]
     fr = data.friction
     deg = np.deg2rad
 
@@ -358,8 +352,8 @@ def _to_si(data: RobotData) -> RobotModel:
         q_lower=deg(col("lower_deg")),
         q_upper=deg(col("upper_deg")),
         v_max=deg(col("max_speed_deg_s")),
-        torque_max=np.array([j.torque_max_Nm for j in joints[:n]]),
-        torque_min=np.array([j.torque_min_Nm for j in joints[:n]]),
+        torque_max=np.array([j.torque_max_Nm for j in bounded]),
+        torque_min=np.array([j.torque_min_Nm for j in bounded]),
         speed_cap=data.planning_limits.speed_cap_rad_s,
         accel_bound=np.array(data.planning_limits.accel_bound_rad_s2),
         links=tuple(_inertial(link) for link in data.links[:n]),

@@ -88,10 +88,11 @@ class CollisionBox:
 class RobotModel:
     """The robot in SI units: what every module of irb_drake reads.
 
-    Arrays over joints have 6 entries (all axes) unless named for the
-    three positioning joints (``torque_max``, ``torque_min``,
-    ``accel_bound``); friction has 3 or 6 (:meth:`Friction.over` fits it to
-    an arm). ``wrist_assumed``: links 4-6 are the data file's placeholders
+    Arrays over joints have 6 entries (all axes) but the bounds the file
+    may give for the positioning joints alone (``torque_max``,
+    ``torque_min``, ``accel_bound``: 3 or 6 entries, the wrist's where the
+    file has them) and friction (3 or 6; :meth:`Friction.over` fits it to an
+    arm). ``wrist_assumed``: links 4-6 are the data file's placeholders
     and link 3 holds the wrist's mass (the source's reading); otherwise they
     are the file's own (identified) links, and the three-joint model carries
     them on link 3 (robot/urdf.py).
@@ -106,10 +107,10 @@ class RobotModel:
     q_lower: np.ndarray             # [rad]
     q_upper: np.ndarray             # [rad]
     v_max: np.ndarray               # datasheet speed [rad/s]
-    torque_max: np.ndarray          # joints 1-3 [N m]
-    torque_min: np.ndarray          # joints 1-3 [N m]
+    torque_max: np.ndarray          # joints 1-3, or 1-6 [N m]
+    torque_min: np.ndarray          # joints 1-3, or 1-6 [N m]
     speed_cap: float                # planner's |q_dot| cap [rad/s]
-    accel_bound: np.ndarray         # planner's |q_ddot| bounds, joints 1-3 [rad/s^2]
+    accel_bound: np.ndarray         # planner's |q_ddot| bounds, joints 1-3 or 1-6 [rad/s^2]
     links: tuple                    # Inertial of links 1-3
     wrist_links: tuple              # Inertial of links 4-6 (placeholders if wrist_assumed)
     wrist_effort: np.ndarray        # URDF effort of joints 4-6 [N m]

@@ -13,8 +13,8 @@ from pydrake.multibody.tree import (
     FixedOffsetFrame,
     Frame,
     ModelInstanceIndex,
+    RotationalInertia,
     SpatialInertia,
-    UnitInertia,
 )
 from pydrake.systems.framework import DiagramBuilder
 
@@ -54,9 +54,9 @@ def _urdf_source(model: RobotModel, variant: str) -> tuple[str, str | None]:
 def _add_arm(plant: MultibodyPlant, parser: Parser, model: RobotModel, source: tuple,
              payload_kg: float | None, tool: Tool | None = None) -> ModelInstanceIndex:
     """One arm from ``source`` (_urdf_source) welded to the world at the origin,
-    with its payload -- or, given a ``tool``, with the tool in its place: its
-    mass at its centre of mass (a point mass, as the payload's: a tool file
-    gives no inertia) and its TCP frame (docs/method.md §6.1)."""
+    with its payload (a point mass) -- or, given a ``tool``, with the tool in
+    its place: its mass, centre of mass and inertia, and its TCP frame
+    (docs/method.md §6.1)."""
     text, filename = source
     if filename is not None:
         (instance,) = parser.AddModels(filename)
@@ -67,13 +67,16 @@ def _add_arm(plant: MultibodyPlant, parser: Parser, model: RobotModel, source: t
     flange = plant.GetFrameByName(TCP_FRAME, instance)
     if tool is not None:
         plant.AddFrame(FixedOffsetFrame(TOOL_TCP_FRAME, flange, tool.X_flange_tcp))
-        mass, com = tool.mass, tool.com
+        mass, com, central = tool.mass, tool.com, tool.inertia
     else:
         mass = model.payload_mass if payload_kg is None else payload_kg
-        com = model.payload_com
+        com, central = model.payload_com, np.zeros((3, 3))
     if mass > 0:
-        # A point mass at com from the flange, in flange axes (docs/method.md §2.3).
-        inertia = SpatialInertia(mass, com, UnitInertia.PointMass(com))
+        # About the flange, in flange axes (docs/method.md §2.3): a point mass at
+        # com, and the tool's own inertia about com where its file gives one.
+        I = central
+        inertia = SpatialInertia.MakeFromCentralInertia(mass, com, RotationalInertia(
+            I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]))
         body = plant.AddRigidBody(PAYLOAD_BODY, instance, inertia)
         plant.WeldFrames(flange, body.body_frame(), RigidTransform())
     return instance

@@ -17,11 +17,14 @@ from pydrake.math import RigidTransform, RotationMatrix
 @dataclasses.dataclass(frozen=True)
 class Tool:
     """A tool on the flange: ``X_flange_tcp`` the TCP frame in the flange
-    frame, ``mass`` [kg], ``com`` its centre of mass in the flange frame [m]."""
+    frame, ``mass`` [kg], ``com`` its centre of mass in the flange frame [m],
+    ``inertia`` its rotational inertia about the centre of mass in flange
+    axes [kg m^2] (zero: a point mass)."""
     name: str
     X_flange_tcp: RigidTransform
     mass: float
     com: np.ndarray
+    inertia: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((3, 3)))
 
     def flange_pose(self, X_base_tcp: np.ndarray) -> np.ndarray:
         """The flange poses (N, 4, 4) that put the TCP at ``X_base_tcp``

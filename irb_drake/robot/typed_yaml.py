@@ -23,6 +23,7 @@ import typing
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
@@ -342,6 +343,24 @@ class Checker:
         self.finite(field_hi, hi)
         if not lo <= hi:
             self.fail(field_lo, f"{lo} exceeds {field_hi} = {hi}")
+
+    def inertia(self, field: str, rows, positive: bool = True) -> None:
+        """A 3 x 3 rotational inertia about a centre of mass, physically valid
+        (as Drake's RotationalInertia::CouldBePhysicallyValid): symmetric,
+        principal moments positive (or, not ``positive``, non-negative) and
+        satisfying the triangle inequality."""
+        self.length(field, rows, 3)
+        for r, row in enumerate(rows):
+            self.length(f"{field}[{r}]", row, 3)
+        self.finite(field, rows)
+        inertia = np.array(rows, float)
+        if not np.allclose(inertia, inertia.T, rtol=1e-12, atol=0.0):
+            self.fail(field, "must be symmetric")
+        moments = np.linalg.eigvalsh(inertia)
+        tol = 1e-12 * moments.max(initial=0.0)
+        low = moments.min() <= 0 if positive else moments.min() < -tol
+        if low or moments[0] + moments[1] < moments[2] - tol:
+            self.fail(field, f"not physically valid (principal moments {moments.tolist()})")
 
     def one_of(self, field: str, value, choices) -> None:
         """``value`` is one of ``choices`` (a sequence, or an Enum class: its values)."""

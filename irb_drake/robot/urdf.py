@@ -59,7 +59,7 @@ def make_urdf(model: RobotModel, variant: str) -> str:
     if n < len(model.dh_d) and not model.wrist_assumed:
         inertials = inertials[:-1] + (_carrying(model, n),)
     efforts = np.concatenate([np.maximum(np.abs(model.torque_max),
-                                         np.abs(model.torque_min)),
+                                         np.abs(model.torque_min))[:len(model.links)],
                               model.wrist_effort])
     out = [
         '<?xml version="1.0"?>',

@@ -168,12 +168,14 @@ class JointSpeed(_PerJoint):
 
 
 class JointAcceleration(_PerJoint):
-    """The smoothing bounds on q_ddot (5.7)-(5.9)."""
+    """The smoothing bounds on q_ddot (5.7)-(5.9); the wrist's where the robot
+    file gives them."""
     name, unit = "joint_acceleration", "rad/s^2"
 
     @classmethod
     def of(cls, task):
-        return cls(-task.robot.accel_bound, task.robot.accel_bound)
+        bound = task.robot.accel_bound[:task.joints]
+        return cls(-bound, bound)
 
     def values(self, lap):
         return self.bounded(lap.q_ddot)
@@ -192,12 +194,13 @@ class JointJerk(_PerJoint):
 
 
 class JointTorque(_PerJoint):
-    """The torque bounds of docs/method.md §2.2 (5.1)-(5.2), the exact form of (5.3)-(5.4)."""
+    """The torque bounds of docs/method.md §2.2 (5.1)-(5.2), the exact form of
+    (5.3)-(5.4); the wrist's where the robot file gives them."""
     name, unit, physical = "joint_torque", "N m", True
 
     @classmethod
     def of(cls, task):
-        return cls(task.robot.torque_min, task.robot.torque_max)
+        return cls(task.robot.torque_min[:task.joints], task.robot.torque_max[:task.joints])
 
     def values(self, lap):
         return self.bounded(lap.tau)

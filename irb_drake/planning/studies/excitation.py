@@ -39,6 +39,8 @@ from irb_drake.robot.regressor import BaseParameters, Regressor
 from irb_drake.robot.typed_yaml import NON_NEGATIVE, POSITIVE, Range, declared
 
 FD_STEP = 1e-6          # [rad] of a coefficient, the criterion's forward difference
+RANDOM_HALVINGS = 20    # a random run is shrunk at most 2^20 times before it counts as none
+BISECTIONS = 30         # steps of a plain random run's scale (to 2^-10 of its range)
 
 
 @dataclasses.dataclass
@@ -87,8 +89,9 @@ class Limits:
 def limits_of(model: RobotModel, settings: ExcitationData) -> Limits:
     """The run's limits from the robot file and the settings."""
     margin = np.radians(settings.joint_margin_deg)
-    bounds = np.concatenate([np.maximum(np.abs(model.torque_min), np.abs(model.torque_max)),
-                             model.wrist_effort])
+    given = np.maximum(np.abs(model.torque_min), np.abs(model.torque_max))
+    # The wrist's bounds where the file gives them, else its URDF effort.
+    bounds = np.concatenate([given, model.wrist_effort[len(given) - len(model.links):]])
     return Limits(lower=model.q_lower + margin, upper=model.q_upper - margin,
                   speed=settings.speed_fraction * model.v_max,
                   acceleration=np.array(settings.acceleration_rad_s2, float),
@@ -214,15 +217,20 @@ class ExcitationProblem:
             torque=lim.torque - np.abs(tau).max(axis=0),
             clearance=clearance - lim.clearance, closest_pair=pair)
 
+    def _random(self, rng: np.random.Generator) -> np.ndarray:
+        """Random coefficients of a run at rest at both ends."""
+        rest = self.shape.rest_rows()
+        x = rng.normal(size=self.shape.size) * self.settings.amplitude_rad
+        return x - np.linalg.pinv(rest) @ (rest @ x)
+
     def random_feasible(self, rng: np.random.Generator) -> np.ndarray:
         """A random run at rest at both ends, each joint's coefficients scaled
         to the largest its own range, speed and acceleration allow (linear:
-        exact), then all halved until torque and clearance hold on the dense
-        grid: the baseline a designed run is judged against."""
+        exact; the rest rows are per joint, so scaling keeps them), then all
+        halved until torque and clearance hold on the dense grid: the design's
+        start and the baseline it is judged against first."""
         shape, lim = self.shape, self.limits
-        rest = shape.rest_rows()
-        x = rng.normal(size=shape.size) * self.settings.amplitude_rad
-        x -= np.linalg.pinv(rest) @ (rest @ x)     # the rest rows are per joint: kept by scaling
+        x = self._random(rng)
         q, v, a = (self.shape.matrices(self.dense, k) @ x for k in range(3))
         room = np.where(q > 0, lim.upper - shape.q0, shape.q0 - lim.lower)
         scale = np.min(np.stack([room / np.maximum(np.abs(q), 1e-12),
@@ -230,11 +238,23 @@ class ExcitationProblem:
                                  lim.acceleration / np.maximum(np.abs(a), 1e-12)]), axis=(0, 1))
         for j in range(shape.joints):
             x[shape.joint_slice(j)] *= self.kappa * scale[j]
-        for _ in range(20):
+        for _ in range(RANDOM_HALVINGS):
             if self.margins(x).feasible:
                 return x
             x = 0.5 * x
         return np.zeros_like(x)
+
+    def random_uniform(self, rng: np.random.Generator) -> np.ndarray:
+        """A random run at rest at both ends scaled as a whole (every joint by
+        one factor, found by bisection) to the largest that keeps every limit
+        on the dense grid: random coefficients made feasible, the plain
+        baseline."""
+        x = self._random(rng)
+        low, high = 0.0, 2.0 ** RANDOM_HALVINGS
+        for _ in range(BISECTIONS):
+            middle = 0.5 * (low + high)
+            low, high = (middle, high) if self.margins(middle * x).feasible else (low, middle)
+        return low * x
 
     def solve(self, start: np.ndarray) -> Excitation:
         """SNOPT from ``start`` (feasible or not); the result as designed."""
@@ -270,17 +290,28 @@ def _autodiff(value: np.ndarray, gradient: np.ndarray) -> np.ndarray:
     return InitializeAutoDiff(value, gradient).reshape(-1)
 
 
-def design(problem: ExcitationProblem) -> tuple[Excitation, list[float]]:
-    """The designed run, and the condition numbers of the settings'
-    ``random_candidates`` random feasible runs (the best of which starts the
-    design): a designed run is never worse than its start."""
+@dataclasses.dataclass(frozen=True)
+class Design:
+    """A designed run and the condition numbers of the random feasible runs
+    it is judged against: ``scaled`` (each joint scaled to its own limits;
+    the best of them is the design's start) and ``plain`` (random coefficients
+    scaled as a whole)."""
+    excitation: Excitation
+    scaled: list
+    plain: list
+
+
+def design(problem: ExcitationProblem) -> Design:
+    """The designed run from the best of the settings' ``random_candidates``
+    random feasible runs, never worse than that start; and as many plain
+    random runs, for the comparison."""
     rng = np.random.default_rng(problem.settings.seed)
-    candidates = [problem.random_feasible(rng) for _ in range(problem.settings.random_candidates)]
+    count = problem.settings.random_candidates
+    candidates = [problem.random_feasible(rng) for _ in range(count)]
     conditions = [problem.condition(c) for c in candidates]
     start = candidates[int(np.argmin(conditions))]
     designed = problem.solve(start)
     if not designed.margins.feasible or designed.condition > min(conditions):
         designed = Excitation(problem.shape, start, min(conditions), problem.margins(start))
-    return designed, conditions
-
-
+    plain = [problem.condition(problem.random_uniform(rng)) for _ in range(count)]
+    return Design(designed, conditions, plain)
