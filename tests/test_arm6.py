@@ -11,6 +11,7 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from irb_drake.formats.task_file import load_task
+from irb_drake.planning.optimiser.evaluation import evaluate_plan
 from irb_drake.planning.problem.arm import CellArm, PlanningArm
 from irb_drake.planning.problem.arm_path import SixJointPath
 from irb_drake.planning.problem.orientation import ToolOrientation
@@ -96,11 +97,14 @@ def test_the_six_joint_path_moves_the_tool_as_drake_s_kinematics_says(model, lea
             assert np.abs(acceleration[:3]).max() < 1e-6
 
 
-def test_phi_triple_prime_is_the_derivative_of_phi_double_prime(task):
+@pytest.mark.parametrize("name, lead_deg", [("rectangle_glue", 0.0), ("rectangle_glue", 15.0),
+                                            ("contour_spline", 15.0), ("circle_r15", -10.0)])
+def test_phi_triple_prime_is_the_derivative_of_phi_double_prime(name, lead_deg):
     """phi''' of the stencil against the central difference of phi'' at
-    theta -+ 1e-4 (two other stencils), to 1e-4 of its size, on
-    rectangle_glue's arcs and lines away from the blends' junctions."""
-    task = _arm6("rectangle_glue")
+    theta -+ 1e-4 (two other stencils), to 1e-4 of its size, on arcs and
+    lines away from the blends' junctions; with a lead the tool axis follows
+    the tangent, and phi''' holds the path's fourth derivative through it."""
+    task = _arm6(name, lead_deg)
     theta = periodic_grid(16) + 0.05
     step = 1e-4
     path = SixJointPath(task, theta).at(PLACEMENT)
@@ -469,3 +473,27 @@ def test_the_batched_screening_path_is_the_joint_path_of_each_placement(name):
             assert getattr(stacked, field)[rows] == pytest.approx(getattr(alone, field),
                                                                   abs=1e-9)
         assert stacked.tcp.ddp[rows] == pytest.approx(alone.tcp.ddp, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", ["circle_r15", "contour_spline"])
+def test_the_lap_s_jerk_is_the_time_derivative_of_its_acceleration_under_a_lead(name):
+    """trajectory.csv's q_dddot (the dense lap of a plan) against the finite
+    difference of its own q_ddot in time, under a 15 deg lead and a profile
+    that varies: within 1 % of its largest value, away from the spline's
+    knots (where phi''' is one-sided). (The rounded polygons' 5 mm
+    fillets need a finer grid than the lap's for a finite difference of 1 %:
+    their phi''' is held to phi'''s difference above.)"""
+    task = _arm6(name, 15.0)
+    a = np.array(task.profile.constant(task.lap_window.max), float)
+    a[1] = 0.1 * a[0]
+    lap = evaluate_plan(task, PLACEMENT, a).trajectory
+    theta, h = lap.theta, np.asarray(lap.h)
+    fd = np.gradient(lap.q_ddot, theta, axis=0) * h[:, None]
+    inner = slice(2, -2)
+    scale = np.abs(lap.q_dddot).max(axis=0)
+    error = np.abs(fd[inner] - lap.q_dddot[inner]) / scale
+    if hasattr(task.path, "curve"):
+        joints = task.path.curve.piece_starts[:-1] / task.path.length() * 2 * np.pi
+        away = np.min(np.abs(theta[inner, None] - joints[None, :]), axis=1) > 0.02
+        error = error[away]
+    assert error.max() < 0.01

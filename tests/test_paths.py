@@ -74,7 +74,7 @@ def test_derivatives_equal_finite_differences(paths, name, placement):
     theta = _away_from_joints(path, 40)
     h = 1e-5
     centre, ahead, behind = (path.tcp(theta + d, placement) for d in (0.0, h, -h))
-    for lower, higher in (("p", "dp"), ("dp", "ddp"), ("ddp", "dddp")):
+    for lower, higher in (("p", "dp"), ("dp", "ddp"), ("ddp", "dddp"), ("dddp", "ddddp")):
         fd = (getattr(ahead, lower) - getattr(behind, lower)) / (2 * h)
         scale = max(1.0, np.abs(getattr(centre, higher)).max())
         assert getattr(centre, higher) == pytest.approx(fd, abs=1e-7 * scale)
@@ -457,7 +457,7 @@ def test_a_batch_of_placements_puts_the_path_where_each_placement_alone_does():
         for m in range(3):
             alone = place(local, Placement(alpha=alpha[m], beta=0.3, gamma=-0.2, x_c=x_c[m],
                                            z_c=0.25))
-            for field in ("p", "dp", "ddp", "dddp"):
+            for field in ("p", "dp", "ddp", "dddp", "ddddp"):
                 assert getattr(batch, field).shape == (3, 7, 3)
                 assert getattr(batch, field)[m] == pytest.approx(getattr(alone, field),
                                                                  abs=1e-15)

@@ -11,16 +11,16 @@ placement being differentiated, planning/optimiser/program.py):
   path by the orientation rule (orientation.py): the six-joint IK at a
   five-point stencil about each grid point (below).
 
-Six joints, the stencil: phi(theta + s) is the IK along the path's cubic
-Taylor polynomial at theta, p + s p' + s^2/2 p'' + s^3/6 p''' (its tangent
-the polynomial's derivative), at s = -2H .. 2H; central differences of
-those five give phi', phi'' and phi''' (errors O(H^4), O(H^4), O(H^2)).
-The polynomial has the path's own first three derivatives at theta, so the
-stencil never straddles a corner's blend (as a stencil along the path
-itself would, where its curvature jumps) and phi^(k) is one-sided there as
-the three joints' analytic one is. With a lead angle the tool axis follows
-the tangent, and the polynomial, having no p'''', leaves that term out of
-phi''' (docs/method.md §6.7).
+Six joints, the stencil: phi(theta + s) is the IK along the path's quartic
+Taylor polynomial at theta, p + s p' + s^2/2 p'' + s^3/6 p^(3) + s^4/24 p^(4)
+(its tangent the polynomial's derivative), at s = -2H .. 2H; central
+differences of those five give phi', phi'' and phi^(3) (errors O(H^4),
+O(H^4), O(H^2)). The polynomial has the path's own first four derivatives
+at theta, so the stencil never straddles a corner's blend (as a stencil
+along the path itself would, where its curvature jumps) and phi^(k) is
+one-sided there as the three joints' analytic one is. With a lead angle the
+tool axis follows the tangent, whose second derivative is p^(4): phi^(3)
+has it, and so does the jerk (docs/method.md §6.7).
 """
 
 from __future__ import annotations
@@ -142,8 +142,9 @@ class SixJointPath(ArmPath):
         s = (_OFFSETS * STENCIL_STEP)[:, None, None]          # (5, 1, 1)
         L = self.local
         # The Taylor polynomial at each grid point, in the path frame: (5, N, 3).
-        self._points = L.p + s * L.dp + s ** 2 / 2 * L.ddp + s ** 3 / 6 * L.dddp
-        self._tangents = L.dp + s * L.ddp + s ** 2 / 2 * L.dddp
+        self._points = (L.p + s * L.dp + s ** 2 / 2 * L.ddp + s ** 3 / 6 * L.dddp
+                        + s ** 4 / 24 * L.ddddp)
+        self._tangents = L.dp + s * L.ddp + s ** 2 / 2 * L.dddp + s ** 3 / 6 * L.ddddp
         # Each axis's value at the first grid point, as the first joint path
         # on this grid took it (nearest_turns): every later one takes the
         # whole turns nearest it, so that a solver's joint path never jumps

@@ -152,11 +152,12 @@ def biarc(p0: np.ndarray, t0: np.ndarray, p1: np.ndarray, t1: np.ndarray,
 
 @dataclasses.dataclass(frozen=True)
 class TcpJet:
-    """TCP position and its theta-derivatives at N points, each (N, 3) [m]."""
+    """TCP position and its first four theta-derivatives at N points, each (N, 3) [m]."""
     p: object
     dp: object
     ddp: object
     dddp: object
+    ddddp: object
 
 
 def place(local: TcpJet, placement: Placement) -> TcpJet:
@@ -175,10 +176,10 @@ def place(local: TcpJet, placement: Placement) -> TcpJet:
 
     p = turned(local.p) + centre
     if isinstance(p, dual.Dual):
-        return TcpJet(p=p, dp=turned(local.dp), ddp=turned(local.ddp), dddp=turned(local.dddp))
+        return TcpJet(p, *(turned(x) for x in (local.dp, local.ddp, local.dddp, local.ddddp)))
     # A batch whose angles are shared turns each placement's derivatives alike.
     return TcpJet(p, *(np.broadcast_to(turned(x), p.shape)
-                       for x in (local.dp, local.ddp, local.dddp)))
+                       for x in (local.dp, local.ddp, local.dddp, local.ddddp)))
 
 
 class Path(abc.ABC):
@@ -191,7 +192,7 @@ class Path(abc.ABC):
 
     @abc.abstractmethod
     def local(self, theta: np.ndarray) -> TcpJet:
-        """s(theta) and its first three derivatives in the path frame [m]."""
+        """s(theta) and its first four derivatives in the path frame [m]."""
 
     @abc.abstractmethod
     def length(self) -> float:
@@ -272,7 +273,7 @@ class Circle(Path):
             out[..., 0], out[..., 1] = r * u, r * w
             return out
 
-        return TcpJet(p=xy(c, s), dp=xy(-s, c), ddp=xy(-c, -s), dddp=xy(s, -c))
+        return TcpJet(p=xy(c, s), dp=xy(-s, c), ddp=xy(-c, -s), dddp=xy(s, -c), ddddp=xy(c, s))
 
     def length(self) -> float:
         return TWO_PI * self.radius
@@ -310,7 +311,8 @@ class ArcLengthPath(Path):
         jet = self.curve.arc_jet(np.mod(theta.ravel(), TWO_PI) * k)
         shape = theta.shape + (3,)
         return TcpJet(p=jet.p.reshape(shape), dp=(k * jet.d1).reshape(shape),
-                      ddp=(k ** 2 * jet.d2).reshape(shape), dddp=(k ** 3 * jet.d3).reshape(shape))
+                      ddp=(k ** 2 * jet.d2).reshape(shape), dddp=(k ** 3 * jet.d3).reshape(shape),
+                      ddddp=(k ** 4 * jet.d4).reshape(shape))
 
     def length(self) -> float:
         return self.curve.length

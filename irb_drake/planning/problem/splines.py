@@ -48,11 +48,12 @@ def _derivative(C: np.ndarray) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class Jet:
-    """A curve's value and first three derivatives at N points, each (N, 3)."""
+    """A curve's value and first four derivatives at N points, each (N, 3)."""
     p: np.ndarray
     d1: np.ndarray
     d2: np.ndarray
     d3: np.ndarray
+    d4: np.ndarray
 
 
 class PolyCurve:
@@ -63,7 +64,7 @@ class PolyCurve:
         if C.ndim != 3 or C.shape[1] != DEGREE + 1 or C.shape[2] != 3:
             raise ValueError(f"coefficients must be (K, {DEGREE + 1}, 3), got {C.shape}")
         self._C = [C]
-        for _ in range(3):
+        for _ in range(4):
             self._C.append(_derivative(self._C[-1]))
         self.pieces = C.shape[0]
         # Arc-length table: NODES_PER_PIECE sub-intervals a piece, Gauss-Legendre each.
@@ -81,7 +82,7 @@ class PolyCurve:
         self._node_u = a
 
     def jet(self, piece: np.ndarray, u: np.ndarray) -> Jet:
-        """c and its first three u-derivatives of ``piece`` at ``u`` (each (N,))."""
+        """c and its first four u-derivatives of ``piece`` at ``u`` (each (N,))."""
         powers = u[:, None] ** np.arange(DEGREE + 1)[None, :]
         values = [np.einsum("nj,njd->nd", powers, C[piece]) for C in self._C]
         return Jet(*values)
@@ -149,19 +150,33 @@ class PolyCurve:
         return piece, float(u)
 
     def arc_jet(self, s: np.ndarray) -> Jet:
-        """P and its first three derivatives in arc length s [m] (module docstring)."""
+        """P and its first four derivatives in arc length s [m] (module docstring).
+
+        u(s) inverts the arc length: with n2 = c1.c1, a = c1.c2 (ck the k-th
+        u-derivative of c), a1 = c2.c2 + c1.c3 and a2 = 3 c2.c3 + c1.c4 (a's
+        u-derivatives), f = a1 / n2^2 - 4 a^2 / n2^3 and its u-derivative
+        f1 = a2 / n2^2 - 12 a a1 / n2^3 + 24 a^3 / n2^4, the s-derivatives of u
+        are u1 = n2^(-1/2), u2 = -a / n2^2, u3 = -f u1, u4 = -(f1 / n2 - f a / n2^2);
+        the chain rule (Faa di Bruno's) then gives P's from c's."""
         piece, u = self.locate(s)
         c = self.jet(piece, u)
-        dot = np.einsum
-        n2 = dot("nd,nd->n", c.d1, c.d1)
-        a = dot("nd,nd->n", c.d1, c.d2)
+
+        def dot(x, y):
+            return np.einsum("nd,nd->n", x, y)
+        n2, a = dot(c.d1, c.d1), dot(c.d1, c.d2)
+        a1 = dot(c.d2, c.d2) + dot(c.d1, c.d3)
+        a2 = 3 * dot(c.d2, c.d3) + dot(c.d1, c.d4)
+        f = a1 / n2 ** 2 - 4 * a ** 2 / n2 ** 3
+        f1 = a2 / n2 ** 2 - 12 * a * a1 / n2 ** 3 + 24 * a ** 3 / n2 ** 4
         u1 = 1.0 / np.sqrt(n2)
         u2 = -a / n2 ** 2
-        u3 = -((dot("nd,nd->n", c.d2, c.d2) + dot("nd,nd->n", c.d1, c.d3)) / n2 ** 2
-               - 4 * a ** 2 / n2 ** 3) * u1
-        u1, u2, u3 = u1[:, None], u2[:, None], u3[:, None]   # per point, over x, y, z
+        u3 = -f * u1
+        u4 = -(f1 / n2 - f * a / n2 ** 2)
+        u1, u2, u3, u4 = (x[:, None] for x in (u1, u2, u3, u4))   # per point, over x, y, z
         return Jet(p=c.p, d1=c.d1 * u1, d2=c.d2 * u1 ** 2 + c.d1 * u2,
-                   d3=c.d3 * u1 ** 3 + 3 * c.d2 * u1 * u2 + c.d1 * u3)
+                   d3=c.d3 * u1 ** 3 + 3 * c.d2 * u1 * u2 + c.d1 * u3,
+                   d4=(c.d4 * u1 ** 4 + 6 * c.d3 * u1 ** 2 * u2
+                       + c.d2 * (3 * u2 ** 2 + 4 * u1 * u3) + c.d1 * u4))
 
 
 def line(a: np.ndarray, b: np.ndarray) -> np.ndarray:
