@@ -33,6 +33,40 @@ def _arm6(name: str, lead_deg: float = 0.0):
     return dataclasses.replace(task, arm=dataclasses.replace(task.arm, tool=tool))
 
 
+def _without_tool_body(task):
+    """``task`` with the whole tool a tip: no tool body against the plate,
+    whose cylinder-box distance is Drake's iterative one (its slope to
+    1e-4: test_the_tool_body_keeps_its_height_over_the_plate)."""
+    tool = dataclasses.replace(task.arm.tool, tip=1.0)
+    return dataclasses.replace(task, arm=dataclasses.replace(task.arm, tool=tool))
+
+
+@pytest.mark.parametrize("lead_deg", [0.0, 15.0, -30.0])
+def test_the_tool_body_keeps_its_height_over_the_plate(lead_deg):
+    """Held at a lead, the tool's body (the tool less its tip) is over the
+    plate's top face by tip cos(lead) - r |sin(lead)| (by hand: its rim's
+    lowest point), at every point of the lap, to 10 um (Drake's
+    cylinder-box query is iterative, so is its noise); at 15 deg its slopes
+    follow the joints to 5e-4 m a unit (held normal, the end face is
+    parallel to the plate: a kink)."""
+    task = _arm6("circle_r15", lead_deg=lead_deg)
+    tip, radius = task.arm.tool.tip, task.arm.tool_radius
+    cell = task.arm.collision(task)
+    k = cell.pairs.index(("tool body", "workpiece"))
+    q = np.asarray(SixJointPath(task, periodic_grid(8)).at(PLACEMENT).q)
+    lead = math.radians(lead_deg)
+    expected = tip * math.cos(lead) - radius * abs(math.sin(lead))
+    values = cell.clearances(dual.Dual(q, np.broadcast_to(np.eye(6), (len(q), 6, 6))), PLACEMENT)
+    assert values.value[:, k] == pytest.approx(np.full(len(q), expected), abs=1e-5)
+    step = 1e-5
+    for i in range(6 if lead_deg == 15.0 else 0):
+        e = np.zeros(6)
+        e[i] = step
+        slope = (cell.clearances(q + e, PLACEMENT) - cell.clearances(q - e, PLACEMENT))[:, k] / (
+            2 * step)
+        assert values.grad[:, k, i] == pytest.approx(slope, abs=5e-4)
+
+
 def test_the_dual_six_joint_ik_has_the_derivatives_of_finite_differences(model):
     """arm_ik_rows on Dual flange frames -- the FK of joints that move with
     two parameters s, q0 + 0.1 s0 + ramp s1, their derivatives by central
@@ -129,7 +163,7 @@ def test_the_six_axis_program_s_derivatives_are_finite_differences(name, placeme
     clearance's kink or two)."""
     from irb_drake.planning.optimiser.evaluation import task_dynamics
     from irb_drake.planning.optimiser.program import GridProgram
-    task = _arm6(name, lead_deg=spin or 0.0)
+    task = _without_tool_body(_arm6(name, lead_deg=spin or 0.0))
     if spin is not None:
         free = tuple(dataclasses.replace(v, free=True) if v.name == "spin" else v
                      for v in task.placement)
@@ -182,7 +216,7 @@ def test_the_cell_s_clearances_have_the_derivatives_of_finite_differences(model)
 
     from irb_drake.planning.problem.cell import TaskCell
     from irb_drake.robot.cell_collision import Obstacle
-    task = _arm6("circle_r15", lead_deg=15.0)
+    task = _without_tool_body(_arm6("circle_r15", lead_deg=15.0))
     box = Obstacle("fixture", np.array([0.2, 0.2, 0.2]), RigidTransform([0.5, -0.45, 0.5]))
     task = dataclasses.replace(task, arm=dataclasses.replace(task.arm, cell=dataclasses.replace(
         task.arm.cell, workpiece_margin=0.25, boxes=(box,))))

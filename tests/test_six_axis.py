@@ -413,3 +413,31 @@ def test_a_box_inside_the_robot_s_base_or_plinth_is_refused_when_the_task_loads(
     match = re.search(rf"cell\.boxes\[1\] \(stand\): reaches (\d+) mm into the robot's {part}",
                       message)
     assert match and int(match.group(1)) >= 50, message
+
+
+def test_the_part_may_rest_on_a_table_but_not_sink_into_it(task6):
+    """The workpiece plate against a fixed table: resting on it (its bottom
+    face on the table's top, distance 0 to rounding) keeps the collision
+    limit; 5 mm into it breaks it, named with how deep (by hand)."""
+    import dataclasses
+
+    from pydrake.math import RigidTransform
+
+    from irb_drake.planning.problem.constraints import Collision
+    from irb_drake.robot.cell_collision import CellCollision, Obstacle
+    plate = np.array([0.3, 0.2, 0.01])
+    table = Obstacle("table", np.array([0.8, 0.6, 0.04]), RigidTransform([0.7, 0.0, -0.02]))
+    cell = CellCollision(task6.robot, load_tool(), task6.arm.tool_radius, (table,), plate)
+    folded = np.radians([0.0, -40.0, 60.0, 0.0, 30.0, 0.0])     # the arm well away
+    task = dataclasses.replace(task6, arm=dataclasses.replace(
+        task6.arm, cell=dataclasses.replace(task6.arm.cell, boxes=(table,))))
+    labels = task.arm.collision_pairs(task.robot)
+    k = labels.index("workpiece vs table")
+    least = Collision.of(task).clearance[k]
+    assert least <= 0 and task.arm.pair_clearances(task)[labels.index("tool vs table")] == \
+        task.clearance
+    for sink, keeps in ((0.0, True), (0.005, False)):
+        at = cell.at(folded, RigidTransform([0.7, 0.0, 0.005 - sink]))
+        distance = at[("workpiece", "table")]
+        assert distance == pytest.approx(-sink, abs=1e-9)
+        assert bool(distance >= least) is keeps

@@ -52,6 +52,7 @@ tool:                          # the six-axis cell's tool and how it is held (do
   lead_deg: 0.0                # the tool axis tilted from the plane's normal toward the travel (push > 0)
   q5_margin_deg: 5.0           # |q5| at least this through the lap: clear of the wrist singularity
   wrist_flip: false            # the wrist branch: q5 > 0 (false) or q5 < 0
+  tip_mm: 40.0                 # the tool from its TCP that may touch the part (the nozzle); the rest keeps clearance_mm from it
 cell:                          # the six-axis cell's obstacles (docs/method.md §6.5)
   workpiece_margin_mm: 20.0    # the part: a plate under the path, its outline's bounding rectangle grown by this
   workpiece_thickness_mm: 10.0

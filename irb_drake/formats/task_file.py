@@ -333,6 +333,7 @@ class ToolSectionData:
     lead_deg: float = declared(0.0, Range(-MAX_LEAD_DEG, MAX_LEAD_DEG))
     q5_margin_deg: float = declared(0.0, Range(0.0, MAX_Q5_MARGIN_DEG))
     wrist_flip: bool = False
+    tip_mm: float = declared(0.0, NON_NEGATIVE)
 
 
 @dataclasses.dataclass

@@ -7,12 +7,14 @@ plinth; the tool is a cylinder of the task's tool radius from the flange to
 its TCP; the floor is robot/collision.py's slab; the obstacles are boxes: the
 task's fixtures, fixed in the base frame, and the workpiece plate, on a free
 body whose pose each query is given (it moves with the placement). The
-watched pairs (:func:`cell_pairs`) are the arm's own (:data:`ARM_PAIRS`) and
-every owner of the arm (a link or the tool) against every obstacle, each
-pair's clearance the signed distance of their closest geometries from
-``ComputeSignedDistancePairwiseClosestPoints`` (negative: penetration). The
-tool against the workpiece is not watched: its nozzle touches the part at
-the TCP by design.
+watched pairs (:func:`cell_pairs`) are the arm's own (:data:`ARM_PAIRS`),
+every owner of the arm (a link or the tool) against every obstacle, and the
+workpiece against the fixed boxes, each pair's clearance the signed distance
+of their closest geometries from ``ComputeSignedDistancePairwiseClosestPoints``
+(negative: penetration). The tool touches the part at the TCP by design: its
+tip (the task's ``tool.tip_mm`` from the TCP) may; the rest of it, a second
+cylinder of the same radius (:func:`body_cylinder`), is watched against the
+workpiece.
 
 Derivatives, as robot/collision.py's: with n the unit normal from B's
 closest point to A's, d clearance = n . (d p_A - d p_B), each closest point
@@ -54,6 +56,7 @@ from irb_drake.robot.tool import Tool
 from irb_drake.robot.urdf import PLINTH, TCP_FRAME
 
 WORKPIECE = "workpiece"
+TOOL_BODY = "tool body"    # the tool less its tip: what must keep clear of the workpiece
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,14 +95,33 @@ ARM_PAIRS = tuple([(TOOL, link) for link in (BASE, "link_1", "link_2", "link_3",
 TOUCHING = 1e-6
 
 
-def cell_pairs(model: RobotModel, obstacles: tuple[str, ...]) -> tuple[tuple[str, str], ...]:
+def cell_pairs(model: RobotModel, obstacles: tuple[str, ...],
+               tool_body: bool = False) -> tuple[tuple[str, str], ...]:
     """The watched pairs of the six-joint arm (module docstring): its own
-    (:data:`ARM_PAIRS`), and every arm owner (the links with collision
-    boxes, and the tool) against every obstacle named in ``obstacles``, but
-    the tool against the workpiece."""
+    (:data:`ARM_PAIRS`), every arm owner (the links with collision boxes,
+    and the tool) against every obstacle named in ``obstacles``, but the
+    tool against the workpiece; where the workpiece is among them, the
+    tool's body (``tool_body``: the tool less its tip) against it, and it
+    against every other obstacle (the part in a fixture or on a table)."""
     arm = sorted({COLLISION_LINKS[b.link] for b in model.collision_boxes} | {TOOL})
-    return ARM_PAIRS + tuple((a, b) for b in sorted(obstacles) for a in arm
-                             if not (a == TOOL and b == WORKPIECE))
+    pairs = ARM_PAIRS + tuple((a, b) for b in sorted(obstacles) for a in arm
+                              if not (a == TOOL and b == WORKPIECE))
+    if WORKPIECE in obstacles:
+        pairs += (((TOOL_BODY, WORKPIECE),) if tool_body else ()) + tuple(
+            (WORKPIECE, b) for b in sorted(obstacles) if b != WORKPIECE)
+    return pairs
+
+
+def body_cylinder(tool: Tool, tip: float) -> tuple[RigidTransform, float] | None:
+    """The tool less the ``tip`` [m] at its TCP end (the part that may touch
+    the workpiece): the pose of its centre in the flange frame (z along
+    flange -> TCP) and its length [m]; None where the tip is the whole tool."""
+    whole = tool.cylinder()
+    if whole is None or whole[1] <= tip:
+        return None
+    X_FC, length = whole
+    axis = X_FC.rotation().col(2)
+    return RigidTransform(X_FC.rotation(), axis * (length - tip) / 2), length - tip
 
 
 class CellCollision:
@@ -109,7 +131,7 @@ class CellCollision:
 
     def __init__(self, model: RobotModel, tool: Tool, tool_radius: float,
                  boxes: tuple[Obstacle, ...], workpiece: np.ndarray | None = None,
-                 max_distance: float = QUERY_DISTANCE):
+                 max_distance: float = QUERY_DISTANCE, tip: float = 0.0):
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         instance = _add_arm(plant, Parser(plant), model, _urdf_source(model, "arm6"), 0.0)
@@ -120,6 +142,12 @@ class CellCollision:
             owners[plant.RegisterCollisionGeometry(
                 flange.body(), flange.GetFixedPoseInBodyFrame() @ X_FC,
                 Cylinder(tool_radius, length), TOOL, ProximityProperties())] = TOOL
+        body = body_cylinder(tool, tip) if workpiece is not None else None
+        if body is not None:
+            X_FB, length = body
+            owners[plant.RegisterCollisionGeometry(
+                flange.body(), flange.GetFixedPoseInBodyFrame() @ X_FB,
+                Cylinder(tool_radius, length), TOOL_BODY, ProximityProperties())] = TOOL_BODY
         owners[plant.RegisterCollisionGeometry(plant.world_body(), floor_pose(model),
                                                Box(*FLOOR_SLAB), FLOOR,
                                                ProximityProperties())] = FLOOR
@@ -151,7 +179,8 @@ class CellCollision:
                              else plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name())
         self._owners = owners
         self.pairs = cell_pairs(model, tuple(b.name for b in boxes)
-                                + ((WORKPIECE,) if workpiece is not None else ()))
+                                + ((WORKPIECE,) if workpiece is not None else ()),
+                                tool_body=body is not None)
         self._index = {pair: k for k, pair in enumerate(self.pairs)}
         # The arm's columns of a Jacobian over all positions (the plate's free
         # body has seven more).

@@ -36,7 +36,13 @@ from irb_drake.planning.problem.orientation import ToolOrientation
 from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.problem.task import Task, TaskError
 from irb_drake.robot.cache import collision_model, grid_dynamics
-from irb_drake.robot.cell_collision import WORKPIECE, Obstacle, cell_pairs
+from irb_drake.robot.cell_collision import (
+    TOUCHING,
+    WORKPIECE,
+    Obstacle,
+    body_cylinder,
+    cell_pairs,
+)
 from irb_drake.robot.collision import PAIRS, box_corners
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.dynamics import GridDynamics
@@ -64,6 +70,7 @@ class ToolSetup:
     orientation: ToolOrientation
     q5_margin: float
     wrist_flip: bool
+    tip: float = 0.0      # [m] of the tool from its TCP that may touch the workpiece
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,6 +168,10 @@ class Arm(abc.ABC):
     def collision_pairs(self, robot: RobotModel) -> tuple[str, ...]:
         """The labels of the watched pairs, in the order of the clearances."""
 
+    def pair_clearances(self, task: Task) -> np.ndarray:
+        """The least clearance [m] of each watched pair: the task's."""
+        return np.full(len(self.collision_pairs(task.robot)), task.clearance)
+
     def obstacles(self, task: Task, placement: Placement) -> tuple[Obstacle, ...]:
         """The obstacles around the arm at ``placement`` besides the robot's
         own plinth and floor (the animation draws them)."""
@@ -237,7 +248,8 @@ class CellArm(Arm):
             elbow=limits.elbow, tool_radius=si(collision, "tool_radius_mm"),
             tool=ToolSetup(tool=gun, file=file,
                            orientation=ToolOrientation(lead=si(tool, "lead_deg")),
-                           q5_margin=si(tool, "q5_margin_deg"), wrist_flip=tool.wrist_flip),
+                           q5_margin=si(tool, "q5_margin_deg"), wrist_flip=tool.wrist_flip,
+                           tip=si(tool, "tip_mm")),
             cell=Cell(workpiece_margin=si(cell, "workpiece_margin_mm"),
                       workpiece_thickness=si(cell, "workpiece_thickness_mm"),
                       boxes=tuple(Obstacle(b.name, si(b, "size_mm"),
@@ -272,7 +284,14 @@ class CellArm(Arm):
 
     def collision_pairs(self, robot):
         names = (WORKPIECE,) + tuple(b.name for b in self.cell.boxes)
-        return tuple(f"{a} vs {b}" for a, b in cell_pairs(robot, names))
+        body = body_cylinder(self.tool.tool, self.tool.tip) is not None
+        return tuple(f"{a} vs {b}" for a, b in cell_pairs(robot, names, tool_body=body))
+
+    def pair_clearances(self, task):
+        # The part may rest on a table or in a fixture (touching, to rounding),
+        # never sink into it; every other pair keeps the task's clearance.
+        return np.array([-TOUCHING if label.startswith(f"{WORKPIECE} vs ") else task.clearance
+                         for label in self.collision_pairs(task.robot)])
 
     def obstacles(self, task, placement):
         return (workpiece_plate(task, placement), *self.cell.boxes)

@@ -65,7 +65,8 @@ class TaskCell:
     def __init__(self, task: Task):
         size, self._centre = _plate_box(task)   # the outline's box: once, not per lap
         arm = task.arm
-        self.model = CellCollision(task.robot, arm.tool.tool, arm.tool_radius, arm.cell.boxes, size)
+        self.model = CellCollision(task.robot, arm.tool.tool, arm.tool_radius, arm.cell.boxes, size,
+                                   tip=arm.tool.tip)
         self.pairs = self.model.pairs
 
     def clearances(self, q, placement: Placement):
@@ -82,7 +83,7 @@ def cell_collision(task: Task) -> TaskCell:
     """The :class:`TaskCell` of ``task``, built once per process (robot/cache.py)."""
     arm = task.arm
     # The plate's size and its centre in the path frame: what of the path it reads.
-    return cached(digest("task cell", task.robot, arm.tool.tool, arm.tool_radius,
+    return cached(digest("task cell", task.robot, arm.tool.tool, arm.tool_radius, arm.tool.tip,
                          *_plate_box(task), [(b.name, b.size, b.X_world.GetAsMatrix4())
                                              for b in arm.cell.boxes]),
                   lambda: TaskCell(task))
@@ -94,11 +95,17 @@ def check_cell(task: Task, placement: Placement, q: np.ndarray,
     (``cell``, the task's, built here when not given).
 
     Raises:
-        CellCollisionError: it is closer than the task's clearance.
+        CellCollisionError: a pair closer than its least clearance (the
+            arm's pair_clearances: the task's, or touching for the part on a
+            fixture), the one furthest inside named.
     """
-    closest = (cell or TaskCell(task)).closest(q, placement)
-    if closest.clearance < task.clearance:
+    cell = cell or TaskCell(task)
+    values = np.asarray(cell.clearances(q, placement), float)      # (N, P)
+    least = task.arm.pair_clearances(task)
+    row, k = np.unravel_index(np.argmin(values - least), values.shape)
+    if values[row, k] < least[k]:
+        a, b = cell.pairs[k]
         raise CellCollisionError(
-            f"collision: {closest.pair}, {closest.clearance * 1e3:.0f} mm at point "
-            f"{closest.index} of {len(q)} (clearance asked: {task.clearance * 1e3:g} mm)")
-    return closest
+            f"collision: {a} vs {b}, {values[row, k] * 1e3:.0f} mm at point {row} of {len(q)} "
+            f"(clearance asked: {max(least[k], 0.0) * 1e3:g} mm)")
+    return cell.closest(q, placement)

@@ -290,20 +290,22 @@ class Collision(Constraint):
     is not mounted on, the plinth and the floor; non-adjacent links against
     each other and the plinth. The six-axis cell's (robot/cell_collision.py,
     docs/method.md §6.5): the arm's own pairs, and every link and the tool
-    against the workpiece plate and the task's boxes. ``pairs`` labels them
-    in the lap's order."""
-    clearance: float
+    against the workpiece plate and the task's boxes, the tool's body against
+    the plate, the plate against the boxes. ``pairs`` labels them in the
+    lap's order, ``clearance`` gives each its least value (the arm's
+    pair_clearances)."""
+    clearance: np.ndarray
     pairs: tuple[str, ...]
     name, unit, screened, geometric, uses_clearance = "collision", "m", False, True, True
     physical = True
 
     @classmethod
     def of(cls, task):
-        return cls(task.clearance, task.arm.collision_pairs(task.robot))
+        return cls(task.arm.pair_clearances(task), task.arm.collision_pairs(task.robot))
 
     def bounds(self, num_points):
         size = num_points * len(self.pairs)
-        return Bounds(np.full(size, self.clearance), np.full(size, np.inf))
+        return Bounds(np.tile(self.clearance, num_points), np.full(size, np.inf))
 
     def values(self, lap):
         if lap.clearance is None:
