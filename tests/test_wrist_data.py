@@ -97,3 +97,39 @@ def test_the_tool_file_writer_round_trips_an_inertia(tmp_path):
     path.write_text(tool_file_text(tool, "a test"))
     back = load_tool(path)
     assert np.allclose(back.inertia, tool.inertia) and back.mass == tool.mass
+
+
+def _jerk_task(tmp_path, model, bounds):
+    path = tmp_path / f"jerk_{model}_{len(bounds)}.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": "jerk", "model": model, "path": {"kind": "circle", "radius_mm": 15.0},
+        "lap_time_s": {"min_s": 9.0, "max_s": 10.0},
+        "limits": {"jerk_bound_rad_s3": bounds}}))
+    return load_task(str(path))
+
+
+def test_a_six_axis_task_may_bound_the_wrist_s_jerk_and_its_lap_is_checked_on_it(tmp_path):
+    """Six jerk bounds on an arm6 task bound every joint; with joint 6's far
+    below what the lap needs, the lap breaks that limit and only it, by what
+    its own q_dddot (exact with the lead, docs/method.md §6.7) says."""
+    from irb_drake.planning.optimiser.evaluation import evaluate_plan
+    from irb_drake.planning.problem.constraints import JointJerk
+    from irb_drake.planning.problem.placement import Placement
+    bounds = [50.0, 50.0, 50.0, 50.0, 50.0, 1e-4]
+    task = _jerk_task(tmp_path, "arm6", bounds)
+    assert np.allclose(JointJerk.of(task).upper, bounds)
+    placement = Placement(alpha=np.radians(-20), beta=0.5, gamma=0.2, x_c=0.7, y_c=0.1, z_c=0.3)
+    a = np.array(task.profile.constant(task.lap_window.max), float)
+    a[1] = 0.1 * a[0]
+    plan = evaluate_plan(task, placement, a)
+    jerk = np.abs(plan.trajectory.q_dddot)
+    assert plan.checks["joint_jerk"].max_violation == pytest.approx(
+        max(0.0, float((jerk - np.array(bounds)).max())), rel=1e-9)
+    assert float(jerk[:, 5].max()) > 1e-4
+
+
+@pytest.mark.parametrize("model, count", [("planning3", 6), ("arm6", 4)])
+def test_jerk_bounds_of_another_count_are_refused_in_one_line(tmp_path, model, count):
+    from irb_drake.planning.problem.task import TaskError
+    with pytest.raises(TaskError, match="limits.jerk_bound_rad_s3: must have 3 entries"):
+        _jerk_task(tmp_path, model, [50.0] * count)

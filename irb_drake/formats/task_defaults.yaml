@@ -40,7 +40,7 @@ placement:
   spin_deg: {free: false, value: 0.0, lower: -180.0, upper: 180.0, start_lower: -180.0, start_upper: 180.0}
 limits:
   min_path_speed_rad_s: 0.1    # theta_dot >= this: never stop, never reverse
-  jerk_bound_rad_s3: []        # empty: no jerk bounds; else one per joint 1-3
+  jerk_bound_rad_s3: []        # empty: no jerk bounds; else one per joint 1-3 (arm6: or 1-6)
   reach_min_m: 0.345           # shoulder distance of every path point (4.28)-(4.31)
   reach_max_m: 1.075
   elbow: elbow_up

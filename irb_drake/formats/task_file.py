@@ -304,7 +304,8 @@ PlacementValuesData.__module__ = __name__
 @dataclasses.dataclass
 class LimitsData:
     min_path_speed_rad_s: float = declared(0.0, POSITIVE)
-    jerk_bound_rad_s3: list[float] = declared([], POSITIVE)   # none, or one per joint 1-3
+    # None, or one per joint 1-3 or per joint of the arm (load_task checks, once it has the arm).
+    jerk_bound_rad_s3: list[float] = declared([], POSITIVE)
     reach_min_m: float = declared(0.0, NON_NEGATIVE)
     reach_max_m: float = declared(0.0)
     elbow: str = "elbow_up"
@@ -476,6 +477,10 @@ def load_task(name_or_file: str = DEFAULT_TASK, model: str | None = None) -> Tas
     except PathError as e:
         raise TaskError(f"{path}: path.{e}") from None
     task = _to_si(data, path, robot, robot_file, tcp_path, path_record)
+    if task.jerk_bound is not None and len(task.jerk_bound) not in (3, task.joints):
+        raise TaskError(f"{path}: limits.jerk_bound_rad_s3: must have 3 entries (joints 1-3) "
+                        f"or {task.joints} (every joint model {data.model} moves), got "
+                        f"{len(task.jerk_bound)}")
     task.arm.check(task)
     files = {"task_file": path, "robot_file": robot_file}
     if task.arm.held is not None:   # the tool file, where the arm read one
@@ -548,8 +553,6 @@ def _validate(data: TaskData, check: Checker) -> None:
             check.within(f"{f}.start_upper", v.start_upper, v.lower, v.upper)
         else:
             check.within(f"{f}.value", v.value, v.lower, v.upper)
-    if limits.jerk_bound_rad_s3:
-        check.length("limits.jerk_bound_rad_s3", limits.jerk_bound_rad_s3, 3)
     check.ordered("limits.reach_min_m", limits.reach_min_m, "limits.reach_max_m",
                   limits.reach_max_m)
     check.one_of("limits.elbow", limits.elbow, BRANCHES)

@@ -182,7 +182,8 @@ class JointAcceleration(_PerJoint):
 
 
 class JointJerk(_PerJoint):
-    """Optional jerk bounds (4.15): only when the task gives them."""
+    """Optional jerk bounds (4.15): only when the task gives them (joints 1-3,
+    or every joint of a six-axis arm)."""
     name, unit = "joint_jerk", "rad/s^3"
 
     @classmethod
