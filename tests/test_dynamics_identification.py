@@ -292,3 +292,48 @@ def test_a_weak_log_gives_a_physical_model_naming_what_it_could_not_see(
     assert len(weak.poorly_identified) > len(identified.poorly_identified)
     assert set(weak.poorly_identified) <= set(weak.base.names)
 
+
+
+def test_the_regressor_s_gradient_is_its_finite_difference(prior):
+    """Regressor.with_gradient's dY along a direction of the states against
+    the central difference of Y (the excitation's criterion rests on it)."""
+    from irb_drake.robot import dual
+    tool = load_tool()
+    small = Regressor(prior, tool, block=12)
+    base = base_parameters(Regressor(prior, tool), prior)
+    rng = np.random.default_rng(6)
+    q, v, a = _states(rng, 12)
+    grads = [rng.normal(size=(12, 6, 3)) for _ in range(3)]
+    Y = small.with_gradient(*(dual.Dual(x, g) for x, g in zip((q, v, a), grads)),
+                            base.independent)
+    assert np.allclose(Y.value, small(q, v, a, base.independent), atol=1e-9)
+    d, h = rng.normal(size=3), 1e-6
+    ahead = small(*(x + h * g @ d for x, g in zip((q, v, a), grads)), base.independent)
+    behind = small(*(x - h * g @ d for x, g in zip((q, v, a), grads)), base.independent)
+    assert np.abs((ahead - behind) / (2 * h) - Y.grad @ d).max() < 1e-6 * np.abs(Y.grad @ d).max()
+
+
+@pytest.mark.slow
+def test_the_designed_run_is_three_times_better_conditioned_than_random_ones(prior, regressor):
+    """A short design (16 grid points a period, 4 starts, 20 SNOPT
+    iterations) against 50 random feasible runs of the same length on the
+    same grid, random coefficients scaled as a whole to the limits; and
+    never worse than its best start, a random run with each joint scaled to
+    its own limits."""
+    from irb_drake.formats.task_file import load_task
+    from irb_drake.planning.studies.excitation import ExcitationProblem, design
+    from irb_drake.robot.cell_collision import CellCollision
+    task = load_task("circle_r15", model="arm6")
+    tool = task.arm.tool.tool
+    e = dataclasses.replace(load_dynamics_study().excitation, random_candidates=4,
+                            max_iterations=20, grid_points=16)
+    problem = ExcitationProblem(prior, Regressor(prior, tool, e.grid_points),
+                                base_parameters(regressor, prior), CellCollision(
+                                    prior, tool, task.arm.tool_radius, task.arm.cell.boxes), e)
+    designed = design(problem)
+    assert designed.excitation.margins.feasible
+    assert designed.excitation.condition <= min(designed.scaled)
+    rng = np.random.default_rng(99)
+    plain = [problem.condition(problem.random_uniform(rng)) for _ in range(50)]
+    assert 3.0 * designed.excitation.condition <= min(plain), (designed.excitation.condition,
+                                                               min(plain))

@@ -4,7 +4,7 @@ excitation:
   # The run starts and ends at rest at this pose (joints 1-6); keep it where
   # the arm may stand, away from the cell's boxes.
   pose_deg: [0.0, 10.0, -10.0, 0.0, 30.0, 0.0]
-  harmonics: 4                # per joint, of the base period
+  harmonics: 5                # per joint, of the base period
   period_s: 12.0              # the base period: the run repeats it
   periods: 8                  # whole periods: 96 s of excitation
   grid_points: 24             # per period: the criterion, torque and clearance

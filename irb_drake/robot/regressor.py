@@ -25,13 +25,18 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.multibody.tree import (
     ModelInstanceIndex,
     MultibodyForces,
+    MultibodyForces_,
     SpatialInertia,
+    SpatialInertia_,
     UnitInertia,
+    UnitInertia_,
 )
 
+from irb_drake.robot import dual
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.plant import make_grid_plant
 from irb_drake.robot.tool import Tool
@@ -55,6 +60,16 @@ def parameters_of(M: SpatialInertia) -> np.ndarray:
     I = M.CalcRotationalInertia().CopyToFullMatrix3()
     return np.concatenate([[m], m * M.get_com(),
                            [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]])
+
+
+def _autodiff_inertia(pi: np.ndarray):
+    """pi_b (floats) as a constant AutoDiffXd spatial inertia, unchecked."""
+    m = float(pi[0])
+    G = inertia_matrix(pi) / m
+    unit = UnitInertia_[AutoDiffXd](*(AutoDiffXd(float(x)) for x in (
+        G[0, 0], G[1, 1], G[2, 2], G[0, 1], G[0, 2], G[1, 2])))
+    return SpatialInertia_[AutoDiffXd](AutoDiffXd(m), np.array(
+        [AutoDiffXd(float(c)) for c in np.asarray(pi[1:4]) / m]), unit, True)
 
 
 def inertia_matrix(pi: np.ndarray) -> np.ndarray:
@@ -95,6 +110,7 @@ class Regressor:
 
     def __init__(self, model: RobotModel, tool: Tool | None = None, block: int = BLOCK):
         self.plant = make_grid_plant(model, block, VARIANT, tool)
+        self._autodiff = None     # the AutoDiffXd plant, built on first use
         self.tool = tool
         self.block = block
         self.n = self.plant.num_positions() // block
@@ -151,6 +167,62 @@ class Regressor:
         """Body ``body`` of every arm to M (the plant starts with every body zero)."""
         for bodies in self._bodies:
             bodies[body].SetSpatialInertiaInBodyFrame(self._context, M)
+
+    def with_gradient(self, q: dual.Dual, v: dual.Dual, a: dual.Dual,
+                      columns: np.ndarray) -> dual.Dual:
+        """Y's ``columns`` (N, n, c) at states given with their gradients over
+        k parameters (Duals of (N, n), N at most one block), and their
+        gradients (N, n, c, k): the same unit-parameter evaluations on the
+        AutoDiffXd plant."""
+        if self._autodiff is None:
+            plant = self.plant.ToAutoDiffXd()
+            self._autodiff = (plant, plant.CreateDefaultContext(),
+                              MultibodyForces_[AutoDiffXd](plant))
+        plant, context, forces = self._autodiff
+        N, k = len(q.value), q.grad.shape[-1]
+
+        def stacked(x: dual.Dual) -> np.ndarray:
+            value = np.zeros((self.block, self.n))
+            grad = np.zeros((self.block, self.n, k))
+            value[:N], grad[:N] = x.value, x.grad
+            return InitializeAutoDiff(value.reshape(-1), grad.reshape(-1, k)).ravel()
+        states = [stacked(x) for x in (q, v, a)]
+        zero = SpatialInertia_[AutoDiffXd].Zero()
+        for bodies in self._bodies:
+            for body in bodies:
+                plant.get_body(body.index()).SetSpatialInertiaInBodyFrame(context, zero)
+
+        def torque(body: int, pi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            M = _autodiff_inertia(pi)
+            for bodies in self._bodies:
+                plant.get_body(bodies[body].index()).SetSpatialInertiaInBodyFrame(context, M)
+            plant.SetPositions(context, states[0])
+            plant.SetVelocities(context, states[1])
+            plant.CalcForceElementsContribution(context, forces)
+            tau = plant.CalcInverseDynamics(context, states[2], forces)
+            return (ExtractValue(tau).reshape(self.block, self.n)[:N],
+                    ExtractGradient(tau).reshape(self.block, self.n, k)[:N])
+        values, grads = {}, {}
+        wanted = set(np.asarray(columns).tolist())
+        for b in range(len(self.bodies)):
+            mine = [j for j in range(10) if 10 * b + j in wanted]
+            if not mine:
+                continue
+            unit_mass = np.concatenate([[1.0], np.zeros(9)])
+            base_value, base_grad = torque(b, unit_mass)
+            for j in mine:
+                if j == 0:
+                    values[10 * b], grads[10 * b] = base_value, base_grad
+                    continue
+                pi = unit_mass.copy()
+                pi[j] = 1.0
+                value, grad = torque(b, pi)
+                values[10 * b + j], grads[10 * b + j] = value - base_value, grad - base_grad
+            for bodies in self._bodies:
+                plant.get_body(bodies[b].index()).SetSpatialInertiaInBodyFrame(context, zero)
+        order = sorted(wanted)
+        return dual.Dual(np.stack([values[c] for c in order], axis=-1),
+                         np.stack([grads[c] for c in order], axis=-2))
 
     def _torque(self, states: list, body: int, pi: np.ndarray) -> np.ndarray:
         """tau (blocks * block, n) with body ``body`` of every arm at pi_b, the others 0."""

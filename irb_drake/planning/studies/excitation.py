@@ -18,15 +18,15 @@ solved by SNOPT, subject to:
   arm's own links (CellCollision's signed distances and their Jacobians)
   on the grid, then checked on the dense grid.
 
-The criterion's gradient is a forward difference of the double-precision
-regressor (its value is a singular-value ratio of a 6N x r matrix; a
-forward difference costs one regressor per coefficient, 16 ms at 24 points).
+The criterion's gradient is exact: the singular values' derivatives through
+the regressor's own, from unit-parameter evaluations on the AutoDiffXd plant
+(robot/regressor.py).
 """
 
 import dataclasses
 
 import numpy as np
-from pydrake.autodiffutils import ExtractValue, InitializeAutoDiff
+from pydrake.autodiffutils import AutoDiffXd, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import MathematicalProgram, SnoptSolver, SolverOptions
 
 from irb_drake.planning.studies.fourier import FourierShape
@@ -38,7 +38,6 @@ from irb_drake.robot.friction import FrictionModel, friction_torque
 from irb_drake.robot.regressor import BaseParameters, Regressor
 from irb_drake.robot.typed_yaml import NON_NEGATIVE, POSITIVE, Range, declared
 
-FD_STEP = 1e-6          # [rad] of a coefficient, the criterion's forward difference
 RANDOM_HALVINGS = 20    # a random run is shrunk at most 2^20 times before it counts as none
 BISECTIONS = 30         # steps of a plain random run's scale (to 2^-10 of its range)
 
@@ -161,15 +160,23 @@ class ExcitationProblem:
         return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 
     def _criterion(self, x):
-        """log cond and its forward-difference gradient, as AutoDiffXd."""
+        """log cond and its gradient, as AutoDiffXd: with Y_b D = U S V^T,
+        d log(s_1 / s_r) = u_1^T dY v_1 / s_1 - u_r^T dY v_r / s_r, dY the
+        regressor's own derivative (Regressor.with_gradient)."""
         value = ExtractValue(x).reshape(-1)
-        f = np.log(self.condition(value))
-        grad = np.empty(len(value))
-        for k in range(len(value)):
-            step = value.copy()
-            step[k] += FD_STEP
-            grad[k] = (np.log(self.condition(step)) - f) / FD_STEP
-        return InitializeAutoDiff(np.array([f]), grad[None, :])[0, 0]
+        states = [dual.Dual(m @ value + (self.shape.q0 if k == 0 else 0.0), m)
+                  for k, m in enumerate(self.shape.matrices(self.grid, k) for k in range(3))]
+        Y = self.regressor.with_gradient(*states, self.base.independent)
+        r = len(self.base.scale)
+        scaled = Y.value.reshape(-1, r) / self.base.scale
+        d_scaled = Y.grad.reshape(-1, r, len(value)) / self.base.scale[:, None]
+        U, singular, Vt = np.linalg.svd(scaled, full_matrices=False)
+        if singular[-1] <= 0:
+            return AutoDiffXd(np.inf)
+        first = np.einsum("i,ijk,j->k", U[:, 0], d_scaled, Vt[0]) / singular[0]
+        last = np.einsum("i,ijk,j->k", U[:, -1], d_scaled, Vt[-1]) / singular[-1]
+        f = np.log(singular[0] / singular[-1])
+        return InitializeAutoDiff(np.array([f]), (first - last)[None, :])[0, 0]
 
     # ---------------------------------------------------------- constraints
 
@@ -249,8 +256,14 @@ class ExcitationProblem:
         one factor, found by bisection) to the largest that keeps every limit
         on the dense grid: random coefficients made feasible, the plain
         baseline."""
-        x = self._random(rng)
-        low, high = 0.0, 2.0 ** RANDOM_HALVINGS
+        return self.largest_feasible(self._random(rng), 2.0 ** RANDOM_HALVINGS)
+
+    def largest_feasible(self, x: np.ndarray, most: float = 1.0) -> np.ndarray:
+        """s x for the largest s <= ``most`` (by bisection) that keeps every
+        limit on the dense grid (0: none does)."""
+        low, high = 0.0, most
+        if self.margins(most * x).feasible:
+            return most * x
         for _ in range(BISECTIONS):
             middle = 0.5 * (low + high)
             low, high = (middle, high) if self.margins(middle * x).feasible else (low, middle)
@@ -311,6 +324,11 @@ def design(problem: ExcitationProblem) -> Design:
     conditions = [problem.condition(c) for c in candidates]
     start = candidates[int(np.argmin(conditions))]
     designed = problem.solve(start)
+    if not designed.margins.feasible:
+        # Torque and clearance are the solver's on the coarse grid: between
+        # its points the run may pass a limit, and is scaled back inside.
+        x = problem.largest_feasible(designed.x)
+        designed = Excitation(problem.shape, x, problem.condition(x), problem.margins(x))
     if not designed.margins.feasible or designed.condition > min(conditions):
         designed = Excitation(problem.shape, start, min(conditions), problem.margins(start))
     plain = [problem.condition(problem.random_uniform(rng)) for _ in range(count)]
