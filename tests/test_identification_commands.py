@@ -61,6 +61,11 @@ def test_excitation_writes_a_run_the_arm_can_make_its_module_and_its_log(excitat
         "best_condition_number"]
     module = parse((run / "excitation.mod").read_text())
     assert len(module.declarations) == record["rapid"]["targets"]
+    # The module's targets, run in the Diagram, stay near the design: joints
+    # 1-3 within the targets' chord bound and their tracking (0.03 deg).
+    deviation = np.array(record["rapid"]["simulated_deviation_deg"])
+    assert deviation.shape == (6,)
+    assert np.all(deviation[:3] < study.excitation.rapid_chord_deg + 0.05)
     # The logged torque is the true robot's, not the prior's: the tool of the
     # true robot weighs 1.8 kg, the prior's glue gun 1.5.
     log = read_dynamics_log(run / "excitation_log.csv")

@@ -10,8 +10,9 @@ regressor inside every joint range, speed, acceleration, torque and
 clearance limit of the task's cell (its boxes, the plinth, the floor, the
 arm itself; the part off the table). Writes DIR/excitation.csv (t_s, q, q_dot,
 q_ddot of each joint, every log period), DIR/excitation.mod (RAPID: MoveAbsJ
-to joint targets), DIR/excitation.yaml (condition number against the random
-runs it started from, the limits' margins, what to log) and
+to joint targets; executed in the Diagram, its largest deviation from the
+design per joint), DIR/excitation.yaml (condition number against the random
+runs, the limits' margins, what to log) and
 DIR/excitation.png. With --true-robot, the run is executed in the Diagram
 on that robot file (its tool the file's payload) under its own controller
 and logged as a controller would: DIR/excitation_log.csv, the input of
@@ -38,7 +39,7 @@ from irb_drake.commands.arguments import (  # noqa: E402
     writing,
 )
 from irb_drake.execution.dynamics_identification import write_dynamics_log  # noqa: E402
-from irb_drake.execution.excitation_run import run_excitation  # noqa: E402
+from irb_drake.execution.excitation_run import run_excitation, run_targets  # noqa: E402
 from irb_drake.formats.robot_file import load_robot  # noqa: E402
 from irb_drake.formats.settings_files import (  # noqa: E402
     DEFAULT_DYNAMICS_FILE,
@@ -125,7 +126,14 @@ def main() -> int:
     t = _times(shape.duration, study.simulation.log_period_s)
     q, v, a = shape.states(x, t)
     spacing = target_spacing(settings, problem.limits.acceleration)
-    targets = shape.states(x, _times(shape.duration, spacing))[0]
+    target_times = _times(shape.duration, spacing)
+    targets = shape.states(x, target_times)[0]
+    # The module's targets run in the Diagram (on the true robot where given).
+    with exit_codes(bad_input=(ConfigError,)):
+        executed = true or prior
+        deviation = run_targets(shape, x, target_times, targets, lambda: make_robot(
+            executed, "arm6", tool=None if true is not None else tool), execution,
+            study.simulation.log_period_s)
     record = {
         "condition_number": excitation.condition,
         # Random feasible runs of the same length: each joint scaled to its own
@@ -145,7 +153,11 @@ def main() -> int:
                     "closest_pair": excitation.margins.closest_pair},
         "rapid": {"targets": len(targets), "spacing_s": spacing,
                   "chord_error_at_most_deg": settings.rapid_chord_deg,
-                  "zone": settings.rapid_zone},
+                  "zone": settings.rapid_zone,
+                  # Simulated: the targets through a C2 spline (the controller's
+                  # interpolation modelled), tracked by the Diagram's controller.
+                  "simulated_deviation_deg": np.degrees(deviation).tolist(),
+                  "simulated_on": str(args.true_robot) if true is not None else "the --robot"},
         "log": LOGGING,
         "assumed": list(prior.assumed),
     }

@@ -19,7 +19,8 @@ from typing import Callable
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from irb_drake.execution.diagram import ClosedLoop
 from irb_drake.execution.dynamics_identification import DynamicsLog
@@ -59,27 +60,49 @@ def run_excitation(shape: FourierShape, x: np.ndarray, true_robot: Callable[[], 
     """Simulates the run of coefficients ``x`` on the robot ``true_robot()``
     builds (a plant for the arm, another for its controller: module
     docstring)."""
-    builder = DiagramBuilder()
-    loop = ClosedLoop(builder, true_robot(), true_robot(), settings)
-    reference = builder.AddNamedSystem("reference", FourierReference(shape, x, settings.delay))
-    builder.Connect(reference.GetOutputPort("joint_reference"),
-                    loop.controller.GetInputPort("joint_reference"))
-    state_log = LogVectorOutput(loop.state, builder, log_period)
-    torque_log = LogVectorOutput(loop.torque, builder, log_period)
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    root = simulator.get_mutable_context()
-    x0 = np.concatenate([shape.q0, np.zeros(shape.joints)])
-    loop.start(simulator, x0)
-    loop.fill(root)
-    loop.advance(simulator, "the excitation run", lambda: simulator.AdvanceTo(shape.duration))
-    states = state_log.FindLog(root)
-    t = states.sample_times()
-    n = shape.joints
-    q = states.data().T[:, :n]
-    tau = torque_log.FindLog(root).data().T
+    reference = FourierReference(shape, x, settings.delay)
+    t, q, tau = _simulate(reference, shape, true_robot, settings, log_period)
     noise = np.random.default_rng(seed).normal(0.0, torque_noise, tau.shape)
     planned, _, _ = shape.states(x, t)
     return ExcitationRun(log=DynamicsLog("excitation", t, q, tau + noise),
                          noiseless=DynamicsLog("excitation", t, q, tau),
                          tracking_error=np.abs(q - planned).max(axis=0))
+
+
+def run_targets(shape: FourierShape, x: np.ndarray, times: np.ndarray, targets: np.ndarray,
+                robot: Callable[[], Robot], settings: ExecutionData,
+                log_period: float) -> np.ndarray:
+    """The largest distance [rad] per joint from the design of an arm that
+    runs the RAPID module's joint ``targets`` (N, 6) at ``times`` (N,) [s]:
+    the controller's interpolation modelled as the C2 cubic spline through
+    them, at rest at both ends (ABB's own is closed), executed in the
+    Diagram on ``robot()``."""
+    spline = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        times, targets.T, np.zeros(shape.joints), np.zeros(shape.joints))
+    spline.shiftRight(-settings.delay)   # the reference at now + the controller's delay
+    t, q, _ = _simulate(TrajectorySource(spline, output_derivative_order=2), shape, robot,
+                        settings, log_period)
+    planned, _, _ = shape.states(x, t)
+    return np.abs(q - planned).max(axis=0)
+
+
+def _simulate(reference, shape: FourierShape, robot: Callable[[], Robot],
+              settings: ExecutionData, log_period: float):
+    """(t, q, tau) logged every ``log_period`` of the arm of ``robot()``
+    under its own controller following ``reference`` (a system whose output
+    is the joint reference (q, q_dot, q_ddot)) from rest at the pose."""
+    builder = DiagramBuilder()
+    loop = ClosedLoop(builder, robot(), robot(), settings)
+    source = builder.AddNamedSystem("reference", reference)
+    builder.Connect(source.get_output_port(0), loop.controller.GetInputPort("joint_reference"))
+    state_log = LogVectorOutput(loop.state, builder, log_period)
+    torque_log = LogVectorOutput(loop.torque, builder, log_period)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    loop.start(simulator, np.concatenate([shape.q0, np.zeros(shape.joints)]))
+    loop.fill(root)
+    loop.advance(simulator, "the excitation run", lambda: simulator.AdvanceTo(shape.duration))
+    states = state_log.FindLog(root)
+    return (states.sample_times(), states.data().T[:, :shape.joints],
+            torque_log.FindLog(root).data().T)
