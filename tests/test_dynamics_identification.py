@@ -169,6 +169,9 @@ def test_the_written_robot_file_is_the_estimate(identified, prior, regressor, tm
         len(log.t)), log.tau[:, 5:]])), "tau5_Nm is all zeros"),
     (lambda log: dataclasses.replace(log, tau=np.column_stack([np.clip(
         log.tau[:, 0], -20, 20), log.tau[:, 1:]])), "clipped"),
+    (lambda log: dataclasses.replace(log, tau=np.column_stack([log.tau[:, :1], np.where(
+        np.arange(len(log.t))[:, None] == 100, 1200.0, log.tau[:, 1:2]), log.tau[:, 2:]])),
+     r"tau2_Nm reaches 1200 N m, the drive's bound"),
 ])
 def test_a_log_that_cannot_identify_is_refused_saying_why(prior, true_robot, spoil, message):
     shape, x = _random_run(12)

@@ -67,6 +67,8 @@ RATE_COLUMNS = (tuple(f"q_dot{j}_rad_s" for j in range(1, JOINTS + 1))
                 + tuple(f"q_ddot{j}_rad_s2" for j in range(1, JOINTS + 1)))
 # A step between samples this many times the median is a gap in the log.
 UNEVEN_SAMPLING = 1.5
+# A torque this close to a drive's bound (the smaller side) is saturated.
+SATURATED = 0.999
 
 
 @dataclasses.dataclass
@@ -156,7 +158,8 @@ def read_dynamics_log(path: "str | Path") -> DynamicsLog:
 def check_log(log: DynamicsLog, model: RobotModel, settings: IdentifyDynamicsData) -> None:
     """Refuses, in one line saying what is missing, a log that cannot
     identify: too short, a joint that does not move, a torque column of
-    zeros, torque held at a limit (clipped or saturated), uneven sampling."""
+    zeros, torque held at its peak (clipped) or at ``model``'s torque bound
+    (saturated), uneven sampling."""
     duration = log.t[-1] - log.t[0]
     if duration < settings.min_duration_s:
         raise UnidentifiableLogs(f"{log.name}: {duration:.3g} s of log; identification needs "
@@ -177,6 +180,13 @@ def check_log(log: DynamicsLog, model: RobotModel, settings: IdentifyDynamicsDat
         if not np.any(tau != 0):
             raise UnidentifiableLogs(f"{log.name}: tau{j + 1}_Nm is all zeros (the torque "
                                      f"signal was not logged)")
+        if j < len(model.torque_max):
+            bound = min(model.torque_max[j], -model.torque_min[j])
+            if np.max(np.abs(tau)) >= SATURATED * bound:
+                raise UnidentifiableLogs(
+                    f"{log.name}: tau{j + 1}_Nm reaches {np.max(np.abs(tau)):.4g} N m, the "
+                    f"drive's bound ({bound:.4g} N m): saturated torque is not the arm's "
+                    f"(lower the excitation's speed or torque_fraction)")
         peak = np.max(np.abs(tau))
         held = np.mean(np.abs(np.abs(tau) - peak) <= 1e-9 * max(peak, 1.0))
         if held > settings.clipped_fraction:
