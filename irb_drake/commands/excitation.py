@@ -17,7 +17,7 @@ DIR/excitation.png. With --true-robot, the run is executed in the Diagram
 on that robot file (its tool the file's payload) under its own controller
 and logged as a controller would: DIR/excitation_log.csv, the input of
 identify-dynamics.
-Exit 0 done; 1 no feasible run; 2 bad input.
+Exit 0 done; 1 no feasible run, or a simulation that stalls; 2 bad input.
 """
 
 import argparse
@@ -38,6 +38,7 @@ from irb_drake.commands.arguments import (  # noqa: E402
     exit_codes,
     writing,
 )
+from irb_drake.execution.diagram import SimulationStalled  # noqa: E402
 from irb_drake.execution.dynamics_identification import write_dynamics_log  # noqa: E402
 from irb_drake.execution.excitation_run import run_excitation, run_targets  # noqa: E402
 from irb_drake.formats.robot_file import load_robot  # noqa: E402
@@ -129,7 +130,7 @@ def main() -> int:
     target_times = _times(shape.duration, spacing)
     targets = shape.states(x, target_times)[0]
     # The module's targets run in the Diagram (on the true robot where given).
-    with exit_codes(bad_input=(ConfigError,)):
+    with exit_codes(bad_input=(ConfigError,), failed=(SimulationStalled,)):
         executed = true or prior
         deviation = run_targets(shape, x, target_times, targets, lambda: make_robot(
             executed, "arm6", tool=None if true is not None else tool), execution,
@@ -163,7 +164,7 @@ def main() -> int:
     }
     run = None
     if true is not None:
-        with exit_codes(bad_input=(ConfigError,)):
+        with exit_codes(bad_input=(ConfigError,), failed=(SimulationStalled,)):
             run = run_excitation(shape, x, lambda: make_robot(true, "arm6"), execution,
                                  study.simulation.log_period_s,
                                  study.simulation.torque_noise_Nm, study.simulation.seed)
