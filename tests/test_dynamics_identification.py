@@ -172,6 +172,9 @@ def test_the_written_robot_file_is_the_estimate(identified, prior, regressor, tm
     (lambda log: dataclasses.replace(log, tau=np.column_stack([log.tau[:, :1], np.where(
         np.arange(len(log.t))[:, None] == 100, 1200.0, log.tau[:, 1:2]), log.tau[:, 2:]])),
      r"tau2_Nm reaches 1200 N m, the drive's bound"),
+    (lambda log: dataclasses.replace(log, **{f: np.delete(getattr(log, f), np.s_[3000:3100],
+                                                           axis=0) for f in ("t", "q", "tau")}),
+     "a gap of 0.404 s"),
 ])
 def test_a_log_that_cannot_identify_is_refused_saying_why(prior, true_robot, spoil, message):
     shape, x = _random_run(12)
