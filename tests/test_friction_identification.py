@@ -32,9 +32,11 @@ from irb_drake.formats.settings_files import load_execution, load_friction_study
 from irb_drake.planning.optimiser.evaluation import PlanRecord
 from irb_drake.planning.optimiser.search import plan
 from irb_drake.robot.cache import grid_dynamics
+from irb_drake.robot.data import MODELS_DIR
 from irb_drake.robot.dynamics import GridDynamics
 
 ROOT = Path(__file__).resolve().parent.parent
+TRUE_ROBOT = MODELS_DIR / "simulated_true_robot.yaml"   # a robot file with six friction rows
 TOLERANCE = {"Fs": 0.02, "Fc": 0.02, "Fv": 0.02, "ws": 0.05}   # the issue's
 
 
@@ -150,11 +152,18 @@ def test_robot_file_keeps_the_data_files_comments_or_falls_back(tmp_path, experi
     plain = tmp_path / "plain.yaml"      # the same data without comments or flow style
     plain.write_text(yaml.safe_dump(yaml.safe_load(DEFAULT_ROBOT_FILE.read_text()),
                                     default_flow_style=False))
-    for base, out in ((DEFAULT_ROBOT_FILE, tmp_path / "a.yaml"), (plain, tmp_path / "b.yaml")):
+    six = tmp_path / "six.yaml"          # a file with the wrist's friction too
+    six.write_text(TRUE_ROBOT.read_text())
+    for base, out in ((DEFAULT_ROBOT_FILE, tmp_path / "a.yaml"), (plain, tmp_path / "b.yaml"),
+                      (six, tmp_path / "c.yaml")):
         out.write_text(robot_file_text(base, result, names))
-        friction = load_robot(out).friction
-        assert friction.Fs == pytest.approx([f.Fs for f in result.symmetric], rel=1e-5)
-        assert friction.ws == pytest.approx([f.ws for f in result.symmetric], rel=1e-5)
+        identified = load_robot(out)
+        friction = identified.friction
+        assert friction.Fs[:3] == pytest.approx([f.Fs for f in result.symmetric], rel=1e-5)
+        assert friction.ws[:3] == pytest.approx([f.ws for f in result.symmetric], rel=1e-5)
+        # The borrowed friction is no longer listed as assumed; the wrist's rows are kept.
+        assert not any("IRB 2400" in line for line in identified.assumed)
+        assert len(friction.Fc) == len(load_robot(base).friction.Fc)
 
 
 def _script(name, *args, cwd):
