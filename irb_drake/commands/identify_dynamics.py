@@ -84,8 +84,10 @@ def main() -> int:
         regressor = Regressor(prior, tool)
         result = identify_dynamics(prior, regressor, logs, settings)
         names = [str(p) for p in args.logs]
-        assumed = [f"poorly excited, taken from {args.robot.name}: {name}"
-                   for name in result.poorly_identified]
+        assumed = ([f"Stribeck terms (Fs - Fc, ws) of every joint: {args.robot.name}'s "
+                    f"(identify-friction's slow runs determine them)"]
+                   + [f"poorly excited, taken from {args.robot.name}: {name}"
+                      for name in result.poorly_identified])
         text = identified_robot_text(args.robot, prior, result, names, assumed)
         identified_tool = result.tool(tool)
         tool_name = f"{args.out.stem}_tool.yaml"    # checked above

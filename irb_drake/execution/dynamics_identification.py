@@ -373,8 +373,9 @@ def _weights(A_all: np.ndarray, y: np.ndarray, keep: np.ndarray, base: BaseParam
 def _consistent_estimate(A: np.ndarray, b: np.ndarray, prior: np.ndarray, bodies: int,
                          settings: IdentifyDynamicsData) -> np.ndarray:
     """argmin |A x - b|^2 + w |D (x - prior)|^2 subject to every body's
-    pseudo-inertia >= margin I (module docstring, step 5); D scales each
-    parameter by its column's norm, at least their mean, and w = prior_weight:
+    pseudo-inertia >= margin I and every friction coefficient >= 0 (module
+    docstring, step 5); D scales each parameter by its column's norm, at
+    least their mean, and w = prior_weight:
     the pull is the same small fraction of each parameter's own information,
     and holds at the prior what the data do not see."""
     # The least squares through R of A's QR (p x p instead of rows x p).
@@ -391,6 +392,8 @@ def _consistent_estimate(A: np.ndarray, b: np.ndarray, prior: np.ndarray, bodies
     x = prog.NewContinuousVariables(n, "x")
     # 0.5 x' (2H) x - 2 g' x: the cost above less a constant.
     prog.AddQuadraticCost(2.0 * H, -2.0 * g, x, is_convex=True)
+    # Friction resists motion: Coulomb and viscous coefficients are >= 0.
+    prog.AddBoundingBoxConstraint(0.0, np.inf, x[10 * bodies:])
     margin = settings.pseudo_inertia_margin * np.eye(4)
     # numpy raises spurious floating-point flags building symbolic expressions.
     with np.errstate(all="ignore"):
