@@ -40,7 +40,11 @@ from pathlib import Path
 import numpy as np
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
-from irb_drake.execution.identification import IdentificationError, UnidentifiableLogs
+from irb_drake.execution.identification import (
+    IdentificationError,
+    UnidentifiableLogs,
+    read_table,
+)
 from irb_drake.robot.data import RobotModel
 from irb_drake.robot.plant import PAYLOAD_BODY
 from irb_drake.robot.regressor import (
@@ -51,13 +55,7 @@ from irb_drake.robot.regressor import (
     spatial_inertia,
 )
 from irb_drake.robot.tool import Tool
-from irb_drake.robot.typed_yaml import (
-    POSITIVE,
-    ConfigError,
-    Range,
-    declared,
-    read_csv_rows,
-)
+from irb_drake.robot.typed_yaml import POSITIVE, Range, declared
 
 JOINTS = 6
 LOG_COLUMNS = (("t_s",) + tuple(f"q{j}_rad" for j in range(1, JOINTS + 1))
@@ -121,24 +119,8 @@ def read_dynamics_log(path: "str | Path") -> DynamicsLog:
             number, times that do not increase (one line each).
     """
     path = Path(path)
-    try:
-        rows = read_csv_rows(path)
-    except ConfigError as e:
-        raise IdentificationError(str(e)) from None
-    if not rows:
-        raise IdentificationError(f"{path}: empty")
-    header = [h.strip() for h in rows[0]]
-    missing = [c for c in LOG_COLUMNS if c not in header]
-    if missing:
-        raise IdentificationError(f"{path}: missing column(s) {', '.join(missing)} "
-                                  f"(needs {', '.join(LOG_COLUMNS)})")
-    rates = all(c in header for c in RATE_COLUMNS)
-    wanted = LOG_COLUMNS + (RATE_COLUMNS if rates else ())
-    index = [header.index(c) for c in wanted]
-    try:
-        data = np.array([[float(row[i]) for i in index] for row in rows[1:] if row], float)
-    except (ValueError, IndexError) as e:
-        raise IdentificationError(f"{path}: a row is not numeric ({e})") from None
+    data, wanted = read_table(path, LOG_COLUMNS, RATE_COLUMNS)
+    rates = len(wanted) > len(LOG_COLUMNS)
     if len(data) < 3:
         raise IdentificationError(f"{path}: needs at least 3 rows")
     bad = ~np.isfinite(data)

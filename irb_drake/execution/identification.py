@@ -80,12 +80,14 @@ def write_log(log: JointLog, path: Path) -> None:
             writer.writerow([f"{x:.9g}" for x in row])
 
 
-def read_log(path: "str | Path") -> JointLog:
-    """A CSV log (:data:`LOG_COLUMNS`, any order, extra columns ignored).
+def read_table(path: "str | Path", columns: tuple, optional: tuple = ()
+               ) -> tuple[np.ndarray, tuple]:
+    """The numeric table of a CSV log: its ``columns`` (any order, other
+    columns ignored), and ``optional`` too where the file has all of them;
+    (rows (N, c), the columns read).
 
     Raises:
-        IdentificationError: missing file or column, a non-numeric value,
-            times that do not increase.
+        IdentificationError: a missing file or column, a value no number (one line).
     """
     path = Path(path)
     try:
@@ -95,16 +97,28 @@ def read_log(path: "str | Path") -> JointLog:
     if not rows:
         raise IdentificationError(f"{path}: empty")
     header = [h.strip() for h in rows[0]]
-    missing = [c for c in LOG_COLUMNS if c not in header]
+    missing = [c for c in columns if c not in header]
     if missing:
         raise IdentificationError(f"{path}: missing column(s) {', '.join(missing)} "
-                                  f"(needs {', '.join(LOG_COLUMNS)})")
-    index = [header.index(c) for c in LOG_COLUMNS]
+                                  f"(needs {', '.join(columns)})")
+    wanted = tuple(columns) + (tuple(optional) if all(c in header for c in optional) else ())
+    index = [header.index(c) for c in wanted]
     try:
-        data = np.array([[float(row[i]) for i in index] for row in rows[1:] if row],
-                        dtype=float)
+        data = np.array([[float(row[i]) for i in index] for row in rows[1:] if row], dtype=float)
     except (ValueError, IndexError) as e:
         raise IdentificationError(f"{path}: a row is not numeric ({e})") from None
+    return data.reshape(-1, len(wanted)), wanted
+
+
+def read_log(path: "str | Path") -> JointLog:
+    """A CSV log (:data:`LOG_COLUMNS`, any order, extra columns ignored).
+
+    Raises:
+        IdentificationError: missing file or column, a non-numeric value,
+            times that do not increase.
+    """
+    path = Path(path)
+    data, _ = read_table(path, LOG_COLUMNS)
     if len(data) < 3 or not np.all(np.isfinite(data)):
         raise IdentificationError(f"{path}: needs at least 3 finite rows")
     if np.any(np.diff(data[:, 0]) <= 0):
