@@ -97,6 +97,24 @@ def pseudo_inertia(pi) -> np.ndarray:
     return np.block([[S, h[:, None]], [h[None, :], np.array([[pi[0]]])]])
 
 
+def _unit_columns(columns, torque, clear) -> list:
+    """Y's ``columns`` (indices into the parameters), in order, from
+    ``torque(body, pi_b)`` -- the torque with that body alone at pi_b -- and
+    ``clear(body)``, which zeroes it again: m's column is the body at unit
+    mass, every other parameter's the difference it makes at unit mass."""
+    wanted = sorted(set(np.asarray(columns).tolist()))
+    out = {}
+    for b in sorted({c // 10 for c in wanted}):
+        unit_mass = np.concatenate([[1.0], np.zeros(9)])
+        at_unit_mass = torque(b, unit_mass)
+        for k in (c - 10 * b for c in wanted if c // 10 == b):
+            pi = unit_mass.copy()
+            pi[k] = 1.0
+            out[10 * b + k] = at_unit_mass if k == 0 else torque(b, pi) - at_unit_mass
+        clear(b)
+    return [out[c] for c in wanted]
+
+
 @dataclasses.dataclass(frozen=True)
 class Body:
     """One moving body of the regressor: its name and prior parameters pi_b."""
@@ -140,24 +158,12 @@ class Regressor:
         """Y (N, n, p) [N m per parameter unit] at samples q, q_dot, q_ddot
         (N, n); only its ``columns`` (indices into :attr:`names`) when given."""
         N = len(q)
-        wanted = set(range(10 * len(self.bodies)) if columns is None else np.asarray(columns))
+        wanted = range(10 * len(self.bodies)) if columns is None else columns
         starts = range(0, N, self.block)
         states = [tuple(self._padded(x, s) for x in (q, v, a)) for s in starts]
-        out = {}
-        for b in range(len(self.bodies)):
-            mine = [k for k in range(10) if 10 * b + k in wanted]
-            if not mine:
-                continue
-            unit_mass = np.concatenate([[1.0], np.zeros(9)])
-            # Every other body is zero: a body of unit mass alone gives m's column.
-            at_unit_mass = self._torque(states, b, unit_mass)
-            for k in mine:
-                pi = unit_mass.copy()
-                pi[k] = 1.0
-                out[10 * b + k] = (at_unit_mass if k == 0
-                                   else self._torque(states, b, pi) - at_unit_mass)
-            self._set(b, SpatialInertia.Zero())
-        return np.stack([out[k] for k in sorted(wanted)], axis=-1)[:N]
+        out = _unit_columns(wanted, lambda b, pi: self._torque(states, b, pi),
+                            lambda b: self._set(b, SpatialInertia.Zero()))
+        return np.stack(out, axis=-1)[:N]
 
     def _padded(self, x: np.ndarray, start: int) -> np.ndarray:
         rows = np.asarray(x[start:start + self.block], float)
@@ -202,27 +208,15 @@ class Regressor:
             tau = plant.CalcInverseDynamics(context, states[2], forces)
             return (ExtractValue(tau).reshape(self.block, self.n)[:N],
                     ExtractGradient(tau).reshape(self.block, self.n, k)[:N])
-        values, grads = {}, {}
-        wanted = set(np.asarray(columns).tolist())
-        for b in range(len(self.bodies)):
-            mine = [j for j in range(10) if 10 * b + j in wanted]
-            if not mine:
-                continue
-            unit_mass = np.concatenate([[1.0], np.zeros(9)])
-            base_value, base_grad = torque(b, unit_mass)
-            for j in mine:
-                if j == 0:
-                    values[10 * b], grads[10 * b] = base_value, base_grad
-                    continue
-                pi = unit_mass.copy()
-                pi[j] = 1.0
-                value, grad = torque(b, pi)
-                values[10 * b + j], grads[10 * b + j] = value - base_value, grad - base_grad
+        def stacked_torque(body: int, pi: np.ndarray) -> np.ndarray:
+            value, grad = torque(body, pi)       # (N, n, 1 + k): one difference for both
+            return np.concatenate([value[..., None], grad], axis=-1)
+
+        def clear(body: int) -> None:
             for bodies in self._bodies:
-                plant.get_body(bodies[b].index()).SetSpatialInertiaInBodyFrame(context, zero)
-        order = sorted(wanted)
-        return dual.Dual(np.stack([values[c] for c in order], axis=-1),
-                         np.stack([grads[c] for c in order], axis=-2))
+                plant.get_body(bodies[body].index()).SetSpatialInertiaInBodyFrame(context, zero)
+        out = np.stack(_unit_columns(columns, stacked_torque, clear), axis=-2)   # (N, n, c, 1 + k)
+        return dual.Dual(out[..., 0], out[..., 1:])
 
     def _torque(self, states: list, body: int, pi: np.ndarray) -> np.ndarray:
         """tau (blocks * block, n) with body ``body`` of every arm at pi_b, the others 0."""

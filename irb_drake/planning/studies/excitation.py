@@ -141,6 +141,14 @@ class ExcitationProblem:
         self.dense = np.arange(settings.check_points) * settings.period_s / settings.check_points
         self.dynamics = GridDynamics(model, settings.grid_points, "arm6", regressor.tool)
         self.friction = model.friction.over(self.shape.joints)
+        # q - q0, q_dot, q_ddot on the grid, each linear in x: (N, n, size), once.
+        self._grid_maps = [self.shape.matrices(self.grid, k) for k in range(3)]
+
+    def _grid_states(self, x: np.ndarray) -> list[dual.Dual]:
+        """q, q_dot, q_ddot on the grid for coefficients x, with their
+        derivatives in x (the solver's every evaluation)."""
+        return [dual.Dual(m @ x + (self.shape.q0 if k == 0 else 0.0), m)
+                for k, m in enumerate(self._grid_maps)]
 
     @property
     def kappa(self) -> float:
@@ -164,9 +172,7 @@ class ExcitationProblem:
         d log(s_1 / s_r) = u_1^T dY v_1 / s_1 - u_r^T dY v_r / s_r, dY the
         regressor's own derivative (Regressor.with_gradient)."""
         value = ExtractValue(x).reshape(-1)
-        states = [dual.Dual(m @ value + (self.shape.q0 if k == 0 else 0.0), m)
-                  for k, m in enumerate(self.shape.matrices(self.grid, k) for k in range(3))]
-        Y = self.regressor.with_gradient(*states, self.base.independent)
+        Y = self.regressor.with_gradient(*self._grid_states(value), self.base.independent)
         r = len(self.base.scale)
         scaled = Y.value.reshape(-1, r) / self.base.scale
         d_scaled = Y.grad.reshape(-1, r, len(value)) / self.base.scale[:, None]
@@ -180,28 +186,20 @@ class ExcitationProblem:
 
     # ---------------------------------------------------------- constraints
 
-    def torque(self, x, t: np.ndarray):
-        """tau [N m] (N, 6) of the prior model at times t: floats or a Dual in x."""
-        M = [self.shape.matrices(t, k) for k in range(3)]
-        if isinstance(x, dual.Dual):
-            q, v, a = (dual.Dual(m @ x.value + (self.shape.q0 if k == 0 else 0.0), m @ x.grad)
-                       for k, m in enumerate(M))
-        else:
-            q, v, a = self.shape.states(x, t)
+    def torque(self, q, v, a):
+        """tau [N m] (N, 6) of the prior model, its friction smooth, at the
+        states q, q_dot, q_ddot (N, 6): floats or Duals."""
         return self.dynamics.inverse_dynamics(q, v, a) + friction_torque(
             self.friction, v, FrictionModel.SMOOTH)
 
     def _torque_rows(self, x):
-        value = ExtractValue(x).reshape(-1)
-        tau = self.torque(dual.Dual(value, np.eye(len(value))), self.grid)
-        out = np.concatenate([(tau.value / self.limits.torque).reshape(-1)])
-        grad = (tau.grad / self.limits.torque[None, :, None]).reshape(len(out), -1)
-        return _autodiff(out, grad)
+        tau = self.torque(*self._grid_states(ExtractValue(x).reshape(-1)))
+        scaled = tau.value / self.limits.torque
+        grad = tau.grad / self.limits.torque[None, :, None]
+        return _autodiff(scaled.reshape(-1), grad.reshape(scaled.size, -1))
 
     def _clearance_rows(self, x):
-        value = ExtractValue(x).reshape(-1)
-        M = self.shape.matrices(self.grid, 0)
-        q = dual.Dual(M @ value + self.shape.q0, M)
+        q = self._grid_states(ExtractValue(x).reshape(-1))[0]
         d = self.collision.clearances(q)
         return _autodiff(d.value.reshape(-1), d.grad.reshape(d.value.size, -1))
 
@@ -211,7 +209,7 @@ class ExcitationProblem:
         """The run's margins on the dense grid (one period: it repeats)."""
         lim = self.limits
         q, v, a = self.shape.states(x, self.dense)
-        tau = self.torque(x, self.dense)
+        tau = self.torque(q, v, a)
         clearance, pair = np.inf, ""
         for row in q[::max(1, len(q) // (4 * self.settings.grid_points))]:
             for (p, r), value in self.collision.at(row).items():
