@@ -7,10 +7,10 @@ of a six-axis glue lap (circle_r15, planned with the prior) predicted.
 
     python scripts/bench_identification.py [--true-robot FILE] [--seed S]
 
-The true robot is FILE (default models/simulated_true_robot.yaml) with each
-link's mass and inertia scaled by up to +-20 %, its centre of mass moved by up
-to 30 mm and each joint's friction scaled by up to +-20 % (seed S), so the
-run is on a robot no setting was chosen on. Prints each stage's time, the
+The true robot is FILE (default models/simulated_true_robot.yaml) moved by
+seed S (execution/excitation_run.py, moved_robot: masses and friction by up
+to 20 %, centres of mass by up to 30 mm), so the run is on a robot no setting
+was chosen on. Prints each stage's time, the
 condition number against the random runs the design starts from, the
 prediction error of the unseen run per joint (against its noiseless torque
 and against its log), and the lap's energy by the true robot, the
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from irb_drake.execution.dynamics_identification import identify_dynamics, predict, samples
-from irb_drake.execution.excitation_run import run_excitation
+from irb_drake.execution.excitation_run import moved_robot, run_excitation
 from irb_drake.formats.robot_file import DEFAULT_ROBOT_FILE, identified_robot_text, load_robot
 from irb_drake.formats.settings_files import load_dynamics_study, load_execution
 from irb_drake.formats.task_file import load_task
@@ -41,23 +41,6 @@ from irb_drake.robot.plant import make_robot
 from irb_drake.robot.regressor import Regressor, base_parameters
 
 
-def perturbed(robot, seed: int):
-    """``robot`` moved as the module docstring says."""
-    rng = np.random.default_rng(seed)
-
-    def link(inertial):
-        scale = rng.uniform(0.8, 1.2)
-        return dataclasses.replace(inertial, mass=inertial.mass * scale,
-                                   com=inertial.com + rng.uniform(-0.03, 0.03, 3),
-                                   inertia=inertial.inertia * scale)
-    fr = robot.friction
-    f = rng.uniform(0.8, 1.2, len(fr.Fc))
-    return dataclasses.replace(
-        robot, links=tuple(link(x) for x in robot.links),
-        wrist_links=tuple(link(x) for x in robot.wrist_links),
-        friction=dataclasses.replace(fr, Fs=fr.Fs * f, Fc=fr.Fc * f, Fv=fr.Fv * f))
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--true-robot", type=Path,
@@ -69,7 +52,7 @@ def main() -> int:
     study = load_dynamics_study()
     task = load_task("circle_r15", model="arm6")
     prior, tool = task.robot, task.arm.tool.tool
-    true = perturbed(load_robot(args.true_robot), args.seed)
+    true = moved_robot(load_robot(args.true_robot), args.seed)
     e, sim, execution = study.excitation, study.simulation, load_execution()
 
     start = time.perf_counter()

@@ -197,26 +197,6 @@ def test_an_unreadable_log_is_refused_in_one_line(true_robot, tmp_path, edit, me
         read_dynamics_log(path)
 
 
-def _perturbed(robot, seed):
-    """A robot the code has never seen: ``robot`` with each link's mass (and
-    inertia) scaled by up to +-20 %, its centre of mass moved by up to 30 mm,
-    each joint's friction scaled by up to +-20 %, the tool 0.2 kg heavier."""
-    rng = np.random.default_rng(seed)
-
-    def link(inertial):
-        scale = rng.uniform(0.8, 1.2)
-        return dataclasses.replace(inertial, mass=inertial.mass * scale,
-                                   com=inertial.com + rng.uniform(-0.03, 0.03, 3),
-                                   inertia=inertial.inertia * scale)
-    fr = robot.friction
-    f = rng.uniform(0.8, 1.2, len(fr.Fc))
-    return dataclasses.replace(
-        robot, links=tuple(link(x) for x in robot.links),
-        wrist_links=tuple(link(x) for x in robot.wrist_links),
-        friction=dataclasses.replace(fr, Fs=fr.Fs * f, Fc=fr.Fc * f, Fv=fr.Fv * f),
-        payload_mass=robot.payload_mass + 0.2)
-
-
 @pytest.mark.slow
 def test_a_robot_never_seen_is_identified_from_a_two_minute_run(prior, regressor):
     """The whole loop on a perturbed "true robot": an excitation of 96 s
@@ -224,7 +204,7 @@ def test_a_robot_never_seen_is_identified_from_a_two_minute_run(prior, regressor
     estimate predicts an unseen run's torque within 3 % (joints 1-3) and
     6 % (4-6) of each joint's range, and the energy of a six-axis glue lap
     planned with the shipped file within 1 % of the true robot's."""
-    from irb_drake.execution.excitation_run import run_excitation
+    from irb_drake.execution.excitation_run import moved_robot, run_excitation
     from irb_drake.formats.settings_files import load_execution
     from irb_drake.formats.task_file import load_task
     from irb_drake.planning.optimiser.evaluation import evaluate_plan
@@ -235,7 +215,9 @@ def test_a_robot_never_seen_is_identified_from_a_two_minute_run(prior, regressor
     study = load_dynamics_study()
     task = load_task("circle_r15", model="arm6")
     tool = task.arm.tool.tool
-    true = _perturbed(load_robot(TRUE_ROBOT), 2026)
+    # Moved by a seed no setting was chosen on, the tool 0.2 kg heavier still.
+    moved = moved_robot(load_robot(TRUE_ROBOT), 2026)
+    true = dataclasses.replace(moved, payload_mass=moved.payload_mass + 0.2)
     e = study.excitation
     problem = ExcitationProblem(prior, Regressor(prior, tool, e.grid_points),
                                 base_parameters(regressor, prior), CellCollision(

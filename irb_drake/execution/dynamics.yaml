@@ -38,6 +38,8 @@ identification:
   min_duration_s: 20.0        # shorter logs are refused
   min_travel_deg: 5.0         # each joint must move at least this much
   clipped_fraction: 0.02      # torque held at its peak for more of the log: clipped
+  saturated_fraction: 0.999   # torque this close to a drive's bound (joints 1-3): saturated
+  gap_factor: 1.5             # a step this many times the median sample time: a gap
   prior_weight: 1.0e-6        # the pull towards the prior, relative to each parameter's data
   pseudo_inertia_margin: 1.0e-7    # each body's pseudo-inertia >= this x identity [SI]
   poorly_identified_relative_std: 0.3   # a base parameter with more is named poorly excited

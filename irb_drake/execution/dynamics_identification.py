@@ -63,10 +63,6 @@ LOG_COLUMNS = (("t_s",) + tuple(f"q{j}_rad" for j in range(1, JOINTS + 1))
 # Optional columns: given, they are used instead of the filter's derivatives.
 RATE_COLUMNS = (tuple(f"q_dot{j}_rad_s" for j in range(1, JOINTS + 1))
                 + tuple(f"q_ddot{j}_rad_s2" for j in range(1, JOINTS + 1)))
-# A step between samples this many times the median is a gap in the log.
-UNEVEN_SAMPLING = 1.5
-# A torque this close to a drive's bound (the smaller side) is saturated.
-SATURATED = 0.999
 
 
 @dataclasses.dataclass
@@ -79,6 +75,8 @@ class IdentifyDynamicsData:
     min_duration_s: float = declared(0.0, POSITIVE)
     min_travel_deg: float = declared(0.0, POSITIVE)
     clipped_fraction: float = declared(0.0, Range(0.0, 1.0, above=True))
+    saturated_fraction: float = declared(0.0, Range(0.0, 1.0, above=True))
+    gap_factor: float = declared(0.0, Range(1.0, above=True))
     prior_weight: float = declared(0.0, POSITIVE)
     pseudo_inertia_margin: float = declared(0.0, POSITIVE)
     poorly_identified_relative_std: float = declared(0.0, POSITIVE)
@@ -147,7 +145,7 @@ def check_log(log: DynamicsLog, model: RobotModel, settings: IdentifyDynamicsDat
         raise UnidentifiableLogs(f"{log.name}: {duration:.3g} s of log; identification needs "
                                  f"at least {settings.min_duration_s:g} s of excitation")
     dt = np.diff(log.t)
-    if dt.max() > UNEVEN_SAMPLING * np.median(dt):
+    if dt.max() > settings.gap_factor * np.median(dt):
         k = int(np.argmax(dt))
         raise UnidentifiableLogs(f"{log.name}: a gap of {dt[k]:.3g} s at t = {log.t[k]:.3f} s "
                                  f"(samples every {np.median(dt):.3g} s): the derivatives "
@@ -164,7 +162,7 @@ def check_log(log: DynamicsLog, model: RobotModel, settings: IdentifyDynamicsDat
                                      f"signal was not logged)")
         if j < len(model.torque_max):
             bound = min(model.torque_max[j], -model.torque_min[j])
-            if np.max(np.abs(tau)) >= SATURATED * bound:
+            if np.max(np.abs(tau)) >= settings.saturated_fraction * bound:
                 raise UnidentifiableLogs(
                     f"{log.name}: tau{j + 1}_Nm reaches {np.max(np.abs(tau)):.4g} N m, the "
                     f"drive's bound ({bound:.4g} N m): saturated torque is not the arm's "

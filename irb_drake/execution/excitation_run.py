@@ -26,7 +26,33 @@ from irb_drake.execution.diagram import ClosedLoop
 from irb_drake.execution.dynamics_identification import DynamicsLog
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.studies.fourier import FourierShape
+from irb_drake.robot.data import RobotModel
 from irb_drake.robot.plant import Robot
+
+# How far :func:`moved_robot` moves a robot file: each link's mass (and
+# inertia) and each joint's friction by up to this fraction, each centre of
+# mass by up to this distance per axis [m].
+MOVED_MASS, MOVED_COM, MOVED_FRICTION = 0.2, 0.03, 0.2
+
+
+def moved_robot(robot: RobotModel, seed: int) -> RobotModel:
+    """A robot no setting was chosen on, to run the loop against: ``robot``
+    with each link's mass and inertia scaled, its centre of mass moved and
+    each joint's friction scaled, uniformly within the MOVED_ bounds, from
+    ``seed``."""
+    rng = np.random.default_rng(seed)
+
+    def link(inertial):
+        scale = rng.uniform(1 - MOVED_MASS, 1 + MOVED_MASS)
+        return dataclasses.replace(inertial, mass=inertial.mass * scale,
+                                   com=inertial.com + rng.uniform(-MOVED_COM, MOVED_COM, 3),
+                                   inertia=inertial.inertia * scale)
+    fr = robot.friction
+    f = rng.uniform(1 - MOVED_FRICTION, 1 + MOVED_FRICTION, len(fr.Fc))
+    return dataclasses.replace(
+        robot, links=tuple(link(x) for x in robot.links),
+        wrist_links=tuple(link(x) for x in robot.wrist_links),
+        friction=dataclasses.replace(fr, Fs=fr.Fs * f, Fc=fr.Fc * f, Fv=fr.Fv * f))
 
 
 class FourierReference(LeafSystem):
