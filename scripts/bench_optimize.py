@@ -3,6 +3,7 @@
     python scripts/bench_optimize.py [--task NAME|FILE] [--repeats K] [--no-baseline]
     python scripts/bench_optimize.py --table [NAME|FILE ...] [--jobs J] [--repeats K]
     python scripts/bench_optimize.py --models [NAME|FILE ...] [--jobs J] [--repeats K]
+    python scripts/bench_optimize.py --cells [FILE ...] [--jobs J] [--repeats K]
 
 Prints: one local solve on the search grid (median, from the search's own
 screened starts and from 8 seed-style random starts); the whole search
@@ -24,6 +25,13 @@ With ``--models``: per task, the plan of the method's three joints
 (``model: arm6``, docs/method.md §6): each search time (median of
 ``--repeats``) and their ratio, the true energy, the wrist's share of it
 and where the optimum puts the task.
+
+With ``--cells``: per six-axis cell whose box binds (default the three of
+docs/cells/: a guard over the free optimum's wrist, a post beside its
+forearm, a table under its path), the default search against the best of
+:data:`CELL_STARTS` starts: each energy and the gap, the default search
+time (median of ``--repeats``), the default full run's wall time, the
+slowest single start of either search and how many starts solved.
 """
 
 import argparse
@@ -49,6 +57,8 @@ from irb_drake.planning.problem.task import TaskError, with_overrides
 from irb_drake.planning.studies import benchmark as bench
 
 BASELINE_STARTS = 8
+CELL_STARTS = 24     # the --cells reference: the best of this many starts
+CELLS = Path(__file__).resolve().parent.parent / "docs" / "cells"
 
 
 def _solve_line(label: str, timings: list) -> str:
@@ -91,6 +101,29 @@ def _table(tasks: list[str], jobs: int, repeats: int) -> None:
                   f"{bench.median(walls):12.2f}  {p.energy:9.3f} J at {p.lap_time:5.2f} s  "
                   f"{p.delivered.value if p.delivered else '-':18s} {penalised:13.3f}  "
                   f"{constant:>22s}  {p.feasible}", flush=True)
+
+
+def _cells(files: list[str], jobs: int, repeats: int) -> None:
+    """Per cell file, the default search against the best of CELL_STARTS starts
+    (the module docstring's --cells)."""
+    loaded = [load_task(f) for f in files]   # a bad file fails before any run
+    print(f"{'cell':22s} {'default [J]':>11s} {'best of ' + str(CELL_STARTS) + ' [J]':>16s} "
+          f"{'gap':>7s} {'search [s]':>10s} {'full run [s]':>12s} {'slowest start [s]':>17s}  "
+          f"solved   (median of {repeats}, --jobs {jobs})")
+    with Sweeper(Backend(jobs=jobs)) as sweeper:
+        for name, task in zip(files, loaded):
+            plans = [plan(task, sweeper) for _ in range(repeats)]
+            best = plan(with_overrides(task, starts=CELL_STARTS), sweeper)
+            walls = [_full_run(name, "--jobs", str(jobs)) for _ in range(repeats)]
+            p = plans[0]
+            slowest = max(r.wall_time for q in plans + [best] for r in q.starts)
+            print(f"{task.name:22s} {p.energy:11.3f} {best.energy:16.3f} "
+                  f"{100 * (p.energy / best.energy - 1):6.2f}% "
+                  f"{bench.median(q.search_time for q in plans):10.2f} "
+                  f"{bench.median(walls):12.2f} {slowest:17.2f}  "
+                  f"{sum(r.success for r in p.starts)}/{len(p.starts)}, "
+                  f"{sum(r.success for r in best.starts)}/{len(best.starts)}"
+                  f"{'' if p.feasible and best.feasible else '  INFEASIBLE'}", flush=True)
 
 
 def _placement_text(p) -> str:
@@ -143,13 +176,22 @@ def main() -> None:
                         help="only the search and full-run times of these tasks and their "
                              "delivered plans (none named: every shipped task)")
     parser.add_argument("--jobs", type=positive_int, default=2,
-                        help="local processes for the local solves of --table and --models "
-                             "(default 2)")
+                        help="local processes for the local solves of --table, --models and "
+                             "--cells (default 2)")
     parser.add_argument("--models", nargs="*", metavar="NAME|FILE",
                         help="only the search times, energies and placements of these tasks "
                              "planned in each model, planning3 and arm6 (none named: every "
                              "shipped task)")
+    parser.add_argument("--cells", nargs="*", metavar="FILE",
+                        help="only the default search against the best of "
+                             f"{CELL_STARTS} starts on these six-axis cells with a binding "
+                             "box (none named: the three of docs/cells/)")
     args = parser.parse_args()
+    if args.cells is not None:
+        with exit_codes(bad_input=(TaskError,), failed=(PlanningError,)):
+            _cells(args.cells or sorted(str(f) for f in CELLS.glob("*.yaml")), args.jobs,
+                   args.repeats)
+        return
     if args.models is not None:
         with exit_codes(bad_input=(TaskError,)):
             _models(args.models or shipped_tasks(), args.jobs, args.repeats)

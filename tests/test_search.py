@@ -58,7 +58,7 @@ def test_screening_equals_each_placement_evaluated_alone(screened):
 
 def test_starts_are_the_best_distinct_screened_placements(screened):
     task, _, program, s = screened
-    starts = [s.placements[i] for i in select_starts(task, s, 4)]
+    starts = [s.placements[i] for i in select_starts(task, s, 4).chosen]
     feasible = s.violation <= FEASIBILITY_TOLERANCE
     best = np.nanargmin(np.where(feasible, s.energy, np.nan))
     assert starts[0] == pytest.approx(s.placements[best])
@@ -276,5 +276,5 @@ def test_the_least_infeasible_start_is_least_relative_to_each_limits_range(task)
     # over a 0.2 rad/s^2 acceleration range.
     screened = Screened(placements, energy=np.array([50.0, 60.0]), fastest=np.full(2, 9.0),
                         violation=np.array([2.0, 0.05]), relative=np.array([0.005, 0.25]),
-                        lap_time=10.0, wall_time=0.0)
-    assert select_starts(task, screened, 2) == [0, 1]
+                        geometric=np.zeros(2), lap_time=10.0, wall_time=0.0)
+    assert select_starts(task, screened, 2).chosen == [0, 1]

@@ -67,6 +67,7 @@ solver:
   check_factor: 10             # constraints re-checked on a grid this much denser than that
   report_grid_points: 3001     # reported energy: a grid independent of the optimiser's
   max_iterations: 300
+  start_max_iterations: 80     # a start's iterations, feasibility phase and solve: one not converged by then stalls
   tolerance: 1.0e-7            # optimality tolerance of the refinement (the plan)
   start_tolerance: 1.0e-3      # of the search-grid solves: they only rank the starts (null: tolerance)
   lbfgs_history: 20            # IPOPT limited_memory_max_history (quasi-Newton memory)

@@ -54,23 +54,30 @@ SOLVER_FEASIBILITY = FEASIBILITY_TOLERANCE / 10
 class Cost:
     """What a local solve minimises: the lap time, or the energy (4.20) with
     the friction variant ``friction`` (robot/friction.py) and |.| smoothed
-    by ``smoothing`` [W] (energy.py)."""
-    objective: Objective
+    by ``smoothing`` [W] (energy.py); nothing (``objective`` None,
+    :data:`FEASIBILITY`): a point within the constraints is all it asks."""
+    objective: Objective | None
     friction: FrictionModel
     smoothing: float = 0.0
 
     @property
     def unit(self) -> str:
-        return "s" if self.objective is Objective.TIME else "J"
+        return {Objective.TIME: "s", Objective.ENERGY: "J", None: ""}[self.objective]
 
     @property
     def label(self) -> str:
         """What the cost is, for a progress line."""
+        if self.objective is None:
+            return "feasibility"
         if self.objective is Objective.TIME:
             return "lap time"
         friction = ("penalised friction" if self.friction is FrictionModel.PENALISED
                     else "true friction")
         return f"{friction}, |.| smoothed {self.smoothing:g} W"
+
+
+#: no cost: the search's feasibility phase (search.py, solve_start)
+FEASIBILITY = Cost(None, FrictionModel.SMOOTH)
 
 
 def search_cost(task: Task) -> Cost:
@@ -224,14 +231,19 @@ class GridProgram:
         if key == self._cache_key:
             return self._cache
         self.evaluations += 1
-        try:
-            with np.errstate(over="ignore", invalid="ignore"):
+        # A point at the edge of the IK's reach (an arccos at exactly 1) has an
+        # infinite derivative: no warning, it is read as out of reach.
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            try:
                 laps = self.laps(dual.Dual.seed(z))
-        except (UnreachableError, ValueError):
+            except (UnreachableError, ValueError):
+                laps = None
+            if laps is not None:
+                cost = self.objective(laps)
+                values, jacobian = self.stacked(laps[FrictionModel.SMOOTH])
+        if laps is None or not (np.all(np.isfinite(cost.grad)) and np.all(np.isfinite(jacobian))):
             result = self._unreachable()
         else:
-            cost = self.objective(laps)
-            values, jacobian = self.stacked(laps[FrictionModel.SMOOTH])
             result = Evaluation(float(cost.value), cost.grad, values, jacobian)
         self._cache_key, self._cache = key, result
         return result
@@ -241,6 +253,9 @@ class GridProgram:
         cost's friction and smoothed |.| [J], or the lap time [s]; ``laps``
         holds at least the cost's friction variant."""
         lap = laps[self.cost.friction]
+        if self.cost.objective is None:
+            # Zero, as a float or as a Dual with a zero gradient like the lap's.
+            return 0.0 * lap.lap_time
         if self.cost.objective is Objective.TIME:
             return lap.lap_time
         return lap.energy(self.task.power, self.cost.smoothing)
@@ -327,6 +342,23 @@ class GridProgram:
         for name in names:
             mask[self.rows[name]] = True
         return mask
+
+    def feasibility(self) -> "GridProgram":
+        """The feasibility phase's program (search.py, solve_start): this
+        grid with no cost and only the geometric limits, those of the joint
+        path alone that no profile can mend (the joint range, the reach, the
+        collisions)."""
+        kept = frozenset(c.name for c in self.constraints if c.geometric)
+        return GridProgram(self.task, self.dynamics, self.theta, self.collision,
+                           frozenset(c.name for c in self.constraints) - kept, FEASIBILITY)
+
+    def geometric_violation(self, lap: Trajectory | None) -> float:
+        """The worst violation on ``lap`` of this program's geometric limits,
+        each in its own unit (inf where the lap could not be evaluated)."""
+        if lap is None:
+            return np.inf
+        return max((-float(np.min(self.bounds[c.name].margin(np.reshape(c.values(lap), -1))))
+                    for c in self.constraints if c.geometric), default=0.0)
 
     def without(self, names: frozenset[str]) -> "GridProgram":
         """This program without the constraints ``names`` (built once per set)."""

@@ -136,24 +136,37 @@ class Screened:
     violation: np.ndarray       # (M,) worst violation of any per-point limit; inf unreachable
     relative: np.ndarray        # (M,) the same, each limit's relative to its range
                                 # (Bounds.scale): the ranking of the infeasible
+    geometric: np.ndarray       # (M,) the same, of the geometric limits alone (those
+                                # no profile mends); inf unreachable
     lap_time: float             # of the constant-speed lap screened [s]
     wall_time: float
+
+    def __add__(self, other: "Screened") -> "Screened":
+        """Both screenings as one (of the same lap time)."""
+        return Screened(*(np.concatenate([getattr(self, f), getattr(other, f)])
+                          for f in ("placements", "energy", "fastest", "violation", "relative",
+                                    "geometric")),
+                        lap_time=self.lap_time, wall_time=self.wall_time + other.wall_time)
 
 
 # ---------------------------------------------------------------- screening
 
 
-def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
-    """``screen_samples`` placements drawn (seeded) from the start box, at
-    constant speed, T = the window's longest, on the search grid.
+def screen(task: Task, plants: GridPlants, program: GridProgram,
+           placements: np.ndarray | None = None) -> Screened:
+    """``placements`` (M, k) of the free variables (default
+    ``screen_samples`` drawn, seeded, from the start box) at constant speed,
+    T = the window's longest, on the search grid.
 
     Raises:
         TaskError: no sampled placement reaches the whole path, or even the
             fastest one's joint speed limits cannot make the lap window.
     """
     start = time.perf_counter()
-    P = task.placement.draw_starts(task.solver.screen_samples, task.solver.seed)
-    speed_bound, energy, violation, relative, fastest = _screen_placements(task, plants, program, P)
+    P = (task.placement.draw_starts(task.solver.screen_samples, task.solver.seed)
+         if placements is None else placements)
+    speed_bound, energy, violation, relative, geometric, fastest = _screen_placements(
+        task, plants, program, P)
     if not np.isfinite(violation).any():
         fixed = ", ".join(f"placement.{v.coordinate.key} = {v.coordinate.to_file(v.value):g}"
                           for v in task.placement
@@ -162,7 +175,7 @@ def screen(task: Task, plants: GridPlants, program: GridProgram) -> Screened:
                         f"start box reaches the whole path (fixed: {fixed})")
     if task.objective is Objective.ENERGY:
         _check_lap_window(task, speed_bound)
-    return Screened(P, energy, fastest, violation, relative, task.lap_window.max,
+    return Screened(P, energy, fastest, violation, relative, geometric, task.lap_window.max,
                     time.perf_counter() - start)
 
 
@@ -172,35 +185,40 @@ def _screen_placements(task: Task, plants: GridPlants, program: GridProgram,
     window's longest, all at once (one batched joint path, one plant call
     per block of points). Per placement: the joint speed limits' bound
     on the lap time [s] (:func:`_check_lap_window`), the true energy [J],
-    the worst violation of any per-point screened limit (in its unit) and
-    relative to that limit's range, and the fastest constant-speed lap [s];
-    nan (violations inf) where a point is out of reach."""
+    the worst violation of any per-point screened limit (in its unit),
+    relative to that limit's range, and relative, of the geometric limits
+    alone, and the fastest constant-speed lap [s]; nan (violations inf)
+    where a point is out of reach."""
     M, N = len(P), program.num_points
     kept, path = task.arm.path(task, program.theta).many(P)
     speed_bound, energy, fastest = (np.full(M, np.nan) for _ in range(3))
-    violation, relative = np.full(M, np.inf), np.full(M, np.inf)
+    violation, relative, geometric = (np.full(M, np.inf) for _ in range(3))
     if not len(kept):
-        return speed_bound, energy, violation, relative, fastest
+        return speed_bound, energy, violation, relative, geometric, fastest
     speed_bound[kept] = _speed_bound(task, path.dq.reshape(len(kept), N, -1))
     speed = 2 * np.pi / task.lap_window.max
     h = np.full(len(kept) * N, speed)
     lap = sample_trajectory(plants.refine, task.robot.friction, path,
                             ProfileSample(h, np.zeros_like(h), np.zeros_like(h)))
-    worst, worst_relative = np.zeros(len(kept)), np.zeros(len(kept))
+    worst, worst_relative, worst_geometric = (np.zeros(len(kept)) for _ in range(3))
     for c in program.constraints:
         if not (c.per_point and c.screened):
             continue
         bounds = c.bounds(N)
         over = -bounds.margin(np.reshape(c.values(lap), (len(kept), -1)))
+        over_relative = np.max(over / bounds.scale(), axis=1)
         worst = np.maximum(worst, np.max(over, axis=1))
-        worst_relative = np.maximum(worst_relative, np.max(over / bounds.scale(), axis=1))
+        worst_relative = np.maximum(worst_relative, over_relative)
+        if c.geometric:
+            worst_geometric = np.maximum(worst_geometric, over_relative)
     # The stacked lap is M laps end to end: each point's dt is of its own lap's grid.
     watts = np.reshape(power(lap.p_joint, task.power), (len(kept), N))
     energy[kept] = watts.sum(axis=1) * (2 * np.pi / N) / speed
     fastest[kept] = _fastest_constant_lap(task, path, len(kept))
     violation[kept] = np.maximum(worst, 0.0)
     relative[kept] = np.maximum(worst_relative, 0.0)
-    return speed_bound, energy, violation, relative, fastest
+    geometric[kept] = np.maximum(worst_geometric, 0.0)
+    return speed_bound, energy, violation, relative, geometric, fastest
 
 
 def _fastest_constant_lap(task: Task, path, count: int) -> np.ndarray:
@@ -256,13 +274,24 @@ def _check_lap_window(task: Task, speed_bound: np.ndarray) -> None:
             f"screened")
 
 
+@dataclasses.dataclass(frozen=True)
+class Starts:
+    """The screened placements chosen to start local solves (indices, in
+    start order), and how many of the first of them are clear: within
+    every geometric limit, the collisions included."""
+    chosen: list[int]
+    clear: int
+
+
 def select_starts(task: Task, screened: Screened, count: int,
-                  late_violation: Callable[[np.ndarray], float] | None = None
-                  ) -> list[int]:
-    """Indices of the ``count`` best screened placements that lie in
-    different basins: feasible ones by energy (by their fastest
-    constant-speed lap when minimising the lap time), then the least
-    infeasible.
+                  late_violation: Callable[[np.ndarray], float] | None = None) -> Starts:
+    """The ``count`` best screened placements that lie in different basins:
+    those within every screened limit by energy (by their fastest
+    constant-speed lap when minimising the lap time), then those that break
+    only limits a profile can mend (the speeds, accelerations, torques),
+    least infeasible first, then those that break a geometric one (the
+    joint range, the reach: their starts go through a feasibility phase,
+    :func:`solve_start`), least infeasible first.
 
     ``late_violation`` gives a placement's violation of the limits the
     screening left out (collisions: too costly for every placement); it is
@@ -270,8 +299,9 @@ def select_starts(task: Task, screened: Screened, count: int,
     is passed over while others remain.
     """
     feasible = screened.violation <= FEASIBILITY_TOLERANCE
+    mendable = screened.geometric <= FEASIBILITY_TOLERANCE
     score = screened.fastest if task.objective is Objective.TIME else screened.energy
-    order = np.lexsort((np.where(feasible, score, screened.relative), ~feasible))
+    order = np.lexsort((np.where(feasible, score, screened.relative), ~feasible, ~mendable))
     order = [i for i in order if np.isfinite(screened.violation[i])]
     span = np.ptp(np.vstack([screened.placements.min(axis=0),
                              screened.placements.max(axis=0)]), axis=0)
@@ -286,19 +316,20 @@ def select_starts(task: Task, screened: Screened, count: int,
     for i in order:
         if not distinct(i, chosen):
             continue
-        if late_violation is not None and late_violation(screened.placements[i]) \
-                > FEASIBILITY_TOLERANCE:
+        if not mendable[i] or late_violation is not None and late_violation(
+                screened.placements[i]) > FEASIBILITY_TOLERANCE:
             passed_over.append(i)
             continue
         chosen.append(i)
         if len(chosen) == count:
             break
+    clear = len(chosen)
     for i in passed_over:   # fewer than count clear ones: the best of the rest
         if len(chosen) == count:
             break
         if distinct(i, chosen):
             chosen.append(i)
-    return chosen
+    return Starts(chosen, clear)
 
 
 def start_points(task: Task, screened: Screened, chosen: list[int]) -> list[np.ndarray]:
@@ -328,16 +359,53 @@ def _late_violation(task: Task, program: GridProgram, lap_time: float
 def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalResult:
     """A start's local solve from z0, its variables scaled by the cost's
     curvature at z0, to the task's ``solver.start_tolerance`` (it only ranks
-    the starts: the refinement solves to ``solver.tolerance``)."""
+    the starts: the refinement solves to ``solver.tolerance``), cut after
+    ``solver.start_max_iterations`` in all: a start that has not converged
+    by then is a stalled start, and fails.
+
+    A start whose placement breaks a geometric limit (the joint range, the
+    reach, a collision: what no profile mends) first goes through a
+    feasibility phase (:func:`made_feasible`), and is dropped, failed, where
+    that finds no placement within them.
+    """
+    s = program.task.solver
+    budget = min(s.start_max_iterations, s.max_iterations)
     try:
-        return solve(program, z0, index, scale=curvature_scale(program, z0),
-                     tolerance=program.task.solver.tolerance_of_starts())
+        phase = None
+        if program.geometric_violation(program.float_lap(z0)) > FEASIBILITY_TOLERANCE:
+            phase = made_feasible(program, z0, index, budget)
+            if not phase.success:
+                return phase
+            budget = max(1, budget - (phase.iterations or 0))
+        start = z0 if phase is None else phase.z
+        result = solve(program, start, index, scale=curvature_scale(program, start),
+                       tolerance=s.tolerance_of_starts(), max_iterations=budget)
     # A crashed start is a failed start, with its reason: Drake's solvers raise
     # RuntimeError (an evaluation that throws in C++, a solver that cannot
     # start); an evaluation outside the cached one raises ValueError (a point
     # out of reach, a singular spline system) or ArithmeticError (an overflow).
     except (RuntimeError, ValueError, ArithmeticError) as e:
         return crashed(program, z0, index, e)
+    if phase is None:
+        return result
+    return dataclasses.replace(
+        result, z0=np.asarray(z0, float), wall_time=phase.wall_time + result.wall_time,
+        evaluations=phase.evaluations + result.evaluations,
+        iterations=None if None in (phase.iterations, result.iterations)
+        else phase.iterations + result.iterations, feasibility=phase)
+
+
+def made_feasible(program: GridProgram, z0: np.ndarray, index: int,
+                  max_iterations: int) -> LocalResult:
+    """The feasibility phase of a start z0 whose placement breaks a geometric
+    limit: a solve with no cost and only the geometric limits
+    (GridProgram.feasibility), in at most ``max_iterations``, which moves
+    the placement to a point within them, near z0, and leaves the profile
+    as it is; failed (its detail says so) where it finds none."""
+    result = solve(program.feasibility(), z0, index, max_iterations=max_iterations)
+    if result.success:
+        return result
+    return dataclasses.replace(result, detail=f"feasibility phase: {result.detail}")
 
 
 def _solve_job(task: Task, index: int, z0: np.ndarray) -> LocalResult:
@@ -572,8 +640,21 @@ def plan_once(task: Task, sweeper: Sweeper | None = None,
         progress(Progress(Stage.SCREENING, 1, 1, detail=(
             f"{len(screened.energy)} placements at constant speed, {feasible} within every "
             f"limit, {screened.wall_time:.2f} s")))
-    starts = start_points(task, screened, select_starts(
-        task, screened, task.solver.starts, _late_violation(task, program, screened.lap_time)))
+    late = _late_violation(task, program, screened.lap_time)
+    chosen = select_starts(task, screened, task.solver.starts, late)
+    if chosen.clear < task.solver.starts and not task.placement.start_box_is_range():
+        # Too few basins in the start box keep the geometric limits (a fixture
+        # stands where its optimum would be): the screening goes on over every
+        # free variable's whole range.
+        screened = screened + screen(task, plants, program, task.placement.draw_in_range(
+            task.solver.screen_samples, task.solver.seed + 1))
+        chosen = select_starts(task, screened, task.solver.starts, late)
+        if progress:
+            progress(Progress(Stage.SCREENING, 1, 1, detail=(
+                f"too few placements in the start box clear of the geometric limits: "
+                f"{task.solver.screen_samples} more over the whole range, {chosen.clear} "
+                f"distinct clear starts")))
+    starts = start_points(task, screened, chosen.chosen)
     results = local_solves(task, starts, sweeper or Sweeper(), progress)
     good = [r for r in results if r.success]
     if not good:

@@ -57,6 +57,9 @@ class LocalResult:
     scale: np.ndarray | None = None   # the variable scale the solve used
     grid_points: int = 0              # theta grid of the solve
     minimised: Cost | None = None     # what ``cost`` is (None: the solve never ran)
+    # The feasibility phase the solve started from (search.py, solve_start),
+    # counted in the iterations, evaluations and wall time above.
+    feasibility: "LocalResult | None" = None
 
     @property
     def success(self) -> bool:
@@ -183,10 +186,11 @@ def violated(program: GridProgram, z: np.ndarray, rows: np.ndarray,
 def solve(program: GridProgram, z0: np.ndarray, index: int = 0,
           solver: SolverName | None = None, margins: dict | None = None,
           scale: np.ndarray | None = None, tolerance: float | None = None,
-          near: float | None = None) -> LocalResult:
+          near: float | None = None, max_iterations: int | None = None) -> LocalResult:
     """One local solve of ``program`` from z0 (variables scaled by ``scale``,
     see :func:`build`) to the optimality ``tolerance`` (default the task's
-    ``solver.tolerance``).
+    ``solver.tolerance``), in at most ``max_iterations`` in all (default:
+    the task's ``solver.max_iterations`` each solver run).
 
     Rows that cannot matter at z0 are left out of the program, which makes
     each evaluation cheaper: the constraints idle at z0
@@ -208,16 +212,19 @@ def solve(program: GridProgram, z0: np.ndarray, index: int = 0,
     idle = program.idle_on(lap)
     kept = program.near_on(lap, near, margins) if near is not None else None
     if not idle and kept is None:
-        return solve_once(program, z0, index, solver, margins, scale, tolerance)
+        return solve_once(program, z0, index, solver, margins, scale, tolerance,
+                          max_iterations=max_iterations)
     omitted = program.rows_of(idle)
     left_out = omitted if kept is None else omitted | ~kept
     rows = None if kept is None else kept[~omitted]
     first = solve_once(program.without(idle), z0, index, solver, margins, scale, tolerance,
-                       rows)
+                       rows, max_iterations)
     if first.success and not violated(program, first.z, left_out, margins):
         return first
+    # A budget of iterations is the whole solve's: the second run has what is left.
+    left = None if max_iterations is None else max(1, max_iterations - (first.iterations or 0))
     second = solve_once(program, first.z if first.success else z0, index, solver, margins,
-                        scale, tolerance)
+                        scale, tolerance, max_iterations=left)
     return dataclasses.replace(
         second, z0=first.z0, wall_time=first.wall_time + second.wall_time,
         evaluations=first.evaluations + second.evaluations,
@@ -228,7 +235,8 @@ def solve(program: GridProgram, z0: np.ndarray, index: int = 0,
 def solve_once(program: GridProgram, z0: np.ndarray, index: int = 0,
                solver: SolverName | None = None, margins: dict | None = None,
                scale: np.ndarray | None = None, tolerance: float | None = None,
-               rows: np.ndarray | None = None) -> LocalResult:
+               rows: np.ndarray | None = None, max_iterations: int | None = None
+               ) -> LocalResult:
     """One solver run of ``program`` (its ``rows``, default all) from z0."""
     solver = solver or program.task.solver.name
     scale = np.ones(program.nz) if scale is None else np.asarray(scale, float)
@@ -243,7 +251,8 @@ def solve_once(program: GridProgram, z0: np.ndarray, index: int = 0,
     try:
         log = f"/proc/self/fd/{fd}"
         drake_solver, options = _solver_options(
-            solver, program.task, log, tolerance or program.task.solver.tolerance)
+            solver, program.task, log, tolerance or program.task.solver.tolerance,
+            max_iterations or program.task.solver.max_iterations)
         start = time.perf_counter()
         try:
             result = drake_solver.Solve(prog, np.asarray(z0, float) / scale, options)
@@ -273,13 +282,14 @@ def solve_once(program: GridProgram, z0: np.ndarray, index: int = 0,
         grid_points=program.num_points, minimised=program.cost)
 
 
-def _solver_options(solver: SolverName, task: Task, log_file: str, tolerance: float) -> tuple:
+def _solver_options(solver: SolverName, task: Task, log_file: str, tolerance: float,
+                    max_iterations: int) -> tuple:
     options = SolverOptions()
     s = task.solver
     if solver is SolverName.IPOPT:
         drake_solver = IpoptSolver()
         sid = drake_solver.solver_id()
-        options.SetOption(sid, "max_iter", s.max_iterations)
+        options.SetOption(sid, "max_iter", max_iterations)
         options.SetOption(sid, "tol", tolerance)
         options.SetOption(sid, "constr_viol_tol", SOLVER_FEASIBILITY)
         options.SetOption(sid, "print_level", 0)
@@ -288,7 +298,7 @@ def _solver_options(solver: SolverName, task: Task, log_file: str, tolerance: fl
     else:
         drake_solver = SnoptSolver()
         sid = drake_solver.solver_id()
-        options.SetOption(sid, "Major iterations limit", s.max_iterations)
+        options.SetOption(sid, "Major iterations limit", max_iterations)
         options.SetOption(sid, "Major optimality tolerance", tolerance)
         options.SetOption(sid, "Major feasibility tolerance", SOLVER_FEASIBILITY)
     options.SetOption(CommonSolverOption.kPrintFileName, log_file)

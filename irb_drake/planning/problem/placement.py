@@ -207,9 +207,16 @@ class PlacementSpace:
     def draw_starts(self, count: int, seed: int) -> np.ndarray:
         """``count`` values of the free variables (count, k), each uniform in
         its start box, from a generator seeded by ``seed``."""
-        lower = np.array([v.start_lower for v in self.free])
-        upper = np.array([v.start_upper for v in self.free])
-        return lower + (upper - lower) * np.random.default_rng(seed).random((count, len(lower)))
+        return _uniform([v.start_lower for v in self.free], [v.start_upper for v in self.free],
+                        count, seed)
+
+    def draw_in_range(self, count: int, seed: int) -> np.ndarray:
+        """As :meth:`draw_starts`, each uniform in its whole range [lower, upper]."""
+        return _uniform([v.lower for v in self.free], [v.upper for v in self.free], count, seed)
+
+    def start_box_is_range(self) -> bool:
+        """Whether every free variable's start box is its whole range."""
+        return all(v.start_lower == v.lower and v.start_upper == v.upper for v in self.free)
 
     def replaced(self, **variables: PlacementVariable) -> "PlacementSpace":
         """The space with some variables replaced (by name)."""
@@ -220,3 +227,9 @@ class PlacementSpace:
         return PlacementSpace(tuple(
             dataclasses.replace(v, free=False, value=float(getattr(placement, v.name)))
             for v in self.variables))
+
+
+def _uniform(lower: list[float], upper: list[float], count: int, seed: int) -> np.ndarray:
+    """``count`` rows uniform in the box [lower, upper], seeded by ``seed``."""
+    lower, upper = np.array(lower), np.array(upper)
+    return lower + (upper - lower) * np.random.default_rng(seed).random((count, len(lower)))

@@ -57,7 +57,7 @@ def screened_starts(task: Task, count: int) -> list[np.ndarray]:
     plants = GridPlants.for_task(task)
     program = GridProgram(task, plants.search, task.solver.grid_points)
     screened = screen(task, plants, program)
-    return start_points(task, screened, select_starts(task, screened, count))
+    return start_points(task, screened, select_starts(task, screened, count).chosen)
 
 
 def time_local_solve(program: GridProgram, z0: np.ndarray) -> SolveTiming:

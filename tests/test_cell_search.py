@@ -1,0 +1,99 @@
+"""The search among a cell's limits (docs/method.md §4.2): starts that break a
+geometric limit come last and go through a feasibility phase, a start that
+stalls is cut at its iteration budget, and a six-axis cell whose box stands
+where the free optimum would be gets the plan of many more starts."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from irb_drake.formats.task_file import load_task
+from irb_drake.planning.optimiser.evaluation import GridPlants
+from irb_drake.planning.optimiser.program import FEASIBILITY_TOLERANCE, GridProgram
+from irb_drake.planning.optimiser.search import (
+    Screened,
+    made_feasible,
+    plan,
+    select_starts,
+    solve_start,
+)
+from irb_drake.planning.problem.task import with_overrides
+
+CELLS = Path(__file__).resolve().parent.parent / "docs" / "cells"
+
+
+def test_starts_that_break_a_geometric_limit_come_after_those_a_profile_can_mend(task):
+    """Three screened placements: one within every limit, one that breaks
+    only an acceleration bound (a profile can slow down), one that breaks
+    the joint range by less, relative to its range, than that. The last
+    starts last, and only the first two are clear."""
+    placements = np.array([[0.0, 0.5, 0.0], [1.0, 0.9, 0.5], [0.5, 0.1, 0.3]])
+    screened = Screened(placements, energy=np.array([80.0, 50.0, 40.0]), fastest=np.full(3, 9.0),
+                        violation=np.array([0.0, 0.06, 0.01]),
+                        relative=np.array([0.0, 0.3, 0.01]),
+                        geometric=np.array([0.0, 0.0, 0.01]), lap_time=10.0, wall_time=0.0)
+    starts = select_starts(task, screened, 3)
+    assert starts.chosen == [0, 1, 2]
+    assert starts.clear == 2
+
+
+def _contour_spline_arm6():
+    task = load_task("contour_spline", model="arm6")
+    return with_overrides(task, grid_points=20)
+
+
+def test_the_feasibility_phase_moves_a_start_into_the_joint_range():
+    """A screened start of contour_spline on six axes whose wrist breaks the
+    joint range by 0.11 rad (measured): the phase ends within every
+    geometric limit with the profile untouched, and the start then solves."""
+    task = _contour_spline_arm6()
+    plants = GridPlants.for_task(task)
+    program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
+    z0 = np.concatenate([task.profile.constant(12.0), [0.977, 0.404, 1.0, 0.241]])
+    assert program.geometric_violation(program.float_lap(z0)) > 0.05
+    phase = made_feasible(program, z0, 0, 80)
+    assert phase.success
+    assert program.geometric_violation(program.float_lap(phase.z)) <= FEASIBILITY_TOLERANCE
+    np.testing.assert_array_equal(phase.z[:program.n_a], z0[:program.n_a])
+    result = solve_start(program, z0)
+    assert result.success and result.feasibility is not None
+    assert result.iterations >= phase.iterations and result.wall_time >= phase.wall_time
+
+
+def test_a_start_is_cut_at_its_iteration_budget(task):
+    """solver.start_max_iterations bounds each start: with it one above the
+    shorter of two starts' iterations (19 and 28, measured), the longer is
+    cut there (the solver's iteration limit), the shorter solves as
+    before, and a plan comes out of it."""
+    short = with_overrides(task, screen_samples=60, starts=2, grid_points=20,
+                           refine_grid_points=30, report_grid_points=601, seed=3)
+    free = plan(short)
+    longer = max(free.starts, key=lambda r: r.iterations)
+    shorter = min(free.starts, key=lambda r: r.iterations)
+    budget = shorter.iterations + 1
+    assert short.solver.start_max_iterations > longer.iterations > budget + 2
+    cut = plan(with_overrides(short, start_max_iterations=budget))
+    assert cut.starts[longer.index].detail == "kIterationLimit"
+    # SNOPT's log counts the iteration at which it stops over its limit too.
+    assert budget <= cut.starts[longer.index].iterations <= budget + 1
+    assert cut.starts[shorter.index].iterations == shorter.iterations
+    assert cut.starts[shorter.index].cost == pytest.approx(shorter.cost, rel=1e-12)
+    assert cut.feasible
+
+
+@pytest.mark.slow
+def test_a_guard_over_the_free_optimum_s_wrist_gets_the_plan_of_24_starts():
+    """docs/cells/guard_over_wrist.yaml: a box where the circle's free
+    optimum holds the wrist. Most of the start box collides; the default
+    six starts (which delivered 264.6 J before the search screened beyond
+    the start box) come within 2 % of 24 starts, above the guard, outside
+    the start box, with every limit kept on the dense grid."""
+    task = load_task(str(CELLS / "guard_over_wrist.yaml"))
+    default = plan(task)
+    many = plan(with_overrides(task, starts=24))
+    assert default.feasible and many.feasible
+    assert default.energy <= 1.02 * many.energy
+    assert default.placement.z_c > task.placement["z_c"].start_upper
+    guard = task.arm.cell.boxes[0]
+    assert default.placement.z_c > guard.X_world.translation()[2]
