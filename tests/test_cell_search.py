@@ -97,3 +97,31 @@ def test_a_guard_over_the_free_optimum_s_wrist_gets_the_plan_of_24_starts():
     assert default.placement.z_c > task.placement["z_c"].start_upper
     guard = task.arm.cell.boxes[0]
     assert default.placement.z_c > guard.X_world.translation()[2]
+
+
+def test_the_clearance_between_check_points_keeps_the_stated_bound():
+    """The Collision check's least clearance from each check point to the
+    next (constraints.Collision.checked: the lesser end less A dt^2 / 8)
+    holds on a grid 16 times denser, for every pair and interval; and the
+    coarse grid does miss dips there (the bound is not idle)."""
+    from irb_drake.planning.optimiser.evaluation import dense_trajectory
+    from irb_drake.planning.problem.constraints import Collision
+    from irb_drake.planning.problem.placement import Placement
+    task = with_overrides(load_task(str(CELLS / "guard_over_wrist.yaml")),
+                          refine_grid_points=40, check_factor=2)
+    # Near the guard's plan: link 4 passes the guard within centimetres.
+    placement = Placement(alpha=1.305, beta=0.0, gamma=0.0, x_c=0.828, y_c=0.0, z_c=0.958)
+    plants = GridPlants.for_task(task, search=False)
+    a = task.profile.constant(10.0)
+    coarse = dense_trajectory(task, placement, a, plants)
+    fine = dense_trajectory(with_overrides(task, check_factor=32), placement, a, plants)
+    N, P = coarse.clearance.shape
+    least = Collision.of(task).checked(coarse).reshape(N, P)
+    # Interval k of the coarse grid: fine points 16 k .. 16 (k + 1).
+    fine_d = np.vstack([fine.clearance, fine.clearance[:1]])
+    between = np.array([fine_d[16 * k:16 * (k + 1) + 1].min(axis=0) for k in range(N)])
+    near = between < 0.1          # pairs the query reads (farther ones saturate)
+    assert near.sum() > 10
+    assert np.all(between[near] >= least[near] - 1e-9)
+    ends = np.minimum(coarse.clearance, np.roll(coarse.clearance, -1, axis=0))
+    assert np.any(between[near] < ends[near] - 1e-6)

@@ -48,6 +48,7 @@ from irb_drake.robot.collision import (
     FLOOR_SLAB,
     QUERY_DISTANCE,
     TOOL,
+    PointAcceleration,
     floor_pose,
 )
 from irb_drake.robot.data import COLLISION_LINKS, RobotModel
@@ -195,6 +196,14 @@ class CellCollision:
         for a, b in self.pairs:
             declaration.AllowBetween(owned_by(a), owned_by(b))
         scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
+        self._accelerations = PointAcceleration(plant, inspector, owners, self.pairs, instance)
+
+    def point_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+        """A bound (N, P) [m/s^2] on the relative acceleration of any two
+        points of each watched pair at joint rows q, q_dot, q_ddot (N, 6)
+        each (robot/collision.py's PointAcceleration; the plate and the
+        boxes stand still through a lap)."""
+        return self._accelerations(self._plant_context, q, v, vdot)
 
     def fixed_overlaps(self) -> list[tuple[str, str, float]]:
         """(box, base or plinth, signed distance [m] < 0) of every fixed box

@@ -22,6 +22,7 @@ import numpy as np
 from pydrake.geometry import (
     Box,
     CollisionFilterDeclaration,
+    Cylinder,
     GeometrySet,
     ProximityProperties,
     Role,
@@ -77,6 +78,78 @@ def box_corners(X_world: RigidTransform, size) -> np.ndarray:
     return (X_world.rotation().matrix() @ (signs * half).T).T + X_world.translation()
 
 
+def bounding_radius(shape) -> float:
+    """The radius [m] of the sphere about a Box's, Cylinder's or Sphere's
+    centre that holds it."""
+    if isinstance(shape, Box):
+        return 0.5 * float(np.linalg.norm([shape.width(), shape.depth(), shape.height()]))
+    if isinstance(shape, Cylinder):
+        return float(np.hypot(shape.radius(), 0.5 * shape.length()))
+    return float(shape.radius())
+
+
+class PointAcceleration:
+    """A bound on the relative acceleration [m/s^2] of any two points of each
+    watched pair's geometry at given joint positions, velocities and
+    accelerations (the clearance between check points, docs/method.md §3.5).
+
+    A point r from its body's origin accelerates by a_o + alpha x r + omega
+    x (omega x r), so no point of a body whose geometry lies within R of
+    its origin accelerates by more than |a_o| + (|alpha| + |omega|^2) R
+    (R: each geometry's centre distance plus its bounding radius, the
+    largest on the body). A pair's bound is the sum of its two owners'
+    (an owner's: the largest of its bodies'; a fixed one's: 0).
+    """
+
+    def __init__(self, plant, inspector, owners: dict, pairs, instance):
+        """``owners``: geometry id -> owner name of every proximity geometry
+        of ``plant``; ``pairs``: the watched (owner, owner) pairs, in order;
+        ``instance``: the model instance whose joints move."""
+        self._plant, self._instance = plant, instance
+        radius, bodies = {}, {}
+        for g, owner in owners.items():
+            body = plant.GetBodyFromFrameId(inspector.GetFrameId(g))
+            if body.model_instance() != instance:
+                continue                    # the world's boxes, the plate: they stand still
+            reach = (np.linalg.norm(inspector.GetPoseInFrame(g).translation())
+                     + bounding_radius(inspector.GetShape(g)))
+            radius[body.index()] = max(radius.get(body.index(), 0.0), reach)
+            bodies.setdefault(owner, set()).add(body.index())
+        self._radius = radius
+        self._index = {index: k for k, index in enumerate(radius)}
+        self._pairs = [[[self._index[b] for b in bodies.get(owner, ())] for owner in pair]
+                       for pair in pairs]
+
+    def __call__(self, context, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+        """The bound (N, P) [m/s^2] per watched pair at joint rows q, q_dot,
+        q_ddot (N, n) each (floats); ``context`` the plant's."""
+        plant, instance = self._plant, self._instance
+        indices = list(self._radius)
+        bodies = [plant.get_body(i) for i in indices]
+        # Per row and body: the origin's acceleration, the angular acceleration
+        # and the angular velocity, (N, B, 3) each.
+        a_o, alpha, omega = (np.empty((len(q), len(indices), 3)) for _ in range(3))
+        full = np.zeros(plant.num_velocities())
+        for k in range(len(q)):
+            plant.SetPositions(context, instance, q[k])
+            plant.SetVelocities(context, instance, v[k])
+            plant.SetVelocitiesInArray(instance, vdot[k], full)
+            accelerations = plant.CalcSpatialAccelerationsFromVdot(context, full)
+            for b, (index, body) in enumerate(zip(indices, bodies)):
+                A = accelerations[int(index)]
+                a_o[k, b], alpha[k, b] = A.translational(), A.rotational()
+                omega[k, b] = plant.EvalBodySpatialVelocityInWorld(context, body).rotational()
+        R = np.array([self._radius[i] for i in indices])
+        body = (np.linalg.norm(a_o, axis=2)
+                + (np.linalg.norm(alpha, axis=2) + np.sum(omega ** 2, axis=2)) * R)
+        out = np.zeros((len(q), len(self._pairs)))
+        for p, owners in enumerate(self._pairs):
+            for columns in owners:
+                if columns:
+                    out[:, p] += body[:, columns].max(axis=1)
+        return out
+
+
 def floor_pose(model: RobotModel) -> RigidTransform:
     """The pose of the floor slab (FLOOR_SLAB): its top the plinth's foot."""
     return RigidTransform([0.0, 0.0, -model.plinth_height - FLOOR_SLAB[2] / 2])
@@ -128,6 +201,14 @@ class CollisionModel:
         for p in PAIRS:
             declaration.AllowBetween(owned_by(p.a), owned_by(p.b))
         scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
+        self._accelerations = PointAcceleration(plant, inspector, self._owner,
+                                                [(p.a, p.b) for p in PAIRS], instance)
+
+    def point_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+        """A bound (N, P) [m/s^2] on the relative acceleration of any two
+        points of each watched pair at joint rows q, q_dot, q_ddot (N, n)
+        each (:class:`PointAcceleration`)."""
+        return self._accelerations(self._plant_context, q, v, vdot)
 
     def _body(self, geometry):
         return self._plant.GetBodyFromFrameId(self._inspector.GetFrameId(geometry))

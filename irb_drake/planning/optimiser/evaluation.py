@@ -30,6 +30,7 @@ from irb_drake.planning.problem.energy import (
 from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.problem.profiles import periodic_grid, sample
 from irb_drake.planning.problem.task import Task
+from irb_drake.robot.collision import QUERY_DISTANCE
 from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.friction import FrictionModel
 
@@ -141,9 +142,35 @@ def check_grid_points(task: Task) -> int:
 
 def dense_trajectory(task: Task, placement: Placement, a: np.ndarray,
                      plants: GridPlants) -> Trajectory:
-    """The lap on the check grid, exact friction, with its clearances."""
-    return sample_plan(task, placement, a, check_grid_points(task), plants.refine,
-                       collision=plants.collision)
+    """The lap on the check grid, exact friction, with its clearances and
+    what bounds them between the check points."""
+    return watched(sample_plan(task, placement, a, check_grid_points(task), plants.refine,
+                               collision=plants.collision), plants.collision)
+
+
+def watched(lap: Trajectory, collision: ArmCollision) -> Trajectory:
+    """``lap`` (floats, with its clearances) with each watched pair's bound
+    on the relative acceleration of its points (:func:`pair_accelerations`):
+    what the Collision limit's check bounds the clearance between its
+    points by (constraints.py)."""
+    return dataclasses.replace(lap, point_acceleration=pair_accelerations(
+        collision, lap.clearance, lap.q, lap.q_dot, lap.q_ddot))
+
+
+def pair_accelerations(collision: ArmCollision, clearance: np.ndarray, q: np.ndarray,
+                       q_dot: np.ndarray, q_ddot: np.ndarray) -> np.ndarray:
+    """Each watched pair's bound (N, P) [m/s^2] on the relative acceleration
+    of its points at the joint rows (N, n) each, at the points where some
+    pair reads nearer than the query distance at it or the next; 0 at the
+    others. CHOICE: a pair read at the query distance (0.15 m) at two
+    neighbouring points is taken to stay beyond every clearance between
+    them (it would have to come 140 mm nearer in one check interval)."""
+    near = np.any(np.minimum(clearance, np.roll(clearance, -1, axis=0)) < QUERY_DISTANCE, axis=1)
+    rows = near | np.roll(near, 1)
+    out = np.zeros(np.shape(clearance))
+    if rows.any():
+        out[rows] = collision.point_accelerations(q[rows], q_dot[rows], q_ddot[rows])
+    return out
 
 
 def finish_plan(task: Task, placement: Placement, a: np.ndarray, checks: dict,
@@ -184,6 +211,11 @@ class ConstantSpeed:
     report_basis: np.ndarray
     dense: FixedPath
     dense_basis: np.ndarray
+    # The dense grid's pair acceleration bounds (N, P) at unit path speed
+    # [m/s^2 per (rad/s)^2]: at constant speed h every body's velocity is h
+    # times and its acceleration h^2 times that of unit speed (q_dot = phi' h,
+    # q_ddot = phi'' h^2), so the bound scales by h^2.
+    dense_acceleration: np.ndarray
 
     def laps(self, lap_times) -> list[ConstantLap]:
         """Constant path speed 2 pi / T for each T of ``lap_times`` [s]: the
@@ -194,8 +226,11 @@ class ConstantSpeed:
             steady = task.profile.constant(float(T))
             energy = sample_trajectory(self.dynamics, friction, self.report,
                                        sample(self.report_basis, steady)).energy(task.power)
-            dense = sample_trajectory(self.dynamics, friction, self.dense,
-                                      sample(self.dense_basis, steady))
+            h = 2 * np.pi / float(T)
+            dense = dataclasses.replace(
+                sample_trajectory(self.dynamics, friction, self.dense,
+                                  sample(self.dense_basis, steady)),
+                point_acceleration=h ** 2 * self.dense_acceleration)
             violates = tuple(name for name, c in check_trajectory(task, dense).items()
                              if c.max_violation > FEASIBILITY_TOLERANCE)
             laps.append(ConstantLap(float(T), float(energy), violates))
@@ -218,8 +253,10 @@ def constant_speed(task: Task, placement: Placement, plants: GridPlants,
     (report, report_basis), (dense, dense_basis) = fixed
     if clearance is None:
         clearance = plants.collision.clearances(dense.path.q, placement)
+    unit = pair_accelerations(plants.collision, clearance, dense.path.q, dense.path.dq,
+                              dense.path.ddq)
     return ConstantSpeed(task, plants.refine, report, report_basis,
-                         dataclasses.replace(dense, clearance=clearance), dense_basis)
+                         dataclasses.replace(dense, clearance=clearance), dense_basis, unit)
 
 
 def evaluate_plan(task: Task, placement: Placement, a: np.ndarray) -> Plan:

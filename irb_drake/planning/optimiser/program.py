@@ -138,6 +138,10 @@ class GridProgram:
         # while a constraint reads them.
         self._clearances = self.collision if any(c.uses_clearance for c in self.constraints) \
             else None
+        # The torque only while the cost or a constraint reads it: the
+        # geometric limits depend on the joint path alone.
+        self._torque = self.cost.objective is not None or not all(c.geometric
+                                                                   for c in self.constraints)
         self.bounds = {c.name: c.bounds(num_points) for c in self.constraints}
         self.rows = {}   # constraint name -> its slice of the stacked vector
         start = 0
@@ -184,7 +188,8 @@ class GridProgram:
         a, _ = self.split(z)
         if variants is None:
             variants = tuple(dict.fromkeys((FrictionModel.SMOOTH, self.cost.friction)))
-        return sample_trajectories(self.dynamics, self.task.robot.friction,
+        return sample_trajectories(self.dynamics if self._torque else None,
+                                   self.task.robot.friction,
                                    path if path is not None else self.joint_path_at(z),
                                    sample(self.basis, a), variants,
                                    self._clearances if clearances else None)

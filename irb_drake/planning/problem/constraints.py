@@ -105,8 +105,14 @@ class Constraint(abc.ABC):
         """The constrained quantity on ``lap``, flat (float or Dual)."""
 
     def detail(self, lap: Trajectory, index: int) -> str:
-        """What entry ``index`` of :meth:`values` is, for a report ('' if plain)."""
+        """What entry ``index`` of :meth:`checked` is, for a report ('' if plain)."""
         return ""
+
+    def checked(self, lap: Trajectory) -> np.ndarray:
+        """What a check of the float lap ``lap`` holds to :meth:`bounds`: its
+        values, flat; where a limit knows more than its grid points, the
+        least it can be around each (Collision)."""
+        return np.reshape(dual.value(self.values(lap)), -1)
 
     def idle(self, values: np.ndarray) -> bool:
         """Whether float ``values`` of this limit tell a solver nothing: each
@@ -313,11 +319,42 @@ class Collision(Constraint):
             raise ValueError("the lap was sampled without the collision model")
         return _flat(lap.clearance)
 
+    def checked(self, lap):
+        """The clearances at the check points; with the lap's point
+        accelerations, the least each pair can have from a check point to
+        the next instead (docs/method.md §3.5): for two material points
+        whose distance f is positive, f'' >= -|relative acceleration|, so
+        f dips below the chord of its two ends by at most A dt^2 / 8; the
+        pair's clearance, the least such f, is then at least
+        min(d_k, d_k+1) - A dt_k^2 / 8, with A the pair's bound on its
+        points' relative acceleration, the larger at either end."""
+        d = np.asarray(dual.value(lap.clearance), float)
+        if lap.point_acceleration is None:
+            return d.reshape(-1)
+        return (np.minimum(d, np.roll(d, -1, axis=0)) - self.dip(lap)).reshape(-1)
+
+    @staticmethod
+    def dip(lap: Trajectory) -> np.ndarray:
+        """Per check point and pair (N, P) [m]: how far below the lesser
+        clearance at it and the next the pair can come between them
+        (:meth:`checked`)."""
+        t = lap.t
+        dt = np.diff(np.append(t, float(dual.value(lap.lap_time)) + t[0]))
+        a = np.asarray(lap.point_acceleration, float)
+        return np.maximum(a, np.roll(a, -1, axis=0)) * (dt ** 2 / 8)[:, None]
+
     def detail(self, lap, index):
-        distance = float(np.reshape(dual.value(lap.clearance), -1)[index])
+        pair, k = self.pairs[index % len(self.pairs)], index // len(self.pairs)
+        distance = float(np.asarray(dual.value(lap.clearance))[k, index % len(self.pairs)])
         if distance >= QUERY_DISTANCE:
             return f"every pair {QUERY_DISTANCE * 1e3:.0f} mm or more apart"
-        return f"{self.pairs[index % len(self.pairs)]}, {distance * 1e3:.0f} mm"
+        text = f"{pair}, {distance * 1e3:.0f} mm"
+        if lap.point_acceleration is None:
+            return text
+        least = float(self.checked(lap)[index])
+        dip = float(self.dip(lap)[k, index % len(self.pairs)])
+        return (f"{text}; at least {least * 1e3:.3f} mm up to the next check point (it can dip "
+                f"{dip * 1e3:.3f} mm below the nearer end between them)")
 
     def idle(self, values):
         # Every pair at least QUERY_DISTANCE apart reads as exactly that far,
@@ -360,7 +397,7 @@ def check_trajectory(task: Task, lap: Trajectory) -> dict:
     checks = {}
     for c in active_constraints(task):
         b = c.bounds(len(lap.theta))
-        margins = b.margin(dual.value(c.values(lap)))
+        margins = b.margin(c.checked(lap))
         k = int(np.argmin(margins))
         worst = float(margins[k])
         checks[c.name] = Check(worst_margin=worst, max_violation=max(0.0, -worst),

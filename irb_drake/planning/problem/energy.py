@@ -104,6 +104,10 @@ class Trajectory:
     tcp: object
     lap_time: object
     clearance: object = None     # (N, P) [m] of the watched pairs (robot/collision.py)
+    # (N, P) [m/s^2] a bound on the relative acceleration of any two points of
+    # each watched pair, where a check bounds the clearance between its points
+    # (constraints.Collision)
+    point_acceleration: np.ndarray | None = None
 
     @property
     def weights(self) -> np.ndarray:
@@ -145,14 +149,16 @@ def fix_path(dynamics: GridDynamics, path: JointPath,
     return FixedPath(path, dynamics.along_path(path.q, path.dq, path.ddq), clearance)
 
 
-def sample_trajectories(dynamics: GridDynamics, friction: Friction,
+def sample_trajectories(dynamics: GridDynamics | None, friction: Friction,
                         path: JointPath | FixedPath, profile: ProfileSample,
                         variants: tuple[FrictionModel, ...],
                         collision: CollisionModel | None = None) -> dict:
     """The lap of ``profile`` along ``path``, one Trajectory per friction
     variant (robot/friction.py), sharing one rigid-body dynamics call; with
     ``collision``, the clearances of its watched pairs too. A
-    :class:`FixedPath` brings its own torque and clearances: no plant call.
+    :class:`FixedPath` brings its own torque and clearances: no plant call;
+    ``dynamics`` None leaves the rigid-body torque out (a program that
+    reads no torque: the search's feasibility phase).
 
     Raises:
         ValueError: the profile stops or reverses somewhere (h <= 0).
@@ -168,8 +174,12 @@ def sample_trajectories(dynamics: GridDynamics, friction: Friction,
     q_ddot = path.ddq * h ** 2 + path.dq * tdd
     q_dddot = (path.dddq * h ** 3 + 3 * path.ddq * h * tdd
                + path.dq * profile.theta_dddot[:, None])
-    rigid = (fixed.torque.at(h, tdd) if fixed
-             else dynamics.inverse_dynamics(path.q, q_dot, q_ddot))
+    if fixed:
+        rigid = fixed.torque.at(h, tdd)
+    elif dynamics is None:      # no torque asked for: the laps' tau is friction only
+        rigid = 0.0 * q_dot
+    else:
+        rigid = dynamics.inverse_dynamics(path.q, q_dot, q_ddot)
     theta = (profile.theta if profile.theta is not None
              else periodic_grid(len(dual.value(profile.h))))
     lap_time = (profile.lap_time if profile.lap_time is not None
