@@ -56,7 +56,10 @@ def _local(r: LocalResult) -> dict:
             "detail": r.detail, "success": bool(r.success), "iterations": r.iterations,
             "evaluations": r.evaluations, "wall_time_s": round(r.wall_time, 3),
             "cost": float(r.cost), "cost_unit": r.minimised.unit if r.minimised else None,
-            "cost_is": r.minimised.label if r.minimised else None}
+            "cost_is": r.minimised.label if r.minimised else None,
+            # The feasibility phase a start began with (its iterations are counted above).
+            "feasibility_phase_iterations": (r.feasibility.iterations if r.feasibility
+                                             else None)}
 
 
 def _constant_lap(lap: ConstantLap | None) -> dict | None:

@@ -32,7 +32,7 @@ def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
     recorded = recorded_task_file(out_dir)
     if recorded and Path(recorded).resolve() != Path(task.source).resolve():
         raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
-                          f"{task.source} (both named {task.name!r}); choose another --out")
+                          f"{task.source}; give that task (--task) or another folder")
     return folder
 
 

@@ -349,7 +349,8 @@ class Collision(Constraint):
         if distance >= QUERY_DISTANCE:
             return f"every pair {QUERY_DISTANCE * 1e3:.0f} mm or more apart"
         text = f"{pair}, {distance * 1e3:.0f} mm"
-        if lap.point_acceleration is None:
+        # Between the check points is worth saying only where the points keep the clearance.
+        if lap.point_acceleration is None or distance < self.clearance[index % len(self.pairs)]:
             return text
         least = float(self.checked(lap)[index])
         dip = float(self.dip(lap)[k, index % len(self.pairs)])
