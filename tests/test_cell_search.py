@@ -62,7 +62,7 @@ def test_the_feasibility_phase_moves_a_start_into_the_joint_range():
 
 
 def test_a_start_is_cut_at_its_iteration_budget(task):
-    """solver.start_max_iterations bounds each start: with it one above the
+    """solver.stall_iterations bounds each start: with it one above the
     shorter of two starts' iterations (19 and 28, measured), the longer is
     cut there (the solver's iteration limit), the shorter solves as
     before, and a plan comes out of it."""
@@ -72,8 +72,8 @@ def test_a_start_is_cut_at_its_iteration_budget(task):
     longer = max(free.starts, key=lambda r: r.iterations)
     shorter = min(free.starts, key=lambda r: r.iterations)
     budget = shorter.iterations + 1
-    assert short.solver.start_max_iterations > longer.iterations > budget + 2
-    cut = plan(with_overrides(short, start_max_iterations=budget))
+    assert short.solver.stall_iterations > longer.iterations > budget + 2
+    cut = plan(with_overrides(short, stall_iterations=budget))
     assert cut.starts[longer.index].detail == "kIterationLimit"
     # SNOPT's log counts the iteration at which it stops over its limit too.
     assert budget <= cut.starts[longer.index].iterations <= budget + 1

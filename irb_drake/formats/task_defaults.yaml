@@ -67,7 +67,7 @@ solver:
   check_factor: 10             # constraints re-checked on a grid this much denser than that
   report_grid_points: 3001     # reported energy: a grid independent of the optimiser's
   max_iterations: 300
-  start_max_iterations: 80     # a start's iterations, feasibility phase and solve: one not converged by then stalls
+  stall_iterations: 80         # a start (its feasibility phase included) or a refinement round after the first not converged in this many is cut
   tolerance: 1.0e-7            # optimality tolerance of the refinement (the plan)
   start_tolerance: 1.0e-3      # of the search-grid solves: they only rank the starts (null: tolerance)
   lbfgs_history: 20            # IPOPT limited_memory_max_history (quasi-Newton memory)
@@ -76,5 +76,5 @@ solver:
   # An energy plan of a Fourier profile that breaks an acceleration or jerk bound (too smooth to
   # slow down at each of many tight corners) is planned again with a spline profile of this many
   # knots (0: never; docs/method.md §4: a 100 mm square with 5 mm corners, a ten-pointed star and a
-  # hexagon with 10 mm corners plan with 24 and not with the five cosines, in 18-94 s of search).
+  # hexagon with 10 mm corners plan with 24 and not with the five cosines, in 4.9-14.8 s of search).
   free_form_knots: 24

@@ -27,6 +27,7 @@ from irb_drake.planning.problem.energy import (
     sample_trajectories,
     sample_trajectory,
 )
+from irb_drake.planning.problem.joint_path import JointPath
 from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.problem.profiles import periodic_grid, sample
 from irb_drake.planning.problem.task import Task
@@ -53,6 +54,8 @@ class GridPlants:
     search: GridDynamics | None     # None where nothing is optimised (evaluation)
     refine: GridDynamics
     collision: ArmCollision
+    # The last dense joint path and its clearances (dense_path): (key, path, clearance).
+    _dense: tuple | None = dataclasses.field(default=None, repr=False, compare=False)
 
     @staticmethod
     def for_task(task: Task, search: bool = True) -> "GridPlants":
@@ -65,6 +68,29 @@ class GridPlants:
         return GridPlants(task_dynamics(task, s.grid_points) if search else None,
                           task_dynamics(task, s.refine_grid_points),
                           task.arm.collision(task))
+
+
+    def dense_path(self, task: Task, placement: Placement) -> tuple[JointPath, np.ndarray]:
+        """The joint path of ``placement`` on ``task``'s check grid and its
+        clearances (N, P) [m]: what no profile changes, computed once for
+        consecutive calls at one placement (a map's cell, a refinement with
+        the placement held: each round's dense check).
+
+        Raises:
+            UnreachableError: a path point is out of reach.
+            WristError: the wrist cannot hold the lap (six joints).
+        """
+        # The path, the arm and the grid are the task's objects: compared by identity.
+        key = (task.path, task.arm, check_grid_points(task), dataclasses.astuple(placement))
+        if self._dense is None or not _same(self._dense[0], key):
+            path = joint_path_of(task, placement, periodic_grid(check_grid_points(task)))
+            self._dense = (key, path, self.collision.clearances(path.q, placement))
+        return self._dense[1], self._dense[2]
+
+
+def _same(a: tuple, b: tuple) -> bool:
+    """Whether two dense-path keys (path, arm, points, placement) are one."""
+    return a[0] is b[0] and a[1] is b[1] and a[2:] == b[2:]
 
 
 class Delivered(enum.Enum):
@@ -144,8 +170,10 @@ def dense_trajectory(task: Task, placement: Placement, a: np.ndarray,
                      plants: GridPlants) -> Trajectory:
     """The lap on the check grid, exact friction, with its clearances and
     what bounds them between the check points."""
-    return watched(sample_plan(task, placement, a, check_grid_points(task), plants.refine,
-                               collision=plants.collision), plants.collision)
+    path, clearance = plants.dense_path(task, placement)
+    profile = sample(task.profile.basis(periodic_grid(check_grid_points(task))), a)
+    lap = sample_trajectory(plants.refine, task.robot.friction, path, profile)
+    return watched(dataclasses.replace(lap, clearance=clearance), plants.collision)
 
 
 def watched(lap: Trajectory, collision: ArmCollision) -> Trajectory:

@@ -96,11 +96,13 @@ SEPARATION = 0.1
 class PlanningError(RuntimeError):
     """No start produced a feasible plan; the message gives every reason,
     ``checks`` the dense-grid checks where the first start stopped (if its
-    lap could be evaluated)."""
+    lap could be evaluated), ``starts`` the local solves that ran."""
 
-    def __init__(self, message: str, checks: dict | None = None):
+    def __init__(self, message: str, checks: dict | None = None,
+                 starts: list[LocalResult] | None = None):
         super().__init__(message)
         self.checks = checks
+        self.starts = starts or []
 
 
 class Stage(enum.Enum):
@@ -360,7 +362,7 @@ def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalRe
     """A start's local solve from z0, its variables scaled by the cost's
     curvature at z0, to the task's ``solver.start_tolerance`` (it only ranks
     the starts: the refinement solves to ``solver.tolerance``), cut after
-    ``solver.start_max_iterations`` in all: a start that has not converged
+    ``solver.stall_iterations`` in all: a start that has not converged
     by then is a stalled start, and fails.
 
     A start whose placement breaks a geometric limit (the joint range, the
@@ -369,7 +371,7 @@ def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalRe
     that finds no placement within them.
     """
     s = program.task.solver
-    budget = min(s.start_max_iterations, s.max_iterations)
+    budget = min(s.stall_iterations, s.max_iterations)
     try:
         phase = None
         if program.geometric_violation(program.float_lap(z0)) > FEASIBILITY_TOLERANCE:
@@ -487,8 +489,13 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
 
     while checked < total:
         if solve_now:
+            # A round after the first starts at a checked solution with its
+            # bounds moved a little: one that stalls is cut (solver.stall_iterations)
+            # and solved again with half its tightening.
             result = solve(fine, z, index=len(rounds), margins=margins, scale=scale,
-                           near=WARM_START_ROWS)
+                           near=WARM_START_ROWS,
+                           max_iterations=min(s.stall_iterations, s.max_iterations)
+                           if rounds else None)
             rounds.append(result)
             if progress:
                 progress(Progress(stage, len(rounds), total, result))
@@ -607,33 +614,44 @@ def plan(task: Task, sweeper: Sweeper | None = None,
     except PlanningError as e:
         if not (_replans(task) and e.checks and _corners_too_tight(task, e.checks)):
             raise
-        broken = violated(e.checks)
+        broken, starts = violated(e.checks), e.starts
     else:
         if first.feasible or not (_replans(task) and _corners_too_tight(task, first.checks)):
             return first
-        broken = violated(first.checks)
+        broken, starts = violated(first.checks), first.starts
+    spline = with_profile(task, Profile(ProfileKind.SPLINE, task.solver.free_form_knots))
+    basins = _basins(task, starts)
     if progress:
         progress(Progress(Stage.PROFILE, 1, 1, detail=(
             f"the {task.profile.order}-term Fourier profile breaks {broken}: it cannot slow "
             f"down at each of this path's corners; planning again with a "
-            f"{task.solver.free_form_knots}-knot spline profile")))
-    spline = Profile(ProfileKind.SPLINE, task.solver.free_form_knots)
-    second = plan_once(with_profile(task, spline), sweeper, progress)
+            f"{task.solver.free_form_knots}-knot spline profile"
+            + (f" from the {len(basins)} distinct placements its starts ended at"
+               if basins else ""))))
+    second = plan_once(spline, sweeper, progress, basins or None)
     return dataclasses.replace(second, search_time=time.perf_counter() - start)
 
 
-def plan_once(task: Task, sweeper: Sweeper | None = None,
-              progress: ProgressCallback | None = None) -> Plan:
-    """The full search for ``task``: screening, local solves (on
-    ``sweeper``; default in this process), refinement, dense check, true energy.
+def _basins(task: Task, starts: list[LocalResult]) -> list[np.ndarray]:
+    """The free placement values (k,) where the solved ``starts`` ended, one
+    per basin (two within SEPARATION of the start box in every variable are
+    one), the least cost first: where a search with another profile starts."""
+    n_a = task.profile.order
+    span = np.array([v.start_upper - v.start_lower for v in task.placement.free])
+    span = np.where(span > 0, span, 1.0)
+    basins: list[np.ndarray] = []
+    for r in sorted((r for r in starts if r.success), key=lambda r: r.cost):
+        p = np.asarray(r.z[n_a:], float)
+        if all(np.any(np.abs(p - b) > SEPARATION * span) for b in basins):
+            basins.append(p)
+    return basins
 
-    Raises:
-        TaskError: bad input found while setting up (e.g. unreachable placement).
-        PlanningError: every start failed (the message lists their statuses).
-    """
-    start = time.perf_counter()
-    plants = GridPlants.for_task(task)
-    program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
+
+def _screened_starts(task: Task, plants: GridPlants, program: GridProgram,
+                     progress: ProgressCallback | None) -> list[np.ndarray]:
+    """z0 of each start the screening picks (:func:`screen`,
+    :func:`select_starts`), over every free variable's whole range where the
+    start box holds too few clear basins."""
     screened = screen(task, plants, program)
     if progress:
         feasible = int(np.sum(screened.violation <= FEASIBILITY_TOLERANCE))
@@ -654,13 +672,36 @@ def plan_once(task: Task, sweeper: Sweeper | None = None,
                 f"too few placements in the start box clear of the geometric limits: "
                 f"{task.solver.screen_samples} more over the whole range, {chosen.clear} "
                 f"distinct clear starts")))
-    starts = start_points(task, screened, chosen.chosen)
+    return start_points(task, screened, chosen.chosen)
+
+
+def plan_once(task: Task, sweeper: Sweeper | None = None,
+              progress: ProgressCallback | None = None,
+              placements: list[np.ndarray] | None = None) -> Plan:
+    """The full search for ``task``: screening, local solves (on
+    ``sweeper``; default in this process), refinement, dense check, true
+    energy; with ``placements`` (free values, at most ``solver.starts`` of
+    them used), the local solves start there instead of at screened ones,
+    at constant speed with the window's longest lap (an energy plan).
+
+    Raises:
+        TaskError: bad input found while setting up (e.g. unreachable placement).
+        PlanningError: every start failed (the message lists their statuses).
+    """
+    start = time.perf_counter()
+    plants = GridPlants.for_task(task)
+    program = GridProgram(task, plants.search, task.solver.grid_points, plants.collision)
+    if placements is not None:
+        a0 = task.profile.constant(task.lap_window.max)
+        starts = [np.concatenate([a0, p]) for p in placements[:task.solver.starts]]
+    else:
+        starts = _screened_starts(task, plants, program, progress)
     results = local_solves(task, starts, sweeper or Sweeper(), progress)
     good = [r for r in results if r.success]
     if not good:
         reasons = "; ".join(f"start {r.index + 1}: {r.reason()}" for r in results)
         stopped, checks = _stopped_at(task, program, plants, results[0].z)
-        raise PlanningError(f"every start failed: {reasons}{stopped}", checks)
+        raise PlanningError(f"every start failed: {reasons}{stopped}", checks, results)
     best = min(good, key=lambda r: r.cost)
     # The refinement keeps the best start's variable scale (measured: as few
     # iterations as a scale measured anew on the refinement grid).

@@ -95,9 +95,10 @@ class SolverSettings:
     check_factor: int
     report_grid_points: int
     max_iterations: int
-    # A start's solve is cut after this many iterations (search.py: a start
-    # that has not converged by then stalls, and ranks nothing).
-    start_max_iterations: int
+    # A start's solve (its feasibility phase included), or a refinement round
+    # after the first, is cut after this many iterations (search.py: one that
+    # has not converged by then has stalled).
+    stall_iterations: int
     tolerance: float
     # The start solves only rank the starts (search.py): a looser tolerance
     # may do for them; None: they solve to ``tolerance`` too.
