@@ -278,3 +278,49 @@ def test_the_least_infeasible_start_is_least_relative_to_each_limits_range(task)
                         violation=np.array([2.0, 0.05]), relative=np.array([0.005, 0.25]),
                         geometric=np.zeros(2), lap_time=10.0, wall_time=0.0)
     assert select_starts(task, screened, 2).chosen == [0, 1]
+
+
+def test_a_second_profile_starts_once_per_basin_where_the_first_s_starts_ended(task):
+    """search._basins: the solved starts' end placements, the least cost
+    first, one per basin (two within SEPARATION of the start box in every
+    free variable are one); failed starts give none."""
+    from irb_drake.planning.optimiser.search import _basins
+    from irb_drake.planning.optimiser.solver import LocalResult, SolveStatus
+    n_a = task.profile.order
+    span = np.array([v.start_upper - v.start_lower for v in task.placement.free])
+
+    def result(cost, p, status=SolveStatus.SOLVED):
+        z = np.concatenate([np.zeros(n_a), p])
+        return LocalResult(0, "snopt", status, "", 1, 1, 0.0, cost, z, z)
+    p = np.array([v.start_lower for v in task.placement.free]) + 0.5 * span
+    near = p + 0.5 * SEPARATION * span            # the same basin as p
+    far = p + 2.0 * SEPARATION * span * np.eye(len(span))[0]
+    basins = _basins(task, [result(60.0, near), result(50.0, p), result(55.0, far),
+                            result(10.0, p - span / 4, SolveStatus.SOLVER_FAILED)])
+    assert len(basins) == 2
+    np.testing.assert_array_equal(basins[0], p)
+    np.testing.assert_array_equal(basins[1], far)
+
+
+def test_a_dense_check_at_a_held_placement_reuses_its_path_and_gives_the_same_lap(task):
+    """GridPlants.dense_path: consecutive dense laps at one placement share
+    the joint path and clearances, and equal the lap sampled afresh (with
+    the collision model) to the last bit; another placement is its own."""
+    from irb_drake.planning.optimiser.evaluation import (
+        check_grid_points,
+        dense_trajectory,
+        sample_plan,
+    )
+    from irb_drake.planning.problem.placement import Placement
+    plants = GridPlants.for_task(task, search=False)
+    placement = Placement(alpha=0.66, beta=0.0, gamma=0.0, x_c=0.63, y_c=0.0, z_c=0.43)
+    a = task.profile.constant(9.5)
+    b = a + np.array([0.0, 0.05, 0.0, 0.0, 0.0])
+    first, second = (dense_trajectory(task, placement, x, plants) for x in (a, b))
+    assert plants.dense_path(task, placement)[0].q is first.q is second.q
+    fresh = sample_plan(task, placement, b, check_grid_points(task), plants.refine,
+                        collision=plants.collision)
+    for field in ("q", "q_dot", "q_ddot", "tau", "clearance"):
+        np.testing.assert_array_equal(getattr(second, field), getattr(fresh, field))
+    moved = dense_trajectory(task, dataclasses.replace(placement, z_c=0.40), a, plants)
+    assert not np.array_equal(moved.q, first.q)
