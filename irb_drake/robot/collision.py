@@ -201,6 +201,7 @@ class CollisionModel:
         for p in PAIRS:
             declaration.AllowBetween(owned_by(p.a), owned_by(p.b))
         scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
+        self._query_port = scene_graph.get_query_output_port()
         self._accelerations = PointAcceleration(plant, inspector, self._owner,
                                                 [(p.a, p.b) for p in PAIRS], instance)
 
@@ -219,7 +220,9 @@ class CollisionModel:
         d clearance / dq (P, n) at joints q (n,)."""
         plant, context = self._plant, self._plant_context
         plant.SetPositions(context, q)
-        query = self._scene_graph.get_query_output_port().Eval(self._sg_context)
+        query = self._query_port.Eval(self._sg_context)
+        if not derivatives:
+            return self._values(query), None
         n = len(q)
         values = np.full(len(PAIRS), self.max_distance)
         jacobian = np.zeros((len(PAIRS), n))
@@ -230,8 +233,6 @@ class CollisionModel:
             if k is None or result.distance >= values[k]:
                 continue
             values[k] = result.distance
-            if not derivatives:
-                continue
             # d(distance)/dq = nhat_BA . (J_A(p_A) - J_B(p_B)), points fixed on their bodies.
             row = np.zeros(n)
             for geometry, point, sign in ((result.id_A, result.p_ACa, 1.0),
@@ -243,7 +244,18 @@ class CollisionModel:
                     world, world)
                 row += sign * result.nhat_BA_W @ J
             jacobian[k] = row
-        return values, (jacobian if derivatives else None)
+        return values, jacobian
+
+    def _values(self, query) -> np.ndarray:
+        """The clearances (P,) of a query (the float path of :meth:`at`: the
+        dense checks' many points)."""
+        values = [self.max_distance] * len(PAIRS)
+        owner, index = self._owner, self._index
+        for result in query.ComputeSignedDistancePairwiseClosestPoints(self.max_distance):
+            k = index.get(frozenset((owner[result.id_A], owner[result.id_B])))
+            if k is not None and result.distance < values[k]:
+                values[k] = result.distance
+        return np.array(values)
 
     def boxes_at(self, q: np.ndarray) -> list[tuple[str, np.ndarray]]:
         """(owner, the 8 corners in the world (8, 3) [m]) of every box at q (for plots)."""
