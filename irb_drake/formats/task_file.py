@@ -351,7 +351,7 @@ class CellData:
 class SolverData:
     name: str = "ipopt"
     screen_samples: int = declared(0, Range(1, 100_000))
-    starts: int = declared(0, Range(1, 1000))
+    starts: int = declared(0, Range(1, 100))
     seed: int = declared(0, Range(0, 2 ** 32 - 1))
     grid_points: int = declared(0, Range(8, 2000))
     refine_grid_points: int = declared(0, Range(8, 5000))
