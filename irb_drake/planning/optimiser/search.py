@@ -11,9 +11,13 @@ search spends them only where they can win:
    their true energy and their worst violation of every per-point limit.
 2. **Starts.** The ``starts`` best screened placements that are pairwise
    apart (:data:`SEPARATION`), feasible ones first by energy, then the
-   least infeasible; each starts a local solve (IPOPT or SNOPT) on the
-   search grid, with a0 for that lap time and a_i = 0 (docs/method.md §4), in
-   parallel on the sweep's backend (sweep.py: local processes or Dask).
+   least infeasible of those that break only what a profile can mend, then
+   those that break a geometric limit (the whole range is screened too
+   where the start box has too few clear ones); each starts a local solve
+   (IPOPT or SNOPT) on the search grid, with a0 for that lap time and
+   a_i = 0 (docs/method.md §4), a geometric breach first mended by a
+   feasibility phase, each cut at ``solver.stall_iterations``, in parallel
+   on the sweep's backend (sweep.py: local processes or Dask).
 3. **Refinement** from the best start on the finer refinement grid; then
    the check of every limit on a grid ``check_factor`` times denser, with
    the exact friction. Where the check finds a violation, that limit is
@@ -628,7 +632,13 @@ def plan(task: Task, sweeper: Sweeper | None = None,
             f"{task.solver.free_form_knots}-knot spline profile"
             + (f" from the {len(basins)} distinct placements its starts ended at"
                if basins else ""))))
-    second = plan_once(spline, sweeper, progress, basins or None)
+    try:
+        second = plan_once(spline, sweeper, progress, basins or None)
+    except PlanningError:
+        if not basins:
+            raise
+        # Every start from those placements failed: the spline's own screening.
+        second = plan_once(spline, sweeper, progress)
     return dataclasses.replace(second, search_time=time.perf_counter() - start)
 
 
