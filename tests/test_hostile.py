@@ -84,7 +84,8 @@ def test_contour_csv_bytes_and_rows_the_csv_module_cannot_read(tmp_path):
     (["solver", "grid_points"], 10 ** 6, "solver.grid_points: must be in [8, 2000]"),
     (["solver", "seed"], -1, "solver.seed: must be in [0,"),
     (["solver", "tolerance"], 1e300, "solver.tolerance: must be in [0.0, 0.01]"),
-    (["profile", "order"], 100_000, "profile.order: must be <= 200"),
+    (["profile", "order"], 26, "profile.order: must be <= 25, got 26 (more fourier"),
+    (["profile"], {"kind": "spline", "order": 201}, "profile.order: must be <= 200"),
 ])
 def test_a_value_no_real_robot_or_computer_allows_is_refused(tmp_path, field, value, named):
     assert named in _refused(tmp_path, set_field(field, value))
@@ -398,3 +399,17 @@ def test_a_result_whose_robot_or_tool_file_changed_since_is_refused(tmp_path):
             assert f"planned from another {role}" in done.stderr and file in done.stderr
             assert sorted(p.name for p in out.iterdir()) == before
         (tmp_path / file).write_text(text)
+
+
+def test_a_profile_of_more_terms_than_plan_in_minutes_is_refused_on_the_command_line_too(
+        tmp_path):
+    """--profile fourier:100 (which planned for 144 s) gets the task file's
+    one line, exit 2, before any work."""
+    from conftest import run_in_process
+    done = run_in_process("optimize.py", "--profile", "fourier:100", "--out", tmp_path / "out")
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "error: profile.order: must be <= 25, got 100 (more fourier coefficients take minutes "
+        "to plan; for finer detail, a spline profile)"]
+    assert not (tmp_path / "out").exists()
+

@@ -100,8 +100,6 @@ MAX_BEND_WEIGHT = 10.0
 # An optimality tolerance above this is no optimum (1e300 "plans" 53.7 J
 # against the 52.2 J one).
 MAX_SOLVER_TOLERANCE = 1e-2
-# The most profile coefficients (Fourier terms or spline knots).
-MAX_PROFILE_ORDER = 200
 
 
 # ---------------------------------------------------------------- path section
@@ -541,8 +539,6 @@ def _validate(data: TaskData, check: Checker) -> None:
     problem = order_problem(Profile(ProfileKind(data.profile.kind), data.profile.order))
     if problem:
         check.fail("profile.order", problem)
-    if data.profile.order > MAX_PROFILE_ORDER:
-        check.fail("profile.order", f"must be <= {MAX_PROFILE_ORDER}, got {data.profile.order}")
     check.one_of("power.model", data.power.model, POWER_MODELS)
     for c in COORDINATES.values():
         v = getattr(data.placement, c.key)

@@ -53,6 +53,11 @@ class OptimiserFriction(enum.Enum):
 # The smallest number of coefficients per profile kind (a spline needs its
 # four-knot support to fit in one lap).
 _MIN_ORDER = {ProfileKind.FOURIER: 1, ProfileKind.SPLINE: 4}
+# The largest: a search's time grows steeply with the Fourier terms (measured on
+# circle_r15, 2 cores: 15 terms 2.1 s, 25 terms 23 s, 100 terms 144 s; what more
+# terms would resolve, the spline profile does), and 200 spline knots take
+# grids of 500 and 1000 points.
+_MAX_ORDER = {ProfileKind.FOURIER: 25, ProfileKind.SPLINE: 200}
 # A spline profile's grids need this many points per knot to see each
 # coefficient's bump (a coarser grid leaves directions the cost cannot see).
 SPLINE_POINTS_PER_KNOT = 2.5
@@ -168,10 +173,15 @@ class Task:
 
 def order_problem(profile: Profile) -> str | None:
     """What is wrong with the profile's number of coefficients, or None."""
-    least = _MIN_ORDER[profile.kind]
+    least, most = _MIN_ORDER[profile.kind], _MAX_ORDER[profile.kind]
     if profile.order < least:
         return (f"must be >= {least}, got {profile.order} (a {profile.kind.value} profile "
                 f"needs order >= {least})")
+    if profile.order > most:
+        hint = "; for finer detail, a spline profile" if profile.kind is ProfileKind.FOURIER \
+            else ""
+        return (f"must be <= {most}, got {profile.order} (more {profile.kind.value} "
+                f"coefficients take minutes to plan{hint})")
     return None
 
 
@@ -185,7 +195,7 @@ def with_profile(task: Task, profile: Profile) -> Task:
     more points (SPLINE_POINTS_PER_KNOT).
 
     Raises:
-        TaskError: too few coefficients for the kind.
+        TaskError: too few or too many coefficients for the kind.
     """
     problem = order_problem(profile)
     if problem:
