@@ -148,12 +148,14 @@ def test_ctrl_c_stops_the_search_with_one_line_and_exit_130(tmp_path):
     refinement, no summary), exit 130, one line, nothing written. How fast
     it stops is a wall-clock figure, not asserted here."""
     out = tmp_path / "res"
-    run = _optimize("--task", _small_task(tmp_path, screen_samples=400, starts=3,
+    # 24 starts: the whole search of 3 took 0.9 s, which a loaded machine can
+    # finish before the signal is sent.
+    run = _optimize("--task", _small_task(tmp_path, screen_samples=400, starts=24,
                                           grid_points=60),
                     "--out", out, "--jobs", 2)
-    # Wait for the first progress line: the search is running.
-    first = run.stdout.readline()
-    assert first.startswith("screening")
+    # Wait for the first start to end: the local solves are running, 23 to go.
+    assert run.stdout.readline().startswith("screening")
+    assert run.stdout.readline().startswith("start")
     run.send_signal(signal.SIGINT)
     out_text, err = run.communicate(timeout=30)
     assert "refinement" not in out_text and "search time" not in out_text
