@@ -125,3 +125,31 @@ def test_the_clearance_between_check_points_keeps_the_stated_bound():
     assert np.all(between[near] >= least[near] - 1e-9)
     ends = np.minimum(coarse.clearance, np.roll(coarse.clearance, -1, axis=0))
     assert np.any(between[near] < ends[near] - 1e-6)
+
+
+def test_a_box_the_path_runs_through_at_every_placement_is_refused_before_any_solve(tmp_path):
+    """A post on the tilt axis through the circle's side (x_c and z_c held,
+    the tilt free): every tilt runs the path through it, so the task is
+    refused after the screening, in one line naming the post, with no local
+    solve (they all failed after 3.7 s before); a post beside the path is not."""
+    import yaml
+
+    from irb_drake.planning.problem.task import TaskError
+    text = {"name": "through", "path": {"kind": "circle", "radius_mm": 120.0},
+            "lap_time_s": {"min_s": 10.0, "max_s": 12.0}, "model": "arm6",
+            "placement": {"x_c_m": {"free": False, "value": 0.7},
+                          "z_c_m": {"free": False, "value": 0.4}},
+            "cell": {"boxes": [{"name": "post", "size_mm": [60, 60, 600],
+                                "centre_mm": [700, 120, 400]}]}}
+    (tmp_path / "through.yaml").write_text(yaml.safe_dump(text))
+    task = with_overrides(load_task(str(tmp_path / "through.yaml")), screen_samples=60)
+    solved = []
+    with pytest.raises(TaskError, match=r"cell\.boxes: the path runs through a fixed box at "
+                                        r"every one of the \d+ reachable placements screened, "
+                                        r"through 'post'"):
+        plan(task, progress=lambda p: solved.append(p) if p.result else None)
+    assert solved == []
+    from irb_drake.planning.problem.cell import crossed_box
+    post = task.arm.fixtures()[0]
+    beside = np.array([[[0.7, 0.2, 0.4], [0.7, 0.0, 0.4]], [[0.7, 0.12, 0.4], [0.7, 0.0, 0.4]]])
+    assert crossed_box((post,), beside) == [None, "post"]

@@ -54,6 +54,7 @@ from irb_drake.planning.optimiser.program import (
 )
 from irb_drake.planning.optimiser.solver import LocalResult, crashed, curvature_scale, solve
 from irb_drake.planning.optimiser.sweep import Sweeper
+from irb_drake.planning.problem.cell import crossed_box
 from irb_drake.planning.problem.constraints import (
     UNITS,
     JointAcceleration,
@@ -64,6 +65,7 @@ from irb_drake.planning.problem.constraints import (
     per_point,
 )
 from irb_drake.planning.problem.energy import power, sample_trajectory
+from irb_drake.planning.problem.paths import place
 from irb_drake.planning.problem.profiles import Profile, ProfileKind, ProfileSample
 from irb_drake.planning.problem.task import (
     Objective,
@@ -682,7 +684,31 @@ def _screened_starts(task: Task, plants: GridPlants, program: GridProgram,
                 f"too few placements in the start box clear of the geometric limits: "
                 f"{task.solver.screen_samples} more over the whole range, {chosen.clear} "
                 f"distinct clear starts")))
+    if chosen.clear == 0:
+        _refuse_crossed_boxes(task, program, screened)
     return start_points(task, screened, chosen.chosen)
+
+
+def _refuse_crossed_boxes(task: Task, program: GridProgram, screened: Screened) -> None:
+    """Fails fast when the path runs through one of the cell's fixed boxes at
+    every reachable screened placement (a fixture standing where the part
+    would go, at any placement the screening tried).
+
+    Raises:
+        TaskError: naming the box most of them cross.
+    """
+    boxes = task.arm.fixtures()
+    reachable = screened.placements[np.isfinite(screened.violation)]
+    if not boxes or not len(reachable):
+        return
+    points = place(task.path.local(program.theta), task.placement.with_free(reachable.T)).p
+    crossed = crossed_box(boxes, np.broadcast_to(points, (len(reachable),) + points.shape[-2:]))
+    if None in crossed:
+        return
+    name = max(set(crossed), key=crossed.count)
+    raise TaskError(f"{task.source}: cell.boxes: the path runs through a fixed box at every one "
+                    f"of the {len(reachable)} reachable placements screened, through {name!r} "
+                    f"at {crossed.count(name)} of them")
 
 
 def plan_once(task: Task, sweeper: Sweeper | None = None,

@@ -182,6 +182,10 @@ class Arm(abc.ABC):
         own plinth and floor (the animation draws them)."""
         return ()
 
+    def fixtures(self) -> tuple[Obstacle, ...]:
+        """The cell's fixed boxes, which no placement moves."""
+        return ()
+
     @abc.abstractmethod
     def drawn_boxes(self, task: Task, placement: Placement, q: np.ndarray) -> list[np.ndarray]:
         """The corners (8, 3) [m] of each box the plot of a plan draws at
@@ -300,6 +304,9 @@ class CellArm(Arm):
 
     def obstacles(self, task, placement):
         return (workpiece_plate(task, placement), *self.cell.boxes)
+
+    def fixtures(self):
+        return self.cell.boxes
 
     def check(self, task):
         # A fixed box in the robot's base or plinth: no placement or motion moves it out.

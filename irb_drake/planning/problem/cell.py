@@ -114,3 +114,19 @@ def check_cell(task: Task, placement: Placement, q: np.ndarray,
             f"collision: {a} vs {b}, {values[row, k] * 1e3:.0f} mm at point {row} of {len(q)} "
             f"(clearance asked: {max(least[k], 0.0) * 1e3:g} mm)")
     return cell.closest(q, placement)
+
+
+def crossed_box(boxes: tuple[Obstacle, ...], points: np.ndarray) -> list[str | None]:
+    """Per path (M paths of points (M, N, 3) [m] in the base frame), the
+    name of the first of ``boxes`` one of its points lies inside (the tool's
+    tip inside a fixture: no motion along that path keeps clear of it), or
+    None."""
+    names: list[str | None] = [None] * len(points)
+    for box in boxes:
+        X = box.X_world
+        local = (points - X.translation()) @ X.rotation().matrix()   # R^T (p - o), row-wise
+        inside = np.any(np.all(np.abs(local) < 0.5 * np.asarray(box.size), axis=-1), axis=-1)
+        for m in np.flatnonzero(inside):
+            names[m] = names[m] or box.name
+    return names
+
