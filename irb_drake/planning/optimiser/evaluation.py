@@ -69,7 +69,6 @@ class GridPlants:
                           task_dynamics(task, s.refine_grid_points),
                           task.arm.collision(task))
 
-
     def dense_path(self, task: Task, placement: Placement) -> tuple[JointPath, np.ndarray]:
         """The joint path of ``placement`` on ``task``'s check grid and its
         clearances (N, P) [m]: what no profile changes, computed once for

@@ -129,4 +129,3 @@ def crossed_box(boxes: tuple[Obstacle, ...], points: np.ndarray) -> list[str | N
         for m in np.flatnonzero(inside):
             names[m] = names[m] or box.name
     return names
-
