@@ -415,6 +415,26 @@ def test_a_box_inside_the_robot_s_base_or_plinth_is_refused_when_the_task_loads(
     assert match and int(match.group(1)) >= 50, message
 
 
+def test_a_box_link_1_turns_through_at_every_angle_is_refused_when_the_task_loads(tmp_path):
+    """A 60 mm sheet across the robot's column at z 300 mm, clear of the
+    base and the plinth: link 1 meets it at every angle of joint 1, so no
+    motion of the arm is clear of it; refused as the task loads, in one line
+    naming the box (205 mm deep at the least, measured). The cells of
+    docs/cells load."""
+    from pathlib import Path
+
+    from irb_drake.planning.problem.task import TaskError
+    head = ("name: sheet\nmodel: arm6\npath: {kind: circle, radius_mm: 150.0}\n"
+            "lap_time_s: {min_s: 9.0, max_s: 10.0}\n")
+    sheet = "{name: sheet, size_mm: [3000, 3000, 60], centre_mm: [0, 0, 300]}"
+    (tmp_path / "sheet.yaml").write_text(head + f"cell: {{boxes: [{sheet}]}}\n")
+    with pytest.raises(TaskError, match=r"cell\.boxes\[0\] \(sheet\): link 1 reaches at "
+                                        r"least 205 mm into it at every angle of joint 1"):
+        load_task(str(tmp_path / "sheet.yaml"))
+    for cell in sorted((Path(__file__).resolve().parent.parent / "docs" / "cells").glob("*.yaml")):
+        assert load_task(str(cell)).arm.cell.boxes
+
+
 def test_the_part_may_rest_on_a_table_but_not_sink_into_it(task6):
     """The workpiece plate against a fixed table: resting on it (its bottom
     face on the table's top, distance 0 to rounding) keeps the collision

@@ -224,6 +224,22 @@ class CellCollision:
                     overlaps.append((self._owners[box], self._owners[part], float(distance)))
         return overlaps
 
+    def column_overlaps(self, link: str, q1: np.ndarray) -> list[tuple[str, float]]:
+        """(box, its least penetration depth [m]) of every fixed box that
+        ``link`` -- one that only joint 1 moves -- reaches into at every
+        angle of ``q1`` [rad]: what no motion of the arm leaves. The other
+        joints are held at 0; the plate, which no such pair reads, at the
+        origin."""
+        rows = [self.at(np.concatenate([[angle], np.zeros(len(self._arm_columns) - 1)]),
+                        RigidTransform() if self._plate is not None else None) for angle in q1]
+        boxes = [b for (a, b) in self.pairs if a == link and b not in (FLOOR, WORKPIECE)]
+        overlaps = []
+        for box in boxes:
+            depth = max(row[(link, box)] for row in rows)
+            if depth < -TOUCHING:
+                overlaps.append((box, -depth))
+        return overlaps
+
     def _query(self, q: np.ndarray, X_workpiece: RigidTransform | None):
         plant, context = self._plant, self._plant_context
         plant.SetPositions(context, self._instance, q)

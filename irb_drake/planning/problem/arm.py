@@ -49,6 +49,7 @@ from irb_drake.robot.dynamics import GridDynamics
 from irb_drake.robot.plant import Robot, add_robot_with_scene_graph, make_robot
 from irb_drake.robot.tool import Tool
 from irb_drake.robot.units import file_value, pose_from_file, si
+from irb_drake.robot.urdf import link_name
 
 
 class ArmCollision(Protocol):
@@ -317,6 +318,17 @@ class CellArm(Arm):
             raise TaskError(f"{task.source}: cell.boxes[{index}] ({box}): reaches "
                             f"{file_value('depth_mm', -distance):.0f} mm into the robot's "
                             f"{part} (move or shrink the box)")
+        # A fixed box that link 1 meets at every angle of joint 1 (sampled by
+        # the degree): the column turns through it whatever the arm does.
+        lower, upper = self.joint_range(task.robot)
+        q1 = np.linspace(lower[0], upper[0], 1 + math.ceil(math.degrees(upper[0] - lower[0])))
+        column = cell_collision(task).model.column_overlaps(link_name(1), q1)
+        if column:
+            box, depth = column[0]
+            index = [b.name for b in self.cell.boxes].index(box)
+            raise TaskError(f"{task.source}: cell.boxes[{index}] ({box}): link 1 reaches "
+                            f"at least {file_value('depth_mm', depth):.0f} mm into it at every "
+                            f"angle of joint 1 (move or shrink the box)")
 
     def drawn_boxes(self, task, placement, q):
         return [box_corners(b.X_world, b.size) for b in self.obstacles(task, placement)]
