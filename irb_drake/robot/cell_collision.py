@@ -198,7 +198,7 @@ class CellCollision:
         scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
         self._accelerations = PointAcceleration(plant, inspector, owners, self.pairs, instance)
 
-    def point_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+    def pair_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
         """A bound (N, P) [m/s^2] on the relative acceleration of any two
         points of each watched pair at joint rows q, q_dot, q_ddot (N, 6)
         each (robot/collision.py's PointAcceleration; the plate and the

@@ -205,7 +205,7 @@ class CollisionModel:
         self._accelerations = PointAcceleration(plant, inspector, self._owner,
                                                 [(p.a, p.b) for p in PAIRS], instance)
 
-    def point_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+    def pair_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
         """A bound (N, P) [m/s^2] on the relative acceleration of any two
         points of each watched pair at joint rows q, q_dot, q_ddot (N, n)
         each (:class:`PointAcceleration`)."""

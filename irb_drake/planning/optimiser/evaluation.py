@@ -177,15 +177,15 @@ def dense_trajectory(task: Task, placement: Placement, a: np.ndarray,
 
 def watched(lap: Trajectory, collision: ArmCollision) -> Trajectory:
     """``lap`` (floats, with its clearances) with each watched pair's bound
-    on the relative acceleration of its points (:func:`pair_accelerations`):
+    on the relative acceleration of its points (:func:`near_pair_accelerations`):
     what the Collision limit's check bounds the clearance between its
     points by (constraints.py)."""
-    return dataclasses.replace(lap, point_acceleration=pair_accelerations(
+    return dataclasses.replace(lap, pair_acceleration=near_pair_accelerations(
         collision, lap.clearance, lap.q, lap.q_dot, lap.q_ddot))
 
 
-def pair_accelerations(collision: ArmCollision, clearance: np.ndarray, q: np.ndarray,
-                       q_dot: np.ndarray, q_ddot: np.ndarray) -> np.ndarray:
+def near_pair_accelerations(collision: ArmCollision, clearance: np.ndarray, q: np.ndarray,
+                            q_dot: np.ndarray, q_ddot: np.ndarray) -> np.ndarray:
     """Each watched pair's bound (N, P) [m/s^2] on the relative acceleration
     of its points at the joint rows (N, n) each, at the points where some
     pair reads nearer than the query distance at it or the next; 0 at the
@@ -196,7 +196,7 @@ def pair_accelerations(collision: ArmCollision, clearance: np.ndarray, q: np.nda
     rows = near | np.roll(near, 1)
     out = np.zeros(np.shape(clearance))
     if rows.any():
-        out[rows] = collision.point_accelerations(q[rows], q_dot[rows], q_ddot[rows])
+        out[rows] = collision.pair_accelerations(q[rows], q_dot[rows], q_ddot[rows])
     return out
 
 
@@ -257,7 +257,7 @@ class ConstantSpeed:
             dense = dataclasses.replace(
                 sample_trajectory(self.dynamics, friction, self.dense,
                                   sample(self.dense_basis, steady)),
-                point_acceleration=h ** 2 * self.dense_acceleration)
+                pair_acceleration=h ** 2 * self.dense_acceleration)
             violates = tuple(name for name, c in check_trajectory(task, dense).items()
                              if c.max_violation > FEASIBILITY_TOLERANCE)
             laps.append(ConstantLap(float(T), float(energy), violates))
@@ -280,8 +280,8 @@ def constant_speed(task: Task, placement: Placement, plants: GridPlants,
     (report, report_basis), (dense, dense_basis) = fixed
     if clearance is None:
         clearance = plants.collision.clearances(dense.path.q, placement)
-    unit = pair_accelerations(plants.collision, clearance, dense.path.q, dense.path.dq,
-                              dense.path.ddq)
+    unit = near_pair_accelerations(plants.collision, clearance, dense.path.q, dense.path.dq,
+                                   dense.path.ddq)
     return ConstantSpeed(task, plants.refine, report, report_basis,
                          dataclasses.replace(dense, clearance=clearance), dense_basis, unit)
 

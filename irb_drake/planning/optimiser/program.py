@@ -362,8 +362,13 @@ class GridProgram:
         each in its own unit (inf where the lap could not be evaluated)."""
         if lap is None:
             return np.inf
+        return self.worst_violation(lap, [c for c in self.constraints if c.geometric])
+
+    def worst_violation(self, lap: Trajectory, constraints: list[Constraint]) -> float:
+        """The worst violation on the float ``lap`` of ``constraints`` (of this
+        program), each in its own unit; 0 where it keeps them all."""
         return max((-float(np.min(self.bounds[c.name].margin(np.reshape(c.values(lap), -1))))
-                    for c in self.constraints if c.geometric), default=0.0)
+                    for c in constraints), default=0.0)
 
     def without(self, names: frozenset[str]) -> "GridProgram":
         """This program without the constraints ``names`` (built once per set)."""

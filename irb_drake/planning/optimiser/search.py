@@ -52,7 +52,13 @@ from irb_drake.planning.optimiser.program import (
     GridProgram,
     true_energy_cost,
 )
-from irb_drake.planning.optimiser.solver import LocalResult, crashed, curvature_scale, solve
+from irb_drake.planning.optimiser.solver import (
+    LocalResult,
+    chained,
+    crashed,
+    curvature_scale,
+    solve,
+)
 from irb_drake.planning.optimiser.sweep import Sweeper
 from irb_drake.planning.problem.cell import crossed_box
 from irb_drake.planning.problem.constraints import (
@@ -313,11 +319,9 @@ def select_starts(task: Task, screened: Screened, count: int,
     order = [i for i in order if np.isfinite(screened.violation[i])]
     span = np.ptp(np.vstack([screened.placements.min(axis=0),
                              screened.placements.max(axis=0)]), axis=0)
-    span = np.where(span > 0, span, 1.0)
 
     def distinct(i, chosen):
-        return all(np.any(np.abs(screened.placements[i] - screened.placements[j])
-                          > SEPARATION * span) for j in chosen)
+        return _apart(screened.placements[i], [screened.placements[j] for j in chosen], span)
 
     chosen: list[int] = []
     passed_over: list[int] = []
@@ -356,8 +360,7 @@ def _late_violation(task: Task, program: GridProgram, lap_time: float
 
     def violation(p: np.ndarray) -> float:
         lap = program.laps(np.concatenate([a, p]), (FrictionModel.EXACT,))[FrictionModel.EXACT]
-        return max((-float(np.min(program.bounds[c.name].margin(c.values(lap))))
-                    for c in late), default=0.0)
+        return program.worst_violation(lap, late)
     return violation
 
 
@@ -377,7 +380,7 @@ def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalRe
     that finds no placement within them.
     """
     s = program.task.solver
-    budget = min(s.stall_iterations, s.max_iterations)
+    budget = s.stall_budget()
     try:
         phase = None
         if program.geometric_violation(program.float_lap(z0)) > FEASIBILITY_TOLERANCE:
@@ -394,13 +397,7 @@ def solve_start(program: GridProgram, z0: np.ndarray, index: int = 0) -> LocalRe
     # out of reach, a singular spline system) or ArithmeticError (an overflow).
     except (RuntimeError, ValueError, ArithmeticError) as e:
         return crashed(program, z0, index, e)
-    if phase is None:
-        return result
-    return dataclasses.replace(
-        result, z0=np.asarray(z0, float), wall_time=phase.wall_time + result.wall_time,
-        evaluations=phase.evaluations + result.evaluations,
-        iterations=None if None in (phase.iterations, result.iterations)
-        else phase.iterations + result.iterations, feasibility=phase)
+    return result if phase is None else chained(phase, result, feasibility=phase)
 
 
 def made_feasible(program: GridProgram, z0: np.ndarray, index: int,
@@ -500,8 +497,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
             # and solved again with half its tightening.
             result = solve(fine, z, index=len(rounds), margins=margins, scale=scale,
                            near=WARM_START_ROWS,
-                           max_iterations=min(s.stall_iterations, s.max_iterations)
-                           if rounds else None)
+                           max_iterations=s.stall_budget() if rounds else None)
             rounds.append(result)
             if progress:
                 progress(Progress(stage, len(rounds), total, result))
@@ -650,13 +646,20 @@ def _basins(task: Task, starts: list[LocalResult]) -> list[np.ndarray]:
     one), the least cost first: where a search with another profile starts."""
     n_a = task.profile.order
     span = np.array([v.start_upper - v.start_lower for v in task.placement.free])
-    span = np.where(span > 0, span, 1.0)
     basins: list[np.ndarray] = []
     for r in sorted((r for r in starts if r.success), key=lambda r: r.cost):
         p = np.asarray(r.z[n_a:], float)
-        if all(np.any(np.abs(p - b) > SEPARATION * span) for b in basins):
+        if _apart(p, basins, span):
             basins.append(p)
     return basins
+
+
+def _apart(p: np.ndarray, others: list[np.ndarray], span: np.ndarray) -> bool:
+    """Whether free placement values ``p`` lie in another basin than each of
+    ``others``: farther than SEPARATION of ``span`` (a zero span: 1) in some
+    variable."""
+    span = np.where(span > 0, span, 1.0)
+    return all(np.any(np.abs(p - q) > SEPARATION * span) for q in others)
 
 
 def _screened_starts(task: Task, plants: GridPlants, program: GridProgram,

@@ -225,11 +225,18 @@ def solve(program: GridProgram, z0: np.ndarray, index: int = 0,
     left = None if max_iterations is None else max(1, max_iterations - (first.iterations or 0))
     second = solve_once(program, first.z if first.success else z0, index, solver, margins,
                         scale, tolerance, max_iterations=left)
+    return chained(first, second)
+
+
+def chained(first: LocalResult, second: LocalResult, **fields) -> LocalResult:
+    """``second`` solved on from ``first``: its end, ``first``'s start, both
+    runs' wall time, evaluations and iterations (None if either is unknown);
+    ``fields`` replace more."""
     return dataclasses.replace(
         second, z0=first.z0, wall_time=first.wall_time + second.wall_time,
         evaluations=first.evaluations + second.evaluations,
         iterations=None if None in (first.iterations, second.iterations)
-        else first.iterations + second.iterations)
+        else first.iterations + second.iterations, **fields)
 
 
 def solve_once(program: GridProgram, z0: np.ndarray, index: int = 0,

@@ -60,7 +60,7 @@ class ArmCollision(Protocol):
         """Clearances (N, P) [m] of joint rows q (N, n) at ``placement``
         (floats or Duals, the derivatives carried through)."""
 
-    def point_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+    def pair_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
         """A bound (N, P) [m/s^2] on the relative acceleration of any two
         points of each watched pair at joint rows q, q_dot, q_ddot (N, n)
         each (floats)."""

@@ -74,10 +74,10 @@ class TaskCell:
         (floats or Duals, the derivatives carried through)."""
         return self.model.clearances(q, *_plate_frame(placement, self._centre))
 
-    def point_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
+    def pair_accelerations(self, q: np.ndarray, v: np.ndarray, vdot: np.ndarray) -> np.ndarray:
         """A bound (N, P) [m/s^2] on the relative acceleration of any two
         points of each watched pair at joint rows q, q_dot, q_ddot (N, 6) each."""
-        return self.model.point_accelerations(q, v, vdot)
+        return self.model.pair_accelerations(q, v, vdot)
 
     def closest(self, q: np.ndarray, placement: Placement) -> CellClearance:
         """The closest watched pair over joint rows ``q`` (N, 6) at ``placement``."""

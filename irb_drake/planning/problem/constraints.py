@@ -329,7 +329,7 @@ class Collision(Constraint):
         min(d_k, d_k+1) - A dt_k^2 / 8, with A the pair's bound on its
         points' relative acceleration, the larger at either end."""
         d = np.asarray(dual.value(lap.clearance), float)
-        if lap.point_acceleration is None:
+        if lap.pair_acceleration is None:
             return d.reshape(-1)
         return (np.minimum(d, np.roll(d, -1, axis=0)) - self.dip(lap)).reshape(-1)
 
@@ -340,7 +340,7 @@ class Collision(Constraint):
         (:meth:`checked`)."""
         t = lap.t
         dt = np.diff(np.append(t, float(dual.value(lap.lap_time)) + t[0]))
-        a = np.asarray(lap.point_acceleration, float)
+        a = np.asarray(lap.pair_acceleration, float)
         return np.maximum(a, np.roll(a, -1, axis=0)) * (dt ** 2 / 8)[:, None]
 
     def detail(self, lap, index):
@@ -350,7 +350,7 @@ class Collision(Constraint):
             return f"every pair {QUERY_DISTANCE * 1e3:.0f} mm or more apart"
         text = f"{pair}, {distance * 1e3:.0f} mm"
         # Between the check points is worth saying only where the points keep the clearance.
-        if lap.point_acceleration is None or distance < self.clearance[index % len(self.pairs)]:
+        if lap.pair_acceleration is None or distance < self.clearance[index % len(self.pairs)]:
             return text
         least = float(self.checked(lap)[index])
         dip = float(self.dip(lap)[k, index % len(self.pairs)])

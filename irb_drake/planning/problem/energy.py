@@ -107,7 +107,7 @@ class Trajectory:
     # (N, P) [m/s^2] a bound on the relative acceleration of any two points of
     # each watched pair, where a check bounds the clearance between its points
     # (constraints.Collision)
-    point_acceleration: np.ndarray | None = None
+    pair_acceleration: np.ndarray | None = None
 
     @property
     def weights(self) -> np.ndarray:

@@ -117,6 +117,10 @@ class SolverSettings:
     # planned again with (planning/optimiser/search.py, plan); 0: never.
     free_form_knots: int
 
+    def stall_budget(self) -> int:
+        """The iterations a start, or a refinement round after the first, has."""
+        return min(self.stall_iterations, self.max_iterations)
+
     def tolerance_of_starts(self) -> float:
         """The optimality tolerance of the start solves."""
         return self.tolerance if self.start_tolerance is None else self.start_tolerance
