@@ -354,13 +354,20 @@ def start_points(task: Task, screened: Screened, chosen: list[int]) -> list[np.n
 def _late_violation(task: Task, program: GridProgram, lap_time: float
                     ) -> Callable[[np.ndarray], float]:
     """A placement's worst violation, at constant speed on the search grid, of
-    the limits the screening leaves out (``Constraint.screened`` False)."""
+    the limits the screening leaves out (``Constraint.screened`` False);
+    each placement evaluated once (a second choice of starts, after the
+    whole range is screened, asks again of the first one's)."""
     a = task.profile.constant(lap_time)
     late = [c for c in program.constraints if not c.screened]
+    known: dict[bytes, float] = {}
 
     def violation(p: np.ndarray) -> float:
-        lap = program.laps(np.concatenate([a, p]), (FrictionModel.EXACT,))[FrictionModel.EXACT]
-        return program.worst_violation(lap, late)
+        key = np.asarray(p, float).tobytes()
+        if key not in known:
+            lap = program.laps(np.concatenate([a, p]),
+                               (FrictionModel.EXACT,))[FrictionModel.EXACT]
+            known[key] = program.worst_violation(lap, late)
+        return known[key]
     return violation
 
 
