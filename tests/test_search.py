@@ -324,3 +324,36 @@ def test_a_dense_check_at_a_held_placement_reuses_its_path_and_gives_the_same_la
         np.testing.assert_array_equal(getattr(second, field), getattr(fresh, field))
     moved = dense_trajectory(task, dataclasses.replace(placement, z_c=0.40), a, plants)
     assert not np.array_equal(moved.q, first.q)
+
+
+def test_a_fourier_plan_that_cannot_slow_at_tight_corners_is_cut_at_the_stall_budget(
+        tmp_path, task, short_plan):
+    """A hexagon of 200 mm sides with 10 mm corners: the five-cosine plan's
+    best start already breaks the acceleration bound on the dense grid, so
+    its first refinement round (216 iterations uncut, measured) is cut at
+    solver.stall_iterations and the plan is handed to the spline as it was
+    after the uncut round: infeasible by the acceleration bound. From a
+    circle's plan that keeps every limit the first round is the solver's own."""
+    import yaml
+
+    from irb_drake.formats.task_file import TASKS_DIR, load_task
+    from irb_drake.planning.optimiser.search import _corners_too_tight, _first_budget, plan_once
+    raw = yaml.safe_load((TASKS_DIR / "rectangle_glue.yaml").read_text())
+    raw["path"] = {"kind": "rounded_polygon", "corner_radius_mm": 10.0,
+                   "vertices_mm": [[200.0, 0.0], [100.0, 173.2], [-100.0, 173.2],
+                                   [-200.0, 0.0], [-100.0, -173.2], [100.0, -173.2]]}
+    raw["lap_time_s"] = {"min_s": 14.0, "max_s": 16.0}
+    (tmp_path / "hexagon.yaml").write_text(yaml.safe_dump(raw))
+    hexagon = with_overrides(load_task(str(tmp_path / "hexagon.yaml")), starts=2)
+    first = plan_once(hexagon)
+    budget = hexagon.solver.stall_budget()
+    assert budget < 216
+    assert first.refinements[0].iterations <= budget + 1 and not first.refinements[0].success
+    assert not first.feasible and _corners_too_tight(hexagon, first.checks)
+
+    short = _short(task)
+    plants = GridPlants.for_task(short)
+    program = GridProgram(short, plants.search, short.solver.grid_points)
+    assert short_plan.feasible
+    z = program.join(short_plan.coefficients, short_plan.placement)
+    assert _first_budget(short, program, plants, z) is None

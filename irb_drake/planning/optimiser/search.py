@@ -450,7 +450,8 @@ def refinement_grid(task: Task, points: int) -> np.ndarray:
 
 def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | None = None,
            progress: ProgressCallback | None = None, solve_first: bool = False,
-           cost: Cost | None = None, stage: Stage | None = None
+           cost: Cost | None = None, stage: Stage | None = None,
+           first_budget: int | None = None
            ) -> tuple[list[LocalResult], np.ndarray, dict | None, object]:
     """Refinement from z0 on the refinement grid (:func:`refinement_grid`),
     checked on the dense grid, with back-off of violated limits; the
@@ -474,7 +475,9 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
     checks saying what it keeps.
 
     ``cost`` is what each round minimises (default the search's); ``stage``
-    names its rounds in the progress (default :attr:`Stage.REFINEMENT`).
+    names its rounds in the progress (default :attr:`Stage.REFINEMENT`);
+    ``first_budget`` caps the first round's iterations (default: the task's
+    ``solver.max_iterations``).
     """
     s = task.solver
     stage = stage or Stage.REFINEMENT
@@ -504,7 +507,7 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
             # and solved again with half its tightening.
             result = solve(fine, z, index=len(rounds), margins=margins, scale=scale,
                            near=WARM_START_ROWS,
-                           max_iterations=s.stall_budget() if rounds else None)
+                           max_iterations=s.stall_budget() if rounds else first_budget)
             rounds.append(result)
             if progress:
                 progress(Progress(stage, len(rounds), total, result))
@@ -751,7 +754,9 @@ def plan_once(task: Task, sweeper: Sweeper | None = None,
     best = min(good, key=lambda r: r.cost)
     # The refinement keeps the best start's variable scale (measured: as few
     # iterations as a scale measured anew on the refinement grid).
-    rounds, z, checks, trajectory = refine(task, plants, best.z, best.scale, progress)
+    rounds, z, checks, trajectory = refine(task, plants, best.z, best.scale, progress,
+                                           first_budget=_first_budget(task, program, plants,
+                                                                      best.z))
     if checks is None:
         # The refinement failed: keep the best start's plan, checked the same way.
         z = best.z
@@ -766,6 +771,25 @@ def plan_once(task: Task, sweeper: Sweeper | None = None,
     if task.objective is Objective.ENERGY:
         result = deliver(task, plants, result, progress, steady)
     return dataclasses.replace(result, search_time=time.perf_counter() - start)
+
+
+def _first_budget(task: Task, program: GridProgram, plants: GridPlants, z: np.ndarray
+                  ) -> int | None:
+    """The first refinement round's iteration cap from the best start z:
+    the stall budget where a Fourier plan that breaks an acceleration or jerk
+    bound is planned again with a spline (:func:`plan`) and z breaks one
+    already on the dense grid -- that round would fail in hundreds of
+    iterations (measured: 189-216 on 5-10 mm corners) before the spline
+    takes over, and the spline takes over from a cut round just as well;
+    None (the solver's own cap) otherwise."""
+    if not (_replans(task) and task.profile.kind is ProfileKind.FOURIER):
+        return None
+    a, _ = program.split(z)
+    try:
+        checks = check_trajectory(task, dense_trajectory(task, program.placement(z), a, plants))
+    except (UnreachableError, ValueError):
+        return None
+    return task.solver.stall_budget() if _corners_too_tight(task, checks) else None
 
 
 def deliver(task: Task, plants: GridPlants, optimum: Plan,
