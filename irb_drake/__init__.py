@@ -11,3 +11,12 @@ Subpackages, imports pointing one way only:
 
 Each may import the ones above it, never one below.
 """
+
+import os
+
+# One BLAS thread per process, unless the user set it: the planner's matrices
+# are small (tens to hundreds of rows), and OpenBLAS's own threads only contend
+# with a sweep's worker processes for the cores (measured on 2 cores: each of 2
+# workers solved a 24-knot spline start 2.4x slower with them; one process
+# alone, no faster). Set here because OpenBLAS reads it once, when numpy loads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

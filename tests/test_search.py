@@ -3,6 +3,7 @@ starts, a short optimisation of circle_r15 (feasible, better than its start,
 reproducible), and its failures."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -326,30 +327,40 @@ def test_a_dense_check_at_a_held_placement_reuses_its_path_and_gives_the_same_la
     assert not np.array_equal(moved.q, first.q)
 
 
-def test_a_fourier_plan_that_cannot_slow_at_tight_corners_is_cut_at_the_stall_budget(
-        tmp_path, task, short_plan):
-    """A hexagon of 200 mm sides with 10 mm corners: the five-cosine plan's
-    best start already breaks the acceleration bound on the dense grid, so
-    its first refinement round (216 iterations uncut, measured) is cut at
-    solver.stall_iterations and the plan is handed to the spline as it was
-    after the uncut round: infeasible by the acceleration bound. From a
-    circle's plan that keeps every limit the first round is the solver's own."""
-    import yaml
+SHAPES = Path(__file__).resolve().parents[1] / "docs" / "shapes"
 
-    from irb_drake.formats.task_file import TASKS_DIR, load_task
-    from irb_drake.planning.optimiser.search import _corners_too_tight, _first_budget, plan_once
-    raw = yaml.safe_load((TASKS_DIR / "rectangle_glue.yaml").read_text())
-    raw["path"] = {"kind": "rounded_polygon", "corner_radius_mm": 10.0,
-                   "vertices_mm": [[200.0, 0.0], [100.0, 173.2], [-100.0, 173.2],
-                                   [-200.0, 0.0], [-100.0, -173.2], [100.0, -173.2]]}
-    raw["lap_time_s"] = {"min_s": 14.0, "max_s": 16.0}
-    (tmp_path / "hexagon.yaml").write_text(yaml.safe_dump(raw))
-    hexagon = with_overrides(load_task(str(tmp_path / "hexagon.yaml")), starts=2)
-    first = plan_once(hexagon)
-    budget = hexagon.solver.stall_budget()
-    assert budget < 216
-    assert first.refinements[0].iterations <= budget + 1 and not first.refinements[0].success
-    assert not first.feasible and _corners_too_tight(hexagon, first.checks)
+
+def test_a_fourier_plan_that_cannot_slow_at_tight_corners_skips_or_cuts_its_refinement(
+        task, short_plan):
+    """Where the five-cosine plan's best start already breaks the
+    acceleration bound on the dense grid, its first refinement round -- one
+    that fails before the spline takes over -- is left out (the hexagon with
+    10 mm corners: broken by more than CORNER_SKIP times the bound's range;
+    216 iterations uncut, measured) or cut at solver.stall_iterations (the
+    star with 15 mm corners, broken a little). Either way the plan handed to
+    the spline breaks the acceleration bound. From a circle's plan that
+    keeps every limit the first round is the solver's own."""
+    from irb_drake.formats.task_file import load_task
+    from irb_drake.planning.optimiser.evaluation import check_grid_points
+    from irb_drake.planning.optimiser.search import (
+        CORNER_SKIP,
+        _corners_too_tight,
+        _first_budget,
+        plan_once,
+    )
+    from irb_drake.planning.problem.constraints import bound_width
+    hexagon = with_overrides(load_task(str(SHAPES / "hexagon_10mm_corners.yaml")), starts=2)
+    skipped = plan_once(hexagon)
+    assert skipped.refinements == [] and not skipped.feasible
+    assert _corners_too_tight(hexagon, skipped.checks)
+    assert skipped.checks["joint_acceleration"].max_violation > CORNER_SKIP * bound_width(
+        hexagon, "joint_acceleration", check_grid_points(hexagon))
+
+    star = with_overrides(load_task(str(SHAPES / "star_15mm_corners.yaml")), starts=2)
+    cut = plan_once(star)
+    assert cut.refinements[0].iterations <= star.solver.stall_budget() + 1
+    assert not cut.refinements[0].success and not cut.feasible
+    assert _corners_too_tight(star, cut.checks)
 
     short = _short(task)
     plants = GridPlants.for_task(short)
@@ -357,3 +368,20 @@ def test_a_fourier_plan_that_cannot_slow_at_tight_corners_is_cut_at_the_stall_bu
     assert short_plan.feasible
     z = program.join(short_plan.coefficients, short_plan.placement)
     assert _first_budget(short, program, plants, z) is None
+
+
+def test_a_back_off_round_is_cut_at_its_own_budget_the_first_round_is_not():
+    """solver.back_off_iterations caps each back-off round of the
+    refinement (a round on the grid of the round before; figure_eight: one of
+    52 iterations by default), not the first (27)."""
+    from irb_drake.formats.task_file import load_task
+    budget = 20
+
+    def back_offs(p):
+        return [r for before, r in zip(p.refinements, p.refinements[1:])
+                if r.grid_points == before.grid_points]
+    default = plan(load_task("figure_eight"))
+    assert max(r.iterations for r in back_offs(default)) > budget
+    cut = plan(with_overrides(load_task("figure_eight"), back_off_iterations=budget))
+    assert cut.refinements[0].iterations > budget
+    assert back_offs(cut) and all(r.iterations <= budget + 1 for r in back_offs(cut))

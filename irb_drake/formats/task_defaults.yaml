@@ -67,7 +67,8 @@ solver:
   check_factor: 10             # constraints re-checked on a grid this much denser than that
   report_grid_points: 3001     # reported energy: a grid independent of the optimiser's
   max_iterations: 300
-  stall_iterations: 80         # a start (its feasibility phase included) or a refinement round after the first not converged in this many is cut
+  stall_iterations: 80         # a start (its feasibility phase included) not converged in this many is cut
+  back_off_iterations: 60      # a back-off round of the refinement (bounds tightened) not converged in this many is cut
   tolerance: 1.0e-7            # optimality tolerance of the refinement (the plan)
   start_tolerance: 1.0e-3      # of the search-grid solves: they only rank the starts (null: tolerance)
   lbfgs_history: 20            # IPOPT limited_memory_max_history (quasi-Newton memory)

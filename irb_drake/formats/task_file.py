@@ -357,6 +357,7 @@ class SolverData:
     report_grid_points: int = declared(0, Range(8, 100_000))
     max_iterations: int = declared(0, Range(1, 100_000))
     stall_iterations: int = declared(0, Range(1, 100_000))
+    back_off_iterations: int = declared(0, Range(1, 100_000))
     tolerance: float = declared(0.0, Range(0.0, MAX_SOLVER_TOLERANCE, above=True))
     # The start solves only rank the starts (search.py): a looser tolerance
     # may do for them; unset, they solve to ``tolerance`` too.

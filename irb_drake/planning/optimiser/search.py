@@ -22,7 +22,8 @@ search spends them only where they can win:
    the check of every limit on a grid ``check_factor`` times denser, with
    the exact friction. Where the check finds a violation, that limit is
    tightened by :data:`BACK_OFF_FACTOR` times it and the refinement repeated
-   (at most ``back_off_rounds`` times).
+   (at most ``back_off_rounds`` times), each such round cut at
+   ``solver.back_off_iterations``.
 4. **The true energy** on the task's report grid (evaluation.py).
 """
 
@@ -88,6 +89,14 @@ BACK_OFF_FACTOR = 1.5   # a violated bound is tightened by this x the violation
 # A back-off round that fails to solve is solved again with half its
 # tightening, at most this many times in a row (then on a doubled grid).
 HALVINGS = 2
+
+# A five-cosine start breaking an acceleration or jerk bound by more than this
+# x the bound's narrowest range on the dense grid goes to the spline with no
+# refinement round (_first_budget; measured: 3.2-6.9 rad/s² on 5-10 mm
+# corners against ranges of 0.2 rad/s², at most 0.12 on the shapes the five
+# cosines plan, and on a star with 15 mm corners).
+CORNER_SKIP = 5.0
+
 # A refinement round starts at an optimum (of the search grid, or of the round
 # before a back-off): the rows of a two-sided limit farther than this fraction
 # of its range from a bound there are left out of its program and checked
@@ -502,12 +511,14 @@ def refine(task: Task, plants: GridPlants, z0: np.ndarray, scale: np.ndarray | N
 
     while checked < total:
         if solve_now:
-            # A round after the first starts at a checked solution with its
-            # bounds moved a little: one that stalls is cut (solver.stall_iterations)
-            # and solved again with half its tightening.
+            # A round after the first starts at a checked solution: a back-off
+            # (its bounds moved a little) that stalls is cut at
+            # solver.back_off_iterations and solved again with half its
+            # tightening; the first round on a doubled grid at the stall budget.
+            budget = (first_budget if not rounds
+                      else s.back_off_budget() if margins else s.stall_budget())
             result = solve(fine, z, index=len(rounds), margins=margins, scale=scale,
-                           near=WARM_START_ROWS,
-                           max_iterations=s.stall_budget() if rounds else first_budget)
+                           near=WARM_START_ROWS, max_iterations=budget)
             rounds.append(result)
             if progress:
                 progress(Progress(stage, len(rounds), total, result))
@@ -754,9 +765,12 @@ def plan_once(task: Task, sweeper: Sweeper | None = None,
     best = min(good, key=lambda r: r.cost)
     # The refinement keeps the best start's variable scale (measured: as few
     # iterations as a scale measured anew on the refinement grid).
-    rounds, z, checks, trajectory = refine(task, plants, best.z, best.scale, progress,
-                                           first_budget=_first_budget(task, program, plants,
-                                                                      best.z))
+    budget = _first_budget(task, program, plants, best.z)
+    if budget == 0:
+        rounds, z, checks, trajectory = [], best.z, None, None
+    else:
+        rounds, z, checks, trajectory = refine(task, plants, best.z, best.scale, progress,
+                                               first_budget=budget)
     if checks is None:
         # The refinement failed: keep the best start's plan, checked the same way.
         z = best.z
@@ -775,13 +789,15 @@ def plan_once(task: Task, sweeper: Sweeper | None = None,
 
 def _first_budget(task: Task, program: GridProgram, plants: GridPlants, z: np.ndarray
                   ) -> int | None:
-    """The first refinement round's iteration cap from the best start z:
-    the stall budget where a Fourier plan that breaks an acceleration or jerk
-    bound is planned again with a spline (:func:`plan`) and z breaks one
-    already on the dense grid -- that round would fail in hundreds of
-    iterations (measured: 189-216 on 5-10 mm corners) before the spline
-    takes over, and the spline takes over from a cut round just as well;
-    None (the solver's own cap) otherwise."""
+    """The first refinement round's iteration cap from the best start z,
+    where a Fourier plan that breaks an acceleration or jerk bound is
+    planned again with a spline (:func:`plan`) and z breaks one already on
+    the dense grid: 0 (no round) where it breaks one by more than
+    :data:`CORNER_SKIP` times that bound's narrowest range, else the stall
+    budget. Such a round fails in hundreds of iterations (measured: 189-216
+    on 5-10 mm corners, whose starts break the bound by 3.2-6.9 rad/s²)
+    before the spline takes over, and the spline takes over just as well
+    without it. None (the solver's own cap) otherwise."""
     if not (_replans(task) and task.profile.kind is ProfileKind.FOURIER):
         return None
     a, _ = program.split(z)
@@ -789,7 +805,12 @@ def _first_budget(task: Task, program: GridProgram, plants: GridPlants, z: np.nd
         checks = check_trajectory(task, dense_trajectory(task, program.placement(z), a, plants))
     except (UnreachableError, ValueError):
         return None
-    return task.solver.stall_budget() if _corners_too_tight(task, checks) else None
+    if not _corners_too_tight(task, checks):
+        return None
+    points = check_grid_points(task)
+    far = any(checks[n].max_violation > CORNER_SKIP * bound_width(task, n, points)
+              for n in ("joint_acceleration", "joint_jerk") if n in checks)
+    return 0 if far else task.solver.stall_budget()
 
 
 def deliver(task: Task, plants: GridPlants, optimum: Plan,

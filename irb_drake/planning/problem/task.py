@@ -104,6 +104,9 @@ class SolverSettings:
     # after the first, is cut after this many iterations (search.py: one that
     # has not converged by then has stalled).
     stall_iterations: int
+    # A back-off round (a refinement round that starts at a checked solution
+    # with its bounds moved a little) is cut after this many.
+    back_off_iterations: int
     tolerance: float
     # The start solves only rank the starts (search.py): a looser tolerance
     # may do for them; None: they solve to ``tolerance`` too.
@@ -118,8 +121,13 @@ class SolverSettings:
     free_form_knots: int
 
     def stall_budget(self) -> int:
-        """The iterations a start, or a refinement round after the first, has."""
+        """The iterations a start, or the first refinement round on a doubled
+        grid, has."""
         return min(self.stall_iterations, self.max_iterations)
+
+    def back_off_budget(self) -> int:
+        """The iterations a back-off round of the refinement has."""
+        return min(self.back_off_iterations, self.max_iterations)
 
     def tolerance_of_starts(self) -> float:
         """The optimality tolerance of the start solves."""
