@@ -461,3 +461,49 @@ def test_a_batch_of_placements_puts_the_path_where_each_placement_alone_does():
                 assert getattr(batch, field).shape == (3, 7, 3)
                 assert getattr(batch, field)[m] == pytest.approx(getattr(alone, field),
                                                                  abs=1e-15)
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_a_bead_on_a_part_is_its_path_turned_moved_and_run_either_way(paths, reverse):
+    """OnPart: the inner path turned 30 deg about the normal and moved 40, -25
+    mm in the plane, forward or reversed. Its derivatives are finite
+    differences of its own points, its points are the inner's moved rigidly
+    (reversed: at 2 pi - theta, from the same start), length and curvature
+    are the inner's, projection recovers theta, and its moves run from the
+    start back to it along the moved path (reversed: the same total length)."""
+    from irb_drake.planning.problem.paths import OnPart
+    inner = paths["rectangle_glue"]
+    bead = OnPart(inner, offset=np.array([0.04, -0.025]), turn=np.radians(30), reverse=reverse)
+    theta = _away_from_joints(inner, 40)
+    h = 1e-5
+    centre, ahead, behind = (bead.local(theta + d) for d in (0.0, h, -h))
+    for lower, higher in (("p", "dp"), ("dp", "ddp"), ("ddp", "dddp"), ("dddp", "ddddp")):
+        fd = (getattr(ahead, lower) - getattr(behind, lower)) / (2 * h)
+        scale = max(1.0, np.abs(getattr(centre, higher)).max())
+        assert getattr(centre, higher) == pytest.approx(fd, abs=1e-7 * scale)
+    c, s = math.cos(np.radians(30)), math.sin(np.radians(30))
+    moved = inner.local(2 * np.pi - theta if reverse else theta).p @ np.array(
+        [[c, s, 0], [-s, c, 0], [0, 0, 1]]) + np.array([0.04, -0.025, 0.0])
+    np.testing.assert_allclose(centre.p, moved, atol=1e-15)
+    start = bead.local(np.array([0.0])).p[0]
+    np.testing.assert_allclose(start, OnPart(inner, [0.04, -0.025], np.radians(30)).local(
+        np.array([0.0])).p[0], atol=1e-15)
+    assert bead.length() == inner.length()
+    np.testing.assert_allclose(bead.curvature(theta), inner.curvature(
+        2 * np.pi - theta if reverse else theta), rtol=1e-12)
+    for t, p in zip(theta, centre.p):
+        assert bead.project_local(p) == pytest.approx(t, abs=1e-9)
+        assert bead.project_local(p, near=t) == pytest.approx(t, abs=1e-9)
+    moves = bead.moves(0.5e-3)
+    assert moves[-1].to == pytest.approx(start, abs=1e-12)
+    dense = bead.local(np.linspace(0, 2 * np.pi, 20001)).p
+    for m in moves:   # on the path, or a biarc's joint within the tolerance of it
+        assert np.min(np.linalg.norm(dense - m.to, axis=1)) <= 0.5e-3
+        assert np.linalg.norm(bead.local(np.array([m.theta])).p[0] - m.to) <= 0.5e-3 + 1e-9
+    lengths = []
+    for run in (moves, OnPart(inner, [0.04, -0.025], np.radians(30)).moves(0.5e-3)):
+        here, total = start, 0.0
+        for m in run:
+            total, here = total + m.length(here), m.to
+        lengths.append(total)
+    assert lengths[0] == pytest.approx(lengths[1], rel=1e-12)

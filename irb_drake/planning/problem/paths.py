@@ -24,6 +24,9 @@ The kinds:
   (planning/problem/splines.py) parameterised by normalised arc length,
   theta = 2 pi s / L, so that the periodic Fourier profile applies to every
   kind unchanged and a constant theta_dot is a constant TCP speed.
+
+:class:`OnPart` puts a path of any kind on a part (turned and moved in the
+part's plane, run either way): the beads of a work cycle share one placement.
 """
 
 from __future__ import annotations
@@ -653,3 +656,69 @@ class Contour(ArcLengthPath):
             gap = np.linalg.norm(p - (a + t[..., None] * d), axis=-1).min(axis=1)
             worst = max(worst, float(gap.max()))
         return worst
+
+
+class OnPart(Path):
+    """A bead on a part: the path ``inner`` turned by ``turn`` [rad] about
+    the part's normal (the path frame's z) and moved by ``offset`` (x, y)
+    [m] in the part's plane, so that several beads share one placement of
+    the part (a work cycle); ``reverse`` runs it the other way round,
+    s(theta) = inner(2 pi - theta), from the same start point."""
+
+    def __init__(self, inner: Path, offset: np.ndarray = np.zeros(2), turn: float = 0.0,
+                 reverse: bool = False):
+        self.inner, self.reverse = inner, reverse
+        self.offset = np.array([*np.asarray(offset, float), 0.0])
+        self.turn = float(turn)
+        c, s = math.cos(self.turn), math.sin(self.turn)
+        self.rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        self.kind = inner.kind
+        self.closed = inner.closed
+
+    def reversed(self) -> "OnPart":
+        """The same bead run the other way round."""
+        return OnPart(self.inner, self.offset[:2], self.turn, not self.reverse)
+
+    def _to_part(self, x: np.ndarray) -> np.ndarray:   # a vector of the inner frame, (N, 3)
+        return x @ self.rotation.T
+
+    def local(self, theta: np.ndarray) -> TcpJet:
+        theta = np.asarray(theta, float)
+        jet = self.inner.local(TWO_PI - theta if self.reverse else theta)
+        # d/dtheta of inner(2 pi - theta): each odd derivative changes sign.
+        sign = -1.0 if self.reverse else 1.0
+        return TcpJet(p=self._to_part(jet.p) + self.offset, dp=sign * self._to_part(jet.dp),
+                      ddp=self._to_part(jet.ddp), dddp=sign * self._to_part(jet.dddp),
+                      ddddp=self._to_part(jet.ddddp))
+
+    def length(self) -> float:
+        return self.inner.length()
+
+    def curvature(self, theta: np.ndarray) -> np.ndarray:
+        theta = np.atleast_1d(np.asarray(theta, float))
+        return self.inner.curvature(TWO_PI - theta if self.reverse else theta)
+
+    def project_local(self, point: np.ndarray, near: float | None = None) -> float:
+        inner_point = self.rotation.T @ (np.asarray(point, float) - self.offset)
+        if not self.reverse:
+            return self.inner.project_local(inner_point, near)
+        theta = self.inner.project_local(inner_point, None if near is None else TWO_PI - near)
+        return (TWO_PI - theta) % TWO_PI
+
+    def moves(self, tolerance: float) -> list[Move]:
+        inner = self.inner.moves(tolerance)
+
+        def placed(m: Move) -> Move:
+            return Move(m.kind, to=self.rotation @ m.to + self.offset, theta=m.theta,
+                        via=None if m.via is None else self.rotation @ m.via + self.offset)
+        if not self.reverse:
+            return [placed(m) for m in inner]
+        # Run backwards: the move that ended at point i now starts there and
+        # ends where its predecessor ended (the start, for the first), through
+        # the same via.
+        start = self.inner.local(np.array([0.0])).p[0]
+        ends = [start] + [m.to for m in inner[:-1]]
+        thetas = [TWO_PI] + [m.theta for m in inner[:-1]]
+        backwards = [Move(m.kind, to=end, theta=(TWO_PI - theta) if theta < TWO_PI else TWO_PI,
+                          via=m.via) for m, end, theta in zip(inner, ends, thetas)]
+        return [placed(m) for m in reversed(backwards)]
