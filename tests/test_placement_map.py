@@ -21,8 +21,8 @@ from irb_drake.planning.studies.placement_map import (
     UNREACHABLE,
     MapProfile,
     _constant_cell,
-    _optimised_cell,
     map_row,
+    optimised_cell,
 )
 from irb_drake.robot.kinematics import UnreachableError
 
@@ -57,7 +57,7 @@ def test_constant_cell_energy_equals_a_finer_independent_grid(task, plants, grid
 def test_optimised_cell_at_the_free_optimum_is_the_plan(task, plants, optimum):
     """Holding the placement at the free optimum, the cell's profile reaches
     the plan's energy (the plan's own refinement, from a constant start)."""
-    cell = _optimised_cell(task, plants, optimum.placement, None)
+    cell = optimised_cell(task, plants, optimum.placement, None)
     assert cell.feasible
     assert cell.energy == pytest.approx(optimum.energy, rel=2e-4)
 
@@ -67,7 +67,7 @@ def test_optimised_cell_is_feasible_and_no_worse_than_its_constant_start(task, p
     and its penalised energy (what the optimiser minimises) is below that of
     the feasible constant-speed lap it started from."""
     placement = Placement(alpha=ALPHA, x_c=0.75, z_c=0.35)
-    cell = _optimised_cell(task, plants, placement, None)
+    cell = optimised_cell(task, plants, placement, None)
     assert cell.feasible
     held = fixed_at(task, placement)
     again = evaluate_plan(held, placement, cell.coefficients)
@@ -80,11 +80,11 @@ def test_optimised_cell_is_feasible_and_no_worse_than_its_constant_start(task, p
 
 def test_masked_cells_name_the_limit_an_independent_check_finds(task, plants):
     far = Placement(alpha=ALPHA, x_c=1.4, z_c=1.4)
-    assert _optimised_cell(task, plants, far, None).reasons == (UNREACHABLE,)
+    assert optimised_cell(task, plants, far, None).reasons == (UNREACHABLE,)
     # Close to the base, tilted: the dense check of a constant lap says which
     # limits break; the geometric ones come first, whatever the profile.
     near = Placement(alpha=ALPHA, x_c=0.4, z_c=0.33)
-    cell = _optimised_cell(task, plants, near, None)
+    cell = optimised_cell(task, plants, near, None)
     held = fixed_at(task, near)
     checks = evaluate_plan(held, near, task.profile.constant(task.lap_window.max)).checks
     broken = {n for n, c in checks.items() if c.max_violation > FEASIBILITY_TOLERANCE}
@@ -119,7 +119,7 @@ def test_warm_started_row_equals_cold_cells(task, plants):
     placements = [Placement(alpha=ALPHA, x_c=x, z_c=0.4) for x in (0.66, 0.68, 0.70, 0.72)]
     row = map_row(task, MapProfile.OPTIMISED, None, placements)
     for cell, p in zip(row, placements):
-        cold = _optimised_cell(task, plants, p, None)
+        cold = optimised_cell(task, plants, p, None)
         assert cell.feasible and cold.feasible
         assert cell.energy == pytest.approx(cold.energy, rel=2e-4)
 

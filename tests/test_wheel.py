@@ -1,5 +1,5 @@
 """A regular (non-editable) install: the wheel carries the robot files, the
-shipped tasks and settings, and its irb-drake command plans from any folder."""
+shipped tasks, cycles and settings, and its irb-drake command plans from any folder."""
 
 import os
 import subprocess
@@ -28,6 +28,8 @@ def test_wheel_carries_the_data_files(wheel):
     tasks = ROOT / "irb_drake" / "planning" / "tasks"
     for f in sorted(tasks.glob("*.yaml")) + sorted(tasks.glob("*.csv")):
         assert f"irb_drake/planning/tasks/{f.name}" in names
+    for f in sorted((ROOT / "irb_drake" / "planning" / "cycles").glob("*.yaml")):
+        assert f"irb_drake/planning/cycles/{f.name}" in names
     assert "irb_drake/execution/execution.yaml" in names
 
 

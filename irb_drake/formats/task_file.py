@@ -454,13 +454,24 @@ def load_task(name_or_file: str = DEFAULT_TASK, model: str | None = None) -> Tas
     if not path.is_file():
         raise TaskError(f"{name_or_file}: no such task file, and not a shipped task "
                         f"({', '.join(shipped_tasks())})")
+    return task_from(path, model=model)
+
+
+def task_from(path: Path, text: str | None = None, model: str | None = None) -> Task:
+    """The task of the task file ``path``, or of ``text`` read as if it
+    were that file's (a work cycle's bead: formats/cycle_file.py): files it
+    names are found beside ``path``, and ``path`` is what it was made from.
+
+    Raises:
+        TaskError: one line naming ``path`` and the field.
+    """
 
     def validate(data: TaskData, check: Checker) -> None:
         if model is not None:
             data.model = model
         _validate(data, check)
 
-    data = load_checked(TaskData, path, validate, TaskError, defaults=task_defaults())
+    data = load_checked(TaskData, path, validate, TaskError, defaults=task_defaults(), text=text)
     if model is None:
         _check_arm_sections(data, path)
     robot_file = Path(data.robot_file) if data.robot_file else DEFAULT_ROBOT_FILE

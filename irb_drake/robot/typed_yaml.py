@@ -97,8 +97,9 @@ def check_declared(data, check: "Checker", where: str = "") -> None:
 
 
 def load_typed(schema: type, filename: str | Path, defaults=None, required: bool = True,
-               renamed: dict[str, str] | None = None):
-    """Loads ``filename`` into the dataclass ``schema``.
+               renamed: dict[str, str] | None = None, text: str | None = None):
+    """Loads ``filename`` (or ``text``, which ``filename`` then only names
+    in messages) into the dataclass ``schema``.
 
     Without ``defaults`` every field must be present and known, except an
     ``Optional`` one, which may be left out (it is then None). With
@@ -111,16 +112,8 @@ def load_typed(schema: type, filename: str | Path, defaults=None, required: bool
     it is now) is named with where it went.
     """
     path = Path(filename)
-    text = read_text(path)
-    try:
-        raw = yaml.load(text, Loader=_UniqueKeyLoader)
-    except yaml.MarkedYAMLError as e:
-        where = f"line {e.problem_mark.line + 1}: " if e.problem_mark else ""
-        raise ConfigError(f"{path}: {where}not valid YAML: {e.problem}") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of fields at the top level")
+    text = read_text(path) if text is None else text
+    raw = read_mapping(path, text)
     problem = _find_problem(raw, schema, "", defaults is not None, required)
     if problem:
         field = problem.split(": ", 1)[0]
@@ -133,6 +126,25 @@ def load_typed(schema: type, filename: str | Path, defaults=None, required: bool
                                allow_schema_with_no_yaml=True)
     except (RuntimeError, ValueError, TypeError, AssertionError) as e:
         raise ConfigError(f"{path}: {' '.join(str(e).split())}")
+
+
+def read_mapping(path: Path, text: str) -> dict:
+    """The YAML mapping ``text`` holds (``path`` names it in messages); a
+    key given twice is an error.
+
+    Raises:
+        ConfigError: not valid YAML (naming the line), or not a mapping.
+    """
+    try:
+        raw = yaml.load(text, Loader=_UniqueKeyLoader)
+    except yaml.MarkedYAMLError as e:
+        where = f"line {e.problem_mark.line + 1}: " if e.problem_mark else ""
+        raise ConfigError(f"{path}: {where}not valid YAML: {e.problem}") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML: {' '.join(str(e).split())}") from None
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: expected a mapping of fields at the top level")
+    return raw
 
 
 def read_text(path: Path) -> str:
@@ -284,13 +296,13 @@ def _join(where: str, key: str) -> str:
 def load_checked(schema: type, filename: str | Path,
                  validate: Callable[[object, "Checker"], None],
                  error: type[ConfigError] = ConfigError, defaults=None,
-                 renamed: dict[str, str] | None = None):
-    """``filename`` loaded into ``schema`` (:func:`load_typed`, over
-    ``defaults`` if given), its fields' declared ranges checked
-    (:func:`check_declared`), then ``validate(data, checker)``; every failure
-    raises ``error``, one line naming the file and the field."""
+                 renamed: dict[str, str] | None = None, text: str | None = None):
+    """``filename`` (or ``text``, as :func:`load_typed`) loaded into
+    ``schema`` (over ``defaults`` if given), its fields' declared ranges
+    checked (:func:`check_declared`), then ``validate(data, checker)``; every
+    failure raises ``error``, one line naming the file and the field."""
     try:
-        data = load_typed(schema, filename, defaults, renamed=renamed)
+        data = load_typed(schema, filename, defaults, renamed=renamed, text=text)
     except ConfigError as e:
         if error is ConfigError:
             raise

@@ -164,7 +164,7 @@ def cell_cost(task: Task) -> Cost | None:
     return None
 
 
-def _optimised_cell(task: Task, plants: GridPlants, placement: Placement,
+def optimised_cell(task: Task, plants: GridPlants, placement: Placement,
                     start: np.ndarray | None) -> Cell:
     """The energy-optimal profile at ``placement`` within the task's lap
     window (:func:`cell_cost`), from ``start`` (default: constant speed at
@@ -206,7 +206,7 @@ def map_row(task: Task, profile: MapProfile, lap_time: float | None,
         if profile is MapProfile.CONSTANT:
             cell = _constant_cell(task, plants, placement, lap_time)
         else:
-            cell = _optimised_cell(task, plants, placement, start)
+            cell = optimised_cell(task, plants, placement, start)
             if cell.feasible:
                 start = cell.coefficients
         cells.append(cell)

@@ -1,0 +1,47 @@
+"""A work cycle: the beads of one part, placed once, and what joins them
+(docs/method.md §8).
+
+Each bead is a :class:`~irb_drake.planning.problem.task.Task` whose path is
+an :class:`~irb_drake.planning.problem.paths.OnPart` (the bead's own shape,
+turned and moved in the part's plane); every bead shares the part's
+placement space, arm, cell and limits. Between the beads the robot moves
+through the air: from ``home`` to the first bead's approach point, from a
+bead's retract point to the next one's approach point, back home.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from irb_drake.planning.problem.placement import PlacementSpace
+from irb_drake.planning.problem.task import LapWindow, Task
+
+
+@dataclasses.dataclass(frozen=True)
+class Bead:
+    """One bead of the part: its name and its task (path on the part, lap window)."""
+    name: str
+    task: Task
+
+
+@dataclasses.dataclass(frozen=True)
+class Cycle:
+    """A validated work cycle in SI units."""
+    name: str
+    description: str
+    source: str                  # the cycle file it was read from
+    beads: tuple                 # Bead, in the user's order
+    home: np.ndarray             # joint angles [rad], one per joint of the arm
+    approach: float              # approach distance along the tool axis [m]
+    retract: float               # retract distance along the tool axis [m]
+    window: LapWindow            # the whole cycle's time [s]
+
+    @property
+    def placement(self) -> PlacementSpace:
+        """The part's placement space (every bead's)."""
+        return self.beads[0].task.placement
+
+    def bead(self, name: str) -> Bead:
+        return next(b for b in self.beads if b.name == name)
