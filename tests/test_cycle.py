@@ -1,6 +1,8 @@
 """Work cycles (issue 33, first part): the cycle file and its one-line
 errors, the beads put on the part, and the part's placement for all beads."""
 
+import math
+
 import numpy as np
 import pytest
 import yaml
@@ -62,19 +64,22 @@ def test_a_wrong_cycle_file_is_one_line_naming_the_field(tmp_path, change, named
 
 
 @pytest.fixture(scope="module")
-def demo_part():
-    # 20 s on one core (the polish's composite solves, three back-off rounds).
+def demo_plan():
+    """The demo cycle planned: 25 s on one core (the part study's polish
+    takes most of it)."""
+    from irb_drake.planning.studies.cycle import plan_cycle
     cycle = load_cycle()
-    return cycle, place_part(cycle)
+    return cycle, plan_cycle(cycle)
 
 
 @pytest.mark.slow
-def test_the_part_s_placement_serves_every_bead_within_every_limit(demo_part):
+def test_the_part_s_placement_serves_every_bead_within_every_limit(demo_plan):
     """The demo's part placement: every bead's profile there, re-evaluated
     on its own (the true energy on the report grid, every limit on the
     dense grid), keeps every limit and costs what the study says; the best
     is the least of the feasible candidates and the sum of its beads."""
-    cycle, part = demo_part
+    cycle, plan = demo_plan
+    part = plan.part
     best = part.best
     assert best is not None and best.feasible
     for bead, profile, forward, reverse in zip(cycle.beads, best.beads,
@@ -103,3 +108,190 @@ def test_a_one_bead_cycle_places_its_part_near_the_free_optimum_of_its_task(tmp_
     part = place_part(cycle)
     assert part.best is not None
     assert free.energy * (1 - 2e-3) <= part.best.energy <= free.energy * 1.02
+
+
+# ---------------------------------------------------------------- air moves
+
+
+@pytest.fixture(scope="module")
+def home_move():
+    """The demo's move from home to the outer bead's start at a placement
+    the part study finds (held here), and that task and placement."""
+    from irb_drake.planning.problem.placement import Placement
+    from irb_drake.planning.studies.air_moves import plan_path
+    from irb_drake.planning.studies.cycle import bead_start
+    cycle = load_cycle()
+    task = cycle.beads[0].task
+    placement = Placement(alpha=0.6216, beta=-1.5724, x_c=0.7006, z_c=0.3872)
+    return task, placement, plan_path(task, placement, cycle.home, bead_start(task, placement))
+
+
+def test_an_air_move_runs_from_rest_to_rest_inside_the_range_and_clear(home_move):
+    """The path starts and ends at its configurations at rest; every point
+    of it sampled 2000 times (its program held 24) lies inside the joint
+    range and keeps the task's clearance from every watched pair."""
+    task, placement, move = home_move
+    d1 = move.path.MakeDerivative(1)
+    np.testing.assert_allclose(move.path.value(0.0).ravel(), move.start, atol=1e-9)
+    np.testing.assert_allclose(move.path.value(1.0).ravel(), move.end, atol=1e-9)
+    np.testing.assert_allclose(d1.value(0.0).ravel(), 0.0, atol=1e-9)
+    np.testing.assert_allclose(d1.value(1.0).ravel(), 0.0, atol=1e-9)
+    _, r, _, _ = move.samples(2000)
+    lower, upper = task.arm.joint_range(task.robot)
+    assert np.all(r >= lower - 1e-9) and np.all(r <= upper + 1e-9)
+    assert task.arm.collision(task).clearances(r, placement).min() >= task.clearance - 1e-4
+    back = move.reversed()
+    np.testing.assert_allclose(back.path.value(0.3).ravel(), move.path.value(0.7).ravel(),
+                               atol=1e-12)
+
+
+def test_a_frictionless_lossless_air_move_spends_its_potential_energy(home_move):
+    """With no friction and the regenerative power model at efficiency 1
+    (P = sum tau q_dot), a rest-to-rest move's energy is the change of
+    potential energy between its ends (the plant's own CalcPotentialEnergy,
+    an independent computation), at any duration."""
+    import dataclasses
+
+    from irb_drake.planning.problem.energy import PowerModel
+    from irb_drake.planning.studies.air_moves import timed
+    task, placement, move = home_move
+    f = task.robot.friction
+    still = dataclasses.replace(f, Fs=0 * f.Fs, Fc=0 * f.Fc, Fv=0 * f.Fv,
+                                penalty_torque=0 * f.penalty_torque)
+    ideal = dataclasses.replace(task, robot=dataclasses.replace(task.robot, friction=still),
+                                power=PowerModel("regenerative", 1.0))
+    robot = task.arm.robot(task.robot)
+    context = robot.plant.CreateDefaultContext()
+
+    def potential(q):
+        robot.plant.SetPositions(context, q)
+        return robot.plant.CalcPotentialEnergy(context)
+    change = potential(move.end) - potential(move.start)
+    assert abs(change) > 1.0
+    for duration in (1.5, 4.0):
+        assert timed(ideal, placement, move, duration).energy == pytest.approx(change, rel=2e-3)
+
+
+# ------------------------------------------------------- order and time split
+
+
+def _tables(rng, count: int):
+    from irb_drake.planning.studies.cycle_order import MoveTable
+
+    def table():
+        durations = np.sort(rng.uniform(0.3, 3.0, 4))
+        energies = rng.uniform(2.0, 30.0, 4)
+        energies[rng.random(4) < 0.15] = np.nan      # a duration breaking a limit
+        return MoveTable(durations, energies)
+    return dict(home_to=[table() for _ in range(count)], to_home=[table() for _ in range(count)],
+                approach=[table() for _ in range(count)], retract=[table() for _ in range(count)],
+                between={(i, j): table() for i in range(count) for j in range(count) if i != j})
+
+
+def test_the_time_split_is_the_least_energy_choice_that_fits():
+    """cycle_order.split against every choice enumerated: the same least
+    energy among those whose durations, each rounded up to the time step,
+    fit the budget; never over the budget."""
+    import itertools
+
+    from irb_drake.planning.studies.cycle_order import TIME_STEP, split, tour_moves
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        tables = _tables(rng, 2)
+        moves = tour_moves((0, 1), **tables)
+        budget = 7.0
+        got = split(moves, budget)
+        best = np.inf
+        for choice in itertools.product(range(4), repeat=len(moves)):
+            energy = sum(m.energies[d] for m, d in zip(moves, choice))
+            steps = sum(math.ceil(m.durations[d] / TIME_STEP - 1e-9)
+                        for m, d in zip(moves, choice))
+            if np.isfinite(energy) and steps * TIME_STEP <= budget + 1e-9:
+                best = min(best, energy)
+        if np.isfinite(best):
+            assert got.energy == pytest.approx(best) and got.time <= budget
+        else:
+            assert got is None
+
+
+def test_the_heuristic_order_on_seven_beads_against_every_order():
+    """On random seven-bead cycles the heuristic order (nearest neighbour,
+    2-opt and or-opt on the split's energy) is never below the exhaustive
+    optimum over 5040 orders (a check of both) and within 5 % of it on
+    average (measured on 6 such cycles: 1.0 % on average, 3.0 % at most)."""
+    import itertools
+
+    from irb_drake.planning.studies.cycle_order import heuristic_order, split, tour_moves
+    rng = np.random.default_rng(3)
+    gaps = []
+    for _ in range(3):
+        tables = _tables(rng, 7)
+        cost = {o: split(tour_moves(o, **tables), 30.0) for o in
+                itertools.permutations(range(7))}
+        best = min(c.energy for c in cost.values() if c is not None)
+        mine = cost[heuristic_order(7, tables, 30.0)]
+        assert mine is not None and mine.energy >= best - 1e-9
+        gaps.append(mine.energy / best - 1)
+    assert np.mean(gaps) < 0.05
+
+
+# ------------------------------------------------------------- the cycle
+
+
+@pytest.mark.slow
+def test_the_demo_cycle_plans_within_its_window_and_no_worse_than_the_user_s_order(demo_plan):
+    """plan_cycle on the demo: every segment with a finite energy, the beads
+    once each, the cycle inside its window, the order's energy at most the
+    user's order's, the beads' segments the part study's profiles."""
+    from irb_drake.planning.studies.cycle import SegmentKind
+    cycle, plan = demo_plan
+    beads = [s for s in plan.segments if s.kind is SegmentKind.BEAD]
+    assert sorted(s.name for s in beads) == sorted(b.name for b in cycle.beads)
+    assert all(np.isfinite(s.energy) and s.duration > 0 for s in plan.segments)
+    assert plan.cycle_time <= cycle.window.max + 1e-9
+    assert plan.energy <= plan.user_energy + 1e-9
+    assert sum(s.energy for s in beads) == pytest.approx(plan.part.best.energy)
+    assert plan.segments[0].name.startswith("home") and plan.segments[-1].name.endswith("home")
+
+
+# ---------------------------------------------------------------- the command
+
+SMALL = {"name": "two_holes", "home_deg": [0.0, 10.0, 10.0],
+         "cycle_time_s": {"min_s": 5.0, "max_s": 30.0},
+         "task": {"solver": {"screen_samples": 120, "starts": 2}},
+         "beads": [{"name": "left", "path": {"kind": "circle", "radius_mm": 60.0},
+                    "offset_mm": [-90.0, 0.0], "lap_time_s": {"min_s": 5.0, "max_s": 6.0}},
+                   {"name": "right", "path": {"kind": "circle", "radius_mm": 60.0},
+                    "offset_mm": [90.0, 0.0], "lap_time_s": {"min_s": 5.0, "max_s": 6.0}}]}
+
+
+def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_path):
+    """irb-drake cycle on a two-bead planning3 cycle: exit 0, cycle.yaml's
+    energy the sum of its segments, inside the window, each bead once, the
+    waterfall beside it. A window too short for the moves: exit 1, one
+    line naming cycle_time_s, the earlier set untouched. A wrong field: exit
+    2, one line, nothing written."""
+    from conftest import run_in_process
+    out = tmp_path / "out"
+    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, SMALL), "--out", out,
+                          "--jobs", "1")
+    assert done.returncode == 0, done.stderr
+    record = yaml.safe_load((out / "cycle.yaml").read_text())
+    assert record["feasible"] and sorted(record["order"]) == ["left", "right"]
+    assert record["energy_J"] == pytest.approx(sum(s["energy_J"] for s in record["segments"]))
+    assert record["cycle_time_s"] <= 30.0 + 1e-9
+    assert record["energy_J"] <= record["user_order"]["energy_J"] + 1e-9
+    assert [s["name"] for s in record["segments"] if s["kind"] == "bead"] == record["order"]
+    assert (out / "waterfall.png").stat().st_size > 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    short = dict(SMALL, cycle_time_s={"min_s": 5.0, "max_s": 12.5})
+    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, short), "--out", out,
+                          "--jobs", "1")
+    assert done.returncode == 1 and done.stderr.count("\n") == 1
+    assert "cycle_time_s" in done.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    wrong = dict(SMALL, beads=[dict(SMALL["beads"][0], speed=1)])
+    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, wrong), "--out",
+                          tmp_path / "none")
+    assert done.returncode == 2 and done.stderr.count("\n") == 1
+    assert "beads[0].speed" in done.stderr and not (tmp_path / "none").exists()

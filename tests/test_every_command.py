@@ -58,10 +58,11 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
 def test_the_tour_is_every_command_that_plans_executes_or_reports():
     """The README's tour names every command but the identification
     commands (their own logs and robot file: test_friction_identification.py,
-    test_identification_commands.py)."""
+    test_identification_commands.py) and the work cycle's (its own cycle file:
+    test_cycle.py)."""
     from irb_drake.commands import COMMANDS
     assert {argv[0] for argv in TOUR} == set(COMMANDS) - {
-        "friction-experiment", "identify-friction", "excitation", "identify-dynamics"}
+        "friction-experiment", "identify-friction", "excitation", "identify-dynamics", "cycle"}
 
 
 @pytest.mark.slow

@@ -25,6 +25,7 @@ COMMANDS = {
     "identify-dynamics": "identify_dynamics",
     "robustness": "robustness",
     "plot-paths": "plot_paths",
+    "cycle": "cycle",
 }
 PROGRAM = "irb-drake"
 

@@ -330,7 +330,7 @@ def select_starts(task: Task, screened: Screened, count: int,
                              screened.placements.max(axis=0)]), axis=0)
 
     def distinct(i, chosen):
-        return _apart(screened.placements[i], [screened.placements[j] for j in chosen], span)
+        return apart(screened.placements[i], [screened.placements[j] for j in chosen], span)
 
     chosen: list[int] = []
     passed_over: list[int] = []
@@ -670,12 +670,12 @@ def _basins(task: Task, starts: list[LocalResult]) -> list[np.ndarray]:
     basins: list[np.ndarray] = []
     for r in sorted((r for r in starts if r.success), key=lambda r: r.cost):
         p = np.asarray(r.z[n_a:], float)
-        if _apart(p, basins, span):
+        if apart(p, basins, span):
             basins.append(p)
     return basins
 
 
-def _apart(p: np.ndarray, others: list[np.ndarray], span: np.ndarray) -> bool:
+def apart(p: np.ndarray, others: list[np.ndarray], span: np.ndarray) -> bool:
     """Whether free placement values ``p`` lie in another basin than each of
     ``others``: farther than SEPARATION of ``span`` (a zero span: 1) in some
     variable."""

@@ -26,6 +26,11 @@ place of one lap's energy:
    limits backed off where a bead breaks one on the dense grid, as the
    refinement does. Its placement is kept where every bead's held-placement
    profile there (step 3) is feasible and the sum lower.
+
+Then the cycle (:func:`plan_cycle`): every move between home and the beads'
+approach points, down to each bead's start and up again, by air_moves.py at
+that placement, and the order and time split within the cycle's window by
+cycle_order.py.
 """
 
 from __future__ import annotations
@@ -43,15 +48,29 @@ from irb_drake.planning.optimiser.program import (
     GridProgram,
     true_energy_cost,
 )
-from irb_drake.planning.optimiser.search import BACK_OFF_FACTOR, _apart, refinement_grid, screen
+from irb_drake.planning.optimiser.search import BACK_OFF_FACTOR, apart, refinement_grid, screen
 from irb_drake.planning.optimiser.solver import curvature_scale, solve_once
 from irb_drake.planning.optimiser.sweep import ProgressCallback, Sweeper
 from irb_drake.planning.problem.constraints import Bounds
 from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.problem.task import Task, TaskError
+from irb_drake.planning.studies.air_moves import (
+    AirMoveError,
+    AirPath,
+    least_duration,
+    plan_path,
+    timed,
+)
+from irb_drake.planning.studies.cycle_order import (
+    MoveTable,
+    Split,
+    best_order,
+    split,
+    tour_moves,
+)
 from irb_drake.planning.studies.placement_map import optimised_cell
-from irb_drake.robot.kinematics import UnreachableError
+from irb_drake.robot.kinematics import UnreachableError, WristError
 
 
 class Direction(enum.Enum):
@@ -147,25 +166,47 @@ def candidates(cycle: Cycle, P: np.ndarray, energy: np.ndarray, worst: np.ndarra
     for i in order:
         if len(chosen) == first.solver.starts:
             break
-        if _apart(P[i], [P[j] for j in chosen], span):
+        if apart(P[i], [P[j] for j in chosen], span):
             chosen.append(int(i))
     return chosen
 
 
 def candidate_job(forward: tuple[Task, ...], reverse: tuple[Task, ...], names: tuple[str, ...],
-                  placement: Placement, screened_energy: float) -> PartCandidate:
+                  placement: Placement, screened_energy: float, lifts: tuple[float, ...]
+                  ) -> PartCandidate:
     """A sweep job (step 3): every bead's profile at ``placement``, both
-    ways round, the cheaper feasible one kept (forward where neither is)."""
+    ways round, the cheaper feasible one kept (forward where neither is); a
+    bead whose start raised by each of ``lifts`` [m] (its approach and
+    retract points) leaves the joint range or the reach is infeasible
+    (:data:`LIFTED`)."""
     beads = []
     for name, ahead, back in zip(names, forward, reverse):
         runs = []
         for task, direction in ((ahead, Direction.FORWARD), (back, Direction.REVERSE)):
             cell = optimised_cell(task, GridPlants.for_task(task, search=False), placement, None)
-            runs.append(BeadProfile(name, direction, cell.energy, cell.lap_time, cell.reasons,
+            reasons = cell.reasons or (() if all(_lifted_start(task, placement, d) is not None
+                                                 for d in lifts) else (LIFTED,))
+            runs.append(BeadProfile(name, direction, cell.energy, cell.lap_time, reasons,
                                     cell.coefficients))
         feasible = [r for r in runs if r.feasible]
         beads.append(min(feasible, key=lambda r: r.energy) if feasible else runs[0])
     return PartCandidate(placement, screened_energy, tuple(beads))
+
+
+#: the reason a bead is infeasible whose approach or retract point the arm cannot reach
+LIFTED = "approach or retract point out of reach"
+
+
+def _lifted_start(task: Task, placement: Placement, distance: float) -> np.ndarray | None:
+    """The joint angles at the bead's start raised ``distance`` [m] along
+    the part's normal, None where that leaves the reach or the joint range."""
+    try:
+        q = bead_start(task, lifted(placement, distance))
+    except (UnreachableError, WristError):
+        return None
+    lower, upper = task.arm.joint_range(task.robot)
+    n = len(q)
+    return q if np.all((q >= lower[:n]) & (q <= upper[:n])) else None
 
 
 class PartProgram:
@@ -268,7 +309,7 @@ def polished(cycle: Cycle, candidate: PartCandidate) -> PartCandidate | None:
     else:
         return None
     again = candidate_job(forward, reverse, tuple(b.name for b in cycle.beads), placement,
-                          candidate.screened_energy)
+                          candidate.screened_energy, (cycle.approach, cycle.retract))
     return again if again.feasible and again.energy < candidate.energy else None
 
 
@@ -286,11 +327,169 @@ def place_part(cycle: Cycle, sweeper: Sweeper | None = None,
     chosen = candidates(cycle, P, energy, worst)
     forward, reverse = bead_tasks(cycle, Direction.FORWARD), bead_tasks(cycle, Direction.REVERSE)
     names = tuple(b.name for b in cycle.beads)
-    jobs = [(forward, reverse, names, cycle.placement.with_free(P[i]), float(energy[i]))
-            for i in chosen]
+    jobs = [(forward, reverse, names, cycle.placement.with_free(P[i]), float(energy[i]),
+             (cycle.approach, cycle.retract)) for i in chosen]
     tried = tuple((sweeper or Sweeper()).map(candidate_job, jobs, progress))
     feasible = [c for c in tried if c.feasible]
     best = min(feasible, key=lambda c: c.energy) if feasible else None
     if best is not None:
         best = polished(cycle, best) or best
     return PartPlan(best, tried, len(P), time.perf_counter() - start)
+
+
+# ------------------------------------------------------------------ the cycle
+
+# The durations each move is timed at: the joint speed bounds' shortest
+# times these (air_moves.least_duration).
+DURATION_FACTORS = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+class SegmentKind(enum.Enum):
+    AIR = "air"                # between home and the approach points
+    APPROACH = "approach"      # from a bead's approach point down to its start
+    BEAD = "bead"              # one lap of the bead
+    RETRACT = "retract"        # from the bead's start (its end) up to its retract point
+
+
+@dataclasses.dataclass(frozen=True)
+class Segment:
+    """One segment of the cycle (SI units)."""
+    kind: SegmentKind
+    name: str                    # e.g. "home -> outer", "outer"
+    duration: float              # [s]
+    energy: float                # true energy [J]
+
+
+@dataclasses.dataclass(frozen=True)
+class CyclePlan:
+    """A planned cycle: the part's placement and its beads' profiles, the
+    order, every segment, and the same at the user's order."""
+    part: PartPlan
+    order: tuple[str, ...]
+    segments: tuple              # Segment, in the order run
+    user_segments: tuple         # the same at the beads' order in the cycle file
+    wall_time: float             # [s]
+
+    @property
+    def energy(self) -> float:
+        return float(sum(s.energy for s in self.segments))
+
+    @property
+    def cycle_time(self) -> float:
+        return float(sum(s.duration for s in self.segments))
+
+    @property
+    def user_energy(self) -> float:
+        return float(sum(s.energy for s in self.user_segments))
+
+
+class CyclePlanningError(RuntimeError):
+    """No cycle keeps every limit (one line: which part of it fails)."""
+
+
+def lifted(placement: Placement, distance: float) -> Placement:
+    """The placement moved ``distance`` [m] along the part's normal, toward
+    the tool (its approach and retract points lie there)."""
+    n = np.asarray(placement.rotation(), float)[:, 2]
+    return dataclasses.replace(placement, x_c=placement.x_c + distance * n[0],
+                               y_c=placement.y_c + distance * n[1],
+                               z_c=placement.z_c + distance * n[2])
+
+
+def bead_start(task: Task, placement: Placement) -> np.ndarray:
+    """The joint angles at the bead's start (theta = 0) at ``placement``, on
+    the branch its lap takes."""
+    theta = refinement_grid(task, task.solver.refine_grid_points)
+    return task.arm.path(task, theta).at(placement).q[0]
+
+
+def _table(task: Task, placement: Placement, move: AirPath) -> MoveTable:
+    """The move timed at each of DURATION_FACTORS."""
+    shortest = least_duration(task, move)
+    durations = np.array([f * shortest for f in DURATION_FACTORS])
+    energies = []
+    for duration in durations:
+        t = timed(task, placement, move, duration)
+        energies.append(t.energy if t.feasible(task.clearance) else np.nan)
+    return MoveTable(durations, np.array(energies))
+
+
+def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
+               progress: ProgressCallback | None = None) -> CyclePlan:
+    """The cycle's plan: the part's placement and bead profiles
+    (:func:`place_part`), every move's path and timings (air_moves.py), the
+    order and the time split (cycle_order.py) within the cycle's window.
+
+    Raises:
+        CyclePlanningError: no placement serves every bead, a move has no
+            collision-free path, or no split fits the window.
+        TaskError: a bead no screened placement reaches.
+    """
+    start = time.perf_counter()
+    part = place_part(cycle, sweeper, progress)
+    if part.best is None:
+        raise CyclePlanningError(f"{cycle.source}: no placement of the part tried lets every "
+                                 f"bead keep every limit ({_why(part)})")
+    best, placement = part.best, part.best.placement
+    tasks = [b.task if p.direction is Direction.FORWARD else
+             dataclasses.replace(b.task, path=b.task.path.reversed())
+             for b, p in zip(cycle.beads, best.beads)]
+    names = [b.name for b in cycle.beads]
+    task = tasks[0]
+    starts = [bead_start(t, placement) for t in tasks]
+    above = [bead_start(t, lifted(placement, cycle.approach)) for t in tasks]
+    after = [bead_start(t, lifted(placement, cycle.retract)) for t in tasks]
+
+    def table(name: str, q_from: np.ndarray, q_to: np.ndarray) -> MoveTable:
+        try:
+            return _table(task, placement, plan_path(task, placement, q_from, q_to))
+        except AirMoveError as e:
+            raise CyclePlanningError(f"{cycle.source}: {name}: {e}") from None
+    count = len(names)
+    tables = dict(
+        home_to=[table(f"home -> {n}", cycle.home, q) for n, q in zip(names, above)],
+        to_home=[table(f"{n} -> home", q, cycle.home) for n, q in zip(names, after)],
+        approach=[table(f"{n} approach", a, s) for n, a, s in zip(names, above, starts)],
+        retract=[table(f"{n} retract", s, r) for n, s, r in zip(names, starts, after)],
+        between={(i, j): table(f"{names[i]} -> {names[j]}", after[i], above[j])
+                 for i in range(count) for j in range(count) if i != j})
+    laps = sum(p.lap_time for p in best.beads)
+    budget = cycle.window.max - laps
+    found = best_order(count, tables, budget)
+    user = split(tour_moves(tuple(range(count)), **tables), budget)
+    if found is None or user is None:
+        raise CyclePlanningError(
+            f"{cycle.source}: cycle_time_s: the beads take {laps:.2f} s of the window's "
+            f"{cycle.window.max:g} s, and the moves between them cannot keep their limits in "
+            f"the {max(budget, 0):.2f} s left")
+    order, chosen = found
+    return CyclePlan(part, tuple(names[i] for i in order),
+                     _segments(order, chosen, names, best, tables),
+                     _segments(tuple(range(count)), user, names, best, tables),
+                     time.perf_counter() - start)
+
+
+def _segments(order: tuple[int, ...], chosen: Split, names: list[str], best: PartCandidate,
+              tables: dict) -> tuple[Segment, ...]:
+    """The segments of the cycle run in ``order`` with ``chosen`` durations."""
+    moves = tour_moves(order, **tables)
+    kinds, labels = [SegmentKind.AIR], [f"home -> {names[order[0]]}"]
+    for k, i in enumerate(order):
+        after = f"{names[i]} -> {names[order[k + 1]]}" if k + 1 < len(order) \
+            else f"{names[i]} -> home"
+        kinds += [SegmentKind.APPROACH, SegmentKind.RETRACT, SegmentKind.AIR]
+        labels += [f"{names[i]} approach", f"{names[i]} retract", after]
+    out = []
+    for move, d, kind, label in zip(moves, chosen.choice, kinds, labels):
+        out.append(Segment(kind, label, float(move.durations[d]), float(move.energies[d])))
+        if kind is SegmentKind.APPROACH:
+            bead = best.beads[names.index(label.removesuffix(" approach"))]
+            out.append(Segment(SegmentKind.BEAD, bead.name, bead.lap_time, bead.energy))
+    return tuple(out)
+
+
+def _why(part: PartPlan) -> str:
+    """What the candidates' beads broke, for the message."""
+    broken = sorted({f"{b.name}: {b.reasons[0]}" for c in part.candidates for b in c.beads
+                     if not b.feasible})
+    return "; ".join(broken) or "none was tried"

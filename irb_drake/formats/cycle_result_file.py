@@ -1,0 +1,51 @@
+"""cycle.yaml: what ``irb-drake cycle`` planned (docs/user_guide.md, *Work
+cycles*), in the files' units (degrees, metres, seconds, joules)."""
+
+import math
+
+import yaml
+
+from irb_drake.planning.problem.cycle import Cycle
+from irb_drake.planning.problem.placement import placement_record
+from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind
+from irb_drake.robot.typed_yaml import file_digest
+
+CYCLE_RESULT_FILE = "cycle.yaml"
+
+
+def cycle_dict(cycle: Cycle, plan: CyclePlan) -> dict:
+    """The plan of ``cycle`` as cycle.yaml holds it."""
+    best = plan.part.best
+    task = cycle.beads[0].task
+    moves = [s for s in plan.segments if s.kind is not SegmentKind.BEAD]
+    return {
+        "cycle_file": cycle.source,
+        "inputs": {"cycle_file": {"file": cycle.source, "sha256": file_digest(cycle.source)}},
+        "model": task.arm.name,
+        "assumed": list(task.robot.assumed),
+        "feasible": True,
+        "energy_J": plan.energy,
+        "cycle_time_s": plan.cycle_time,
+        "cycle_time_window_s": cycle.window.record(),
+        "order": list(plan.order),
+        "placement": placement_record(best.placement),
+        "beads": {b.name: {"direction": b.direction.value, "lap_time_s": b.lap_time,
+                           "energy_J": b.energy, "coefficients": [float(a) for a in
+                                                                  b.coefficients]}
+                  for b in best.beads},
+        "beads_energy_J": float(sum(b.energy for b in best.beads)),
+        "moves_energy_J": float(sum(s.energy for s in moves)),
+        "segments": [{"kind": s.kind.value, "name": s.name, "duration_s": s.duration,
+                      "energy_J": s.energy} for s in plan.segments],
+        "user_order": {"order": [b.name for b in cycle.beads], "energy_J": plan.user_energy,
+                       "cycle_time_s": float(sum(s.duration for s in plan.user_segments))},
+        "planning_time_s": plan.wall_time,
+    }
+
+
+def cycle_text(cycle: Cycle, plan: CyclePlan) -> str:
+    """The text of cycle.yaml (every number finite: a plan that is not is no plan)."""
+    record = cycle_dict(cycle, plan)
+    if not all(math.isfinite(s["energy_J"]) for s in record["segments"]):
+        raise ValueError("a cycle plan with a segment of no finite energy")
+    return yaml.safe_dump(record, sort_keys=False)

@@ -1,0 +1,52 @@
+"""What a work cycle's plan reports: cycle.yaml (formats/cycle_result_file.py)
+and the waterfall of its energy by segment, written as one set."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from irb_drake.formats.cycle_result_file import CYCLE_RESULT_FILE, cycle_text  # noqa: E402
+from irb_drake.output.files import ResultFolder  # noqa: E402
+from irb_drake.planning.problem.cycle import Cycle  # noqa: E402
+from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind  # noqa: E402
+
+WATERFALL = "waterfall.png"
+_COLOURS = {SegmentKind.AIR: "tab:blue", SegmentKind.APPROACH: "tab:cyan",
+            SegmentKind.BEAD: "tab:red", SegmentKind.RETRACT: "tab:olive"}
+
+
+def write_cycle(cycle: Cycle, plan: CyclePlan, folder: ResultFolder) -> None:
+    """cycle.yaml and the waterfall into ``folder``, replacing its earlier set whole."""
+    with folder.replacing():
+        folder.write_text(CYCLE_RESULT_FILE, cycle_text(cycle, plan))
+        folder.write_with(WATERFALL, lambda path: _waterfall(cycle, plan, path))
+
+
+def _waterfall(cycle: Cycle, plan: CyclePlan, filename: Path) -> None:
+    """The cycle's energy segment by segment, in the order run: each bar
+    starts where the ones before it end; the total at the right."""
+    segments = plan.segments
+    energy = np.array([s.energy for s in segments])
+    below = np.concatenate([[0.0], np.cumsum(energy)[:-1]])
+    fig, ax = plt.subplots(figsize=(max(7.0, 0.55 * len(segments) + 2), 4.5))
+    x = np.arange(len(segments))
+    ax.bar(x, energy, bottom=below, color=[_COLOURS[s.kind] for s in segments])
+    ax.bar([len(segments)], [plan.energy], color="tab:gray")
+    ax.set_xticks(list(x) + [len(segments)])
+    ax.set_xticklabels([s.name for s in segments] + ["cycle"], rotation=60, ha="right",
+                       fontsize=8)
+    ax.set_ylabel("energy [J]")
+    for kind, colour in _COLOURS.items():
+        ax.bar([0], [0], color=colour, label=kind.value)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(f"{cycle.name}: {plan.energy:.1f} J in {plan.cycle_time:.1f} s "
+                 f"(order {', '.join(plan.order)})", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(filename, dpi=110)
+    plt.close(fig)

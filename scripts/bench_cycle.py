@@ -1,0 +1,50 @@
+"""Benchmarks a work cycle's plan (docs/method.md §8) and prints its figures.
+
+    python scripts/bench_cycle.py [--cycle NAME|FILE] [--jobs J] [--repeats K]
+
+Prints the wall time of ``plan_cycle`` (median of ``--repeats``) with the
+part study's share, the part's placement, the order against the user's, and
+each segment's time and energy.
+"""
+
+import argparse
+import math
+import statistics
+import time
+
+from irb_drake.commands.arguments import exit_codes, positive_int
+from irb_drake.formats.cycle_file import DEFAULT_CYCLE, load_cycle
+from irb_drake.planning.optimiser.sweep import Backend, Sweeper
+from irb_drake.planning.problem.task import TaskError
+from irb_drake.planning.studies.cycle import CyclePlanningError, plan_cycle
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Benchmarks a work cycle's plan.")
+    parser.add_argument("--cycle", default=DEFAULT_CYCLE, help="shipped cycle name or YAML file")
+    parser.add_argument("--jobs", type=positive_int, default=2, help="local processes (default 2)")
+    parser.add_argument("--repeats", type=positive_int, default=1, help="runs (default 1)")
+    args = parser.parse_args()
+    with exit_codes(bad_input=(TaskError,), failed=(CyclePlanningError,)):
+        cycle = load_cycle(args.cycle)
+        walls, plan = [], None
+        for _ in range(args.repeats):
+            start = time.perf_counter()
+            with Sweeper(Backend(jobs=args.jobs)) as sweeper:
+                plan = plan_cycle(cycle, sweeper)
+            walls.append(time.perf_counter() - start)
+    p = plan.part.best.placement
+    print(f"{cycle.name}: planned in {statistics.median(walls):.2f} s (median of "
+          f"{args.repeats}, {args.jobs} processes; the part's placement "
+          f"{plan.part.wall_time:.2f} s of the last)")
+    print(f"part at alpha {math.degrees(p.alpha):.1f} deg, beta {math.degrees(p.beta):.1f} deg, "
+          f"x_c {p.x_c:.3f} m, y_c {p.y_c:.3f} m, z_c {p.z_c:.3f} m")
+    print(f"order {', '.join(plan.order)}: {plan.energy:.3f} J in {plan.cycle_time:.2f} s "
+          f"(window {cycle.window.min:g}-{cycle.window.max:g} s); the user's order "
+          f"{plan.user_energy:.3f} J")
+    for s in plan.segments:
+        print(f"  {s.kind.value:9s} {s.name:28s} {s.duration:7.2f} s {s.energy:9.3f} J")
+
+
+if __name__ == "__main__":
+    main()
