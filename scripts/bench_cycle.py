@@ -33,7 +33,7 @@ def main() -> None:
             with Sweeper(Backend(jobs=args.jobs)) as sweeper:
                 plan = plan_cycle(cycle, sweeper)
             walls.append(time.perf_counter() - start)
-    p = plan.part.best.placement
+    p = plan.chosen.placement
     print(f"{cycle.name}: planned in {statistics.median(walls):.2f} s (median of "
           f"{args.repeats}, {args.jobs} processes; the part's placement "
           f"{plan.part.wall_time:.2f} s of the last)")

@@ -63,37 +63,6 @@ def test_a_wrong_cycle_file_is_one_line_naming_the_field(tmp_path, change, named
     assert "\n" not in str(e.value) and str(tmp_path) in str(e.value)
 
 
-@pytest.fixture(scope="module")
-def demo_plan():
-    """The demo cycle planned: 25 s on one core (the part study's polish
-    takes most of it)."""
-    from irb_drake.planning.studies.cycle import plan_cycle
-    cycle = load_cycle()
-    return cycle, plan_cycle(cycle)
-
-
-@pytest.mark.slow
-def test_the_part_s_placement_serves_every_bead_within_every_limit(demo_plan):
-    """The demo's part placement: every bead's profile there, re-evaluated
-    on its own (the true energy on the report grid, every limit on the
-    dense grid), keeps every limit and costs what the study says; the best
-    is the least of the feasible candidates and the sum of its beads."""
-    cycle, plan = demo_plan
-    part = plan.part
-    best = part.best
-    assert best is not None and best.feasible
-    for bead, profile, forward, reverse in zip(cycle.beads, best.beads,
-                                                bead_tasks(cycle, Direction.FORWARD),
-                                                bead_tasks(cycle, Direction.REVERSE)):
-        task = forward if profile.direction is Direction.FORWARD else reverse
-        again = evaluate_plan(task, best.placement, profile.coefficients)
-        assert again.feasible, (bead.name, again.checks)
-        assert again.energy == pytest.approx(profile.energy, rel=2e-3)
-        assert task.lap_window.contains(again.lap_time, 1e-6)
-    assert best.energy == pytest.approx(sum(b.energy for b in best.beads))
-    assert all(best.energy <= c.energy for c in part.candidates if c.feasible)
-
-
 def test_a_one_bead_cycle_places_its_part_near_the_free_optimum_of_its_task(tmp_path):
     """A cycle of circle_r15's circle alone: the part's placement from the
     screened candidates (placement held, profile optimised) lands within 2 %
@@ -235,22 +204,70 @@ def test_the_heuristic_order_on_seven_beads_against_every_order():
     assert np.mean(gaps) < 0.05
 
 
+def test_a_cycle_shorter_than_its_window_waits_at_home_at_no_energy():
+    """_segments: the moves and laps of an order with their chosen durations,
+    in the order run, and a wait at home making up the window's shortest."""
+    from irb_drake.planning.studies.cycle import (
+        BeadProfile,
+        PartCandidate,
+        SegmentKind,
+        _segments,
+    )
+    from irb_drake.planning.studies.cycle_order import MoveTable, Split
+
+    def move(seconds):
+        return MoveTable(np.array([seconds, 2 * seconds]), np.array([3.0, 2.0]))
+    tables = dict(home_to=[move(1.0), move(1.5)], to_home=[move(1.0), move(2.0)],
+                  approach=[move(0.5), move(0.5)], retract=[move(0.5), move(0.5)],
+                  between={(0, 1): move(1.2), (1, 0): move(1.3)})
+    beads = (BeadProfile("a", Direction.FORWARD, 10.0, 5.0, ()),
+             BeadProfile("b", Direction.REVERSE, 12.0, 6.0, ()))
+    best = PartCandidate(None, 0.0, beads)
+    chosen = Split((0, 1, 0, 0, 1, 0, 0), 0.0, 0.0)
+    out = _segments((1, 0), chosen, ["a", "b"], best, tables, 30.0)
+    assert [s.name for s in out] == ["home -> b", "b approach", "b", "b retract", "b -> a",
+                                     "a approach", "a", "a retract", "a -> home",
+                                     "wait at home"]
+    durations = [1.5, 1.0, 6.0, 0.5, 1.3, 1.0, 5.0, 0.5, 1.0]
+    assert [s.duration for s in out[:-1]] == pytest.approx(durations)
+    assert out[-1].kind is SegmentKind.WAIT and out[-1].energy == 0.0
+    assert sum(s.duration for s in out) == pytest.approx(30.0)
+    assert len(_segments((1, 0), chosen, ["a", "b"], best, tables, 10.0)) == 9
+
+
 # ------------------------------------------------------------- the cycle
 
 
 @pytest.mark.slow
-def test_the_demo_cycle_plans_within_its_window_and_no_worse_than_the_user_s_order(demo_plan):
-    """plan_cycle on the demo: every segment with a finite energy, the beads
-    once each, the cycle inside its window, the order's energy at most the
-    user's order's, the beads' segments the part study's profiles."""
-    from irb_drake.planning.studies.cycle import SegmentKind
-    cycle, plan = demo_plan
+def test_the_demo_cycle_plans_within_every_limit_and_its_window():
+    """plan_cycle on the demo (25-35 s on one core). The part study's best
+    is the least of its feasible candidates; at the placement the cycle runs
+    at (of least energy in all among those tried) every bead's profile,
+    re-evaluated on its own (the true energy on the report grid, every limit
+    on the dense grid), keeps every limit and costs what the study says.
+    The cycle: every segment with a finite energy, the beads once each,
+    inside the window, the order's energy at most the user's order's."""
+    from irb_drake.planning.studies.cycle import SegmentKind, plan_cycle
+    cycle = load_cycle()
+    plan = plan_cycle(cycle)
+    part, chosen = plan.part, plan.chosen
+    assert part.best is not None and part.best.feasible
+    assert all(part.best.energy <= c.energy for c in part.candidates if c.feasible)
+    assert chosen.feasible and chosen in (part.best, *part.candidates)
+    for bead, profile, forward, reverse in zip(cycle.beads, chosen.beads,
+                                                bead_tasks(cycle, Direction.FORWARD),
+                                                bead_tasks(cycle, Direction.REVERSE)):
+        task = forward if profile.direction is Direction.FORWARD else reverse
+        again = evaluate_plan(task, chosen.placement, profile.coefficients)
+        assert again.feasible, (bead.name, again.checks)
+        assert again.energy == pytest.approx(profile.energy, rel=2e-3)
+        assert task.lap_window.contains(again.lap_time, 1e-6)
     beads = [s for s in plan.segments if s.kind is SegmentKind.BEAD]
     assert sorted(s.name for s in beads) == sorted(b.name for b in cycle.beads)
+    assert sum(s.energy for s in beads) == pytest.approx(chosen.energy)
     assert all(np.isfinite(s.energy) and s.duration > 0 for s in plan.segments)
-    assert plan.cycle_time <= cycle.window.max + 1e-9
+    assert cycle.window.min - 1e-9 <= plan.cycle_time <= cycle.window.max + 1e-9
     assert plan.energy <= plan.user_energy + 1e-9
-    assert sum(s.energy for s in beads) == pytest.approx(plan.part.best.energy)
     assert plan.segments[0].name.startswith("home") and plan.segments[-1].name.endswith("home")
 
 
@@ -279,9 +296,12 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
     record = yaml.safe_load((out / "cycle.yaml").read_text())
     assert record["feasible"] and sorted(record["order"]) == ["left", "right"]
     assert record["energy_J"] == pytest.approx(sum(s["energy_J"] for s in record["segments"]))
-    assert record["cycle_time_s"] <= 30.0 + 1e-9
+    assert 5.0 <= record["cycle_time_s"] <= 30.0 + 1e-9
+    assert record["cycle_time_s"] == pytest.approx(sum(s["duration_s"]
+                                                       for s in record["segments"]))
     assert record["energy_J"] <= record["user_order"]["energy_J"] + 1e-9
     assert [s["name"] for s in record["segments"] if s["kind"] == "bead"] == record["order"]
+    assert record["segments"][-1]["name"].endswith("-> home")
     assert (out / "waterfall.png").stat().st_size > 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     short = dict(SMALL, cycle_time_s={"min_s": 5.0, "max_s": 12.5})

@@ -170,8 +170,10 @@ def _bead(path: Path, cycle: str, index: int, bead: dict, shared: dict) -> Bead:
     """
     # The part turns in its plane whatever its beads are (a task file holds a
     # lone circle's turn fixed: it moves no point of it): one placement space.
-    placement = dict(shared.get("placement") or {})
-    placement["beta_deg"] = {"free": True} | dict(placement.get("beta_deg") or {})
+    # (A section of another shape is left to the task file's own message.)
+    placement = shared.get("placement", {})
+    if isinstance(placement, dict) and isinstance(placement.get("beta_deg", {}), dict):
+        placement = dict(placement, beta_deg={"free": True} | placement.get("beta_deg", {}))
     text = yaml.safe_dump(dict(shared, name=f"{cycle}_{bead['name']}", path=bead["path"],
                                lap_time_s=bead["lap_time_s"], placement=placement),
                           sort_keys=False)

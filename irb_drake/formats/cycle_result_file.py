@@ -15,7 +15,7 @@ CYCLE_RESULT_FILE = "cycle.yaml"
 
 def cycle_dict(cycle: Cycle, plan: CyclePlan) -> dict:
     """The plan of ``cycle`` as cycle.yaml holds it."""
-    best = plan.part.best
+    best = plan.chosen
     task = cycle.beads[0].task
     moves = [s for s in plan.segments if s.kind is not SegmentKind.BEAD]
     return {

@@ -18,7 +18,8 @@ from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind  # noqa: E40
 
 WATERFALL = "waterfall.png"
 _COLOURS = {SegmentKind.AIR: "tab:blue", SegmentKind.APPROACH: "tab:cyan",
-            SegmentKind.BEAD: "tab:red", SegmentKind.RETRACT: "tab:olive"}
+            SegmentKind.BEAD: "tab:red", SegmentKind.RETRACT: "tab:olive",
+            SegmentKind.WAIT: "tab:gray"}
 
 
 def write_cycle(cycle: Cycle, plan: CyclePlan, folder: ResultFolder) -> None:

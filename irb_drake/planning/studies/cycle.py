@@ -197,6 +197,13 @@ def candidate_job(forward: tuple[Task, ...], reverse: tuple[Task, ...], names: t
 LIFTED = "approach or retract point out of reach"
 
 
+def _range_excess(task: Task, q: np.ndarray) -> float:
+    """How far [rad] joint angles ``q`` leave the arm's joint range (0 inside)."""
+    lower, upper = task.arm.joint_range(task.robot)
+    n = len(q)
+    return float(max(0.0, np.max(q - upper[:n]), np.max(lower[:n] - q)))
+
+
 def _lifted_start(task: Task, placement: Placement, distance: float) -> np.ndarray | None:
     """The joint angles at the bead's start raised ``distance`` [m] along
     the part's normal, None where that leaves the reach or the joint range."""
@@ -204,9 +211,7 @@ def _lifted_start(task: Task, placement: Placement, distance: float) -> np.ndarr
         q = bead_start(task, lifted(placement, distance))
     except (UnreachableError, WristError):
         return None
-    lower, upper = task.arm.joint_range(task.robot)
-    n = len(q)
-    return q if np.all((q >= lower[:n]) & (q <= upper[:n])) else None
+    return q if _range_excess(task, q) == 0 else None
 
 
 class PartProgram:
@@ -293,16 +298,22 @@ def polished(cycle: Cycle, candidate: PartCandidate) -> PartCandidate | None:
         coefficients, p = program.split(result.z)
         placement = cycle.placement.with_free(p)
         # Each bead on the dense grid: a limit broken between the refinement
-        # grid's points is tightened by search.BACK_OFF_FACTOR times it, for all.
+        # grid's points is tightened by search.BACK_OFF_FACTOR times it, for
+        # all; an approach or retract point out of the joint range tightens
+        # the laps' joint range by as much (the point lies a few degrees on).
         broken: dict[str, float] = {}
         for task, a in zip(tasks, coefficients):
             try:
                 checks = evaluate_plan(task, placement, a).checks
-            except (UnreachableError, ValueError):
+                lifts = [_range_excess(task, bead_start(task, lifted(placement, d)))
+                         for d in (cycle.approach, cycle.retract)]
+            except (UnreachableError, WristError, ValueError):
                 return None
             for name, c in checks.items():
                 if c.max_violation > FEASIBILITY_TOLERANCE:
                     broken[name] = max(broken.get(name, 0.0), c.max_violation)
+            if max(lifts) > 0:
+                broken["joint_range"] = max(broken.get("joint_range", 0.0), *lifts)
         if not broken:
             break
         margins = {n: margins.get(n, 0.0) + BACK_OFF_FACTOR * v for n, v in broken.items()}
@@ -349,6 +360,7 @@ class SegmentKind(enum.Enum):
     APPROACH = "approach"      # from a bead's approach point down to its start
     BEAD = "bead"              # one lap of the bead
     RETRACT = "retract"        # from the bead's start (its end) up to its retract point
+    WAIT = "wait"              # at home, at rest, where the cycle is shorter than its window
 
 
 @dataclasses.dataclass(frozen=True)
@@ -362,9 +374,11 @@ class Segment:
 
 @dataclasses.dataclass(frozen=True)
 class CyclePlan:
-    """A planned cycle: the part's placement and its beads' profiles, the
-    order, every segment, and the same at the user's order."""
+    """A planned cycle: the part study, the placement the cycle runs at and
+    its beads' profiles there, the order, every segment, and the same at
+    the user's order."""
     part: PartPlan
+    chosen: PartCandidate
     order: tuple[str, ...]
     segments: tuple              # Segment, in the order run
     user_segments: tuple         # the same at the beads' order in the cycle file
@@ -414,15 +428,25 @@ def _table(task: Task, placement: Placement, move: AirPath) -> MoveTable:
     return MoveTable(durations, np.array(energies))
 
 
+# The part's placements the whole cycle is planned at: the part study's best,
+# then the next feasible candidates by their beads' energy (the moves between
+# the beads depend on the placement too: measured on the demo, the least-energy
+# beads' placement costs 15 J more in all than the next one).
+CYCLE_CANDIDATES = 3
+
+
 def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
                progress: ProgressCallback | None = None) -> CyclePlan:
     """The cycle's plan: the part's placement and bead profiles
-    (:func:`place_part`), every move's path and timings (air_moves.py), the
-    order and the time split (cycle_order.py) within the cycle's window.
+    (:func:`place_part`), then at each of :data:`CYCLE_CANDIDATES`
+    placements every move's path and timings (air_moves.py), the order and
+    the time split (cycle_order.py) within the cycle's window, in parallel
+    on ``sweeper``; the least energy in all is the plan.
 
     Raises:
-        CyclePlanningError: no placement serves every bead, a move has no
-            collision-free path, or no split fits the window.
+        CyclePlanningError: no placement serves every bead, or at none does
+            every move have a collision-free path and a split that fits the
+            window (the first placement's reason).
         TaskError: a bead no screened placement reaches.
     """
     start = time.perf_counter()
@@ -430,10 +454,25 @@ def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
     if part.best is None:
         raise CyclePlanningError(f"{cycle.source}: no placement of the part tried lets every "
                                  f"bead keep every limit ({_why(part)})")
-    best, placement = part.best, part.best.placement
+    others = sorted((c for c in part.candidates
+                     if c.feasible and c.placement != part.best.placement), key=lambda c: c.energy)
+    options = [part.best, *others[:CYCLE_CANDIDATES - 1]]
+    runs = (sweeper or Sweeper()).map(cycle_job, [(cycle, c) for c in options])
+    plans = [r for r in runs if not isinstance(r, str)]
+    if not plans:
+        raise CyclePlanningError(runs[0])
+    chosen, order, segments, user = min(plans, key=lambda r: sum(s.energy for s in r[2]))
+    return CyclePlan(part, chosen, order, segments, user, time.perf_counter() - start)
+
+
+def cycle_job(cycle: Cycle, candidate: PartCandidate):
+    """A sweep job: the cycle at ``candidate``'s placement -- (candidate, the
+    order's names, its segments, the segments at the file's order) -- or
+    the one line why there is none."""
+    placement = candidate.placement
     tasks = [b.task if p.direction is Direction.FORWARD else
              dataclasses.replace(b.task, path=b.task.path.reversed())
-             for b, p in zip(cycle.beads, best.beads)]
+             for b, p in zip(cycle.beads, candidate.beads)]
     names = [b.name for b in cycle.beads]
     task = tasks[0]
     starts = [bead_start(t, placement) for t in tasks]
@@ -441,37 +480,41 @@ def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
     after = [bead_start(t, lifted(placement, cycle.retract)) for t in tasks]
 
     def table(name: str, q_from: np.ndarray, q_to: np.ndarray) -> MoveTable:
+        if np.allclose(q_from, q_to, rtol=0.0, atol=1e-9):   # no move (approach_mm 0)
+            return MoveTable(np.zeros(1), np.zeros(1))
         try:
             return _table(task, placement, plan_path(task, placement, q_from, q_to))
         except AirMoveError as e:
-            raise CyclePlanningError(f"{cycle.source}: {name}: {e}") from None
+            raise AirMoveError(f"{name}: {e}") from None
     count = len(names)
-    tables = dict(
-        home_to=[table(f"home -> {n}", cycle.home, q) for n, q in zip(names, above)],
-        to_home=[table(f"{n} -> home", q, cycle.home) for n, q in zip(names, after)],
-        approach=[table(f"{n} approach", a, s) for n, a, s in zip(names, above, starts)],
-        retract=[table(f"{n} retract", s, r) for n, s, r in zip(names, starts, after)],
-        between={(i, j): table(f"{names[i]} -> {names[j]}", after[i], above[j])
-                 for i in range(count) for j in range(count) if i != j})
-    laps = sum(p.lap_time for p in best.beads)
+    try:
+        tables = dict(
+            home_to=[table(f"home -> {n}", cycle.home, q) for n, q in zip(names, above)],
+            to_home=[table(f"{n} -> home", q, cycle.home) for n, q in zip(names, after)],
+            approach=[table(f"{n} approach", a, s) for n, a, s in zip(names, above, starts)],
+            retract=[table(f"{n} retract", s, r) for n, s, r in zip(names, starts, after)],
+            between={(i, j): table(f"{names[i]} -> {names[j]}", after[i], above[j])
+                     for i in range(count) for j in range(count) if i != j})
+    except AirMoveError as e:
+        return f"{cycle.source}: {e}"
+    laps = sum(p.lap_time for p in candidate.beads)
     budget = cycle.window.max - laps
     found = best_order(count, tables, budget)
     user = split(tour_moves(tuple(range(count)), **tables), budget)
     if found is None or user is None:
-        raise CyclePlanningError(
-            f"{cycle.source}: cycle_time_s: the beads take {laps:.2f} s of the window's "
-            f"{cycle.window.max:g} s, and the moves between them cannot keep their limits in "
-            f"the {max(budget, 0):.2f} s left")
+        return (f"{cycle.source}: cycle_time_s: the beads take {laps:.2f} s of the window's "
+                f"{cycle.window.max:g} s, and the moves between them cannot keep their limits "
+                f"in the {max(budget, 0):.2f} s left")
     order, chosen = found
-    return CyclePlan(part, tuple(names[i] for i in order),
-                     _segments(order, chosen, names, best, tables),
-                     _segments(tuple(range(count)), user, names, best, tables),
-                     time.perf_counter() - start)
+    return (candidate, tuple(names[i] for i in order),
+            _segments(order, chosen, names, candidate, tables, cycle.window.min),
+            _segments(tuple(range(count)), user, names, candidate, tables, cycle.window.min))
 
 
 def _segments(order: tuple[int, ...], chosen: Split, names: list[str], best: PartCandidate,
-              tables: dict) -> tuple[Segment, ...]:
-    """The segments of the cycle run in ``order`` with ``chosen`` durations."""
+              tables: dict, shortest: float) -> tuple[Segment, ...]:
+    """The segments of the cycle run in ``order`` with ``chosen`` durations,
+    a wait at home at the end where they take less than ``shortest`` [s]."""
     moves = tour_moves(order, **tables)
     kinds, labels = [SegmentKind.AIR], [f"home -> {names[order[0]]}"]
     for k, i in enumerate(order):
@@ -485,6 +528,9 @@ def _segments(order: tuple[int, ...], chosen: Split, names: list[str], best: Par
         if kind is SegmentKind.APPROACH:
             bead = best.beads[names.index(label.removesuffix(" approach"))]
             out.append(Segment(SegmentKind.BEAD, bead.name, bead.lap_time, bead.energy))
+    total = sum(s.duration for s in out)
+    if total < shortest:
+        out.append(Segment(SegmentKind.WAIT, "wait at home", shortest - total, 0.0))
     return tuple(out)
 
 
