@@ -2,6 +2,7 @@
 errors, the beads put on the part, and the part's placement for all beads."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -315,3 +316,25 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
                           tmp_path / "none")
     assert done.returncode == 2 and done.stderr.count("\n") == 1
     assert "beads[0].speed" in done.stderr and not (tmp_path / "none").exists()
+
+
+@pytest.mark.parametrize("change, named", [
+    # Beads 3 m apart: more than the arm reaches across.
+    (lambda r: (r["beads"][0].update(offset_mm=[-1500.0, 0.0]),
+                r["beads"][1].update(offset_mm=[1500.0, 0.0])),
+     r"beads: no placement of the 120 screened reaches every bead at once"),
+    # A post through the part wherever the start box puts it, six axes.
+    (lambda r: (r["task"].update(model="arm6", cell={"boxes": [
+        {"name": "post", "size_mm": [100, 100, 2000], "centre_mm": [700, 0, 0]}]}),
+        r.update(home_deg=[0, 0, 0, 0, 30, 0])),
+     r"no placement of the part tried lets every bead keep every limit \(left: collision; "
+     r"right: collision\)"),
+])
+def test_a_cycle_no_placement_serves_is_one_line_and_exit_1(tmp_path, change, named):
+    from conftest import run_in_process
+    raw = yaml.safe_load(yaml.safe_dump(SMALL))
+    change(raw)
+    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, raw), "--out",
+                          tmp_path / "out", "--jobs", "1")
+    assert done.returncode == 1 and done.stderr.count("\n") == 1, done.stderr
+    assert re.search(named, done.stderr) and not (tmp_path / "out").exists()

@@ -451,6 +451,9 @@ def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
     """
     start = time.perf_counter()
     part = place_part(cycle, sweeper, progress)
+    if not part.candidates:
+        raise CyclePlanningError(f"{cycle.source}: beads: no placement of the {part.screened} "
+                                 f"screened reaches every bead at once")
     if part.best is None:
         raise CyclePlanningError(f"{cycle.source}: no placement of the part tried lets every "
                                  f"bead keep every limit ({_why(part)})")
@@ -538,4 +541,4 @@ def _why(part: PartPlan) -> str:
     """What the candidates' beads broke, for the message."""
     broken = sorted({f"{b.name}: {b.reasons[0]}" for c in part.candidates for b in c.beads
                      if not b.feasible})
-    return "; ".join(broken) or "none was tried"
+    return "; ".join(broken)
