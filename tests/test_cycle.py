@@ -270,6 +270,57 @@ def test_the_demo_cycle_plans_within_every_limit_and_its_window():
     assert cycle.window.min - 1e-9 <= plan.cycle_time <= cycle.window.max + 1e-9
     assert plan.energy <= plan.user_energy + 1e-9
     assert plan.segments[0].name.startswith("home") and plan.segments[-1].name.endswith("home")
+    _check_baselines(cycle, plan)
+
+
+def _check_baselines(cycle, plan):
+    """The programmer's cycle of the demo at the plan's placement and at a
+    flat one: both motions the arm can make, to the plan's cycle time; each
+    bead's segment the constant-speed lap at the plan's lap time (its energy
+    by evaluate_plan of the one-term profile, an independent evaluation);
+    the plan spends less than the programmer at its own placement; the
+    saving's parts add up to the whole."""
+    from irb_drake.planning.studies.cycle import SegmentKind
+    from irb_drake.planning.studies.cycle_baseline import (
+        FLAT_PLACEMENT,
+        SAME_PLACEMENT,
+        baselines,
+        savings,
+    )
+    found = baselines(cycle, plan)
+    same, flat = found[SAME_PLACEMENT], found[FLAT_PLACEMENT]
+    assert same.feasible and flat.feasible
+    assert same.placement == plan.chosen.placement
+    assert flat.placement.alpha == 0.0 and flat.placement.gamma == 0.0
+    for b in (same, flat):
+        assert b.cycle_time == pytest.approx(plan.cycle_time)
+    laps = {p.name: p.lap_time for p in plan.chosen.beads}
+    for s in same.segments:
+        if s.kind is SegmentKind.BEAD:
+            task = cycle.bead(s.name).task
+            lap = evaluate_plan(task, same.placement, task.profile.constant(laps[s.name]))
+            assert s.energy == pytest.approx(lap.energy, rel=1e-9)
+    assert plan.energy < same.energy < flat.energy
+    saved = savings(plan, found)
+    assert saved["bead_profiles_J"] + saved["moves_J"] + saved["order_J"] == pytest.approx(
+        saved["against_programmer_same_placement_J"])
+    assert saved["placement_J"] + saved["against_programmer_same_placement_J"] == pytest.approx(
+        saved["against_programmer_flat_placement_J"])
+    assert saved["against_programmer_same_placement_J"] == pytest.approx(same.energy
+                                                                         - plan.energy)
+
+
+def test_movej_is_the_straight_joint_line_from_rest_to_rest():
+    from irb_drake.planning.studies.cycle_baseline import movej_path
+    start = np.array([0.1, -0.2, 0.3, 0.0, 0.5, -0.4])
+    end = np.array([0.6, 0.1, -0.2, 0.3, 0.2, 0.4])
+    move = movej_path(start, end)
+    s, r, dr, _ = move.samples(200)
+    along = (r - start) @ (end - start) / np.dot(end - start, end - start)
+    np.testing.assert_allclose(r, start + along[:, None] * (end - start), atol=1e-12)
+    assert np.all(np.diff(along) >= -1e-12) and along[0] == pytest.approx(0.0, abs=1e-12)
+    assert along[-1] == pytest.approx(1.0)
+    np.testing.assert_allclose(dr[[0, -1]], 0.0, atol=1e-9)
 
 
 # ---------------------------------------------------------------- the command
@@ -301,6 +352,7 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
     assert record["cycle_time_s"] == pytest.approx(sum(s["duration_s"]
                                                        for s in record["segments"]))
     assert record["energy_J"] <= record["user_order"]["energy_J"] + 1e-9
+    assert set(record["baselines"]) == {"programmer_same_placement", "programmer_flat_placement"}
     assert [s["name"] for s in record["segments"] if s["kind"] == "bead"] == record["order"]
     assert record["segments"][-1]["name"].endswith("-> home")
     assert (out / "waterfall.png").stat().st_size > 0

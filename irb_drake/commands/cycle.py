@@ -4,8 +4,9 @@ direction, the moves between the beads, their order and time split.
     python scripts/cycle.py [--cycle NAME|FILE] [--out DIR] [--jobs J]
                             [--scheduler tcp://HOST:PORT]
 
-Writes DIR/cycle.yaml and DIR/waterfall.png (default DIR: results/<cycle>/)
-as one set, replacing the earlier one whole. Exit 0: a cycle planned; 1: no
+Writes DIR/cycle.yaml (with the programmer's cycle at the same and at the
+flat placement, and the saving broken down) and DIR/waterfall.png (default
+DIR: results/<cycle>/) as one set, replacing the earlier one whole. Exit 0: a cycle planned; 1: no
 cycle keeps every limit (earlier results are left as they were); 2: bad
 input; 130: interrupted (nothing written).
 """
@@ -20,6 +21,7 @@ from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.problem.task import TaskError
 from irb_drake.planning.studies.cycle import CyclePlanningError, plan_cycle
+from irb_drake.planning.studies.cycle_baseline import baselines, savings
 
 
 def main() -> int:
@@ -39,12 +41,21 @@ def main() -> int:
         folder = ResultFolder(args.out or RESULTS / cycle.name).claim()
         with Sweeper(backend(args)) as sweeper:
             plan = plan_cycle(cycle, sweeper)
+        found = baselines(cycle, plan)
     print(f"order {', '.join(plan.order)}: {plan.energy:.3f} J in {plan.cycle_time:.2f} s "
           f"(window {cycle.window.min:g}-{cycle.window.max:g} s; the file's order "
           f"{plan.user_energy:.3f} J); planned in {plan.wall_time:.1f} s")
     for s in plan.segments:
         print(f"  {s.kind.value:9s} {s.name:28s} {s.duration:7.2f} s {s.energy:9.3f} J")
+    for name, b in found.items():
+        print(f"{name}: " + (f"{b.energy:.3f} J in {b.cycle_time:.2f} s, "
+                             f"{100 * (1 - plan.energy / b.energy):.1f} % saved" if b.feasible
+                             else f"not a cycle the arm can make ({'; '.join(b.breaks)})"))
+    saved = savings(plan, found)
+    if saved:
+        print("saving by " + ", ".join(f"{k.removesuffix('_J').replace('_', ' ')} {v:.3f} J"
+                                       for k, v in saved.items()))
     with exit_codes(bad_input=(OutputError,)):
-        write_cycle(cycle, plan, folder)
+        write_cycle(cycle, plan, found, folder)
     print(f"wrote {folder.path}/")
     return 0

@@ -8,13 +8,14 @@ import yaml
 from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.planning.problem.placement import placement_record
 from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind
+from irb_drake.planning.studies.cycle_baseline import CycleBaseline, savings
 from irb_drake.robot.typed_yaml import file_digest
 
 CYCLE_RESULT_FILE = "cycle.yaml"
 
 
-def cycle_dict(cycle: Cycle, plan: CyclePlan) -> dict:
-    """The plan of ``cycle`` as cycle.yaml holds it."""
+def cycle_dict(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline]) -> dict:
+    """The plan of ``cycle`` and its ``baselines`` as cycle.yaml holds them."""
     best = plan.chosen
     task = cycle.beads[0].task
     moves = [s for s in plan.segments if s.kind is not SegmentKind.BEAD]
@@ -39,13 +40,28 @@ def cycle_dict(cycle: Cycle, plan: CyclePlan) -> dict:
                       "energy_J": s.energy} for s in plan.segments],
         "user_order": {"order": [b.name for b in cycle.beads], "energy_J": plan.user_energy,
                        "cycle_time_s": float(sum(s.duration for s in plan.user_segments))},
+        "baselines": {name: _baseline_record(b) for name, b in baselines.items()},
+        "savings": savings(plan, baselines),
         "planning_time_s": plan.wall_time,
     }
 
 
-def cycle_text(cycle: Cycle, plan: CyclePlan) -> str:
+def _baseline_record(baseline: CycleBaseline) -> dict:
+    """A baseline as cycle.yaml holds it (no energy where the arm cannot make it)."""
+    record = {"feasible": baseline.feasible}
+    if baseline.feasible:
+        record |= {"energy_J": baseline.energy, "cycle_time_s": baseline.cycle_time,
+                   "placement": placement_record(baseline.placement),
+                   "segments": [{"kind": s.kind.value, "name": s.name, "duration_s": s.duration,
+                                 "energy_J": s.energy} for s in baseline.segments]}
+    else:
+        record["breaks"] = list(baseline.breaks)
+    return record
+
+
+def cycle_text(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline]) -> str:
     """The text of cycle.yaml (every number finite: a plan that is not is no plan)."""
-    record = cycle_dict(cycle, plan)
+    record = cycle_dict(cycle, plan, baselines)
     if not all(math.isfinite(s["energy_J"]) for s in record["segments"]):
         raise ValueError("a cycle plan with a segment of no finite energy")
     return yaml.safe_dump(record, sort_keys=False)

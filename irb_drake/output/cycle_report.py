@@ -22,10 +22,11 @@ _COLOURS = {SegmentKind.AIR: "tab:blue", SegmentKind.APPROACH: "tab:cyan",
             SegmentKind.WAIT: "tab:gray"}
 
 
-def write_cycle(cycle: Cycle, plan: CyclePlan, folder: ResultFolder) -> None:
-    """cycle.yaml and the waterfall into ``folder``, replacing its earlier set whole."""
+def write_cycle(cycle: Cycle, plan: CyclePlan, baselines: dict, folder: ResultFolder) -> None:
+    """cycle.yaml (the plan and its ``baselines``) and the waterfall into
+    ``folder``, replacing its earlier set whole."""
     with folder.replacing():
-        folder.write_text(CYCLE_RESULT_FILE, cycle_text(cycle, plan))
+        folder.write_text(CYCLE_RESULT_FILE, cycle_text(cycle, plan, baselines))
         folder.write_with(WATERFALL, lambda path: _waterfall(cycle, plan, path))
 
 

@@ -197,7 +197,7 @@ def candidate_job(forward: tuple[Task, ...], reverse: tuple[Task, ...], names: t
 LIFTED = "approach or retract point out of reach"
 
 
-def _range_excess(task: Task, q: np.ndarray) -> float:
+def range_excess(task: Task, q: np.ndarray) -> float:
     """How far [rad] joint angles ``q`` leave the arm's joint range (0 inside)."""
     lower, upper = task.arm.joint_range(task.robot)
     n = len(q)
@@ -211,7 +211,7 @@ def _lifted_start(task: Task, placement: Placement, distance: float) -> np.ndarr
         q = bead_start(task, lifted(placement, distance))
     except (UnreachableError, WristError):
         return None
-    return q if _range_excess(task, q) == 0 else None
+    return q if range_excess(task, q) == 0 else None
 
 
 class PartProgram:
@@ -305,7 +305,7 @@ def polished(cycle: Cycle, candidate: PartCandidate) -> PartCandidate | None:
         for task, a in zip(tasks, coefficients):
             try:
                 checks = evaluate_plan(task, placement, a).checks
-                lifts = [_range_excess(task, bead_start(task, lifted(placement, d)))
+                lifts = [range_excess(task, bead_start(task, lifted(placement, d)))
                          for d in (cycle.approach, cycle.retract)]
             except (UnreachableError, WristError, ValueError):
                 return None

@@ -1,0 +1,214 @@
+"""The cycle a robot programmer writes (docs/method.md §8), to compare a
+planned cycle with, in the robot model (not yet executed in the Diagram).
+
+The beads in the cycle file's order, each run forward at constant TCP speed
+(``MoveL``/``MoveC``) in the planned cycle's lap time of that bead; between
+them ``MoveJ`` through the same approach and retract points, each a straight
+line in joint space from rest to rest (a fine point: the zones a programmer
+gives, z50, are not modelled, so the baseline stops where a controller would
+round the corner), as fast as the joint speed and torque bounds allow (among
+the durations air_moves.py times a move at), not steered around a box; then
+the robot waits at home to the planned cycle's time, at no energy. A
+baseline that breaks a physical limit of the arm -- a bead's constant lap,
+or a ``MoveJ`` through a box or past a torque bound -- is no motion the arm
+can make and gives no saving.
+
+Two placements: the planned cycle's, and the least-energy flat one (the
+part's plane horizontal, turned and moved freely in it) where every bead's
+constant lap and every approach point is one the arm can make.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.trajectories import BsplineTrajectory
+
+from irb_drake.planning.optimiser.evaluation import GridPlants, constant_speed
+from irb_drake.planning.problem.constraints import PHYSICAL
+from irb_drake.planning.problem.cycle import Bead, Cycle
+from irb_drake.planning.problem.placement import Placement, PlacementSpace
+from irb_drake.planning.studies.air_moves import (
+    CONTROL_POINTS,
+    AirPath,
+    least_duration,
+    timed,
+)
+from irb_drake.planning.studies.cycle import (
+    DURATION_FACTORS,
+    CyclePlan,
+    Segment,
+    SegmentKind,
+    bead_start,
+    lifted,
+    range_excess,
+    screen_part,
+)
+from irb_drake.robot.kinematics import UnreachableError, WristError
+
+SAME_PLACEMENT = "programmer_same_placement"
+FLAT_PLACEMENT = "programmer_flat_placement"
+# Flat placements tried, least screened energy first, for one where the
+# programmer's cycle is a motion the arm can make.
+FLAT_TRIES = 20
+
+
+@dataclasses.dataclass(frozen=True)
+class CycleBaseline:
+    """A programmer's cycle at one placement (SI units)."""
+    name: str
+    placement: Placement | None      # None: no flat placement the arm can make
+    segments: tuple                  # Segment, in the order run
+    breaks: tuple[str, ...]          # what of it the arm cannot make; () when it can
+
+    @property
+    def feasible(self) -> bool:
+        return self.placement is not None and not self.breaks
+
+    @property
+    def energy(self) -> float:
+        return float(sum(s.energy for s in self.segments)) if self.feasible else math.nan
+
+    @property
+    def cycle_time(self) -> float:
+        return float(sum(s.duration for s in self.segments)) if self.feasible else math.nan
+
+
+def movej_path(start: np.ndarray, end: np.ndarray) -> AirPath:
+    """``MoveJ``'s path: the straight line in joint space from ``start`` to
+    ``end`` [rad], at rest at both (a cubic B-spline whose control points lie
+    on the line, the first two and the last two equal)."""
+    from pydrake.math import BsplineBasis
+    basis = BsplineBasis(4, CONTROL_POINTS)
+    weights = np.concatenate([[0.0], np.linspace(0.0, 1.0, CONTROL_POINTS - 2), [1.0]])
+    points = [(start + w * (end - start)).reshape(-1, 1) for w in weights]
+    return AirPath(np.asarray(start, float), np.asarray(end, float),
+                   BsplineTrajectory(basis, points))
+
+
+def movej(cycle: Cycle, name: str, placement: Placement, start: np.ndarray, end: np.ndarray
+          ) -> tuple[Segment, str | None]:
+    """The ``MoveJ`` from ``start`` to ``end`` at the shortest of its timings
+    that keeps the joint speed and torque bounds and the clearance; what it
+    breaks at every timing otherwise (its segment then at the slowest)."""
+    task = cycle.beads[0].task
+    if np.allclose(start, end, rtol=0.0, atol=1e-9):
+        return Segment(SegmentKind.AIR, name, 0.0, 0.0), None
+    path = movej_path(start, end)
+    shortest = least_duration(task, path)
+    for factor in DURATION_FACTORS:
+        t = timed(task, placement, path, factor * shortest)
+        if t.feasible(task.clearance):
+            return Segment(SegmentKind.AIR, name, t.duration, t.energy), None
+    why = ("collision" if t.clearance < task.clearance else
+           "joint_torque" if t.torque_margin < 0 else "joint_speed")
+    return Segment(SegmentKind.AIR, name, t.duration, t.energy), f"{name}: {why}"
+
+
+def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
+                     cycle_time: float) -> CycleBaseline:
+    """The programmer's cycle at ``placement``: each bead at constant speed
+    in ``laps[bead]`` [s], the ``MoveJ`` between, waiting at home to
+    ``cycle_time`` [s] where it is shorter."""
+    segments, breaks = [], []
+    here, previous = cycle.home, "home"
+    for bead in cycle.beads:
+        task = bead.task
+        try:
+            start = bead_start(task, placement)
+            above = bead_start(task, lifted(placement, cycle.approach))
+            after = bead_start(task, lifted(placement, cycle.retract))
+            steady = constant_speed(task, placement, GridPlants.for_task(task, search=False))
+        except (UnreachableError, WristError):
+            return CycleBaseline(name, placement, (), (f"{bead.name}: unreachable",))
+        if max(range_excess(task, above), range_excess(task, after)) > 0:
+            breaks.append(f"{bead.name}: approach or retract point: joint_range")
+        for label, q_from, q_to in ((f"{previous} -> {bead.name}", here, above),
+                                    (f"{bead.name} approach", above, start)):
+            segment, why = movej(cycle, label, placement, q_from, q_to)
+            segments.append(dataclasses.replace(
+                segment, kind=SegmentKind.APPROACH if label.endswith("approach") else
+                SegmentKind.AIR))
+            breaks += [why] if why else []
+        lap, = steady.laps([laps[bead.name]])
+        broken = [n for n in lap.violates if n in PHYSICAL]
+        breaks += [f"{bead.name}: {n}" for n in broken]
+        segments.append(Segment(SegmentKind.BEAD, bead.name, lap.lap_time, lap.energy))
+        segment, why = movej(cycle, f"{bead.name} retract", placement, start, after)
+        segments.append(dataclasses.replace(segment, kind=SegmentKind.RETRACT))
+        breaks += [why] if why else []
+        here, previous = after, bead.name
+    segment, why = movej(cycle, f"{previous} -> home", placement, here, cycle.home)
+    segments.append(segment)
+    breaks += [why] if why else []
+    total = sum(s.duration for s in segments)
+    if total > cycle.window.max + 1e-9:
+        breaks.append(f"cycle_time_s: {total:.2f} s, over the window's {cycle.window.max:g} s")
+    if total < cycle_time:
+        segments.append(Segment(SegmentKind.WAIT, "wait at home", cycle_time - total, 0.0))
+    return CycleBaseline(name, placement, tuple(segments), tuple(breaks))
+
+
+def flat_cycle(cycle: Cycle) -> Cycle:
+    """The cycle with the part's plane horizontal (alpha = gamma = 0), turned
+    over a whole turn and its centre free in the start box (over its bounds
+    where the cycle holds it)."""
+    def variable(v):
+        if v.name in ("alpha", "gamma"):
+            return dataclasses.replace(v, free=False, value=0.0)
+        if v.name == "beta":
+            return dataclasses.replace(v, free=True, lower=-math.pi, upper=math.pi,
+                                       start_lower=-math.pi, start_upper=math.pi)
+        if v.name in ("x_c", "z_c") and not v.free:
+            return dataclasses.replace(v, free=True, start_lower=v.lower, start_upper=v.upper)
+        return v
+    space = PlacementSpace(tuple(variable(v) for v in cycle.placement))
+    return dataclasses.replace(cycle, beads=tuple(
+        Bead(b.name, dataclasses.replace(b.task, placement=space)) for b in cycle.beads))
+
+
+def baselines(cycle: Cycle, plan: CyclePlan) -> dict[str, CycleBaseline]:
+    """The programmer's cycle at the plan's placement and at the least-energy
+    flat one (by the beads' constant-speed screening, the first of its
+    placements, least energy first, where the programmer's cycle is one the
+    arm can make), each to the plan's cycle time."""
+    laps = {b.name: b.lap_time for b in plan.chosen.beads}
+    same = programmer_cycle(cycle, SAME_PLACEMENT, plan.chosen.placement, laps,
+                            plan.cycle_time)
+    flat = flat_cycle(cycle)
+    P, energy, worst = screen_part(flat)
+    found = CycleBaseline(FLAT_PLACEMENT, None, (), (
+        f"none of the {FLAT_TRIES} flat placements of least screened energy is one the arm "
+        f"can make",))
+    for i in sorted(np.flatnonzero(np.isfinite(energy) & (worst == 0)),
+                    key=lambda i: energy[i])[:FLAT_TRIES]:
+        trial = programmer_cycle(flat, FLAT_PLACEMENT, flat.placement.with_free(P[i]), laps,
+                                 plan.cycle_time)
+        if trial.feasible:
+            found = trial
+            break
+    return {SAME_PLACEMENT: same, FLAT_PLACEMENT: found}
+
+
+def savings(plan: CyclePlan, found: dict[str, CycleBaseline]) -> dict[str, float]:
+    """The plan's saving [J] against the programmer's cycle, broken down:
+    against the same placement, by the beads' profiles (constant speed ->
+    optimised), the moves (``MoveJ`` -> planned, in the file's order) and the
+    order; against the flat placement, by the placement too. A baseline the
+    arm cannot make gives none (absent)."""
+    same, flat = found[SAME_PLACEMENT], found[FLAT_PLACEMENT]
+    out: dict[str, float] = {}
+    if same.feasible:
+        def part(segments, beads: bool) -> float:
+            return sum(s.energy for s in segments if (s.kind is SegmentKind.BEAD) == beads)
+        out["bead_profiles_J"] = part(same.segments, True) - part(plan.user_segments, True)
+        out["moves_J"] = part(same.segments, False) - part(plan.user_segments, False)
+        out["order_J"] = plan.user_energy - plan.energy
+        out[f"against_{SAME_PLACEMENT}_J"] = same.energy - plan.energy
+        if flat.feasible:
+            out["placement_J"] = flat.energy - same.energy
+    if flat.feasible:
+        out[f"against_{FLAT_PLACEMENT}_J"] = flat.energy - plan.energy
+    return out
