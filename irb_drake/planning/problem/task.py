@@ -100,9 +100,9 @@ class SolverSettings:
     check_factor: int
     report_grid_points: int
     max_iterations: int
-    # A start's solve (its feasibility phase included), or a refinement round
-    # after the first, is cut after this many iterations (search.py: one that
-    # has not converged by then has stalled).
+    # A start's solve (its feasibility phase included), or the first
+    # refinement round on a doubled grid, is cut after this many iterations
+    # (search.py: one that has not converged by then has stalled).
     stall_iterations: int
     # A back-off round (a refinement round that starts at a checked solution
     # with its bounds moved a little) is cut after this many.
