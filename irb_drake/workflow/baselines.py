@@ -25,7 +25,7 @@ from irb_drake.execution.motions import (
 from irb_drake.execution.settings import ExecutionData, baseline_lap_time
 from irb_drake.planning.optimiser.evaluation import GridPlants, PlanRecord, sample_plan
 from irb_drake.planning.optimiser.search import PlanningError, plan
-from irb_drake.planning.problem.placement import Placement, PlacementSpace
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.problem.profiles import Profile, ProfileKind
 from irb_drake.planning.problem.task import (
     LapWindow,
@@ -43,19 +43,10 @@ def flat_task(task: Task, lap_time: float) -> Task:
     """The search for the least-energy flat baseline: alpha = gamma = 0 held,
     the in-plane turn free over a whole turn and the centre (x_c, z_c) free
     in the task's start box (over its bounds where the task holds it), at
-    constant speed -- a one-term Fourier profile -- at exactly ``lap_time``."""
-    def variable(v):
-        if v.name in ("alpha", "gamma"):
-            return dataclasses.replace(v, free=False, value=0.0)
-        if v.name == "beta":
-            return dataclasses.replace(v, free=True, lower=-math.pi, upper=math.pi,
-                                       start_lower=-math.pi, start_upper=math.pi)
-        if v.name in ("x_c", "z_c") and not v.free:
-            return dataclasses.replace(v, free=True, start_lower=v.lower, start_upper=v.upper)
-        return v
+    constant speed -- a one-term Fourier profile -- at exactly ``lap_time``
+    (PlacementSpace.flat)."""
     # One coefficient, held by the lap time: no profile for a true-energy stage to improve.
-    space = PlacementSpace(tuple(variable(v) for v in task.placement))
-    flat = dataclasses.replace(task, placement=space,
+    flat = dataclasses.replace(task, placement=task.placement.flat(),
                                lap_window=LapWindow.at(lap_time), objective=Objective.ENERGY,
                                optimiser_friction=OptimiserFriction.PENALISED)
     return with_profile(flat, Profile(ProfileKind.FOURIER, 1))

@@ -21,6 +21,7 @@ after alpha; beta turns the shape in its own plane first, about its normal.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -221,6 +222,22 @@ class PlacementSpace:
     def replaced(self, **variables: PlacementVariable) -> "PlacementSpace":
         """The space with some variables replaced (by name)."""
         return PlacementSpace(tuple(variables.get(v.name, v) for v in self.variables))
+
+    def flat(self) -> "PlacementSpace":
+        """The space of the flat placements a baseline is searched in: alpha =
+        gamma = 0 held, the in-plane turn free over a whole turn, the centre's
+        x_c and z_c free in the start box (over their bounds where held)."""
+        def variable(v: PlacementVariable) -> PlacementVariable:
+            if v.name in ("alpha", "gamma"):
+                return dataclasses.replace(v, free=False, value=0.0)
+            if v.name == "beta":
+                return dataclasses.replace(v, free=True, lower=-math.pi, upper=math.pi,
+                                           start_lower=-math.pi, start_upper=math.pi)
+            if v.name in ("x_c", "z_c") and not v.free:
+                return dataclasses.replace(v, free=True, start_lower=v.lower,
+                                           start_upper=v.upper)
+            return v
+        return PlacementSpace(tuple(variable(v) for v in self.variables))
 
     def held_at(self, placement: Placement) -> "PlacementSpace":
         """Every variable fixed at ``placement``."""

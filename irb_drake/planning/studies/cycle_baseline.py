@@ -29,7 +29,7 @@ from pydrake.trajectories import BsplineTrajectory
 from irb_drake.planning.optimiser.evaluation import GridPlants, constant_speed
 from irb_drake.planning.problem.constraints import PHYSICAL
 from irb_drake.planning.problem.cycle import Bead, Cycle
-from irb_drake.planning.problem.placement import Placement, PlacementSpace
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.studies.air_moves import (
     CONTROL_POINTS,
     AirPath,
@@ -152,19 +152,9 @@ def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
 
 
 def flat_cycle(cycle: Cycle) -> Cycle:
-    """The cycle with the part's plane horizontal (alpha = gamma = 0), turned
-    over a whole turn and its centre free in the start box (over its bounds
-    where the cycle holds it)."""
-    def variable(v):
-        if v.name in ("alpha", "gamma"):
-            return dataclasses.replace(v, free=False, value=0.0)
-        if v.name == "beta":
-            return dataclasses.replace(v, free=True, lower=-math.pi, upper=math.pi,
-                                       start_lower=-math.pi, start_upper=math.pi)
-        if v.name in ("x_c", "z_c") and not v.free:
-            return dataclasses.replace(v, free=True, start_lower=v.lower, start_upper=v.upper)
-        return v
-    space = PlacementSpace(tuple(variable(v) for v in cycle.placement))
+    """The cycle with the part's plane horizontal (PlacementSpace.flat: as the
+    flat baseline of one task)."""
+    space = cycle.placement.flat()
     return dataclasses.replace(cycle, beads=tuple(
         Bead(b.name, dataclasses.replace(b.task, placement=space)) for b in cycle.beads))
 
