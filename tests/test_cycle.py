@@ -17,8 +17,8 @@ from irb_drake.planning.studies.cycle import Direction, bead_tasks, place_part
 DEMO = yaml.safe_load(cycle_file("demo_part").read_text())
 
 
-def _write(tmp_path, raw: dict):
-    path = tmp_path / "cycle.yaml"
+def _write(tmp_path, raw: dict, name: str = "cycle.yaml"):
+    path = tmp_path / name
     path.write_text(yaml.safe_dump(raw, sort_keys=False))
     return str(path)
 
@@ -363,6 +363,20 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
     assert done.returncode == 1 and done.stderr.count("\n") == 1
     assert "cycle_time_s" in done.stderr
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # Another cycle file's folder, or a task's plan: refused before any work.
+    other = dict(SMALL, name="other")
+    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, other, "other.yaml"), "--out",
+                          out)
+    assert done.returncode == 2 and "holds the plan of" in done.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    from irb_drake.output.files import MARKER
+    task_folder = tmp_path / "task"
+    task_folder.mkdir()
+    (task_folder / MARKER).write_text("")
+    (task_folder / "result.yaml").write_text("a plan")
+    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, SMALL), "--out", task_folder)
+    assert done.returncode == 2 and "holds a task's plan" in done.stderr
+    assert (task_folder / "result.yaml").read_text() == "a plan"
     wrong = dict(SMALL, beads=[dict(SMALL["beads"][0], speed=1)])
     done = run_in_process("cycle.py", "--cycle", _write(tmp_path, wrong), "--out",
                           tmp_path / "none")

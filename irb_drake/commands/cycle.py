@@ -17,11 +17,12 @@ from pathlib import Path
 from irb_drake.commands.arguments import RESULTS, add_backend_arguments, backend, exit_codes
 from irb_drake.formats.cycle_file import DEFAULT_CYCLE, load_cycle
 from irb_drake.output.cycle_report import write_cycle
-from irb_drake.output.files import OutputError, ResultFolder
+from irb_drake.output.files import OutputError
 from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.problem.task import TaskError
 from irb_drake.planning.studies.cycle import CyclePlanningError, plan_cycle
 from irb_drake.planning.studies.cycle_baseline import baselines, savings
+from irb_drake.workflow.plans import cycle_folder
 
 
 def main() -> int:
@@ -38,7 +39,7 @@ def main() -> int:
     with exit_codes(bad_input=(TaskError, OutputError, BackendError),
                     failed=(CyclePlanningError, SweepError)):
         cycle = load_cycle(args.cycle)
-        folder = ResultFolder(args.out or RESULTS / cycle.name).claim()
+        folder = cycle_folder(args.out or RESULTS / cycle.name, cycle)
         with Sweeper(backend(args)) as sweeper:
             plan = plan_cycle(cycle, sweeper)
         found = baselines(cycle, plan)

@@ -2,6 +2,7 @@
 cycles*), in the files' units (degrees, metres, seconds, joules)."""
 
 import math
+from pathlib import Path
 
 import yaml
 
@@ -65,3 +66,15 @@ def cycle_text(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline
     if not all(math.isfinite(s["energy_J"]) for s in record["segments"]):
         raise ValueError("a cycle plan with a segment of no finite energy")
     return yaml.safe_dump(record, sort_keys=False)
+
+
+def recorded_cycle_file(result_dir: Path) -> str | None:
+    """The cycle file cycle.yaml in ``result_dir`` says it is a plan of, or
+    None (no cycle.yaml, or one that does not say)."""
+    path = Path(result_dir) / CYCLE_RESULT_FILE
+    if not path.is_file():
+        return None
+    try:
+        return yaml.safe_load(path.read_text()).get("cycle_file")
+    except (yaml.YAMLError, AttributeError):
+        return None

@@ -8,7 +8,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from irb_drake.execution.motions import plan_breaks
+from irb_drake.formats.cycle_result_file import recorded_cycle_file
 from irb_drake.formats.result_file import RESULT_FILE, read_plan, recorded_task_file
+from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import write_results
 from irb_drake.planning.optimiser import search
@@ -33,6 +35,24 @@ def plan_folder(out_dir: Path, task: Task) -> ResultFolder:
     if recorded and Path(recorded).resolve() != Path(task.source).resolve():
         raise OutputError(f"{out_dir}: holds the result of {recorded}, not of "
                           f"{task.source}; give that task (--task) or another folder")
+    return folder
+
+
+def cycle_folder(out_dir: Path, cycle: Cycle) -> ResultFolder:
+    """The result folder for ``cycle``, claimed for this run as
+    :func:`plan_folder` claims a task's.
+
+    Raises:
+        OutputError: the folder may not be written (files.py), or it holds a
+            task's plan or the plan of another cycle file.
+    """
+    folder = ResultFolder(out_dir).claim()
+    if (Path(out_dir) / RESULT_FILE).is_file():
+        raise OutputError(f"{out_dir}: holds a task's plan ({RESULT_FILE}); give another folder")
+    recorded = recorded_cycle_file(out_dir)
+    if recorded and Path(recorded).resolve() != Path(cycle.source).resolve():
+        raise OutputError(f"{out_dir}: holds the plan of {recorded}, not of {cycle.source}; "
+                          f"give that cycle (--cycle) or another folder")
     return folder
 
 
