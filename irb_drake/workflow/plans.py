@@ -10,13 +10,13 @@ from pathlib import Path
 from irb_drake.execution.motions import plan_breaks
 from irb_drake.formats.cycle_result_file import recorded_cycle_file
 from irb_drake.formats.result_file import RESULT_FILE, read_plan, recorded_task_file
-from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.plan_report import write_results
 from irb_drake.planning.optimiser import search
 from irb_drake.planning.optimiser.evaluation import PlanRecord, violated
 from irb_drake.planning.optimiser.search import Progress
 from irb_drake.planning.optimiser.sweep import Sweeper
+from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.planning.problem.task import Task
 from irb_drake.robot.typed_yaml import ConfigError
 
