@@ -1,6 +1,7 @@
 """Work cycles (issue 33, first part): the cycle file and its one-line
 errors, the beads put on the part, and the part's placement for all beads."""
 
+import dataclasses
 import math
 import re
 
@@ -343,9 +344,18 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
     from conftest import run_in_process
     out = tmp_path / "out"
     done = run_in_process("cycle.py", "--cycle", _write(tmp_path, SMALL), "--out", out,
-                          "--jobs", "1")
+                          "--jobs", "1", "--html")
     assert done.returncode == 0, done.stderr
+    assert "set_animation" in (out / "animation.html").read_text()
     record = yaml.safe_load((out / "cycle.yaml").read_text())
+    # Each move's path in the file: it starts where the one before it ended
+    # (a bead starts and ends at its start point), at home first and last.
+    paths = [np.radians(s["control_points_deg"]) for s in record["segments"]
+             if "control_points_deg" in s]
+    np.testing.assert_allclose(paths[0][:, 0], np.radians(SMALL["home_deg"]), atol=1e-7)
+    np.testing.assert_allclose(paths[-1][:, -1], np.radians(SMALL["home_deg"]), atol=1e-7)
+    for before, after in zip(paths, paths[1:]):
+        np.testing.assert_allclose(after[:, 0], before[:, -1], atol=1e-7)
     assert record["feasible"] and sorted(record["order"]) == ["left", "right"]
     assert record["energy_J"] == pytest.approx(sum(s["energy_J"] for s in record["segments"]))
     assert 5.0 <= record["cycle_time_s"] <= 30.0 + 1e-9
@@ -404,3 +414,35 @@ def test_a_cycle_no_placement_serves_is_one_line_and_exit_1(tmp_path, change, na
                           tmp_path / "out", "--jobs", "1")
     assert done.returncode == 1 and done.stderr.count("\n") == 1, done.stderr
     assert re.search(named, done.stderr) and not (tmp_path / "out").exists()
+
+
+def test_the_cycle_s_motion_runs_home_to_home_through_every_segment(tmp_path):
+    """cycle_motion of the two-bead cycle: from home back home in the plan's
+    cycle time, every step as the joint speed bounds allow (no jump between
+    segments), and during each bead the TCP (the arm's forward kinematics)
+    on that bead's path at the part's placement, starting at its start."""
+    from irb_drake.planning.studies.cycle import SegmentKind, cycle_motion, plan_cycle
+    cycle = load_cycle(_write(tmp_path, SMALL))
+    plan = plan_cycle(cycle)
+    step = 0.01
+    t, q = cycle_motion(cycle, plan, step)
+    np.testing.assert_allclose(q[0], cycle.home, atol=1e-9)
+    np.testing.assert_allclose(q[-1], cycle.home, atol=1e-9)
+    assert t[-1] == pytest.approx(plan.cycle_time) and np.all(np.diff(t) > 0)
+    speed = cycle.beads[0].task.robot.speed_bounds(q.shape[1])
+    assert np.all(np.abs(np.diff(q, axis=0)) <= 1.01 * speed * np.diff(t)[:, None] + 1e-9)
+    start = 0.0
+    for s in plan.segments:
+        if s.kind is SegmentKind.BEAD:
+            profile = next(b for b in plan.chosen.beads if b.name == s.name)
+            task = cycle.bead(s.name).task
+            if profile.direction is Direction.REVERSE:
+                task = dataclasses.replace(task, path=task.path.reversed())
+            inside = (t >= start - 1e-12) & (t < start + s.duration)
+            theta = np.linspace(0.0, 2 * np.pi, 4001)
+            curve = task.path.tcp(theta, plan.chosen.placement).p
+            tcp = task.arm.path(task, theta[:1]).tcp_position(q[inside])
+            gap = np.min(np.linalg.norm(tcp[:, None, :] - curve[None, :, :], axis=2), axis=1)
+            assert gap.max() < 1e-4, (s.name, gap.max())
+            np.testing.assert_allclose(tcp[0], curve[0], atol=1e-9)
+        start += s.duration

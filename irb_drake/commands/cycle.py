@@ -1,12 +1,13 @@
 """Plans a work cycle: the part's placement, each bead's profile and
 direction, the moves between the beads, their order and time split.
 
-    python scripts/cycle.py [--cycle NAME|FILE] [--out DIR] [--jobs J]
+    python scripts/cycle.py [--cycle NAME|FILE] [--out DIR] [--html] [--jobs J]
                             [--scheduler tcp://HOST:PORT]
 
 Writes DIR/cycle.yaml (with the programmer's cycle at the same and at the
-flat placement, and the saving broken down) and DIR/waterfall.png (default
-DIR: results/<cycle>/) as one set, replacing the earlier one whole. Exit 0: a cycle planned; 1: no
+flat placement, and the saving broken down), DIR/waterfall.png and, with
+--html, DIR/animation.html (default DIR: results/<cycle>/) as one set,
+replacing the earlier one whole. Exit 0: a cycle planned; 1: no
 cycle keeps every limit (earlier results are left as they were); 2: bad
 input; 130: interrupted (nothing written).
 """
@@ -34,6 +35,8 @@ def main() -> int:
     parser.add_argument("--out", type=Path,
                         help="output folder (default results/<cycle name>); a folder that "
                              "irb_drake did not make must be empty")
+    parser.add_argument("--html", action="store_true",
+                        help="also write animation.html, a Meshcat recording of the planned cycle")
     add_backend_arguments(parser, "candidate placements' profiles")
     args = parser.parse_args()
     with exit_codes(bad_input=(TaskError, OutputError, BackendError),
@@ -57,6 +60,6 @@ def main() -> int:
         print("saving by " + ", ".join(f"{k.removesuffix('_J').replace('_', ' ')} {v:.3f} J"
                                        for k, v in saved.items()))
     with exit_codes(bad_input=(OutputError,)):
-        write_cycle(cycle, plan, found, folder)
+        write_cycle(cycle, plan, found, folder, html=args.html)
     print(f"wrote {folder.path}/")
     return 0

@@ -4,11 +4,12 @@ cycles*), in the files' units (degrees, metres, seconds, joules)."""
 import math
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.planning.problem.placement import placement_record
-from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind
+from irb_drake.planning.studies.cycle import CyclePlan, Segment, SegmentKind
 from irb_drake.planning.studies.cycle_baseline import CycleBaseline, savings
 from irb_drake.robot.typed_yaml import file_digest
 
@@ -37,8 +38,7 @@ def cycle_dict(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline
                   for b in best.beads},
         "beads_energy_J": float(sum(b.energy for b in best.beads)),
         "moves_energy_J": float(sum(s.energy for s in moves)),
-        "segments": [{"kind": s.kind.value, "name": s.name, "duration_s": s.duration,
-                      "energy_J": s.energy} for s in plan.segments],
+        "segments": [_segment_record(s) for s in plan.segments],
         "user_order": {"order": [b.name for b in cycle.beads], "energy_J": plan.user_energy,
                        "cycle_time_s": float(sum(s.duration for s in plan.user_segments))},
         "baselines": {name: _baseline_record(b) for name, b in baselines.items()},
@@ -47,14 +47,24 @@ def cycle_dict(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline
     }
 
 
+def _segment_record(segment: Segment) -> dict:
+    """A segment as cycle.yaml holds it; a move with its path's cubic
+    B-spline control points on the clamped uniform basis over s in [0, 1]
+    (one row per joint [deg]; air_moves.AirPath.of) and q(t) = r(t / T)."""
+    record = {"kind": segment.kind.value, "name": segment.name,
+              "duration_s": segment.duration, "energy_J": segment.energy}
+    if segment.points is not None:
+        record["control_points_deg"] = np.degrees(segment.points).round(6).tolist()
+    return record
+
+
 def _baseline_record(baseline: CycleBaseline) -> dict:
     """A baseline as cycle.yaml holds it (no energy where the arm cannot make it)."""
     record = {"feasible": baseline.feasible}
     if baseline.feasible:
         record |= {"energy_J": baseline.energy, "cycle_time_s": baseline.cycle_time,
                    "placement": placement_record(baseline.placement),
-                   "segments": [{"kind": s.kind.value, "name": s.name, "duration_s": s.duration,
-                                 "energy_J": s.energy} for s in baseline.segments]}
+                   "segments": [_segment_record(s) for s in baseline.segments]}
     else:
         record["breaks"] = list(baseline.breaks)
     return record

@@ -1,6 +1,7 @@
-"""A self-contained Meshcat HTML recording of executed motions.
+"""A self-contained Meshcat HTML recording of executed motions, or of a
+work cycle's planned motion.
 
-The logged joint trajectories are replayed, one motion after the other, into
+The logged (or planned) joint trajectories are replayed, one motion after the other, into
 a visualisation diagram (the task's arm with its arm and plinth visuals --
 for a model arm6 task with its tool, a cylinder, and the cell's workpiece
 plate and boxes drawn beside it -- a SceneGraph and a MeshcatVisualizer)
@@ -24,6 +25,8 @@ from pydrake.geometry import (
 from pydrake.systems.framework import DiagramBuilder
 
 from irb_drake.execution.diagram import Execution
+from irb_drake.planning.problem.cycle import Cycle
+from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.problem.profiles import periodic_grid
 from irb_drake.planning.problem.task import Task
 
@@ -79,6 +82,28 @@ def _draw_cell(meshcat, task: Task, placement) -> None:
 
 def animation_html(task: Task, executions: list[Execution], placements: dict) -> str:
     """The HTML recording of ``executions`` (played one after the other)."""
+    loop = periodic_grid(200)
+    lines = {e.name: task.path.tcp(np.append(loop, loop[0]), placements[e.name]).p
+             for e in executions}
+    return recording_html(task, placements[executions[0].name], lines,
+                          [(e.t, e.q) for e in executions])
+
+
+def cycle_animation_html(cycle: Cycle, t: np.ndarray, q: np.ndarray,
+                         placement: Placement) -> str:
+    """The HTML recording of a work cycle's joint motion q (N, n) at times t
+    (N,) [s] (planning/studies/cycle.py, cycle_motion), its beads drawn at
+    the part's ``placement``."""
+    loop = periodic_grid(200)
+    lines = {b.name: b.task.path.tcp(np.append(loop, loop[0]), placement).p
+             for b in cycle.beads}
+    return recording_html(cycle.beads[0].task, placement, lines, [(t, q)])
+
+
+def recording_html(task: Task, placement: Placement, lines: dict, runs: list) -> str:
+    """The HTML recording of ``runs`` ((t (N,) [s], q (N, n) [rad]) each,
+    played one after the other) of ``task``'s arm, the cell at
+    ``placement``, each of ``lines`` (name -> points (M, 3) [m]) drawn."""
     meshcat = _shared_meshcat()
     meshcat.Delete()
     # Meshcat's grid lies at z = 0, the robot's mounting surface, and would
@@ -94,24 +119,21 @@ def animation_html(task: Task, executions: list[Execution], placements: dict) ->
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     plant_context = robot.plant.GetMyMutableContextFromRoot(context)
-    loop = periodic_grid(200)
-    _draw_cell(meshcat, task, placements[executions[0].name])
-    for k, e in enumerate(executions):
-        points = task.path.tcp(np.append(loop, loop[0]), placements[e.name]).p
-        meshcat.SetLine(f"paths/{e.name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])
-    _frame_camera(meshcat, task, np.vstack([
-        task.path.tcp(loop, placements[e.name]).p for e in executions]))
+    _draw_cell(meshcat, task, placement)
+    for k, (name, points) in enumerate(lines.items()):
+        meshcat.SetLine(f"paths/{name}", points.T, 3.0, _COLOURS[k % len(_COLOURS)])
+    _frame_camera(meshcat, task, np.vstack(list(lines.values())))
     for v in (visualizer, collision):
         v.StartRecording(set_transforms_while_recording=False)
     offset = 0.0
-    for e in executions:
-        for t in np.arange(0.0, e.t[-1], 1.0 / FRAME_RATE):
-            q = np.array([np.interp(t, e.t, e.q[:, j]) for j in range(e.q.shape[1])])
+    for times, joints in runs:
+        for t in np.arange(0.0, times[-1], 1.0 / FRAME_RATE):
+            q = np.array([np.interp(t, times, joints[:, j]) for j in range(joints.shape[1])])
             robot.plant.SetPositions(plant_context, q)
             context.SetTime(offset + t)
             for v in (visualizer, collision):
                 v.ForcedPublish(v.GetMyContextFromRoot(context))
-        offset += e.t[-1]
+        offset += times[-1]
     for v in (visualizer, collision):
         v.StopRecording()
         v.PublishRecording()

@@ -14,20 +14,27 @@ import numpy as np  # noqa: E402
 from irb_drake.formats.cycle_result_file import CYCLE_RESULT_FILE, cycle_text  # noqa: E402
 from irb_drake.output.files import ResultFolder  # noqa: E402
 from irb_drake.planning.problem.cycle import Cycle  # noqa: E402
-from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind  # noqa: E402
+from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind, cycle_motion  # noqa: E402
 
 WATERFALL = "waterfall.png"
+ANIMATION = "animation.html"
 _COLOURS = {SegmentKind.AIR: "tab:blue", SegmentKind.APPROACH: "tab:cyan",
             SegmentKind.BEAD: "tab:red", SegmentKind.RETRACT: "tab:olive",
             SegmentKind.WAIT: "tab:gray"}
 
 
-def write_cycle(cycle: Cycle, plan: CyclePlan, baselines: dict, folder: ResultFolder) -> None:
-    """cycle.yaml (the plan and its ``baselines``) and the waterfall into
-    ``folder``, replacing its earlier set whole."""
+def write_cycle(cycle: Cycle, plan: CyclePlan, baselines: dict, folder: ResultFolder,
+                html: bool = False) -> None:
+    """cycle.yaml (the plan and its ``baselines``), the waterfall and, with
+    ``html``, the Meshcat recording of the planned cycle into ``folder``,
+    replacing its earlier set whole."""
     with folder.replacing():
         folder.write_text(CYCLE_RESULT_FILE, cycle_text(cycle, plan, baselines))
         folder.write_with(WATERFALL, lambda path: _waterfall(cycle, plan, path))
+        if html:
+            from irb_drake.output.animation import FRAME_RATE, cycle_animation_html
+            t, q = cycle_motion(cycle, plan, 1.0 / FRAME_RATE)
+            folder.write_text(ANIMATION, cycle_animation_html(cycle, t, q, plan.chosen.placement))
 
 
 def _waterfall(cycle: Cycle, plan: CyclePlan, filename: Path) -> None:

@@ -27,6 +27,7 @@ import dataclasses
 
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.math import BsplineBasis
 from pydrake.planning import KinematicTrajectoryOptimization
 from pydrake.solvers import Solve
 from pydrake.trajectories import BsplineTrajectory
@@ -78,6 +79,19 @@ class AirPath:
         d1, d2 = self.path.MakeDerivative(1), self.path.MakeDerivative(2)
         return (s, r, np.array([d1.value(x).ravel() for x in s]),
                 np.array([d2.value(x).ravel() for x in s]))
+
+    def points(self) -> np.ndarray:
+        """The path's control points (n, m) [rad]."""
+        return np.hstack(self.path.control_points())
+
+    @staticmethod
+    def of(points: np.ndarray) -> "AirPath":
+        """The path of control points (n, m) [rad] on the clamped uniform
+        cubic basis over s in [0, 1] (the program's, and MoveJ's)."""
+        points = np.asarray(points, float)
+        basis = BsplineBasis(4, points.shape[1])
+        columns = [points[:, i:i + 1] for i in range(points.shape[1])]
+        return AirPath(points[:, 0], points[:, -1], BsplineTrajectory(basis, columns))
 
     def reversed(self) -> "AirPath":
         """The same path run from ``end`` to ``start``: r(1 - s)."""

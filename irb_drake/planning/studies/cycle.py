@@ -370,6 +370,9 @@ class Segment:
     name: str                    # e.g. "home -> outer", "outer"
     duration: float              # [s]
     energy: float                # true energy [J]
+    # A move's path r(s): its cubic B-spline's control points (n, m) [rad]
+    # (air_moves.AirPath.of); None for a bead, a wait, a move of no length.
+    points: np.ndarray | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -425,7 +428,7 @@ def _table(task: Task, placement: Placement, move: AirPath) -> MoveTable:
     for duration in durations:
         t = timed(task, placement, move, duration)
         energies.append(t.energy if t.feasible(task.clearance) else np.nan)
-    return MoveTable(durations, np.array(energies))
+    return MoveTable(durations, np.array(energies), move.points())
 
 
 # The part's placements the whole cycle is planned at: the part study's best,
@@ -527,7 +530,8 @@ def _segments(order: tuple[int, ...], chosen: Split, names: list[str], best: Par
         labels += [f"{names[i]} approach", f"{names[i]} retract", after]
     out = []
     for move, d, kind, label in zip(moves, chosen.choice, kinds, labels):
-        out.append(Segment(kind, label, float(move.durations[d]), float(move.energies[d])))
+        out.append(Segment(kind, label, float(move.durations[d]), float(move.energies[d]),
+                           move.points))
         if kind is SegmentKind.APPROACH:
             bead = best.beads[names.index(label.removesuffix(" approach"))]
             out.append(Segment(SegmentKind.BEAD, bead.name, bead.lap_time, bead.energy))
@@ -542,3 +546,37 @@ def _why(part: PartPlan) -> str:
     broken = sorted({f"{b.name}: {b.reasons[0]}" for c in part.candidates for b in c.beads
                      if not b.feasible})
     return "; ".join(broken)
+
+
+def cycle_motion(cycle: Cycle, plan: CyclePlan, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """The planned cycle as joint angles q (N, n) [rad] at times t (N,) [s]:
+    every ``step`` [s] of each segment, home to home -- a move along its
+    path r(t / T), a bead along its planned lap (the dense grid's, at the
+    plan's placement), a wait at rest."""
+    placement = plan.chosen.placement
+    profiles = {b.name: b for b in plan.chosen.beads}
+    times, rows, clock, last = [], [], 0.0, np.asarray(cycle.home, float)
+    for s in plan.segments:
+        at = np.arange(0.0, s.duration, step)
+        if s.kind is SegmentKind.BEAD:
+            profile = profiles[s.name]
+            task = cycle.bead(s.name).task
+            if profile.direction is Direction.REVERSE:
+                task = dataclasses.replace(task, path=task.path.reversed())
+            lap = evaluate_plan(task, placement, profile.coefficients).trajectory
+            t_lap = np.append(lap.t, float(lap.lap_time))     # the lap closes at its start
+            q_lap = np.vstack([lap.q, lap.q[:1]])
+            q = np.column_stack([np.interp(at, t_lap, column) for column in q_lap.T])
+            end = q_lap[-1]
+        elif s.points is not None:
+            move = AirPath.of(s.points)
+            q = np.array([move.path.value(x / s.duration).ravel() for x in at])
+            end = move.end
+        else:                                           # a wait, or a move of no length
+            q, end = np.repeat(last[None], len(at), axis=0), last
+        times.append(clock + at)
+        rows.append(q.reshape(len(at), len(last)))
+        clock, last = clock + s.duration, end
+    times.append(np.array([clock]))
+    rows.append(last[None])
+    return np.concatenate(times), np.vstack(rows)

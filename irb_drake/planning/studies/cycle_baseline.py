@@ -101,10 +101,11 @@ def movej(cycle: Cycle, name: str, placement: Placement, start: np.ndarray, end:
     for factor in DURATION_FACTORS:
         t = timed(task, placement, path, factor * shortest)
         if t.feasible(task.clearance):
-            return Segment(SegmentKind.AIR, name, t.duration, t.energy), None
+            return Segment(SegmentKind.AIR, name, t.duration, t.energy, path.points()), None
     why = ("collision" if t.clearance < task.clearance else
            "joint_torque" if t.torque_margin < 0 else "joint_speed")
-    return Segment(SegmentKind.AIR, name, t.duration, t.energy), f"{name}: {why}"
+    return (Segment(SegmentKind.AIR, name, t.duration, t.energy, path.points()),
+            f"{name}: {why}")
 
 
 def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,

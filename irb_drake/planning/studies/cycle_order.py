@@ -34,9 +34,12 @@ EXHAUSTIVE_BEADS = 6      # 6! = 720 orders split exhaustively; more: the heuris
 @dataclasses.dataclass(frozen=True)
 class MoveTable:
     """One move's choices: durations (D,) [s] and their energies (D,) [J]
-    (nan where the move breaks a limit at that duration)."""
+    (nan where the move breaks a limit at that duration); ``points``, its
+    path's B-spline control points (n, m) [rad], carried along for the
+    segment that runs it (None: a move of no length)."""
     durations: np.ndarray
     energies: np.ndarray
+    points: np.ndarray | None = None
 
     def least(self) -> float:
         """Its least energy at any duration [J] (inf if none is feasible)."""
