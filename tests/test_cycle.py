@@ -124,7 +124,7 @@ def test_a_frictionless_lossless_air_move_spends_its_potential_energy(home_move)
     import dataclasses
 
     from irb_drake.planning.problem.energy import PowerModel
-    from irb_drake.planning.studies.air_moves import timed
+    from irb_drake.planning.studies.air_moves import timings
     task, placement, move = home_move
     f = task.robot.friction
     still = dataclasses.replace(f, Fs=0 * f.Fs, Fc=0 * f.Fc, Fv=0 * f.Fv,
@@ -139,8 +139,8 @@ def test_a_frictionless_lossless_air_move_spends_its_potential_energy(home_move)
         return robot.plant.CalcPotentialEnergy(context)
     change = potential(move.end) - potential(move.start)
     assert abs(change) > 1.0
-    for duration in (1.5, 4.0):
-        assert timed(ideal, placement, move, duration).energy == pytest.approx(change, rel=2e-3)
+    for t in timings(ideal, placement, move, (1.5, 4.0)):
+        assert t.energy == pytest.approx(change, rel=2e-3)
 
 
 # ------------------------------------------------------- order and time split

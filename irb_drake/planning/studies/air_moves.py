@@ -16,9 +16,8 @@ approach point to the next one's, back home.
    M q_ddot + C q_dot + g + friction from the plant and the true energy
    (the task's power model, exact |.|) on :data:`CHECK_POINTS` points, and
    the dense check of the joint speed and torque bounds and the clearance.
-   A longer move spends less in inertia and friction and the same against
-   gravity, so the energy falls with T: the cycle's time window sets T
-   (cycle.py).
+   The energy is not monotone in T (docs/method.md §8): cycle_order.py
+   picks each move's T within the cycle's window.
 """
 
 from __future__ import annotations
@@ -153,26 +152,33 @@ def plan_path(task: Task, placement: Placement, start: np.ndarray, end: np.ndarr
                    BsplineTrajectory(basis, [points[:, i:i + 1] for i in range(CONTROL_POINTS)]))
 
 
-def timed(task: Task, placement: Placement, move: AirPath, duration: float) -> Timed:
-    """Step 2: ``move`` over ``duration`` [s], q(t) = r(t / T)."""
+def timings(task: Task, placement: Placement, move: AirPath, durations) -> list[Timed]:
+    """Step 2: ``move`` over each of ``durations`` [s], q(t) = r(t / T). The
+    path's torque coefficients and clearances are computed once: with
+    theta_dot = 1 / T and theta_ddot = 0 the rigid-body torque is
+    b / T^2 + c (dynamics.PathTorque), friction added per duration."""
     s, r, dr, ddr = move.samples()
     n = r.shape[1]
-    v, a = dr / duration, ddr / duration ** 2
-    dynamics = task.arm.grid_dynamics(task.robot, 40)
-    tau = dynamics.inverse_dynamics(r, v, a) + friction_torque(
-        task.robot.friction.over(n), v, FrictionModel.EXACT, direction=a)
-    p = power(tau * v, task.power)
-    t = s * duration
-    energy = float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)))
+    torque = task.arm.grid_dynamics(task.robot, 40).along_path(r, dr, ddr)
+    clear = task.arm.collision(task).clearances(r, placement)
+    least_clearance = float(np.min(clear)) if clear.size else np.inf
+    friction = task.robot.friction.over(n)
     speed = task.robot.speed_bounds(n)
     # The torque bounds the robot file gives (joints 1-3, or all six).
     bounded = min(n, len(task.robot.torque_max))
     lower, upper = task.robot.torque_min[:bounded], task.robot.torque_max[:bounded]
-    torque_margin = np.minimum(tau[:, :bounded] - lower, upper - tau[:, :bounded])
-    clear = task.arm.collision(task).clearances(r, placement)
-    return Timed(duration, energy, float(np.min(speed - np.abs(v))),
-                 float(np.nanmin(torque_margin)) if np.isfinite(torque_margin).any() else np.inf,
-                 float(np.min(clear)) if clear.size else np.inf)
+    out = []
+    for duration in durations:
+        v, a = dr / duration, ddr / duration ** 2
+        tau = torque.b / duration ** 2 + torque.c + friction_torque(
+            friction, v, FrictionModel.EXACT, direction=a)
+        p = power(tau * v, task.power)
+        energy = float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(s * duration)))
+        margin = np.minimum(tau[:, :bounded] - lower, upper - tau[:, :bounded])
+        out.append(Timed(float(duration), energy, float(np.min(speed - np.abs(v))),
+                         float(np.nanmin(margin)) if np.isfinite(margin).any() else np.inf,
+                         least_clearance))
+    return out
 
 
 def least_duration(task: Task, move: AirPath) -> float:

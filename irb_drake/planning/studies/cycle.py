@@ -60,7 +60,7 @@ from irb_drake.planning.studies.air_moves import (
     AirPath,
     least_duration,
     plan_path,
-    timed,
+    timings,
 )
 from irb_drake.planning.studies.cycle_order import (
     MoveTable,
@@ -424,10 +424,8 @@ def _table(task: Task, placement: Placement, move: AirPath) -> MoveTable:
     """The move timed at each of DURATION_FACTORS."""
     shortest = least_duration(task, move)
     durations = np.array([f * shortest for f in DURATION_FACTORS])
-    energies = []
-    for duration in durations:
-        t = timed(task, placement, move, duration)
-        energies.append(t.energy if t.feasible(task.clearance) else np.nan)
+    energies = [t.energy if t.feasible(task.clearance) else np.nan
+                for t in timings(task, placement, move, durations)]
     return MoveTable(durations, np.array(energies), move.points())
 
 

@@ -34,7 +34,7 @@ from irb_drake.planning.studies.air_moves import (
     CONTROL_POINTS,
     AirPath,
     least_duration,
-    timed,
+    timings,
 )
 from irb_drake.planning.studies.cycle import (
     DURATION_FACTORS,
@@ -98,8 +98,7 @@ def movej(cycle: Cycle, name: str, placement: Placement, start: np.ndarray, end:
         return Segment(SegmentKind.AIR, name, 0.0, 0.0), None
     path = movej_path(start, end)
     shortest = least_duration(task, path)
-    for factor in DURATION_FACTORS:
-        t = timed(task, placement, path, factor * shortest)
+    for t in timings(task, placement, path, [f * shortest for f in DURATION_FACTORS]):
         if t.feasible(task.clearance):
             return Segment(SegmentKind.AIR, name, t.duration, t.energy, path.points()), None
     why = ("collision" if t.clearance < task.clearance else
