@@ -118,7 +118,7 @@ def _validate(data: CycleData, shared, beads, check: Checker) -> None:
     if not TASK_NAME.fullmatch(data.name):
         check.fail("name", f"must be a plain identifier (letters, digits, _; it names the "
                    f"results folder), got {data.name!r}")
-    check.positive("cycle_time_s.min_s", data.cycle_time_s.min_s)
+    # (cycle_time_s.min_s > 0 is declared on the field and checked with it.)
     check.ordered("cycle_time_s.min_s", data.cycle_time_s.min_s, "cycle_time_s.max_s",
                   data.cycle_time_s.max_s)
     if not isinstance(shared, dict):

@@ -1,12 +1,13 @@
 """A self-contained Meshcat HTML recording of executed motions, or of a
 work cycle's planned motion.
 
-The logged (or planned) joint trajectories are replayed, one motion after the other, into
-a visualisation diagram (the task's arm with its arm and plinth visuals --
-for a model arm6 task with its tool, a cylinder, and the cell's workpiece
-plate and boxes drawn beside it -- a SceneGraph and a MeshcatVisualizer)
-while Meshcat records; each motion's path is drawn as a line. ``Meshcat.StaticHtml`` then gives one HTML file
-with the recording and the viewer's scripts inlined.
+The logged (or planned) joint trajectories are replayed, one motion after
+the other, into a visualisation diagram (the task's arm with its arm and
+plinth visuals -- for a model arm6 task with its tool, a cylinder, and the
+cell's workpiece plate and boxes drawn beside it -- a SceneGraph and a
+MeshcatVisualizer) while Meshcat records; each motion's path (each bead of
+a cycle) is drawn as a line. ``Meshcat.StaticHtml`` then gives one HTML
+file with the recording and the viewer's scripts inlined.
 """
 
 from __future__ import annotations
@@ -82,9 +83,7 @@ def _draw_cell(meshcat, task: Task, placement) -> None:
 
 def animation_html(task: Task, executions: list[Execution], placements: dict) -> str:
     """The HTML recording of ``executions`` (played one after the other)."""
-    loop = periodic_grid(200)
-    lines = {e.name: task.path.tcp(np.append(loop, loop[0]), placements[e.name]).p
-             for e in executions}
+    lines = {e.name: _closed_line(task, placements[e.name]) for e in executions}
     return recording_html(task, placements[executions[0].name], lines,
                           [(e.t, e.q) for e in executions])
 
@@ -94,10 +93,14 @@ def cycle_animation_html(cycle: Cycle, t: np.ndarray, q: np.ndarray,
     """The HTML recording of a work cycle's joint motion q (N, n) at times t
     (N,) [s] (planning/studies/cycle.py, cycle_motion), its beads drawn at
     the part's ``placement``."""
-    loop = periodic_grid(200)
-    lines = {b.name: b.task.path.tcp(np.append(loop, loop[0]), placement).p
-             for b in cycle.beads}
+    lines = {b.name: _closed_line(b.task, placement) for b in cycle.beads}
     return recording_html(cycle.beads[0].task, placement, lines, [(t, q)])
+
+
+def _closed_line(task: Task, placement: Placement) -> np.ndarray:
+    """The task's path at ``placement``, 200 points and back to the first (201, 3) [m]."""
+    loop = periodic_grid(200)
+    return task.path.tcp(np.append(loop, loop[0]), placement).p
 
 
 def recording_html(task: Task, placement: Placement, lines: dict, runs: list) -> str:

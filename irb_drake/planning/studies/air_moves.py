@@ -135,7 +135,7 @@ def plan_path(task: Task, placement: Placement, start: np.ndarray, end: np.ndarr
         d = collision.clearances(dual.Dual(q, grad_q), placement)
         return InitializeAutoDiff(d.value.ravel(), d.grad.reshape(-1, n * CONTROL_POINTS)
                                   @ ExtractGradient(c)).ravel()
-    pairs = collision.clearances(np.asarray(start, float)[None], placement).shape[1]
+    pairs = len(task.arm.collision_pairs(task.robot))
     control = kto.control_points()
     kto.get_mutable_prog().AddConstraint(
         clearances, np.full(len(s) * pairs, task.clearance), np.full(len(s) * pairs, np.inf),

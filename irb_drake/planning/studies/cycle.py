@@ -121,11 +121,21 @@ class PartPlan:
     wall_time: float             # [s]
 
 
+def run_task(task: Task, direction: Direction) -> Task:
+    """A bead's ``task`` run ``direction``."""
+    if direction is Direction.FORWARD:
+        return task
+    return dataclasses.replace(task, path=task.path.reversed())
+
+
 def bead_tasks(cycle: Cycle, direction: Direction) -> tuple[Task, ...]:
     """Every bead's task, run ``direction``."""
-    if direction is Direction.FORWARD:
-        return tuple(b.task for b in cycle.beads)
-    return tuple(dataclasses.replace(b.task, path=b.task.path.reversed()) for b in cycle.beads)
+    return tuple(run_task(b.task, direction) for b in cycle.beads)
+
+
+def chosen_tasks(cycle: Cycle, candidate: PartCandidate) -> tuple[Task, ...]:
+    """Every bead's task, run the way ``candidate`` chose for it."""
+    return tuple(run_task(b.task, p.direction) for b, p in zip(cycle.beads, candidate.beads))
 
 
 def screen_part(cycle: Cycle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -286,8 +296,7 @@ def polished(cycle: Cycle, candidate: PartCandidate) -> PartCandidate | None:
     or None where the solve fails or its beads' profiles there are not all
     feasible and cheaper in all."""
     forward, reverse = bead_tasks(cycle, Direction.FORWARD), bead_tasks(cycle, Direction.REVERSE)
-    tasks = tuple(f if b.direction is Direction.FORWARD else r
-                  for f, r, b in zip(forward, reverse, candidate.beads))
+    tasks = chosen_tasks(cycle, candidate)
     program = PartProgram(tasks)
     z0 = program.join([b.coefficients for b in candidate.beads], candidate.placement)
     scale, margins = program.scale(z0), {}
@@ -474,9 +483,7 @@ def cycle_job(cycle: Cycle, candidate: PartCandidate):
     order's names, its segments, the segments at the file's order) -- or
     the one line why there is none."""
     placement = candidate.placement
-    tasks = [b.task if p.direction is Direction.FORWARD else
-             dataclasses.replace(b.task, path=b.task.path.reversed())
-             for b, p in zip(cycle.beads, candidate.beads)]
+    tasks = chosen_tasks(cycle, candidate)
     names = [b.name for b in cycle.beads]
     task = tasks[0]
     starts = [bead_start(t, placement) for t in tasks]
@@ -558,9 +565,7 @@ def cycle_motion(cycle: Cycle, plan: CyclePlan, step: float) -> tuple[np.ndarray
         at = np.arange(0.0, s.duration, step)
         if s.kind is SegmentKind.BEAD:
             profile = profiles[s.name]
-            task = cycle.bead(s.name).task
-            if profile.direction is Direction.REVERSE:
-                task = dataclasses.replace(task, path=task.path.reversed())
+            task = run_task(cycle.bead(s.name).task, profile.direction)
             lap = evaluate_plan(task, placement, profile.coefficients).trajectory
             t_lap = np.append(lap.t, float(lap.lap_time))     # the lap closes at its start
             q_lap = np.vstack([lap.q, lap.q[:1]])

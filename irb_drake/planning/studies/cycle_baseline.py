@@ -88,23 +88,23 @@ def movej_path(start: np.ndarray, end: np.ndarray) -> AirPath:
                    BsplineTrajectory(basis, points))
 
 
-def movej(cycle: Cycle, name: str, placement: Placement, start: np.ndarray, end: np.ndarray
-          ) -> tuple[Segment, str | None]:
-    """The ``MoveJ`` from ``start`` to ``end`` at the shortest of its timings
-    that keeps the joint speed and torque bounds and the clearance; what it
-    breaks at every timing otherwise (its segment then at the slowest)."""
+def movej(cycle: Cycle, kind: SegmentKind, name: str, placement: Placement,
+          start: np.ndarray, end: np.ndarray) -> tuple[Segment, str | None]:
+    """The ``MoveJ`` from ``start`` to ``end`` (a segment of ``kind``) at the
+    shortest of its timings that keeps the joint speed and torque bounds and
+    the clearance; what it breaks at every timing otherwise (its segment then
+    at the slowest)."""
     task = cycle.beads[0].task
     if np.allclose(start, end, rtol=0.0, atol=1e-9):
-        return Segment(SegmentKind.AIR, name, 0.0, 0.0), None
+        return Segment(kind, name, 0.0, 0.0), None
     path = movej_path(start, end)
     shortest = least_duration(task, path)
     for t in timings(task, placement, path, [f * shortest for f in DURATION_FACTORS]):
         if t.feasible(task.clearance):
-            return Segment(SegmentKind.AIR, name, t.duration, t.energy, path.points()), None
+            return Segment(kind, name, t.duration, t.energy, path.points()), None
     why = ("collision" if t.clearance < task.clearance else
            "joint_torque" if t.torque_margin < 0 else "joint_speed")
-    return (Segment(SegmentKind.AIR, name, t.duration, t.energy, path.points()),
-            f"{name}: {why}")
+    return Segment(kind, name, t.duration, t.energy, path.points()), f"{name}: {why}"
 
 
 def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
@@ -125,22 +125,23 @@ def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
             return CycleBaseline(name, placement, (), (f"{bead.name}: unreachable",))
         if max(range_excess(task, above), range_excess(task, after)) > 0:
             breaks.append(f"{bead.name}: approach or retract point: joint_range")
-        for label, q_from, q_to in ((f"{previous} -> {bead.name}", here, above),
-                                    (f"{bead.name} approach", above, start)):
-            segment, why = movej(cycle, label, placement, q_from, q_to)
-            segments.append(dataclasses.replace(
-                segment, kind=SegmentKind.APPROACH if label.endswith("approach") else
-                SegmentKind.AIR))
+        moves = [(SegmentKind.AIR, f"{previous} -> {bead.name}", here, above),
+                 (SegmentKind.APPROACH, f"{bead.name} approach", above, start)]
+        for kind, label, q_from, q_to in moves:
+            segment, why = movej(cycle, kind, label, placement, q_from, q_to)
+            segments.append(segment)
             breaks += [why] if why else []
         lap, = steady.laps([laps[bead.name]])
         broken = [n for n in lap.violates if n in PHYSICAL]
         breaks += [f"{bead.name}: {n}" for n in broken]
         segments.append(Segment(SegmentKind.BEAD, bead.name, lap.lap_time, lap.energy))
-        segment, why = movej(cycle, f"{bead.name} retract", placement, start, after)
-        segments.append(dataclasses.replace(segment, kind=SegmentKind.RETRACT))
+        segment, why = movej(cycle, SegmentKind.RETRACT, f"{bead.name} retract", placement,
+                             start, after)
+        segments.append(segment)
         breaks += [why] if why else []
         here, previous = after, bead.name
-    segment, why = movej(cycle, f"{previous} -> home", placement, here, cycle.home)
+    segment, why = movej(cycle, SegmentKind.AIR, f"{previous} -> home", placement, here,
+                         cycle.home)
     segments.append(segment)
     breaks += [why] if why else []
     total = sum(s.duration for s in segments)
