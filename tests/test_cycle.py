@@ -224,7 +224,7 @@ def test_a_cycle_shorter_than_its_window_waits_at_home_at_no_energy():
                   between={(0, 1): move(1.2), (1, 0): move(1.3)})
     beads = (BeadProfile("a", Direction.FORWARD, 10.0, 5.0, ()),
              BeadProfile("b", Direction.REVERSE, 12.0, 6.0, ()))
-    best = PartCandidate(None, 0.0, beads)
+    best = PartCandidate(None, beads)
     chosen = Split((0, 1, 0, 0, 1, 0, 0), 0.0, 0.0)
     out = _segments((1, 0), chosen, ["a", "b"], best, tables, 30.0)
     assert [s.name for s in out] == ["home -> b", "b approach", "b", "b retract", "b -> a",

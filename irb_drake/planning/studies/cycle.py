@@ -98,7 +98,6 @@ class BeadProfile:
 class PartCandidate:
     """One placement of the part and its beads' profiles there."""
     placement: Placement
-    screened_energy: float       # the beads at constant speed, the window's longest lap [J]
     beads: tuple                 # BeadProfile per bead, in the cycle's order, the cheaper way
 
     @property
@@ -182,7 +181,7 @@ def candidates(cycle: Cycle, P: np.ndarray, energy: np.ndarray, worst: np.ndarra
 
 
 def candidate_job(forward: tuple[Task, ...], reverse: tuple[Task, ...], names: tuple[str, ...],
-                  placement: Placement, screened_energy: float, lifts: tuple[float, ...]
+                  placement: Placement, lifts: tuple[float, ...]
                   ) -> PartCandidate:
     """A sweep job (step 3): every bead's profile at ``placement``, both
     ways round, the cheaper feasible one kept (forward where neither is); a
@@ -200,7 +199,7 @@ def candidate_job(forward: tuple[Task, ...], reverse: tuple[Task, ...], names: t
                                     cell.coefficients))
         feasible = [r for r in runs if r.feasible]
         beads.append(min(feasible, key=lambda r: r.energy) if feasible else runs[0])
-    return PartCandidate(placement, screened_energy, tuple(beads))
+    return PartCandidate(placement, tuple(beads))
 
 
 #: the reason a bead is infeasible whose approach or retract point the arm cannot reach
@@ -329,7 +328,7 @@ def polished(cycle: Cycle, candidate: PartCandidate) -> PartCandidate | None:
     else:
         return None
     again = candidate_job(forward, reverse, tuple(b.name for b in cycle.beads), placement,
-                          candidate.screened_energy, (cycle.approach, cycle.retract))
+                          (cycle.approach, cycle.retract))
     return again if again.feasible and again.energy < candidate.energy else None
 
 
@@ -347,7 +346,7 @@ def place_part(cycle: Cycle, sweeper: Sweeper | None = None,
     chosen = candidates(cycle, P, energy, worst)
     forward, reverse = bead_tasks(cycle, Direction.FORWARD), bead_tasks(cycle, Direction.REVERSE)
     names = tuple(b.name for b in cycle.beads)
-    jobs = [(forward, reverse, names, cycle.placement.with_free(P[i]), float(energy[i]),
+    jobs = [(forward, reverse, names, cycle.placement.with_free(P[i]),
              (cycle.approach, cycle.retract)) for i in chosen]
     tried = tuple((sweeper or Sweeper()).map(candidate_job, jobs, progress))
     feasible = [c for c in tried if c.feasible]
