@@ -66,6 +66,16 @@ class CycleData:
     cycle_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
 
 
+@dataclasses.dataclass
+class BeadData:
+    """A bead's own fields but its path and lap window (which its task file
+    holds): where it lies on the part."""
+    REQUIRED = ("name",)
+    name: str = ""
+    offset_mm: List[float] = declared([0.0, 0.0])     # within MAX_OFFSET_MM: _placed
+    turn_deg: float = declared(0.0, Range(-360.0, 360.0))
+
+
 def cycle_file(name_or_file: str) -> Path:
     """The shipped cycle called ``name_or_file``, or that path."""
     shipped = CYCLES_DIR / f"{name_or_file}.yaml"
@@ -97,7 +107,8 @@ def load_cycle(name_or_file: str = DEFAULT_CYCLE) -> Cycle:
     check = Checker(path, CycleError)
     check_declared(data, check)
     _validate(data, shared, beads, check)
-    made = tuple(_bead(path, data.name, i, b, shared) for i, b in enumerate(beads))
+    made = tuple(_bead(path, data.name, i, _placed(path, i, b), b, shared)
+                 for i, b in enumerate(beads))
     task = made[0].task
     check.vector("home_deg", data.home_deg, task.joints)
     lower, upper = task.arm.joint_range(task.robot)
@@ -148,21 +159,35 @@ def _validate(data: CycleData, shared, beads, check: Checker) -> None:
         if name in names:
             check.fail(f"{field}.name", f"{name!r} is the name of beads[{names.index(name)}] too")
         names.append(name)
-        offset = bead.get("offset_mm", [0.0, 0.0])
-        if not (isinstance(offset, list) and len(offset) == 2
-                and all(isinstance(x, (int, float)) and math.isfinite(x) for x in offset)):
-            check.fail(f"{field}.offset_mm", f"must be two finite numbers [x, y], got {offset!r}")
-        if max(abs(x) for x in offset) > MAX_OFFSET_MM:
-            check.fail(f"{field}.offset_mm", f"must be within +-{MAX_OFFSET_MM:g} mm of the "
-                       f"part's origin, got {offset}")
-        turn = bead.get("turn_deg", 0.0)
-        if not (isinstance(turn, (int, float)) and math.isfinite(turn) and abs(turn) <= 360.0):
-            check.fail(f"{field}.turn_deg", f"must be a number in [-360, 360], got {turn!r}")
 
 
-def _bead(path: Path, cycle: str, index: int, bead: dict, shared: dict) -> Bead:
-    """Bead ``index`` of the cycle file ``path``: the task its own fields and
-    the ``task`` section make, its path put on the part.
+def _placed(path: Path, index: int, bead: dict) -> BeadData:
+    """Bead ``index``'s own fields, typed and their declared ranges checked.
+
+    Raises:
+        CycleError: naming the field as beads[index].<field>.
+    """
+    where = f"{path}: beads[{index}]."
+    own = {k: v for k, v in bead.items() if k in BeadData.__dataclass_fields__}
+    try:
+        data = load_typed(BeadData, path, defaults=BeadData(), text=yaml.safe_dump(own))
+    except ConfigError as e:
+        raise CycleError(where + str(e).removeprefix(f"{path}: ")) from None
+    check = Checker(path, CycleError)
+    try:
+        check_declared(data, check)
+        check.vector("offset_mm", data.offset_mm, 2)
+        if max(abs(x) for x in data.offset_mm) > MAX_OFFSET_MM:
+            check.fail("offset_mm", f"must be within +-{MAX_OFFSET_MM:g} mm of the part's "
+                       f"origin, got {data.offset_mm}")
+    except CycleError as e:
+        raise CycleError(where + str(e).removeprefix(f"{path}: ")) from None
+    return data
+
+def _bead(path: Path, cycle: str, index: int, placed: BeadData, bead: dict, shared: dict
+          ) -> Bead:
+    """Bead ``index`` of the cycle file ``path``: the task its fields and the
+    ``task`` section make, its path put on the part where ``placed`` says.
 
     Raises:
         CycleError: the bead's task is wrong, the field named where the
@@ -184,6 +209,6 @@ def _bead(path: Path, cycle: str, index: int, bead: dict, shared: dict) -> Bead:
         field = message.split(":", 1)[0]
         owner = f"beads[{index}]" if field.split(".")[0] in BEAD_FIELDS else "task"
         raise CycleError(f"{path}: {owner}.{message}") from None
-    offset = np.asarray(bead.get("offset_mm", [0.0, 0.0]), float) * MM
-    on_part = OnPart(task.path, offset, math.radians(bead.get("turn_deg", 0.0)))
-    return Bead(name=bead["name"], task=dataclasses.replace(task, path=on_part))
+    on_part = OnPart(task.path, np.asarray(placed.offset_mm, float) * MM,
+                     math.radians(placed.turn_deg))
+    return Bead(name=placed.name, task=dataclasses.replace(task, path=on_part))
