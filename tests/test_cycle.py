@@ -5,6 +5,8 @@ import dataclasses
 import math
 import re
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import yaml
@@ -226,15 +228,20 @@ def test_a_cycle_shorter_than_its_window_waits_at_home_at_no_energy():
              BeadProfile("b", Direction.REVERSE, 12.0, 6.0, ()))
     best = PartCandidate(None, beads)
     chosen = Split((0, 1, 0, 0, 1, 0, 0), 0.0, 0.0)
-    out = _segments((1, 0), chosen, ["a", "b"], best, tables, 30.0)
+    # Each bead's lap from rest to rest: its lap time plus a 0.5 s ramp.
+    laps = {"a": SimpleNamespace(duration=5.5, energy=10.1),
+            "b": SimpleNamespace(duration=6.5, energy=12.1)}
+    out = _segments((1, 0), chosen, ["a", "b"], best, laps, tables, 30.0)
     assert [s.name for s in out] == ["home -> b", "b approach", "b", "b retract", "b -> a",
                                      "a approach", "a", "a retract", "a -> home",
                                      "wait at home"]
-    durations = [1.5, 1.0, 6.0, 0.5, 1.3, 1.0, 5.0, 0.5, 1.0]
+    durations = [1.5, 1.0, 6.5, 0.5, 1.3, 1.0, 5.5, 0.5, 1.0]
     assert [s.duration for s in out[:-1]] == pytest.approx(durations)
+    assert [s.energy for s in out if s.kind is SegmentKind.BEAD] == [12.1, 10.1]
+    assert [s.profile for s in out if s.kind is SegmentKind.BEAD] == [beads[1], beads[0]]
     assert out[-1].kind is SegmentKind.WAIT and out[-1].energy == 0.0
     assert sum(s.duration for s in out) == pytest.approx(30.0)
-    assert len(_segments((1, 0), chosen, ["a", "b"], best, tables, 10.0)) == 9
+    assert len(_segments((1, 0), chosen, ["a", "b"], best, laps, tables, 10.0)) == 9
 
 
 # ------------------------------------------------------------- the cycle
@@ -266,7 +273,11 @@ def test_the_demo_cycle_plans_within_every_limit_and_its_window():
         assert task.lap_window.contains(again.lap_time, 1e-6)
     beads = [s for s in plan.segments if s.kind is SegmentKind.BEAD]
     assert sorted(s.name for s in beads) == sorted(b.name for b in cycle.beads)
-    assert sum(s.energy for s in beads) == pytest.approx(chosen.energy)
+    # Each bead from rest to rest lasts its lap and one ramp, and its ramps
+    # (at lower speed) change its energy by little.
+    for s in beads:
+        assert s.duration == pytest.approx(s.profile.lap_time + cycle.ramp, abs=1e-3)
+        assert s.energy == pytest.approx(s.profile.energy, rel=5e-3)
     assert all(np.isfinite(s.energy) and s.duration > 0 for s in plan.segments)
     assert cycle.window.min - 1e-9 <= plan.cycle_time <= cycle.window.max + 1e-9
     assert plan.energy <= plan.user_energy + 1e-9
@@ -300,7 +311,9 @@ def _check_baselines(cycle, plan):
         if s.kind is SegmentKind.BEAD:
             task = cycle.bead(s.name).task
             lap = evaluate_plan(task, same.placement, task.profile.constant(laps[s.name]))
-            assert s.energy == pytest.approx(lap.energy, rel=1e-9)
+            assert s.profile.energy == pytest.approx(lap.energy, rel=1e-9)
+            assert s.energy == pytest.approx(lap.energy, rel=5e-3)
+            assert s.duration == pytest.approx(laps[s.name] + cycle.ramp, abs=1e-3)
     assert plan.energy < same.energy < flat.energy
     saved = savings(plan, found)
     assert saved["bead_profiles_J"] + saved["moves_J"] + saved["order_J"] == pytest.approx(
@@ -419,13 +432,32 @@ def test_a_cycle_no_placement_serves_is_one_line_and_exit_1(tmp_path, change, na
 def test_the_cycle_s_motion_runs_home_to_home_through_every_segment(tmp_path):
     """cycle_motion of the two-bead cycle: from home back home in the plan's
     cycle time, every step as the joint speed bounds allow (no jump between
-    segments), and during each bead the TCP (the arm's forward kinematics)
-    on that bead's path at the part's placement, starting at its start."""
+    segments), at rest where each segment starts (rest to rest: the beads
+    too), its speeds and accelerations those of its positions (central
+    differences inside each segment), and during each bead the TCP (the
+    arm's forward kinematics) on that bead's path at the part's placement,
+    starting at its start."""
     from irb_drake.planning.studies.cycle import SegmentKind, cycle_motion, plan_cycle
     cycle = load_cycle(_write(tmp_path, SMALL))
     plan = plan_cycle(cycle)
     step = 0.01
-    t, q = cycle_motion(cycle, plan, step)
+    motion = cycle_motion(cycle, plan.chosen.placement, plan.segments, step)
+    t, q = motion.t, motion.q
+    firsts = np.flatnonzero(np.diff(motion.segment, prepend=-1))
+    np.testing.assert_allclose(motion.q_dot[firsts], 0.0, atol=1e-9)
+    np.testing.assert_allclose(motion.q_dot[-1], 0.0, atol=1e-9)
+    # (Every 2 ms: the central differences' error falls as the step squared,
+    # 4e-3 rad/s on the short approach moves at 10 ms.)
+    fine = cycle_motion(cycle, plan.chosen.placement, plan.segments, 0.002)
+    k = np.flatnonzero(fine.segment[:-2] == fine.segment[2:]) + 1
+    dt = (fine.t[k + 1] - fine.t[k - 1])[:, None]
+    np.testing.assert_allclose((fine.q[k + 1] - fine.q[k - 1]) / dt, fine.q_dot[k], atol=3e-4)
+    # (q_ddot by the trapezoid rule: the cubic moves' jerk jumps at knots.)
+    for segment in np.unique(fine.segment):
+        inside = fine.segment == segment
+        v, a = fine.q_dot[inside], fine.q_ddot[inside]
+        steps = 0.5 * (a[1:] + a[:-1]) * np.diff(fine.t[inside])[:, None]
+        np.testing.assert_allclose(v[0] + np.cumsum(steps, axis=0), v[1:], atol=3e-4)
     np.testing.assert_allclose(q[0], cycle.home, atol=1e-9)
     np.testing.assert_allclose(q[-1], cycle.home, atol=1e-9)
     assert t[-1] == pytest.approx(plan.cycle_time) and np.all(np.diff(t) > 0)

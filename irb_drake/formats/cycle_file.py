@@ -63,6 +63,9 @@ class CycleData:
     home_deg: List[float] = dataclasses.field(default_factory=list)
     approach_mm: float = declared(50.0, Range(0.0, 500.0))
     retract_mm: float = declared(50.0, Range(0.0, 500.0))
+    # Each bead starts and ends at rest: its speed ramps up over its first
+    # ramp_s and down over its last (planning/studies/bead_laps.py).
+    ramp_s: float = declared(0.5, Range(0.05, 5.0))
     cycle_time_s: LapTimeData = dataclasses.field(default_factory=LapTimeData)
 
 
@@ -117,9 +120,14 @@ def load_cycle(name_or_file: str = DEFAULT_CYCLE) -> Cycle:
         if not lower[j] <= home[j] <= upper[j]:
             check.fail(f"home_deg[{j}]", f"{data.home_deg[j]:g} is outside joint {j + 1}'s "
                        f"range [{math.degrees(lower[j]):g}, {math.degrees(upper[j]):g}] deg")
+    for i, bead in enumerate(made):
+        if data.ramp_s > bead.task.lap_window.min:
+            check.fail("ramp_s", f"{data.ramp_s:g} s is longer than the shortest lap of "
+                       f"beads[{i}] ({bead.name}, {bead.task.lap_window.min:g} s)")
     window = data.cycle_time_s
     return Cycle(name=data.name, description=data.description, source=str(path), beads=made,
                  home=home, approach=data.approach_mm * MM, retract=data.retract_mm * MM,
+                 ramp=data.ramp_s,
                  window=LapWindow(window.min_s, window.max_s))
 
 

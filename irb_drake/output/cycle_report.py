@@ -33,8 +33,10 @@ def write_cycle(cycle: Cycle, plan: CyclePlan, baselines: dict, folder: ResultFo
         folder.write_with(WATERFALL, lambda path: _waterfall(cycle, plan, path))
         if html:
             from irb_drake.output.animation import FRAME_RATE, cycle_animation_html
-            t, q = cycle_motion(cycle, plan, 1.0 / FRAME_RATE)
-            folder.write_text(ANIMATION, cycle_animation_html(cycle, t, q, plan.chosen.placement))
+            placement = plan.chosen.placement
+            motion = cycle_motion(cycle, placement, plan.segments, 1.0 / FRAME_RATE)
+            folder.write_text(ANIMATION, cycle_animation_html(cycle, motion.t, motion.q,
+                                                              placement))
 
 
 def _waterfall(cycle: Cycle, plan: CyclePlan, filename: Path) -> None:

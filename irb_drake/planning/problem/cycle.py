@@ -36,6 +36,7 @@ class Cycle:
     home: np.ndarray             # joint angles [rad], one per joint of the arm
     approach: float              # approach distance along the tool axis [m]
     retract: float               # retract distance along the tool axis [m]
+    ramp: float                  # each bead's ramp from and to rest [s]
     window: LapWindow            # the whole cycle's time [s]
 
     @property
@@ -44,4 +45,8 @@ class Cycle:
         return self.beads[0].task.placement
 
     def bead(self, name: str) -> Bead:
-        return next(b for b in self.beads if b.name == name)
+        """The bead called ``name`` (KeyError: none is)."""
+        for b in self.beads:
+            if b.name == name:
+                return b
+        raise KeyError(f"no bead {name!r}")

@@ -62,6 +62,7 @@ from irb_drake.planning.studies.air_moves import (
     plan_path,
     timings,
 )
+from irb_drake.planning.studies.bead_laps import ramped_lap
 from irb_drake.planning.studies.cycle_order import (
     MoveTable,
     Split,
@@ -381,6 +382,8 @@ class Segment:
     # A move's path r(s): its cubic B-spline's control points (n, m) [rad]
     # (air_moves.AirPath.of); None for a bead, a wait, a move of no length.
     points: np.ndarray | None = None
+    # A bead's profile and direction, run from rest to rest (bead_laps.py).
+    profile: BeadProfile | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -507,24 +510,34 @@ def cycle_job(cycle: Cycle, candidate: PartCandidate):
                      for i in range(count) for j in range(count) if i != j})
     except AirMoveError as e:
         return f"{cycle.source}: {e}"
-    laps = sum(p.lap_time for p in candidate.beads)
-    budget = cycle.window.max - laps
+    laps = {}
+    for t, p in zip(tasks, candidate.beads):
+        lap = ramped_lap(t, placement, p.coefficients, cycle.ramp)
+        if lap.torque_margin < 0:
+            return (f"{cycle.source}: ramp_s: {p.name} started from rest over "
+                    f"{cycle.ramp:g} s breaks a torque bound by {-lap.torque_margin:.1f} N m; "
+                    f"give a longer ramp")
+        laps[p.name] = lap
+    budget = cycle.window.max - sum(lap.duration for lap in laps.values())
     found = best_order(count, tables, budget)
     user = split(tour_moves(tuple(range(count)), **tables), budget)
     if found is None or user is None:
-        return (f"{cycle.source}: cycle_time_s: the beads take {laps:.2f} s of the window's "
+        return (f"{cycle.source}: cycle_time_s: the beads take "
+                f"{cycle.window.max - budget:.2f} s of the window's "
                 f"{cycle.window.max:g} s, and the moves between them cannot keep their limits "
                 f"in the {max(budget, 0):.2f} s left")
     order, chosen = found
     return (candidate, tuple(names[i] for i in order),
-            _segments(order, chosen, names, candidate, tables, cycle.window.min),
-            _segments(tuple(range(count)), user, names, candidate, tables, cycle.window.min))
+            _segments(order, chosen, names, candidate, laps, tables, cycle.window.min),
+            _segments(tuple(range(count)), user, names, candidate, laps, tables,
+                      cycle.window.min))
 
 
 def _segments(order: tuple[int, ...], chosen: Split, names: list[str], best: PartCandidate,
-              tables: dict, shortest: float) -> tuple[Segment, ...]:
+              laps: dict, tables: dict, shortest: float) -> tuple[Segment, ...]:
     """The segments of the cycle run in ``order`` with ``chosen`` durations,
-    a wait at home at the end where they take less than ``shortest`` [s]."""
+    each bead its lap from rest to rest (``laps``: name -> RampedLap), a
+    wait at home at the end where they take less than ``shortest`` [s]."""
     moves = tour_moves(order, **tables)
     kinds, labels = [SegmentKind.AIR], [f"home -> {names[order[0]]}"]
     for k, i in enumerate(order):
@@ -538,7 +551,9 @@ def _segments(order: tuple[int, ...], chosen: Split, names: list[str], best: Par
                            move.points))
         if kind is SegmentKind.APPROACH:
             bead = best.beads[names.index(label.removesuffix(" approach"))]
-            out.append(Segment(SegmentKind.BEAD, bead.name, bead.lap_time, bead.energy))
+            lap = laps[bead.name]
+            out.append(Segment(SegmentKind.BEAD, bead.name, lap.duration, lap.energy,
+                               profile=bead))
     total = sum(s.duration for s in out)
     if total < shortest:
         out.append(Segment(SegmentKind.WAIT, "wait at home", shortest - total, 0.0))
@@ -552,33 +567,45 @@ def _why(part: PartPlan) -> str:
     return "; ".join(broken)
 
 
-def cycle_motion(cycle: Cycle, plan: CyclePlan, step: float) -> tuple[np.ndarray, np.ndarray]:
-    """The planned cycle as joint angles q (N, n) [rad] at times t (N,) [s]:
-    every ``step`` [s] of each segment, home to home -- a move along its
-    path r(t / T), a bead along its planned lap (the dense grid's, at the
-    plan's placement), a wait at rest."""
-    placement = plan.chosen.placement
-    profiles = {b.name: b for b in plan.chosen.beads}
-    times, rows, clock, last = [], [], 0.0, np.asarray(cycle.home, float)
-    for s in plan.segments:
-        at = np.arange(0.0, s.duration, step)
+@dataclasses.dataclass(frozen=True)
+class CycleMotion:
+    """A cycle's joint motion sampled, home to home (SI units): times t
+    (N,) [s], q, q_dot, q_ddot (N, n), and the index of the segment each
+    sample is in (N,)."""
+    t: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    q_ddot: np.ndarray
+    segment: np.ndarray
+
+
+def cycle_motion(cycle: Cycle, placement: Placement, segments: tuple, step: float
+                 ) -> CycleMotion:
+    """The cycle of ``segments`` at the part's ``placement``, every ``step``
+    [s] of each segment and at its end -- a move along its path r(t / T), a
+    bead along its lap from rest to rest (bead_laps.py), a wait at rest."""
+    times, rows, index, clock = [], [], [], 0.0
+    last = np.asarray(cycle.home, float)
+    n = len(last)
+    for k, s in enumerate(segments):
+        at = np.linspace(0.0, s.duration, max(int(np.ceil(s.duration / step)), 1) + 1)
         if s.kind is SegmentKind.BEAD:
-            profile = profiles[s.name]
-            task = run_task(cycle.bead(s.name).task, profile.direction)
-            lap = evaluate_plan(task, placement, profile.coefficients).trajectory
-            t_lap = np.append(lap.t, float(lap.lap_time))     # the lap closes at its start
-            q_lap = np.vstack([lap.q, lap.q[:1]])
-            q = np.column_stack([np.interp(at, t_lap, column) for column in q_lap.T])
-            end = q_lap[-1]
+            p = s.profile
+            task = run_task(cycle.bead(p.name).task, p.direction)
+            lap = ramped_lap(task, placement, p.coefficients, cycle.ramp, step)
+            at, q, q_dot, q_ddot = lap.t, lap.q, lap.q_dot, lap.q_ddot
         elif s.points is not None:
             move = AirPath.of(s.points)
-            q = np.array([move.path.value(x / s.duration).ravel() for x in at])
-            end = move.end
+            _, r, dr, ddr = move.samples(len(at))
+            q, q_dot, q_ddot = r, dr / s.duration, ddr / s.duration ** 2
         else:                                           # a wait, or a move of no length
-            q, end = np.repeat(last[None], len(at), axis=0), last
-        times.append(clock + at)
-        rows.append(q.reshape(len(at), len(last)))
-        clock, last = clock + s.duration, end
-    times.append(np.array([clock]))
-    rows.append(last[None])
-    return np.concatenate(times), np.vstack(rows)
+            q = np.repeat(last[None], len(at), axis=0)
+            q_dot = q_ddot = np.zeros((len(at), n))
+        # A segment's last sample is the next one's first: kept once, the last's.
+        keep = slice(None) if k == len(segments) - 1 else slice(0, -1)
+        times.append(clock + at[keep])
+        rows.append((q[keep], q_dot[keep], q_ddot[keep]))
+        index.append(np.full(len(at[keep]), k))
+        clock, last = clock + s.duration, q[-1]
+    q, q_dot, q_ddot = (np.vstack([r[i] for r in rows]) for i in range(3))
+    return CycleMotion(np.concatenate(times), q, q_dot, q_ddot, np.concatenate(index))

@@ -2,7 +2,8 @@
 planned cycle with, in the robot model (not yet executed in the Diagram).
 
 The beads in the cycle file's order, each run forward at constant TCP speed
-(``MoveL``/``MoveC``) in the planned cycle's lap time of that bead; between
+(``MoveL``/``MoveC``) in the planned cycle's lap time of that bead, from
+rest to rest over the cycle's ramps as the plan's beads (bead_laps.py); between
 them ``MoveJ`` through the same approach and retract points, each a straight
 line in joint space from rest to rest (a fine point: the zones a programmer
 gives, z50, are not modelled, so the baseline stops where a controller would
@@ -36,9 +37,12 @@ from irb_drake.planning.studies.air_moves import (
     least_duration,
     timings,
 )
+from irb_drake.planning.studies.bead_laps import ramped_lap
 from irb_drake.planning.studies.cycle import (
     DURATION_FACTORS,
+    BeadProfile,
     CyclePlan,
+    Direction,
     Segment,
     SegmentKind,
     bead_start,
@@ -134,7 +138,14 @@ def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
         lap, = steady.laps([laps[bead.name]])
         broken = [n for n in lap.violates if n in PHYSICAL]
         breaks += [f"{bead.name}: {n}" for n in broken]
-        segments.append(Segment(SegmentKind.BEAD, bead.name, lap.lap_time, lap.energy))
+        coefficients = task.profile.constant(laps[bead.name])
+        run = ramped_lap(task, placement, coefficients, cycle.ramp)
+        if run.torque_margin < 0 and "joint_torque" not in broken:
+            breaks.append(f"{bead.name}: joint_torque (its ramp from rest)")
+        profile = BeadProfile(bead.name, Direction.FORWARD, lap.energy, lap.lap_time, (),
+                              coefficients)
+        segments.append(Segment(SegmentKind.BEAD, bead.name, run.duration, run.energy,
+                                profile=profile))
         segment, why = movej(cycle, SegmentKind.RETRACT, f"{bead.name} retract", placement,
                              start, after)
         segments.append(segment)
