@@ -19,7 +19,11 @@ unless the settings fix it), prints the table and the waterfall, and with
 and DIR/comparison.png, each atomically (a Monte Carlo sample whose
 simulation stalls is left out of the statistics and counted). Exit 0 done;
 1 planning failed or a simulation stalled; 2 bad input; 130 interrupted
-(nothing written).
+(nothing written). A DIR holding a cycle's plan (cycle.yaml, from
+scripts/cycle.py) executes the planned cycle and the programmer's cycles the
+arm can make and writes DIR/comparison.yaml and comparison.png: each
+cycle's planned and executed energy (beads and moves), the saving against
+each programmer's cycle (--current and --robustness are refused).
 """
 
 import argparse
@@ -48,15 +52,22 @@ from irb_drake.formats.settings_files import (
     load_execution,
     load_robustness,
 )
+from irb_drake.formats.cycle_result_file import read_cycle
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.comparison_report import comparison_table, plot_comparison
-from irb_drake.output.files import OutputError
+from irb_drake.output.cycle_execution_report import (
+    cycle_comparison,
+    cycle_comparison_table,
+    plot_cycle_comparison,
+)
+from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.output.progress import ProgressLine
 from irb_drake.planning.optimiser.search import PlanningError
 from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import compared_motions, profile_at_baseline
+from irb_drake.workflow.cycles import cycle_given, executed, refuse_task_options
 from irb_drake.workflow.plans import plan_folder, read_back
 
 
@@ -76,6 +87,8 @@ def main() -> int:
                              "file (the package's robustness.yaml) on the compared motions")
     add_backend_arguments(parser, "Monte Carlo samples")
     args = parser.parse_args()
+    if cycle_given(args.result):
+        return _compare_cycle(args)
     with exit_codes(bad_input=(ConfigError, OutputError, BackendError, UnreachableError),
                     failed=(PlanningError, SweepError, SimulationStalled)):
         task = load_task(args.task)
@@ -114,4 +127,23 @@ def main() -> int:
         folder.write_text("comparison.yaml", yaml.safe_dump(table, sort_keys=False))
         folder.write_with("comparison.png", lambda path: plot_comparison(table, path))
     print(f"wrote {result_dir / 'comparison.yaml'} and comparison.png")
+    return 0
+
+
+def _compare_cycle(args: argparse.Namespace) -> int:
+    """The cycle's folder --result names: the planned cycle against the
+    programmer's, executed (output/cycle_execution_report.py)."""
+    with exit_codes(bad_input=(ConfigError, OutputError)):
+        refuse_task_options(current=args.current is not None,
+                            robustness=args.robustness is not None)
+        settings = load_execution(args.execution)
+        record = read_cycle(args.result)
+        folder = ResultFolder(args.result).claim()
+    with exit_codes(bad_input=(), failed=(SimulationStalled,)):
+        table = cycle_comparison(record.cycle, executed(record, settings), record.infeasible)
+    print(cycle_comparison_table(table))
+    with writing(folder):
+        folder.write_text("comparison.yaml", yaml.safe_dump(table, sort_keys=False))
+        folder.write_with("comparison.png", lambda path: plot_cycle_comparison(table, path))
+    print(f"wrote {args.result / 'comparison.yaml'} and comparison.png")
     return 0

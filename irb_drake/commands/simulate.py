@@ -7,7 +7,13 @@ and measures them.
 
 Reads DIR/result.yaml (from scripts/optimize.py; default DIR results/<task>)
 and writes DIR/execution/: execution.yaml, log_<motion>.csv, execution.png
-(and animation.html with --html), each file atomically and nothing else. A
+(and animation.html with --html), each file atomically and nothing else.
+A DIR holding a cycle's plan (cycle.yaml, from scripts/cycle.py) executes
+the planned cycle and the programmer's cycles the arm can make, once each
+by the clock (--task is not read; --laps, --time-keeping and
+--allow-infeasible are refused), and writes DIR/execution/: execution.yaml
+(each segment's planned and executed energy and tracking error),
+log_<cycle>.csv, tracking.png (and animation.html). A
 baseline the arm cannot make (docs/method.md §5.2) is named in one line with
 the limits it breaks and not executed.
 Exit 0 done; 1 a simulation stalled (its step below simulation.min_step_s);
@@ -29,13 +35,16 @@ from irb_drake.commands.arguments import (
 )
 from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.settings import with_plant_error
+from irb_drake.formats.cycle_result_file import read_cycle
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
+from irb_drake.output.cycle_execution_report import write_cycle_execution
 from irb_drake.output.execution_report import write_execution
 from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import compared_motions
+from irb_drake.workflow.cycles import cycle_given, executed, refuse_task_options
 from irb_drake.workflow.plans import read_back
 
 # The most laps a run simulates: about a minute of wall time per motion
@@ -70,6 +79,8 @@ def main() -> int:
                         help="time-keeping gain of the optimised motion, 0..1 (default: "
                              "the settings' controller.time_keeping_gain)")
     args = parser.parse_args()
+    if cycle_given(args.result):
+        return _simulate_cycle(args)
     with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError)):
         task = load_task(args.task)
         settings = with_plant_error(load_execution(args.execution), args.mass_scale,
@@ -106,5 +117,29 @@ def main() -> int:
     print(f"lap window of the task: {task.lap_window.min:g}..{task.lap_window.max:g} s")
     with exit_codes(bad_input=(OutputError,)):
         out = write_execution(task, settings, executions, folder, html, breaks)
+    print(f"wrote {out}/")
+    return 0
+
+
+def _simulate_cycle(args: argparse.Namespace) -> int:
+    """The cycle's folder --result names: the planned cycle and the
+    programmer's executed, into DIR/execution/ (output/cycle_execution_report.py)."""
+    with exit_codes(bad_input=(ConfigError, OutputError)):
+        refuse_task_options(laps=args.laps != 1, time_keeping=args.time_keeping is not None,
+                            allow_infeasible=args.allow_infeasible)
+        settings = with_plant_error(load_execution(args.execution), args.mass_scale,
+                                    args.friction_scale)
+        record = read_cycle(args.result)
+        folder = ResultFolder(args.result).claim()
+        ResultFolder(args.result / "execution").check()
+    with exit_codes(bad_input=(), failed=(SimulationStalled,)):
+        executions = executed(record, settings)
+        html = None
+        if args.html:
+            from irb_drake.output.animation import cycle_animation_html
+            plan = executions[0]
+            html = cycle_animation_html(record.cycle, plan.t, plan.q, record.plan.placement)
+    with exit_codes(bad_input=(OutputError,)):
+        out = write_cycle_execution(record.cycle, settings, executions, folder, html)
     print(f"wrote {out}/")
     return 0

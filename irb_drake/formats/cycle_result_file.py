@@ -181,8 +181,9 @@ def read_cycle(result_dir: Path) -> CycleRecord:
             raise ConfigError(f"{path}: {field}: {source} has changed since this cycle was "
                               f"planned: plan it again")
         field = "placement"
-        plan = CycleRun(PLANNED, placement_from_record(raw["placement"]),
-                        _segments(cycle, raw["segments"]))
+        placement = placement_from_record(raw["placement"])
+        field = "segments"
+        plan = CycleRun(PLANNED, placement, _segments(cycle, raw["segments"]))
         runs, infeasible = [], {}
         for name, b in raw["baselines"].items():
             field = f"baselines.{name}"
@@ -193,7 +194,9 @@ def read_cycle(result_dir: Path) -> CycleRecord:
                 infeasible[name] = tuple(b["breaks"])
     except ConfigError as e:
         raise ConfigError(str(e) if str(e).startswith(str(path)) else f"{path}: {e}") from None
-    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as e:
+    except ValueError as e:            # a value _segments or the enums refuse
+        raise ConfigError(f"{path}: {field}: {e}") from None
+    except (KeyError, TypeError, AttributeError, IndexError) as e:
         raise ConfigError(f"{path}: {field}: not as irb-drake cycle writes it "
                           f"({type(e).__name__}: {e})") from None
     return CycleRecord(cycle, plan, tuple(runs), infeasible)

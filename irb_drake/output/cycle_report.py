@@ -18,7 +18,7 @@ from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind, cycle_motio
 
 WATERFALL = "waterfall.png"
 ANIMATION = "animation.html"
-_COLOURS = {SegmentKind.AIR: "tab:blue", SegmentKind.APPROACH: "tab:cyan",
+SEGMENT_COLOURS = {SegmentKind.AIR: "tab:blue", SegmentKind.APPROACH: "tab:cyan",
             SegmentKind.BEAD: "tab:red", SegmentKind.RETRACT: "tab:olive",
             SegmentKind.WAIT: "tab:gray"}
 
@@ -47,13 +47,13 @@ def _waterfall(cycle: Cycle, plan: CyclePlan, filename: Path) -> None:
     below = np.concatenate([[0.0], np.cumsum(energy)[:-1]])
     fig, ax = plt.subplots(figsize=(max(7.0, 0.55 * len(segments) + 2), 4.5))
     x = np.arange(len(segments))
-    ax.bar(x, energy, bottom=below, color=[_COLOURS[s.kind] for s in segments])
+    ax.bar(x, energy, bottom=below, color=[SEGMENT_COLOURS[s.kind] for s in segments])
     ax.bar([len(segments)], [plan.energy], color="tab:gray")
     ax.set_xticks(list(x) + [len(segments)])
     ax.set_xticklabels([s.name for s in segments] + ["cycle"], rotation=60, ha="right",
                        fontsize=8)
     ax.set_ylabel("energy [J]")
-    for kind, colour in _COLOURS.items():
+    for kind, colour in SEGMENT_COLOURS.items():
         ax.bar([0], [0], color=colour, label=kind.value)
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(f"{cycle.name}: {plan.energy:.1f} J in {plan.cycle_time:.1f} s "

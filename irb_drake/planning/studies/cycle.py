@@ -570,8 +570,8 @@ def _why(part: PartPlan) -> str:
 @dataclasses.dataclass(frozen=True)
 class CycleMotion:
     """A cycle's joint motion sampled, home to home (SI units): times t
-    (N,) [s], q, q_dot, q_ddot (N, n), and the index of the segment each
-    sample is in (N,)."""
+    (N,) [s], q, q_dot, q_ddot (N, n), and the index into the segments of
+    the one each sample is in (N,)."""
     t: np.ndarray
     q: np.ndarray
     q_dot: np.ndarray
@@ -587,7 +587,9 @@ def cycle_motion(cycle: Cycle, placement: Placement, segments: tuple, step: floa
     times, rows, index, clock = [], [], [], 0.0
     last = np.asarray(cycle.home, float)
     n = len(last)
-    for k, s in enumerate(segments):
+    timed = [k for k, s in enumerate(segments) if s.duration > 0]  # (a move of no length: none)
+    for k in timed:
+        s = segments[k]
         at = np.linspace(0.0, s.duration, max(int(np.ceil(s.duration / step)), 1) + 1)
         if s.kind is SegmentKind.BEAD:
             p = s.profile
@@ -601,8 +603,8 @@ def cycle_motion(cycle: Cycle, placement: Placement, segments: tuple, step: floa
         else:                                           # a wait, or a move of no length
             q = np.repeat(last[None], len(at), axis=0)
             q_dot = q_ddot = np.zeros((len(at), n))
-        # A segment's last sample is the next one's first: kept once, the last's.
-        keep = slice(None) if k == len(segments) - 1 else slice(0, -1)
+        # A segment's last sample is the next one's first: kept once, as that one's.
+        keep = slice(None) if k == timed[-1] else slice(0, -1)
         times.append(clock + at[keep])
         rows.append((q[keep], q_dot[keep], q_ddot[keep]))
         index.append(np.full(len(at[keep]), k))
