@@ -4,7 +4,8 @@ by recursive descent into declarations and procedures.
     module      := MODULE name {comment | declaration | procedure} ENDMODULE
     declaration := [LOCAL] (CONST | PERS | VAR) type name ":=" value ";"
     procedure   := PROC name "(" ")" {statement} ENDPROC
-    statement   := move | WHILE TRUE DO {statement} ENDWHILE | name ";"
+    statement   := move | WHILE TRUE DO {statement} ENDWHILE | WaitTime number ";"
+                 | name ";"
     move        := (MoveJ | MoveL | MoveAbsJ) name "," speed "," zone "," tool ";"
                  | MoveC name "," name "," speed "," zone "," tool ";"
     speed       := name ["\\T:=" number]          tool := name ["\\WObj:=" name]
@@ -53,6 +54,11 @@ class While:
 @dataclasses.dataclass
 class Call:
     name: str
+
+
+@dataclasses.dataclass
+class Wait:
+    seconds: float
 
 
 @dataclasses.dataclass
@@ -130,6 +136,11 @@ class _Parser:
                 body.append(self.statement())
             self.take(text="ENDWHILE")
             return While(body)
+        if word == "WaitTime":
+            self.take()
+            seconds = float(self.take("number"))
+            self.take(text=";")
+            return Wait(seconds)
         if word in ("MoveJ", "MoveL", "MoveC", "MoveAbsJ"):
             self.take()
             targets = [self.name()]

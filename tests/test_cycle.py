@@ -248,7 +248,7 @@ def test_a_cycle_shorter_than_its_window_waits_at_home_at_no_energy():
 
 
 @pytest.mark.slow
-def test_the_demo_cycle_plans_within_every_limit_and_its_window():
+def test_the_demo_cycle_plans_within_every_limit_and_its_window(tmp_path):
     """plan_cycle on the demo (25-35 s on one core). The part study's best
     is the least of its feasible candidates; at the placement the cycle runs
     at (of least energy in all among those tried) every bead's profile,
@@ -282,7 +282,8 @@ def test_the_demo_cycle_plans_within_every_limit_and_its_window():
     assert cycle.window.min - 1e-9 <= plan.cycle_time <= cycle.window.max + 1e-9
     assert plan.energy <= plan.user_energy + 1e-9
     assert plan.segments[0].name.startswith("home") and plan.segments[-1].name.endswith("home")
-    _check_baselines(cycle, plan)
+    found = _check_baselines(cycle, plan)
+    _check_rapid(cycle, plan, found, tmp_path)
 
 
 def _check_baselines(cycle, plan):
@@ -322,6 +323,72 @@ def _check_baselines(cycle, plan):
         saved["against_programmer_flat_placement_J"])
     assert saved["against_programmer_same_placement_J"] == pytest.approx(same.energy
                                                                          - plan.energy)
+    return found
+
+
+def _check_rapid(cycle, plan, found, tmp_path):
+    """export-rapid of the demo's folder: one module the RAPID grammar reads
+    (tests/rapid_grammar.py), its cycle procedure home first, then every
+    segment in the plan's order; each move's joint targets on its planned
+    path with \\T adding up to its duration, the last where the next segment
+    starts (the bead's start, by the planner's own IK); each bead's
+    procedure a lap in its lap time from its start (the path's start in the
+    part's frame, the work object the part's placement) back to it at a fine
+    point; the joint table the planned motion every controller sample."""
+    from rapid_grammar import Call, Move, parse
+
+    from irb_drake.output.cycle_report import write_cycle
+    from irb_drake.output.files import ResultFolder
+    from irb_drake.output.rapid import MOVE_TARGETS
+    from irb_drake.planning.studies.air_moves import AirPath
+    from irb_drake.planning.studies.cycle import SegmentKind, bead_start, run_task
+    from conftest import run_in_process
+    out = tmp_path / "demo"
+    write_cycle(cycle, plan, found, ResultFolder(out).claim())
+    done = run_in_process("export_rapid.py", "--result", out)
+    assert done.returncode == 0, done.stderr
+    module = parse((out / "cycle.mod").read_text())
+    steps = module.procedures["demo_part_cycle"]
+    assert isinstance(steps[0], Move) and steps[0].targets == ["demo_part_home"]
+    np.testing.assert_allclose(module.declarations["demo_part_home"][2][0],
+                               np.degrees(cycle.home), atol=1e-4)
+    wobj = module.declarations["wobj_demo_part"][2]
+    placement = plan.chosen.placement
+    np.testing.assert_allclose(wobj[3][0], np.asarray(placement.centre(), float) * 1e3,
+                               atol=1e-3)
+    rest, calls = list(steps[1:]), []
+    for k, s in enumerate(plan.segments):
+        if s.kind is SegmentKind.BEAD:
+            call = rest.pop(0)
+            assert isinstance(call, Call)
+            calls.append(s.name)
+            task = run_task(cycle.bead(s.name).task, s.profile.direction)
+            lap = module.procedures[call.name]
+            assert sum(m.time for m in lap) == pytest.approx(s.profile.lap_time, abs=1e-3)
+            assert lap[-1].zone == "fine" and lap[-1].wobj == "wobj_demo_part"
+            first = module.declarations[lap[-1].targets[-1]][2][0]    # the lap ends at its start
+            np.testing.assert_allclose(first, task.path.local(np.zeros(1)).p[0] * 1e3,
+                                       atol=1e-3)
+        elif s.points is not None:
+            moves = [rest.pop(0) for _ in range(MOVE_TARGETS)]
+            assert sum(m.time for m in moves) == pytest.approx(s.duration, abs=1e-3)
+            assert moves[-1].zone == "fine"
+            path = AirPath.of(s.points).path
+            for j, m in enumerate(moves, start=1):
+                joints = module.declarations[m.targets[0]][2][0]
+                np.testing.assert_allclose(joints, np.degrees(path.value(j / MOVE_TARGETS)
+                                                              .ravel()), atol=1e-4)
+            following = plan.segments[k + 1] if k + 1 < len(plan.segments) else None
+            if following is not None and following.kind is SegmentKind.BEAD:
+                task = run_task(cycle.bead(following.name).task, following.profile.direction)
+                np.testing.assert_allclose(joints, np.degrees(bead_start(task, placement)),
+                                           atol=1e-3)
+    assert calls == list(plan.order) and all(not isinstance(r, Move) for r in rest)
+    table = np.loadtxt(out / "cycle_joint_table.csv", delimiter=",", skiprows=1)
+    n = len(cycle.home)
+    np.testing.assert_allclose(table[0, 1:1 + n], np.degrees(cycle.home), atol=1e-9)
+    np.testing.assert_allclose(table[:, 1:1 + n], np.degrees(table[:, 1 + n:1 + 2 * n]))
+    assert table[-1, 0] == pytest.approx(plan.cycle_time, abs=1e-6)
 
 
 def test_movej_is_the_straight_joint_line_from_rest_to_rest():
@@ -335,6 +402,7 @@ def test_movej_is_the_straight_joint_line_from_rest_to_rest():
     assert np.all(np.diff(along) >= -1e-12) and along[0] == pytest.approx(0.0, abs=1e-12)
     assert along[-1] == pytest.approx(1.0)
     np.testing.assert_allclose(dr[[0, -1]], 0.0, atol=1e-9)
+    np.testing.assert_allclose(move.samples(200)[3][[0, -1]], 0.0, atol=1e-9)
 
 
 # ---------------------------------------------------------------- the command

@@ -144,3 +144,13 @@ def test_the_reference_spline_gives_q_q_dot_and_q_ddot_of_the_motion():
     np.testing.assert_allclose(reference_selection(2) @ stacked,
                                [x ** 3, 2 * x ** 2 - x, 3 * x ** 2, 4 * x - 1, 6 * x, 4.0],
                                atol=1e-12)
+
+
+def test_export_rapid_of_a_three_joint_cycle_says_why_not(planned):
+    """A planning3 cycle plans no wrist angles for its moves: export-rapid
+    says so in one line, exit 2, and writes nothing."""
+    _, out = planned
+    before = _digests(out)
+    done = run_in_process("export_rapid.py", "--result", out)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "plans no wrist angles" in done.stderr and _digests(out) == before

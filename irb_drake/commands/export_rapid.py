@@ -15,7 +15,11 @@ plan's, unless the settings fix it), and ``<prefix>_<baseline>``, which goes
 to the start once and runs laps without stopping; ``main`` runs the first.
 Every name the module declares starts with the prefix (default: the task's
 name), so that modules of two tasks load into one controller task; leave
-out ``main`` (--no-main) of all but one of them. Exit 0 done; 2 bad input.
+out ``main`` (--no-main) of all but one of them. A DIR holding a cycle's
+plan (cycle.yaml, from scripts/cycle.py; six axes) gives OUT/cycle.mod, one
+module for the whole cycle (output/rapid.py, cycle_module), and
+OUT/cycle_joint_table.csv, the planned cycle's joints per controller sample.
+Exit 0 done; 2 bad input.
 """
 
 import argparse
@@ -32,16 +36,29 @@ from irb_drake.commands.arguments import (
     result_folder,
     writing,
 )
-from irb_drake.execution.settings import baseline_lap_time
+from irb_drake.execution.settings import ExecutionData, baseline_lap_time
+from irb_drake.formats.cycle_result_file import read_cycle
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
+from irb_drake.output.cycle_report import CYCLE_JOINT_TABLE, CYCLE_MODULE, cycle_joint_table
 from irb_drake.output.files import OutputError, ResultFolder, table_text
 from irb_drake.output.plan_report import joint_table
-from irb_drake.output.rapid import RapidStyle, rapid_module, rapid_prefix
+from irb_drake.output.rapid import RapidStyle, cycle_module, rapid_module, rapid_prefix
+from irb_drake.planning.studies.cycle import cycle_motion
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import chosen_baselines
+from irb_drake.workflow.cycles import cycle_given, refuse_task_options
 from irb_drake.workflow.plans import read_back
+
+
+def rapid_style(settings: ExecutionData) -> RapidStyle:
+    """The settings' ``rapid`` section in SI."""
+    r = settings.rapid
+    return RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,
+                      tool_tilt=np.radians(r.tool_tilt_deg),
+                      tolerance=r.chord_tolerance_mm * 1e-3,
+                      zones={name: radius * 1e-3 for name, radius in r.zones_mm.items()})
 
 
 def main() -> int:
@@ -59,17 +76,15 @@ def main() -> int:
                         help="no main procedure (a controller task has one main: keep the "
                              "one of one module)")
     args = parser.parse_args()
+    if cycle_given(args.result):
+        return _export_cycle(args)
     with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError, ValueError)):
         task = load_task(args.task)
         settings = load_execution(args.execution)
         result_dir = result_folder(args.result, task)
         plan, _ = read_back(task, result_dir, allow_infeasible=args.allow_infeasible)
         folder = ResultFolder(args.out or result_dir).claim()
-        r = settings.rapid
-        style = RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,
-                           tool_tilt=np.radians(r.tool_tilt_deg),
-                           tolerance=r.chord_tolerance_mm * 1e-3,
-                           zones={name: radius * 1e-3 for name, radius in r.zones_mm.items()})
+        style = rapid_style(settings)
         prefix = args.name if args.name is not None else rapid_prefix(task.name)
         baselines = chosen_baselines(task, settings, plan)
         placements = {b.name: b.placement for b in baselines if b.feasible}
@@ -83,4 +98,25 @@ def main() -> int:
         folder.write_text("baseline.mod", module)
         folder.write_text("optimised_joint_table.csv", table_text(*table))
     print(f"wrote {folder.path / 'baseline.mod'} and {folder.path / 'optimised_joint_table.csv'}")
+    return 0
+
+
+def _export_cycle(args: argparse.Namespace) -> int:
+    """The cycle's folder --result names: OUT/cycle.mod, one module for the
+    whole planned cycle, and OUT/cycle_joint_table.csv."""
+    with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError, ValueError)):
+        refuse_task_options(allow_infeasible=args.allow_infeasible)
+        settings = load_execution(args.execution)
+        record = read_cycle(args.result)
+        folder = ResultFolder(args.out or args.result).claim()
+        cycle, plan = record.cycle, record.plan
+        prefix = args.name if args.name is not None else rapid_prefix(cycle.name)
+        module = cycle_module(cycle, plan.placement, plan.segments, rapid_style(settings),
+                              prefix, with_main=not args.no_main)
+        table = cycle_joint_table(cycle_motion(cycle, plan.placement, plan.segments,
+                                               settings.controller.period_s))
+    with writing(folder):
+        folder.write_text(CYCLE_MODULE, module)
+        folder.write_text(CYCLE_JOINT_TABLE, table_text(*table))
+    print(f"wrote {folder.path / CYCLE_MODULE} and {folder.path / CYCLE_JOINT_TABLE}")
     return 0

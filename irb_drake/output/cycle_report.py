@@ -14,10 +14,17 @@ import numpy as np  # noqa: E402
 from irb_drake.formats.cycle_result_file import CYCLE_RESULT_FILE, cycle_text  # noqa: E402
 from irb_drake.output.files import ResultFolder  # noqa: E402
 from irb_drake.planning.problem.cycle import Cycle  # noqa: E402
-from irb_drake.planning.studies.cycle import CyclePlan, SegmentKind, cycle_motion  # noqa: E402
+from irb_drake.planning.studies.cycle import (  # noqa: E402
+    CycleMotion,
+    CyclePlan,
+    SegmentKind,
+    cycle_motion,
+)
 
 WATERFALL = "waterfall.png"
 ANIMATION = "animation.html"
+CYCLE_MODULE = "cycle.mod"
+CYCLE_JOINT_TABLE = "cycle_joint_table.csv"
 SEGMENT_COLOURS = {SegmentKind.AIR: "tab:blue", SegmentKind.APPROACH: "tab:cyan",
             SegmentKind.BEAD: "tab:red", SegmentKind.RETRACT: "tab:olive",
             SegmentKind.WAIT: "tab:gray"}
@@ -37,6 +44,16 @@ def write_cycle(cycle: Cycle, plan: CyclePlan, baselines: dict, folder: ResultFo
             motion = cycle_motion(cycle, placement, plan.segments, 1.0 / FRAME_RATE)
             folder.write_text(ANIMATION, cycle_animation_html(cycle, motion.t, motion.q,
                                                               placement))
+
+
+def cycle_joint_table(motion: CycleMotion) -> tuple[list[str], np.ndarray]:
+    """Header and rows of the planned cycle's joint table: t [s], each
+    joint's angle [deg] and [rad] and speed [rad/s], the segment's index."""
+    n = motion.q.shape[1]
+    header = (["t_s"] + [f"q{j + 1}_deg" for j in range(n)] + [f"q{j + 1}_rad" for j in range(n)]
+              + [f"q_dot{j + 1}_rad_s" for j in range(n)] + ["segment"])
+    return header, np.hstack([motion.t[:, None], np.degrees(motion.q), motion.q, motion.q_dot,
+                              motion.segment[:, None]])
 
 
 def _waterfall(cycle: Cycle, plan: CyclePlan, filename: Path) -> None:

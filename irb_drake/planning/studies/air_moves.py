@@ -115,6 +115,8 @@ def plan_path(task: Task, placement: Placement, start: np.ndarray, end: np.ndarr
     zero = np.zeros(n)
     kto.AddPathVelocityConstraint(zero, zero, 0.0)
     kto.AddPathVelocityConstraint(zero, zero, 1.0)
+    kto.AddPathAccelerationConstraint(zero, zero, 0.0)
+    kto.AddPathAccelerationConstraint(zero, zero, 1.0)
     kto.AddPathEnergyCost(1.0)
     collision = task.arm.collision(task)
     basis = kto.basis()

@@ -82,11 +82,14 @@ class CycleBaseline:
 
 def movej_path(start: np.ndarray, end: np.ndarray) -> AirPath:
     """``MoveJ``'s path: the straight line in joint space from ``start`` to
-    ``end`` [rad], at rest at both (a cubic B-spline whose control points lie
-    on the line, the first two and the last two equal)."""
+    ``end`` [rad], at rest and without acceleration at both -- as a
+    controller's jerk-limited profile starts and stops -- (a cubic B-spline
+    whose control points lie on the line, the first three and the last three
+    equal)."""
     from pydrake.math import BsplineBasis
     basis = BsplineBasis(4, CONTROL_POINTS)
-    weights = np.concatenate([[0.0], np.linspace(0.0, 1.0, CONTROL_POINTS - 2), [1.0]])
+    weights = np.concatenate([[0.0, 0.0], np.linspace(0.0, 1.0, CONTROL_POINTS - 4),
+                              [1.0, 1.0]])
     points = [(start + w * (end - start)).reshape(-1, 1) for w in weights]
     return AirPath(np.asarray(start, float), np.asarray(end, float),
                    BsplineTrajectory(basis, points))
