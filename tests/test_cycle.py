@@ -330,7 +330,8 @@ def _check_rapid(cycle, plan, found, tmp_path):
     """export-rapid of the demo's folder: one module the RAPID grammar reads
     (tests/rapid_grammar.py), its cycle procedure home first, then every
     segment in the plan's order; each move's joint targets on its planned
-    path with \\T adding up to its duration, the last where the next segment
+    path with \\T adding up to its duration, their chords within the
+    settings' joint tolerance of it, the last where the next segment
     starts (the bead's start, by the planner's own IK); each bead's
     procedure a lap in its lap time from its start (the path's start in the
     part's frame, the work object the part's placement) back to it at a fine
@@ -339,7 +340,8 @@ def _check_rapid(cycle, plan, found, tmp_path):
 
     from irb_drake.output.cycle_report import write_cycle
     from irb_drake.output.files import ResultFolder
-    from irb_drake.output.rapid import MOVE_TARGETS
+    from irb_drake.formats.settings_files import load_execution
+    from irb_drake.output.rapid import move_targets
     from irb_drake.planning.studies.air_moves import AirPath
     from irb_drake.planning.studies.cycle import SegmentKind, bead_start, run_task
     from conftest import run_in_process
@@ -348,6 +350,8 @@ def _check_rapid(cycle, plan, found, tmp_path):
     done = run_in_process("export_rapid.py", "--result", out)
     assert done.returncode == 0, done.stderr
     module = parse((out / "cycle.mod").read_text())
+    tolerance = np.radians(load_execution().rapid.joint_chord_tolerance_deg)
+    n = len(cycle.home)
     steps = module.procedures["demo_part_cycle"]
     assert isinstance(steps[0], Move) and steps[0].targets == ["demo_part_home"]
     np.testing.assert_allclose(module.declarations["demo_part_home"][2][0],
@@ -370,14 +374,22 @@ def _check_rapid(cycle, plan, found, tmp_path):
             np.testing.assert_allclose(first, task.path.local(np.zeros(1)).p[0] * 1e3,
                                        atol=1e-3)
         elif s.points is not None:
-            moves = [rest.pop(0) for _ in range(MOVE_TARGETS)]
-            assert sum(m.time for m in moves) == pytest.approx(s.duration, abs=1e-3)
-            assert moves[-1].zone == "fine"
             path = AirPath.of(s.points).path
+            count = move_targets(path, tolerance)
+            moves = [rest.pop(0) for _ in range(count)]
+            assert sum(m.time for m in moves) == pytest.approx(s.duration, abs=1e-3)
+            assert moves[-1].zone == "fine" and all(m.zone != "fine" for m in moves[:-1])
             for j, m in enumerate(moves, start=1):
                 joints = module.declarations[m.targets[0]][2][0]
-                np.testing.assert_allclose(joints, np.degrees(path.value(j / MOVE_TARGETS)
-                                                              .ravel()), atol=1e-4)
+                np.testing.assert_allclose(joints, np.degrees(path.value(j / count).ravel()),
+                                           atol=1e-4)
+            # The chords between the targets stay within the tolerance of the path.
+            x = np.linspace(0.0, 1.0, 3001)
+            knots = np.linspace(0.0, 1.0, count + 1)
+            at = np.array([path.value(v).ravel() for v in knots])
+            planned = np.array([path.value(v).ravel() for v in x])
+            chords = np.column_stack([np.interp(x, knots, at[:, j]) for j in range(n)])
+            assert np.max(np.abs(chords - planned)) <= 1.01 * tolerance
             following = plan.segments[k + 1] if k + 1 < len(plan.segments) else None
             if following is not None and following.kind is SegmentKind.BEAD:
                 task = run_task(cycle.bead(following.name).task, following.profile.direction)
@@ -385,7 +397,6 @@ def _check_rapid(cycle, plan, found, tmp_path):
                                            atol=1e-3)
     assert calls == list(plan.order) and all(not isinstance(r, Move) for r in rest)
     table = np.loadtxt(out / "cycle_joint_table.csv", delimiter=",", skiprows=1)
-    n = len(cycle.home)
     np.testing.assert_allclose(table[0, 1:1 + n], np.degrees(cycle.home), atol=1e-9)
     np.testing.assert_allclose(table[:, 1:1 + n], np.degrees(table[:, 1 + n:1 + 2 * n]))
     assert table[-1, 0] == pytest.approx(plan.cycle_time, abs=1e-6)

@@ -333,9 +333,7 @@ def test_rapid_module_targets_and_moves(settings, task_name):
                  Placement(alpha=1.04, beta=1.56, x_c=0.665, z_c=0.585))
     placements = {SAME_PLANE: placement, HORIZONTAL: horizontal(placement)}
     r = settings.rapid
-    style = RapidStyle(r.speed, r.zone, r.tool, np.radians(r.tool_tilt_deg),
-                       r.chord_tolerance_mm * 1e-3,
-                       {k: v * 1e-3 for k, v in r.zones_mm.items()})
+    style = RapidStyle.of(r)
     prefix = rapid_prefix(task.name)
     text = rapid_module(task.robot, path, placements, style, 12.0, prefix)
     targets, wobjs = _parse_robtargets(text), _parse_wobjs(text)

@@ -30,9 +30,7 @@ TANGENT_TOLERANCE = math.radians(0.05)
 
 def _style() -> RapidStyle:
     r = load_execution().rapid
-    return RapidStyle(r.speed, r.zone, r.tool, math.radians(r.tool_tilt_deg),
-                      r.chord_tolerance_mm * 1e-3,
-                      {name: radius * 1e-3 for name, radius in r.zones_mm.items()})
+    return RapidStyle.of(r)
 
 
 @pytest.fixture(scope="module")

@@ -25,8 +25,6 @@ Exit 0 done; 2 bad input.
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from irb_drake.commands.arguments import (
     add_allow_infeasible_argument,
     add_execution_argument,
@@ -36,7 +34,7 @@ from irb_drake.commands.arguments import (
     result_folder,
     writing,
 )
-from irb_drake.execution.settings import ExecutionData, baseline_lap_time
+from irb_drake.execution.settings import baseline_lap_time
 from irb_drake.formats.cycle_result_file import read_cycle
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
@@ -50,15 +48,6 @@ from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import chosen_baselines
 from irb_drake.workflow.cycles import cycle_given, refuse_task_options
 from irb_drake.workflow.plans import read_back
-
-
-def rapid_style(settings: ExecutionData) -> RapidStyle:
-    """The settings' ``rapid`` section in SI."""
-    r = settings.rapid
-    return RapidStyle(speed=r.speed, zone=r.zone, tool=r.tool,
-                      tool_tilt=np.radians(r.tool_tilt_deg),
-                      tolerance=r.chord_tolerance_mm * 1e-3,
-                      zones={name: radius * 1e-3 for name, radius in r.zones_mm.items()})
 
 
 def main() -> int:
@@ -84,7 +73,7 @@ def main() -> int:
         result_dir = result_folder(args.result, task)
         plan, _ = read_back(task, result_dir, allow_infeasible=args.allow_infeasible)
         folder = ResultFolder(args.out or result_dir).claim()
-        style = rapid_style(settings)
+        style = RapidStyle.of(settings.rapid)
         prefix = args.name if args.name is not None else rapid_prefix(task.name)
         baselines = chosen_baselines(task, settings, plan)
         placements = {b.name: b.placement for b in baselines if b.feasible}
@@ -111,7 +100,7 @@ def _export_cycle(args: argparse.Namespace) -> int:
         folder = ResultFolder(args.out or args.result).claim()
         cycle, plan = record.cycle, record.plan
         prefix = args.name if args.name is not None else rapid_prefix(cycle.name)
-        module = cycle_module(cycle, plan.placement, plan.segments, rapid_style(settings),
+        module = cycle_module(cycle, plan.placement, plan.segments, RapidStyle.of(settings.rapid),
                               prefix, with_main=not args.no_main)
         table = cycle_joint_table(cycle_motion(cycle, plan.placement, plan.segments,
                                                settings.controller.period_s))

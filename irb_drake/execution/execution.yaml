@@ -80,6 +80,11 @@ rapid:
   # MoveL chords of a spline or contour, and a polygon corner's MoveC, stay
   # this close to the path (a glue bead's tolerance is about 0.5-1 mm).
   chord_tolerance_mm: 0.5
+  # A work cycle's planned move is written as MoveAbsJ through joint targets
+  # on its path, as many as keep the joint-space chords between them this
+  # close to it (output/rapid.py). Measured on the demo cycle's moves: 8
+  # targets a move leave 1.5 deg, 16 leave 0.49 deg.
+  joint_chord_tolerance_deg: 0.5
   # The controller's predefined zonedata, name: TCP zone radius (pzone_tcp) in
   # mm (ABB's Technical reference manual, RAPID Instructions, Functions and
   # Data types: zonedata). A move's zone is `zone`, or the largest of these

@@ -94,6 +94,7 @@ class RapidData:
     tool: str = ""
     tool_tilt_deg: float = declared(0.0, Range(0.0, 60.0))
     chord_tolerance_mm: float = declared(0.0, POSITIVE)
+    joint_chord_tolerance_deg: float = declared(0.0, Range(0.01, 10.0))
     # The controller's predefined zones: name -> TCP zone radius [mm].
     zones_mm: dict[str, float] = declared({}, POSITIVE)
 
