@@ -557,3 +557,23 @@ def test_the_cycle_s_motion_runs_home_to_home_through_every_segment(tmp_path):
             assert gap.max() < 1e-4, (s.name, gap.max())
             np.testing.assert_allclose(tcp[0], curve[0], atol=1e-9)
         start += s.duration
+
+
+def test_every_bead_of_the_demo_keeps_clear_of_the_whole_part():
+    """The six-axis cell's workpiece of each demo bead is the whole part: the
+    plate under the holes is the one under the outer bead (the part's
+    outline, 300 x 200 mm, and the margin), not the hole's own 50 mm square;
+    the hole's own would leave the rest of the part out of the collision
+    model of its lap and of the moves."""
+    from irb_drake.planning.problem.cell import _plate_box
+    cycle = load_cycle()
+    outer, left, right = (b.task for b in cycle.beads)
+    margin = outer.arm.cell.workpiece_margin
+    size, centre = _plate_box(outer)
+    np.testing.assert_allclose(size[:2], [0.3 + 2 * margin, 0.2 + 2 * margin], atol=1e-6)
+    for hole in (left, right):
+        np.testing.assert_allclose(_plate_box(hole)[0], size)
+        np.testing.assert_allclose(_plate_box(hole)[1], centre, atol=1e-12)
+        alone = dataclasses.replace(hole, arm=dataclasses.replace(
+            hole.arm, cell=dataclasses.replace(hole.arm.cell, part_bounds=None)))
+        np.testing.assert_allclose(_plate_box(alone)[0][:2], 0.05 + 2 * margin, atol=1e-6)

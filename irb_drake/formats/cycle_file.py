@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 from irb_drake.formats.task_file import TASK_NAME, LapTimeData, task_from
-from irb_drake.planning.problem.cycle import Bead, Cycle
+from irb_drake.planning.problem.cycle import Bead, Cycle, on_one_part
 from irb_drake.planning.problem.paths import OnPart
 from irb_drake.planning.problem.task import LapWindow, TaskError
 from irb_drake.robot.typed_yaml import (
@@ -110,8 +110,8 @@ def load_cycle(name_or_file: str = DEFAULT_CYCLE) -> Cycle:
     check = Checker(path, CycleError)
     check_declared(data, check)
     _validate(data, shared, beads, check)
-    made = tuple(_bead(path, data.name, i, _placed(path, i, b), b, shared)
-                 for i, b in enumerate(beads))
+    made = on_one_part(tuple(_bead(path, data.name, i, _placed(path, i, b), b, shared)
+                             for i, b in enumerate(beads)))
     task = made[0].task
     check.vector("home_deg", data.home_deg, task.joints)
     lower, upper = task.arm.joint_range(task.robot)

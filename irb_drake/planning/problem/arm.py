@@ -87,6 +87,10 @@ class Cell:
     workpiece_margin: float
     workpiece_thickness: float
     boxes: tuple[Obstacle, ...] = ()
+    # A work cycle's part (planning/problem/cycle.py): the rectangle (x_min,
+    # y_min, x_max, y_max) [m] in the path frame that every bead's outline
+    # lies in, which the plate spans too; None: the path's own outline.
+    part_bounds: tuple[float, float, float, float] | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -149,6 +153,13 @@ class Arm(abc.ABC):
         """The tool held to the path by the orientation rule, if any (the
         RAPID module's tooldata and targets, output/rapid.py)."""
         return None
+
+    def on_part(self, bounds: tuple[float, float, float, float]) -> "Arm":
+        """This arm among a work cycle's whole part, whose beads' outlines
+        lie in ``bounds`` (x_min, y_min, x_max, y_max) [m] in the path frame:
+        an arm with a workpiece in its collision model holds the whole part
+        there (Cell.part_bounds); one without is itself."""
+        return self
 
     def robot(self, model: RobotModel, time_step: float = 0.0) -> Robot:
         """A finalized plant of this arm of ``model`` (robot/plant.py)."""
@@ -265,6 +276,9 @@ class CellArm(Arm):
                       boxes=tuple(Obstacle(b.name, si(b, "size_mm"),
                                            pose_from_file(b.centre_mm, b.rpy_deg))
                                   for b in cell.boxes)))
+
+    def on_part(self, bounds):
+        return dataclasses.replace(self, cell=dataclasses.replace(self.cell, part_bounds=bounds))
 
     def joints(self, robot):
         return len(robot.dh_d)

@@ -2,7 +2,8 @@
 among them (docs/method.md §6.5).
 
 The workpiece is a plate under the path: the bounding rectangle of the
-path's outline in its own plane, grown by the task's ``cell.workpiece_margin``
+path's outline in its own plane (of every bead's, for a work cycle's part),
+grown by the task's ``cell.workpiece_margin``
 on every side, ``cell.workpiece_thickness`` deep, its top face in the
 path's plane and the plate behind it (the path frame's -z side, away from
 the tool: planning/problem/orientation.py). It moves with the placement; the task's
@@ -29,10 +30,16 @@ class CellCollisionError(ValueError):
 
 
 def _plate_box(task: Task) -> tuple[np.ndarray, np.ndarray]:
-    """The plate's size (3,) and its centre in the path frame (3,) [m]."""
+    """The plate's size (3,) and its centre in the path frame (3,) [m]: over
+    the path's outline, and a work cycle's whole part (Cell.part_bounds)."""
     outline = task.path.local(periodic_grid(BEND_SAMPLES)).p[:, :2]
-    margin, thickness = task.arm.cell.workpiece_margin, task.arm.cell.workpiece_thickness
-    low, high = outline.min(axis=0) - margin, outline.max(axis=0) + margin
+    cell = task.arm.cell
+    margin, thickness = cell.workpiece_margin, cell.workpiece_thickness
+    low, high = outline.min(axis=0), outline.max(axis=0)
+    if cell.part_bounds is not None:
+        low = np.minimum(low, cell.part_bounds[:2])
+        high = np.maximum(high, cell.part_bounds[2:])
+    low, high = low - margin, high + margin
     return np.array([*(high - low), thickness]), np.array([*(low + high) / 2, -thickness / 2])
 
 

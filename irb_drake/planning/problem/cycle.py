@@ -15,7 +15,9 @@ import dataclasses
 
 import numpy as np
 
+from irb_drake.planning.problem.paths import BEND_SAMPLES
 from irb_drake.planning.problem.placement import PlacementSpace
+from irb_drake.planning.problem.profiles import periodic_grid
 from irb_drake.planning.problem.task import LapWindow, Task
 
 
@@ -50,3 +52,14 @@ class Cycle:
             if b.name == name:
                 return b
         raise KeyError(f"no bead {name!r}")
+
+
+def on_one_part(beads: tuple[Bead, ...]) -> tuple[Bead, ...]:
+    """The beads, each task's arm among the whole part (Arm.on_part): the
+    part spans every bead's outline, so that a lap and a move between the
+    beads keep clear of all of it, not of their own bead's plate only."""
+    outline = np.vstack([b.task.path.local(periodic_grid(BEND_SAMPLES)).p[:, :2]
+                         for b in beads])
+    bounds = (*map(float, outline.min(axis=0)), *map(float, outline.max(axis=0)))
+    return tuple(Bead(b.name, dataclasses.replace(b.task, arm=b.task.arm.on_part(bounds)))
+                 for b in beads)
