@@ -154,3 +154,56 @@ def test_export_rapid_of_a_three_joint_cycle_says_why_not(planned):
     done = run_in_process("export_rapid.py", "--result", out)
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
     assert "plans no wrist angles" in done.stderr and _digests(out) == before
+
+
+def _edited(planned, tmp_path, edit):
+    import shutil
+    _, out = planned
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    raw = yaml.safe_load((copy / "cycle.yaml").read_text())
+    edit(raw)
+    (copy / "cycle.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    return copy
+
+
+def _fastest_move(raw):
+    """The planned cycle's first move taken in a third of its time."""
+    raw["segments"][0]["duration_s"] /= 3
+
+
+def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(planned, tmp_path):
+    """The first move of the planned cycle edited to a third of its time
+    breaks the joint speed bound: simulate refuses it in one line naming the
+    move and the limit (exit 2, nothing written); with --allow-infeasible it
+    runs and execution.yaml says what it breaks. A move edited to start off
+    where the segment before it ends is refused too."""
+    copy = _edited(planned, tmp_path, _fastest_move)
+    before = _digests(copy)
+    done = run_in_process("simulate.py", "--result", copy)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "the planned cycle breaks home -> left: joint_speed" in done.stderr
+    assert _digests(copy) == before and not (copy / "execution").exists()
+    done = run_in_process("simulate.py", "--result", copy, "--allow-infeasible")
+    assert done.returncode == 0, done.stderr
+    record = yaml.safe_load((copy / "execution" / "execution.yaml").read_text())
+    assert record["plan_breaks"][0].startswith("home -> left: joint_speed")
+
+    def jump(raw):
+        raw["segments"][0]["control_points_deg"][1][0] += 5.0
+    done = run_in_process("compare.py", "--result", _edited(planned, tmp_path / "b", jump))
+    assert done.returncode == 2 and "home -> left: starts 5 deg from where" in done.stderr
+
+
+def test_a_programmer_s_cycle_edited_past_the_limits_is_not_compared(planned, tmp_path):
+    """A programmer's cycle in the folder that breaks a limit (its first
+    move in a third of its time) is named with it and given no saving."""
+    def edit(raw):
+        _fastest_move(raw["baselines"]["programmer_same_placement"])
+    copy = _edited(planned, tmp_path, edit)
+    done = run_in_process("compare.py", "--result", copy)
+    assert done.returncode == 0, done.stderr
+    table = yaml.safe_load((copy / "comparison.yaml").read_text())
+    assert "programmer_same_placement" not in table["savings"]
+    assert table["not_compared"]["programmer_same_placement"][0].startswith(
+        "home -> left: joint_speed")

@@ -52,7 +52,6 @@ from irb_drake.formats.settings_files import (
     load_execution,
     load_robustness,
 )
-from irb_drake.formats.cycle_result_file import read_cycle
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.comparison_report import comparison_table, plot_comparison
 from irb_drake.output.cycle_execution_report import (
@@ -67,7 +66,12 @@ from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import compared_motions, profile_at_baseline
-from irb_drake.workflow.cycles import cycle_given, executed, refuse_task_options
+from irb_drake.workflow.cycles import (
+    cycle_given,
+    executed,
+    read_checked,
+    refuse_task_options,
+)
 from irb_drake.workflow.plans import plan_folder, read_back
 
 
@@ -137,7 +141,7 @@ def _compare_cycle(args: argparse.Namespace) -> int:
         refuse_task_options(current=args.current is not None,
                             robustness=args.robustness is not None)
         settings = load_execution(args.execution)
-        record = read_cycle(args.result)
+        record, _ = read_checked(args.result)
         folder = ResultFolder(args.result).claim()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
         table = cycle_comparison(record.cycle, executed(record, settings), record.infeasible)

@@ -35,7 +35,6 @@ from irb_drake.commands.arguments import (
     writing,
 )
 from irb_drake.execution.settings import baseline_lap_time
-from irb_drake.formats.cycle_result_file import read_cycle
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.cycle_report import CYCLE_JOINT_TABLE, CYCLE_MODULE, cycle_joint_table
@@ -46,7 +45,7 @@ from irb_drake.planning.studies.cycle import cycle_motion
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import chosen_baselines
-from irb_drake.workflow.cycles import cycle_given, refuse_task_options
+from irb_drake.workflow.cycles import cycle_given, read_checked
 from irb_drake.workflow.plans import read_back
 
 
@@ -94,9 +93,8 @@ def _export_cycle(args: argparse.Namespace) -> int:
     """The cycle's folder --result names: OUT/cycle.mod, one module for the
     whole planned cycle, and OUT/cycle_joint_table.csv."""
     with exit_codes(bad_input=(ConfigError, OutputError, UnreachableError, ValueError)):
-        refuse_task_options(allow_infeasible=args.allow_infeasible)
         settings = load_execution(args.execution)
-        record = read_cycle(args.result)
+        record, _ = read_checked(args.result, args.allow_infeasible)
         folder = ResultFolder(args.out or args.result).claim()
         cycle, plan = record.cycle, record.plan
         prefix = args.name if args.name is not None else rapid_prefix(cycle.name)

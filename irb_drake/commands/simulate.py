@@ -10,8 +10,9 @@ and writes DIR/execution/: execution.yaml, log_<motion>.csv, execution.png
 (and animation.html with --html), each file atomically and nothing else.
 A DIR holding a cycle's plan (cycle.yaml, from scripts/cycle.py) executes
 the planned cycle and the programmer's cycles the arm can make, once each
-by the clock (--task is not read; --laps, --time-keeping and
---allow-infeasible are refused), and writes DIR/execution/: execution.yaml
+by the clock (--task is not read; --laps and --time-keeping are refused;
+a planned cycle that is no motion the arm can make is refused unless
+--allow-infeasible, a programmer's is named and not executed), and writes DIR/execution/: execution.yaml
 (each segment's planned and executed energy and tracking error),
 log_<cycle>.csv, tracking.png (and animation.html). A
 baseline the arm cannot make (docs/method.md §5.2) is named in one line with
@@ -35,7 +36,6 @@ from irb_drake.commands.arguments import (
 )
 from irb_drake.execution.diagram import SimulationStalled, execute
 from irb_drake.execution.settings import with_plant_error
-from irb_drake.formats.cycle_result_file import read_cycle
 from irb_drake.formats.settings_files import load_execution
 from irb_drake.formats.task_file import load_task
 from irb_drake.output.cycle_execution_report import write_cycle_execution
@@ -44,7 +44,12 @@ from irb_drake.output.files import OutputError, ResultFolder
 from irb_drake.robot.kinematics import UnreachableError
 from irb_drake.robot.typed_yaml import ConfigError
 from irb_drake.workflow.baselines import compared_motions
-from irb_drake.workflow.cycles import cycle_given, executed, refuse_task_options
+from irb_drake.workflow.cycles import (
+    cycle_given,
+    executed,
+    read_checked,
+    refuse_task_options,
+)
 from irb_drake.workflow.plans import read_back
 
 # The most laps a run simulates: about a minute of wall time per motion
@@ -125,11 +130,10 @@ def _simulate_cycle(args: argparse.Namespace) -> int:
     """The cycle's folder --result names: the planned cycle and the
     programmer's executed, into DIR/execution/ (output/cycle_execution_report.py)."""
     with exit_codes(bad_input=(ConfigError, OutputError)):
-        refuse_task_options(laps=args.laps != 1, time_keeping=args.time_keeping is not None,
-                            allow_infeasible=args.allow_infeasible)
+        refuse_task_options(laps=args.laps != 1, time_keeping=args.time_keeping is not None)
         settings = with_plant_error(load_execution(args.execution), args.mass_scale,
                                     args.friction_scale)
-        record = read_cycle(args.result)
+        record, breaks = read_checked(args.result, args.allow_infeasible)
         folder = ResultFolder(args.result).claim()
         ResultFolder(args.result / "execution").check()
     with exit_codes(bad_input=(), failed=(SimulationStalled,)):
@@ -140,6 +144,6 @@ def _simulate_cycle(args: argparse.Namespace) -> int:
             plan = executions[0]
             html = cycle_animation_html(record.cycle, plan.t, plan.q, record.plan.placement)
     with exit_codes(bad_input=(OutputError,)):
-        out = write_cycle_execution(record.cycle, settings, executions, folder, html)
+        out = write_cycle_execution(record.cycle, settings, executions, folder, html, breaks)
     print(f"wrote {out}/")
     return 0

@@ -29,9 +29,11 @@ TRACKING = "tracking.png"
 
 
 def cycle_execution_dict(cycle: Cycle, settings: ExecutionData,
-                         executions: list[CycleExecution]) -> dict:
-    """The content of a cycle's execution.yaml (files' units: mm, deg, J, s)."""
-    out = {"cycle_file": cycle.source,
+                         executions: list[CycleExecution], plan_breaks: tuple = ()) -> dict:
+    """The content of a cycle's execution.yaml (files' units: mm, deg, J, s);
+    a planned cycle executed though it breaks a limit (``plan_breaks``,
+    simulate --allow-infeasible) says what."""
+    out = {"cycle_file": cycle.source, "plan_breaks": list(plan_breaks),
            "plant": {"mass_scale": settings.plant.mass_scale,
                      "friction_scale": settings.plant.friction_scale},
            "power_model": EXECUTED_POWER.name,
@@ -102,13 +104,13 @@ def plot_tracking(executions: list[CycleExecution], filename: Path) -> None:
 
 def write_cycle_execution(cycle: Cycle, settings: ExecutionData,
                           executions: list[CycleExecution], folder: ResultFolder,
-                          html: str | None = None) -> Path:
+                          html: str | None = None, plan_breaks: tuple = ()) -> Path:
     """execution.yaml, the logs and tracking.png into ``folder``/execution:
     one set, replacing the earlier one whole (files.py)."""
     with folder.replacing():
         out = folder.sub("execution")
         out.write_text("execution.yaml", yaml.safe_dump(
-            cycle_execution_dict(cycle, settings, executions), sort_keys=False))
+            cycle_execution_dict(cycle, settings, executions, plan_breaks), sort_keys=False))
         for e in executions:
             out.write_text(f"log_{e.name}.csv", table_text(*log_table(e)))
         out.write_with(TRACKING, lambda path: plot_tracking(executions, path))
