@@ -28,7 +28,7 @@ from irb_drake.robot.kinematics import dh_frames  # noqa: E402
 
 PLOTS = ("path_3d.png", "joints.png", "torque.png", "power.png")
 # Corner pairs of a box's 12 edges (corners indexed by their sign bits x, y, z).
-_BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8)
+BOX_EDGES = [(i, j) for i in range(8) for j in range(i + 1, 8)
               if bin(i ^ j).count("1") == 1]
 
 
@@ -90,7 +90,7 @@ def _plot_path(plan: Plan, filename: Path) -> None:
     ax.plot(tr.tcp[0, 0] + radius * np.cos(u), tr.tcp[0, 1] + radius * np.sin(u),
             np.full_like(u, tr.tcp[0, 2]), color="tab:red", lw=0.8, label="tool radius")
     for k, corners in enumerate(boxes):
-        for i, j in _BOX_EDGES:
+        for i, j in BOX_EDGES:
             ax.plot(*corners[[i, j]].T, color="grey", lw=0.7,
                     label=label if k == 0 and i == 0 and j == 1 else None)
     ax.plot([0, 0], [0, 0], [0, model.dh_d[0]], color="black", lw=2, label="joint 1 axis")
