@@ -1,10 +1,12 @@
 """Benchmarks a work cycle's plan (docs/method.md §8) and prints its figures.
 
-    python scripts/bench_cycle.py [--cycle NAME|FILE] [--jobs J] [--repeats K]
+    python scripts/bench_cycle.py [--cycle NAME|FILE] [--jobs J] [--repeats K] [--execute]
 
 Prints the wall time of ``plan_cycle`` (median of ``--repeats``) with the
 part study's share, the part's placement, the order against the user's, and
-each segment's time and energy.
+each segment's time and energy; with --execute, the programmer's cycles too,
+and each cycle executed in the Diagram (execution/cycle_run.py): its
+executed energy, largest TCP error and the simulation's wall time.
 """
 
 import argparse
@@ -13,10 +15,13 @@ import statistics
 import time
 
 from irb_drake.commands.arguments import exit_codes, positive_int
+from irb_drake.execution.cycle_run import execute_cycle
 from irb_drake.formats.cycle_file import DEFAULT_CYCLE, load_cycle
+from irb_drake.formats.settings_files import load_execution
 from irb_drake.planning.optimiser.sweep import Backend, Sweeper
 from irb_drake.planning.problem.task import TaskError
 from irb_drake.planning.studies.cycle import CyclePlanningError, plan_cycle
+from irb_drake.planning.studies.cycle_baseline import baselines
 
 
 def main() -> None:
@@ -24,6 +29,8 @@ def main() -> None:
     parser.add_argument("--cycle", default=DEFAULT_CYCLE, help="shipped cycle name or YAML file")
     parser.add_argument("--jobs", type=positive_int, default=2, help="local processes (default 2)")
     parser.add_argument("--repeats", type=positive_int, default=1, help="runs (default 1)")
+    parser.add_argument("--execute", action="store_true",
+                        help="also execute the plan and the programmer's cycles")
     args = parser.parse_args()
     with exit_codes(bad_input=(TaskError,), failed=(CyclePlanningError,)):
         cycle = load_cycle(args.cycle)
@@ -44,6 +51,17 @@ def main() -> None:
           f"{plan.user_energy:.3f} J")
     for s in plan.segments:
         print(f"  {s.kind.value:9s} {s.name:28s} {s.duration:7.2f} s {s.energy:9.3f} J")
+    if args.execute:
+        settings = load_execution()
+        runs = [("planned_cycle", p, plan.segments)]
+        runs += [(n, b.placement, b.segments) for n, b in baselines(cycle, plan).items()
+                 if b.feasible]
+        for name, placement, segments in runs:
+            e = execute_cycle(cycle, settings, name, placement, segments)
+            print(f"{name:28s} planned {e.planned_energy:8.3f} J, executed {e.energy:8.3f} J, "
+                  f"max TCP error {e.max_tcp_error * 1e3:.2f} mm, torque bounds "
+                  f"{'EXCEEDED' if e.torque_bound_exceeded else 'kept'}; simulated "
+                  f"{e.cycle_time:.2f} s in {e.wall_time:.2f} s")
 
 
 if __name__ == "__main__":
