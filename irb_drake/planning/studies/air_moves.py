@@ -7,7 +7,8 @@ approach point to the next one's, back home.
 
 1. **The path** r(s), s in [0, 1]: a cubic B-spline in joint space by
    Drake's ``KinematicTrajectoryOptimization`` -- its ends at the two
-   configurations, at rest (r'(0) = r'(1) = 0), inside the joint range (the
+   configurations, at rest and without acceleration (r' = r'' = 0 at s = 0
+   and 1: a controller's jerk-limited start and stop), inside the joint range (the
    B-spline's convex hull), every watched pair of the arm's collision model
    at least the task's clearance apart at :data:`COLLISION_SAMPLES` points
    of s, the path's energy (the sum of the squared control-point steps)

@@ -1,11 +1,13 @@
 """The cycle a robot programmer writes (docs/method.md §8), to compare a
-planned cycle with, in the robot model (not yet executed in the Diagram).
+planned cycle with: costed here in the robot model, executed in the Diagram
+by execution/cycle_run.py.
 
 The beads in the cycle file's order, each run forward at constant TCP speed
 (``MoveL``/``MoveC``) in the planned cycle's lap time of that bead, from
 rest to rest over the cycle's ramps as the plan's beads (bead_laps.py); between
 them ``MoveJ`` through the same approach and retract points, each a straight
-line in joint space from rest to rest (a fine point: the zones a programmer
+line in joint space from rest to rest, without acceleration at its ends
+(a fine point: the zones a programmer
 gives, z50, are not modelled, so the baseline stops where a controller would
 round the corner), as fast as the joint speed and torque bounds allow (among
 the durations air_moves.py times a move at), not steered around a box; then
