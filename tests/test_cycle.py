@@ -282,6 +282,9 @@ def test_the_demo_cycle_plans_within_every_limit_and_its_window(tmp_path):
     assert cycle.window.min - 1e-9 <= plan.cycle_time <= cycle.window.max + 1e-9
     assert plan.energy <= plan.user_energy + 1e-9
     assert plan.segments[0].name.startswith("home") and plan.segments[-1].name.endswith("home")
+    # The estimate that ranks the placements (straight joint lines for the moves).
+    from irb_drake.planning.studies.cycle import estimated_energy
+    assert estimated_energy(cycle, chosen) == pytest.approx(plan.user_energy, rel=0.03)
     found = _check_baselines(cycle, plan)
     _check_rapid(cycle, plan, found, tmp_path)
 
@@ -403,10 +406,10 @@ def _check_rapid(cycle, plan, found, tmp_path):
 
 
 def test_movej_is_the_straight_joint_line_from_rest_to_rest():
-    from irb_drake.planning.studies.cycle_baseline import movej_path
+    from irb_drake.planning.studies.air_moves import AirPath
     start = np.array([0.1, -0.2, 0.3, 0.0, 0.5, -0.4])
     end = np.array([0.6, 0.1, -0.2, 0.3, 0.2, 0.4])
-    move = movej_path(start, end)
+    move = AirPath.line(start, end)
     s, r, dr, _ = move.samples(200)
     along = (r - start) @ (end - start) / np.dot(end - start, end - start)
     np.testing.assert_allclose(r, start + along[:, None] * (end - start), atol=1e-12)

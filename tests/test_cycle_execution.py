@@ -160,7 +160,8 @@ def _edited(planned, tmp_path, edit):
     import shutil
     _, out = planned
     copy = tmp_path / "copy"
-    shutil.copytree(out, copy)
+    # (What other tests may have written beside the plan is not copied.)
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("execution", "comparison.*"))
     raw = yaml.safe_load((copy / "cycle.yaml").read_text())
     edit(raw)
     (copy / "cycle.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))

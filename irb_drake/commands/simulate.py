@@ -7,16 +7,18 @@ and measures them.
 
 Reads DIR/result.yaml (from scripts/optimize.py; default DIR results/<task>)
 and writes DIR/execution/: execution.yaml, log_<motion>.csv, execution.png
-(and animation.html with --html), each file atomically and nothing else.
+(and animation.html with --html), each file atomically and nothing else. A
+baseline the arm cannot make (docs/method.md §5.2) is named in one line with
+the limits it breaks and not executed.
+
 A DIR holding a cycle's plan (cycle.yaml, from scripts/cycle.py) executes
 the planned cycle and the programmer's cycles the arm can make, once each
 by the clock (--task is not read; --laps and --time-keeping are refused;
 a planned cycle that is no motion the arm can make is refused unless
---allow-infeasible, a programmer's is named and not executed), and writes DIR/execution/: execution.yaml
-(each segment's planned and executed energy and tracking error),
-log_<cycle>.csv, tracking.png (and animation.html). A
-baseline the arm cannot make (docs/method.md §5.2) is named in one line with
-the limits it breaks and not executed.
+--allow-infeasible, a programmer's is named and not executed), and writes
+DIR/execution/: execution.yaml (each segment's planned and executed energy
+and tracking error), log_<cycle>.csv, tracking.png (and animation.html).
+
 Exit 0 done; 1 a simulation stalled (its step below simulation.min_step_s);
 2 bad input; 130 interrupted (nothing written).
 """

@@ -93,6 +93,16 @@ class AirPath:
         columns = [points[:, i:i + 1] for i in range(points.shape[1])]
         return AirPath(points[:, 0], points[:, -1], BsplineTrajectory(basis, columns))
 
+    @staticmethod
+    def line(start: np.ndarray, end: np.ndarray) -> "AirPath":
+        """The straight line in joint space from ``start`` to ``end`` [rad],
+        at rest and without acceleration at both -- as a controller's
+        jerk-limited profile starts and stops -- (its control points on the
+        line, the first three and the last three equal): ``MoveJ``'s path."""
+        start, end = np.asarray(start, float), np.asarray(end, float)
+        w = np.concatenate([[0.0, 0.0], np.linspace(0.0, 1.0, CONTROL_POINTS - 4), [1.0, 1.0]])
+        return AirPath.of(start[:, None] + (end - start)[:, None] * w[None, :])
+
     def reversed(self) -> "AirPath":
         """The same path run from ``end`` to ``start``: r(1 - s)."""
         points = self.path.control_points()[::-1]

@@ -27,18 +27,12 @@ import dataclasses
 import math
 
 import numpy as np
-from pydrake.trajectories import BsplineTrajectory
 
 from irb_drake.planning.optimiser.evaluation import GridPlants, constant_speed
 from irb_drake.planning.problem.constraints import PHYSICAL
 from irb_drake.planning.problem.cycle import Bead, Cycle
 from irb_drake.planning.problem.placement import Placement
-from irb_drake.planning.studies.air_moves import (
-    CONTROL_POINTS,
-    AirPath,
-    least_duration,
-    timings,
-)
+from irb_drake.planning.studies.air_moves import AirPath, least_duration, timings
 from irb_drake.planning.studies.bead_laps import ramped_lap
 from irb_drake.planning.studies.cycle import (
     DURATION_FACTORS,
@@ -82,21 +76,6 @@ class CycleBaseline:
         return float(sum(s.duration for s in self.segments)) if self.feasible else math.nan
 
 
-def movej_path(start: np.ndarray, end: np.ndarray) -> AirPath:
-    """``MoveJ``'s path: the straight line in joint space from ``start`` to
-    ``end`` [rad], at rest and without acceleration at both -- as a
-    controller's jerk-limited profile starts and stops -- (a cubic B-spline
-    whose control points lie on the line, the first three and the last three
-    equal)."""
-    from pydrake.math import BsplineBasis
-    basis = BsplineBasis(4, CONTROL_POINTS)
-    weights = np.concatenate([[0.0, 0.0], np.linspace(0.0, 1.0, CONTROL_POINTS - 4),
-                              [1.0, 1.0]])
-    points = [(start + w * (end - start)).reshape(-1, 1) for w in weights]
-    return AirPath(np.asarray(start, float), np.asarray(end, float),
-                   BsplineTrajectory(basis, points))
-
-
 def movej(cycle: Cycle, kind: SegmentKind, name: str, placement: Placement,
           start: np.ndarray, end: np.ndarray) -> tuple[Segment, str | None]:
     """The ``MoveJ`` from ``start`` to ``end`` (a segment of ``kind``) at the
@@ -106,7 +85,7 @@ def movej(cycle: Cycle, kind: SegmentKind, name: str, placement: Placement,
     task = cycle.beads[0].task
     if np.allclose(start, end, rtol=0.0, atol=1e-9):
         return Segment(kind, name, 0.0, 0.0), None
-    path = movej_path(start, end)
+    path = AirPath.line(start, end)
     shortest = least_duration(task, path)
     for t in timings(task, placement, path, [f * shortest for f in DURATION_FACTORS]):
         if t.feasible(task.clearance):
