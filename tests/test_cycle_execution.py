@@ -178,7 +178,8 @@ def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(planned,
     breaks the joint speed bound: simulate refuses it in one line naming the
     move and the limit (exit 2, nothing written); with --allow-infeasible it
     runs and execution.yaml says what it breaks. A move edited to start off
-    where the segment before it ends is refused too."""
+    where the segment before it ends is refused too, and a bead whose
+    profile runs backwards is no motion even when allowed (one line)."""
     copy = _edited(planned, tmp_path, _fastest_move)
     before = _digests(copy)
     done = run_in_process("simulate.py", "--result", copy)
@@ -194,6 +195,14 @@ def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(planned,
         raw["segments"][0]["control_points_deg"][1][0] += 5.0
     done = run_in_process("compare.py", "--result", _edited(planned, tmp_path / "b", jump))
     assert done.returncode == 2 and "home -> left: starts 5 deg from where" in done.stderr
+
+    def reverse(raw):                   # a bead's profile that runs backwards: no motion
+        raw["segments"][2]["coefficients"] = [-a for a in raw["segments"][2]["coefficients"]]
+    copy = _edited(planned, tmp_path / "c", reverse)
+    for allowed in ((), ("--allow-infeasible",)):
+        done = run_in_process("simulate.py", "--result", copy, *allowed)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+        assert "stops or reverses" in done.stderr and not (copy / "execution").exists()
 
 
 def test_a_programmer_s_cycle_edited_past_the_limits_is_not_compared(planned, tmp_path):

@@ -138,7 +138,9 @@ def _simulate_cycle(args: argparse.Namespace) -> int:
         record, breaks = read_checked(args.result, args.allow_infeasible)
         folder = ResultFolder(args.result).claim()
         ResultFolder(args.result / "execution").check()
-    with exit_codes(bad_input=(), failed=(SimulationStalled,)):
+    # (A cycle run with --allow-infeasible whose bead's profile stops, or whose
+    # point is out of reach, has no motion: bad input, one line.)
+    with exit_codes(bad_input=(ValueError, UnreachableError), failed=(SimulationStalled,)):
         executions = executed(record, settings)
         html = None
         if args.html:

@@ -226,6 +226,8 @@ def _segments(cycle: Cycle, records: list) -> tuple:
             if a.shape != (task.profile.order,) or not np.all(np.isfinite(a)):
                 raise ValueError(f"segment {i}: coefficients must be {task.profile.order} "
                                  f"finite numbers")
+            # (Its periodic lap's energy is not read back: the segment's energy
+            # is the bead's from rest to rest, what every reader uses.)
             profile = BeadProfile(r["name"], Direction(r["direction"]), math.nan,
                                   float(r["lap_time_s"]), (), a)
         out.append(Segment(kind, str(r["name"]), duration, energy, points, profile))

@@ -51,6 +51,11 @@ target holds the tool as the plan does (docs/method.md §6.2: on the plane's
 inward normal at the task's lead toward the travel, spun by the placement's
 spin), on the task's wrist branch: its orientation is the TCP frame's at the
 path point, in the work object.
+
+A work cycle's module (:func:`cycle_module`, six axes) holds the whole
+planned cycle: each bead a lap procedure written as above, in the part's
+one work object, and the moves between them as MoveAbsJ through joint
+targets on their planned paths (:func:`move_targets`).
 """
 
 from __future__ import annotations

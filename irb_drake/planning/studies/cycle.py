@@ -637,6 +637,8 @@ def cycle_motion(cycle: Cycle, placement: Placement, segments: tuple, step: floa
         times.append(clock + at[keep])
         rows.append((q[keep], q_dot[keep], q_ddot[keep]))
         index.append(np.full(len(at[keep]), k))
-        clock, last = clock + s.duration, q[-1]
+        # (A bead's own lap time, which is its duration in a plan: a file edited
+        # by hand that says otherwise still gives a motion in time order.)
+        clock, last = clock + at[-1], q[-1]
     q, q_dot, q_ddot = (np.vstack([r[i] for r in rows]) for i in range(3))
     return CycleMotion(np.concatenate(times), q, q_dot, q_ddot, np.concatenate(index))
