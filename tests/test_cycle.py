@@ -580,3 +580,35 @@ def test_every_bead_of_the_demo_keeps_clear_of_the_whole_part():
         alone = dataclasses.replace(hole, arm=dataclasses.replace(
             hole.arm, cell=dataclasses.replace(hole.arm.cell, part_bounds=None)))
         np.testing.assert_allclose(_plate_box(alone)[0][:2], 0.05 + 2 * margin, atol=1e-6)
+
+
+def test_a_move_re_planned_with_the_model_s_energy_keeps_its_limits_and_spends_less(home_move):
+    """refine of the demo's first move at twice its shortest time: at rest
+    and without acceleration at both ends, inside the joint range and the
+    clearance on 2000 points, within the speed and torque bounds, and its
+    true energy below the kinematic path's -- that energy (air_moves.timings)
+    against an independent sum of |tau q_dot| with the full plant's inverse
+    dynamics at 2000 points."""
+    from irb_drake.planning.studies.air_moves import least_duration, refine, timings
+    from irb_drake.robot.dynamics import Dynamics
+    from irb_drake.robot.friction import FrictionModel
+    task, placement, move = home_move
+    duration = 2.0 * least_duration(task, move)
+    new = refine(task, placement, move, duration)
+    assert new is not move
+    s, r, dr, ddr = new.samples(2000)
+    np.testing.assert_allclose(r[[0, -1]], [move.start, move.end], atol=1e-12)
+    np.testing.assert_allclose(dr[[0, -1]], 0.0, atol=1e-9)
+    np.testing.assert_allclose(ddr[[0, -1]], 0.0, atol=1e-6)
+    lower, upper = task.arm.joint_range(task.robot)
+    assert np.all(r >= lower - 1e-12) and np.all(r <= upper + 1e-12)
+    assert task.arm.collision(task).clearances(r, placement).min() >= task.clearance - 1e-4
+    before, after = (timings(task, placement, m, [duration])[0] for m in (move, new))
+    assert after.feasible(task.clearance) and after.energy < before.energy
+    dynamics = Dynamics(task.arm.robot(task.robot))
+    v, a = dr / duration, ddr / duration ** 2
+    tau = np.array([dynamics.inverse_dynamics(q, w, x, FrictionModel.EXACT)
+                    for q, w, x in zip(r, v, a)])
+    p = np.abs(tau * v).sum(axis=1)
+    energy = float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(s * duration)))
+    assert after.energy == pytest.approx(energy, rel=5e-3)

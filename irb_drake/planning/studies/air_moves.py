@@ -19,6 +19,9 @@ approach point to the next one's, back home.
    the dense check of the joint speed and torque bounds and the clearance.
    The energy is not monotone in T (docs/method.md §8): cycle_order.py
    picks each move's T within the cycle's window.
+3. **Re-planned with the model's energy** (:func:`refine`): at its chosen
+   T, the path and its timing together, the true energy the cost, kept
+   where the dense check holds and it spends less.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.math import BsplineBasis
 from pydrake.planning import KinematicTrajectoryOptimization
-from pydrake.solvers import Solve
+from pydrake.solvers import SnoptSolver, Solve, SolverOptions
 from pydrake.trajectories import BsplineTrajectory
 
 from irb_drake.planning.problem.energy import power
@@ -45,6 +48,12 @@ CONTROL_POINTS = 10
 COLLISION_SAMPLES = 24
 # Points of a timed move on which its energy and limits are computed.
 CHECK_POINTS = 400
+# Points of t at which a move's re-planning (refine) holds its torque and sums its energy.
+REFINE_SAMPLES = 30
+# SNOPT's major iterations for a move's re-planning. Measured on the demo's ten
+# moves: 20 give 2.41 J of the 2.76 J that solving to the end gives, in 6.9 s
+# against 36 s (one process); 40 give 2.65 J in 11.7 s.
+REFINE_ITERATIONS = 20
 
 
 class AirMoveError(RuntimeError):
@@ -119,50 +128,94 @@ def plan_path(task: Task, placement: Placement, start: np.ndarray, end: np.ndarr
     """
     n = len(start)
     kto = KinematicTrajectoryOptimization(n, CONTROL_POINTS, 4, 1.0)
-    lower, upper = task.arm.joint_range(task.robot)
-    kto.AddPositionBounds(lower[:n], upper[:n])
-    kto.AddPathPositionConstraint(start, start, 0.0)
-    kto.AddPathPositionConstraint(end, end, 1.0)
-    zero = np.zeros(n)
-    kto.AddPathVelocityConstraint(zero, zero, 0.0)
-    kto.AddPathVelocityConstraint(zero, zero, 1.0)
-    kto.AddPathAccelerationConstraint(zero, zero, 0.0)
-    kto.AddPathAccelerationConstraint(zero, zero, 1.0)
+    _rest_to_rest(kto, task, start, end)
     kto.AddPathEnergyCost(1.0)
-    collision = task.arm.collision(task)
-    basis = kto.basis()
-    s = np.linspace(0.0, 1.0, COLLISION_SAMPLES)
-    # q(s_k) = sum_i B_i(s_k) c_i: linear in the control points c (n, m).
-    weights = np.array([[basis.EvaluateBasisFunctionI(i, x) for i in range(CONTROL_POINTS)]
-                        for x in s])                                   # (K, m)
-    # dq[k, i] / dx, x the control points point by point (x[m n + j] = c[j, m]).
-    grad_q = np.einsum("km,ij->kimj", weights, np.eye(n)).reshape(len(s), n, n * CONTROL_POINTS)
-
-    def clearances(c):
-        # Drake passes the control points column by column (n rows, m columns).
-        values = ExtractValue(c).reshape(-1) if c.dtype == object else np.asarray(c, float)
-        C = values.reshape(CONTROL_POINTS, n).T
-        q = weights @ C.T                                              # (K, n)
-        if c.dtype != object:
-            return collision.clearances(q, placement).ravel()
-        d = collision.clearances(dual.Dual(q, grad_q), placement)
-        return InitializeAutoDiff(d.value.ravel(), d.grad.reshape(-1, n * CONTROL_POINTS)
-                                  @ ExtractGradient(c)).ravel()
-    pairs = len(task.arm.collision_pairs(task.robot))
-    control = kto.control_points()
-    kto.get_mutable_prog().AddConstraint(
-        clearances, np.full(len(s) * pairs, task.clearance), np.full(len(s) * pairs, np.inf),
-        control.T.reshape(-1), description="air move clearance")
+    _hold_clearance(kto, task, placement)
     guess = np.linspace(start, end, CONTROL_POINTS).T                  # the straight line
-    kto.SetInitialGuess(BsplineTrajectory(basis, list(guess.T.reshape(CONTROL_POINTS, n, 1))))
+    kto.SetInitialGuess(BsplineTrajectory(kto.basis(),
+                                          list(guess.T.reshape(CONTROL_POINTS, n, 1))))
     result = Solve(kto.prog())
     if not result.is_success():
         raise AirMoveError(f"no collision-free path found from {np.degrees(start).round(1)} to "
                            f"{np.degrees(end).round(1)} deg "
                            f"({result.get_solution_result().name})")
-    points = result.GetSolution(control)                               # (n, m)
-    return AirPath(np.asarray(start, float), np.asarray(end, float),
-                   BsplineTrajectory(basis, [points[:, i:i + 1] for i in range(CONTROL_POINTS)]))
+    return _at_rest(result.GetSolution(kto.control_points()), start, end)
+
+
+def _at_rest(points: np.ndarray, start: np.ndarray, end: np.ndarray) -> AirPath:
+    """The path of a solved program's control points (n, m) [rad], its ends
+    set exactly: three control points equal at each end are rest without
+    acceleration there (the clamped cubic basis), what the program held to
+    its tolerance."""
+    points = np.array(points, float)
+    points[:, :3], points[:, -3:] = np.asarray(start)[:, None], np.asarray(end)[:, None]
+    return AirPath.of(points)
+
+
+def _rest_to_rest(kto: KinematicTrajectoryOptimization, task: Task, start: np.ndarray,
+                  end: np.ndarray) -> None:
+    """The move's ends held at ``start`` and ``end`` at rest and without
+    acceleration, its path inside the joint range (the B-spline's convex hull)."""
+    n = len(start)
+    lower, upper = task.arm.joint_range(task.robot)
+    kto.AddPositionBounds(lower[:n], upper[:n])
+    kto.AddPathPositionConstraint(start, start, 0.0)
+    kto.AddPathPositionConstraint(end, end, 1.0)
+    zero = np.zeros(n)
+    for s in (0.0, 1.0):
+        kto.AddPathVelocityConstraint(zero, zero, s)
+        kto.AddPathAccelerationConstraint(zero, zero, s)
+
+
+def _basis_weights(basis, s: np.ndarray, order: int) -> np.ndarray:
+    """(K, m): the order-th derivative in s of a cubic B-spline on ``basis``
+    at ``s`` (K,) is this times its control points (linear in them)."""
+    m = basis.num_basis_functions()
+    out = np.zeros((len(s), m))
+    for i in range(m):
+        unit = BsplineTrajectory(basis, [np.array([[1.0 if j == i else 0.0]]) for j in range(m)])
+        curve = unit.MakeDerivative(order) if order else unit
+        out[:, i] = [curve.value(x)[0, 0] for x in s]
+    return out
+
+
+def _joints_at(c, n: int, weights: np.ndarray, scale: float = 1.0):
+    """scale * weights @ C^T (K, n) for the control points C (n, m) Drake
+    passes column by column (x[m n + j] = C[j, m]): for floats, floats and
+    None; for AutoDiffXd, a Dual over x and the chain d x / d (the program's
+    variables)."""
+    if c.dtype != object:
+        C = np.asarray(c, float).reshape(-1, n).T
+        return scale * weights @ C.T, None
+    C = ExtractValue(c).reshape(-1, n).T
+    # d q[k, i] / d x: weights[k, m] where x is point m's joint i.
+    grad = np.einsum("km,ij->kimj", weights, np.eye(n)).reshape(len(weights), n, C.size)
+    return dual.Dual(scale * weights @ C.T, scale * grad), ExtractGradient(c)
+
+
+def _autodiff(d: dual.Dual, chain: np.ndarray) -> np.ndarray:
+    """A Dual over the control points as AutoDiffXd over the program's variables."""
+    return InitializeAutoDiff(d.value.ravel(), d.grad.reshape(d.value.size, -1) @ chain).ravel()
+
+
+def _hold_clearance(kto: KinematicTrajectoryOptimization, task: Task,
+                    placement: Placement) -> None:
+    """Every watched pair of the arm's collision model at least the task's
+    clearance apart at COLLISION_SAMPLES points of s (their derivatives
+    through the collision model's own)."""
+    n = kto.num_positions()
+    collision = task.arm.collision(task)
+    weights = _basis_weights(kto.basis(), np.linspace(0.0, 1.0, COLLISION_SAMPLES), 0)
+
+    def clearances(c):
+        q, chain = _joints_at(c, n, weights)
+        d = collision.clearances(q, placement)
+        return d.ravel() if chain is None else _autodiff(d, chain)
+    pairs = len(task.arm.collision_pairs(task.robot))
+    rows = COLLISION_SAMPLES * pairs
+    kto.get_mutable_prog().AddConstraint(
+        clearances, np.full(rows, task.clearance), np.full(rows, np.inf),
+        kto.control_points().T.reshape(-1), description="air move clearance")
 
 
 def timings(task: Task, placement: Placement, move: AirPath, durations) -> list[Timed]:
@@ -192,6 +245,80 @@ def timings(task: Task, placement: Placement, move: AirPath, durations) -> list[
                          float(np.nanmin(margin)) if np.isfinite(margin).any() else np.inf,
                          least_clearance))
     return out
+
+
+def refine(task: Task, placement: Placement, move: AirPath, duration: float) -> AirPath:
+    """Step 3: the move re-planned at its chosen ``duration`` [s] with the
+    robot model's energy as the cost: the program of step 1 (rest to rest,
+    the joint range, the clearance) over q(t), a cubic B-spline over [0, T]
+    from ``move``, with the joint speed bounds (KTO's velocity bounds) and
+    the torque bounds held and the true energy least -- the plant's torque
+    with the smooth friction, |.| smoothed by the task's
+    power.true_energy_smoothing_W, on REFINE_SAMPLES points, their
+    derivatives through the plant by autodiff, at most REFINE_ITERATIONS
+    iterations. Kept where its path stays in the joint range and, timed on
+    the dense CHECK_POINTS, it keeps every limit and spends less true energy
+    than ``move``; else ``move`` is."""
+    n = len(move.start)
+    kto = KinematicTrajectoryOptimization(n, CONTROL_POINTS, 4, duration)
+    _rest_to_rest(kto, task, move.start, move.end)
+    kto.AddDurationConstraint(duration, duration)
+    speed = task.robot.speed_bounds(n)
+    kto.AddVelocityBounds(-speed, speed)
+    _hold_clearance(kto, task, placement)
+    s = np.linspace(0.0, 1.0, REFINE_SAMPLES)
+    weights = [_basis_weights(kto.basis(), s, order) for order in range(3)]
+    step = np.full(len(s), duration / (len(s) - 1))                    # trapezoid rule in t
+    step[[0, -1]] *= 0.5
+    dynamics = task.arm.grid_dynamics(task.robot, REFINE_SAMPLES)
+    friction = task.robot.friction.over(n)
+    bounded = min(n, len(task.robot.torque_max))
+    last: dict = {}
+
+    def motion(c):
+        # One evaluation's energy and torque, shared by the cost and the constraint.
+        key = (ExtractValue(c) if c.dtype == object else np.asarray(c, float)).tobytes()
+        key += bytes([c.dtype == object])
+        if key not in last:
+            q, chain = _joints_at(c, n, weights[0])
+            v, _ = _joints_at(c, n, weights[1], 1.0 / duration)
+            a, _ = _joints_at(c, n, weights[2], 1.0 / duration ** 2)
+            tau = dynamics.inverse_dynamics(q, v, a) + friction_torque(
+                friction, v, FrictionModel.SMOOTH, direction=a)
+            p = power(tau * v, task.power, task.true_energy_smoothing)
+            last.clear()
+            last[key] = ((p * step).sum(), tau[:, :bounded], chain)
+        return last[key]
+
+    def cost(c):
+        energy, _, chain = motion(c)
+        return energy if chain is None else _autodiff(energy.reshape(1), chain)[0]
+
+    def torque(c):
+        _, tau, chain = motion(c)
+        return tau.ravel() if chain is None else _autodiff(tau, chain)
+
+    prog = kto.get_mutable_prog()
+    control = kto.control_points()
+    variables = control.T.reshape(-1)
+    prog.AddCost(cost, variables, description="air move energy")
+    prog.AddConstraint(torque, np.tile(task.robot.torque_min[:bounded], len(s)),
+                       np.tile(task.robot.torque_max[:bounded], len(s)), variables,
+                       description="air move torque")
+    prog.SetInitialGuess(control, move.points())
+    prog.SetInitialGuess(kto.duration(), duration)
+    options = SolverOptions()
+    options.SetOption(SnoptSolver().solver_id(), "Major iterations limit", REFINE_ITERATIONS)
+    result = Solve(prog, None, options)
+    # The last iterate, whether or not the solve ended at its limit: it is kept
+    # only where the dense check below passes.
+    refined = _at_rest(result.GetSolution(control), move.start, move.end)
+    lower, upper = task.arm.joint_range(task.robot)
+    _, r, _, _ = refined.samples()
+    if np.any(r < lower[:n]) or np.any(r > upper[:n]):
+        return move
+    before, after = (timings(task, placement, m, [duration])[0] for m in (move, refined))
+    return refined if after.feasible(task.clearance) and after.energy < before.energy else move
 
 
 def least_duration(task: Task, move: AirPath) -> float:

@@ -30,7 +30,8 @@ place of one lap's energy:
 Then the cycle (:func:`plan_cycle`): every move between home and the beads'
 approach points, down to each bead's start and up again, by air_moves.py at
 that placement, and the order and time split within the cycle's window by
-cycle_order.py.
+cycle_order.py; the chosen cycle's moves are then re-planned at their
+durations with the true energy as the cost (air_moves.refine).
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ from irb_drake.planning.studies.air_moves import (
     AirPath,
     least_duration,
     plan_path,
+    refine,
     timings,
 )
 from irb_drake.planning.studies.bead_laps import ramped_lap
@@ -506,7 +508,37 @@ def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
     if not plans:
         raise CyclePlanningError(runs[0])
     chosen, order, segments, user = min(plans, key=lambda r: sum(s.energy for s in r[2]))
+    segments, user = refined(cycle, chosen.placement, (segments, user), sweeper)
     return CyclePlan(part, chosen, order, segments, user, time.perf_counter() - start)
+
+
+def refine_job(task: Task, placement: Placement, points: np.ndarray, duration: float
+               ) -> tuple[np.ndarray, float]:
+    """A sweep job: the move of control ``points`` re-planned at ``duration``
+    [s] for the least true energy (air_moves.refine): its control points and
+    its true energy [J] on the dense check."""
+    move = refine(task, placement, AirPath.of(points), duration)
+    return move.points(), timings(task, placement, move, [duration])[0].energy
+
+
+def refined(cycle: Cycle, placement: Placement, runs: tuple, sweeper: Sweeper | None = None
+            ) -> tuple:
+    """Each of ``runs`` (tuples of Segment) with every move re-planned at its
+    duration for the least true energy (:func:`refine_job`, each move once
+    however many runs share it, in parallel on ``sweeper``)."""
+    task = cycle.beads[0].task
+    keys = list(dict.fromkeys((s.name, s.duration) for run in runs for s in run
+                              if s.points is not None))
+    first = {(s.name, s.duration): s for run in runs for s in reversed(run)}
+    jobs = [(task, placement, first[k].points, k[1]) for k in keys]
+    done = dict(zip(keys, (sweeper or Sweeper()).map(refine_job, jobs)))
+
+    def again(s: Segment) -> Segment:
+        if s.points is None:
+            return s
+        points, energy = done[(s.name, s.duration)]
+        return dataclasses.replace(s, points=points, energy=energy)
+    return tuple(tuple(again(s) for s in run) for run in runs)
 
 
 def cycle_job(cycle: Cycle, candidate: PartCandidate):
