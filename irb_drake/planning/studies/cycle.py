@@ -509,6 +509,10 @@ def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
         raise CyclePlanningError(runs[0])
     chosen, order, segments, user = min(plans, key=lambda r: sum(s.energy for s in r[2]))
     segments, user = refined(cycle, chosen.placement, (segments, user), sweeper)
+    if sum(s.energy for s in user) < sum(s.energy for s in segments):
+        # The re-planning saved more in the file's order: it is the plan (the
+        # optimised order is never worse than the user's).
+        order, segments = tuple(b.name for b in cycle.beads), user
     return CyclePlan(part, chosen, order, segments, user, time.perf_counter() - start)
 
 
