@@ -133,3 +133,29 @@ def run_in_process(script, *args):
         files._PUT_IN_PLACE.clear()
         files.release_claims()   # as the run's own process would at its end
     return subprocess.CompletedProcess(sys.argv, code, out.getvalue(), err.getvalue())
+
+
+# A two-bead planning3 work cycle small enough to plan in a few seconds
+# (tests/test_cycle.py, tests/test_cycle_execution.py).
+TWO_HOLES = {"name": "two_holes", "home_deg": [0.0, 10.0, 10.0],
+             "cycle_time_s": {"min_s": 5.0, "max_s": 30.0},
+             "task": {"solver": {"screen_samples": 120, "starts": 2}},
+             "beads": [{"name": "left", "path": {"kind": "circle", "radius_mm": 60.0},
+                        "offset_mm": [-90.0, 0.0], "lap_time_s": {"min_s": 5.0, "max_s": 6.0}},
+                       {"name": "right", "path": {"kind": "circle", "radius_mm": 60.0},
+                        "offset_mm": [90.0, 0.0], "lap_time_s": {"min_s": 5.0, "max_s": 6.0}}]}
+
+
+@pytest.fixture(scope="session")
+def two_holes(tmp_path_factory):
+    """TWO_HOLES planned by ``irb-drake cycle --html`` into a folder, once per
+    test process (about 9 s): (its cycle file, the folder). Tests that write
+    into the folder write only beside the plan (execution/, comparison.*)."""
+    import yaml
+    root = tmp_path_factory.mktemp("two_holes")
+    source = root / "two_holes.yaml"
+    source.write_text(yaml.safe_dump(TWO_HOLES, sort_keys=False))
+    out = root / "out"
+    done = run_in_process("cycle.py", "--cycle", source, "--out", out, "--jobs", "1", "--html")
+    assert done.returncode == 0, done.stderr
+    return source, out

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
+from conftest import TWO_HOLES
 from irb_drake.formats.cycle_file import CycleError, cycle_file, load_cycle
 from irb_drake.formats.task_file import load_task
 from irb_drake.planning.optimiser.evaluation import evaluate_plan
@@ -421,34 +422,26 @@ def test_movej_is_the_straight_joint_line_from_rest_to_rest():
 
 # ---------------------------------------------------------------- the command
 
-SMALL = {"name": "two_holes", "home_deg": [0.0, 10.0, 10.0],
-         "cycle_time_s": {"min_s": 5.0, "max_s": 30.0},
-         "task": {"solver": {"screen_samples": 120, "starts": 2}},
-         "beads": [{"name": "left", "path": {"kind": "circle", "radius_mm": 60.0},
-                    "offset_mm": [-90.0, 0.0], "lap_time_s": {"min_s": 5.0, "max_s": 6.0}},
-                   {"name": "right", "path": {"kind": "circle", "radius_mm": 60.0},
-                    "offset_mm": [90.0, 0.0], "lap_time_s": {"min_s": 5.0, "max_s": 6.0}}]}
+def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(two_holes, tmp_path):
+    """irb-drake cycle on a two-bead planning3 cycle (conftest.two_holes):
+    exit 0, cycle.yaml's energy the sum of its segments, inside the window,
+    each bead once, the waterfall and the recording beside it. A window too
+    short for the moves: exit 1, one line naming cycle_time_s, the earlier
+    set untouched. A wrong field: exit 2, one line, nothing written."""
+    import shutil
 
-
-def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_path):
-    """irb-drake cycle on a two-bead planning3 cycle: exit 0, cycle.yaml's
-    energy the sum of its segments, inside the window, each bead once, the
-    waterfall beside it. A window too short for the moves: exit 1, one
-    line naming cycle_time_s, the earlier set untouched. A wrong field: exit
-    2, one line, nothing written."""
     from conftest import run_in_process
+    _, planned = two_holes
     out = tmp_path / "out"
-    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, SMALL), "--out", out,
-                          "--jobs", "1", "--html")
-    assert done.returncode == 0, done.stderr
+    shutil.copytree(planned, out, ignore=shutil.ignore_patterns("execution", "comparison.*"))
     assert "set_animation" in (out / "animation.html").read_text()
     record = yaml.safe_load((out / "cycle.yaml").read_text())
     # Each move's path in the file: it starts where the one before it ended
     # (a bead starts and ends at its start point), at home first and last.
     paths = [np.radians(s["control_points_deg"]) for s in record["segments"]
              if "control_points_deg" in s]
-    np.testing.assert_allclose(paths[0][:, 0], np.radians(SMALL["home_deg"]), atol=1e-7)
-    np.testing.assert_allclose(paths[-1][:, -1], np.radians(SMALL["home_deg"]), atol=1e-7)
+    np.testing.assert_allclose(paths[0][:, 0], np.radians(TWO_HOLES["home_deg"]), atol=1e-7)
+    np.testing.assert_allclose(paths[-1][:, -1], np.radians(TWO_HOLES["home_deg"]), atol=1e-7)
     for before, after in zip(paths, paths[1:]):
         np.testing.assert_allclose(after[:, 0], before[:, -1], atol=1e-7)
     assert record["feasible"] and sorted(record["order"]) == ["left", "right"]
@@ -461,15 +454,18 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
     assert [s["name"] for s in record["segments"] if s["kind"] == "bead"] == record["order"]
     assert record["segments"][-1]["name"].endswith("-> home")
     assert (out / "waterfall.png").stat().st_size > 0
+    # The same cycle file with a window too short: its folder (the copy now
+    # the plan of that file) is left as it was.
+    short = _write(tmp_path, dict(TWO_HOLES, cycle_time_s={"min_s": 5.0, "max_s": 12.5}))
+    (out / "cycle.yaml").write_text(yaml.safe_dump(dict(record, cycle_file=short),
+                                                   sort_keys=False))
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    short = dict(SMALL, cycle_time_s={"min_s": 5.0, "max_s": 12.5})
-    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, short), "--out", out,
-                          "--jobs", "1")
+    done = run_in_process("cycle.py", "--cycle", short, "--out", out, "--jobs", "1")
     assert done.returncode == 1 and done.stderr.count("\n") == 1
     assert "cycle_time_s" in done.stderr
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     # Another cycle file's folder, or a task's plan: refused before any work.
-    other = dict(SMALL, name="other")
+    other = dict(TWO_HOLES, name="other")
     done = run_in_process("cycle.py", "--cycle", _write(tmp_path, other, "other.yaml"), "--out",
                           out)
     assert done.returncode == 2 and "holds the plan of" in done.stderr
@@ -479,10 +475,10 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
     task_folder.mkdir()
     (task_folder / MARKER).write_text("")
     (task_folder / "result.yaml").write_text("a plan")
-    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, SMALL), "--out", task_folder)
+    done = run_in_process("cycle.py", "--cycle", _write(tmp_path, TWO_HOLES), "--out", task_folder)
     assert done.returncode == 2 and "holds a task's plan" in done.stderr
     assert (task_folder / "result.yaml").read_text() == "a plan"
-    wrong = dict(SMALL, beads=[dict(SMALL["beads"][0], speed=1)])
+    wrong = dict(TWO_HOLES, beads=[dict(TWO_HOLES["beads"][0], speed=1)])
     done = run_in_process("cycle.py", "--cycle", _write(tmp_path, wrong), "--out",
                           tmp_path / "none")
     assert done.returncode == 2 and done.stderr.count("\n") == 1
@@ -503,7 +499,7 @@ def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(tmp_pa
 ])
 def test_a_cycle_no_placement_serves_is_one_line_and_exit_1(tmp_path, change, named):
     from conftest import run_in_process
-    raw = yaml.safe_load(yaml.safe_dump(SMALL))
+    raw = yaml.safe_load(yaml.safe_dump(TWO_HOLES))
     change(raw)
     done = run_in_process("cycle.py", "--cycle", _write(tmp_path, raw), "--out",
                           tmp_path / "out", "--jobs", "1")
@@ -511,26 +507,28 @@ def test_a_cycle_no_placement_serves_is_one_line_and_exit_1(tmp_path, change, na
     assert re.search(named, done.stderr) and not (tmp_path / "out").exists()
 
 
-def test_the_cycle_s_motion_runs_home_to_home_through_every_segment(tmp_path):
-    """cycle_motion of the two-bead cycle: from home back home in the plan's
+def test_the_cycle_s_motion_runs_home_to_home_through_every_segment(two_holes):
+    """cycle_motion of the two-bead cycle (its plan read back from its
+    folder, conftest.two_holes): from home back home in the plan's
     cycle time, every step as the joint speed bounds allow (no jump between
     segments), at rest where each segment starts (rest to rest: the beads
     too), its speeds and accelerations those of its positions (central
     differences inside each segment), and during each bead the TCP (the
     arm's forward kinematics) on that bead's path at the part's placement,
     starting at its start."""
-    from irb_drake.planning.studies.cycle import SegmentKind, cycle_motion, plan_cycle
-    cycle = load_cycle(_write(tmp_path, SMALL))
-    plan = plan_cycle(cycle)
+    from irb_drake.formats.cycle_result_file import read_cycle
+    from irb_drake.planning.studies.cycle import SegmentKind, cycle_motion
+    record = read_cycle(two_holes[1])
+    cycle, plan, placement = record.cycle, record.plan, record.plan.placement
     step = 0.01
-    motion = cycle_motion(cycle, plan.chosen.placement, plan.segments, step)
+    motion = cycle_motion(cycle, placement, plan.segments, step)
     t, q = motion.t, motion.q
     firsts = np.flatnonzero(np.diff(motion.segment, prepend=-1))
     np.testing.assert_allclose(motion.q_dot[firsts], 0.0, atol=1e-9)
     np.testing.assert_allclose(motion.q_dot[-1], 0.0, atol=1e-9)
     # (Every 2 ms: the central differences' error falls as the step squared,
     # 4e-3 rad/s on the short approach moves at 10 ms.)
-    fine = cycle_motion(cycle, plan.chosen.placement, plan.segments, 0.002)
+    fine = cycle_motion(cycle, placement, plan.segments, 0.002)
     k = np.flatnonzero(fine.segment[:-2] == fine.segment[2:]) + 1
     dt = (fine.t[k + 1] - fine.t[k - 1])[:, None]
     np.testing.assert_allclose((fine.q[k + 1] - fine.q[k - 1]) / dt, fine.q_dot[k], atol=3e-4)
@@ -548,13 +546,12 @@ def test_the_cycle_s_motion_runs_home_to_home_through_every_segment(tmp_path):
     start = 0.0
     for s in plan.segments:
         if s.kind is SegmentKind.BEAD:
-            profile = next(b for b in plan.chosen.beads if b.name == s.name)
             task = cycle.bead(s.name).task
-            if profile.direction is Direction.REVERSE:
+            if s.profile.direction is Direction.REVERSE:
                 task = dataclasses.replace(task, path=task.path.reversed())
             inside = (t >= start - 1e-12) & (t < start + s.duration)
             theta = np.linspace(0.0, 2 * np.pi, 4001)
-            curve = task.path.tcp(theta, plan.chosen.placement).p
+            curve = task.path.tcp(theta, placement).p
             tcp = task.arm.path(task, theta[:1]).tcp_position(q[inside])
             gap = np.min(np.linalg.norm(tcp[:, None, :] - curve[None, :, :], axis=2), axis=1)
             assert gap.max() < 1e-4, (s.name, gap.max())

@@ -9,8 +9,6 @@ import pytest
 import yaml
 
 from conftest import run_in_process
-from test_cycle import SMALL
-
 from irb_drake.formats.cycle_result_file import PLANNED, read_cycle
 from irb_drake.robot.typed_yaml import ConfigError
 
@@ -20,22 +18,10 @@ def _digests(folder):
             for p in sorted(folder.iterdir()) if p.is_file()}
 
 
-@pytest.fixture(scope="module")
-def planned(tmp_path_factory):
-    """The two-bead planning3 cycle planned into a folder (about 4 s)."""
-    root = tmp_path_factory.mktemp("cycle")
-    source = root / "two_holes.yaml"
-    source.write_text(yaml.safe_dump(SMALL, sort_keys=False))
-    out = root / "out"
-    done = run_in_process("cycle.py", "--cycle", source, "--out", out, "--jobs", "1")
-    assert done.returncode == 0, done.stderr
-    return source, out
-
-
-def test_the_folder_reads_back_as_the_cycle_it_planned(planned):
+def test_the_folder_reads_back_as_the_cycle_it_planned(two_holes):
     """read_cycle gives the segments cycle.yaml lists: the same energies and
     times, the plan and both programmer's cycles."""
-    _, out = planned
+    _, out = two_holes
     record = read_cycle(out)
     raw = yaml.safe_load((out / "cycle.yaml").read_text())
     assert record.plan.name == PLANNED
@@ -45,14 +31,14 @@ def test_the_folder_reads_back_as_the_cycle_it_planned(planned):
                                                   if b["feasible"]]
 
 
-def test_the_executed_cycle_spends_what_was_planned_and_tracks_each_segment(planned):
+def test_the_executed_cycle_spends_what_was_planned_and_tracks_each_segment(two_holes):
     """simulate of the folder: the planned cycle executed by the nominal
     plant spends its planned energy within 2 % in all and 5 % in every
     segment (the model's sum against the simulated plant's meter,
     independent computations) and keeps the TCP within 1.5 mm of the
     planned one; cycle.yaml is left as
     it was, execution/ holds the set."""
-    _, out = planned
+    _, out = two_holes
     before = _digests(out)
     done = run_in_process("simulate.py", "--result", out)
     assert done.returncode == 0, done.stderr
@@ -72,11 +58,11 @@ def test_the_executed_cycle_spends_what_was_planned_and_tracks_each_segment(plan
     assert (out / "execution" / "tracking.png").stat().st_size > 0
 
 
-def test_compare_of_a_cycle_folder_breaks_the_executed_saving_down(planned):
+def test_compare_of_a_cycle_folder_breaks_the_executed_saving_down(two_holes):
     """compare of the folder: the saving against each programmer's cycle is
     the difference of the executed energies, its beads' and moves' parts
     adding up to it."""
-    _, out = planned
+    _, out = two_holes
     done = run_in_process("compare.py", "--result", out)
     assert done.returncode == 0, done.stderr
     table = yaml.safe_load((out / "comparison.yaml").read_text())
@@ -98,12 +84,12 @@ def test_compare_of_a_cycle_folder_breaks_the_executed_saving_down(planned):
     (lambda r: r.pop("placement"), r"placement: not as irb-drake cycle writes it"),
     (lambda r: r["inputs"]["cycle_file"].update(sha256="0" * 64), r"has changed since"),
 ])
-def test_a_hand_edited_cycle_folder_is_one_line_and_exit_2(planned, tmp_path, edit, named):
+def test_a_hand_edited_cycle_folder_is_one_line_and_exit_2(two_holes, tmp_path, edit, named):
     """A cycle.yaml edited by hand: each command that reads it says what is
     wrong in one line and exits 2, writing nothing."""
     import re
     import shutil
-    _, out = planned
+    _, out = two_holes
     copy = tmp_path / "copy"
     shutil.copytree(out, copy)
     raw = yaml.safe_load((copy / "cycle.yaml").read_text())
@@ -119,8 +105,8 @@ def test_a_hand_edited_cycle_folder_is_one_line_and_exit_2(planned, tmp_path, ed
     assert _digests(copy) == before
 
 
-def test_a_task_s_option_with_a_cycle_folder_is_refused(planned):
-    _, out = planned
+def test_a_task_s_option_with_a_cycle_folder_is_refused(two_holes):
+    _, out = two_holes
     done = run_in_process("simulate.py", "--result", out, "--laps", "3")
     assert done.returncode == 2 and "--laps: a task's option" in done.stderr
     done = run_in_process("compare.py", "--result", out, "--robustness", "5")
@@ -149,19 +135,19 @@ def test_the_reference_spline_gives_q_q_dot_and_q_ddot_of_the_motion():
                                atol=1e-12)
 
 
-def test_export_rapid_of_a_three_joint_cycle_says_why_not(planned):
+def test_export_rapid_of_a_three_joint_cycle_says_why_not(two_holes):
     """A planning3 cycle plans no wrist angles for its moves: export-rapid
     says so in one line, exit 2, and writes nothing."""
-    _, out = planned
+    _, out = two_holes
     before = _digests(out)
     done = run_in_process("export_rapid.py", "--result", out)
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
     assert "plans no wrist angles" in done.stderr and _digests(out) == before
 
 
-def _edited(planned, tmp_path, edit):
+def _edited(two_holes, tmp_path, edit):
     import shutil
-    _, out = planned
+    _, out = two_holes
     copy = tmp_path / "copy"
     # (What other tests may have written beside the plan is not copied.)
     shutil.copytree(out, copy, ignore=shutil.ignore_patterns("execution", "comparison.*"))
@@ -176,14 +162,14 @@ def _fastest_move(raw):
     raw["segments"][0]["duration_s"] /= 3
 
 
-def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(planned, tmp_path):
+def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(two_holes, tmp_path):
     """The first move of the planned cycle edited to a third of its time
     breaks the joint speed bound: simulate refuses it in one line naming the
     move and the limit (exit 2, nothing written); with --allow-infeasible it
     runs and execution.yaml says what it breaks. A move edited to start off
     where the segment before it ends is refused too, and a bead whose
     profile runs backwards is no motion even when allowed (one line)."""
-    copy = _edited(planned, tmp_path, _fastest_move)
+    copy = _edited(two_holes, tmp_path, _fastest_move)
     before = _digests(copy)
     done = run_in_process("simulate.py", "--result", copy)
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
@@ -196,24 +182,24 @@ def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(planned,
 
     def jump(raw):
         raw["segments"][0]["control_points_deg"][1][0] += 5.0
-    done = run_in_process("compare.py", "--result", _edited(planned, tmp_path / "b", jump))
+    done = run_in_process("compare.py", "--result", _edited(two_holes, tmp_path / "b", jump))
     assert done.returncode == 2 and "home -> left: starts 5 deg from where" in done.stderr
 
     def reverse(raw):                   # a bead's profile that runs backwards: no motion
         raw["segments"][2]["coefficients"] = [-a for a in raw["segments"][2]["coefficients"]]
-    copy = _edited(planned, tmp_path / "c", reverse)
+    copy = _edited(two_holes, tmp_path / "c", reverse)
     for allowed in ((), ("--allow-infeasible",)):
         done = run_in_process("simulate.py", "--result", copy, *allowed)
         assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
         assert "stops or reverses" in done.stderr and not (copy / "execution").exists()
 
 
-def test_a_programmer_s_cycle_edited_past_the_limits_is_not_compared(planned, tmp_path):
+def test_a_programmer_s_cycle_edited_past_the_limits_is_not_compared(two_holes, tmp_path):
     """A programmer's cycle in the folder that breaks a limit (its first
     move in a third of its time) is named with it and given no saving."""
     def edit(raw):
         _fastest_move(raw["baselines"]["programmer_same_placement"])
-    copy = _edited(planned, tmp_path, edit)
+    copy = _edited(two_holes, tmp_path, edit)
     done = run_in_process("compare.py", "--result", copy)
     assert done.returncode == 0, done.stderr
     table = yaml.safe_load((copy / "comparison.yaml").read_text())
