@@ -167,8 +167,9 @@ def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(two_hole
     breaks the joint speed bound: simulate refuses it in one line naming the
     move and the limit (exit 2, nothing written); with --allow-infeasible it
     runs and execution.yaml says what it breaks. A move edited to start off
-    where the segment before it ends is refused too, and a bead whose
-    profile runs backwards is no motion even when allowed (one line)."""
+    where the segment before it ends, or not at rest, is refused too, and a
+    bead whose profile runs backwards is no motion even when allowed (one
+    line)."""
     copy = _edited(two_holes, tmp_path, _fastest_move)
     before = _digests(copy)
     done = run_in_process("simulate.py", "--result", copy)
@@ -184,6 +185,12 @@ def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(two_hole
         raw["segments"][0]["control_points_deg"][1][0] += 5.0
     done = run_in_process("compare.py", "--result", _edited(two_holes, tmp_path / "b", jump))
     assert done.returncode == 2 and "home -> left: starts 5 deg from where" in done.stderr
+
+    def not_at_rest(raw):               # its second control point off the first
+        raw["segments"][0]["control_points_deg"][1][1] += 1.0
+    done = run_in_process("simulate.py", "--result",
+                          _edited(two_holes, tmp_path / "d", not_at_rest))
+    assert done.returncode == 2 and "home -> left: does not start or end at rest" in done.stderr
 
     def reverse(raw):                   # a bead's profile that runs backwards: no motion
         raw["segments"][2]["coefficients"] = [-a for a in raw["segments"][2]["coefficients"]]

@@ -4,11 +4,11 @@ cycle's folder holds -- a file edited by hand, or planned with other limits,
 must not be executed, exported or compared unnoticed.
 
 Every segment starts where the one before it ends (home first and last);
-each move, at its duration, keeps the joint range on its path, the joint
-speed and torque bounds and the clearance (air_moves.timings); each bead's
-profile keeps every physical limit on the dense grid (evaluate_plan), its
-lap time its window, its ramp from rest the torque bounds; the cycle its
-window.
+each move starts and ends at rest and, at its duration, keeps the joint
+range on its path, the joint speed and torque bounds and the clearance
+(air_moves.timings); each bead's profile keeps every physical limit on the
+dense grid (evaluate_plan), its lap time its window, its ramp from rest the
+torque bounds; the cycle its window.
 """
 
 from __future__ import annotations
@@ -51,8 +51,7 @@ def cycle_breaks(cycle: Cycle, placement: Placement, segments: tuple) -> tuple[s
                 start = end = here
                 why = []
         except (UnreachableError, WristError) as e:
-            out.append(f"{s.name}: unreachable ({e})")
-            break
+            return (*out, f"{s.name}: unreachable ({e})")
         if np.max(np.abs(start - here)) > JOIN_TOLERANCE:
             why.insert(0, f"starts {np.degrees(np.max(np.abs(start - here))):.3g} deg from "
                           f"where the segment before it ends")
@@ -71,7 +70,12 @@ def _move(task, placement: Placement, move: AirPath, duration: float) -> list[st
     """What the move breaks at ``duration`` [s]."""
     _, r, _, _ = move.samples()
     why = []
-    if max(range_excess(task, q) for q in r) > 0:
+    points = move.points()
+    # At rest without acceleration at both ends: three equal control points each.
+    if max(np.max(np.abs(points[:, :3] - points[:, :1])),
+           np.max(np.abs(points[:, -3:] - points[:, -1:]))) > JOIN_TOLERANCE:
+        why.append("does not start or end at rest")
+    if max(range_excess(task, q) for q in r) > FEASIBILITY_TOLERANCE:
         why.append("joint_range")
     timed, = timings(task, placement, move, [duration])
     # (A move the plan runs at its shortest duration rides the speed bound:
