@@ -422,6 +422,7 @@ def test_movej_is_the_straight_joint_line_from_rest_to_rest():
 
 # ---------------------------------------------------------------- the command
 
+@pytest.mark.xdist_group("two_holes")   # with tests/test_cycle_execution.py: one plan
 def test_the_cycle_command_writes_its_set_and_refuses_what_it_cannot_plan(two_holes, tmp_path):
     """irb-drake cycle on a two-bead planning3 cycle (conftest.two_holes):
     exit 0, cycle.yaml's energy the sum of its segments, inside the window,
@@ -507,6 +508,7 @@ def test_a_cycle_no_placement_serves_is_one_line_and_exit_1(tmp_path, change, na
     assert re.search(named, done.stderr) and not (tmp_path / "out").exists()
 
 
+@pytest.mark.xdist_group("two_holes")
 def test_the_cycle_s_motion_runs_home_to_home_through_every_segment(two_holes):
     """cycle_motion of the two-bead cycle (its plan read back from its
     folder, conftest.two_holes): from home back home in the plan's

@@ -12,6 +12,9 @@ from conftest import run_in_process
 from irb_drake.formats.cycle_result_file import PLANNED, read_cycle
 from irb_drake.robot.typed_yaml import ConfigError
 
+# The tests of the two-bead cycle's folder share one worker (its plan, once).
+pytestmark = pytest.mark.xdist_group("two_holes")
+
 
 def _digests(folder):
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
