@@ -40,7 +40,7 @@ def test_the_demo_cycle_puts_each_bead_on_the_part_with_one_placement_space():
     circle = 0.025 * np.stack([np.cos(theta), np.sin(theta), 0 * theta], axis=1)
     np.testing.assert_allclose(hole.local(theta).p, circle + [-0.08, 0.0, 0.0], atol=1e-15)
     assert cycle.home[4] == pytest.approx(np.radians(30.0))
-    assert (cycle.approach, cycle.retract) == (0.05, 0.05)
+    assert (cycle.approach, cycle.retract, cycle.ramp) == (0.05, 0.05, 0.5)
     assert cycle.window.min == 25.0 and cycle.window.max == 40.0
 
 
@@ -59,6 +59,9 @@ def test_the_demo_cycle_puts_each_bead_on_the_part_with_one_placement_space():
     (lambda r: r["task"].update(model="arm7"), r"task\.model"),
     (lambda r: r.update(beads=[]), r"beads: must list at least one bead"),
     (lambda r: r.update(approach_mm=900), r"approach_mm"),
+    (lambda r: r.update(ramp_s=0.0), r"ramp_s"),
+    (lambda r: r.update(ramp_s=4.0), r"ramp_s: 4 s is longer than the shortest lap of "
+                                     r"beads\[1\] \(hole_left, 3 s\)"),
 ])
 def test_a_wrong_cycle_file_is_one_line_naming_the_field(tmp_path, change, named):
     raw = yaml.safe_load(yaml.safe_dump(DEMO))
