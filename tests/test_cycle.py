@@ -614,3 +614,26 @@ def test_a_move_re_planned_with_the_model_s_energy_keeps_its_limits_and_spends_l
     p = np.abs(tau * v).sum(axis=1)
     energy = float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(s * duration)))
     assert after.energy == pytest.approx(energy, rel=5e-3)
+
+
+def test_a_movej_through_zones_passes_near_its_points_without_stopping():
+    """AirPath.through: at rest without acceleration at its ends, and within
+    a sixth of the control step before each point between (the clamped
+    uniform cubic basis: the curve at a knot is (c_(i-1) + 4 c_i + c_(i+1))
+    / 6), where it does not stop."""
+    from irb_drake.planning.studies.air_moves import AirPath
+    rng = np.random.default_rng(3)
+    for count in (1, 2):
+        points = list(rng.uniform(-1.0, 1.0, (count + 2, 6)))
+        move = AirPath.through(points)
+        s, r, dr, ddr = move.samples(4001)
+        np.testing.assert_allclose(r[[0, -1]], [points[0], points[-1]], atol=1e-12)
+        np.testing.assert_allclose(dr[[0, -1]], 0.0, atol=1e-9)
+        np.testing.assert_allclose(ddr[[0, -1]], 0.0, atol=1e-6)
+        c = move.points()
+        for v in points[1:-1]:
+            i = next(k for k in range(c.shape[1]) if np.allclose(c[:, k], v))  # its first copy
+            gap = np.min(np.linalg.norm(r - v, axis=1))
+            assert gap <= np.linalg.norm(c[:, i - 1] - v) / 6 + 1e-3
+            nearest = np.argmin(np.linalg.norm(r - v, axis=1))
+            assert np.linalg.norm(dr[nearest]) > 0.1        # it flies through

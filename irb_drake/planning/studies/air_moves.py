@@ -112,6 +112,30 @@ class AirPath:
         w = np.concatenate([[0.0, 0.0], np.linspace(0.0, 1.0, CONTROL_POINTS - 4), [1.0, 1.0]])
         return AirPath.of(start[:, None] + (end - start)[:, None] * w[None, :])
 
+    @staticmethod
+    def through(points: list[np.ndarray]) -> "AirPath":
+        """``MoveJ`` through zones: from rest at ``points[0]`` to rest at
+        ``points[-1]`` [rad], passing near the one or two points between
+        without stopping -- the cubic B-spline whose control polygon holds
+        each end three times (at rest, without acceleration) and each point
+        between twice (with one, the middles of its two legs beside it). On
+        the clamped uniform basis the curve passes within a sixth of the
+        step before a doubled control point of it: the controller's zone, in
+        joint space. None between: :meth:`line`."""
+        points = [np.asarray(p, float) for p in points]
+        first, *via, last = points
+        if not via:
+            return AirPath.line(first, last)
+        if len(via) == 1:
+            v = via[0]
+            between = [0.5 * (first + v), v, v, 0.5 * (v + last)]
+        elif len(via) == 2:
+            between = [via[0], via[0], via[1], via[1]]
+        else:
+            raise ValueError(f"a MoveJ through at most two points, got {len(via)}")
+        # (CONTROL_POINTS = 10: three at each end, four between.)
+        return AirPath.of(np.column_stack([first] * 3 + between + [last] * 3))
+
     def reversed(self) -> "AirPath":
         """The same path run from ``end`` to ``start``: r(1 - s)."""
         points = self.path.control_points()[::-1]

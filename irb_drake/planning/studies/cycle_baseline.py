@@ -77,15 +77,20 @@ class CycleBaseline:
 
 
 def movej(cycle: Cycle, kind: SegmentKind, name: str, placement: Placement,
-          start: np.ndarray, end: np.ndarray) -> tuple[Segment, str | None]:
-    """The ``MoveJ`` from ``start`` to ``end`` (a segment of ``kind``) at the
+          points: list[np.ndarray]) -> tuple[Segment, str | None]:
+    """The ``MoveJ`` from ``points[0]`` through the points between (zones)
+    to ``points[-1]`` (AirPath.through; a segment of ``kind``) at the
     shortest of its timings that keeps the joint speed and torque bounds and
     the clearance; what it breaks at every timing otherwise (its segment then
     at the slowest)."""
     task = cycle.beads[0].task
-    if np.allclose(start, end, rtol=0.0, atol=1e-9):
+    kept = [points[0]]
+    for p in points[1:]:                        # a point where the last one is: no move
+        if not np.allclose(p, kept[-1], rtol=0.0, atol=1e-9):
+            kept.append(p)
+    if len(kept) == 1:
         return Segment(kind, name, 0.0, 0.0), None
-    path = AirPath.line(start, end)
+    path = AirPath.through(kept)
     shortest = least_duration(task, path)
     for t in timings(task, placement, path, [f * shortest for f in DURATION_FACTORS]):
         if t.feasible(task.clearance):
@@ -98,10 +103,12 @@ def movej(cycle: Cycle, kind: SegmentKind, name: str, placement: Placement,
 def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
                      cycle_time: float) -> CycleBaseline:
     """The programmer's cycle at ``placement``: each bead at constant speed
-    in ``laps[bead]`` [s], the ``MoveJ`` between, waiting at home to
-    ``cycle_time`` [s] where it is shorter."""
+    in ``laps[bead]`` [s], from a fine point at its start; the ``MoveJ``
+    between, through the retract and approach points in zones (one move
+    from a bead's start to the next one's, from home, back home); waiting at
+    home to ``cycle_time`` [s] where it is shorter."""
     segments, breaks = [], []
-    here, previous = cycle.home, "home"
+    here, previous = [cycle.home], "home"
     for bead in cycle.beads:
         task = bead.task
         try:
@@ -113,12 +120,10 @@ def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
             return CycleBaseline(name, placement, (), (f"{bead.name}: unreachable",))
         if max(range_excess(task, above), range_excess(task, after)) > 0:
             breaks.append(f"{bead.name}: approach or retract point: joint_range")
-        moves = [(SegmentKind.AIR, f"{previous} -> {bead.name}", here, above),
-                 (SegmentKind.APPROACH, f"{bead.name} approach", above, start)]
-        for kind, label, q_from, q_to in moves:
-            segment, why = movej(cycle, kind, label, placement, q_from, q_to)
-            segments.append(segment)
-            breaks += [why] if why else []
+        segment, why = movej(cycle, SegmentKind.AIR, f"{previous} -> {bead.name}", placement,
+                             [*here, above, start])
+        segments.append(segment)
+        breaks += [why] if why else []
         lap, = steady.laps([laps[bead.name]])
         broken = [n for n in lap.violates if n in PHYSICAL]
         breaks += [f"{bead.name}: {n}" for n in broken]
@@ -130,13 +135,9 @@ def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
                               coefficients)
         segments.append(Segment(SegmentKind.BEAD, bead.name, run.duration, run.energy,
                                 profile=profile))
-        segment, why = movej(cycle, SegmentKind.RETRACT, f"{bead.name} retract", placement,
-                             start, after)
-        segments.append(segment)
-        breaks += [why] if why else []
-        here, previous = after, bead.name
-    segment, why = movej(cycle, SegmentKind.AIR, f"{previous} -> home", placement, here,
-                         cycle.home)
+        here, previous = [start, after], bead.name
+    segment, why = movej(cycle, SegmentKind.AIR, f"{previous} -> home", placement,
+                         [*here, cycle.home])
     segments.append(segment)
     breaks += [why] if why else []
     total = sum(s.duration for s in segments)
