@@ -637,3 +637,32 @@ def test_a_movej_through_zones_passes_near_its_points_without_stopping():
             assert gap <= np.linalg.norm(c[:, i - 1] - v) / 6 + 1e-3
             nearest = np.argmin(np.linalg.norm(r - v, axis=1))
             assert np.linalg.norm(dr[nearest]) > 0.1        # it flies through
+
+
+def test_a_programmer_s_cycle_that_spends_less_is_delivered_instead():
+    """cycle_baseline.delivered: the planned cycle, unless the programmer's
+    at its placement is one the arm can make and spends less; then that one,
+    marked, its beads the order (never worse than what a programmer writes)."""
+    from irb_drake.planning.problem.placement import Placement
+    from irb_drake.planning.studies.cycle import CyclePlan, Segment, SegmentKind
+    from irb_drake.planning.studies.cycle_baseline import (
+        FLAT_PLACEMENT,
+        SAME_PLACEMENT,
+        CycleBaseline,
+        delivered,
+    )
+    planned = (Segment(SegmentKind.AIR, "home -> b", 1.0, 20.0),
+               Segment(SegmentKind.BEAD, "b", 5.0, 10.0),
+               Segment(SegmentKind.AIR, "b -> home", 1.0, 20.0))
+    plan = CyclePlan(None, None, ("b",), planned, planned, 0.0)
+    flat = CycleBaseline(FLAT_PLACEMENT, None, (), ("none",))
+    for energy, breaks, expected in ((15.0, (), True), (60.0, (), False),
+                                     (15.0, ("a: collision",), False)):
+        moves = (Segment(SegmentKind.AIR, "home -> b", 1.0, energy),
+                 Segment(SegmentKind.BEAD, "b", 5.0, 10.0),
+                 Segment(SegmentKind.AIR, "b -> home", 1.0, energy))
+        same = CycleBaseline(SAME_PLACEMENT, Placement(), moves, breaks)
+        out = delivered(plan, {SAME_PLACEMENT: same, FLAT_PLACEMENT: flat})
+        assert (out.delivered == SAME_PLACEMENT) is expected
+        assert out.energy == (40.0 if expected else 50.0)
+        assert out.energy <= plan.energy and out.order == ("b",)

@@ -22,7 +22,7 @@ from irb_drake.output.files import OutputError
 from irb_drake.planning.optimiser.sweep import BackendError, Sweeper, SweepError
 from irb_drake.planning.problem.task import TaskError
 from irb_drake.planning.studies.cycle import CyclePlanningError, plan_cycle
-from irb_drake.planning.studies.cycle_baseline import baselines, savings
+from irb_drake.planning.studies.cycle_baseline import baselines, delivered, savings
 from irb_drake.workflow.plans import cycle_folder
 
 
@@ -46,6 +46,10 @@ def main() -> int:
         with Sweeper(backend(args)) as sweeper:
             plan = plan_cycle(cycle, sweeper)
         found = baselines(cycle, plan)
+        plan = delivered(plan, found)
+    if plan.delivered:
+        print(f"the programmer's cycle at the plan's placement spends less than the planned one: "
+              f"it is delivered ({plan.delivered})")
     print(f"order {', '.join(plan.order)}: {plan.energy:.3f} J in {plan.cycle_time:.2f} s "
           f"(window {cycle.window.min:g}-{cycle.window.max:g} s; the file's order "
           f"{plan.user_energy:.3f} J); planned in {plan.wall_time:.1f} s")

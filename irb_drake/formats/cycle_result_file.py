@@ -40,6 +40,7 @@ CYCLE_RESULT_FILE = "cycle.yaml"
 def cycle_dict(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline]) -> dict:
     """The plan of ``cycle`` and its ``baselines`` as cycle.yaml holds them."""
     best = plan.chosen
+    beads = [s.profile for s in plan.segments if s.kind is SegmentKind.BEAD]
     task = cycle.beads[0].task
     moves = [s for s in plan.segments if s.kind is not SegmentKind.BEAD]
     return {
@@ -54,9 +55,11 @@ def cycle_dict(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline
         "order": list(plan.order),
         "placement": placement_record(best.placement),
         "ramp_s": cycle.ramp,
+        "delivered": plan.delivered or "planned",
         "beads": {b.name: {"direction": b.direction.value, "lap_time_s": b.lap_time,
-                           "periodic_lap_energy_J": b.energy} for b in best.beads},
-        "beads_energy_J": float(sum(b.energy for b in best.beads)),
+                           "periodic_lap_energy_J": b.energy} for b in beads},
+        "beads_energy_J": float(sum(s.energy for s in plan.segments
+                                    if s.kind is SegmentKind.BEAD)),
         "moves_energy_J": float(sum(s.energy for s in moves)),
         "segments": [_segment_record(s) for s in plan.segments],
         "user_order": {"order": [b.name for b in cycle.beads], "energy_J": plan.user_energy,

@@ -399,6 +399,9 @@ class CyclePlan:
     segments: tuple              # Segment, in the order run
     user_segments: tuple         # the same at the beads' order in the cycle file
     wall_time: float             # [s]
+    # None: the planned cycle; else the baseline delivered in its place, which
+    # spends less (cycle_baseline.delivered).
+    delivered: str | None = None
 
     @property
     def energy(self) -> float:

@@ -199,3 +199,16 @@ def savings(plan: CyclePlan, found: dict[str, CycleBaseline]) -> dict[str, float
     if flat.feasible:
         out[f"against_{FLAT_PLACEMENT}_J"] = flat.energy - plan.energy
     return out
+
+
+def delivered(plan: CyclePlan, found: dict[str, CycleBaseline]) -> CyclePlan:
+    """The cycle delivered: ``plan``, or the programmer's cycle at its
+    placement where that is one the arm can make and spends less -- a
+    delivered cycle is never worse than what a programmer would write there
+    (its segments then, in the file's order, marked ``delivered``)."""
+    same = found[SAME_PLACEMENT]
+    if not same.feasible or same.energy >= plan.energy:
+        return plan
+    names = tuple(s.name for s in same.segments if s.kind is SegmentKind.BEAD)
+    return dataclasses.replace(plan, order=names, segments=same.segments,
+                               user_segments=same.segments, delivered=SAME_PLACEMENT)
