@@ -3,18 +3,19 @@ planned cycle with: costed here in the robot model, executed in the Diagram
 by execution/cycle_run.py.
 
 The beads in the cycle file's order, each run forward at constant TCP speed
-(``MoveL``/``MoveC``) in the planned cycle's lap time of that bead, from
-rest to rest over the cycle's ramps as the plan's beads (bead_laps.py); between
-them ``MoveJ`` through the same approach and retract points, each a straight
-line in joint space from rest to rest, without acceleration at its ends
-(a fine point: the zones a programmer
-gives, z50, are not modelled, so the baseline stops where a controller would
-round the corner), as fast as the joint speed and torque bounds allow (among
-the durations air_moves.py times a move at), not steered around a box; then
-the robot waits at home to the planned cycle's time, at no energy. A
-baseline that breaks a physical limit of the arm -- a bead's constant lap,
-or a ``MoveJ`` through a box or past a torque bound -- is no motion the arm
-can make and gives no saving.
+(``MoveL``/``MoveC``) in the planned cycle's lap time of that bead, from a
+fine point at its start, from rest to rest over the cycle's ramps as the
+plan's beads (bead_laps.py); between them ``MoveJ`` through the same
+retract and approach points in zones, as z50 (air_moves.AirPath.through:
+one move from a bead's start to the next one's, from rest to rest without
+acceleration at its ends, passing near the points between without
+stopping), as fast as the joint speed and torque bounds allow (among the
+durations air_moves.py times a move at), not steered around a box; then the
+robot waits at home to the planned cycle's time, at no energy. A baseline
+that breaks a physical limit of the arm -- a bead's constant lap, or a
+``MoveJ`` through a box or past a torque bound -- is no motion the arm can
+make and gives no saving. Where the one at the plan's placement spends less
+than the plan, it is delivered instead (:func:`delivered`).
 
 Two placements: the planned cycle's, and the least-energy flat one (the
 part's plane horizontal, turned and moved freely in it) where every bead's
