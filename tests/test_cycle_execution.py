@@ -188,6 +188,7 @@ def test_a_cycle_edited_past_the_arm_s_limits_is_refused_unless_allowed(two_hole
         raw["segments"][0]["control_points_deg"][1][0] += 5.0
     done = run_in_process("compare.py", "--result", _edited(two_holes, tmp_path / "b", jump))
     assert done.returncode == 2 and "home -> left: starts 5 deg from where" in done.stderr
+    assert "--allow-infeasible" not in done.stderr          # compare has no such option
 
     def not_at_rest(raw):               # its second control point off the first
         raw["segments"][0]["control_points_deg"][1][1] += 1.0

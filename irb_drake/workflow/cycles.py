@@ -32,12 +32,13 @@ class CycleRefused(ConfigError):
     given where one must be (one line: the first thing it breaks)."""
 
 
-def read_checked(result_dir: Path, allow_infeasible: bool = False
+def read_checked(result_dir: Path, allow_infeasible: bool | None = None
                  ) -> tuple[CycleRecord, tuple[str, ...]]:
     """The cycle in ``result_dir`` (formats/cycle_result_file.py), each of its
     cycles checked again (cycle_check.py): (the record, what the planned
     cycle breaks). The planned cycle is refused where it breaks something,
-    unless ``allow_infeasible`` (then a warning line); a programmer's cycle
+    unless ``allow_infeasible`` (then a warning line; None: the command has
+    no --allow-infeasible, and the refusal names none); a programmer's cycle
     that does is listed with what it breaks and never executed.
 
     Raises:
@@ -49,9 +50,10 @@ def read_checked(result_dir: Path, allow_infeasible: bool = False
     if broken:
         more = f" (and {len(broken) - 1} more)" if len(broken) > 1 else ""
         if not allow_infeasible:
+            hint = "" if allow_infeasible is None else " (give --allow-infeasible to run it anyway)"
             raise CycleRefused(f"{Path(result_dir) / CYCLE_RESULT_FILE}: the planned cycle "
-                               f"breaks {broken[0]}{more}: no motion the arm can make, not used "
-                               f"(give --allow-infeasible to run it anyway)")
+                               f"breaks {broken[0]}{more}: no motion the arm can make, not "
+                               f"used{hint}")
         print(f"warning: the planned cycle in {result_dir} breaks {broken[0]}{more}")
     kept, infeasible = [], dict(record.infeasible)
     for run in record.baselines:
