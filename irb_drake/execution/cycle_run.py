@@ -23,10 +23,10 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, MatrixGain, Multiplexer, TrajectorySource
+from pydrake.systems.primitives import MatrixGain, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from irb_drake.execution.diagram import ClosedLoop, energy_meter
+from irb_drake.execution.diagram import ClosedLoop, read_logs, torque_excess
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.planning.problem.placement import Placement
@@ -117,14 +117,7 @@ def execute_cycle(cycle: Cycle, settings: ExecutionData, name: str, placement: P
     select = builder.AddNamedSystem("joint_reference", MatrixGain(reference_selection(n)))
     builder.Connect(source.get_output_port(), select.get_input_port())
     builder.Connect(select.get_output_port(), loop.controller.GetInputPort("joint_reference"))
-    meter_inputs = builder.AddNamedSystem("meter_inputs", Multiplexer([n, 2 * n]))
-    meter = builder.AddNamedSystem("energy_meter", energy_meter(n))
-    builder.Connect(loop.torque, meter_inputs.get_input_port(0))
-    builder.Connect(loop.state, meter_inputs.get_input_port(1))
-    builder.Connect(meter_inputs.get_output_port(0), meter.get_input_port(0))
-    log_period = settings.simulation.log_period_s
-    logs = {key: LogVectorOutput(port, builder, log_period) for key, port in (
-        ("state", loop.state), ("torque", loop.torque), ("energy", meter.get_output_port(0)))}
+    logs = loop.logged(builder, settings.simulation.log_period_s)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     root = simulator.get_mutable_context()
@@ -141,11 +134,7 @@ def _measure(cycle: Cycle, name: str, segments: tuple, planned: PiecewisePolynom
              logs: dict, root, wall: float) -> CycleExecution:
     """The executed cycle's measures from the loggers' logs and the final state."""
     task = cycle.beads[0].task
-    final = {key: logger.GetInputPort("data").Eval(logger.GetMyContextFromRoot(root))
-             for key, logger in logs.items()}
-    t = np.append(logs["state"].FindLog(root).sample_times(), root.get_time())
-    x, torque, energy = (np.vstack([logs[key].FindLog(root).data().T, final[key]])
-                         for key in ("state", "torque", "energy"))
+    t, x, torque, energy = read_logs(logs, root)
     n = x.shape[1] // 2
     q = x[:, :n]
     q_ref = planned.vector_values(np.minimum(t, planned.end_time()))[:n].T
@@ -162,8 +151,5 @@ def _measure(cycle: Cycle, name: str, segments: tuple, planned: PiecewisePolynom
             float(np.sqrt(np.mean(errors ** 2))), float(np.max(errors)),
             float(np.max(np.abs(q[inside] - q_ref[inside]))) if inside.any() else 0.0))
         clock += s.duration
-    k = min(len(task.robot.torque_max), n)
-    excess = np.maximum(np.max(torque[:, :k] - task.robot.torque_max[:k], axis=0),
-                        np.max(task.robot.torque_min[:k] - torque[:, :k], axis=0))
     return CycleExecution(name, tuple(out), t, q, q_ref, tcp_error, torque,
-                          np.maximum(excess, 0.0), wall)
+                          torque_excess(task.robot, torque), wall)

@@ -186,7 +186,6 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     friction differs from the data file the plan and the controller use)."""
     model = task.robot
     simulated = robot_model or model
-    n = task.joints
     builder = DiagramBuilder()
     robot = task.arm.robot(simulated)    # the simulated robot
     loop = ClosedLoop(builder, robot, task.arm.robot(model), settings)
@@ -195,15 +194,7 @@ def execute(task: Task, settings: ExecutionData, motion: Motion, laps: int = 1,
     run = (_ProfileRun if isinstance(motion, ProfileMotion) else _TimedRun)(
         motion, task, settings, point, builder, plant.get_state_output_port())
     builder.Connect(run.joint_reference, controller.GetInputPort("joint_reference"))
-    meter_inputs = builder.AddNamedSystem("meter_inputs", Multiplexer([n, 2 * n]))
-    meter = builder.AddNamedSystem("energy_meter", energy_meter(n))
-    state, torque = loop.state, loop.torque
-    builder.Connect(torque, meter_inputs.get_input_port(0))
-    builder.Connect(state, meter_inputs.get_input_port(1))
-    builder.Connect(meter_inputs.get_output_port(0), meter.get_input_port(0))
-    period = log_period or settings.simulation.log_period_s
-    logs = {name: LogVectorOutput(port, builder, period) for name, port in (
-        ("state", state), ("torque", torque), ("energy", meter.get_output_port(0)))}
+    logs = loop.logged(builder, log_period or settings.simulation.log_period_s)
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
@@ -245,6 +236,19 @@ class ClosedLoop:
         builder.Connect(friction.get_output_port(0), forces.get_input_port(1))
         builder.Connect(forces.get_output_port(0),
                         self.plant.get_applied_generalized_force_input_port())
+
+    def logged(self, builder: DiagramBuilder, period: float) -> dict:
+        """The energy meter of the torque that acts and the plant's velocity,
+        and loggers of ``state``, ``torque`` and ``energy`` every ``period``
+        [s] (read back by :func:`read_logs`)."""
+        n = self.robot.plant.num_positions()
+        meter_inputs = builder.AddNamedSystem("meter_inputs", Multiplexer([n, 2 * n]))
+        meter = builder.AddNamedSystem("energy_meter", energy_meter(n))
+        builder.Connect(self.torque, meter_inputs.get_input_port(0))
+        builder.Connect(self.state, meter_inputs.get_input_port(1))
+        builder.Connect(meter_inputs.get_output_port(0), meter.get_input_port(0))
+        return {name: LogVectorOutput(port, builder, period) for name, port in (
+            ("state", self.state), ("torque", self.torque), ("energy", meter.get_output_port(0)))}
 
     def start(self, simulator: Simulator, x0: np.ndarray) -> None:
         """The simulator's settings, the plant's model error, the arm at x0."""
@@ -371,14 +375,7 @@ def _projections(path, placement, tcp: np.ndarray) -> list[float]:
 
 def _measure(task: Task, motion: Motion, run: _ProfileRun | _TimedRun, laps: int,
              point: PathPoint, logs: dict, root, wall: float, duration: float) -> Execution:
-    state = logs["state"].FindLog(root)
-    # The logs, and the state where the simulation stopped (the end of the last lap).
-    final = {name: logger.GetInputPort("data").Eval(logger.GetMyContextFromRoot(root))
-             for name, logger in logs.items()}
-    t = np.append(state.sample_times(), root.get_time())
-    x = np.vstack([state.data().T, final["state"]])
-    torque = np.vstack([logs["torque"].FindLog(root).data().T, final["torque"]])
-    energy = np.vstack([logs["energy"].FindLog(root).data().T, final["energy"]])
+    t, x, torque, energy = read_logs(logs, root)
     n = x.shape[1] // 2
     q, v = x[:, :n], x[:, n:]
     model, path = task.robot, point.path
@@ -391,14 +388,31 @@ def _measure(task: Task, motion: Motion, run: _ProfileRun | _TimedRun, laps: int
     starts, ends = run.lap_bounds(theta, t, laps)
     per_joint = np.array([[np.interp(te, t, energy[:, j]) - np.interp(ts, t, energy[:, j])
                            for j in range(n)] for ts, te in zip(starts, ends)])
-    k = min(len(model.torque_max), n)   # the joints with torque bounds (the wrist's if given)
-    bounded = torque[:, :k]
-    excess = np.maximum(np.max(bounded - model.torque_max[:k], axis=0),
-                        np.max(model.torque_min[:k] - bounded, axis=0))
     return Execution(
         name=motion.name, t=t, q=q, q_dot=v, torque=torque, energy=energy, theta=theta,
         tcp_error=tcp_error, joint_error=joint_error, lap_starts=starts, lap_ends=ends,
         energy_per_lap=per_joint.sum(axis=1) if len(per_joint) else np.zeros(0),
         energy_per_lap_per_joint=per_joint, planned_energy=motion.planned_energy,
         planned_lap_time=motion.planned_lap_time,
-        torque_excess=np.maximum(excess, 0.0), wall_time=wall, simulated_time=duration)
+        torque_excess=torque_excess(model, torque), wall_time=wall, simulated_time=duration)
+
+
+def read_logs(logs: dict, root) -> tuple[np.ndarray, ...]:
+    """(t (N,) [s], the plant's state, the torque that acts, the meter's
+    energy per joint) from the loggers of ClosedLoop.logged, with the values
+    where the simulation stopped appended (the end of the last lap)."""
+    final = {name: logger.GetInputPort("data").Eval(logger.GetMyContextFromRoot(root))
+             for name, logger in logs.items()}
+    t = np.append(logs["state"].FindLog(root).sample_times(), root.get_time())
+    return (t, *(np.vstack([logs[name].FindLog(root).data().T, final[name]])
+                 for name in ("state", "torque", "energy")))
+
+
+def torque_excess(model: RobotModel, torque: np.ndarray) -> np.ndarray:
+    """Per joint with torque bounds (the wrist's if given), the largest
+    excess [N m] of ``torque`` (N, n) over them; 0 where none."""
+    k = min(len(model.torque_max), torque.shape[1])
+    bounded = torque[:, :k]
+    excess = np.maximum(np.max(bounded - model.torque_max[:k], axis=0),
+                        np.max(model.torque_min[:k] - bounded, axis=0))
+    return np.maximum(excess, 0.0)
