@@ -30,7 +30,7 @@ from irb_drake.execution.diagram import ClosedLoop, read_logs, torque_excess
 from irb_drake.execution.settings import ExecutionData
 from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.planning.problem.placement import Placement
-from irb_drake.planning.studies.cycle import CycleMotion, SegmentKind, cycle_motion
+from irb_drake.planning.studies.cycle import CycleMotion, SegmentKind, cycle_motion, energy_of
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,7 +62,7 @@ class CycleExecution:
 
     @property
     def energy(self) -> float:
-        return float(sum(s.energy for s in self.segments))
+        return energy_of(self.segments)
 
     @property
     def planned_energy(self) -> float:

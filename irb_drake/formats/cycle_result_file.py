@@ -30,6 +30,8 @@ from irb_drake.planning.studies.cycle import (
     Direction,
     Segment,
     SegmentKind,
+    energy_of,
+    time_of,
 )
 from irb_drake.planning.studies.cycle_baseline import CycleBaseline, savings
 from irb_drake.robot.typed_yaml import ConfigError, file_digest
@@ -58,12 +60,11 @@ def cycle_dict(cycle: Cycle, plan: CyclePlan, baselines: dict[str, CycleBaseline
         "delivered": plan.delivered or "planned",
         "beads": {b.name: {"direction": b.direction.value, "lap_time_s": b.lap_time,
                            "periodic_lap_energy_J": b.energy} for b in beads},
-        "beads_energy_J": float(sum(s.energy for s in plan.segments
-                                    if s.kind is SegmentKind.BEAD)),
-        "moves_energy_J": float(sum(s.energy for s in moves)),
+        "beads_energy_J": energy_of(s for s in plan.segments if s.kind is SegmentKind.BEAD),
+        "moves_energy_J": energy_of(moves),
         "segments": [_segment_record(s) for s in plan.segments],
         "user_order": {"order": [b.name for b in cycle.beads], "energy_J": plan.user_energy,
-                       "cycle_time_s": float(sum(s.duration for s in plan.user_segments))},
+                       "cycle_time_s": time_of(plan.user_segments)},
         "baselines": {name: _baseline_record(b) for name, b in baselines.items()},
         "savings": savings(plan, baselines),
         "planning_time_s": plan.wall_time,
@@ -131,11 +132,11 @@ class CycleRun:
     @property
     def energy(self) -> float:
         """The planned true energy [J]."""
-        return float(sum(s.energy for s in self.segments))
+        return energy_of(self.segments)
 
     @property
     def cycle_time(self) -> float:
-        return float(sum(s.duration for s in self.segments))
+        return time_of(self.segments)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -388,6 +388,16 @@ class Segment:
     profile: BeadProfile | None = None
 
 
+def energy_of(segments) -> float:
+    """The true energy [J] of ``segments`` in all."""
+    return float(sum(s.energy for s in segments))
+
+
+def time_of(segments) -> float:
+    """The time [s] ``segments`` take in all."""
+    return float(sum(s.duration for s in segments))
+
+
 @dataclasses.dataclass(frozen=True)
 class CyclePlan:
     """A planned cycle: the part study, the placement the cycle runs at and
@@ -405,15 +415,15 @@ class CyclePlan:
 
     @property
     def energy(self) -> float:
-        return float(sum(s.energy for s in self.segments))
+        return energy_of(self.segments)
 
     @property
     def cycle_time(self) -> float:
-        return float(sum(s.duration for s in self.segments))
+        return time_of(self.segments)
 
     @property
     def user_energy(self) -> float:
-        return float(sum(s.energy for s in self.user_segments))
+        return energy_of(self.user_segments)
 
 
 class CyclePlanningError(RuntimeError):
@@ -510,9 +520,9 @@ def plan_cycle(cycle: Cycle, sweeper: Sweeper | None = None,
     plans = [r for r in runs if not isinstance(r, str)]
     if not plans:
         raise CyclePlanningError(runs[0])
-    chosen, order, segments, user = min(plans, key=lambda r: sum(s.energy for s in r[2]))
+    chosen, order, segments, user = min(plans, key=lambda r: energy_of(r[2]))
     segments, user = refined(cycle, chosen.placement, (segments, user), sweeper)
-    if sum(s.energy for s in user) < sum(s.energy for s in segments):
+    if energy_of(user) < energy_of(segments):
         # The re-planning saved more in the file's order: it is the plan (the
         # optimised order is never worse than the user's).
         order, segments = tuple(b.name for b in cycle.beads), user
@@ -622,7 +632,7 @@ def _segments(order: tuple[int, ...], chosen: Split, names: list[str], best: Par
             lap = laps[bead.name]
             out.append(Segment(SegmentKind.BEAD, bead.name, lap.duration, lap.energy,
                                profile=bead))
-    total = sum(s.duration for s in out)
+    total = time_of(out)
     if total < shortest:
         out.append(Segment(SegmentKind.WAIT, "wait at home", shortest - total, 0.0))
     return tuple(out)

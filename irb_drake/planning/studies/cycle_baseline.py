@@ -43,9 +43,11 @@ from irb_drake.planning.studies.cycle import (
     Segment,
     SegmentKind,
     bead_start,
+    energy_of,
     lifted,
     range_excess,
     screen_part,
+    time_of,
 )
 from irb_drake.robot.kinematics import UnreachableError, WristError
 
@@ -70,11 +72,11 @@ class CycleBaseline:
 
     @property
     def energy(self) -> float:
-        return float(sum(s.energy for s in self.segments)) if self.feasible else math.nan
+        return energy_of(self.segments) if self.feasible else math.nan
 
     @property
     def cycle_time(self) -> float:
-        return float(sum(s.duration for s in self.segments)) if self.feasible else math.nan
+        return time_of(self.segments) if self.feasible else math.nan
 
 
 def movej(cycle: Cycle, kind: SegmentKind, name: str, placement: Placement,
@@ -141,7 +143,7 @@ def programmer_cycle(cycle: Cycle, name: str, placement: Placement, laps: dict,
                          [*here, cycle.home])
     segments.append(segment)
     breaks += [why] if why else []
-    total = sum(s.duration for s in segments)
+    total = time_of(segments)
     if total > cycle.window.max + 1e-9:
         breaks.append(f"cycle_time_s: {total:.2f} s, over the window's {cycle.window.max:g} s")
     if total < cycle_time:

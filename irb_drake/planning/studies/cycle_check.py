@@ -22,7 +22,13 @@ from irb_drake.planning.problem.cycle import Cycle
 from irb_drake.planning.problem.placement import Placement
 from irb_drake.planning.studies.air_moves import AirPath, timings
 from irb_drake.planning.studies.bead_laps import ramped_lap
-from irb_drake.planning.studies.cycle import SegmentKind, bead_start, range_excess, run_task
+from irb_drake.planning.studies.cycle import (
+    SegmentKind,
+    bead_start,
+    range_excess,
+    run_task,
+    time_of,
+)
 from irb_drake.robot.kinematics import UnreachableError, WristError
 
 # Two segments join where their joint angles differ by less than this [rad]
@@ -59,7 +65,7 @@ def cycle_breaks(cycle: Cycle, placement: Placement, segments: tuple) -> tuple[s
         here = end
     if np.max(np.abs(here - cycle.home)) > JOIN_TOLERANCE:
         out.append("the cycle does not end at home")
-    total = sum(s.duration for s in segments)
+    total = time_of(segments)
     if not cycle.window.contains(total, TIME_TOLERANCE):
         out.append(f"cycle_time_s: {total:.3f} s, outside the window "
                    f"{cycle.window.min:g}..{cycle.window.max:g} s")
